@@ -1,0 +1,108 @@
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "divsnav/core/image_view.h"
+#include "divsnav/core/otsu.h"
+#include "divsnav/core/params.h"
+
+namespace divsnav::core {
+
+/// \brief One value of a change vector: a sum of change-image pixels over a column bin.
+using ChangeValue = float;
+
+/// \brief The Differential Visual Stream of one camera: difference images, Otsu binary images,
+/// the change image and the change vector over the last w binary images (eqs. 4–8).
+///
+/// Each pushed frame I_k (a selected frame) is differenced with the previous one,
+/// D = |I_{k−1} − I_k|; Otsu's threshold T of D's histogram over the configured region gives
+/// the binary image B = [D > T] (B = 0 when D is all zero). The change vector is
+/// v_j = Σ_{bin j} C with C = (1/w) Σ_{last w} B over the upper half of the image, rows
+/// 0 … ⌊m/2⌋−1, bin j covering columns ⌊j·n/d⌋ … ⌊(j+1)·n/d⌋−1.
+///
+/// Per-frame cost does not depend on w: the stream keeps each binary image's per-bin counts in
+/// a ring and a running total, so v_j = total_j / w exactly equals the from-scratch mean.
+/// The full change image C (eq. 6) is kept only when configure() is asked to (for logs).
+///
+/// State machine: unconfigured → (configure) → empty → (push) → filling (fewer than w binary
+/// images since time zero) → ready. reset() returns to empty (a new time zero).
+///
+/// configure() allocates and is not real-time safe; push(), reset() and the accessors are
+/// real-time safe (no allocation, no I/O). Not thread-safe.
+class DivsStream {
+ public:
+  DivsStream() = default;
+  DivsStream(const DivsStream&) = delete;
+  DivsStream& operator=(const DivsStream&) = delete;
+  DivsStream(DivsStream&&) = default;
+  DivsStream& operator=(DivsStream&&) = default;
+
+  /// \brief Prepares the stream for frames of \a width × \a height pixels (before downscale).
+  /// \param[in] keep_change_image also maintain the full change image C (costs a second pass).
+  /// \return std::nullopt on success, otherwise why the parameters cannot be used.
+  [[nodiscard]] std::optional<std::string> configure(const DivsParams& params, int width,
+                                                     int height, bool keep_change_image = false);
+
+  /// \brief Adds the next selected frame. Its size must be the configured one.
+  /// \return true when a change vector is available after this frame (ready()).
+  bool push(const ImageView& frame);
+
+  /// \brief Declares a time zero: every earlier frame is forgotten.
+  void reset();
+
+  /// \brief True once w binary images have accumulated since the last time zero.
+  [[nodiscard]] bool ready() const { return binary_count_ >= window_frames_; }
+  /// \brief Binary images accumulated since the last time zero, saturating at w.
+  [[nodiscard]] int binaryCount() const { return binary_count_; }
+  /// \brief The current change vector v (d values). Meaningful only when ready().
+  [[nodiscard]] std::span<const ChangeValue> changeVector() const { return change_vector_; }
+  /// \brief Running per-bin totals Σ_{last w} Σ_{bin} B (integers; v = total / w).
+  [[nodiscard]] std::span<const std::uint32_t> binTotals() const { return totals_; }
+  /// \brief Otsu threshold T used for the last binary image.
+  [[nodiscard]] std::uint8_t lastThreshold() const { return last_threshold_; }
+  /// \brief Histogram of the last difference image over the Otsu region.
+  [[nodiscard]] const Histogram256& lastHistogram() const { return histogram_; }
+  /// \brief Per-pixel count Σ_{last w} B over the whole (downscaled) image, row-major
+  ///        width() × height(); C = count / w. Empty unless configured with keep_change_image.
+  [[nodiscard]] std::span<const std::uint8_t> changeCounts() const { return change_counts_; }
+  /// \brief Processed image width and height (after downscale), pixels.
+  [[nodiscard]] int width() const { return width_; }
+  [[nodiscard]] int height() const { return height_; }
+  [[nodiscard]] int bins() const { return bins_; }
+  [[nodiscard]] int windowFrames() const { return window_frames_; }
+
+ private:
+  const std::uint8_t* downscaled(const ImageView& frame);
+
+  int width_ = 0;
+  int height_ = 0;
+  int upper_rows_ = 0;
+  int bins_ = 0;
+  int window_frames_ = 0;
+  int downscale_ = 1;
+  OtsuRegion region_ = OtsuRegion::kFull;
+  bool keep_change_image_ = false;
+
+  bool have_previous_ = false;
+  int binary_count_ = 0;
+  int ring_head_ = 0;
+  std::uint8_t last_threshold_ = 0;
+  Histogram256 histogram_{};
+
+  std::vector<std::uint8_t> previous_;       // previous frame, width × height
+  std::vector<std::uint8_t> scaled_;         // downscaled current frame (downscale > 1)
+  std::vector<std::uint8_t> difference_;     // D rows kept for the second pass
+  std::vector<std::uint16_t> column_counts_; // Σ_rows B per column, upper half
+  std::vector<int> bin_edges_;               // d + 1 column edges
+  std::vector<std::uint32_t> ring_;          // w × d per-bin counts of each binary image
+  std::vector<std::uint32_t> totals_;        // d running totals over the ring
+  std::vector<ChangeValue> change_vector_;   // d values, totals / w
+  std::vector<std::uint8_t> binary_ring_;    // w × width × height, only with the change image
+  std::vector<std::uint8_t> change_counts_;  // width × height, only with the change image
+};
+
+}  // namespace divsnav::core

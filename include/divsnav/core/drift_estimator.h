@@ -1,0 +1,73 @@
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "divsnav/core/control_law.h"
+#include "divsnav/core/correspondence.h"
+#include "divsnav/core/divs_stream.h"
+#include "divsnav/core/shift_estimator.h"
+#include "divsnav/core/shift_selector.h"
+
+namespace divsnav::core {
+
+/// \brief A taught route as the estimator reads it: positions and change vectors.
+struct TeachRoute {
+  TeachTrack track;                         ///< one entry per teach change vector
+  std::span<const ChangeValue> vectors;     ///< size() × bins values, row-major
+  int bins = 0;                             ///< d of the vectors
+  [[nodiscard]] std::size_t size() const { return track.size(); }
+  [[nodiscard]] std::span<const ChangeValue> vector(std::size_t i) const {
+    return vectors.subspan(i * static_cast<std::size_t>(bins), static_cast<std::size_t>(bins));
+  }
+};
+
+/// \brief The result of one replay step.
+struct DriftResult {
+  bool valid = false;            ///< false while the replay stream is still filling
+  std::size_t teach_index = 0;   ///< corresponding teach change vector
+  ShiftEstimate shift;           ///< selected shift and confidence
+  DriftEstimate drift;           ///< Δθ, Δy from the clipped law
+};
+
+/// \brief One replay step of the method: update the replay stream with a selected frame,
+/// pair it with a teach change vector, estimate and select the shift, apply the control law.
+///
+/// Composes DivsStream, Correspondence, ShiftEstimator, ShiftSelector and driftFromShift()
+/// exactly as the paper chains them. timeZero() resets the stream, selector and (optionally)
+/// nothing else: the correspondence clamp survives a time zero because the robot does not
+/// move backwards along the route.
+///
+/// configure() allocates; step() and timeZero() are real-time safe. Not thread-safe.
+class DriftEstimator {
+ public:
+  [[nodiscard]] std::optional<std::string> configure(const DivsParams& params, int width,
+                                                     int height);
+
+  /// \brief Processes a selected replay frame at \a position against \a route.
+  [[nodiscard]] DriftResult step(const ImageView& frame, const StepPosition& position,
+                                 const TeachRoute& route);
+
+  /// \brief New time zero (after a manoeuvre): the stream refills, selection restarts.
+  void timeZero();
+  /// \brief Start of a new replay: time zero and the correspondence from teach frame 0.
+  void restart();
+
+  [[nodiscard]] const DivsStream& stream() const { return stream_; }
+  /// \brief The shift vector of the last valid step (2d−1 values, index s + d − 1).
+  [[nodiscard]] std::span<const double> shiftVector() const { return shift_vector_; }
+
+ private:
+  DivsParams params_;
+  DivsStream stream_;
+  Correspondence correspondence_;
+  ShiftEstimator estimator_;
+  ShiftSelector selector_;
+  std::vector<double> shift_vector_;
+  std::vector<int> pair_counts_;
+};
+
+}  // namespace divsnav::core

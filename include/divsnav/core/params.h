@@ -1,0 +1,113 @@
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace divsnav::core {
+
+/// \brief Region of the difference image whose histogram feeds Otsu's method (eq. 5).
+enum class OtsuRegion {
+  kFull,   ///< the whole image (the paper)
+  kUpper,  ///< rows 0 … ⌊m/2⌋−1, the rows the change vector uses (Cight)
+};
+
+/// \brief How a definite shift is chosen from a shift vector (Fig. 5).
+enum class ShiftSelection {
+  kHillClimb,  ///< argmax after a time zero, then hill climbing from the previous estimate
+  kArgmax,     ///< argmax of every shift vector
+};
+
+/// \brief How a replay frame is paired with a teach frame (eqs. 11–13).
+enum class CorrespondenceMode {
+  kDistance,  ///< eq. 13: closest travelled distance since the start of the step
+  kTime,      ///< eq. 12: closest time since the start of the step
+  kIndex,     ///< eq. 11: the same selection index
+};
+
+/// \brief Every parameter of the DiVS method, with the paper's defaults.
+///
+/// Each field is declared once here with its unit; forEachParam() lists them with their
+/// names, ranges and descriptions for validation, tools and configuration files.
+struct DivsParams {
+  int window_frames = 25;               ///< w: binary images averaged into a change image
+  int bins = 50;                        ///< d: column bins of the change vector
+  int correlation_window = 5;           ///< e: length of the WINC correlation window, bins
+  double selection_distance_m = 0.015;  ///< q: travelled distance between selected frames
+  int downscale = 1;                    ///< integer box downscale before differencing
+  OtsuRegion otsu_region = OtsuRegion::kFull;
+  ShiftSelection selection = ShiftSelection::kHillClimb;
+  CorrespondenceMode correspondence = CorrespondenceMode::kDistance;
+  double heading_gain_deg_per_column = 1.0;  ///< g_θ of eq. 15
+  double heading_limit_deg = 10.0;           ///< clip of eq. 15
+  double lateral_gain_m_per_column = 0.01;   ///< g_y of eq. 16
+  double lateral_limit_m = 0.5;              ///< clip of eq. 16
+};
+
+/// \brief Description of one numeric parameter: name, unit, inclusive range, meaning.
+struct NumericParamInfo {
+  std::string_view name;
+  std::string_view unit;
+  double min;
+  double max;
+  std::string_view description;
+};
+
+/// \brief Description of one enumerated parameter: name, meaning, accepted spellings.
+struct EnumParamInfo {
+  std::string_view name;
+  std::string_view description;
+};
+
+/// \brief Calls \a visit once per parameter of \a params, in declaration order.
+///
+/// \a visit is called as visit(const NumericParamInfo&, int&|double&) for numbers and as
+/// visit(const EnumParamInfo&, Enum&) for the enumerations. Works on const and non-const
+/// parameter sets. This is the single list of the method's parameters.
+template <typename Params, typename Visitor>
+void forEachParam(Params& params, Visitor&& visit) {
+  visit(NumericParamInfo{"w", "frames", 1, 255, "binary images averaged into a change image (eq. 6)"},
+        params.window_frames);
+  visit(NumericParamInfo{"d", "bins", 2, 4096, "column bins of the change vector (eq. 8)"},
+        params.bins);
+  visit(NumericParamInfo{"e", "bins", 2, 4095, "WINC correlation window length (eq. 9), e < d"},
+        params.correlation_window);
+  visit(NumericParamInfo{"q", "m", 1e-4, 10.0, "travelled distance between selected frames (eq. 14)"},
+        params.selection_distance_m);
+  visit(NumericParamInfo{"downscale", "factor", 1, 16, "integer box downscale before differencing"},
+        params.downscale);
+  visit(EnumParamInfo{"otsu_region", "difference histogram region for Otsu: full | upper"},
+        params.otsu_region);
+  visit(EnumParamInfo{"selection", "shift selection: hill_climb | argmax"}, params.selection);
+  visit(EnumParamInfo{"correspondence", "teach/replay pairing: distance | time | index"},
+        params.correspondence);
+  visit(NumericParamInfo{"heading_gain", "deg/column", 1e-6, 90.0, "g_theta of eq. 15"},
+        params.heading_gain_deg_per_column);
+  visit(NumericParamInfo{"heading_limit", "deg", 1e-6, 90.0, "heading drift clip of eq. 15"},
+        params.heading_limit_deg);
+  visit(NumericParamInfo{"lateral_gain", "m/column", 1e-6, 10.0, "g_y of eq. 16"},
+        params.lateral_gain_m_per_column);
+  visit(NumericParamInfo{"lateral_limit", "m", 1e-6, 10.0, "lateral drift clip of eq. 16"},
+        params.lateral_limit_m);
+}
+
+/// \brief Checks \a params for impossible values.
+/// \return std::nullopt when valid, otherwise one sentence naming the parameter and the rule.
+[[nodiscard]] std::optional<std::string> validate(const DivsParams& params);
+
+/// \brief Checks that \a params can run on frames of \a width × \a height pixels.
+/// \return std::nullopt when they can, otherwise one sentence saying why not.
+[[nodiscard]] std::optional<std::string> validateForImage(const DivsParams& params, int width,
+                                                          int height);
+
+/// \brief Spelling of an enumerated value as used in configuration files and tools.
+[[nodiscard]] std::string_view toString(OtsuRegion value);
+[[nodiscard]] std::string_view toString(ShiftSelection value);
+[[nodiscard]] std::string_view toString(CorrespondenceMode value);
+
+/// \brief Parses the spelling of an enumerated value; false when \a text names none.
+[[nodiscard]] bool fromString(std::string_view text, OtsuRegion& value);
+[[nodiscard]] bool fromString(std::string_view text, ShiftSelection& value);
+[[nodiscard]] bool fromString(std::string_view text, CorrespondenceMode& value);
+
+}  // namespace divsnav::core

@@ -1,0 +1,52 @@
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "divsnav/core/divs_stream.h"
+
+namespace divsnav::core {
+
+/// \brief WINC shift estimation between a teach and a replay change vector (eq. 9).
+///
+/// For each teach window start k = 0 … d−e−1 the window u = v_t[k … k+e−1] is correlated
+/// (Pearson, 0 when either side has zero variance) with every replay window
+/// v_r[j … j+e−1], j = 0 … d−e; the coefficient is added to S[s] for s = j − k. The shift
+/// vector S has 2d−1 entries for s = −(d−1) … d−1, stored at index s + d − 1.
+/// s > 0: the replay content sits s columns to the right of where it sat in the teach vector
+/// (the robot is turned or displaced to the left of the teach path).
+///
+/// configure() allocates; estimate() is real-time safe. Not thread-safe.
+class ShiftEstimator {
+ public:
+  /// \brief Prepares for vectors of \a bins values and windows of \a window values.
+  [[nodiscard]] std::optional<std::string> configure(int bins, int window);
+
+  /// \brief Computes the shift vector of \a teach against \a replay into \a shift_vector.
+  /// \param[in] teach,replay change vectors of bins() values.
+  /// \param[out] shift_vector 2·bins()−1 values, index s + bins() − 1.
+  void estimate(std::span<const ChangeValue> teach, std::span<const ChangeValue> replay,
+                std::span<double> shift_vector);
+
+  /// \brief Number of (k, j) window pairs that contribute to S[s]; 0 for unreachable s.
+  [[nodiscard]] int pairCount(int shift_columns) const;
+
+  [[nodiscard]] int bins() const { return bins_; }
+  [[nodiscard]] int window() const { return window_; }
+  /// \brief Length of a shift vector, 2·bins()−1.
+  [[nodiscard]] int shiftVectorSize() const { return 2 * bins_ - 1; }
+
+ private:
+  // Writes the zero-mean, unit-norm version of every window of \a vector into \a out
+  // (count × window values; all zero where the window has no variance).
+  void normalizeWindows(std::span<const ChangeValue> vector, int count, double* out) const;
+
+  int bins_ = 0;
+  int window_ = 0;
+  std::vector<double> teach_windows_;   // (d − e) × e
+  std::vector<double> replay_windows_;  // (d − e + 1) × e
+};
+
+}  // namespace divsnav::core

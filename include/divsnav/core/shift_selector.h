@@ -1,0 +1,47 @@
+#pragma once
+
+#include <span>
+
+#include "divsnav/core/params.h"
+
+namespace divsnav::core {
+
+/// \brief A definite shift chosen from a shift vector, with its confidence.
+struct ShiftEstimate {
+  int shift_columns = 0;    ///< s, change-vector columns (see ShiftEstimator for the sign)
+  double confidence = 0.0;  ///< peak margin per window pair, 0 (ambiguous) … 1 (clear)
+};
+
+/// \brief Shift selection over successive shift vectors (Fig. 5).
+///
+/// Argmax mode takes the first maximum of every vector. Hill-climb mode takes the argmax at
+/// the first vector after every time zero; afterwards it starts from the previous estimate and
+/// moves one column at a time to the higher neighbour while that neighbour is strictly higher,
+/// stopping at the local maximum (equal neighbours: toward the global maximum).
+///
+/// Confidence = (S[ŝ] − max_{|s−ŝ|>2} S[s]) / N(ŝ), clipped to [0, 1], where N(ŝ) is the
+/// number of window pairs summed into S[ŝ]: how much better, per correlation, the chosen peak
+/// is than the best rival away from it.
+///
+/// State: fresh (after construction or reset()) → tracking. Real-time safe. Not thread-safe.
+class ShiftSelector {
+ public:
+  explicit ShiftSelector(ShiftSelection mode = ShiftSelection::kHillClimb) : mode_(mode) {}
+
+  /// \brief Chooses the shift of \a shift_vector (2d−1 values, index s + d − 1).
+  /// \param[in] pair_counts N(s) for each entry of the vector (same layout).
+  [[nodiscard]] ShiftEstimate select(std::span<const double> shift_vector,
+                                     std::span<const int> pair_counts);
+
+  /// \brief Time zero: the next selection starts again from the argmax.
+  void reset() { has_previous_ = false; }
+
+  [[nodiscard]] ShiftSelection mode() const { return mode_; }
+
+ private:
+  ShiftSelection mode_;
+  bool has_previous_ = false;
+  int previous_index_ = 0;
+};
+
+}  // namespace divsnav::core

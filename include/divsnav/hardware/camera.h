@@ -1,0 +1,40 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "divsnav/core/image_view.h"
+#include "divsnav/hardware/status.h"
+
+namespace divsnav::hw {
+
+/// \brief One captured grayscale frame, borrowed from the camera.
+struct CameraFrame {
+  core::ImageView image;       ///< 8-bit gray; valid until the next read() or deactivate()
+  std::int64_t timestamp_ns;   ///< capture time, CLOCK_MONOTONIC, nanoseconds
+  std::uint64_t sequence;      ///< driver frame counter; gaps mean dropped frames
+};
+
+/// \brief A source of grayscale frames: a V4L2 webcam on the robot, a rendered world in the
+/// simulator. The navigation code never knows which it has.
+///
+/// Lifecycle (see Lifecycle): configure() opens the device and negotiates the format;
+/// activate() starts streaming; read() waits for the next frame; deactivate() stops; cleanup()
+/// closes. read() is real-time safe in every backend (no allocation after activate()).
+class Camera {
+ public:
+  virtual ~Camera() = default;
+  [[nodiscard]] virtual Status configure() = 0;
+  [[nodiscard]] virtual Status activate() = 0;
+  /// \brief Waits up to \a timeout_ms for a frame. kTimeout on a stall, kDisconnected on unplug.
+  [[nodiscard]] virtual Status read(CameraFrame& frame, int timeout_ms) = 0;
+  [[nodiscard]] virtual Status deactivate() = 0;
+  virtual void cleanup() = 0;
+  /// \brief Negotiated output size, pixels (valid after configure()).
+  [[nodiscard]] virtual int width() const = 0;
+  [[nodiscard]] virtual int height() const = 0;
+  /// \brief Human-readable reason of the last kError / kDisconnected.
+  [[nodiscard]] virtual const std::string& lastError() const = 0;
+};
+
+}  // namespace divsnav::hw

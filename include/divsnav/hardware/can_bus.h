@@ -1,0 +1,37 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "divsnav/hardware/status.h"
+
+namespace divsnav::hw {
+
+/// \brief One classic CAN frame (11- or 29-bit id, up to 8 data bytes).
+struct CanFrame {
+  std::uint32_t id = 0;               ///< identifier without flag bits
+  bool extended = false;              ///< 29-bit identifier
+  bool error = false;                 ///< an error frame (id holds the CAN_ERR_* class bits)
+  std::uint8_t dlc = 0;               ///< data length, 0 … 8
+  std::array<std::uint8_t, 8> data{};
+  std::int64_t timestamp_ns = 0;      ///< receive time, CLOCK_MONOTONIC, nanoseconds
+};
+
+/// \brief A CAN bus: SocketCAN on the robot, an in-process bus to the firmware model in the
+/// simulator. Lifecycle as Lifecycle; read() and write() are real-time safe.
+class CanBus {
+ public:
+  virtual ~CanBus() = default;
+  [[nodiscard]] virtual Status configure() = 0;
+  [[nodiscard]] virtual Status activate() = 0;
+  /// \brief Waits up to \a timeout_ms for a frame (0: poll).
+  [[nodiscard]] virtual Status read(CanFrame& frame, int timeout_ms) = 0;
+  /// \brief Queues \a frame for transmission without blocking.
+  [[nodiscard]] virtual Status write(const CanFrame& frame) = 0;
+  [[nodiscard]] virtual Status deactivate() = 0;
+  virtual void cleanup() = 0;
+  [[nodiscard]] virtual const std::string& lastError() const = 0;
+};
+
+}  // namespace divsnav::hw
