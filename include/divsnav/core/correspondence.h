@@ -31,8 +31,7 @@ struct TeachTrack {
 /// Real-time safe. Not thread-safe.
 class Correspondence {
  public:
-  explicit Correspondence(CorrespondenceMode mode = CorrespondenceMode::kDistance)
-      : mode_(mode) {}
+  explicit Correspondence(CorrespondenceMode mode = CorrespondenceMode::kDistance) : mode_(mode) {}
 
   /// \brief The teach frame corresponding to \a replay. \a teach must not be empty.
   [[nodiscard]] std::size_t match(const TeachTrack& teach, const StepPosition& replay);

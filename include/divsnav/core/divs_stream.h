@@ -58,7 +58,8 @@ class DivsStream {
   [[nodiscard]] bool ready() const { return binary_count_ >= window_frames_; }
   /// \brief Binary images accumulated since the last time zero, saturating at w.
   [[nodiscard]] int binaryCount() const { return binary_count_; }
-  /// \brief The current change vector v (d values). Meaningful only when ready().
+  /// \brief The current change vector v (d values), v_j = float(double(total_j) / w).
+  /// Meaningful only when ready().
   [[nodiscard]] std::span<const ChangeValue> changeVector() const { return change_vector_; }
   /// \brief Running per-bin totals Σ_{last w} Σ_{bin} B (integers; v = total / w).
   [[nodiscard]] std::span<const std::uint32_t> binTotals() const { return totals_; }
@@ -78,6 +79,8 @@ class DivsStream {
  private:
   const std::uint8_t* downscaled(const ImageView& frame);
 
+  int input_width_ = 0;
+  int input_height_ = 0;
   int width_ = 0;
   int height_ = 0;
   int upper_rows_ = 0;
@@ -93,16 +96,16 @@ class DivsStream {
   std::uint8_t last_threshold_ = 0;
   Histogram256 histogram_{};
 
-  std::vector<std::uint8_t> previous_;       // previous frame, width × height
-  std::vector<std::uint8_t> scaled_;         // downscaled current frame (downscale > 1)
-  std::vector<std::uint8_t> difference_;     // D rows kept for the second pass
-  std::vector<std::uint16_t> column_counts_; // Σ_rows B per column, upper half
-  std::vector<int> bin_edges_;               // d + 1 column edges
-  std::vector<std::uint32_t> ring_;          // w × d per-bin counts of each binary image
-  std::vector<std::uint32_t> totals_;        // d running totals over the ring
-  std::vector<ChangeValue> change_vector_;   // d values, totals / w
-  std::vector<std::uint8_t> binary_ring_;    // w × width × height, only with the change image
-  std::vector<std::uint8_t> change_counts_;  // width × height, only with the change image
+  std::vector<std::uint8_t> previous_;        // previous frame, width × height
+  std::vector<std::uint8_t> scaled_;          // downscaled current frame (downscale > 1)
+  std::vector<std::uint8_t> difference_;      // D rows kept for the second pass
+  std::vector<std::uint16_t> column_counts_;  // Σ_rows B per column, upper half
+  std::vector<int> bin_edges_;                // d + 1 column edges
+  std::vector<std::uint32_t> ring_;           // w × d per-bin counts of each binary image
+  std::vector<std::uint32_t> totals_;         // d running totals over the ring
+  std::vector<ChangeValue> change_vector_;    // d values, totals / w
+  std::vector<std::uint8_t> binary_ring_;     // w × width × height, only with the change image
+  std::vector<std::uint8_t> change_counts_;   // width × height, only with the change image
 };
 
 }  // namespace divsnav::core

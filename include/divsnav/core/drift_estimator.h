@@ -16,9 +16,9 @@ namespace divsnav::core {
 
 /// \brief A taught route as the estimator reads it: positions and change vectors.
 struct TeachRoute {
-  TeachTrack track;                         ///< one entry per teach change vector
-  std::span<const ChangeValue> vectors;     ///< size() × bins values, row-major
-  int bins = 0;                             ///< d of the vectors
+  TeachTrack track;                      ///< one entry per teach change vector
+  std::span<const ChangeValue> vectors;  ///< size() × bins values, row-major
+  int bins = 0;                          ///< d of the vectors
   [[nodiscard]] std::size_t size() const { return track.size(); }
   [[nodiscard]] std::span<const ChangeValue> vector(std::size_t i) const {
     return vectors.subspan(i * static_cast<std::size_t>(bins), static_cast<std::size_t>(bins));
@@ -27,10 +27,10 @@ struct TeachRoute {
 
 /// \brief The result of one replay step.
 struct DriftResult {
-  bool valid = false;            ///< false while the replay stream is still filling
-  std::size_t teach_index = 0;   ///< corresponding teach change vector
-  ShiftEstimate shift;           ///< selected shift and confidence
-  DriftEstimate drift;           ///< Δθ, Δy from the clipped law
+  bool valid = false;           ///< false while the replay stream is still filling
+  std::size_t teach_index = 0;  ///< corresponding teach change vector
+  ShiftEstimate shift;          ///< selected shift and confidence
+  DriftEstimate drift;          ///< Δθ, Δy from the clipped law
 };
 
 /// \brief One replay step of the method: update the replay stream with a selected frame,

@@ -66,14 +66,16 @@ struct EnumParamInfo {
 /// parameter sets. This is the single list of the method's parameters.
 template <typename Params, typename Visitor>
 void forEachParam(Params& params, Visitor&& visit) {
-  visit(NumericParamInfo{"w", "frames", 1, 255, "binary images averaged into a change image (eq. 6)"},
-        params.window_frames);
+  visit(
+      NumericParamInfo{"w", "frames", 1, 255, "binary images averaged into a change image (eq. 6)"},
+      params.window_frames);
   visit(NumericParamInfo{"d", "bins", 2, 4096, "column bins of the change vector (eq. 8)"},
         params.bins);
   visit(NumericParamInfo{"e", "bins", 2, 4095, "WINC correlation window length (eq. 9), e < d"},
         params.correlation_window);
-  visit(NumericParamInfo{"q", "m", 1e-4, 10.0, "travelled distance between selected frames (eq. 14)"},
-        params.selection_distance_m);
+  visit(
+      NumericParamInfo{"q", "m", 1e-4, 10.0, "travelled distance between selected frames (eq. 14)"},
+      params.selection_distance_m);
   visit(NumericParamInfo{"downscale", "factor", 1, 16, "integer box downscale before differencing"},
         params.downscale);
   visit(EnumParamInfo{"otsu_region", "difference histogram region for Otsu: full | upper"},

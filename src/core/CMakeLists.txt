@@ -1,0 +1,14 @@
+# The DiVS method as a pure library: no threads, no I/O, no Linux headers, deterministic.
+add_library(divsnav_core STATIC
+  params.cpp
+  frame_selector.cpp
+  otsu.cpp
+  divs_stream.cpp
+  shift_estimator.cpp
+  shift_selector.cpp
+  correspondence.cpp
+  control_law.cpp
+  drift_estimator.cpp)
+target_include_directories(divsnav_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(divsnav_core PRIVATE divsnav_warnings)
+set_target_properties(divsnav_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

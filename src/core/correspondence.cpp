@@ -1,0 +1,47 @@
+#include "divsnav/core/correspondence.h"
+
+#include <cmath>
+
+namespace divsnav::core {
+namespace {
+
+// Walks forward from \a start over a non-decreasing sequence to the entry closest to
+// \a target (ties: the later entry). Entries before \a start are never considered.
+std::size_t closestFrom(std::span<const double> values, std::size_t start, double target) {
+  std::size_t i = start;
+  while (i + 1 < values.size() && values[i + 1] <= target) {
+    ++i;
+  }
+  if (i + 1 < values.size() && std::abs(values[i + 1] - target) <= std::abs(values[i] - target)) {
+    ++i;
+  }
+  return i;
+}
+
+}  // namespace
+
+std::size_t Correspondence::match(const TeachTrack& teach, const StepPosition& replay) {
+  const std::size_t n = teach.size();
+  if (n == 0) {
+    return 0;
+  }
+  std::size_t found = last_;
+  switch (mode_) {
+    case CorrespondenceMode::kIndex:
+      found = replay.index < n ? replay.index : n - 1;  // eq. 11, clamped to the route
+      break;
+    case CorrespondenceMode::kTime:
+      found = closestFrom(teach.time_s, last_ < n ? last_ : n - 1, replay.time_s);  // eq. 12
+      break;
+    case CorrespondenceMode::kDistance:
+      found = closestFrom(teach.distance_m, last_ < n ? last_ : n - 1, replay.distance_m);
+      break;
+  }
+  if (found < last_) {
+    found = last_ < n ? last_ : n - 1;  // the monotonic clamp
+  }
+  last_ = found;
+  return found;
+}
+
+}  // namespace divsnav::core

@@ -1,0 +1,198 @@
+#include "divsnav/core/divs_stream.h"
+
+#include <algorithm>
+#include <cstring>
+
+namespace divsnav::core {
+namespace {
+
+// |a − b| of one row into \a difference while the current row replaces the previous one.
+// Plain loops over bytes that GCC vectorises at -O2 (-ftree-vectorize is on from GCC 12).
+void differenceRow(const std::uint8_t* current, std::uint8_t* previous, std::uint8_t* difference,
+                   int width) {
+  for (int c = 0; c < width; ++c) {
+    const std::uint8_t a = current[c];
+    const std::uint8_t b = previous[c];
+    difference[c] = static_cast<std::uint8_t>(a > b ? a - b : b - a);
+    previous[c] = a;
+  }
+}
+
+// Adds one row of levels to four interleaved sub-histograms: consecutive equal levels (common
+// in difference images) would otherwise serialise on the same counter's store-to-load latency.
+void histogramRow(const std::uint8_t* levels, int width, std::uint32_t (&sub)[4][256]) {
+  int c = 0;
+  for (; c + 4 <= width; c += 4) {
+    ++sub[0][levels[c]];
+    ++sub[1][levels[c + 1]];
+    ++sub[2][levels[c + 2]];
+    ++sub[3][levels[c + 3]];
+  }
+  for (; c < width; ++c) {
+    ++sub[0][levels[c]];
+  }
+}
+
+}  // namespace
+
+std::optional<std::string> DivsStream::configure(const DivsParams& params, int width, int height,
+                                                 bool keep_change_image) {
+  if (auto error = validateForImage(params, width, height)) {
+    return error;
+  }
+  input_width_ = width;
+  input_height_ = height;
+  downscale_ = params.downscale;
+  width_ = width / downscale_;
+  height_ = height / downscale_;
+  upper_rows_ = height_ / 2;
+  bins_ = params.bins;
+  window_frames_ = params.window_frames;
+  region_ = params.otsu_region;
+  keep_change_image_ = keep_change_image;
+
+  const auto pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
+  previous_.assign(pixels, 0);
+  scaled_.assign(downscale_ > 1 ? pixels : 0, 0);
+  const int stored_rows = keep_change_image_ ? height_ : upper_rows_;
+  // One extra row: scratch for rows whose difference is only histogrammed.
+  difference_.assign(static_cast<std::size_t>(stored_rows + 1) * static_cast<std::size_t>(width_),
+                     0);
+  column_counts_.assign(static_cast<std::size_t>(width_), 0);
+  bin_edges_.resize(static_cast<std::size_t>(bins_) + 1);
+  for (int j = 0; j <= bins_; ++j) {
+    bin_edges_[static_cast<std::size_t>(j)] =
+        static_cast<int>(static_cast<long long>(j) * width_ / bins_);
+  }
+  ring_.assign(static_cast<std::size_t>(window_frames_) * static_cast<std::size_t>(bins_), 0);
+  totals_.assign(static_cast<std::size_t>(bins_), 0);
+  change_vector_.assign(static_cast<std::size_t>(bins_), 0.0F);
+  binary_ring_.assign(keep_change_image_ ? static_cast<std::size_t>(window_frames_) * pixels : 0,
+                      0);
+  change_counts_.assign(keep_change_image_ ? pixels : 0, 0);
+  reset();
+  return std::nullopt;
+}
+
+void DivsStream::reset() {
+  have_previous_ = false;
+  binary_count_ = 0;
+  ring_head_ = 0;
+  last_threshold_ = 0;
+  histogram_.fill(0);
+  std::fill(ring_.begin(), ring_.end(), 0U);
+  std::fill(totals_.begin(), totals_.end(), 0U);
+  std::fill(change_vector_.begin(), change_vector_.end(), 0.0F);
+  std::fill(binary_ring_.begin(), binary_ring_.end(), std::uint8_t{0});
+  std::fill(change_counts_.begin(), change_counts_.end(), std::uint8_t{0});
+}
+
+const std::uint8_t* DivsStream::downscaled(const ImageView& frame) {
+  const int f = downscale_;
+  const int area = f * f;
+  for (int y = 0; y < height_; ++y) {
+    std::uint8_t* out = scaled_.data() + static_cast<std::size_t>(y) * width_;
+    for (int x = 0; x < width_; ++x) {
+      int sum = 0;
+      for (int dy = 0; dy < f; ++dy) {
+        const std::uint8_t* in = frame.row(y * f + dy) + x * f;
+        for (int dx = 0; dx < f; ++dx) {
+          sum += in[dx];
+        }
+      }
+      out[x] = static_cast<std::uint8_t>((sum + area / 2) / area);
+    }
+  }
+  return scaled_.data();
+}
+
+bool DivsStream::push(const ImageView& frame) {
+  if (!frame.valid() || frame.width != input_width_ || frame.height != input_height_) {
+    return ready();  // contract violation: the frame is ignored, the stream is unchanged
+  }
+  const std::uint8_t* current = frame.data;
+  std::ptrdiff_t stride = frame.stride_bytes;
+  if (downscale_ > 1) {
+    current = downscaled(frame);
+    stride = width_;
+  }
+  const auto width = static_cast<std::size_t>(width_);
+
+  if (!have_previous_) {
+    for (int r = 0; r < height_; ++r) {
+      std::memcpy(previous_.data() + r * width, current + r * stride, width);
+    }
+    have_previous_ = true;
+    return ready();
+  }
+
+  // Pass 1: D = |I_{k−1} − I_k| and its histogram over the Otsu region, fused with the copy
+  // of I_k into the previous-frame buffer. Rows the change vector (or change image) needs are
+  // kept; the others go through a scratch row.
+  const int histogram_rows = region_ == OtsuRegion::kFull ? height_ : upper_rows_;
+  const int stored_rows = keep_change_image_ ? height_ : upper_rows_;
+  const int rows = std::max(histogram_rows, stored_rows);
+  std::uint8_t* scratch = difference_.data() + static_cast<std::size_t>(stored_rows) * width;
+  alignas(64) std::uint32_t sub[4][256] = {};
+  for (int r = 0; r < rows; ++r) {
+    std::uint8_t* d = r < stored_rows ? difference_.data() + r * width : scratch;
+    differenceRow(current + r * stride, previous_.data() + r * width, d, width_);
+    if (r < histogram_rows) {
+      histogramRow(d, width_, sub);
+    }
+  }
+  // Rows beyond both regions are never read, so their previous-frame copy is not kept.
+  std::uint64_t total = 0;
+  for (std::size_t i = 0; i < 256; ++i) {
+    histogram_[i] = sub[0][i] + sub[1][i] + sub[2][i] + sub[3][i];
+    total += histogram_[i];
+  }
+
+  // Eq. 5. An all-zero difference has no "change" class: B = 0 (Otsu is not run).
+  const bool empty = histogram_[0] == total;
+  const std::uint8_t threshold = empty ? std::uint8_t{255} : otsuThreshold(histogram_);
+  last_threshold_ = empty ? std::uint8_t{0} : threshold;
+
+  // Pass 2: per-column counts of B = [D > T] over the upper half, then per-bin counts.
+  std::fill(column_counts_.begin(), column_counts_.end(), std::uint16_t{0});
+  std::uint16_t* counts = column_counts_.data();
+  for (int r = 0; r < upper_rows_; ++r) {
+    const std::uint8_t* d = difference_.data() + r * width;
+    for (int c = 0; c < width_; ++c) {
+      counts[c] = static_cast<std::uint16_t>(counts[c] + (d[c] > threshold ? 1 : 0));
+    }
+  }
+  std::uint32_t* slot = ring_.data() + static_cast<std::size_t>(ring_head_) * bins_;
+  for (int j = 0; j < bins_; ++j) {
+    std::uint32_t count = 0;
+    for (int c = bin_edges_[static_cast<std::size_t>(j)];
+         c < bin_edges_[static_cast<std::size_t>(j) + 1]; ++c) {
+      count += counts[c];
+    }
+    totals_[static_cast<std::size_t>(j)] += count - slot[j];  // the oldest image leaves
+    slot[j] = count;
+  }
+
+  if (keep_change_image_) {
+    const std::size_t pixels = width * static_cast<std::size_t>(height_);
+    std::uint8_t* binary = binary_ring_.data() + static_cast<std::size_t>(ring_head_) * pixels;
+    std::uint8_t* change = change_counts_.data();
+    const std::uint8_t* d = difference_.data();
+    for (std::size_t i = 0; i < pixels; ++i) {
+      const auto b = static_cast<std::uint8_t>(d[i] > threshold ? 1 : 0);
+      change[i] = static_cast<std::uint8_t>(change[i] + b - binary[i]);
+      binary[i] = b;
+    }
+  }
+
+  ring_head_ = ring_head_ + 1 == window_frames_ ? 0 : ring_head_ + 1;
+  binary_count_ = std::min(binary_count_ + 1, window_frames_);
+  const double w = window_frames_;
+  for (int j = 0; j < bins_; ++j) {
+    change_vector_[static_cast<std::size_t>(j)] =
+        static_cast<ChangeValue>(static_cast<double>(totals_[static_cast<std::size_t>(j)]) / w);
+  }
+  return ready();
+}
+
+}  // namespace divsnav::core

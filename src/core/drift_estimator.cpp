@@ -1,0 +1,53 @@
+#include "divsnav/core/drift_estimator.h"
+
+namespace divsnav::core {
+
+std::optional<std::string> DriftEstimator::configure(const DivsParams& params, int width,
+                                                     int height) {
+  if (auto error = stream_.configure(params, width, height)) {
+    return error;
+  }
+  if (auto error = estimator_.configure(params.bins, params.correlation_window)) {
+    return error;
+  }
+  params_ = params;
+  correspondence_ = Correspondence(params.correspondence);
+  selector_ = ShiftSelector(params.selection);
+  shift_vector_.assign(static_cast<std::size_t>(estimator_.shiftVectorSize()), 0.0);
+  pair_counts_.resize(shift_vector_.size());
+  for (int i = 0; i < estimator_.shiftVectorSize(); ++i) {
+    pair_counts_[static_cast<std::size_t>(i)] = estimator_.pairCount(i - (params.bins - 1));
+  }
+  return std::nullopt;
+}
+
+DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& position,
+                                 const TeachRoute& route) {
+  DriftResult result;
+  const bool ready = stream_.push(frame);
+  if (route.size() == 0 || route.bins != params_.bins) {
+    return result;
+  }
+  // The correspondence advances with every frame, blind or not, so it tracks the route.
+  result.teach_index = correspondence_.match(route.track, position);
+  if (!ready) {
+    return result;
+  }
+  estimator_.estimate(route.vector(result.teach_index), stream_.changeVector(), shift_vector_);
+  result.shift = selector_.select(shift_vector_, pair_counts_);
+  result.drift = driftFromShift(result.shift.shift_columns, params_);
+  result.valid = true;
+  return result;
+}
+
+void DriftEstimator::timeZero() {
+  stream_.reset();
+  selector_.reset();
+}
+
+void DriftEstimator::restart() {
+  timeZero();
+  correspondence_.reset();
+}
+
+}  // namespace divsnav::core

@@ -1,0 +1,82 @@
+#include "divsnav/core/shift_estimator.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace divsnav::core {
+
+std::optional<std::string> ShiftEstimator::configure(int bins, int window) {
+  if (bins < 2 || window < 2 || window >= bins) {
+    return "WINC needs 2 <= e < d, got d = " + std::to_string(bins) +
+           ", e = " + std::to_string(window);
+  }
+  bins_ = bins;
+  window_ = window;
+  teach_windows_.assign(static_cast<std::size_t>((bins - window) * window), 0.0);
+  replay_windows_.assign(static_cast<std::size_t>((bins - window + 1) * window), 0.0);
+  return std::nullopt;
+}
+
+void ShiftEstimator::normalizeWindows(std::span<const ChangeValue> vector, int count,
+                                      double* out) const {
+  const int e = window_;
+  for (int k = 0; k < count; ++k) {
+    const ChangeValue* x = vector.data() + k;
+    double* y = out + static_cast<std::ptrdiff_t>(k) * e;
+    double mean = 0.0;
+    double energy = 0.0;
+    for (int i = 0; i < e; ++i) {
+      const auto xi = static_cast<double>(x[i]);
+      mean += xi;
+      energy += xi * xi;
+    }
+    mean /= e;
+    double variance = 0.0;
+    for (int i = 0; i < e; ++i) {
+      y[i] = static_cast<double>(x[i]) - mean;
+      variance += y[i] * y[i];
+    }
+    // Zero variance (a constant window, e.g. all zero) correlates with nothing: NCC = 0. The
+    // relative bound absorbs the rounding left by subtracting the mean of equal values.
+    if (variance <= 1e-12 * energy || variance == 0.0) {
+      std::fill(y, y + e, 0.0);
+      continue;
+    }
+    const double inverse_norm = 1.0 / std::sqrt(variance);
+    for (int i = 0; i < e; ++i) {
+      y[i] *= inverse_norm;
+    }
+  }
+}
+
+void ShiftEstimator::estimate(std::span<const ChangeValue> teach,
+                              std::span<const ChangeValue> replay, std::span<double> shift_vector) {
+  const int d = bins_;
+  const int e = window_;
+  const int teach_count = d - e;       // k = 0 … d−e−1
+  const int replay_count = d - e + 1;  // j = 0 … d−e
+  normalizeWindows(teach, teach_count, teach_windows_.data());
+  normalizeWindows(replay, replay_count, replay_windows_.data());
+  std::fill(shift_vector.begin(), shift_vector.end(), 0.0);
+  for (int k = 0; k < teach_count; ++k) {
+    const double* u = teach_windows_.data() + static_cast<std::ptrdiff_t>(k) * e;
+    double* row = shift_vector.data() + (d - 1 - k);  // S[j − k] lives at j − k + d − 1
+    for (int j = 0; j < replay_count; ++j) {
+      const double* r = replay_windows_.data() + static_cast<std::ptrdiff_t>(j) * e;
+      double c = 0.0;
+      for (int i = 0; i < e; ++i) {
+        c += u[i] * r[i];
+      }
+      row[j] += c;
+    }
+  }
+}
+
+int ShiftEstimator::pairCount(int shift_columns) const {
+  // Pairs (k, j) with j − k = s, 0 <= k <= d−e−1, 0 <= j <= d−e.
+  const int k_min = std::max(0, -shift_columns);
+  const int k_max = std::min(bins_ - window_ - 1, bins_ - window_ - shift_columns);
+  return std::max(0, k_max - k_min + 1);
+}
+
+}  // namespace divsnav::core
