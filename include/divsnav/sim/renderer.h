@@ -1,0 +1,59 @@
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "divsnav/sim/camera_model.h"
+#include "divsnav/sim/conditions.h"
+#include "divsnav/sim/world.h"
+
+namespace divsnav::sim {
+
+/// \brief Draws what the robot's camera sees in a World: a per-column ray caster.
+///
+/// Vertical surfaces (segments, cylinders) are intersected per image column and painted far
+/// to near with perspective-correct, mip-mapped texture lookups; floor and ceiling are cast per
+/// row, the sky is a dome at infinity (rotates with the heading, no parallax). Then shading
+/// from Conditions::light_direction_deg, haze, gamma/gain, auto-exposure and sensor noise.
+/// The geometry is exactly CameraModel::project()'s (including its pitch approximation).
+///
+/// State machine: Unconfigured --configure()--> Configured; configure() may be called again
+/// (e.g. per traversal with new Conditions). render() refuses to work when Unconfigured.
+///
+/// Thread safety: one Renderer per thread; render() is allocation-free, lock-free and does no
+/// I/O (real-time safe in that sense), configure() allocates. Not copyable (large buffers).
+class Renderer {
+ public:
+  Renderer();
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+  Renderer(Renderer&&) noexcept;
+  Renderer& operator=(Renderer&&) noexcept;
+
+  /// \brief Prepares drawing \a world through \a camera under \a conditions: applies removals,
+  /// moves and door states, seeds the movers, sizes every buffer. Not real-time safe.
+  /// The Renderer keeps its own copy of what it needs (the World may be destroyed after).
+  /// \param[out] error one-line reason when the camera or the conditions are invalid.
+  [[nodiscard]] bool configure(const World& world, const CameraModel& camera,
+                               const Conditions& conditions, std::string* error);
+
+  /// \brief Renders the view from \a robot at simulation time \a time_s (movers, exposure
+  /// jumps and noise depend on it) into \a out: width*height gray pixels, row-major, no padding.
+  /// \return false (out untouched) when not configured or out.size() != width*height.
+  [[nodiscard]] bool render(const Pose2D& robot, double time_s, std::span<std::uint8_t> out);
+
+  /// \brief The camera given to configure().
+  [[nodiscard]] const CameraModel& camera() const;
+  /// \brief True after a successful configure().
+  [[nodiscard]] bool configured() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace divsnav::sim
