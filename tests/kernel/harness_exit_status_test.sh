@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# harness_exit_status_test.sh VMRUN WORKDIR — vmrun returns the guest job's own exit status.
+set -u
+vmrun=$1 work=$2
+fail=0
+# GIVEN a guest job that exits 3, WHEN run through vmrun, THEN vmrun exits 3.
+"$vmrun" --workdir "$work" --setup "" --timeout 60 -- sh -c 'echo in-guest; exit 3'
+rc=$?
+[[ $rc -eq 3 ]] || { echo "FAIL: exit 3 in the guest came back as $rc"; fail=1; }
+# GIVEN a command that does not exist, WHEN run through vmrun, THEN the status is 127 (not 0).
+"$vmrun" --workdir "$work" --setup "" --timeout 60 -- /nonexistent/divsnav-no-such-program
+rc=$?
+[[ $rc -eq 127 ]] || { echo "FAIL: a missing program came back as $rc"; fail=1; }
+# GIVEN a bad --setup item, WHEN vmrun starts, THEN it refuses with 125 before booting.
+"$vmrun" --workdir "$work" --setup bogus -- true 2>/dev/null
+rc=$?
+[[ $rc -eq 125 ]] || { echo "FAIL: --setup bogus gave $rc"; fail=1; }
+[[ $fail -eq 0 ]] && echo "PASS: exit statuses propagate"
+exit $fail
