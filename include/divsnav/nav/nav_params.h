@@ -1,0 +1,92 @@
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace divsnav::nav {
+
+/// \brief How the replay turns drift estimates into motion.
+enum class ControlMode {
+  kOpenLoop,    ///< no correction: the taught velocity profile only (the benchmark's baseline)
+  kPaper,       ///< the paper's manoeuvre to (x + L, y − Δy, θ − Δθ), blind refill after it
+  kContinuous,  ///< continuous heading correction on top of the taught profile, no blind phase
+};
+
+/// \brief Parameters of teach recording and replay control (beyond the DiVS method itself).
+///
+/// Each field is declared once here with its unit; forEachNavParam() lists them with names and
+/// ranges for configuration files and tools.
+struct NavParams {
+  ControlMode mode = ControlMode::kPaper;
+  /// L of the paper's manoeuvre: forward length of the relative goal pose, metres.
+  double maneuver_length_m = 0.3;
+  /// Smallest |s| that triggers the paper's manoeuvre, columns (the paper: 1).
+  int maneuver_min_shift_columns = 1;
+  /// Heading tolerance that ends the manoeuvre's final in-place turn, degrees.
+  double maneuver_heading_tolerance_deg = 0.3;
+  /// Turn rate of in-place turns and the cap of steering rates, rad/s.
+  double max_turn_rate_radps = 0.6;
+  /// Estimation pauses while the taught or commanded |turn rate| exceeds this, rad/s.
+  double pause_turn_rate_radps = 0.12;
+  /// Continuous mode: heading-loop gain, 1/s (turn rate per radian of heading error).
+  double heading_gain_per_s = 1.2;
+  /// Continuous mode: cap of the correction turn rate added to the taught one, rad/s.
+  /// Kept below pause_turn_rate_radps so that corrections never pause estimation.
+  double correction_turn_rate_radps = 0.1;
+  /// Continuous mode: weight of the lateral drift Δy in the heading target, rad per metre.
+  double lateral_heading_gain_rad_per_m = 0.5;
+  /// Continuous mode: low-pass weight of each new estimate in the heading target, 0 … 1.
+  double estimate_blend = 0.35;
+  /// Estimates with a confidence below this are ignored, 0 … 1.
+  double min_confidence = 0.0;
+};
+
+/// \brief Description of one numeric navigation parameter.
+struct NavParamInfo {
+  std::string_view name;
+  std::string_view unit;
+  double min;
+  double max;
+  std::string_view description;
+};
+
+/// \brief Calls visit(const NavParamInfo&, int&|double&) for every numeric parameter of
+/// \a params, in declaration order; the enumeration `mode` is handled by the caller (see
+/// toString()/fromString()). The single list of the navigation parameters.
+template <typename Params, typename Visitor>
+void forEachNavParam(Params& params, Visitor&& visit) {
+  visit(NavParamInfo{"maneuver_length", "m", 0.01, 5.0, "L of the paper's manoeuvre"},
+        params.maneuver_length_m);
+  visit(NavParamInfo{"maneuver_min_shift", "columns", 1, 100, "|s| that triggers a manoeuvre"},
+        params.maneuver_min_shift_columns);
+  visit(NavParamInfo{"maneuver_heading_tolerance", "deg", 0.01, 10.0,
+                     "heading tolerance ending a manoeuvre"},
+        params.maneuver_heading_tolerance_deg);
+  visit(NavParamInfo{"max_turn_rate", "rad/s", 0.01, 5.0, "in-place turn rate and steering cap"},
+        params.max_turn_rate_radps);
+  visit(NavParamInfo{"pause_turn_rate", "rad/s", 0.001, 5.0,
+                     "estimation pauses above this taught or commanded turn rate"},
+        params.pause_turn_rate_radps);
+  visit(NavParamInfo{"heading_gain", "1/s", 0.0, 20.0, "continuous heading-loop gain"},
+        params.heading_gain_per_s);
+  visit(NavParamInfo{"correction_turn_rate", "rad/s", 0.0, 5.0,
+                     "continuous correction turn-rate cap"},
+        params.correction_turn_rate_radps);
+  visit(NavParamInfo{"lateral_heading_gain", "rad/m", 0.0, 10.0,
+                     "continuous: weight of the lateral drift in the heading target"},
+        params.lateral_heading_gain_rad_per_m);
+  visit(NavParamInfo{"estimate_blend", "", 0.0, 1.0, "continuous: low-pass weight of estimates"},
+        params.estimate_blend);
+  visit(NavParamInfo{"min_confidence", "", 0.0, 1.0, "estimates below this are ignored"},
+        params.min_confidence);
+}
+
+/// \brief Checks \a params; std::nullopt when valid, otherwise one sentence saying why not.
+[[nodiscard]] std::optional<std::string> validate(const NavParams& params);
+
+[[nodiscard]] std::string_view toString(ControlMode mode);
+/// \brief Parses "open_loop", "paper" or "continuous"; false when \a text names none.
+[[nodiscard]] bool fromString(std::string_view text, ControlMode& mode);
+
+}  // namespace divsnav::nav

@@ -1,0 +1,109 @@
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include "divsnav/core/divs_stream.h"
+#include "divsnav/core/drift_estimator.h"
+#include "divsnav/nav/nav_types.h"
+
+namespace divsnav::nav {
+
+/// \brief A taught route: what the robot recorded at every selected teach frame.
+///
+/// Two parallel tables, both in selection order:
+/// - the **profile**, one entry per selected frame: time and distance since the teach start,
+///   odometry pose in the teach's odometry frame and the operator's velocity command;
+/// - the **vectors**, one entry per selected frame that had a change vector (the teach stream
+///   was ready): time, distance and the d-bin change vector, readable as a core::TeachRoute.
+///
+/// Storage per selected frame is 16 + 12 + 8 bytes of profile plus 16 + 4·d bytes of vector
+/// (252 bytes at d = 50, within the 256-byte budget). reserve() allocates once; the append
+/// calls never allocate and refuse when the reserved capacity is used up.
+///
+/// Not thread-safe. Appends are real-time safe after reserve().
+class Route {
+ public:
+  Route() = default;
+  Route(const Route&) = delete;
+  Route& operator=(const Route&) = delete;
+  Route(Route&&) = default;
+  Route& operator=(Route&&) = default;
+
+  /// \brief Allocates room for \a max_frames selected frames of \a bins-value vectors and
+  /// empties the route. Not real-time safe.
+  void reserve(std::size_t max_frames, int bins);
+  /// \brief Empties the route, keeping its capacity.
+  void clear();
+
+  /// \brief Appends a profile entry. \return false when the capacity is used up.
+  [[nodiscard]] bool appendProfile(double time_s, double distance_m, const Pose2& pose,
+                                   const VelocityCommand& command);
+  /// \brief Appends a change vector of bins() values. \return false when full or mis-sized.
+  [[nodiscard]] bool appendVector(double time_s, double distance_m,
+                                  std::span<const core::ChangeValue> vector);
+
+  [[nodiscard]] std::size_t profileSize() const { return profile_distance_m_.size(); }
+  [[nodiscard]] std::size_t vectorCount() const { return vector_distance_m_.size(); }
+  [[nodiscard]] std::size_t capacity() const { return capacity_; }
+  [[nodiscard]] int bins() const { return bins_; }
+  [[nodiscard]] bool empty() const { return profile_distance_m_.empty(); }
+  /// \brief Travelled distance of the last profile entry, metres (0 when empty).
+  [[nodiscard]] double length_m() const;
+  /// \brief Bytes of storage per selected frame at the current d.
+  [[nodiscard]] std::size_t bytesPerFrame() const;
+
+  [[nodiscard]] std::span<const double> profileTime_s() const { return profile_time_s_; }
+  [[nodiscard]] std::span<const double> profileDistance_m() const { return profile_distance_m_; }
+  /// \brief Odometry pose of profile entry \a i.
+  [[nodiscard]] Pose2 pose(std::size_t i) const;
+  /// \brief Operator command of profile entry \a i.
+  [[nodiscard]] VelocityCommand command(std::size_t i) const;
+
+  /// \brief The vector table as the core estimator reads it (borrows this route's storage).
+  [[nodiscard]] core::TeachRoute teachRoute() const;
+  [[nodiscard]] std::span<const core::ChangeValue> vector(std::size_t i) const;
+  [[nodiscard]] std::span<const double> vectorDistance_m() const { return vector_distance_m_; }
+
+ private:
+  struct PoseCommand {  // 20 bytes per frame
+    float x_m, y_m, theta_rad;
+    float linear_mps, angular_radps;
+  };
+  std::size_t capacity_ = 0;
+  int bins_ = 0;
+  std::vector<double> profile_time_s_;
+  std::vector<double> profile_distance_m_;
+  std::vector<PoseCommand> profile_pose_command_;
+  std::vector<double> vector_time_s_;
+  std::vector<double> vector_distance_m_;
+  std::vector<core::ChangeValue> vectors_;
+};
+
+/// \brief Reads a route's profile by travelled distance, moving forward only.
+///
+/// at() interpolates the taught command and pose linearly between the profile entries around
+/// \a distance_m; a cursor remembers where the last lookup ended, so a replay that moves forward
+/// pays amortised O(1) per lookup, independent of the route length. Beyond the ends the first
+/// or last entry is returned. Real-time safe. Not thread-safe.
+class ProfileCursor {
+ public:
+  struct Sample {
+    VelocityCommand command;  ///< taught command at the distance
+    Pose2 pose;               ///< taught odometry pose at the distance
+  };
+  explicit ProfileCursor(const Route* route = nullptr) : route_(route) {}
+  void reset(const Route* route) {
+    route_ = route;
+    index_ = 0;
+  }
+  /// \brief The taught sample at \a distance_m. The route must not be empty.
+  [[nodiscard]] Sample at(double distance_m);
+
+ private:
+  const Route* route_;
+  std::size_t index_ = 0;
+};
+
+}  // namespace divsnav::nav

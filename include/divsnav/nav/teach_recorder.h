@@ -1,0 +1,82 @@
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "divsnav/core/divs_stream.h"
+#include "divsnav/core/frame_selector.h"
+#include "divsnav/core/image_view.h"
+#include "divsnav/core/params.h"
+#include "divsnav/nav/nav_params.h"
+#include "divsnav/nav/nav_types.h"
+#include "divsnav/nav/route.h"
+
+namespace divsnav::nav {
+
+/// \brief Outcome of offering one camera frame to the teach recorder.
+enum class TeachFrameResult {
+  kSkipped,     ///< not selected (too little distance since the last selected frame)
+  kProfile,     ///< selected; profile entry recorded, no change vector yet (stream filling
+                ///< or paused in a turn)
+  kVector,      ///< selected; profile entry and change vector recorded
+  kRouteFull,   ///< selected but the route's capacity is used up; nothing recorded
+  kNotStarted,  ///< start() has not been called
+};
+
+/// \brief Records a taught route from camera frames, odometry and the operator's commands.
+///
+/// Every camera frame is offered with the odometry at its capture time and the operator's
+/// current velocity command. Frames are selected every q metres of travel (core::FrameSelector);
+/// each selected frame adds a profile entry and feeds the DiVS stream; once the stream holds w
+/// binary images its change vector is recorded too. While the taught turn rate (commanded or
+/// measured between selected frames) exceeds NavParams::pause_turn_rate_radps the stream is
+/// reset (a time zero), so no change vector mixes a turn into it — the replay pauses there too.
+///
+/// Times, distances and poses are stored relative to the start() sample.
+///
+/// State machine: unconfigured →configure()→ idle →start()→ recording →start()→ recording a
+/// new route. configure() allocates; start() and offer() are real-time safe. Not thread-safe.
+class TeachRecorder {
+ public:
+  TeachRecorder() = default;
+  TeachRecorder(const TeachRecorder&) = delete;
+  TeachRecorder& operator=(const TeachRecorder&) = delete;
+
+  /// \brief Prepares for \a width × \a height frames and routes of up to \a max_frames
+  /// selected frames. \return std::nullopt on success, otherwise why not.
+  [[nodiscard]] std::optional<std::string> configure(const core::DivsParams& divs,
+                                                     const NavParams& nav, int width, int height,
+                                                     std::size_t max_frames);
+
+  /// \brief Begins a new route at \a origin (its pose becomes the route's origin).
+  void start(const OdometrySample& origin);
+
+  /// \brief Offers one camera frame. \param[in] odometry at the frame's capture time.
+  /// \param[in] command the operator's velocity command at that time.
+  TeachFrameResult offer(const core::ImageView& frame, const OdometrySample& odometry,
+                         const VelocityCommand& command);
+
+  [[nodiscard]] const Route& route() const { return route_; }
+  /// \brief Hands the recorded route over; the recorder must be start()ed again.
+  [[nodiscard]] Route takeRoute();
+  /// \brief The teach stream (for logs and plots).
+  [[nodiscard]] const core::DivsStream& stream() const { return stream_; }
+  [[nodiscard]] bool recording() const { return recording_; }
+
+ private:
+  core::DivsParams divs_;
+  NavParams nav_;
+  std::size_t max_frames_ = 0;
+  bool configured_ = false;
+  bool recording_ = false;
+  core::DivsStream stream_;
+  core::FrameSelector selector_;
+  Route route_;
+  OdometrySample origin_;
+  bool have_last_selected_ = false;
+  OdometrySample last_selected_;
+};
+
+}  // namespace divsnav::nav

@@ -1,0 +1,258 @@
+#include "divsnav/nav/replay_controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace divsnav::nav {
+
+namespace {
+
+constexpr double kNsPerS = 1e9;
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+// Manoeuvre: heading gain of the drive towards the goal point, 1/s.
+constexpr double kManeuverBearingGain = 3.0;
+// Manoeuvre: the drive phase ends this close to the goal point, metres.
+constexpr double kManeuverReach_m = 0.02;
+// Manoeuvre: gain of the final in-place turn, 1/s, and its smallest turn rate, rad/s.
+constexpr double kManeuverTurnGain = 2.0;
+constexpr double kManeuverMinTurn_radps = 0.03;
+
+double clampAbs(double value, double limit) {
+  return std::clamp(value, -limit, limit);
+}
+
+}  // namespace
+
+const char* toString(ReplayState state) {
+  switch (state) {
+    case ReplayState::kIdle:
+      return "idle";
+    case ReplayState::kFilling:
+      return "filling";
+    case ReplayState::kTracking:
+      return "tracking";
+    case ReplayState::kManeuver:
+      return "maneuver";
+    case ReplayState::kPaused:
+      return "paused";
+    case ReplayState::kFinished:
+      return "finished";
+  }
+  return "?";
+}
+
+std::optional<std::string> ReplayController::configure(const core::DivsParams& divs,
+                                                       const NavParams& nav, int width,
+                                                       int height) {
+  if (auto error = core::validate(divs)) {
+    return error;
+  }
+  if (auto error = validate(nav)) {
+    return error;
+  }
+  if (auto error = estimator_.configure(divs, width, height)) {
+    return error;
+  }
+  divs_ = divs;
+  nav_ = nav;
+  selector_ = core::FrameSelector(divs.selection_distance_m);
+  window_offset_rad_.assign(static_cast<std::size_t>(divs.window_frames) + 1, 0.0);
+  configured_ = true;
+  state_ = ReplayState::kIdle;
+  return std::nullopt;
+}
+
+bool ReplayController::start(const Route* route, const OdometrySample& origin) {
+  if (!configured_ || route == nullptr || route->empty() || route->vectorCount() == 0 ||
+      route->bins() != divs_.bins) {
+    state_ = ReplayState::kIdle;
+    return false;
+  }
+  route_ = route;
+  frame_cursor_.reset(route);
+  command_cursor_.reset(route);
+  origin_ = origin;
+  estimator_.restart();
+  selector_.reset();
+  window_head_ = 0;
+  window_count_ = 0;
+  heading_offset_rad_ = 0.0;
+  last_command_turn_radps_ = 0.0;
+  maneuver_count_ = 0;
+  state_ = ReplayState::kFilling;
+  return true;
+}
+
+void ReplayController::timeZero() {
+  estimator_.timeZero();
+  selector_.reset();
+  window_head_ = 0;
+  window_count_ = 0;
+  state_ = ReplayState::kFilling;
+}
+
+bool ReplayController::turning(double taught_turn_radps) const {
+  return std::abs(taught_turn_radps) > nav_.pause_turn_rate_radps ||
+         std::abs(last_command_turn_radps_) > nav_.pause_turn_rate_radps;
+}
+
+ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
+                                          const OdometrySample& odometry) {
+  ReplayFrameInfo info;
+  info.state = state_;
+  if (state_ == ReplayState::kIdle || state_ == ReplayState::kFinished) {
+    return info;
+  }
+  const double distance_m = odometry.distance_m - origin_.distance_m;
+  info.selected = selector_.offer(distance_m);
+  if (!info.selected) {
+    return info;
+  }
+  if (state_ == ReplayState::kManeuver) {
+    return info;  // frames taken while manoeuvring are discarded (Fig. 6)
+  }
+  const ProfileCursor::Sample taught = frame_cursor_.at(distance_m);
+  if (turning(taught.command.angular_radps)) {
+    state_ = ReplayState::kPaused;
+    info.state = state_;
+    return info;
+  }
+  if (state_ == ReplayState::kPaused) {
+    timeZero();  // the turn is over: a new time zero, then this frame starts the refill
+  }
+
+  const Pose2 pose = relative(origin_.pose, odometry.pose);
+  const int ring = static_cast<int>(window_offset_rad_.size());
+  window_offset_rad_[static_cast<std::size_t>(window_head_)] =
+      wrapAngle(pose.theta_rad - taught.pose.theta_rad);
+  window_head_ = (window_head_ + 1) % ring;
+  window_count_ = std::min(window_count_ + 1, ring);
+
+  core::StepPosition position;
+  position.index = 0;
+  position.time_s = static_cast<double>(odometry.timestamp_ns - origin_.timestamp_ns) / kNsPerS;
+  position.distance_m = distance_m;
+  const core::DriftResult result = estimator_.step(frame, position, route_->teachRoute());
+  info.pushed = true;
+  if (!result.valid) {
+    info.state = state_;
+    return info;
+  }
+  if (state_ == ReplayState::kFilling) {
+    state_ = ReplayState::kTracking;
+  }
+  info.estimate = true;
+  info.teach_index = result.teach_index;
+  info.shift_columns = result.shift.shift_columns;
+  info.confidence = result.shift.confidence;
+  info.delta_theta_deg = result.drift.delta_theta_deg;
+  info.delta_y_m = result.drift.delta_y_m;
+
+  if (result.shift.confidence >= nav_.min_confidence) {
+    switch (nav_.mode) {
+      case ControlMode::kOpenLoop:
+        break;
+      case ControlMode::kPaper:
+        if (std::abs(result.shift.shift_columns) >= nav_.maneuver_min_shift_columns) {
+          startManeuver(pose, result.drift.delta_theta_deg, result.drift.delta_y_m);
+          info.maneuver_started = true;
+        }
+        break;
+      case ControlMode::kContinuous: {
+        double mean = 0.0;
+        for (int i = 0; i < window_count_; ++i) {
+          mean += window_offset_rad_[static_cast<std::size_t>(i)];
+        }
+        mean /= std::max(window_count_, 1);
+        const double target = mean - result.drift.delta_theta_deg * kRadPerDeg -
+                              nav_.lateral_heading_gain_rad_per_m * result.drift.delta_y_m;
+        heading_offset_rad_ += nav_.estimate_blend * (target - heading_offset_rad_);
+        break;
+      }
+    }
+  }
+  info.state = state_;
+  return info;
+}
+
+void ReplayController::startManeuver(const Pose2& now, double delta_theta_deg, double delta_y_m) {
+  maneuver_goal_ =
+      compose(now, Pose2{nav_.maneuver_length_m, -delta_y_m, -delta_theta_deg * kRadPerDeg});
+  maneuver_phase_ = ManeuverPhase::kDrive;
+  ++maneuver_count_;
+  state_ = ReplayState::kManeuver;
+}
+
+VelocityCommand ReplayController::maneuverCommand(const Pose2& now, double speed_mps) {
+  VelocityCommand out;
+  if (maneuver_phase_ == ManeuverPhase::kDrive) {
+    const Pose2 goal = relative(now, maneuver_goal_);  // goal in the robot's frame
+    const double reach = std::hypot(goal.x_m, goal.y_m);
+    // Progress along the goal heading: ≥ 0 once the robot has passed the goal's line.
+    const Pose2 robot_in_goal = relative(maneuver_goal_, now);
+    if (reach < kManeuverReach_m || robot_in_goal.x_m >= 0.0) {
+      maneuver_phase_ = ManeuverPhase::kTurn;
+    } else {
+      const double bearing = std::atan2(goal.y_m, goal.x_m);
+      const double c = std::max(0.0, std::cos(bearing));
+      out.linear_mps = speed_mps * c * c;
+      out.angular_radps = clampAbs(kManeuverBearingGain * bearing, nav_.max_turn_rate_radps);
+      return out;
+    }
+  }
+  const double error = wrapAngle(maneuver_goal_.theta_rad - now.theta_rad);
+  if (std::abs(error) <= nav_.maneuver_heading_tolerance_deg * kRadPerDeg) {
+    timeZero();  // the goal pose is reached: a new time zero, then drive blind
+    return out;
+  }
+  double turn = clampAbs(kManeuverTurnGain * error, nav_.max_turn_rate_radps);
+  if (std::abs(turn) < kManeuverMinTurn_radps) {
+    turn = std::copysign(kManeuverMinTurn_radps, error);
+  }
+  out.angular_radps = turn;
+  return out;
+}
+
+VelocityCommand ReplayController::command(const OdometrySample& odometry) {
+  VelocityCommand out;
+  if (state_ == ReplayState::kIdle || state_ == ReplayState::kFinished) {
+    last_command_turn_radps_ = 0.0;
+    return out;
+  }
+  const double distance_m = odometry.distance_m - origin_.distance_m;
+  if (distance_m >= route_->length_m()) {
+    state_ = ReplayState::kFinished;
+    last_command_turn_radps_ = 0.0;
+    return out;
+  }
+  const ProfileCursor::Sample taught = command_cursor_.at(distance_m);
+  // Never stand still before the end: a profile recorded from rest starts at a crawl.
+  const double speed_mps = std::max(taught.command.linear_mps, 0.05);
+  const Pose2 pose = relative(origin_.pose, odometry.pose);
+
+  if (state_ == ReplayState::kManeuver) {
+    out = maneuverCommand(pose, speed_mps);
+    last_command_turn_radps_ = 0.0;  // the manoeuvre discards frames by itself
+    if (state_ != ReplayState::kManeuver) {
+      out.linear_mps = speed_mps;
+      out.angular_radps = taught.command.angular_radps;
+    }
+    return out;
+  }
+  out.linear_mps = speed_mps;
+  out.angular_radps = taught.command.angular_radps;
+  if (nav_.mode == ControlMode::kContinuous) {
+    const double offset = wrapAngle(pose.theta_rad - taught.pose.theta_rad);
+    const double correction = clampAbs(nav_.heading_gain_per_s * (heading_offset_rad_ - offset),
+                                       nav_.correction_turn_rate_radps);
+    out.angular_radps += correction;
+    last_command_turn_radps_ = correction;
+  } else {
+    last_command_turn_radps_ = 0.0;
+  }
+  out.angular_radps = clampAbs(out.angular_radps, nav_.max_turn_rate_radps);
+  return out;
+}
+
+}  // namespace divsnav::nav

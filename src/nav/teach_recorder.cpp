@@ -1,0 +1,102 @@
+#include "divsnav/nav/teach_recorder.h"
+
+#include <cmath>
+
+namespace divsnav::nav {
+
+namespace {
+constexpr double kNsPerS = 1e9;
+}  // namespace
+
+std::optional<std::string> TeachRecorder::configure(const core::DivsParams& divs,
+                                                    const NavParams& nav, int width, int height,
+                                                    std::size_t max_frames) {
+  if (auto error = core::validate(divs)) {
+    return error;
+  }
+  if (auto error = validate(nav)) {
+    return error;
+  }
+  if (max_frames == 0) {
+    return std::string("a route needs room for at least one frame");
+  }
+  if (auto error = stream_.configure(divs, width, height)) {
+    return error;
+  }
+  divs_ = divs;
+  nav_ = nav;
+  max_frames_ = max_frames;
+  selector_ = core::FrameSelector(divs.selection_distance_m);
+  route_.reserve(max_frames, divs.bins);
+  configured_ = true;
+  recording_ = false;
+  return std::nullopt;
+}
+
+void TeachRecorder::start(const OdometrySample& origin) {
+  if (!configured_) {
+    return;
+  }
+  if (route_.capacity() != max_frames_) {
+    route_.reserve(max_frames_, divs_.bins);  // after takeRoute(): the only allocation
+  }
+  route_.clear();
+  stream_.reset();
+  selector_.reset();
+  origin_ = origin;
+  have_last_selected_ = false;
+  recording_ = true;
+}
+
+TeachFrameResult TeachRecorder::offer(const core::ImageView& frame, const OdometrySample& odometry,
+                                      const VelocityCommand& command) {
+  if (!recording_) {
+    return TeachFrameResult::kNotStarted;
+  }
+  const double distance_m = odometry.distance_m - origin_.distance_m;
+  if (!selector_.offer(distance_m)) {
+    return TeachFrameResult::kSkipped;
+  }
+  if (route_.profileSize() >= route_.capacity()) {
+    return TeachFrameResult::kRouteFull;
+  }
+  const double time_s = static_cast<double>(odometry.timestamp_ns - origin_.timestamp_ns) / kNsPerS;
+  const Pose2 pose = relative(origin_.pose, odometry.pose);
+
+  // Turn rate actually driven since the last selected frame, as the encoders saw it.
+  double measured_turn_radps = 0.0;
+  if (have_last_selected_) {
+    const double dt_s =
+        static_cast<double>(odometry.timestamp_ns - last_selected_.timestamp_ns) / kNsPerS;
+    if (dt_s > 0.0) {
+      measured_turn_radps =
+          wrapAngle(odometry.pose.theta_rad - last_selected_.pose.theta_rad) / dt_s;
+    }
+  }
+  last_selected_ = odometry;
+  have_last_selected_ = true;
+
+  (void)route_.appendProfile(time_s, distance_m, pose, command);
+  const bool turning = std::abs(command.angular_radps) > nav_.pause_turn_rate_radps ||
+                       std::abs(measured_turn_radps) > nav_.pause_turn_rate_radps;
+  if (turning) {
+    stream_.reset();  // no change vector may mix the turn in; a time zero after it
+    return TeachFrameResult::kProfile;
+  }
+  if (!stream_.push(frame)) {
+    return TeachFrameResult::kProfile;
+  }
+  if (!route_.appendVector(time_s, distance_m, stream_.changeVector())) {
+    return TeachFrameResult::kProfile;
+  }
+  return TeachFrameResult::kVector;
+}
+
+Route TeachRecorder::takeRoute() {
+  recording_ = false;
+  Route out = std::move(route_);
+  route_ = Route();
+  return out;
+}
+
+}  // namespace divsnav::nav
