@@ -1,0 +1,171 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "divsnav/core/control_law.h"
+#include "divsnav/core/correspondence.h"
+#include "divsnav/core/shift_estimator.h"
+#include "divsnav/core/shift_selector.h"
+
+namespace divsnav::core {
+namespace {
+
+std::vector<double> shiftVector(ShiftEstimator& estimator, const std::vector<float>& teach,
+                                const std::vector<float>& replay) {
+  std::vector<double> s(static_cast<std::size_t>(estimator.shiftVectorSize()));
+  estimator.estimate(teach, replay, s);
+  return s;
+}
+
+TEST(ShiftEstimator, HandComputedWincWithTwoBinWindows) {
+  // GIVEN d = 4, e = 2; the replay is the teach vector moved one column to the right
+  ShiftEstimator estimator;
+  ASSERT_FALSE(estimator.configure(4, 2).has_value());
+  // teach windows u0 = [0 1] (+), u1 = [1 0] (−); replay windows r0 = [0 0] (flat, NCC 0),
+  // r1 = [0 1] (+), r2 = [1 0] (−). With e = 2, Pearson is the sign of the two slopes' product.
+  const auto s = shiftVector(estimator, {0, 1, 0, 0}, {0, 0, 1, 0});
+  // THEN S[s = j − k]: S[−1] = c(1,0) = 0; S[0] = c(0,0) + c(1,1) = 0 − 1; S[1] = c(0,1) +
+  // c(1,2) = 1 + 1; S[2] = c(0,2) = −1; s = −3, −2, 3 have no window pairs.
+  const std::vector<double> expected = {0, 0, 0, -1, 2, -1, 0};
+  ASSERT_EQ(s.size(), expected.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    EXPECT_NEAR(s[i], expected[i], 1e-12) << "s = " << static_cast<int>(i) - 3;
+  }
+  EXPECT_EQ(estimator.pairCount(-3), 0);
+  EXPECT_EQ(estimator.pairCount(-1), 1);
+  EXPECT_EQ(estimator.pairCount(0), 2);
+  EXPECT_EQ(estimator.pairCount(1), 2);
+  EXPECT_EQ(estimator.pairCount(2), 1);
+  EXPECT_EQ(estimator.pairCount(3), 0);
+}
+
+TEST(ShiftEstimator, HandComputedPearsonWithThreeBinWindows) {
+  // GIVEN d = 4, e = 3: one teach window u = [1 2 4], replay windows [3 2 1] and [2 1 2]
+  ShiftEstimator estimator;
+  ASSERT_FALSE(estimator.configure(4, 3).has_value());
+  const auto s = shiftVector(estimator, {1, 2, 4, 9}, {3, 2, 1, 2});
+  // u − ū = [−4 −1 5]/3. [3 2 1] − 2 = [1 0 −1]: r = −3 / √(42/9 · 2).
+  // [2 1 2] − 5/3 = [1 −2 1]/3: r = (1/3) / √(42/9 · 6/9) = 3 / √252.
+  EXPECT_NEAR(s[3], -3.0 / std::sqrt(42.0 / 9.0 * 2.0), 1e-12);
+  EXPECT_NEAR(s[4], 3.0 / std::sqrt(252.0), 1e-12);
+  EXPECT_EQ(s[2], 0.0);
+  EXPECT_EQ(s[5], 0.0);
+}
+
+TEST(ShiftEstimator, FlatWindowsCorrelateWithNothing) {
+  ShiftEstimator estimator;
+  ASSERT_FALSE(estimator.configure(10, 5).has_value());
+  const std::vector<float> flat(10, 0.3F);
+  const std::vector<float> textured = {0, 3, 1, 4, 1, 5, 9, 2, 6, 5};
+  for (const double v : shiftVector(estimator, flat, textured)) {
+    EXPECT_EQ(v, 0.0);
+  }
+  for (const double v : shiftVector(estimator, textured, std::vector<float>(10, 0.0F))) {
+    EXPECT_EQ(v, 0.0);
+  }
+}
+
+TEST(ShiftEstimator, RejectsImpossibleWindows) {
+  ShiftEstimator estimator;
+  EXPECT_TRUE(estimator.configure(5, 5).has_value());
+  EXPECT_TRUE(estimator.configure(5, 1).has_value());
+}
+
+TEST(ShiftSelector, ArgmaxTakesTheFirstMaximum) {
+  ShiftSelector selector(ShiftSelection::kArgmax);
+  const std::vector<double> s = {0, 1, 3, 2, 3, 0, 0};
+  const std::vector<int> n = {1, 1, 1, 1, 1, 1, 1};
+  EXPECT_EQ(selector.select(s, n).shift_columns, -1);  // index 2 of 7: s = 2 − 3
+  EXPECT_EQ(selector.select(s, n).shift_columns, -1);  // argmax has no memory
+}
+
+TEST(ShiftSelector, HillClimbStartsAtArgmaxThenFollowsTheLocalPeak) {
+  ShiftSelector selector(ShiftSelection::kHillClimb);
+  const std::vector<int> n(9, 4);
+  // GIVEN a first vector whose global peak is at s = +2 (index 6)
+  EXPECT_EQ(selector.select(std::vector<double>{0, 0, 0, 1, 2, 3, 4, 3, 0}, n).shift_columns, 2);
+  // WHEN the next vector has a higher peak far away (s = −3) and a lower local peak at s = +1
+  // THEN hill climbing from s = +2 moves down-hill-free to the local peak s = +1, not to −3
+  EXPECT_EQ(selector.select(std::vector<double>{0, 9, 0, 0, 1, 2, 1, 0, 0}, n).shift_columns, 1);
+  // WHEN a time zero is declared THEN the next selection is the argmax again
+  selector.reset();
+  EXPECT_EQ(selector.select(std::vector<double>{0, 9, 0, 0, 1, 2, 1, 0, 0}, n).shift_columns, -3);
+}
+
+TEST(ShiftSelector, HillClimbStopsOnPlateausAndBreaksTiesTowardTheGlobalPeak) {
+  ShiftSelector selector(ShiftSelection::kHillClimb);
+  const std::vector<int> n(7, 1);
+  EXPECT_EQ(selector.select(std::vector<double>{0, 0, 0, 5, 0, 0, 0}, n).shift_columns, 0);
+  // a plateau: neighbours equal, not strictly higher → stay
+  EXPECT_EQ(selector.select(std::vector<double>{1, 1, 1, 1, 1, 1, 1}, n).shift_columns, 0);
+  // both neighbours higher and equal → toward the global maximum (index 0)
+  EXPECT_EQ(selector.select(std::vector<double>{9, 0, 2, 1, 2, 0, 0}, n).shift_columns, -1);
+}
+
+TEST(ShiftSelector, ConfidenceIsPeakMarginPerWindowPair) {
+  ShiftSelector selector(ShiftSelection::kArgmax);
+  // GIVEN a peak of 10 at index 3 summed from 20 pairs, best rival (|Δ| > 2) 4 at index 0
+  const std::vector<double> s = {4, 1, 9, 10, 9, 1, 2};
+  const std::vector<int> n = {5, 10, 15, 20, 15, 10, 5};
+  // THEN confidence = (10 − 4) / 20 (the near shoulders at ±1, ±2 are not rivals)
+  EXPECT_DOUBLE_EQ(selector.select(s, n).confidence, 0.3);
+  // a flat vector has no confidence
+  EXPECT_DOUBLE_EQ(selector.select(std::vector<double>(7, 1.0), n).confidence, 0.0);
+}
+
+TEST(Correspondence, ByDistanceEq13WithMonotonicClamp) {
+  const std::vector<double> time = {0, 1, 2, 3, 4};
+  const std::vector<double> distance = {0.0, 0.5, 1.0, 1.5, 2.0};
+  const TeachTrack teach{time, distance};
+  Correspondence c(CorrespondenceMode::kDistance);
+  EXPECT_EQ(c.match(teach, {0, 0.0, 0.1}), 0U);
+  EXPECT_EQ(c.match(teach, {1, 0.0, 0.8}), 2U);   // |1.0 − .8| < |0.5 − .8|
+  EXPECT_EQ(c.match(teach, {2, 0.0, 0.6}), 2U);   // would be 1: the clamp keeps 2
+  EXPECT_EQ(c.match(teach, {3, 0.0, 1.25}), 3U);  // a tie goes to the later frame
+  EXPECT_EQ(c.match(teach, {4, 0.0, 9.0}), 4U);   // past the end: the last frame
+  c.reset();
+  EXPECT_EQ(c.match(teach, {0, 0.0, 0.6}), 1U);
+}
+
+TEST(Correspondence, ByTimeEq12AndByIndexEq11) {
+  const std::vector<double> time = {0.0, 0.1, 0.2, 0.4, 0.8};
+  const std::vector<double> distance = {0, 0, 0, 0, 0};
+  const TeachTrack teach{time, distance};
+  Correspondence by_time(CorrespondenceMode::kTime);
+  EXPECT_EQ(by_time.match(teach, {7, 0.33, 5.0}), 3U);
+  EXPECT_EQ(by_time.match(teach, {8, 0.65, 5.0}), 4U);
+  Correspondence by_index(CorrespondenceMode::kIndex);
+  EXPECT_EQ(by_index.match(teach, {2, 9.0, 9.0}), 2U);
+  EXPECT_EQ(by_index.match(teach, {1, 9.0, 9.0}), 2U);  // clamp
+  EXPECT_EQ(by_index.match(teach, {17, 9.0, 9.0}), 4U);
+}
+
+TEST(ControlLaw, Eq15And16ClipAtTheirLimits) {
+  const DivsParams p;
+  struct Case {
+    int s;
+    double theta_deg;
+    double y_m;
+  };
+  for (const Case c :
+       {Case{0, 0, 0}, Case{3, 3, 0.03}, Case{-7, -7, -0.07}, Case{10, 10, 0.10},
+        Case{12, 10, 0.12}, Case{-49, -10, -0.49}, Case{50, 10, 0.5}, Case{-60, -10, -0.5}}) {
+    const DriftEstimate d = driftFromShift(c.s, p);
+    EXPECT_DOUBLE_EQ(d.delta_theta_deg, c.theta_deg) << c.s;
+    EXPECT_NEAR(d.delta_y_m, c.y_m, 1e-15) << c.s;
+  }
+  DivsParams custom;
+  custom.heading_gain_deg_per_column = 0.5;
+  custom.heading_limit_deg = 2.0;
+  custom.lateral_gain_m_per_column = 0.02;
+  custom.lateral_limit_m = 0.1;
+  const DriftEstimate d = driftFromShift(3, custom);
+  EXPECT_DOUBLE_EQ(d.delta_theta_deg, 1.5);
+  EXPECT_DOUBLE_EQ(d.delta_y_m, 0.06);
+  EXPECT_DOUBLE_EQ(driftFromShift(-9, custom).delta_theta_deg, -2.0);
+  EXPECT_DOUBLE_EQ(driftFromShift(-9, custom).delta_y_m, -0.1);
+}
+
+}  // namespace
+}  // namespace divsnav::core
