@@ -1,0 +1,22 @@
+# Tests of firmware_iface/: the C header (also compiled as strict C99), its agreement with the
+# DBC, and the firmware model. All host-only and fast (well under a second in total).
+add_library(divsnav_test_dbc STATIC dbc_reader.cpp)
+target_include_directories(divsnav_test_dbc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(divsnav_test_dbc PRIVATE divsnav_warnings)
+
+add_executable(divsnav_firmware_iface_test
+  can_protocol_test.cpp dbc_agreement_test.cpp firmware_model_test.cpp)
+target_link_libraries(divsnav_firmware_iface_test PRIVATE
+  divsnav_firmware_model divsnav_can_protocol divsnav_test_dbc divsnav_warnings GTest::gtest_main)
+target_compile_definitions(divsnav_firmware_iface_test PRIVATE
+  DIVSNAV_CAN_DBC_PATH="${DIVSNAV_CAN_DBC}")
+gtest_discover_tests(divsnav_firmware_iface_test PROPERTIES LABELS "firmware_iface")
+
+# The header must stay plain C for the microcontroller: build it as C99 with pedantic errors.
+add_executable(divsnav_can_c_header_test c_header_test.c)
+set_target_properties(divsnav_can_c_header_test PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+target_compile_options(divsnav_can_c_header_test PRIVATE -Wall -Wextra -Wpedantic -Wconversion
+  -Werror -pedantic-errors)
+target_link_libraries(divsnav_can_c_header_test PRIVATE divsnav_can_protocol)
+add_test(NAME firmware_iface.c_header COMMAND divsnav_can_c_header_test)
+set_tests_properties(firmware_iface.c_header PROPERTIES LABELS "firmware_iface")
