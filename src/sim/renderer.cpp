@@ -1,11 +1,98 @@
 #include "divsnav/sim/renderer.h"
 
 #include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+#include "world_random.h"
 
 namespace divsnav::sim {
 
+namespace {
+
+constexpr double kNear_m = 0.02;             // surfaces closer than this are not drawn
+constexpr double kMaxPlaneDepth_m = 5000.0;  // floor/ceiling beyond this are flat mean
+constexpr int kMaxHitsPerColumn = 48;
+constexpr double kAmbient = 0.6;         // share of light that does not depend on direction
+constexpr int kShadowFactor = 165;       // floor under a shadow keeps 165/256 of its light
+constexpr double kExposureSlot_s = 0.5;  // auto-exposure may jump at most once per slot
+constexpr double kExposureJumpChance = 0.25;
+constexpr int kExposureLookBack = 24;  // slots searched back for the last jump
+constexpr std::size_t kNoiseTableSize = 4096;
+constexpr double kPersonRadius_m = 0.25;
+constexpr double kPersonHeight_m = 1.7;
+
+/// A surface ready for casting: geometry in world coordinates plus draw constants.
+struct CastSurface {
+  SurfaceShape shape = SurfaceShape::kSegment;
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0, r = 0;
+  double z0 = 0, z1 = 0;
+  double length = 0;                    // segment length, metres
+  double nx = 0, ny = 0;                // unit normal (left of x0->x1)
+  double shade_pos = 1, shade_neg = 1;  // shading seen from the +normal / -normal side
+  double u_off = 0, v_off = 0;
+  double texels_per_m = 1;
+  const Texture* texture = nullptr;
+};
+
+struct Hit {
+  float depth;  // along the optical axis, metres
+  double u_m;   // texture coordinate along the surface, metres
+  float shade;  // [0, 1]
+  const CastSurface* surface;
+};
+
+struct ShadowDisc {
+  double x = 0, y = 0, r = 0;
+};
+
+struct Mover {
+  double cx = 0, cy = 0;  // crossing point
+  double nx = 0, ny = 0;  // crossing direction (unit)
+  double half_span = 0;   // walks from -half_span to +half_span, metres
+  double speed = 0;       // m/s
+  double phase = 0;       // [0, 1)
+  double u_off = 0;
+};
+
+double shadeFor(double nx, double ny, double lx, double ly) {
+  return kAmbient + (1.0 - kAmbient) * std::max(0.0, nx * lx + ny * ly);
+}
+
+}  // namespace
+
 struct Renderer::State {
   CameraModel camera;
+  Conditions conditions;
+  Environment env;
+  std::shared_ptr<const TextureSet> textures;
+  double light_x = 1, light_y = 0;
+
+  std::vector<CastSurface> surfaces;  // static, after removals/moves/doors
+  std::vector<ShadowDisc> shadows;    // static objects
+  std::vector<Mover> movers;
+  std::vector<CastSurface> mover_surfaces;  // per frame
+  std::vector<ShadowDisc> frame_shadows;    // per frame: visible discs (camera frame)
+  std::vector<double> shadow_fwd;           // per frame: forward coordinate of each disc
+
+  // Camera constants.
+  double f = 1, cx = 0, cy = 0, h = 0.5;
+  std::vector<double> col_k;                // (cx - (i + 0.5)) / f
+  std::vector<double> col_angle;            // atan(col_k)
+  std::vector<std::uint8_t> sky_row_v;      // sky texture row per image row
+  std::vector<std::uint8_t> sky_row_shade;  // 0..256 scale per image row
+
+  // Per frame scratch.
+  std::vector<Hit> hits;       // width * kMaxHitsPerColumn
+  std::vector<int> hit_count;  // per column
+  std::vector<std::uint8_t> sky_col_u;
+
+  std::array<std::int16_t, kNoiseTableSize> noise{};
+  std::array<std::uint8_t, 256> lut{};
+  double lut_exposure = -1.0;
 };
 
 Renderer::Renderer() = default;
@@ -13,29 +100,564 @@ Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
-bool Renderer::configure(const World&, const CameraModel& camera, const Conditions& conditions,
-                         std::string* error) {
-  if (auto e = camera.validate()) {
-    if (error != nullptr)
-      *error = *e;
+namespace {
+
+CastSurface makeCast(const Surface& s, const TextureSet& tex, double lx, double ly, double dx,
+                     double dy) {
+  CastSurface c;
+  c.shape = s.shape;
+  c.x0 = s.x0_m + dx;
+  c.y0 = s.y0_m + dy;
+  c.x1 = s.x1_m + dx;
+  c.y1 = s.y1_m + dy;
+  c.r = s.radius_m;
+  c.z0 = s.z_bottom_m;
+  c.z1 = s.z_top_m;
+  c.u_off = s.texture_u_offset_m;
+  c.v_off = s.texture_v_offset_m;
+  c.texels_per_m = materialTexelsPerMetre(s.material) * (s.texture_scale > 0 ? s.texture_scale : 1);
+  c.texture = &tex.texture(s.material);
+  if (s.shape == SurfaceShape::kSegment) {
+    c.length = std::hypot(c.x1 - c.x0, c.y1 - c.y0);
+    if (c.length > 0) {
+      c.nx = -(c.y1 - c.y0) / c.length;
+      c.ny = (c.x1 - c.x0) / c.length;
+    }
+    c.shade_pos = shadeFor(c.nx, c.ny, lx, ly);
+    c.shade_neg = shadeFor(-c.nx, -c.ny, lx, ly);
+  }
+  return c;
+}
+
+}  // namespace
+
+bool Renderer::configure(const World& world, const CameraModel& camera,
+                         const Conditions& conditions, std::string* error) {
+  auto fail = [&](const std::string& why) {
+    if (error != nullptr) {
+      *error = why;
+    }
     return false;
+  };
+  if (auto e = camera.validate()) {
+    return fail(*e);
   }
   if (auto e = conditions.validate()) {
-    if (error != nullptr)
-      *error = *e;
-    return false;
+    return fail(*e);
   }
-  state_ = std::make_unique<State>();
-  state_->camera = camera;
+  if (!world.textures()) {
+    return fail("world has no textures");
+  }
+  const Environment& env = world.environment();
+  if (env.has_ceiling && camera.mount_height_m >= env.ceiling_height_m) {
+    return fail("camera mount_height_m " + std::to_string(camera.mount_height_m) +
+                " is not below the ceiling (" + std::to_string(env.ceiling_height_m) + " m)");
+  }
+
+  auto st = std::make_unique<State>();
+  State& s = *st;
+  s.camera = camera;
+  s.conditions = conditions;
+  s.env = env;
+  s.textures = world.textures();
+  const double light = conditions.light_direction_deg * std::numbers::pi / 180.0;
+  s.light_x = std::cos(light);
+  s.light_y = std::sin(light);
+
+  // Landscape changes: each removable object is removed or moved with the given probability.
+  const auto& objects = world.objects();
+  std::vector<int> fate(objects.size(), 0);  // 0 keep, 1 removed, 2 moved
+  std::vector<std::array<double, 2>> moves(objects.size(), {0.0, 0.0});
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    if (!objects[i].removable) {
+      continue;
+    }
+    const std::uint64_t hsh = detail::hash64(conditions.seed, i, 0x4e30);
+    if (detail::unitFromHash(hsh) < conditions.removed_objects_fraction) {
+      detail::Rng rng(hsh);
+      if (rng.chance(0.5)) {
+        fate[i] = 1;
+      } else {
+        fate[i] = 2;
+        const double a = rng.uniform(0, 2 * std::numbers::pi), d = rng.uniform(0.4, 1.0);
+        moves[i] = {d * std::cos(a), d * std::sin(a)};
+      }
+    }
+  }
+  struct Extent {
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300, zmin = 1e300, zmax = -1e300;
+  };
+  std::vector<Extent> extents(objects.size());
+  for (const Surface& surf : world.surfaces()) {
+    if (surf.door_state == DoorState::kClosedOnly && conditions.doors_open) {
+      continue;
+    }
+    if (surf.door_state == DoorState::kOpenOnly && !conditions.doors_open) {
+      continue;
+    }
+    if (!(surf.z_top_m > surf.z_bottom_m)) {
+      continue;
+    }
+    double dx = 0, dy = 0;
+    if (surf.object_id >= 0 && static_cast<std::size_t>(surf.object_id) < objects.size()) {
+      const auto id = static_cast<std::size_t>(surf.object_id);
+      if (fate[id] == 1) {
+        continue;
+      }
+      dx = moves[id][0];
+      dy = moves[id][1];
+      Extent& e = extents[id];
+      const double r = surf.shape == SurfaceShape::kCylinder ? surf.radius_m : 0.0;
+      e.x0 = std::min({e.x0, surf.x0_m + dx - r, surf.x1_m + dx - r});
+      e.y0 = std::min({e.y0, surf.y0_m + dy - r, surf.y1_m + dy - r});
+      e.x1 = std::max({e.x1, surf.x0_m + dx + r, surf.x1_m + dx + r});
+      e.y1 = std::max({e.y1, surf.y0_m + dy + r, surf.y1_m + dy + r});
+      e.zmin = std::min(e.zmin, surf.z_bottom_m);
+      e.zmax = std::max(e.zmax, surf.z_top_m);
+    }
+    s.surfaces.push_back(makeCast(surf, *s.textures, s.light_x, s.light_y, dx, dy));
+  }
+  // Floor shadows of objects standing on the floor: a disc offset away from the light.
+  for (const Extent& e : extents) {
+    if (e.x1 < e.x0 || e.zmin > 0.3 || e.zmax < 0.3) {
+      continue;
+    }
+    const double r = 0.55 * std::max(e.x1 - e.x0, e.y1 - e.y0);
+    const double off = std::min(2.0, 0.25 * e.zmax);
+    s.shadows.push_back({0.5 * (e.x0 + e.x1) - off * s.light_x,
+                         0.5 * (e.y0 + e.y1) - off * s.light_y, std::max(0.15, r)});
+  }
+
+  // People crossing the route at walking speed.
+  const auto& route = world.route();
+  if (conditions.moving_objects > 0 && route.size() >= 2) {
+    std::vector<double> arc{0.0};
+    for (std::size_t i = 1; i < route.size(); ++i) {
+      arc.push_back(arc.back() +
+                    std::hypot(route[i].x_m - route[i - 1].x_m, route[i].y_m - route[i - 1].y_m));
+    }
+    detail::Rng rng(detail::hash64(conditions.seed, 0x6d0e));
+    const bool indoor = env.has_ceiling;
+    for (int m = 0; m < conditions.moving_objects; ++m) {
+      const double sarc = rng.uniform(-2.0, arc.back() + 15.0);
+      std::size_t i = 1;
+      while (i + 1 < arc.size() && arc[i] < sarc) {
+        ++i;
+      }
+      const double seg = std::max(1e-9, arc[i] - arc[i - 1]);
+      const double tx = (route[i].x_m - route[i - 1].x_m) / seg;
+      const double ty = (route[i].y_m - route[i - 1].y_m) / seg;
+      const double k = sarc - arc[i - 1];
+      Mover mv;
+      mv.cx = route[i - 1].x_m + k * tx;
+      mv.cy = route[i - 1].y_m + k * ty;
+      const double skew = rng.uniform(-0.4, 0.4);  // not exactly perpendicular
+      const double nx = -ty + skew * tx, ny = tx + skew * ty;
+      const double nn = std::hypot(nx, ny);
+      mv.nx = nx / nn;
+      mv.ny = ny / nn;
+      mv.half_span = indoor ? rng.uniform(0.6, 0.9) : rng.uniform(3.0, 6.0);
+      mv.speed = rng.uniform(1.1, 1.5);
+      mv.phase = rng.unit();
+      mv.u_off = rng.uniform(0, 10);
+      s.movers.push_back(mv);
+    }
+  }
+  s.mover_surfaces.resize(s.movers.size());
+  s.frame_shadows.resize(s.shadows.size() + s.movers.size());
+  s.shadow_fwd.resize(s.frame_shadows.size());
+
+  // Camera constants.
+  const int w = camera.width, hgt = camera.height;
+  s.f = camera.focalLength_px();
+  s.cx = camera.principalU_px();
+  s.cy = camera.principalV_px();
+  s.h = camera.mount_height_m;
+  s.col_k.resize(static_cast<std::size_t>(w));
+  s.col_angle.resize(static_cast<std::size_t>(w));
+  for (int i = 0; i < w; ++i) {
+    s.col_k[static_cast<std::size_t>(i)] = (s.cx - (i + 0.5)) / s.f;
+    s.col_angle[static_cast<std::size_t>(i)] = std::atan(s.col_k[static_cast<std::size_t>(i)]);
+  }
+  s.sky_row_v.resize(static_cast<std::size_t>(hgt));
+  s.sky_row_shade.resize(static_cast<std::size_t>(hgt));
+  for (int j = 0; j < hgt; ++j) {
+    const double elev = std::atan(std::max(0.0, s.cy - (j + 0.5)) / s.f);  // radians up
+    const double e = elev / (0.5 * std::numbers::pi);
+    // Clouds are compressed towards the horizon like a dome; the sky darkens upwards.
+    s.sky_row_v[static_cast<std::size_t>(j)] =
+        static_cast<std::uint8_t>(static_cast<int>(std::sqrt(e) * 700.0) & 255);
+    s.sky_row_shade[static_cast<std::size_t>(j)] =
+        static_cast<std::uint8_t>(std::lround(255.0 * (1.0 - 0.35 * std::sqrt(e))));
+  }
+  s.hits.resize(static_cast<std::size_t>(w) * kMaxHitsPerColumn);
+  s.hit_count.resize(static_cast<std::size_t>(w));
+  s.sky_col_u.resize(static_cast<std::size_t>(w));
+
+  detail::Rng nrng(detail::hash64(conditions.seed, 0x9015e));
+  for (auto& n : s.noise) {
+    n = static_cast<std::int16_t>(std::lround(conditions.noise_sigma * nrng.normal()));
+  }
+  state_ = std::move(st);
   return true;
 }
 
-bool Renderer::render(const Pose2D&, double, std::span<std::uint8_t> out) {
-  if (!state_ ||
-      out.size() != static_cast<std::size_t>(state_->camera.width) * state_->camera.height) {
+namespace {
+
+int mipLevel(double texels_per_pixel, int levels) {
+  if (!(texels_per_pixel > 1.0)) {
+    return 0;
+  }
+  const int l = static_cast<int>(std::log2(texels_per_pixel));
+  return std::min(l, levels - 1);
+}
+
+std::uint32_t toFixed(double texels) {
+  return static_cast<std::uint32_t>(static_cast<std::int64_t>(std::llround(texels * 65536.0)));
+}
+
+double hazeKeep(const Environment& env, double depth) {
+  return env.haze_distance_m > 0.0 ? std::exp2(-depth / env.haze_distance_m) : 1.0;
+}
+
+double exposureAt(const Conditions& c, double time_s) {
+  if (c.auto_exposure_step <= 0.0) {
+    return 1.0;
+  }
+  const auto slot = static_cast<std::int64_t>(std::floor(time_s / kExposureSlot_s));
+  for (int back = 0; back < kExposureLookBack; ++back) {
+    const std::uint64_t hs = detail::hash64(c.seed, static_cast<std::uint64_t>(slot - back), 0xe7);
+    if (detail::unitFromHash(hs) < kExposureJumpChance) {
+      static constexpr std::array<double, 4> kLevels{-1.0, -0.5, 0.5, 1.0};
+      return 1.0 + c.auto_exposure_step * kLevels[(hs >> 7) & 3];
+    }
+  }
+  return 1.0;
+}
+
+}  // namespace
+
+bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t> out) {
+  if (!state_) {
     return false;
   }
-  std::fill(out.begin(), out.end(), std::uint8_t{128});
+  State& s = *state_;
+  const int w = s.camera.width, hgt = s.camera.height;
+  if (out.size() != static_cast<std::size_t>(w) * static_cast<std::size_t>(hgt)) {
+    return false;
+  }
+  const Pose2D cam = s.camera.cameraPose(robot);
+  const double c = std::cos(cam.theta_rad), sn = std::sin(cam.theta_rad);
+  const double f = s.f, cy = s.cy, h = s.h;
+  const Environment& env = s.env;
+  const int haze = env.haze_level;
+
+  // Movers at this time, and the shadow discs in front of the camera.
+  for (std::size_t m = 0; m < s.movers.size(); ++m) {
+    const Mover& mv = s.movers[m];
+    double ph = mv.phase + time_s * mv.speed / (4.0 * mv.half_span);
+    ph -= std::floor(ph);
+    const double tri = ph < 0.5 ? 4.0 * ph - 1.0 : 3.0 - 4.0 * ph;  // -1..1..-1
+    Surface p;
+    p.shape = SurfaceShape::kCylinder;
+    p.x0_m = p.x1_m = mv.cx + tri * mv.half_span * mv.nx;
+    p.y0_m = p.y1_m = mv.cy + tri * mv.half_span * mv.ny;
+    p.radius_m = kPersonRadius_m;
+    p.z_bottom_m = 0.0;
+    p.z_top_m = kPersonHeight_m;
+    p.material = Material::kPerson;
+    p.texture_u_offset_m = mv.u_off;
+    s.mover_surfaces[m] = makeCast(p, *s.textures, s.light_x, s.light_y, 0, 0);
+  }
+  std::size_t nshadow = 0;
+  auto addShadow = [&](const ShadowDisc& d) {
+    const double fwd = (d.x - cam.x_m) * c + (d.y - cam.y_m) * sn;
+    if (fwd + d.r > kNear_m && fwd - d.r < 60.0) {
+      s.frame_shadows[nshadow] = d;
+      s.shadow_fwd[nshadow] = fwd;
+      ++nshadow;
+    }
+  };
+  for (const ShadowDisc& d : s.shadows) {
+    addShadow(d);
+  }
+  for (const CastSurface& m : s.mover_surfaces) {
+    addShadow({m.x0 - 0.3 * s.light_x, m.y0 - 0.3 * s.light_y, 0.35});
+  }
+
+  // 1. Floor, ceiling and sky, row by row.
+  const Texture& floor_tex = s.textures->texture(env.floor);
+  const Texture& ceil_tex = s.textures->texture(Material::kCeiling);
+  const Texture& sky_tex = s.textures->texture(Material::kSky);
+  const double floor_tpm = materialTexelsPerMetre(env.floor);
+  const double ceil_tpm = materialTexelsPerMetre(Material::kCeiling);
+  if (!env.has_ceiling) {
+    constexpr double kSkyRepeats = 6.0;
+    const double scale = kSkyRepeats * sky_tex.size() / (2.0 * std::numbers::pi);
+    for (int i = 0; i < w; ++i) {
+      const double az = cam.theta_rad + s.col_angle[static_cast<std::size_t>(i)];
+      s.sky_col_u[static_cast<std::size_t>(i)] =
+          static_cast<std::uint8_t>(static_cast<std::int64_t>(std::floor(az * scale)) & 255);
+    }
+  }
+  auto plane = [&](std::uint8_t* row, double depth, const Texture& tex, double tpm, double z_m) {
+    depth = std::min(depth, kMaxPlaneDepth_m);
+    const int level =
+        mipLevel(depth / f * tpm * std::sqrt(std::max(1.0, depth / z_m)), tex.levels());
+    const double tpm_l = tpm / static_cast<double>(1 << level);
+    const int l2 = tex.log2Size() - level;
+    const std::uint32_t mask = (1u << l2) - 1u;
+    const std::uint8_t* data = tex.levelData(level);
+    // Floor point of column i: camera + depth * (forward + k_i * left), k_i linear in i.
+    const double k0 = s.col_k[0];
+    const double px = cam.x_m + depth * (c - k0 * sn);
+    const double py = cam.y_m + depth * (sn + k0 * c);
+    const double step = depth / f;  // k decreases by 1/f per column
+    std::uint32_t u = toFixed(px * tpm_l), v = toFixed(py * tpm_l);
+    const std::uint32_t du = toFixed(step * sn * tpm_l), dv = toFixed(-step * c * tpm_l);
+    const double keep = hazeKeep(env, depth);
+    const int a = static_cast<int>(std::lround(256.0 * keep));
+    const int b = static_cast<int>(std::lround(256.0 * haze * (1.0 - keep)));
+    for (int i = 0; i < w; ++i) {
+      const std::uint32_t tu = (u >> 16) & mask, tv = (v >> 16) & mask;
+      row[i] = static_cast<std::uint8_t>((data[(tv << l2) | tu] * a + b) >> 8);
+      u += du;
+      v += dv;
+    }
+    return std::array<double, 4>{px, py, step * sn, -step * c};
+  };
+  for (int j = 0; j < hgt; ++j) {
+    std::uint8_t* row = out.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(w);
+    const double dv = (j + 0.5) - cy;
+    if (dv > 1e-9) {
+      const double depth = f * h / dv;
+      const auto line = plane(row, depth, floor_tex, floor_tpm, h);
+      // Shadows: the row's floor points are line[0..1] + i * line[2..3].
+      for (std::size_t k = 0; k < nshadow; ++k) {
+        const ShadowDisc& d = s.frame_shadows[k];
+        if (std::abs(s.shadow_fwd[k] - depth) > d.r) {
+          continue;
+        }
+        const double ox = line[0] - d.x, oy = line[1] - d.y;
+        const double qa = line[2] * line[2] + line[3] * line[3];
+        const double qb = 2.0 * (line[2] * ox + line[3] * oy);
+        const double qc = ox * ox + oy * oy - d.r * d.r;
+        const double disc = qb * qb - 4.0 * qa * qc;
+        if (disc <= 0.0 || qa <= 0.0) {
+          continue;
+        }
+        const double sq = std::sqrt(disc);
+        const int i0 = std::max(0, static_cast<int>(std::ceil((-qb - sq) / (2.0 * qa) - 0.5)));
+        const int i1 = std::min(w - 1, static_cast<int>(std::floor((-qb + sq) / (2.0 * qa) - 0.5)));
+        for (int i = i0; i <= i1; ++i) {
+          row[i] = static_cast<std::uint8_t>((row[i] * kShadowFactor) >> 8);
+        }
+      }
+    } else if (dv < -1e-9 && env.has_ceiling) {
+      const double zc = env.ceiling_height_m - h;
+      (void)plane(row, f * zc / -dv, ceil_tex, ceil_tpm, zc);
+    } else if (dv < -1e-9) {
+      const std::uint8_t* data = sky_tex.levelData(0);
+      const int tv = s.sky_row_v[static_cast<std::size_t>(j)];
+      const int shade = s.sky_row_shade[static_cast<std::size_t>(j)];
+      const std::uint8_t* srow = data + (tv << sky_tex.log2Size());
+      for (int i = 0; i < w; ++i) {
+        row[i] = static_cast<std::uint8_t>(
+            (srow[s.sky_col_u[static_cast<std::size_t>(i)]] * shade) >> 8);
+      }
+    } else {
+      std::memset(row, haze, static_cast<std::size_t>(w));
+    }
+  }
+
+  // 2. Vertical surfaces: collect the hits of every column.
+  std::fill(s.hit_count.begin(), s.hit_count.end(), 0);
+  auto addHit = [&](int col, double depth, double u_m, double shade, const CastSurface* surf) {
+    Hit* hs = s.hits.data() + static_cast<std::size_t>(col) * kMaxHitsPerColumn;
+    int& n = s.hit_count[static_cast<std::size_t>(col)];
+    const Hit hit{static_cast<float>(depth), u_m, static_cast<float>(shade), surf};
+    if (n < kMaxHitsPerColumn) {
+      hs[n++] = hit;
+      return;
+    }
+    int far = 0;
+    for (int k = 1; k < n; ++k) {
+      if (hs[k].depth > hs[far].depth) {
+        far = k;
+      }
+    }
+    if (hit.depth < hs[far].depth) {
+      hs[far] = hit;
+    }
+  };
+  auto toCam = [&](double x, double y, double& fwd, double& left) {
+    const double dx = x - cam.x_m, dy = y - cam.y_m;
+    fwd = dx * c + dy * sn;
+    left = -dx * sn + dy * c;
+  };
+  auto cast = [&](const CastSurface& cs) {
+    if (cs.shape == SurfaceShape::kSegment) {
+      double fa, la, fb, lb;
+      toCam(cs.x0, cs.y0, fa, la);
+      toCam(cs.x1, cs.y1, fb, lb);
+      if (fa < kNear_m && fb < kNear_m) {
+        return;
+      }
+      const double dfa = fb - fa, dla = lb - la;
+      double ca_f = fa, ca_l = la, cb_f = fb, cb_l = lb;
+      if (fa < kNear_m) {
+        const double t = (kNear_m - fa) / dfa;
+        ca_f = kNear_m;
+        ca_l = la + t * dla;
+      } else if (fb < kNear_m) {
+        const double t = (kNear_m - fa) / dfa;
+        cb_f = kNear_m;
+        cb_l = la + t * dla;
+      }
+      const double ua = s.cx - f * ca_l / ca_f, ub = s.cx - f * cb_l / cb_f;
+      const int i0 = std::max(0, static_cast<int>(std::ceil(std::min(ua, ub) - 0.5)));
+      const int i1 = std::min(w - 1, static_cast<int>(std::floor(std::max(ua, ub) - 0.5)));
+      if (i0 > i1) {
+        return;
+      }
+      // The camera is on the +normal side when (camera - p0) . n > 0.
+      const double side = (cam.x_m - cs.x0) * cs.nx + (cam.y_m - cs.y0) * cs.ny;
+      const double shade = side >= 0 ? cs.shade_pos : cs.shade_neg;
+      for (int i = i0; i <= i1; ++i) {
+        const double k = s.col_k[static_cast<std::size_t>(i)];
+        const double denom = dfa * k - dla;
+        if (std::abs(denom) < 1e-12) {
+          continue;
+        }
+        const double t = (la - fa * k) / denom;
+        if (t < -1e-9 || t > 1.0 + 1e-9) {
+          continue;
+        }
+        const double depth = fa + t * dfa;
+        if (depth < kNear_m) {
+          continue;
+        }
+        addHit(i, depth, t * cs.length + cs.u_off, shade, &cs);
+      }
+    } else {
+      double fc, lc;
+      toCam(cs.x0, cs.y0, fc, lc);
+      const double d2 = fc * fc + lc * lc;
+      const double r2 = cs.r * cs.r;
+      if (d2 <= r2 * 1.0001 || fc < -cs.r) {
+        return;
+      }
+      const double alpha = std::atan2(lc, fc);
+      const double beta = std::asin(cs.r / std::sqrt(d2));
+      constexpr double kEdge = 0.5 * std::numbers::pi - 1e-6;
+      const double lo = std::max(alpha - beta, -kEdge), hi = std::min(alpha + beta, kEdge);
+      if (lo >= hi) {
+        return;
+      }
+      const double ua = s.cx - f * std::tan(hi), ub = s.cx - f * std::tan(lo);
+      const int i0 = std::max(0, static_cast<int>(std::ceil(ua - 0.5)));
+      const int i1 = std::min(w - 1, static_cast<int>(std::floor(ub - 0.5)));
+      for (int i = i0; i <= i1; ++i) {
+        const double k = s.col_k[static_cast<std::size_t>(i)];
+        const double qa = 1.0 + k * k, qb = fc + k * lc, qc = d2 - r2;
+        const double disc = qb * qb - qa * qc;
+        if (disc < 0.0) {
+          continue;
+        }
+        const double depth = (qb - std::sqrt(disc)) / qa;
+        if (depth < kNear_m) {
+          continue;
+        }
+        // Normal at the hit, back in the world frame.
+        const double rf = (depth - fc) / cs.r, rl = (depth * k - lc) / cs.r;
+        const double nx = rf * c - rl * sn, ny = rf * sn + rl * c;
+        const double u_m = std::atan2(ny, nx) * cs.r + cs.u_off;
+        addHit(i, depth, u_m, shadeFor(nx, ny, s.light_x, s.light_y), &cs);
+      }
+    }
+  };
+  for (const CastSurface& cs : s.surfaces) {
+    cast(cs);
+  }
+  for (const CastSurface& cs : s.mover_surfaces) {
+    cast(cs);
+  }
+
+  // 3. Paint every column far to near.
+  for (int i = 0; i < w; ++i) {
+    Hit* hs = s.hits.data() + static_cast<std::size_t>(i) * kMaxHitsPerColumn;
+    const int n = s.hit_count[static_cast<std::size_t>(i)];
+    for (int a = 1; a < n; ++a) {  // insertion sort, farthest first
+      const Hit x = hs[a];
+      int b = a - 1;
+      while (b >= 0 && hs[b].depth < x.depth) {
+        hs[b + 1] = hs[b];
+        --b;
+      }
+      hs[b + 1] = x;
+    }
+    for (int k = 0; k < n; ++k) {
+      const Hit& hit = hs[k];
+      const CastSurface& cs = *hit.surface;
+      const double depth = static_cast<double>(hit.depth);
+      const double inv = f / depth;
+      const double vtop = cy - (cs.z1 - h) * inv, vbot = cy - (cs.z0 - h) * inv;
+      const int j0 = std::max(0, static_cast<int>(std::ceil(vtop - 0.5)));
+      const int j1 = std::min(hgt, static_cast<int>(std::ceil(vbot - 0.5)));
+      if (j0 >= j1) {
+        continue;
+      }
+      const Texture& tex = *cs.texture;
+      const int level = mipLevel(depth / f * cs.texels_per_m, tex.levels());
+      const double tpm_l = cs.texels_per_m / static_cast<double>(1 << level);
+      const int l2 = tex.log2Size() - level;
+      const std::uint32_t mask = (1u << l2) - 1u;
+      const std::uint8_t* data = tex.levelData(level);
+      const std::uint32_t tu = (toFixed(hit.u_m * tpm_l) >> 16) & mask;
+      std::uint32_t v = toFixed(((cs.z1 + cs.v_off - h) + ((j0 + 0.5) - cy) / inv) * tpm_l);
+      const std::uint32_t dv = toFixed(tpm_l / inv);
+      const double keep = hazeKeep(env, depth);
+      const int ga = static_cast<int>(std::lround(256.0 * static_cast<double>(hit.shade) * keep));
+      const int gb = static_cast<int>(std::lround(256.0 * haze * (1.0 - keep)));
+      std::uint8_t* p = out.data() + static_cast<std::size_t>(j0) * static_cast<std::size_t>(w) +
+                        static_cast<std::size_t>(i);
+      for (int j = j0; j < j1; ++j) {
+        *p = static_cast<std::uint8_t>((data[(((v >> 16) & mask) << l2) | tu] * ga + gb) >> 8);
+        p += w;
+        v += dv;
+      }
+    }
+  }
+
+  // 4. Sensor: exposure, gain and gamma through one table, then noise.
+  const double exposure = exposureAt(s.conditions, time_s);
+  if (exposure != s.lut_exposure) {
+    const double g = s.conditions.illumination_gain * exposure;
+    for (int x = 0; x < 256; ++x) {
+      const double y = 255.0 * g * std::pow(x / 255.0, s.conditions.gamma);
+      s.lut[static_cast<std::size_t>(x)] =
+          static_cast<std::uint8_t>(std::clamp(std::lround(y), 0L, 255L));
+    }
+    s.lut_exposure = exposure;
+  }
+  if (s.conditions.noise_sigma > 0.0) {
+    detail::Rng rng(
+        detail::hash64(s.conditions.seed, std::bit_cast<std::uint64_t>(time_s), 0x5e450));
+    std::size_t idx = 0;
+    const std::size_t total = out.size();
+    while (idx < total) {
+      std::uint64_t r = rng.next();
+      for (int q = 0; q < 5 && idx < total; ++q, ++idx) {
+        const int nv = s.noise[r & (kNoiseTableSize - 1)];
+        r >>= 12;
+        out[idx] = static_cast<std::uint8_t>(std::clamp(s.lut[out[idx]] + nv, 0, 255));
+      }
+    }
+  } else {
+    for (auto& px : out) {
+      px = s.lut[px];
+    }
+  }
   return true;
 }
 
