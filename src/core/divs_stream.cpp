@@ -33,6 +33,31 @@ void histogramRow(const std::uint8_t* levels, int width, std::uint32_t (&sub)[4]
   }
 }
 
+// Adds one row of the upper half to the per-bin histograms. Four columns a quarter of the row
+// apart are processed together: they fall in different bins, so the four increments are
+// independent even where consecutive levels repeat (as interleaved sub-histograms are).
+void binHistogramRow(const std::uint8_t* levels, int width, const std::uint32_t* bin_offsets,
+                     std::uint32_t* bin_histograms) {
+  const int quarter = width / 4;
+  const std::uint8_t* l0 = levels;
+  const std::uint8_t* l1 = levels + quarter;
+  const std::uint8_t* l2 = levels + 2 * quarter;
+  const std::uint8_t* l3 = levels + 3 * quarter;
+  const std::uint32_t* o0 = bin_offsets;
+  const std::uint32_t* o1 = bin_offsets + quarter;
+  const std::uint32_t* o2 = bin_offsets + 2 * quarter;
+  const std::uint32_t* o3 = bin_offsets + 3 * quarter;
+  for (int c = 0; c < quarter; ++c) {
+    ++bin_histograms[o0[c] + l0[c]];
+    ++bin_histograms[o1[c] + l1[c]];
+    ++bin_histograms[o2[c] + l2[c]];
+    ++bin_histograms[o3[c] + l3[c]];
+  }
+  for (int c = 4 * quarter; c < width; ++c) {
+    ++bin_histograms[bin_offsets[c] + levels[c]];
+  }
+}
+
 }  // namespace
 
 std::optional<std::string> DivsStream::configure(const DivsParams& params, int width, int height,
@@ -54,16 +79,17 @@ std::optional<std::string> DivsStream::configure(const DivsParams& params, int w
   const auto pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
   previous_.assign(pixels, 0);
   scaled_.assign(downscale_ > 1 ? pixels : 0, 0);
-  const int stored_rows = keep_change_image_ ? height_ : upper_rows_;
-  // One extra row: scratch for rows whose difference is only histogrammed.
-  difference_.assign(static_cast<std::size_t>(stored_rows + 1) * static_cast<std::size_t>(width_),
-                     0);
-  column_counts_.assign(static_cast<std::size_t>(width_), 0);
-  bin_edges_.resize(static_cast<std::size_t>(bins_) + 1);
-  for (int j = 0; j <= bins_; ++j) {
-    bin_edges_[static_cast<std::size_t>(j)] =
-        static_cast<int>(static_cast<long long>(j) * width_ / bins_);
+  // The whole difference image is kept only for the change image; otherwise one row suffices.
+  difference_.assign(keep_change_image_ ? pixels : static_cast<std::size_t>(width_), 0);
+  bin_offsets_.resize(static_cast<std::size_t>(width_));
+  for (int j = 0; j < bins_; ++j) {
+    const int c0 = static_cast<int>(static_cast<long long>(j) * width_ / bins_);
+    const int c1 = static_cast<int>(static_cast<long long>(j + 1) * width_ / bins_);
+    for (int c = c0; c < c1; ++c) {
+      bin_offsets_[static_cast<std::size_t>(c)] = static_cast<std::uint32_t>(j) * 256U;
+    }
   }
+  bin_histograms_.assign(static_cast<std::size_t>(bins_) * 256U, 0);
   ring_.assign(static_cast<std::size_t>(window_frames_) * static_cast<std::size_t>(bins_), 0);
   totals_.assign(static_cast<std::size_t>(bins_), 0);
   change_vector_.assign(static_cast<std::size_t>(bins_), 0.0F);
@@ -126,26 +152,35 @@ bool DivsStream::push(const ImageView& frame) {
     return ready();
   }
 
-  // Pass 1: D = |I_{k−1} − I_k| and its histogram over the Otsu region, fused with the copy
-  // of I_k into the previous-frame buffer. Rows the change vector (or change image) needs are
-  // kept; the others go through a scratch row.
-  const int histogram_rows = region_ == OtsuRegion::kFull ? height_ : upper_rows_;
-  const int stored_rows = keep_change_image_ ? height_ : upper_rows_;
-  const int rows = std::max(histogram_rows, stored_rows);
-  std::uint8_t* scratch = difference_.data() + static_cast<std::size_t>(stored_rows) * width;
+  // One pass: D = |I_{k−1} − I_k| row by row, fused with the copy of I_k into the
+  // previous-frame buffer; upper-half rows go into per-bin histograms (the change vector's
+  // bins), lower-half rows into the plain histogram when Otsu's region is the full image.
+  const bool full_region = region_ == OtsuRegion::kFull;
+  const int rows = full_region || keep_change_image_ ? height_ : upper_rows_;
+  std::fill(bin_histograms_.begin(), bin_histograms_.end(), 0U);
   alignas(64) std::uint32_t sub[4][256] = {};
   for (int r = 0; r < rows; ++r) {
-    std::uint8_t* d = r < stored_rows ? difference_.data() + r * width : scratch;
+    std::uint8_t* d = keep_change_image_ ? difference_.data() + r * width : difference_.data();
     differenceRow(current + r * stride, previous_.data() + r * width, d, width_);
-    if (r < histogram_rows) {
+    if (r < upper_rows_) {
+      binHistogramRow(d, width_, bin_offsets_.data(), bin_histograms_.data());
+    } else if (full_region) {
       histogramRow(d, width_, sub);
     }
   }
-  // Rows beyond both regions are never read, so their previous-frame copy is not kept.
+  // Rows beyond the region are never read, so their previous-frame copy is not kept.
+  for (std::size_t v = 0; v < 256; ++v) {
+    histogram_[v] = sub[0][v] + sub[1][v] + sub[2][v] + sub[3][v];
+  }
+  for (int j = 0; j < bins_; ++j) {
+    const std::uint32_t* h = bin_histograms_.data() + static_cast<std::size_t>(j) * 256U;
+    for (std::size_t v = 0; v < 256; ++v) {
+      histogram_[v] += h[v];
+    }
+  }
   std::uint64_t total = 0;
-  for (std::size_t i = 0; i < 256; ++i) {
-    histogram_[i] = sub[0][i] + sub[1][i] + sub[2][i] + sub[3][i];
-    total += histogram_[i];
+  for (const auto count : histogram_) {
+    total += count;
   }
 
   // Eq. 5. An all-zero difference has no "change" class: B = 0 (Otsu is not run).
@@ -153,21 +188,13 @@ bool DivsStream::push(const ImageView& frame) {
   const std::uint8_t threshold = empty ? std::uint8_t{255} : otsuThreshold(histogram_);
   last_threshold_ = empty ? std::uint8_t{0} : threshold;
 
-  // Pass 2: per-column counts of B = [D > T] over the upper half, then per-bin counts.
-  std::fill(column_counts_.begin(), column_counts_.end(), std::uint16_t{0});
-  std::uint16_t* counts = column_counts_.data();
-  for (int r = 0; r < upper_rows_; ++r) {
-    const std::uint8_t* d = difference_.data() + r * width;
-    for (int c = 0; c < width_; ++c) {
-      counts[c] = static_cast<std::uint16_t>(counts[c] + (d[c] > threshold ? 1 : 0));
-    }
-  }
+  // Per-bin counts of B = [D > T]: the bin histograms' mass above T.
   std::uint32_t* slot = ring_.data() + static_cast<std::size_t>(ring_head_) * bins_;
   for (int j = 0; j < bins_; ++j) {
+    const std::uint32_t* h = bin_histograms_.data() + static_cast<std::size_t>(j) * 256U;
     std::uint32_t count = 0;
-    for (int c = bin_edges_[static_cast<std::size_t>(j)];
-         c < bin_edges_[static_cast<std::size_t>(j) + 1]; ++c) {
-      count += counts[c];
+    for (int v = threshold + 1; v < 256; ++v) {
+      count += h[v];
     }
     totals_[static_cast<std::size_t>(j)] += count - slot[j];  // the oldest image leaves
     slot[j] = count;

@@ -26,6 +26,9 @@ using ChangeValue = float;
 ///
 /// Per-frame cost does not depend on w: the stream keeps each binary image's per-bin counts in
 /// a ring and a running total, so v_j = total_j / w exactly equals the from-scratch mean.
+/// One pass over the frame suffices: the upper half is histogrammed per bin, so Otsu's
+/// histogram is the sum of the bins' (plus the lower half's) and a bin's count of B is its
+/// histogram's mass above T — no second look at D.
 /// The full change image C (eq. 6) is kept only when configure() is asked to (for logs).
 ///
 /// State machine: unconfigured → (configure) → empty → (push) → filling (fewer than w binary
@@ -96,16 +99,16 @@ class DivsStream {
   std::uint8_t last_threshold_ = 0;
   Histogram256 histogram_{};
 
-  std::vector<std::uint8_t> previous_;        // previous frame, width × height
-  std::vector<std::uint8_t> scaled_;          // downscaled current frame (downscale > 1)
-  std::vector<std::uint8_t> difference_;      // D rows kept for the second pass
-  std::vector<std::uint16_t> column_counts_;  // Σ_rows B per column, upper half
-  std::vector<int> bin_edges_;                // d + 1 column edges
-  std::vector<std::uint32_t> ring_;           // w × d per-bin counts of each binary image
-  std::vector<std::uint32_t> totals_;         // d running totals over the ring
-  std::vector<ChangeValue> change_vector_;    // d values, totals / w
-  std::vector<std::uint8_t> binary_ring_;     // w × width × height, only with the change image
-  std::vector<std::uint8_t> change_counts_;   // width × height, only with the change image
+  std::vector<std::uint8_t> previous_;         // previous frame, width × height
+  std::vector<std::uint8_t> scaled_;           // downscaled current frame (downscale > 1)
+  std::vector<std::uint8_t> difference_;       // D: one row, or the whole image (change image)
+  std::vector<std::uint32_t> bin_offsets_;     // per column: its bin's offset in bin_histograms_
+  std::vector<std::uint32_t> bin_histograms_;  // d × 256 histograms of D over each upper bin
+  std::vector<std::uint32_t> ring_;            // w × d per-bin counts of each binary image
+  std::vector<std::uint32_t> totals_;          // d running totals over the ring
+  std::vector<ChangeValue> change_vector_;     // d values, totals / w
+  std::vector<std::uint8_t> binary_ring_;      // w × width × height, only with the change image
+  std::vector<std::uint8_t> change_counts_;    // width × height, only with the change image
 };
 
 }  // namespace divsnav::core

@@ -1,0 +1,367 @@
+// divs-bench — performance of the DiVS core against the floor no exact method can beat and
+// against the published implementation's way (DESIGN.md §5). Google Benchmark; run with
+// --benchmark_format=json for machines. After the runs the ratios the targets name are printed
+// on stderr:  Update ≤ 1.5 × Floor (both sizes), ReplayStep ≤ 1.2 × Update.
+//
+// Frames are never already in cache: every benchmark walks a pool of distinct frame buffers
+// twice the size of the last-level cache, so each new frame comes from memory, as a camera's
+// DMA'd buffer would. Single thread (OpenCV's own threads are switched off).
+
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "divsnav/core/divs_stream.h"
+#include "divsnav/core/drift_estimator.h"
+
+namespace {
+
+using divsnav::core::ImageView;
+
+// A pool of distinct frames: a textured scene walked sideways with noise, repeated in
+// distinct buffers until the pool is twice the last-level cache.
+class FramePool {
+ public:
+  FramePool(int width, int height) : width_(width), height_(height) {
+    long cache = sysconf(_SC_LEVEL3_CACHE_SIZE);
+    if (cache <= 0) {
+      cache = 64L << 20;
+    }
+    const auto frame_bytes = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+    const std::size_t pool_bytes =
+        std::clamp<std::size_t>(2 * static_cast<std::size_t>(cache), 256U << 20, 2048U << 20);
+    count_ = std::max<std::size_t>(64, pool_bytes / frame_bytes);
+    data_.reset(new std::uint8_t[count_ * frame_bytes]);
+
+    // 64 distinct walk frames: blocks of many sizes drifting across the view, plus noise.
+    std::mt19937 rng(42);
+    cv::Mat texture(height, width * 2, CV_8UC1);
+    for (int y = 0; y < texture.rows; ++y) {
+      for (int x = 0; x < texture.cols; ++x) {
+        const int bx = x / (6 + (y / 40) % 12);
+        const int by = y / (5 + (x / 60) % 9);
+        std::uint32_t h = static_cast<std::uint32_t>(bx * 7919 + by * 104729);
+        h ^= h >> 15;
+        h *= 0x2c1b3c6dU;
+        h ^= h >> 12;
+        texture.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(40 + h % 160);
+      }
+    }
+    std::vector<cv::Mat> walk;
+    for (int k = 0; k < 64; ++k) {
+      cv::Mat frame = texture(cv::Rect(3 * k, 0, width, height)).clone();
+      cv::Mat noise(height, width, CV_8UC1);
+      cv::randu(noise, 0, 4);
+      frame += noise;
+      walk.push_back(frame);
+    }
+    for (std::size_t i = 0; i < count_; ++i) {
+      std::memcpy(frame(i), walk[i % walk.size()].data, frame_bytes);
+    }
+  }
+
+  [[nodiscard]] std::size_t size() const { return count_; }
+  [[nodiscard]] std::uint8_t* frame(std::size_t i) const {
+    return data_.get() + (i % count_) * static_cast<std::size_t>(width_) * height_;
+  }
+  [[nodiscard]] ImageView view(std::size_t i) const { return {frame(i), width_, height_, width_}; }
+  [[nodiscard]] cv::Mat mat(std::size_t i) const {
+    return cv::Mat(height_, width_, CV_8UC1, frame(i));
+  }
+
+ private:
+  int width_;
+  int height_;
+  std::size_t count_ = 0;
+  std::unique_ptr<std::uint8_t[]> data_;
+};
+
+const FramePool& pool(int width, int height) {
+  static std::map<std::pair<int, int>, std::unique_ptr<FramePool>> pools;
+  auto& slot = pools[{width, height}];
+  if (!slot) {
+    slot = std::make_unique<FramePool>(width, height);
+  }
+  return *slot;
+}
+
+void setFrameCounters(benchmark::State& state, int width, int height) {
+  state.SetItemsProcessed(state.iterations());
+  state.counters["ms_per_frame"] =
+      benchmark::Counter(1e-3 * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["Mpixel_per_s"] = benchmark::Counter(
+      1e-6 * static_cast<double>(state.iterations()) * width * height, benchmark::Counter::kIsRate);
+}
+
+// Floor: one fused pass of |a − b| into a 256-bin histogram, where a is a new frame from
+// memory and b the previous one: exact full-image Otsu must at least read every pixel pair and
+// histogram its difference. Written in its fastest form — per row, a vectorised |a − b| into an
+// L1-resident row, then four interleaved sub-histograms (consecutive equal levels would
+// otherwise serialise on one counter) — and measured in that form, so the ratio is honest.
+void floorPass(benchmark::State& state, int width, int height) {
+  const FramePool& frames = pool(width, height);
+  std::size_t i = 1;
+  std::vector<std::uint8_t> row(static_cast<std::size_t>(width));
+  for (auto _ : state) {
+    const std::uint8_t* a = frames.frame(i);
+    const std::uint8_t* b = frames.frame(i - 1);
+    alignas(64) std::uint32_t sub[4][256] = {};
+    for (int y = 0; y < height; ++y) {
+      const std::uint8_t* ra = a + static_cast<std::ptrdiff_t>(y) * width;
+      const std::uint8_t* rb = b + static_cast<std::ptrdiff_t>(y) * width;
+      std::uint8_t* d = row.data();
+      for (int x = 0; x < width; ++x) {
+        d[x] = static_cast<std::uint8_t>(ra[x] > rb[x] ? ra[x] - rb[x] : rb[x] - ra[x]);
+      }
+      int x = 0;
+      for (; x + 4 <= width; x += 4) {
+        ++sub[0][d[x]];
+        ++sub[1][d[x + 1]];
+        ++sub[2][d[x + 2]];
+        ++sub[3][d[x + 3]];
+      }
+      for (; x < width; ++x) {
+        ++sub[0][d[x]];
+      }
+    }
+    benchmark::DoNotOptimize(sub);
+    benchmark::ClobberMemory();
+    i = i + 1 == frames.size() ? 1 : i + 1;
+  }
+  setFrameCounters(state, width, height);
+}
+
+// Update: DivsStream::push — difference, Otsu, binary image, change-vector ring update.
+void update(benchmark::State& state, int width, int height) {
+  const FramePool& frames = pool(width, height);
+  divsnav::core::DivsStream stream;
+  if (auto error = stream.configure(divsnav::core::DivsParams{}, width, height)) {
+    state.SkipWithError(error->c_str());
+    return;
+  }
+  std::size_t i = 0;
+  for (; i < 40; ++i) {
+    stream.push(frames.view(i));
+  }
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(stream.push(frames.view(i)));
+    i = i + 1 == frames.size() ? 0 : i + 1;
+  }
+  benchmark::DoNotOptimize(stream.changeVector().data());
+  setFrameCounters(state, width, height);
+}
+
+// ReplayStep: update + WINC + selection + correspondence + control law, against a 10 m route.
+void replayStep(benchmark::State& state, int width, int height) {
+  const FramePool& frames = pool(width, height);
+  const divsnav::core::DivsParams params;
+  divsnav::core::DriftEstimator estimator;
+  if (auto error = estimator.configure(params, width, height)) {
+    state.SkipWithError(error->c_str());
+    return;
+  }
+  // A 10 m teach route: one change vector every 1.5 cm, taken from the same kind of frames.
+  const std::size_t n = 667;
+  std::vector<double> time(n);
+  std::vector<double> distance(n);
+  std::vector<divsnav::core::ChangeValue> vectors;
+  divsnav::core::DivsStream teach;
+  (void)teach.configure(params, width, height);
+  for (std::size_t k = 0; k < n + 25; ++k) {
+    if (teach.push(frames.view(k + 7)) && vectors.size() < n * 50) {
+      vectors.insert(vectors.end(), teach.changeVector().begin(), teach.changeVector().end());
+    }
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    time[k] = 0.05 * static_cast<double>(k);
+    distance[k] = params.selection_distance_m * static_cast<double>(k);
+  }
+  const divsnav::core::TeachRoute route{{time, distance}, vectors, params.bins};
+  std::size_t i = 0;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const divsnav::core::StepPosition position{
+        k, 0.05 * static_cast<double>(k), params.selection_distance_m * static_cast<double>(k)};
+    benchmark::DoNotOptimize(estimator.step(frames.view(i), position, route));
+    i = i + 1 == frames.size() ? 0 : i + 1;
+    if (++k == n) {  // end of the route: start a new replay
+      k = 0;
+      estimator.restart();
+    }
+  }
+  setFrameCounters(state, width, height);
+}
+
+// FromScratch: the published implementation's way — every frame, the w differences of the last
+// w + 1 frames are recomputed, each Otsu-thresholded, averaged into the change image, and the
+// change vector summed from it (OpenCV, as Cight does it).
+void fromScratch(benchmark::State& state, int width, int height) {
+  const FramePool& frames = pool(width, height);
+  const divsnav::core::DivsParams params;
+  const int w = params.window_frames;
+  const int d = params.bins;
+  cv::Mat difference;
+  cv::Mat binary;
+  cv::Mat change(height, width, CV_32F);
+  std::vector<float> vector(static_cast<std::size_t>(d));
+  std::size_t i = static_cast<std::size_t>(w) + 1;
+  for (auto _ : state) {
+    change.setTo(0);
+    for (int l = 0; l < w; ++l) {
+      const std::size_t k = i - static_cast<std::size_t>(w) + static_cast<std::size_t>(l);
+      cv::absdiff(frames.mat(k - 1), frames.mat(k), difference);
+      cv::threshold(difference, binary, 0, 1, cv::THRESH_BINARY | cv::THRESH_OTSU);
+      cv::accumulate(binary, change);
+    }
+    change *= 1.0 / w;
+    const cv::Mat upper = change.rowRange(0, height / 2);
+    for (int j = 0; j < d; ++j) {
+      vector[static_cast<std::size_t>(j)] =
+          static_cast<float>(cv::sum(upper.colRange(j * width / d, (j + 1) * width / d))[0]);
+    }
+    benchmark::DoNotOptimize(vector.data());
+    i = i + 1 == frames.size() ? static_cast<std::size_t>(w) + 1 : i + 1;
+  }
+  setFrameCounters(state, width, height);
+}
+
+// OpenCvRunningSum: a plain OpenCV running sum — one difference, Otsu, add the new binary image
+// and subtract the one leaving the window (kept in a ring), then the change vector.
+void openCvRunningSum(benchmark::State& state, int width, int height) {
+  const FramePool& frames = pool(width, height);
+  const divsnav::core::DivsParams params;
+  const int w = params.window_frames;
+  const int d = params.bins;
+  std::vector<cv::Mat> ring(static_cast<std::size_t>(w));
+  for (auto& b : ring) {
+    b = cv::Mat::zeros(height, width, CV_8UC1);
+  }
+  cv::Mat difference;
+  cv::Mat sum = cv::Mat::zeros(height, width, CV_16S);
+  std::vector<float> vector(static_cast<std::size_t>(d));
+  std::size_t i = 1;
+  std::size_t head = 0;
+  for (auto _ : state) {
+    cv::absdiff(frames.mat(i - 1), frames.mat(i), difference);
+    cv::subtract(sum, ring[head], sum, cv::noArray(), CV_16S);
+    cv::threshold(difference, ring[head], 0, 1, cv::THRESH_BINARY | cv::THRESH_OTSU);
+    cv::add(sum, ring[head], sum, cv::noArray(), CV_16S);
+    head = (head + 1) % ring.size();
+    const cv::Mat upper = sum.rowRange(0, height / 2);
+    for (int j = 0; j < d; ++j) {
+      vector[static_cast<std::size_t>(j)] =
+          static_cast<float>(cv::sum(upper.colRange(j * width / d, (j + 1) * width / d))[0] / w);
+    }
+    benchmark::DoNotOptimize(vector.data());
+    i = i + 1 == frames.size() ? 1 : i + 1;
+  }
+  setFrameCounters(state, width, height);
+}
+
+// Forwards everything to the reporter the user chose and remembers each run's time per
+// iteration so that the ratios can be printed at the end.
+class RatioReporter : public benchmark::BenchmarkReporter {
+ public:
+  explicit RatioReporter(std::unique_ptr<benchmark::BenchmarkReporter> inner)
+      : inner_(std::move(inner)) {}
+  bool ReportContext(const Context& context) override { return inner_->ReportContext(context); }
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& run : runs) {
+      if (run.run_type == Run::RT_Iteration && !run.error_occurred) {
+        seconds_[run.benchmark_name()] = run.GetAdjustedRealTime();
+      }
+    }
+    inner_->ReportRuns(runs);
+  }
+  void Finalize() override {
+    inner_->Finalize();
+    ratio("Update/640x480", "Floor/640x480", 1.5);
+    ratio("Update/320x240", "Floor/320x240", 1.5);
+    ratio("ReplayStep/640x480", "Update/640x480", 1.2);
+    ratio("FromScratch/640x480", "Update/640x480", 0.0);
+    ratio("OpenCvRunningSum/640x480", "Update/640x480", 0.0);
+  }
+
+ private:
+  double find(const std::string& prefix) const {
+    for (const auto& [name, t] : seconds_) {
+      if (name.rfind(prefix, 0) == 0) {
+        return t;
+      }
+    }
+    return -1.0;
+  }
+  void ratio(const std::string& a, const std::string& b, double target) const {
+    const double ta = find(a);
+    const double tb = find(b);
+    if (ta <= 0 || tb <= 0) {
+      return;
+    }
+    if (target > 0) {
+      std::fprintf(stderr, "ratio %s / %s = %.3f (target <= %.1f: %s)\n", a.c_str(), b.c_str(),
+                   ta / tb, target, ta / tb <= target ? "met" : "MISSED");
+    } else {
+      std::fprintf(stderr, "ratio %s / %s = %.3f\n", a.c_str(), b.c_str(), ta / tb);
+    }
+  }
+
+  std::unique_ptr<benchmark::BenchmarkReporter> inner_;
+  std::map<std::string, double> seconds_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cv::setNumThreads(1);
+  std::string format = "console";
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    if (arg.rfind("--benchmark_format=", 0) == 0) {
+      format = arg.substr(std::strlen("--benchmark_format="));
+      if (format != "json" && format != "console") {
+        std::fprintf(stderr, "divs-bench: --benchmark_format must be json or console\n");
+        return 2;
+      }
+    }
+  }
+  struct Size {
+    int width;
+    int height;
+  };
+  for (const Size s : {Size{640, 480}, Size{320, 240}}) {
+    const std::string tag = "/" + std::to_string(s.width) + "x" + std::to_string(s.height);
+    benchmark::RegisterBenchmark(("Floor" + tag).c_str(), floorPass, s.width, s.height);
+    benchmark::RegisterBenchmark(("Update" + tag).c_str(), update, s.width, s.height);
+    benchmark::RegisterBenchmark(("ReplayStep" + tag).c_str(), replayStep, s.width, s.height);
+    benchmark::RegisterBenchmark(("OpenCvRunningSum" + tag).c_str(), openCvRunningSum, s.width,
+                                 s.height);
+    benchmark::RegisterBenchmark(("FromScratch" + tag).c_str(), fromScratch, s.width, s.height);
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) {
+    return 2;
+  }
+  std::unique_ptr<benchmark::BenchmarkReporter> inner;
+  if (format == "json") {
+    inner = std::make_unique<benchmark::JSONReporter>();
+  } else {
+    inner = std::make_unique<benchmark::ConsoleReporter>();
+  }
+  RatioReporter reporter(std::move(inner));
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}
