@@ -1,0 +1,584 @@
+#include "divsnav/sim/closed_loop.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <opencv2/imgcodecs.hpp>
+
+#include "divsnav/core/drift_estimator.h"
+#include "divsnav/core/frame_selector.h"
+#include "divsnav/nav/diff_drive.h"
+#include "divsnav/nav/teach_recorder.h"
+#include "divsnav/sim/encoder_odometry.h"
+#include "divsnav/sim/renderer.h"
+#include "divsnav/sim/robot_model.h"
+#include "divsnav/sim/sim_camera.h"
+#include "divsnav/sim/sim_can_bus.h"
+#include "divsnav_can.h"
+
+namespace divsnav::sim {
+
+namespace {
+
+constexpr double kControlPeriod_s = 0.01;  // host command loop, 100 Hz
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+
+nav::Pose2 toNav(const Pose2D& p) {
+  return nav::Pose2{p.x_m, p.y_m, p.theta_rad};
+}
+Pose2D toSim(const nav::Pose2& p) {
+  return Pose2D{p.x_m, p.y_m, p.theta_rad};
+}
+
+/// Projects poses onto a polyline with arc lengths: signed lateral distance (+ left), arc
+/// position and the polyline heading there.
+class PathProjector {
+ public:
+  PathProjector(const std::vector<Pose2D>& path, const std::vector<double>& arc)
+      : path_(path), arc_(arc) {}
+
+  struct Projection {
+    double along_m = 0.0;
+    double lateral_m = 0.0;
+    Pose2D on_path;
+  };
+
+  Projection project(const Pose2D& p) const {
+    Projection best;
+    double best_d2 = std::numeric_limits<double>::infinity();
+    const std::size_t n = path_.size();
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      const double ax = path_[i].x_m, ay = path_[i].y_m;
+      const double dx = path_[i + 1].x_m - ax, dy = path_[i + 1].y_m - ay;
+      const double len2 = dx * dx + dy * dy;
+      if (len2 <= 1e-12) {
+        continue;
+      }
+      double u = ((p.x_m - ax) * dx + (p.y_m - ay) * dy) / len2;
+      // The first and last segments extend beyond the ends.
+      if (i > 0) {
+        u = std::max(u, 0.0);
+      }
+      if (i + 2 < n) {
+        u = std::min(u, 1.0);
+      }
+      const double qx = ax + u * dx, qy = ay + u * dy;
+      const double d2 = (p.x_m - qx) * (p.x_m - qx) + (p.y_m - qy) * (p.y_m - qy);
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        const double len = std::sqrt(len2);
+        best.along_m = arc_[i] + u * len;
+        best.lateral_m = (dx * (p.y_m - ay) - dy * (p.x_m - ax)) / len;
+        best.on_path = Pose2D{qx, qy, std::atan2(dy, dx)};
+      }
+    }
+    return best;
+  }
+
+ private:
+  const std::vector<Pose2D>& path_;
+  const std::vector<double>& arc_;
+};
+
+/// Writes selected frames and odometry.csv in the sequence-folder format (DESIGN.md §4).
+class FrameWriter {
+ public:
+  bool open(const std::string& dir, std::string* error) {
+    if (dir.empty()) {
+      return true;
+    }
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    csv_.open(dir + "/odometry.csv");
+    if (ec || !csv_) {
+      *error = dir + ": cannot create the frame folder";
+      return false;
+    }
+    dir_ = dir;
+    csv_ << "frame,t,distance,x,y,theta\n";
+    return true;
+  }
+  bool write(const hw::CameraFrame& frame, const nav::OdometrySample& odo, double t_s,
+             double distance_m, const nav::Pose2& pose, std::string* error) {
+    if (dir_.empty()) {
+      return true;
+    }
+    char name[32];
+    std::snprintf(name, sizeof name, "%06zu.png", count_++);
+    const cv::Mat image(frame.image.height, frame.image.width, CV_8UC1,
+                        const_cast<std::uint8_t*>(frame.image.data),
+                        static_cast<std::size_t>(frame.image.stride_bytes));
+    if (!cv::imwrite(dir_ + "/" + name, image)) {
+      *error = dir_ + "/" + name + ": cannot write the frame";
+      return false;
+    }
+    (void)odo;
+    char line[256];
+    std::snprintf(line, sizeof line, "%s,%.6f,%.6f,%.6f,%.6f,%.6f\n", name, t_s, distance_m,
+                  pose.x_m, pose.y_m, pose.theta_rad);
+    csv_ << line;
+    return static_cast<bool>(csv_);
+  }
+
+ private:
+  std::string dir_;
+  std::ofstream csv_;
+  std::size_t count_ = 0;
+};
+
+/// Everything one traversal needs: bus, robot with firmware, renderer, camera, odometry.
+struct Rig {
+  SimCanBus bus;
+  VirtualRobot robot;
+  Renderer renderer;
+  SimCamera camera;
+  nav::DiffDriveGeometry geometry;
+  EncoderOdometry odometry;
+
+  Rig(const Scenario& s, const RobotConfig& robot_config)
+      : robot(robot_config, firmware::FirmwareModelConfig{}, &bus),
+        camera(&renderer, &robot, s.camera_fps),
+        geometry{s.robot.wheel_radius_m, s.robot.track_width_m},
+        odometry(geometry) {}
+
+  bool setUp(const Scenario& s, const World& world, const Conditions& conditions,
+             const Pose2D& start, std::string* error) {
+    if (!renderer.configure(world, s.camera, conditions, error)) {
+      return false;
+    }
+    if (bus.configure() != hw::Status::kOk || bus.activate() != hw::Status::kOk) {
+      *error = "sim CAN bus: " + bus.lastError();
+      return false;
+    }
+    if (camera.configure() != hw::Status::kOk || camera.activate() != hw::Status::kOk) {
+      *error = "sim camera: " + camera.lastError();
+      return false;
+    }
+    robot.place(start);
+    return true;
+  }
+
+  /// One control period: physics, then the host reads what the firmware sent.
+  void advance() {
+    robot.step(kControlPeriod_s);
+    hw::CanFrame frame;
+    while (bus.read(frame, 0) == hw::Status::kOk) {
+      odometry.onFrame(frame);
+    }
+  }
+
+  void send(const nav::VelocityCommand& command) {
+    const nav::WheelSpeeds wheels = nav::toWheelSpeeds(command, geometry);
+    divsnav_can_set_wheel_velocity m{static_cast<float>(wheels.left_radps),
+                                     static_cast<float>(wheels.right_radps)};
+    hw::CanFrame frame;
+    frame.id = divsnav_can_id(DIVSNAV_CAN_DEFAULT_NODE_ID, DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY);
+    frame.dlc = divsnav_can_pack_set_wheel_velocity(&m, frame.data.data());
+    frame.timestamp_ns = robot.timeNs();
+    (void)bus.write(frame);
+  }
+
+  double timeS() const { return static_cast<double>(robot.timeNs()) * 1e-9; }
+};
+
+/// The teach operator: an in-place turn (optional), then pure pursuit along the route
+/// (expressed relative to the robot's start pose) at the teach speed, then a stop.
+class Operator {
+ public:
+  Operator(const Scenario& s, const Pose2D& start)
+      : speed_mps_(s.teach_speed_mps), turn_rad_(s.teach_initial_turn_deg * kRadPerDeg) {
+    const std::vector<Pose2D> local = routePolyline(s.route, 0.02);
+    path_.reserve(local.size());
+    const nav::Pose2 base = toNav(start);
+    for (const Pose2D& p : local) {
+      path_.push_back(toSim(nav::compose(base, toNav(p))));
+    }
+    arc_.assign(path_.size(), 0.0);
+    for (std::size_t i = 1; i < path_.size(); ++i) {
+      arc_[i] = arc_[i - 1] +
+                std::hypot(path_[i].x_m - path_[i - 1].x_m, path_[i].y_m - path_[i - 1].y_m);
+    }
+    length_m_ = arc_.back();
+    turn_target_rad_ = nav::wrapAngle(start.theta_rad + turn_rad_);
+    turning_ = turn_rad_ != 0.0;
+  }
+
+  /// Rotates the route about the start by the initial turn once the turn is done.
+  nav::VelocityCommand command(const Pose2D& pose) {
+    if (turning_) {
+      const double error = nav::wrapAngle(turn_target_rad_ - pose.theta_rad);
+      if (std::abs(error) < 0.05 * kRadPerDeg) {
+        turning_ = false;
+        rotate(pose);
+      } else {
+        return nav::VelocityCommand{0.0, std::clamp(2.0 * error, -0.4, 0.4)};
+      }
+    }
+    // Nearest point, searched forward from the last one.
+    while (index_ + 1 < path_.size() &&
+           dist2(path_[index_ + 1], pose) <= dist2(path_[index_], pose)) {
+      ++index_;
+    }
+    const double along = arc_[index_];
+    if (along >= length_m_ - 1e-3 || done_) {
+      done_ = true;
+      return {};
+    }
+    const double remaining = length_m_ - along;
+    // Target point one lookahead ahead (beyond the end: along the last heading).
+    const double target_arc = along + kLookahead_m;
+    Pose2D target;
+    if (target_arc >= length_m_) {
+      const Pose2D& last = path_.back();
+      const double extra = target_arc - length_m_;
+      target = Pose2D{last.x_m + extra * std::cos(last.theta_rad),
+                      last.y_m + extra * std::sin(last.theta_rad), 0.0};
+    } else {
+      std::size_t j = index_;
+      while (j + 1 < path_.size() && arc_[j] < target_arc) {
+        ++j;
+      }
+      target = path_[j];
+    }
+    const nav::Pose2 local = nav::relative(toNav(pose), toNav(target));
+    const double l2 = local.x_m * local.x_m + local.y_m * local.y_m;
+    const double curvature = l2 > 1e-9 ? 2.0 * local.y_m / l2 : 0.0;
+    // Slow down over the last 10 cm so the stop lands on the end.
+    const double v = std::min(speed_mps_, std::max(0.05, remaining * 3.0));
+    return nav::VelocityCommand{v, v * curvature};
+  }
+  bool done() const { return done_; }
+  double length_m() const { return length_m_; }
+
+ private:
+  static constexpr double kLookahead_m = 0.4;
+  static double dist2(const Pose2D& a, const Pose2D& b) {
+    return (a.x_m - b.x_m) * (a.x_m - b.x_m) + (a.y_m - b.y_m) * (a.y_m - b.y_m);
+  }
+  void rotate(const Pose2D& pose) {
+    const nav::Pose2 start = toNav(path_.front());
+    for (Pose2D& p : path_) {
+      p = toSim(nav::compose(toNav(pose), nav::relative(start, toNav(p))));
+    }
+  }
+
+  double speed_mps_;
+  double turn_rad_;
+  double turn_target_rad_ = 0.0;
+  bool turning_ = false;
+  bool done_ = false;
+  std::vector<Pose2D> path_;
+  std::vector<double> arc_;
+  double length_m_ = 0.0;
+  std::size_t index_ = 0;
+};
+
+RobotConfig replayRobot(const Scenario& s) {
+  RobotConfig r = s.robot;
+  r.left_radius_error += s.replay_wheel_radius_error - 0.5 * s.replay_wheel_radius_difference;
+  r.right_radius_error += s.replay_wheel_radius_error + 0.5 * s.replay_wheel_radius_difference;
+  r.seed = s.robot.seed + 1000003;
+  return r;
+}
+
+bool stopped(const VirtualRobot& robot) {
+  const firmware::WheelPair w = robot.firmware().wheelVelocity();
+  return std::abs(w.left) < 1e-3 && std::abs(w.right) < 1e-3;
+}
+
+/// Drives a teach; \a observer (may be empty) sees every camera frame with its odometry.
+template <typename Observer>
+std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
+                                      const TraversalOptions& options, Observer&& observer,
+                                      std::string* error) {
+  TeachResult result;
+  Rig rig(s, s.robot);
+  if (!rig.setUp(s, world, s.teach_conditions, Pose2D{}, error)) {
+    return std::nullopt;
+  }
+  nav::TeachRecorder recorder;
+  const double length = routeLength_m(s.route);
+  const std::size_t max_frames =
+      static_cast<std::size_t>(length * 1.5 / s.divs.selection_distance_m) + 1000;
+  if (auto e =
+          recorder.configure(s.divs, s.nav, rig.camera.width(), rig.camera.height(), max_frames)) {
+    *error = *e;
+    return std::nullopt;
+  }
+  FrameWriter writer;
+  if (!writer.open(options.save_frames_dir, error)) {
+    return std::nullopt;
+  }
+  Operator op(s, Pose2D{});
+  bool started = false;
+  nav::VelocityCommand command;
+  const double timeout_s = 5.0 + 4.0 * length / s.teach_speed_mps;
+  while (rig.timeS() < timeout_s) {
+    rig.advance();
+    const Pose2D truth = rig.robot.pose();
+    if (!rig.odometry.valid()) {
+      rig.send({});
+      continue;
+    }
+    const nav::OdometrySample odo = rig.odometry.sample();
+    hw::CameraFrame frame{};
+    if (rig.camera.read(frame, 0) == hw::Status::kOk) {
+      ++result.frames;
+      if (started) {
+        const nav::TeachFrameResult r = recorder.offer(frame.image, odo, command);
+        if (r == nav::TeachFrameResult::kProfile || r == nav::TeachFrameResult::kVector) {
+          ++result.selected_frames;
+          const auto& route = recorder.route();
+          const std::size_t i = route.profileSize() - 1;
+          if (!writer.write(frame, odo, route.profileTime_s()[i], route.profileDistance_m()[i],
+                            route.pose(i), error)) {
+            return std::nullopt;
+          }
+        }
+        observer(frame, odo);
+      }
+    }
+    command = op.command(truth);
+    if (!started && command.linear_mps > 0.0) {
+      // The recording starts when the robot sets off along the route (after any turn).
+      recorder.start(odo);
+      result.start_pose = truth;
+      started = true;
+    }
+    rig.send(command);
+    if (started) {
+      PathRow row;
+      row.t_s = rig.timeS();
+      row.truth = truth;
+      row.odometry = toSim(odo.pose);
+      row.distance_m = odo.distance_m;
+      row.command = command;
+      result.rows.push_back(row);
+      if (result.true_path.empty() || std::hypot(truth.x_m - result.true_path.back().x_m,
+                                                 truth.y_m - result.true_path.back().y_m) > 0.005) {
+        result.true_path.push_back(truth);
+      }
+    }
+    if (op.done() && stopped(rig.robot)) {
+      break;
+    }
+  }
+  if (!op.done()) {
+    *error = "teach: the operator did not reach the end of the route in time";
+    return std::nullopt;
+  }
+  result.duration_s = result.rows.empty() ? 0.0 : result.rows.back().t_s - result.rows.front().t_s;
+  result.true_arc_m.assign(result.true_path.size(), 0.0);
+  for (std::size_t i = 1; i < result.true_path.size(); ++i) {
+    result.true_arc_m[i] = result.true_arc_m[i - 1] +
+                           std::hypot(result.true_path[i].x_m - result.true_path[i - 1].x_m,
+                                      result.true_path[i].y_m - result.true_path[i - 1].y_m);
+  }
+  result.route = recorder.takeRoute();
+  if (result.route.vectorCount() == 0) {
+    *error = "teach: the route is too short for a single change vector (fewer than w frames)";
+    return std::nullopt;
+  }
+  return result;
+}
+
+}  // namespace
+
+std::optional<World> ClosedLoop::makeWorld(const Scenario& scenario, std::string* error) {
+  WorldConfig config = scenario.world;
+  if (config.route.size() < 2) {
+    config.route = routePolyline(scenario.route);
+  }
+  return World::generate(config, error);
+}
+
+std::optional<TeachResult> ClosedLoop::teach(const Scenario& scenario, const World& world,
+                                             const TraversalOptions& options, std::string* error) {
+  return driveTeach(
+      scenario, world, options, [](const hw::CameraFrame&, const nav::OdometrySample&) {}, error);
+}
+
+std::optional<std::vector<EstimateRow>> ClosedLoop::compare(const Scenario& other,
+                                                            const World& world,
+                                                            const TeachResult& reference,
+                                                            const TraversalOptions& options,
+                                                            std::string* error) {
+  std::vector<EstimateRow> rows;
+  core::DriftEstimator estimator;
+  if (auto e = estimator.configure(other.divs, other.camera.width, other.camera.height)) {
+    *error = *e;
+    return std::nullopt;
+  }
+  estimator.restart();
+  core::FrameSelector selector(other.divs.selection_distance_m);
+  bool have_origin = false;
+  nav::OdometrySample origin;
+  const core::TeachRoute teach = reference.route.teachRoute();
+  auto observe = [&](const hw::CameraFrame& frame, const nav::OdometrySample& odo) {
+    if (!have_origin) {
+      origin = odo;
+      have_origin = true;
+    }
+    const double distance = odo.distance_m - origin.distance_m;
+    if (!selector.offer(distance)) {
+      return;
+    }
+    core::StepPosition position;
+    position.distance_m = distance;
+    position.time_s = static_cast<double>(odo.timestamp_ns - origin.timestamp_ns) * 1e-9;
+    const core::DriftResult r = estimator.step(frame.image, position, teach);
+    if (!r.valid) {
+      return;
+    }
+    EstimateRow row;
+    row.t_s = position.time_s;
+    row.distance_m = distance;
+    row.teach_index = r.teach_index;
+    row.shift_columns = r.shift.shift_columns;
+    row.confidence = r.shift.confidence;
+    row.delta_theta_deg = r.drift.delta_theta_deg;
+    row.delta_y_m = r.drift.delta_y_m;
+    if (options.keep_shift_vectors) {
+      row.shift_vector.assign(estimator.shiftVector().begin(), estimator.shiftVector().end());
+    }
+    rows.push_back(std::move(row));
+  };
+  if (!driveTeach(other, world, options, observe, error)) {
+    return std::nullopt;
+  }
+  return rows;
+}
+
+std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& world,
+                                               const TeachResult& teach,
+                                               const TraversalOptions& options,
+                                               std::string* error) {
+  ReplayResult result;
+  Rig rig(s, replayRobot(s));
+  const Pose2D start = toSim(nav::compose(
+      toNav(teach.start_pose),
+      nav::Pose2{0.0, s.replay_lateral_offset_m, s.replay_heading_offset_deg * kRadPerDeg}));
+  if (!rig.setUp(s, world, s.replay_conditions, start, error)) {
+    return std::nullopt;
+  }
+  nav::ReplayController controller;
+  if (auto e = controller.configure(s.divs, s.nav, rig.camera.width(), rig.camera.height())) {
+    *error = *e;
+    return std::nullopt;
+  }
+  FrameWriter writer;
+  if (!writer.open(options.save_frames_dir, error)) {
+    return std::nullopt;
+  }
+  const PathProjector projector(teach.true_path, teach.true_arc_m);
+  const nav::Pose2 believed_start = toNav(teach.start_pose);
+  bool started = false;
+  nav::OdometrySample origin;
+  PathRow last;
+  const double timeout_s = 2.0 + s.timeout_factor * std::max(teach.duration_s, 1.0);
+  while (rig.timeS() < timeout_s) {
+    rig.advance();
+    if (!rig.odometry.valid()) {
+      rig.send({});
+      continue;
+    }
+    const nav::OdometrySample odo = rig.odometry.sample();
+    if (!started) {
+      if (!controller.start(&teach.route, odo)) {
+        *error = "replay: the taught route cannot be replayed";
+        return std::nullopt;
+      }
+      origin = odo;
+      started = true;
+    }
+    hw::CameraFrame frame{};
+    if (rig.camera.read(frame, 0) == hw::Status::kOk) {
+      ++result.frames;
+      const nav::ReplayFrameInfo info = controller.onFrame(frame.image, odo);
+      if (info.selected) {
+        const double t = static_cast<double>(odo.timestamp_ns - origin.timestamp_ns) * 1e-9;
+        if (!writer.write(frame, odo, t, odo.distance_m - origin.distance_m,
+                          nav::relative(origin.pose, odo.pose), error)) {
+          return std::nullopt;
+        }
+      }
+      if (info.estimate) {
+        EstimateRow row;
+        row.t_s = rig.timeS();
+        row.distance_m = odo.distance_m - origin.distance_m;
+        row.teach_index = info.teach_index;
+        row.shift_columns = info.shift_columns;
+        row.confidence = info.confidence;
+        row.delta_theta_deg = info.delta_theta_deg;
+        row.delta_y_m = info.delta_y_m;
+        row.maneuver = info.maneuver_started;
+        if (options.keep_shift_vectors) {
+          row.shift_vector.assign(controller.shiftVector().begin(), controller.shiftVector().end());
+        }
+        result.estimates.push_back(std::move(row));
+        last.shift_columns = info.shift_columns;
+        last.delta_theta_deg = info.delta_theta_deg;
+        last.delta_y_m = info.delta_y_m;
+        last.confidence = info.confidence;
+      }
+    }
+    const nav::VelocityCommand command = controller.command(odo);
+    rig.send(command);
+
+    PathRow row = last;
+    row.t_s = rig.timeS();
+    row.truth = rig.robot.pose();
+    row.odometry = toSim(nav::compose(believed_start, nav::relative(origin.pose, odo.pose)));
+    row.distance_m = odo.distance_m - origin.distance_m;
+    row.command = command;
+    row.state = controller.state();
+    const PathProjector::Projection p = projector.project(row.truth);
+    row.teach = p.on_path;
+    row.lateral_error_m = p.lateral_m;
+    row.heading_error_deg = nav::wrapAngle(row.truth.theta_rad - p.on_path.theta_rad) * kDegPerRad;
+    result.rows.push_back(row);
+    if (controller.finished() && stopped(rig.robot)) {
+      result.completed = true;
+      break;
+    }
+  }
+  result.duration_s = rig.timeS();
+  result.maneuvers = controller.maneuverCount();
+  return result;
+}
+
+RunMetrics ClosedLoop::metrics(const TeachResult& teach, const ReplayResult& replay) {
+  RunMetrics m;
+  m.completed = replay.completed;
+  m.route_length_m = teach.true_arc_m.empty() ? 0.0 : teach.true_arc_m.back();
+  m.maneuvers = replay.maneuvers;
+  m.estimates = static_cast<int>(replay.estimates.size());
+  if (replay.rows.empty() || teach.true_path.size() < 2) {
+    return m;
+  }
+  const PathProjector projector(teach.true_path, teach.true_arc_m);
+  double sum = 0.0;
+  for (const PathRow& row : replay.rows) {
+    m.max_lateral_error_m = std::max(m.max_lateral_error_m, std::abs(row.lateral_error_m));
+    sum += std::abs(row.lateral_error_m);
+  }
+  m.mean_abs_lateral_error_m = sum / static_cast<double>(replay.rows.size());
+  m.initial_lateral_error_m = replay.rows.front().lateral_error_m;
+  const PathRow& end = replay.rows.back();
+  const PathProjector::Projection p = projector.project(end.truth);
+  m.final_lateral_error_m = p.lateral_m;
+  m.final_heading_error_deg =
+      nav::wrapAngle(end.truth.theta_rad - p.on_path.theta_rad) * kDegPerRad;
+  m.final_along_track_error_m = p.along_m - m.route_length_m;
+  const Pose2D& teach_end = teach.true_path.back();
+  m.final_position_error_m =
+      std::hypot(end.truth.x_m - teach_end.x_m, end.truth.y_m - teach_end.y_m);
+  return m;
+}
+
+}  // namespace divsnav::sim

@@ -1,0 +1,437 @@
+#include "divsnav/sim/scenario.h"
+
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+namespace divsnav::sim {
+
+namespace {
+
+/// Thrown inside the parser only; turned into "source:line: message" at its edge.
+struct ScenarioError {
+  int line;
+  std::string message;
+};
+
+int lineOf(const toml::node& node) {
+  return static_cast<int>(node.source().begin.line);
+}
+
+/// Reads the keys of one table, remembering which were used, so that every key the scenario
+/// does not know is reported with its line.
+class TableReader {
+ public:
+  TableReader(const toml::table& table, std::string name) : table_(table), name_(std::move(name)) {}
+
+  void number(const char* key, double& out, double min, double max) {
+    const toml::node* node = take(key);
+    if (node == nullptr) {
+      return;
+    }
+    std::optional<double> v;
+    if (auto i = node->value_exact<std::int64_t>()) {
+      v = static_cast<double>(*i);
+    } else if (auto f = node->value_exact<double>()) {
+      v = *f;
+    }
+    if (!v) {
+      fail(*node, std::string(key) + " must be a number");
+    }
+    if (!(*v >= min && *v <= max)) {
+      std::ostringstream m;
+      m << key << " = " << *v << " is outside [" << min << ", " << max << "]";
+      fail(*node, m.str());
+    }
+    out = *v;
+  }
+  void integer(const char* key, int& out, std::int64_t min, std::int64_t max) {
+    const toml::node* node = take(key);
+    if (node == nullptr) {
+      return;
+    }
+    auto i = node->value_exact<std::int64_t>();
+    if (!i) {
+      fail(*node, std::string(key) + " must be an integer");
+    }
+    if (*i < min || *i > max) {
+      std::ostringstream m;
+      m << key << " = " << *i << " is outside [" << min << ", " << max << "]";
+      fail(*node, m.str());
+    }
+    out = static_cast<int>(*i);
+  }
+  void seed(const char* key, std::uint64_t& out) {
+    const toml::node* node = take(key);
+    if (node == nullptr) {
+      return;
+    }
+    auto i = node->value_exact<std::int64_t>();
+    if (!i || *i < 0) {
+      fail(*node, std::string(key) + " must be a non-negative integer");
+    }
+    out = static_cast<std::uint64_t>(*i);
+  }
+  void boolean(const char* key, bool& out) {
+    const toml::node* node = take(key);
+    if (node == nullptr) {
+      return;
+    }
+    auto b = node->value_exact<bool>();
+    if (!b) {
+      fail(*node, std::string(key) + " must be true or false");
+    }
+    out = *b;
+  }
+  /// \return the string, or nullopt when the key is absent.
+  std::optional<std::string> text(const char* key) {
+    const toml::node* node = take(key);
+    if (node == nullptr) {
+      return std::nullopt;
+    }
+    auto s = node->value_exact<std::string>();
+    if (!s) {
+      fail(*node, std::string(key) + " must be a string");
+    }
+    return s;
+  }
+  const toml::node* take(const char* key) {
+    const toml::node* node = table_.get(key);
+    if (node != nullptr) {
+      used_[key] = true;
+    }
+    return node;
+  }
+  /// Reports the first key that nobody read.
+  void finish() const {
+    for (auto&& [key, node] : table_) {
+      if (used_.find(std::string(key.str())) == used_.end()) {
+        throw ScenarioError{static_cast<int>(key.source().begin.line),
+                            "unknown key " + name_ + "." + std::string(key.str())};
+      }
+    }
+  }
+  [[noreturn]] void fail(const toml::node& node, const std::string& message) const {
+    throw ScenarioError{lineOf(node), name_ + "." + message};
+  }
+  [[nodiscard]] int line() const { return lineOf(table_); }
+
+ private:
+  const toml::table& table_;
+  std::string name_;
+  std::map<std::string, bool> used_;
+};
+
+void readConditions(TableReader& r, Conditions& c) {
+  r.number("lighting_gain", c.illumination_gain, 0.01, 100.0);
+  r.number("lighting_gamma", c.gamma, 0.05, 20.0);
+  r.number("light_direction_deg", c.light_direction_deg, -360.0, 360.0);
+  r.number("noise_sigma", c.noise_sigma, 0.0, 100.0);
+  r.number("auto_exposure_step", c.auto_exposure_step, 0.0, 1.0);
+  r.integer("moving_objects", c.moving_objects, 0, 64);
+  r.number("removed_objects_fraction", c.removed_objects_fraction, 0.0, 1.0);
+  r.boolean("doors_open", c.doors_open);
+  r.seed("seed", c.seed);
+}
+
+void parseRoute(const toml::table& table, Scenario& s) {
+  TableReader r(table, "route");
+  double length_m = -1.0;
+  r.number("length_m", length_m, 0.1, 10000.0);
+  const toml::node* segments = r.take("segments");
+  r.finish();
+  if (length_m > 0.0 && segments != nullptr) {
+    throw ScenarioError{r.line(), "route: give either length_m or segments, not both"};
+  }
+  if (segments == nullptr) {
+    s.route = {RouteSegment{length_m > 0.0 ? length_m : 10.0, 0.0, 0.0}};
+    return;
+  }
+  const toml::array* list = segments->as_array();
+  if (list == nullptr || list->empty()) {
+    throw ScenarioError{lineOf(*segments), "route.segments must be a non-empty array of tables"};
+  }
+  s.route.clear();
+  for (const toml::node& item : *list) {
+    const toml::table* t = item.as_table();
+    if (t == nullptr) {
+      throw ScenarioError{lineOf(item), "route.segments entries must be tables"};
+    }
+    TableReader sr(*t, "route.segments[]");
+    RouteSegment seg;
+    double straight = -1.0;
+    sr.number("length_m", straight, 0.01, 10000.0);
+    sr.number("turn_deg", seg.turn_deg, -720.0, 720.0);
+    sr.number("radius_m", seg.radius_m, 0.05, 1000.0);
+    sr.finish();
+    const bool is_arc = seg.turn_deg != 0.0;
+    if (is_arc == (straight > 0.0)) {
+      throw ScenarioError{lineOf(item),
+                          "route.segments[]: give length_m (straight) or turn_deg with radius_m"};
+    }
+    if (is_arc && seg.radius_m <= 0.0) {
+      throw ScenarioError{lineOf(item), "route.segments[]: an arc needs radius_m > 0"};
+    }
+    seg.length_m = is_arc ? 0.0 : straight;
+    s.route.push_back(seg);
+  }
+}
+
+template <typename Enum>
+void readEnum(TableReader& r, const char* key, Enum& value) {
+  const toml::node* node = r.take(key);
+  if (node == nullptr) {
+    return;
+  }
+  auto text = node->value_exact<std::string>();
+  if (!text || !core::fromString(*text, value)) {
+    r.fail(*node, std::string(key) + " has an unknown value");
+  }
+}
+
+void parseDivs(const toml::table& table, core::DivsParams& p) {
+  TableReader r(table, "divs");
+  core::forEachParam(p, [&](const auto& info, auto& value) {
+    using Info = std::decay_t<decltype(info)>;
+    using Value = std::decay_t<decltype(value)>;
+    const std::string key(info.name);
+    if constexpr (std::is_same_v<Info, core::NumericParamInfo>) {
+      if constexpr (std::is_same_v<Value, int>) {
+        r.integer(key.c_str(), value, static_cast<std::int64_t>(info.min),
+                  static_cast<std::int64_t>(info.max));
+      } else {
+        r.number(key.c_str(), value, info.min, info.max);
+      }
+    } else {
+      readEnum(r, key.c_str(), value);
+    }
+  });
+  r.finish();
+  if (auto error = core::validate(p)) {
+    throw ScenarioError{r.line(), "divs: " + *error};
+  }
+}
+
+void parseControl(const toml::table& table, nav::NavParams& p) {
+  TableReader r(table, "control");
+  if (auto mode = r.text("mode")) {
+    if (!nav::fromString(*mode, p.mode)) {
+      r.fail(*r.take("mode"), "mode must be open_loop, paper or continuous");
+    }
+  }
+  nav::forEachNavParam(p, [&](const nav::NavParamInfo& info, auto& value) {
+    const std::string key(info.name);
+    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, int>) {
+      r.integer(key.c_str(), value, static_cast<std::int64_t>(info.min),
+                static_cast<std::int64_t>(info.max));
+    } else {
+      r.number(key.c_str(), value, info.min, info.max);
+    }
+  });
+  r.finish();
+  if (auto error = nav::validate(p)) {
+    throw ScenarioError{r.line(), *error};
+  }
+}
+
+void parseTables(const toml::table& root, Scenario& s) {
+  using Section = std::function<void(const toml::table&)>;
+  const std::map<std::string, Section> sections = {
+      {"world",
+       [&](const toml::table& t) {
+         TableReader r(t, "world");
+         if (auto preset = r.text("preset")) {
+           auto p = parseWorldPreset(*preset);
+           if (!p) {
+             r.fail(*r.take("preset"), "preset must be corridor, entrance or parking");
+           }
+           s.world.preset = *p;
+         }
+         r.seed("seed", s.world.seed);
+         if (auto dir = r.text("texture_dir")) {
+           s.world.texture_dir = *dir;
+         }
+         r.finish();
+       }},
+      {"camera",
+       [&](const toml::table& t) {
+         TableReader r(t, "camera");
+         r.integer("width", s.camera.width, 16, 4096);
+         r.integer("height", s.camera.height, 16, 4096);
+         r.number("hfov_deg", s.camera.hfov_deg, 1.0, 170.0);
+         r.number("mount_height_m", s.camera.mount_height_m, 0.01, 5.0);
+         r.number("pitch_deg", s.camera.pitch_deg, -59.0, 59.0);
+         r.number("forward_offset_m", s.camera.forward_offset_m, -2.0, 2.0);
+         r.number("fps", s.camera_fps, 1.0, 1000.0);
+         r.finish();
+         if (auto error = s.camera.validate()) {
+           throw ScenarioError{r.line(), "camera: " + *error};
+         }
+       }},
+      {"route", [&](const toml::table& t) { parseRoute(t, s); }},
+      {"robot",
+       [&](const toml::table& t) {
+         TableReader r(t, "robot");
+         r.number("wheel_radius_m", s.robot.wheel_radius_m, 0.01, 1.0);
+         r.number("track_width_m", s.robot.track_width_m, 0.05, 3.0);
+         r.number("left_radius_error", s.robot.left_radius_error, -0.2, 0.2);
+         r.number("right_radius_error", s.robot.right_radius_error, -0.2, 0.2);
+         r.number("track_width_error", s.robot.track_width_error, -0.2, 0.2);
+         r.number("slip_sigma", s.robot.slip_sigma, 0.0, 0.2);
+         r.number("slip_correlation_s", s.robot.slip_correlation_s, 0.001, 100.0);
+         r.integer("encoder_counts_per_rev", s.robot.encoder_counts_per_rev, 4, 1 << 24);
+         r.number("physics_rate_hz", s.robot.physics_rate_hz, 100.0, 20000.0);
+         r.seed("seed", s.robot.seed);
+         r.finish();
+       }},
+      {"teach",
+       [&](const toml::table& t) {
+         TableReader r(t, "teach");
+         r.number("speed_mps", s.teach_speed_mps, 0.05, 2.0);
+         r.number("initial_turn_deg", s.teach_initial_turn_deg, -90.0, 90.0);
+         readConditions(r, s.teach_conditions);
+         r.finish();
+         if (auto error = s.teach_conditions.validate()) {
+           throw ScenarioError{r.line(), "teach: " + *error};
+         }
+       }},
+      {"replay",
+       [&](const toml::table& t) {
+         TableReader r(t, "replay");
+         r.number("initial_heading_offset_deg", s.replay_heading_offset_deg, -90.0, 90.0);
+         r.number("initial_lateral_offset_m", s.replay_lateral_offset_m, -5.0, 5.0);
+         r.number("wheel_radius_error", s.replay_wheel_radius_error, -0.2, 0.2);
+         r.number("wheel_radius_difference", s.replay_wheel_radius_difference, -0.2, 0.2);
+         r.number("timeout_factor", s.timeout_factor, 1.1, 100.0);
+         readConditions(r, s.replay_conditions);
+         r.finish();
+         if (auto error = s.replay_conditions.validate()) {
+           throw ScenarioError{r.line(), "replay: " + *error};
+         }
+       }},
+      {"control", [&](const toml::table& t) { parseControl(t, s.nav); }},
+      {"divs", [&](const toml::table& t) { parseDivs(t, s.divs); }},
+  };
+  for (auto&& [key, node] : root) {
+    const std::string name(key.str());
+    if (name == "name") {
+      auto text = node.value_exact<std::string>();
+      if (!text) {
+        throw ScenarioError{lineOf(node), "name must be a string"};
+      }
+      s.name = *text;
+      continue;
+    }
+    auto it = sections.find(name);
+    if (it == sections.end()) {
+      throw ScenarioError{static_cast<int>(key.source().begin.line),
+                          "unknown table [" + name + "]"};
+    }
+    const toml::table* table = node.as_table();
+    if (table == nullptr) {
+      throw ScenarioError{lineOf(node), "[" + name + "] must be a table"};
+    }
+    it->second(*table);
+  }
+}
+
+}  // namespace
+
+std::optional<Scenario> parseScenario(const std::string& text, const std::string& source,
+                                      std::string* error) {
+  Scenario s;
+  s.route = {RouteSegment{10.0, 0.0, 0.0}};
+  s.replay_conditions.seed = 2;
+  s.teach_conditions.seed = 1;
+  try {
+    const toml::table root = toml::parse(text, source);
+    parseTables(root, s);
+  } catch (const toml::parse_error& e) {
+    if (error != nullptr) {
+      std::ostringstream m;
+      m << source << ":" << e.source().begin.line << ": " << e.description();
+      *error = m.str();
+    }
+    return std::nullopt;
+  } catch (const ScenarioError& e) {
+    if (error != nullptr) {
+      *error = source + ":" + std::to_string(e.line) + ": " + e.message;
+    }
+    return std::nullopt;
+  }
+  if (auto e = s.robot.validate()) {
+    if (error != nullptr) {
+      *error = source + ": " + *e;
+    }
+    return std::nullopt;
+  }
+  s.world.route = routePolyline(s.route);
+  return s;
+}
+
+std::optional<Scenario> loadScenario(const std::string& path, std::string* error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    if (error != nullptr) {
+      *error = path + ": cannot open the scenario file";
+    }
+    return std::nullopt;
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  auto scenario = parseScenario(text.str(), path, error);
+  if (scenario && scenario->name.empty()) {
+    const auto slash = path.find_last_of('/');
+    std::string stem = path.substr(slash == std::string::npos ? 0 : slash + 1);
+    const auto dot = stem.rfind('.');
+    scenario->name = dot == std::string::npos ? stem : stem.substr(0, dot);
+  }
+  return scenario;
+}
+
+std::vector<Pose2D> routePolyline(const std::vector<RouteSegment>& route, double step_m) {
+  std::vector<Pose2D> points;
+  Pose2D p;
+  points.push_back(p);
+  for (const RouteSegment& seg : route) {
+    if (seg.turn_deg == 0.0) {
+      const int n = std::max(1, static_cast<int>(std::ceil(seg.length_m / step_m)));
+      const double ds = seg.length_m / n;
+      for (int i = 0; i < n; ++i) {
+        p.x_m += ds * std::cos(p.theta_rad);
+        p.y_m += ds * std::sin(p.theta_rad);
+        points.push_back(p);
+      }
+    } else {
+      const double turn = seg.turn_deg * std::numbers::pi / 180.0;
+      const double length = std::abs(turn) * seg.radius_m;
+      const int n = std::max(1, static_cast<int>(std::ceil(length / step_m)));
+      const double dtheta = turn / n;
+      const double chord = 2.0 * seg.radius_m * std::sin(std::abs(dtheta) / 2.0);
+      for (int i = 0; i < n; ++i) {
+        const double mid = p.theta_rad + dtheta / 2.0;
+        p.x_m += chord * std::cos(mid);
+        p.y_m += chord * std::sin(mid);
+        p.theta_rad += dtheta;
+        points.push_back(p);
+      }
+    }
+  }
+  return points;
+}
+
+double routeLength_m(const std::vector<RouteSegment>& route) {
+  double total = 0.0;
+  for (const RouteSegment& seg : route) {
+    total += seg.turn_deg == 0.0 ? seg.length_m
+                                 : std::abs(seg.turn_deg) * std::numbers::pi / 180.0 * seg.radius_m;
+  }
+  return total;
+}
+
+}  // namespace divsnav::sim

@@ -1,0 +1,437 @@
+// divs-sim — closed-loop teach and replay of the DiVS navigation in the simulated world.
+//
+//   divs-sim run SCENARIO.toml --out DIR [--save-frames] [--mode M]
+//   divs-sim sweep --out DIR [--base SCENARIO.toml] [--jobs N]
+//   divs-sim fig8 SCENARIO.toml --out DIR [--save-frames]
+//
+// Bad input (scenario, options, unwritable folders) prints one line and exits with status 2.
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "divsnav/sim/closed_loop.h"
+#include "divsnav/sim/plots.h"
+#include "divsnav/sim/scenario.h"
+
+namespace {
+
+using divsnav::sim::ClosedLoop;
+using divsnav::sim::EstimateRow;
+using divsnav::sim::EstimateSeries;
+using divsnav::sim::PathSeries;
+using divsnav::sim::ReplayResult;
+using divsnav::sim::RunMetrics;
+using divsnav::sim::Scenario;
+using divsnav::sim::TeachResult;
+using divsnav::sim::TraversalOptions;
+using divsnav::sim::World;
+
+constexpr int kExitBadInput = 2;
+constexpr int kExitFailure = 1;
+
+int fail(const std::string& message, int status = kExitBadInput) {
+  std::cerr << "divs-sim: " << message << "\n";
+  return status;
+}
+
+bool makeDir(const std::string& dir, std::string* error) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir)) {
+    *error = dir + ": cannot create the output folder";
+    return false;
+  }
+  return true;
+}
+
+double seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// ---- run ------------------------------------------------------------------------------
+
+int runScenario(const std::string& file, const std::string& out, bool save_frames,
+                const std::string& mode) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string error;
+  std::optional<Scenario> scenario = divsnav::sim::loadScenario(file, &error);
+  if (!scenario) {
+    return fail(error);
+  }
+  if (!mode.empty() && !divsnav::nav::fromString(mode, scenario->nav.mode)) {
+    return fail("--mode must be open_loop, paper or continuous");
+  }
+  if (auto e = divsnav::nav::validate(scenario->nav)) {
+    return fail(*e);
+  }
+  if (!makeDir(out, &error)) {
+    return fail(error);
+  }
+  std::optional<World> world = ClosedLoop::makeWorld(*scenario, &error);
+  if (!world) {
+    return fail(file + ": world: " + error);
+  }
+  TraversalOptions teach_options;
+  TraversalOptions replay_options;
+  if (save_frames) {
+    teach_options.save_frames_dir = out + "/teach";
+    replay_options.save_frames_dir = out + "/replay";
+  }
+  std::optional<TeachResult> teach = ClosedLoop::teach(*scenario, *world, teach_options, &error);
+  if (!teach) {
+    return fail(error, kExitFailure);
+  }
+  std::optional<ReplayResult> replay =
+      ClosedLoop::replay(*scenario, *world, *teach, replay_options, &error);
+  if (!replay) {
+    return fail(error, kExitFailure);
+  }
+  const RunMetrics metrics = ClosedLoop::metrics(*teach, *replay);
+  const std::string mode_name(divsnav::nav::toString(scenario->nav.mode));
+  if (!divsnav::sim::writeMetricsJson(out + "/metrics.json", metrics, scenario->name, mode_name,
+                                      &error) ||
+      !divsnav::sim::writePathCsv(out + "/path.csv", *replay, &error) ||
+      !divsnav::sim::writeEstimatesCsv(out + "/estimates.csv", replay->estimates, &error) ||
+      !divsnav::sim::plotPaths(out + "/paths.png", *teach, {PathSeries{mode_name, &*replay}},
+                               &error) ||
+      !divsnav::sim::plotShifts(out + "/shift.png", {EstimateSeries{mode_name, &replay->estimates}},
+                                &error) ||
+      !divsnav::sim::plotLikelihood(out + "/likelihood.png", replay->estimates, &error)) {
+    return fail(error);
+  }
+  std::printf(
+      "%s (%s, %s): completed=%s final lateral %+.3f m, heading %+.2f deg, along-track %+.3f m; "
+      "max |lateral| %.3f m, mean %.3f m; %d estimates, %d manoeuvres; %.1f s wall\n",
+      scenario->name.c_str(),
+      std::string(divsnav::sim::worldPresetName(scenario->world.preset)).c_str(), mode_name.c_str(),
+      metrics.completed ? "yes" : "no", metrics.final_lateral_error_m,
+      metrics.final_heading_error_deg, metrics.final_along_track_error_m,
+      metrics.max_lateral_error_m, metrics.mean_abs_lateral_error_m, metrics.estimates,
+      metrics.maneuvers, seconds(t0));
+  std::printf("wrote %s/{metrics.json,path.csv,estimates.csv,paths.png,shift.png,likelihood.png}\n",
+              out.c_str());
+  return 0;
+}
+
+// ---- sweep ----------------------------------------------------------------------------
+
+/// Runs \a jobs on \a threads worker threads; each job returns an error line or "".
+std::vector<std::string> runParallel(std::vector<std::function<std::string()>>& jobs, int threads) {
+  std::vector<std::string> errors(jobs.size());
+  std::atomic<std::size_t> next{0};
+  std::vector<std::thread> workers;
+  for (int t = 0; t < threads; ++t) {
+    workers.emplace_back([&] {
+      for (std::size_t i = next++; i < jobs.size(); i = next++) {
+        errors[i] = jobs[i]();
+      }
+    });
+  }
+  for (std::thread& w : workers) {
+    w.join();
+  }
+  return errors;
+}
+
+struct SweepCase {
+  std::string preset;
+  std::string kind;  // heading | lateral
+  double value = 0.0;
+  divsnav::nav::ControlMode mode = divsnav::nav::ControlMode::kPaper;
+  std::optional<RunMetrics> metrics;
+  std::optional<ReplayResult> replay;
+};
+
+int sweep(const std::string& out, const std::string& base_file, int jobs) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string error;
+  Scenario base;
+  if (!base_file.empty()) {
+    auto s = divsnav::sim::loadScenario(base_file, &error);
+    if (!s) {
+      return fail(error);
+    }
+    base = std::move(*s);
+  } else {
+    auto s = divsnav::sim::parseScenario("", "<defaults>", &error);
+    base = std::move(*s);
+  }
+  if (!makeDir(out, &error)) {
+    return fail(error);
+  }
+  const std::vector<std::string> presets = {"corridor", "entrance", "parking"};
+  struct PresetRun {
+    Scenario scenario;
+    std::optional<World> world;
+    std::optional<TeachResult> teach;
+  };
+  std::vector<PresetRun> runs(presets.size());
+  std::vector<std::function<std::string()>> teach_jobs;
+  for (std::size_t i = 0; i < presets.size(); ++i) {
+    runs[i].scenario = base;
+    runs[i].scenario.world.preset = *divsnav::sim::parseWorldPreset(presets[i]);
+    runs[i].scenario.name = presets[i];
+    teach_jobs.emplace_back([&runs, i]() -> std::string {
+      std::string e;
+      runs[i].world = ClosedLoop::makeWorld(runs[i].scenario, &e);
+      if (!runs[i].world) {
+        return e;
+      }
+      runs[i].teach = ClosedLoop::teach(runs[i].scenario, *runs[i].world, {}, &e);
+      return runs[i].teach ? std::string() : e;
+    });
+  }
+  for (const std::string& e : runParallel(teach_jobs, jobs)) {
+    if (!e.empty()) {
+      return fail(e, kExitFailure);
+    }
+  }
+  std::fprintf(stderr, "divs-sim sweep: 3 teaches done (%.0f s)\n", seconds(t0));
+
+  std::vector<SweepCase> cases;
+  using divsnav::nav::ControlMode;
+  for (const std::string& preset : presets) {
+    for (ControlMode mode :
+         {ControlMode::kOpenLoop, ControlMode::kPaper, ControlMode::kContinuous}) {
+      for (double h : {-10.0, -5.0, -2.0, 2.0, 5.0, 10.0}) {
+        cases.push_back(SweepCase{preset, "heading", h, mode, std::nullopt, std::nullopt});
+      }
+      for (double y : {-0.25, 0.25}) {
+        cases.push_back(SweepCase{preset, "lateral", y, mode, std::nullopt, std::nullopt});
+      }
+    }
+  }
+  std::vector<std::function<std::string()>> replay_jobs;
+  std::atomic<int> done{0};
+  for (SweepCase& c : cases) {
+    replay_jobs.emplace_back([&, pc = &c]() -> std::string {
+      const std::size_t p = static_cast<std::size_t>(
+          std::find(presets.begin(), presets.end(), pc->preset) - presets.begin());
+      Scenario s = runs[p].scenario;
+      s.nav.mode = pc->mode;
+      s.replay_heading_offset_deg = pc->kind == "heading" ? pc->value : 0.0;
+      s.replay_lateral_offset_m = pc->kind == "lateral" ? pc->value : 0.0;
+      TraversalOptions options;
+      options.keep_shift_vectors = false;
+      std::string e;
+      pc->replay = ClosedLoop::replay(s, *runs[p].world, *runs[p].teach, options, &e);
+      if (!pc->replay) {
+        return pc->preset + ": " + e;
+      }
+      pc->metrics = ClosedLoop::metrics(*runs[p].teach, *pc->replay);
+      std::fprintf(stderr, "divs-sim sweep: %d/%zu done\n", ++done, replay_jobs.size());
+      return {};
+    });
+  }
+  for (const std::string& e : runParallel(replay_jobs, jobs)) {
+    if (!e.empty()) {
+      return fail(e, kExitFailure);
+    }
+  }
+
+  std::ofstream csv(out + "/sweep.csv");
+  csv << "preset,mode,offset_kind,offset,completed,final_lateral_error_m,final_heading_error_deg,"
+         "max_lateral_error_m,mean_abs_lateral_error_m,final_along_track_error_m,"
+         "final_position_error_m,maneuvers,target_met\n";
+  std::ofstream md(out + "/sweep.md");
+  md << "| preset | mode | offset | completed | final lateral [m] | final heading [deg] | "
+        "max lateral [m] | along-track [m] | manoeuvres | target |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n";
+  int met = 0, closed = 0;
+  for (const SweepCase& c : cases) {
+    const RunMetrics& m = *c.metrics;
+    bool target;
+    if (c.kind == "heading") {
+      target = m.completed && std::abs(m.final_lateral_error_m) <= 0.10 &&
+               std::abs(m.final_heading_error_deg) <= 2.0;
+    } else {
+      target = m.completed && std::abs(m.final_lateral_error_m) <= 0.5 * std::abs(c.value);
+    }
+    if (c.mode != ControlMode::kOpenLoop) {
+      ++closed;
+      met += target ? 1 : 0;
+    }
+    const std::string mode(divsnav::nav::toString(c.mode));
+    char offset[32];
+    std::snprintf(offset, sizeof offset, c.kind == "heading" ? "%+g deg" : "%+g m", c.value);
+    char line[512];
+    std::snprintf(line, sizeof line, "%s,%s,%s,%g,%d,%.4f,%.3f,%.4f,%.4f,%.4f,%.4f,%d,%d\n",
+                  c.preset.c_str(), mode.c_str(), c.kind.c_str(), c.value, m.completed ? 1 : 0,
+                  m.final_lateral_error_m, m.final_heading_error_deg, m.max_lateral_error_m,
+                  m.mean_abs_lateral_error_m, m.final_along_track_error_m, m.final_position_error_m,
+                  m.maneuvers, target ? 1 : 0);
+    csv << line;
+    std::snprintf(
+        line, sizeof line, "| %s | %s | %s | %s | %+.3f | %+.2f | %.3f | %+.3f | %d | %s |\n",
+        c.preset.c_str(), mode.c_str(), offset, m.completed ? "yes" : "no", m.final_lateral_error_m,
+        m.final_heading_error_deg, m.max_lateral_error_m, m.final_along_track_error_m, m.maneuvers,
+        c.mode == ControlMode::kOpenLoop ? "-" : (target ? "met" : "missed"));
+    md << line;
+  }
+  md << "\nTargets (closed-loop rows): heading cases |lateral| <= 0.10 m and |heading| <= 2 deg; "
+        "lateral cases at least halve the offset. Met: "
+     << met << " of " << closed << ".\n";
+
+  // Fig. 12-style plots per preset and mode: the heading-offset replays over the teach.
+  for (std::size_t p = 0; p < presets.size(); ++p) {
+    for (ControlMode mode :
+         {ControlMode::kOpenLoop, ControlMode::kPaper, ControlMode::kContinuous}) {
+      std::vector<PathSeries> series;
+      std::vector<std::string> labels;
+      for (const SweepCase& c : cases) {
+        if (c.preset == presets[p] && c.mode == mode) {
+          char label[32];
+          std::snprintf(label, sizeof label, c.kind == "heading" ? "%+g deg" : "%+g m", c.value);
+          series.push_back(PathSeries{label, &*c.replay});
+        }
+      }
+      const std::string file =
+          out + "/" + presets[p] + "_" + std::string(divsnav::nav::toString(mode)) + "_paths.png";
+      if (!divsnav::sim::plotPaths(file, *runs[p].teach, series, &error)) {
+        return fail(error);
+      }
+    }
+  }
+  std::printf("sweep: %zu replays in %.0f s; targets met in %d of %d closed-loop cases\n",
+              cases.size(), seconds(t0), met, closed);
+  std::printf("wrote %s/sweep.csv, %s/sweep.md and %s/*_paths.png\n", out.c_str(), out.c_str(),
+              out.c_str());
+  return 0;
+}
+
+// ---- fig8 -----------------------------------------------------------------------------
+
+int fig8(const std::string& file, const std::string& out, bool save_frames) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string error;
+  std::optional<Scenario> scenario = divsnav::sim::loadScenario(file, &error);
+  if (!scenario) {
+    return fail(error);
+  }
+  if (!makeDir(out, &error)) {
+    return fail(error);
+  }
+  std::optional<World> world = ClosedLoop::makeWorld(*scenario, &error);
+  if (!world) {
+    return fail(file + ": world: " + error);
+  }
+  Scenario central = *scenario;
+  central.teach_initial_turn_deg = 0.0;
+  TraversalOptions options;
+  if (save_frames) {
+    options.save_frames_dir = out + "/central";
+  }
+  std::optional<TeachResult> reference = ClosedLoop::teach(central, *world, options, &error);
+  if (!reference) {
+    return fail(error, kExitFailure);
+  }
+  const std::vector<double> turns = {-10.0, -5.0, -2.0, 2.0, 5.0, 10.0};
+  std::vector<std::vector<EstimateRow>> results(turns.size());
+  std::vector<std::function<std::string()>> jobs;
+  for (std::size_t i = 0; i < turns.size(); ++i) {
+    jobs.emplace_back([&, i]() -> std::string {
+      Scenario other = central;
+      other.teach_initial_turn_deg = turns[i];
+      TraversalOptions o;
+      o.keep_shift_vectors = false;
+      if (save_frames) {
+        char name[32];
+        std::snprintf(name, sizeof name, "/turn_%+g", turns[i]);
+        o.save_frames_dir = out + name;
+      }
+      std::string e;
+      auto rows = ClosedLoop::compare(other, *world, *reference, o, &e);
+      if (!rows) {
+        return e;
+      }
+      results[i] = std::move(*rows);
+      return {};
+    });
+  }
+  for (const std::string& e : runParallel(jobs, 2)) {
+    if (!e.empty()) {
+      return fail(e, kExitFailure);
+    }
+  }
+  std::ofstream csv(out + "/fig8.csv");
+  csv << "initial_turn_deg,pairing,distance,teach_index,shift,confidence\n";
+  std::vector<EstimateSeries> series;
+  std::vector<std::string> labels(turns.size());
+  for (std::size_t i = 0; i < turns.size(); ++i) {
+    char label[32];
+    std::snprintf(label, sizeof label, "%+g deg", turns[i]);
+    labels[i] = label;
+    double mean = 0.0;
+    for (std::size_t k = 0; k < results[i].size(); ++k) {
+      const EstimateRow& r = results[i][k];
+      csv << turns[i] << "," << k << "," << r.distance_m << "," << r.teach_index << ","
+          << r.shift_columns << "," << r.confidence << "\n";
+      mean += r.shift_columns;
+    }
+    mean /= std::max<std::size_t>(results[i].size(), 1);
+    std::printf("initial turn %+5.1f deg: %zu pairings, mean shift %+.2f columns\n", turns[i],
+                results[i].size(), mean);
+  }
+  for (std::size_t i = 0; i < turns.size(); ++i) {
+    series.push_back(EstimateSeries{labels[i], &results[i]});
+  }
+  if (!divsnav::sim::plotShifts(out + "/fig8.png", series, &error)) {
+    return fail(error);
+  }
+  std::printf("wrote %s/fig8.csv and %s/fig8.png (%.0f s)\n", out.c_str(), out.c_str(),
+              seconds(t0));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"divs-sim: closed-loop DiVS teach and replay in a simulated world"};
+  app.require_subcommand(1);
+  std::string scenario, out, mode, base;
+  bool save_frames = false;
+  int jobs = 2;
+
+  CLI::App* run = app.add_subcommand("run", "teach and replay one scenario");
+  run->add_option("scenario", scenario, "scenario TOML file")->required();
+  run->add_option("--out", out, "output folder")->required();
+  run->add_flag("--save-frames", save_frames, "write teach/ and replay/ sequence folders");
+  run->add_option("--mode", mode, "override control.mode: open_loop | paper | continuous");
+
+  CLI::App* sw = app.add_subcommand("sweep", "the paper's grid of initial offsets, 3 presets");
+  sw->add_option("--out", out, "output folder")->required();
+  sw->add_option("--base", base, "scenario whose settings every case starts from");
+  sw->add_option("--jobs", jobs, "worker threads")->check(CLI::Range(1, 64));
+
+  CLI::App* f8 = app.add_subcommand("fig8", "offline Fig. 8: teach paths with initial turns");
+  f8->add_option("scenario", scenario, "scenario TOML file")->required();
+  f8->add_option("--out", out, "output folder")->required();
+  f8->add_flag("--save-frames", save_frames, "write the sequence folders for divs-eval");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "divs-sim: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  if (*run) {
+    return runScenario(scenario, out, save_frames, mode);
+  }
+  if (*sw) {
+    return sweep(out, base, jobs);
+  }
+  return fig8(scenario, out, save_frames);
+}
