@@ -1,0 +1,146 @@
+#include "divsnav/hardware/gpio_button.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <ctime>
+#include <gpiod.hpp>
+#include <system_error>
+#include <utility>
+
+namespace divsnav::hw {
+namespace {
+
+[[nodiscard]] std::int64_t monotonicNowNs() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+[[nodiscard]] bool isGone(const std::system_error& e) {
+  return e.code().value() == ENODEV || e.code().value() == ENXIO;
+}
+
+}  // namespace
+
+struct GpioButton::Line {
+  gpiod::line line;
+};
+
+GpioButton::GpioButton(GpioButtonConfig config)
+    : config_(std::move(config)), debouncer_(config_.debounce) {}
+
+GpioButton::~GpioButton() {
+  cleanup();
+}
+
+Status GpioButton::fail(Status status, const std::string& what) {
+  error_ = "gpio line '" + config_.line_name + "': " + what;
+  return status;
+}
+
+Status GpioButton::configure() {
+  if (lifecycle_ != Lifecycle::kUnconfigured) {
+    return fail(Status::kError, "configure() called twice (cleanup() first)");
+  }
+  if (config_.debounce.settle_ns < 0 || config_.debounce.long_press_ns <= 0) {
+    return fail(Status::kError, "settle time must be >= 0 and long-press duration > 0");
+  }
+  try {
+    gpiod::line line = gpiod::find_line(config_.line_name);
+    if (!line)
+      return fail(Status::kError, "no GPIO chip has a line of that name");
+    chip_name_ = line.get_chip().name();
+    offset_ = line.offset();
+    line_ = std::make_unique<Line>(Line{std::move(line)});
+  } catch (const std::system_error& e) {
+    return fail(isGone(e) ? Status::kDisconnected : Status::kError, e.what());
+  } catch (const std::exception& e) {
+    return fail(Status::kError, e.what());
+  }
+  lifecycle_ = Lifecycle::kInactive;
+  return Status::kOk;
+}
+
+Status GpioButton::activate() {
+  if (lifecycle_ == Lifecycle::kActive)
+    return Status::kOk;
+  if (lifecycle_ != Lifecycle::kInactive)
+    return fail(Status::kError, "activate() before configure()");
+  try {
+    // Physical levels are requested (no FLAG_ACTIVE_LOW): the polarity is applied here, the
+    // same way for the sampled level and for the edges.
+    line_->line.request({config_.consumer, gpiod::line_request::EVENT_BOTH_EDGES, 0});
+    const bool high = line_->line.get_value() != 0;
+    debouncer_ = Debouncer(config_.debounce);
+    debouncer_.reset(high != config_.active_low, monotonicNowNs());
+  } catch (const std::system_error& e) {
+    return fail(isGone(e) ? Status::kDisconnected : Status::kError, e.what());
+  } catch (const std::exception& e) {
+    return fail(Status::kError, e.what());
+  }
+  raw_edges_ = 0;
+  lifecycle_ = Lifecycle::kActive;
+  return Status::kOk;
+}
+
+Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
+  if (lifecycle_ != Lifecycle::kActive)
+    return fail(Status::kError, "read() while not active");
+  const std::int64_t deadline_ns =
+      monotonicNowNs() + static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000;
+  try {
+    for (;;) {
+      // The clock first, then the edges already queued: those happened before now_ns, so
+      // the debouncer must see them before it may settle a level at now_ns.
+      const std::int64_t now_ns = monotonicNowNs();
+      while (line_->line.event_wait(std::chrono::nanoseconds(0))) {
+        const gpiod::line_event edge = line_->line.event_read();
+        ++raw_edges_;
+        const bool high = edge.event_type == gpiod::line_event::RISING_EDGE;
+        const auto stamp = static_cast<std::int64_t>(edge.timestamp.count());
+        if (auto done = debouncer_.edge(high != config_.active_low, stamp)) {
+          event = *done;
+          return Status::kOk;
+        }
+      }
+      if (auto done = debouncer_.poll(now_ns)) {
+        event = *done;
+        return Status::kOk;
+      }
+      if (now_ns >= deadline_ns)
+        return Status::kTimeout;
+      // Sleep until the next edge, the pending level's settle time or the caller's deadline.
+      std::int64_t wake_ns = deadline_ns;
+      if (auto settle = debouncer_.nextDeadline())
+        wake_ns = std::min(wake_ns, *settle);
+      (void)line_->line.event_wait(
+          std::chrono::nanoseconds(std::max<std::int64_t>(wake_ns - now_ns, 0)));
+    }
+  } catch (const std::system_error& e) {
+    return fail(isGone(e) ? Status::kDisconnected : Status::kError, e.what());
+  } catch (const std::exception& e) {
+    return fail(Status::kError, e.what());
+  }
+}
+
+Status GpioButton::deactivate() {
+  if (lifecycle_ != Lifecycle::kActive)
+    return Status::kOk;
+  lifecycle_ = Lifecycle::kInactive;
+  try {
+    line_->line.release();
+  } catch (const std::exception& e) {
+    return fail(Status::kError, e.what());
+  }
+  return Status::kOk;
+}
+
+void GpioButton::cleanup() {
+  if (lifecycle_ == Lifecycle::kActive)
+    (void)deactivate();
+  line_.reset();
+  lifecycle_ = Lifecycle::kUnconfigured;
+}
+
+}  // namespace divsnav::hw

@@ -1,0 +1,201 @@
+// Kernel tests (run in the qemu guest, label "kernel"): the GPIO teach button against the real
+// gpio-sim driver. The test drives the line through gpio-sim's sysfs pull file from a second
+// thread while the backend reads edges through libgpiod, as a finger on the robot would.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "divsnav/hardware/gpio_button.h"
+
+namespace divsnav::hw {
+namespace {
+
+using std::chrono::milliseconds;
+constexpr std::int64_t kMs = 1'000'000;
+constexpr int kButtonOffset = 3;  // tests/kernel/vminit names gpio-sim line 3 "teach_button"
+
+// Debounce for the tests: 50 ms settle (bounces come ~1 ms apart, TCG may stretch that to a
+// few ms), long press from 800 ms.
+constexpr DebounceConfig kDebounce{.settle_ns = 50 * kMs, .long_press_ns = 800 * kMs};
+
+class SimButton : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const char* sysfs = std::getenv("DIVSNAV_GPIOSIM_SYSFS");
+    ASSERT_NE(sysfs, nullptr) << "DIVSNAV_GPIOSIM_SYSFS not set: not in the kernel-test guest?";
+    pull_path_ = std::string(sysfs) + "/sim_gpio" + std::to_string(kButtonOffset) + "/pull";
+    ASSERT_EQ(::access(pull_path_.c_str(), W_OK), 0) << pull_path_;
+  }
+  void TearDown() override {
+    if (driver_.joinable())
+      driver_.join();
+    if (button_)
+      button_->cleanup();
+    setLevel(false);
+  }
+  // Physical line level through the simulator's pull.
+  void setLevel(bool high) {
+    const int fd = ::open(pull_path_.c_str(), O_WRONLY);
+    ASSERT_GE(fd, 0);
+    const char* v = high ? "pull-up" : "pull-down";
+    ASSERT_GT(::write(fd, v, std::strlen(v)), 0);
+    ::close(fd);
+  }
+  void start(bool active_low) {
+    setLevel(active_low);  // released
+    button_ = std::make_unique<GpioButton>(GpioButtonConfig{
+        .line_name = "teach_button", .active_low = active_low, .debounce = kDebounce});
+    ASSERT_EQ(button_->configure(), Status::kOk) << button_->lastError();
+    EXPECT_EQ(button_->lineOffset(), static_cast<unsigned>(kButtonOffset));
+    ASSERT_EQ(button_->activate(), Status::kOk) << button_->lastError();
+  }
+  // A press held hold_ms, with `bounces` extra edge pairs 1 ms apart at press and release.
+  static void press(SimButton* self, bool active_low, int hold_ms, int bounces) {
+    const bool down = !active_low;
+    for (int i = 0; i < bounces; ++i) {
+      self->setLevel(down);
+      std::this_thread::sleep_for(milliseconds(1));
+      self->setLevel(!down);
+      std::this_thread::sleep_for(milliseconds(1));
+    }
+    self->setLevel(down);
+    std::this_thread::sleep_for(milliseconds(hold_ms));
+    for (int i = 0; i < bounces; ++i) {
+      self->setLevel(!down);
+      std::this_thread::sleep_for(milliseconds(1));
+      self->setLevel(down);
+      std::this_thread::sleep_for(milliseconds(1));
+    }
+    self->setLevel(!down);
+  }
+  // Every event read until the button stays quiet for quiet_ms.
+  std::vector<ButtonEvent> readAll(int first_timeout_ms, int quiet_ms) {
+    std::vector<ButtonEvent> events;
+    int timeout = first_timeout_ms;
+    for (;;) {
+      ButtonEvent e{};
+      const Status s = button_->read(e, timeout);
+      if (s == Status::kTimeout)
+        break;
+      EXPECT_EQ(s, Status::kOk) << button_->lastError();
+      if (s != Status::kOk)
+        break;
+      events.push_back(e);
+      timeout = quiet_ms;
+    }
+    return events;
+  }
+
+  std::string pull_path_;
+  std::unique_ptr<GpioButton> button_;
+  std::thread driver_;
+};
+
+TEST_F(SimButton, ShortPressGivesExactlyOneShortEvent) {
+  // GIVEN an active-high button, released
+  start(false);
+  // WHEN pressed for 200 ms
+  const auto t0 = std::chrono::steady_clock::now();
+  driver_ = std::thread(press, this, false, 200, 0);
+  const auto events = readAll(3000, 600);
+  // THEN exactly one short press of about 200 ms
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].press, ButtonPress::kShort);
+  EXPECT_GE(events[0].duration_ns, 150 * kMs);
+  EXPECT_LT(events[0].duration_ns, 700 * kMs);
+  // AND its timestamp is CLOCK_MONOTONIC, after the test started
+  EXPECT_GE(events[0].timestamp_ns,
+            std::chrono::duration_cast<std::chrono::nanoseconds>(t0.time_since_epoch()).count());
+  EXPECT_EQ(button_->rawEdges(), 2u);
+}
+
+TEST_F(SimButton, BouncesOneMillisecondApartGiveOnePress) {
+  // GIVEN an active-high button
+  start(false);
+  // WHEN pressed for 300 ms with 4 bounces at press and at release (edges ~1 ms apart)
+  driver_ = std::thread(press, this, false, 300, 4);
+  const auto events = readAll(3000, 600);
+  // THEN the driver saw all the edges but exactly one short press comes out
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].press, ButtonPress::kShort);
+  EXPECT_GE(events[0].duration_ns, 250 * kMs);
+  EXPECT_GE(button_->rawEdges(), 10u);
+}
+
+TEST_F(SimButton, LongPressIsReportedAsLong) {
+  // GIVEN an active-high button with long presses from 800 ms
+  start(false);
+  // WHEN held for 1200 ms, with bounces
+  driver_ = std::thread(press, this, false, 1200, 3);
+  const auto events = readAll(4000, 600);
+  // THEN one long press of at least 1200 ms
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].press, ButtonPress::kLong);
+  EXPECT_GE(events[0].duration_ns, 1150 * kMs);
+  EXPECT_LT(events[0].duration_ns, 2500 * kMs);
+}
+
+TEST_F(SimButton, ActiveLowButtonIsPressedWhenPulledDown) {
+  // GIVEN an active-low button (idle high)
+  start(true);
+  // WHEN pulled low for 200 ms
+  driver_ = std::thread(press, this, true, 200, 2);
+  const auto events = readAll(3000, 600);
+  // THEN one short press
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].press, ButtonPress::kShort);
+}
+
+TEST_F(SimButton, SequenceOfPressesComesOutInOrder) {
+  // GIVEN an active-high button
+  start(false);
+  // WHEN short, long, short presses follow each other 200 ms apart
+  driver_ = std::thread([this] {
+    press(this, false, 150, 2);
+    std::this_thread::sleep_for(milliseconds(200));
+    press(this, false, 1000, 2);
+    std::this_thread::sleep_for(milliseconds(200));
+    press(this, false, 150, 2);
+  });
+  const auto events = readAll(3000, 2000);  // the long press takes 1.2 s between events
+  // THEN exactly three events, in that order, with rising timestamps
+  ASSERT_EQ(events.size(), 3u);
+  EXPECT_EQ(events[0].press, ButtonPress::kShort);
+  EXPECT_EQ(events[1].press, ButtonPress::kLong);
+  EXPECT_EQ(events[2].press, ButtonPress::kShort);
+  EXPECT_LT(events[0].timestamp_ns, events[1].timestamp_ns);
+  EXPECT_LT(events[1].timestamp_ns, events[2].timestamp_ns);
+}
+
+TEST_F(SimButton, GlitchShorterThanSettleTimeGivesNothing) {
+  // GIVEN an active-high button
+  start(false);
+  // WHEN the line spikes for ~1 ms
+  setLevel(true);
+  std::this_thread::sleep_for(milliseconds(1));
+  setLevel(false);
+  // THEN no press within a second
+  ButtonEvent e{};
+  EXPECT_EQ(button_->read(e, 1000), Status::kTimeout);
+  EXPECT_EQ(button_->rawEdges(), 2u);
+}
+
+TEST_F(SimButton, UnknownLineNameIsAnError) {
+  // GIVEN a line name no chip has THEN configure fails with a reason
+  GpioButton b({.line_name = "no_such_line"});
+  EXPECT_EQ(b.configure(), Status::kError);
+  EXPECT_NE(b.lastError().find("no_such_line"), std::string::npos);
+  ButtonEvent e{};
+  EXPECT_EQ(b.read(e, 0), Status::kError);
+}
+
+}  // namespace
+}  // namespace divsnav::hw
