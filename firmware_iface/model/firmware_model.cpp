@@ -43,15 +43,18 @@ FirmwareModel::FirmwareModel(const FirmwareModelConfig& config)
   config_.speed_loop_time_constant_s = std::max(0.0, config_.speed_loop_time_constant_s);
   config_.heartbeat_period_s = std::max(config_.heartbeat_period_s, config_.tick_s);
   config_.encoder_period_s = std::max(config_.encoder_period_s, config_.tick_s);
+  // Encoder samples sit on a regular grid (k · period, k ≥ 1); the BOOT heartbeat goes out at
+  // the first tick.
+  next_encoder_ns_ = toNs(config_.encoder_period_s);
 }
 
 std::uint8_t FirmwareModel::state() const {
-  if (booting_)
-    return DIVSNAV_CAN_STATE_BOOT;
   if (estop_)
     return DIVSNAV_CAN_STATE_ESTOP;
   if (encoder_fault_)
     return DIVSNAV_CAN_STATE_FAULT;
+  if (booting_)
+    return DIVSNAV_CAN_STATE_BOOT;
   return setpointFresh() ? DIVSNAV_CAN_STATE_RUNNING : DIVSNAV_CAN_STATE_IDLE;
 }
 
@@ -289,7 +292,8 @@ void FirmwareModel::reboot() {
   command_timeout_s_ = config_.command_timeout_s;
   max_velocity_rad_s_ = config_.max_velocity_rad_s;
   max_accel_rad_s2_ = config_.max_accel_rad_s2;
-  next_heartbeat_ns_ = next_encoder_ns_ = time_ns_;
+  next_heartbeat_ns_ = time_ns_;
+  next_encoder_ns_ = time_ns_ + toNs(config_.encoder_period_s);
 }
 
 }  // namespace divsnav::firmware

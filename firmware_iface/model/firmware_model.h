@@ -56,6 +56,9 @@ struct FirmwareModelStats {
 /// reference ramps to zero, COMMAND_TIMEOUT is set and the state becomes IDLE until the next
 /// set-point (the deadman does not latch; ESTOP does).
 ///
+/// Heartbeats go out at the first tick and then every heartbeat_period_s; encoder reports at
+/// every multiple of encoder_period_s.
+///
 /// State (reported in HEARTBEAT): BOOT (first heartbeat after construction or reboot()) →
 /// IDLE ⇄ RUNNING (fresh set-points); any → ESTOP on ESTOP, ESTOP → IDLE on CLEAR_ERRORS; any →
 /// FAULT while the encoder fault is injected (wheels ramp to zero).

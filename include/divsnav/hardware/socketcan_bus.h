@@ -1,0 +1,125 @@
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "divsnav/hardware/can_bus.h"
+
+namespace divsnav::hw {
+
+/// \brief A receive filter: a frame passes when (frame id & mask) == (id & mask).
+struct CanFilter {
+  std::uint32_t id = 0;
+  std::uint32_t mask = 0;
+  bool extended = false;  ///< match 29-bit ids (otherwise 11-bit ids only)
+};
+
+/// \brief Settings of the SocketCAN backend (parsed by the caller, no I/O here).
+struct SocketCanConfig {
+  std::string interface = "can0";  ///< network interface name, e.g. "can0", "vcan0"
+  /// Receive filters (at most kMaxFilters); empty: every data frame is received.
+  std::vector<CanFilter> filters;
+  /// Receive error frames (bus-off, controller problems, …) as CanFrame::error frames.
+  bool error_frames = true;
+  /// While disconnected, how often read()/write() look whether the interface is back, ms.
+  int reopen_interval_ms = 100;
+};
+
+/// \brief Event counters of a SocketCanBus (monotonic over the object's life).
+struct SocketCanStats {
+  std::uint64_t rx_frames = 0;            ///< data frames returned by read()
+  std::uint64_t rx_error_frames = 0;      ///< error frames returned by read()
+  std::uint64_t bus_off = 0;              ///< error frames with CAN_ERR_BUSOFF
+  std::uint64_t controller_problems = 0;  ///< error frames with CAN_ERR_CRTL
+  std::uint64_t tx_frames = 0;            ///< frames handed to the kernel
+  std::uint64_t tx_deferred = 0;          ///< writes kept back because the queue was full
+  std::uint64_t tx_replaced = 0;          ///< kept-back frames overwritten by a newer one, same id
+  std::uint64_t tx_dropped = 0;           ///< frames lost (all deferral slots taken)
+  std::uint64_t disconnects = 0;          ///< times the interface went down or away
+  std::uint64_t reopens = 0;              ///< times the socket was reopened after that
+};
+
+/// \brief divsnav::hw::CanBus on a Linux SocketCAN raw socket (CAN_RAW).
+///
+/// State machine (Lifecycle, see status.h):
+///   unconfigured →configure()→ inactive →activate()→ active →deactivate()→ inactive
+///   →cleanup()→ unconfigured.
+/// configure() opens and binds the raw socket, installs the filters and the error mask and
+/// turns on kernel receive timestamps; frames are accepted by read()/write() only while active.
+///
+/// Transmit never blocks. When the kernel's queue is full (ENOBUFS, EAGAIN) the frame is kept
+/// in one of kPendingSlots slots, one per CAN id: a newer frame with the same id replaces the
+/// kept one, so only the latest set-point goes out, and kept frames are sent, oldest first,
+/// at the start of the next read() or write(). write() returns kOk for a kept frame.
+///
+/// Interface down (ENETDOWN) or gone (ENODEV): read()/write() return kDisconnected, once per
+/// call, and every reopen_interval_ms look whether the interface is up again; when it is, the
+/// socket is reopened and bound with the same settings and the call proceeds.
+///
+/// Receive timestamps come from the kernel (SO_TIMESTAMPNS, CLOCK_REALTIME) and are moved
+/// onto CLOCK_MONOTONIC with the offset between the two clocks read at each receive (a
+/// realtime clock step shifts only the frames queued across it).
+///
+/// Real-time safety: read() and write() make syscalls only (no allocation, lock or log);
+/// lastError() text is written into storage reserved at construction. configure() and the
+/// reopen path allocate nothing either but do several syscalls. Thread safety: one thread
+/// reads and writes an object; it may move between threads between calls.
+class SocketCanBus final : public CanBus {
+ public:
+  static constexpr std::size_t kMaxFilters = 16;
+  static constexpr std::size_t kPendingSlots = 8;
+
+  /// \brief Keeps \a config; no I/O.
+  explicit SocketCanBus(SocketCanConfig config);
+  ~SocketCanBus() override;
+  SocketCanBus(const SocketCanBus&) = delete;
+  SocketCanBus& operator=(const SocketCanBus&) = delete;
+
+  [[nodiscard]] Status configure() override;
+  [[nodiscard]] Status activate() override;
+  /// \brief Waits up to \a timeout_ms for a data or error frame. Real-time safe.
+  [[nodiscard]] Status read(CanFrame& frame, int timeout_ms) override;
+  /// \brief Sends \a frame, or keeps it for later when the queue is full. Real-time safe.
+  [[nodiscard]] Status write(const CanFrame& frame) override;
+  [[nodiscard]] Status deactivate() override;
+  void cleanup() override;
+  [[nodiscard]] const std::string& lastError() const override { return error_; }
+
+  /// \brief Like configure(), but adopts \a fd, an already connected datagram socket carrying
+  /// struct can_frame records (socket activation, or a socketpair in tests); no bind, no
+  /// filters, and no reopen (a disconnect stays one). Takes ownership of \a fd.
+  [[nodiscard]] Status configureWithSocket(int fd);
+
+  [[nodiscard]] const SocketCanStats& stats() const { return stats_; }
+  [[nodiscard]] Lifecycle lifecycle() const { return lifecycle_; }
+  /// \brief Frames currently kept back for transmission.
+  [[nodiscard]] std::size_t pendingCount() const { return pending_count_; }
+
+ private:
+  [[nodiscard]] Status openSocket();
+  void closeSocket();
+  [[nodiscard]] Status fail(Status status, const char* what, int err);
+  [[nodiscard]] Status disconnected(const char* what, int err);
+  [[nodiscard]] Status ensureConnected();
+  [[nodiscard]] bool interfaceUp() const;
+  /// Sends one frame now: kOk, kTimeout (queue full), kDisconnected or kError.
+  [[nodiscard]] Status sendNow(const CanFrame& frame);
+  [[nodiscard]] Status flushPending();
+  [[nodiscard]] bool keep(const CanFrame& frame);
+
+  SocketCanConfig config_;
+  int fd_ = -1;
+  bool adopted_ = false;
+  bool connected_ = false;
+  std::int64_t next_reopen_ns_ = 0;
+  Lifecycle lifecycle_ = Lifecycle::kUnconfigured;
+  std::array<CanFrame, kPendingSlots> pending_{};
+  std::size_t pending_count_ = 0;
+  SocketCanStats stats_;
+  std::string error_;
+};
+
+}  // namespace divsnav::hw

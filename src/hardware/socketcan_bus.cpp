@@ -1,0 +1,400 @@
+#include "divsnav/hardware/socketcan_bus.h"
+
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <poll.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <utility>
+
+namespace divsnav::hw {
+
+namespace {
+
+constexpr std::size_t kErrorCapacity = 256;
+
+std::int64_t nowNs(clockid_t clock) {
+  timespec ts{};
+  clock_gettime(clock, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+bool isDisconnect(int err) {
+  return err == ENETDOWN || err == ENODEV || err == ENXIO || err == EPIPE || err == ECONNRESET ||
+         err == ECONNREFUSED;
+}
+
+}  // namespace
+
+SocketCanBus::SocketCanBus(SocketCanConfig config) : config_(std::move(config)) {
+  // lastError() is written on the real-time path: reserve its storage now.
+  error_.reserve(kErrorCapacity);
+}
+
+SocketCanBus::~SocketCanBus() {
+  closeSocket();
+}
+
+Status SocketCanBus::fail(Status status, const char* what, int err) {
+  char text[kErrorCapacity];
+  char reason[96] = "";
+  if (err != 0) {
+    // GNU strerror_r: returns a pointer to a static or to \a reason; no allocation.
+    const char* r = strerror_r(err, reason, sizeof reason);
+    std::snprintf(text, sizeof text, "socketcan %.*s: %s: %s", IFNAMSIZ, config_.interface.c_str(),
+                  what, r);
+  } else {
+    std::snprintf(text, sizeof text, "socketcan %.*s: %s", IFNAMSIZ, config_.interface.c_str(),
+                  what);
+  }
+  error_.assign(text);
+  return status;
+}
+
+Status SocketCanBus::disconnected(const char* what, int err) {
+  if (connected_) {
+    ++stats_.disconnects;
+    connected_ = false;
+    next_reopen_ns_ = nowNs(CLOCK_MONOTONIC);
+    // Kept-back frames are stale by the time the interface returns: a set-point from before
+    // the outage must never move the robot after it.
+    stats_.tx_dropped += pending_count_;
+    pending_count_ = 0;
+  }
+  return fail(Status::kDisconnected, what, err);
+}
+
+void SocketCanBus::closeSocket() {
+  if (fd_ >= 0)
+    ::close(fd_);
+  fd_ = -1;
+  connected_ = false;
+}
+
+Status SocketCanBus::openSocket() {
+  if (config_.interface.empty() || config_.interface.size() >= IFNAMSIZ) {
+    return fail(Status::kError, "interface name must have 1 to 15 characters", 0);
+  }
+  if (config_.filters.size() > kMaxFilters) {
+    return fail(Status::kError, "too many receive filters (at most 16)", 0);
+  }
+  const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC | SOCK_NONBLOCK, CAN_RAW);
+  if (fd < 0)
+    return fail(Status::kError, "socket(PF_CAN)", errno);
+  fd_ = fd;
+
+  ifreq ifr{};
+  std::memcpy(ifr.ifr_name, config_.interface.c_str(), config_.interface.size());
+  if (::ioctl(fd_, SIOCGIFINDEX, &ifr) < 0) {
+    const int err = errno;
+    closeSocket();
+    return fail(err == ENODEV ? Status::kDisconnected : Status::kError, "no such interface", err);
+  }
+  const int ifindex = ifr.ifr_ifindex;
+
+  if (!config_.filters.empty()) {
+    std::array<can_filter, kMaxFilters> filters{};
+    for (std::size_t i = 0; i < config_.filters.size(); ++i) {
+      const CanFilter& f = config_.filters[i];
+      if (f.extended) {
+        filters[i].can_id = (f.id & CAN_EFF_MASK) | CAN_EFF_FLAG;
+        filters[i].can_mask = (f.mask & CAN_EFF_MASK) | CAN_EFF_FLAG;
+      } else {
+        filters[i].can_id = f.id & CAN_SFF_MASK;
+        filters[i].can_mask = (f.mask & CAN_SFF_MASK) | CAN_EFF_FLAG;
+      }
+    }
+    const auto size = static_cast<socklen_t>(sizeof(can_filter) * config_.filters.size());
+    if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(), size) < 0) {
+      const int err = errno;
+      closeSocket();
+      return fail(Status::kError, "setsockopt(CAN_RAW_FILTER)", err);
+    }
+  }
+  const can_err_mask_t err_mask = config_.error_frames ? CAN_ERR_MASK : 0;
+  if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) {
+    const int err = errno;
+    closeSocket();
+    return fail(Status::kError, "setsockopt(CAN_RAW_ERR_FILTER)", err);
+  }
+  const int on = 1;
+  if (::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) < 0) {
+    const int err = errno;
+    closeSocket();
+    return fail(Status::kError, "setsockopt(SO_TIMESTAMPNS)", err);
+  }
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = ifindex;
+  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) < 0) {
+    const int err = errno;
+    closeSocket();
+    return fail(isDisconnect(err) ? Status::kDisconnected : Status::kError, "bind", err);
+  }
+  // A socket bound to a down interface works once it is up, but nothing tells it so: treat
+  // "down" as disconnected and let the reopen path pick it up.
+  if (!interfaceUp()) {
+    closeSocket();
+    return fail(Status::kDisconnected, "interface is down", 0);
+  }
+  connected_ = true;
+  return Status::kOk;
+}
+
+bool SocketCanBus::interfaceUp() const {
+  ifreq ifr{};
+  std::memcpy(ifr.ifr_name, config_.interface.c_str(),
+              std::min(config_.interface.size(), std::size_t{IFNAMSIZ - 1}));
+  if (::ioctl(fd_, SIOCGIFFLAGS, &ifr) < 0)
+    return false;
+  return (ifr.ifr_flags & IFF_UP) != 0;
+}
+
+Status SocketCanBus::configure() {
+  if (lifecycle_ == Lifecycle::kActive)
+    return fail(Status::kError, "configure while active", 0);
+  closeSocket();
+  adopted_ = false;
+  pending_count_ = 0;
+  const Status s = openSocket();
+  if (s != Status::kOk) {
+    lifecycle_ = Lifecycle::kUnconfigured;
+    return s;
+  }
+  lifecycle_ = Lifecycle::kInactive;
+  return Status::kOk;
+}
+
+Status SocketCanBus::configureWithSocket(int fd) {
+  if (lifecycle_ == Lifecycle::kActive) {
+    ::close(fd);
+    return fail(Status::kError, "configure while active", 0);
+  }
+  closeSocket();
+  fd_ = fd;
+  adopted_ = true;
+  pending_count_ = 0;
+  const int on = 1;
+  (void)::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);  // best effort
+  connected_ = true;
+  lifecycle_ = Lifecycle::kInactive;
+  return Status::kOk;
+}
+
+Status SocketCanBus::activate() {
+  if (lifecycle_ != Lifecycle::kInactive) {
+    return fail(Status::kError, "activate before configure", 0);
+  }
+  lifecycle_ = Lifecycle::kActive;
+  return Status::kOk;
+}
+
+Status SocketCanBus::deactivate() {
+  if (lifecycle_ != Lifecycle::kActive)
+    return fail(Status::kError, "deactivate while inactive", 0);
+  stats_.tx_dropped += pending_count_;
+  pending_count_ = 0;
+  lifecycle_ = Lifecycle::kInactive;
+  return Status::kOk;
+}
+
+void SocketCanBus::cleanup() {
+  closeSocket();
+  pending_count_ = 0;
+  lifecycle_ = Lifecycle::kUnconfigured;
+}
+
+Status SocketCanBus::ensureConnected() {
+  if (connected_)
+    return Status::kOk;
+  if (adopted_)
+    return fail(Status::kDisconnected, "adopted socket disconnected", 0);
+  const std::int64_t now = nowNs(CLOCK_MONOTONIC);
+  if (now < next_reopen_ns_)
+    return Status::kDisconnected;
+  next_reopen_ns_ = now + static_cast<std::int64_t>(config_.reopen_interval_ms) * 1'000'000;
+  closeSocket();
+  if (openSocket() != Status::kOk)
+    return Status::kDisconnected;
+  ++stats_.reopens;
+  return Status::kOk;
+}
+
+Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
+  if (lifecycle_ != Lifecycle::kActive)
+    return fail(Status::kError, "read while not active", 0);
+  if (ensureConnected() != Status::kOk) {
+    // Wait as a read would (a caller's loop must not spin), then look once more.
+    const std::int64_t wait_ns =
+        std::min<std::int64_t>(static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000,
+                               std::max<std::int64_t>(0, next_reopen_ns_ - nowNs(CLOCK_MONOTONIC)));
+    if (wait_ns > 0) {
+      const timespec ts{static_cast<time_t>(wait_ns / 1'000'000'000),
+                        static_cast<long>(wait_ns % 1'000'000'000)};
+      clock_nanosleep(CLOCK_MONOTONIC, 0, &ts, nullptr);
+    }
+    if (ensureConnected() != Status::kOk)
+      return Status::kDisconnected;
+  }
+  if (pending_count_ > 0 && flushPending() == Status::kDisconnected)
+    return Status::kDisconnected;
+
+  pollfd pfd{fd_, POLLIN, 0};
+  const int ready = ::poll(&pfd, 1, std::max(timeout_ms, 0));
+  if (ready < 0) {
+    if (errno == EINTR)
+      return Status::kTimeout;
+    return fail(Status::kError, "poll", errno);
+  }
+  if (ready == 0)
+    return Status::kTimeout;
+
+  can_frame cf{};
+  iovec iov{&cf, sizeof cf};
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec)) + 64];
+  msghdr msg{};
+  msg.msg_iov = &iov;
+  msg.msg_iovlen = 1;
+  msg.msg_control = control;
+  msg.msg_controllen = sizeof control;
+  const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
+  if (n < 0) {
+    const int err = errno;
+    if (err == EAGAIN || err == EWOULDBLOCK || err == EINTR)
+      return Status::kTimeout;
+    if (isDisconnect(err))
+      return disconnected("receive", err);
+    return fail(Status::kError, "receive", err);
+  }
+  if (n == 0 && adopted_)
+    return disconnected("peer closed the socket", 0);
+  if (static_cast<std::size_t>(n) != sizeof cf) {
+    return fail(Status::kError, "receive: not a classic CAN frame", 0);
+  }
+
+  std::int64_t stamp_ns = 0;
+  for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+      stamp_ns = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+    }
+  }
+  const std::int64_t mono = nowNs(CLOCK_MONOTONIC);
+  if (stamp_ns != 0) {
+    const std::int64_t real = nowNs(CLOCK_REALTIME);
+    stamp_ns = std::min(mono, stamp_ns + (mono - real));
+  } else {
+    stamp_ns = mono;
+  }
+
+  frame = CanFrame{};
+  frame.timestamp_ns = stamp_ns;
+  frame.dlc = std::min<std::uint8_t>(cf.len, 8);
+  std::copy(cf.data, cf.data + frame.dlc, frame.data.begin());
+  if ((cf.can_id & CAN_ERR_FLAG) != 0) {
+    frame.error = true;
+    frame.id = cf.can_id & CAN_ERR_MASK;
+    ++stats_.rx_error_frames;
+    if ((frame.id & CAN_ERR_BUSOFF) != 0)
+      ++stats_.bus_off;
+    if ((frame.id & CAN_ERR_CRTL) != 0)
+      ++stats_.controller_problems;
+  } else {
+    frame.extended = (cf.can_id & CAN_EFF_FLAG) != 0;
+    frame.id = cf.can_id & (frame.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
+    ++stats_.rx_frames;
+  }
+  return Status::kOk;
+}
+
+Status SocketCanBus::sendNow(const CanFrame& frame) {
+  can_frame cf{};
+  cf.can_id = frame.extended ? (frame.id & CAN_EFF_MASK) | CAN_EFF_FLAG : frame.id & CAN_SFF_MASK;
+  cf.len = frame.dlc;
+  std::copy(frame.data.begin(), frame.data.begin() + frame.dlc, cf.data);
+  if (::send(fd_, &cf, sizeof cf, MSG_DONTWAIT | MSG_NOSIGNAL) == static_cast<ssize_t>(sizeof cf)) {
+    ++stats_.tx_frames;
+    return Status::kOk;
+  }
+  const int err = errno;
+  if (err == ENOBUFS || err == EAGAIN || err == EWOULDBLOCK)
+    return Status::kTimeout;
+  if (isDisconnect(err))
+    return disconnected("send", err);
+  return fail(Status::kError, "send", err);
+}
+
+Status SocketCanBus::flushPending() {
+  std::size_t sent = 0;
+  Status s = Status::kOk;
+  while (sent < pending_count_) {
+    s = sendNow(pending_[sent]);
+    if (s != Status::kOk)
+      break;
+    ++sent;
+  }
+  if (s == Status::kDisconnected)
+    return s;  // pending already dropped
+  if (sent > 0) {
+    std::move(pending_.begin() + static_cast<std::ptrdiff_t>(sent),
+              pending_.begin() + static_cast<std::ptrdiff_t>(pending_count_), pending_.begin());
+    pending_count_ -= sent;
+  }
+  return s == Status::kError ? s : Status::kOk;
+}
+
+bool SocketCanBus::keep(const CanFrame& frame) {
+  for (std::size_t i = 0; i < pending_count_; ++i) {
+    if (pending_[i].id == frame.id && pending_[i].extended == frame.extended) {
+      pending_[i] = frame;
+      ++stats_.tx_replaced;
+      return true;
+    }
+  }
+  if (pending_count_ == kPendingSlots)
+    return false;
+  pending_[pending_count_++] = frame;
+  ++stats_.tx_deferred;
+  return true;
+}
+
+Status SocketCanBus::write(const CanFrame& frame) {
+  if (lifecycle_ != Lifecycle::kActive)
+    return fail(Status::kError, "write while not active", 0);
+  if (frame.error || frame.dlc > 8 || frame.id > (frame.extended ? CAN_EFF_MASK : CAN_SFF_MASK)) {
+    return fail(Status::kError, "write: invalid frame (error flag, DLC > 8 or id too large)", 0);
+  }
+  if (ensureConnected() != Status::kOk)
+    return Status::kDisconnected;
+  if (pending_count_ > 0) {
+    const Status s = flushPending();
+    if (s == Status::kDisconnected)
+      return s;
+  }
+  if (pending_count_ > 0) {
+    // Still backed up: keep this one too (or replace the older frame of the same id).
+    if (keep(frame))
+      return Status::kOk;
+    ++stats_.tx_dropped;
+    return fail(Status::kError, "transmit queue full, frame dropped", 0);
+  }
+  const Status s = sendNow(frame);
+  if (s != Status::kTimeout)
+    return s;
+  if (keep(frame))
+    return Status::kOk;
+  ++stats_.tx_dropped;
+  return fail(Status::kError, "transmit queue full, frame dropped", 0);
+}
+
+}  // namespace divsnav::hw

@@ -1,0 +1,216 @@
+// SocketCanBus logic that needs no CAN driver, on an AF_UNIX datagram socketpair carrying
+// struct can_frame records: framing, timestamps, error frames, the full-queue policy (only the
+// latest frame per id is kept), peer loss, lifecycle refusals. The real driver is covered by
+// test_can_vcan (label kernel).
+#include <gtest/gtest.h>
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <ctime>
+#include <vector>
+
+#include "divsnav/hardware/socketcan_bus.h"
+
+namespace {
+
+using divsnav::hw::CanFrame;
+using divsnav::hw::SocketCanBus;
+using divsnav::hw::SocketCanConfig;
+using divsnav::hw::Status;
+
+std::int64_t monoNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+class SocketPairBus : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    int fds[2];
+    ASSERT_EQ(::socketpair(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0, fds), 0);
+    peer_ = fds[1];
+    ASSERT_EQ(bus_.configureWithSocket(fds[0]), Status::kOk);
+    ASSERT_EQ(bus_.activate(), Status::kOk);
+  }
+  void TearDown() override {
+    if (peer_ >= 0)
+      ::close(peer_);
+  }
+  /// Reads every record the bus sent; returns them.
+  std::vector<can_frame> drainPeer() {
+    std::vector<can_frame> out;
+    can_frame cf{};
+    while (::recv(peer_, &cf, sizeof cf, MSG_DONTWAIT) == static_cast<ssize_t>(sizeof cf)) {
+      out.push_back(cf);
+    }
+    return out;
+  }
+  SocketCanBus bus_{SocketCanConfig{}};
+  int peer_ = -1;
+};
+
+TEST_F(SocketPairBus, WrittenFramesAreRawCanFrames) {
+  // GIVEN an 11-bit frame and a 29-bit frame
+  CanFrame f;
+  f.id = 0x2D;
+  f.dlc = 4;
+  f.data = {1, 2, 3, 4, 9, 9, 9, 9};
+  CanFrame e;
+  e.id = 0x1ABCDEF0;
+  e.extended = true;
+  e.dlc = 1;
+  e.data[0] = 0x55;
+  // WHEN written
+  ASSERT_EQ(bus_.write(f), Status::kOk);
+  ASSERT_EQ(bus_.write(e), Status::kOk);
+  // THEN the peer sees struct can_frame with the flags, DLC and only the DLC's bytes
+  const auto got = drainPeer();
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].can_id, 0x2Du);
+  EXPECT_EQ(got[0].len, 4);
+  EXPECT_EQ(got[0].data[3], 4);
+  EXPECT_EQ(got[0].data[4], 0);
+  EXPECT_EQ(got[1].can_id, 0x1ABCDEF0u | CAN_EFF_FLAG);
+  EXPECT_EQ(bus_.stats().tx_frames, 2u);
+}
+
+TEST_F(SocketPairBus, ReceivedFramesCarryMonotonicTimestamps) {
+  // GIVEN a frame sent by the peer between two monotonic clock readings
+  can_frame cf{};
+  cf.can_id = 0x21;
+  cf.len = 8;
+  cf.data[7] = 0xAA;
+  const std::int64_t before = monoNs();
+  ASSERT_EQ(::send(peer_, &cf, sizeof cf, 0), static_cast<ssize_t>(sizeof cf));
+  const std::int64_t after = monoNs();
+  // WHEN read
+  CanFrame f;
+  ASSERT_EQ(bus_.read(f, 100), Status::kOk);
+  // THEN id, DLC, data, and a kernel timestamp on CLOCK_MONOTONIC inside the window
+  // (realtime→monotonic offset is read at receive; allow 1 ms for clock skew)
+  EXPECT_EQ(f.id, 0x21u);
+  EXPECT_FALSE(f.extended);
+  EXPECT_FALSE(f.error);
+  EXPECT_EQ(f.dlc, 8);
+  EXPECT_EQ(f.data[7], 0xAA);
+  EXPECT_GE(f.timestamp_ns, before - 1'000'000);
+  EXPECT_LE(f.timestamp_ns, after + 1'000'000);
+  // AND nothing else waits: a poll times out
+  EXPECT_EQ(bus_.read(f, 10), Status::kTimeout);
+}
+
+TEST_F(SocketPairBus, ErrorFramesAreReportedAndCounted) {
+  // GIVEN a bus-off + controller-problem error frame from the kernel side
+  can_frame cf{};
+  cf.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF | CAN_ERR_CRTL;
+  cf.len = CAN_ERR_DLC;
+  cf.data[1] = CAN_ERR_CRTL_TX_PASSIVE;
+  ASSERT_EQ(::send(peer_, &cf, sizeof cf, 0), static_cast<ssize_t>(sizeof cf));
+  CanFrame f;
+  ASSERT_EQ(bus_.read(f, 100), Status::kOk);
+  // THEN it arrives as an error frame with the class bits and details intact
+  EXPECT_TRUE(f.error);
+  EXPECT_EQ(f.id, static_cast<std::uint32_t>(CAN_ERR_BUSOFF | CAN_ERR_CRTL));
+  EXPECT_EQ(f.data[1], CAN_ERR_CRTL_TX_PASSIVE);
+  EXPECT_EQ(bus_.stats().bus_off, 1u);
+  EXPECT_EQ(bus_.stats().controller_problems, 1u);
+  EXPECT_EQ(bus_.stats().rx_frames, 0u);
+}
+
+TEST_F(SocketPairBus, FullQueueKeepsOnlyTheLatestFramePerId) {
+  // GIVEN a peer that does not read, and set-points written until the queue is full
+  CanFrame sp;
+  sp.id = 0x2D;
+  sp.dlc = 4;
+  int written = 0;
+  while (bus_.pendingCount() == 0 && written < 100000) {
+    sp.data[0] = static_cast<std::uint8_t>(written);
+    ASSERT_EQ(bus_.write(sp), Status::kOk);
+    ++written;
+  }
+  ASSERT_EQ(bus_.pendingCount(), 1u) << "the socket buffer never filled";
+  const auto sent_before_full = bus_.stats().tx_frames;
+  // WHEN 10 more set-points (values 200 … 209) and one estop arrive while it is still full
+  for (int i = 0; i < 10; ++i) {
+    sp.data[0] = static_cast<std::uint8_t>(200 + i);
+    ASSERT_EQ(bus_.write(sp), Status::kOk);
+  }
+  CanFrame estop;
+  estop.id = 0x22;
+  ASSERT_EQ(bus_.write(estop), Status::kOk);
+  // THEN only one set-point and the estop are kept
+  EXPECT_EQ(bus_.pendingCount(), 2u);
+  EXPECT_EQ(bus_.stats().tx_replaced, 10u);
+  // WHEN the peer drains its queue and the bus is next used (a read)
+  auto got = drainPeer();
+  EXPECT_EQ(got.size(), sent_before_full);
+  CanFrame dummy;
+  EXPECT_EQ(bus_.read(dummy, 0), Status::kTimeout);
+  // THEN exactly the latest set-point (209), then the estop, went out
+  got = drainPeer();
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].can_id, 0x2Du);
+  EXPECT_EQ(got[0].data[0], 209);
+  EXPECT_EQ(got[1].can_id, 0x22u);
+  EXPECT_EQ(bus_.pendingCount(), 0u);
+}
+
+TEST_F(SocketPairBus, LosingThePeerIsADisconnect) {
+  ::close(peer_);
+  peer_ = -1;
+  CanFrame f;
+  f.id = 0x2D;
+  f.dlc = 4;
+  // WHEN the other end is gone THEN write and read report kDisconnected, with a reason
+  EXPECT_EQ(bus_.write(f), Status::kDisconnected);
+  EXPECT_NE(bus_.lastError().find("socketcan"), std::string::npos);
+  EXPECT_EQ(bus_.read(f, 0), Status::kDisconnected);
+  EXPECT_EQ(bus_.stats().disconnects, 1u);
+}
+
+TEST_F(SocketPairBus, InvalidFramesAreRefused) {
+  CanFrame f;
+  f.dlc = 9;
+  EXPECT_EQ(bus_.write(f), Status::kError);
+  f.dlc = 0;
+  f.id = 0x800;  // 12 bits without the extended flag
+  EXPECT_EQ(bus_.write(f), Status::kError);
+  f.id = 0x1;
+  f.error = true;
+  EXPECT_EQ(bus_.write(f), Status::kError);
+  EXPECT_TRUE(drainPeer().empty());
+}
+
+TEST(SocketCanBusLifecycle, RefusesWorkOutsideTheActiveState) {
+  // GIVEN a bus that was never configured
+  SocketCanBus bus(SocketCanConfig{});
+  CanFrame f;
+  // THEN read, write, activate and deactivate refuse with kError and say why
+  EXPECT_EQ(bus.read(f, 0), Status::kError);
+  EXPECT_EQ(bus.write(f), Status::kError);
+  EXPECT_NE(bus.lastError().find("not active"), std::string::npos);
+  EXPECT_EQ(bus.activate(), Status::kError);
+  EXPECT_EQ(bus.deactivate(), Status::kError);
+  EXPECT_EQ(bus.lifecycle(), divsnav::hw::Lifecycle::kUnconfigured);
+}
+
+TEST(SocketCanBusLifecycle, BadInterfaceNamesAreRefusedBeforeAnySyscall) {
+  SocketCanConfig config;
+  config.interface = "";
+  SocketCanBus empty(config);
+  EXPECT_EQ(empty.configure(), Status::kError);
+  config.interface = "a-name-far-too-long-for-ifnamsiz";
+  SocketCanBus longer(config);
+  EXPECT_EQ(longer.configure(), Status::kError);
+  EXPECT_NE(longer.lastError().find("1 to 15"), std::string::npos);
+  config.interface = "vcan0";
+  config.filters.resize(17);
+  SocketCanBus filters(config);
+  EXPECT_EQ(filters.configure(), Status::kError);
+}
+
+}  // namespace

@@ -1,0 +1,403 @@
+// SocketCanBus, MotorControllerClient and the firmware model on the REAL vcan driver (run in
+// the qemu guest by the kernel-test harness, which creates vcan0 and sets it up; root there).
+// The firmware model runs on its own socket and thread, as the robot's controller would; the
+// daemon side uses another socket; an independent raw socket checks what is on the wire.
+#include <gtest/gtest.h>
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <poll.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include "dbc_reader.h"
+#include "divsnav/hardware/motor_controller_client.h"
+#include "divsnav/hardware/socketcan_bus.h"
+#include "divsnav/hardware/wheel_odometry.h"
+#include "divsnav_can.h"
+#include "firmware_iface/model/firmware_model.h"
+
+namespace {
+
+using divsnav::hw::CanFrame;
+using divsnav::hw::MotorControllerClient;
+using divsnav::hw::MotorControllerConfig;
+using divsnav::hw::MotorControllerHealth;
+using divsnav::hw::SocketCanBus;
+using divsnav::hw::SocketCanConfig;
+using divsnav::hw::Status;
+
+constexpr const char* kIf = "vcan0";
+constexpr std::uint32_t kNode = DIVSNAV_CAN_DEFAULT_NODE_ID;
+
+std::int64_t monoNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+/// A plain raw CAN socket on vcan0, independent of the code under test.
+class RawSocket {
+ public:
+  RawSocket() {
+    fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
+    ifreq ifr{};
+    std::strncpy(ifr.ifr_name, kIf, IFNAMSIZ - 1);
+    if (fd_ < 0 || ::ioctl(fd_, SIOCGIFINDEX, &ifr) < 0)
+      return;
+    sockaddr_can addr{};
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = ifr.ifr_ifindex;
+    ok_ = ::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+  }
+  ~RawSocket() {
+    if (fd_ >= 0)
+      ::close(fd_);
+  }
+  RawSocket(const RawSocket&) = delete;
+  RawSocket& operator=(const RawSocket&) = delete;
+  [[nodiscard]] bool ok() const { return ok_; }
+  bool send(std::uint32_t can_id, std::uint8_t len, const std::uint8_t* data = nullptr) {
+    can_frame cf{};
+    cf.can_id = can_id;
+    cf.len = len;
+    if (data != nullptr)
+      std::memcpy(cf.data, data, std::min<std::size_t>(len, 8));
+    return ::write(fd_, &cf, sizeof cf) == static_cast<ssize_t>(sizeof cf);
+  }
+  /// Waits up to \a timeout_ms for a frame with id \a can_id.
+  bool receive(std::uint32_t can_id, can_frame& out, int timeout_ms) {
+    const std::int64_t deadline = monoNs() + std::int64_t{timeout_ms} * 1'000'000;
+    while (monoNs() < deadline) {
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 10) <= 0)
+        continue;
+      if (::read(fd_, &out, sizeof out) == static_cast<ssize_t>(sizeof out) &&
+          out.can_id == can_id) {
+        return true;
+      }
+    }
+    return false;
+  }
+  /// Sets the interface administratively up or down (SIOCSIFFLAGS; root in the guest).
+  bool setLink(bool up) {
+    ifreq ifr{};
+    std::strncpy(ifr.ifr_name, kIf, IFNAMSIZ - 1);
+    if (::ioctl(fd_, SIOCGIFFLAGS, &ifr) < 0)
+      return false;
+    if (up) {
+      ifr.ifr_flags = static_cast<short>(ifr.ifr_flags | IFF_UP);
+    } else {
+      ifr.ifr_flags = static_cast<short>(ifr.ifr_flags & ~IFF_UP);
+    }
+    return ::ioctl(fd_, SIOCSIFFLAGS, &ifr) == 0;
+  }
+
+ private:
+  int fd_ = -1;
+  bool ok_ = false;
+};
+
+/// The firmware model on its own SocketCanBus and thread, stepped by the wall clock.
+class FirmwareNode {
+ public:
+  FirmwareNode() : bus_(config()) {}
+  ~FirmwareNode() { stop(); }
+  FirmwareNode(const FirmwareNode&) = delete;
+  FirmwareNode& operator=(const FirmwareNode&) = delete;
+
+  bool start() {
+    if (bus_.configure() != Status::kOk || bus_.activate() != Status::kOk)
+      return false;
+    running_ = true;
+    thread_ = std::thread([this] { loop(); });
+    return true;
+  }
+  void stop() {
+    running_ = false;
+    if (thread_.joinable())
+      thread_.join();
+  }
+  divsnav::firmware::WheelPair wheelAngle() {
+    std::lock_guard lock(mutex_);
+    return model_.wheelAngle();
+  }
+  std::uint8_t state() {
+    std::lock_guard lock(mutex_);
+    return model_.state();
+  }
+  const divsnav::hw::SocketCanStats& busStats() const { return bus_.stats(); }
+
+ private:
+  static SocketCanConfig config() {
+    SocketCanConfig c;
+    c.interface = kIf;
+    // Host → firmware commands of this node only.
+    c.filters = {{divsnav_can_id(kNode, 0), 0x7E0, false}};
+    c.reopen_interval_ms = 20;
+    return c;
+  }
+  void loop() {
+    std::int64_t last = monoNs();
+    while (running_) {
+      CanFrame frame;
+      const Status s = bus_.read(frame, 1);
+      std::lock_guard lock(mutex_);
+      if (s == Status::kOk)
+        model_.receive(frame);
+      const std::int64_t now = monoNs();
+      model_.step(static_cast<double>(now - last) * 1e-9);
+      last = now;
+      CanFrame out;
+      while (model_.popTransmit(out))
+        (void)bus_.write(out);
+    }
+  }
+  SocketCanBus bus_;
+  divsnav::firmware::FirmwareModel model_;
+  std::mutex mutex_;
+  std::atomic<bool> running_{false};
+  std::thread thread_;
+};
+
+SocketCanConfig hostConfig() {
+  SocketCanConfig c;
+  c.interface = kIf;
+  c.filters = {{divsnav_can_id(kNode, 0), 0x7E0, false}};
+  c.reopen_interval_ms = 20;
+  return c;
+}
+
+class Vcan : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(raw_.ok()) << "vcan0 missing: run under the kernel-test harness (SETUP can)";
+    ASSERT_TRUE(raw_.setLink(true));
+    ASSERT_EQ(bus_.configure(), Status::kOk) << bus_.lastError();
+    ASSERT_EQ(bus_.activate(), Status::kOk);
+  }
+  /// Polls the client for \a ms milliseconds, sending \a left/\a right every 20 ms when
+  /// \a drive, feeding the odometry.
+  void pump(int ms, bool drive, double left = 0, double right = 0) {
+    const std::int64_t end = monoNs() + std::int64_t{ms} * 1'000'000;
+    std::int64_t next_send = 0;
+    while (monoNs() < end) {
+      if (drive && monoNs() >= next_send) {
+        (void)client_.sendWheelVelocity(left, right);
+        next_send = monoNs() + 20'000'000;
+      }
+      (void)client_.poll(5);
+      divsnav::hw::EncoderSample s;
+      while (client_.popEncoderSample(s)) {
+        EXPECT_GE(s.timestamp_ns, last_sample_ns_);
+        last_sample_ns_ = s.timestamp_ns;
+        (void)odo_.update(s.left_counts, s.right_counts);
+      }
+    }
+  }
+  RawSocket raw_;
+  SocketCanBus bus_{hostConfig()};
+  MotorControllerClient client_{bus_, MotorControllerConfig{}};
+  divsnav::hw::WheelOdometry odo_;
+  std::int64_t last_sample_ns_ = 0;
+};
+
+TEST_F(Vcan, EncoderFramesBecomeTheRightOdometry) {
+  // GIVEN the firmware model on its own socket
+  FirmwareNode fw;
+  ASSERT_TRUE(fw.start());
+  const std::int64_t start = monoNs();
+  // WHEN the daemon side drives both wheels at 2 rad/s for 1.5 s
+  pump(1500, true, 2.0, 2.0);
+  // THEN the odometry from the received encoder frames matches the firmware's wheel angle
+  // (0.1 m wheels; the last sample may lag by one 10 ms period: 2 mm)
+  const double truth_m = fw.wheelAngle().left * 0.1;
+  EXPECT_GT(truth_m, 0.2);
+  EXPECT_NEAR(odo_.distance(), truth_m, 0.004);
+  EXPECT_NEAR(odo_.pose().theta_rad, 0.0, 1e-6);
+  EXPECT_EQ(client_.health(monoNs()), MotorControllerHealth::kOk);
+  EXPECT_EQ(fw.state(), DIVSNAV_CAN_STATE_RUNNING);
+  // AND the receive timestamps are on CLOCK_MONOTONIC, within the run
+  EXPECT_GT(last_sample_ns_, start);
+  EXPECT_LE(last_sample_ns_, monoNs());
+  EXPECT_GT(client_.stats().encoder_positions, 50u);  // 100 Hz nominal; TCG is slow
+  EXPECT_EQ(client_.stats().wrong_dlc + client_.stats().unknown_id, 0u);
+}
+
+TEST_F(Vcan, SetpointsOnTheWireAreWhatTheDbcSays) {
+  std::string error;
+  const auto dbc = divsnav::test::readDbc(DIVSNAV_CAN_DBC_PATH, error);
+  ASSERT_TRUE(dbc.has_value()) << error;
+  const auto* sp = dbc->message("SET_WHEEL_VELOCITY");
+  const auto* lim = dbc->message("SET_LIMITS");
+  const auto* tmo = dbc->message("SET_COMMAND_TIMEOUT");
+  ASSERT_TRUE(sp != nullptr && lim != nullptr && tmo != nullptr);
+
+  // WHEN the client sends a set-point, limits and a timeout
+  ASSERT_EQ(client_.sendWheelVelocity(1.234, -0.5), Status::kOk);
+  // THEN an independent socket receives them with the DBC's id and DLC, and the DBC decodes
+  // the values sent
+  can_frame cf{};
+  ASSERT_TRUE(raw_.receive(sp->id, cf, 1000));
+  EXPECT_EQ(cf.len, sp->dlc);
+  std::array<std::uint8_t, 8> bytes{};
+  std::memcpy(bytes.data(), cf.data, 8);
+  EXPECT_NEAR(sp->signal("left_velocity_setpoint")->decode(bytes), 1.234, 1e-9);
+  EXPECT_NEAR(sp->signal("right_velocity_setpoint")->decode(bytes), -0.5, 1e-9);
+
+  ASSERT_EQ(client_.sendLimits(12.5, 40.0), Status::kOk);
+  ASSERT_TRUE(raw_.receive(lim->id, cf, 1000));
+  EXPECT_EQ(cf.len, lim->dlc);
+  std::memcpy(bytes.data(), cf.data, 8);
+  EXPECT_NEAR(lim->signal("max_velocity")->decode(bytes), 12.5, 1e-9);
+  EXPECT_NEAR(lim->signal("max_accel")->decode(bytes), 40.0, 1e-9);
+
+  ASSERT_EQ(client_.sendCommandTimeout(250), Status::kOk);
+  ASSERT_TRUE(raw_.receive(tmo->id, cf, 1000));
+  EXPECT_EQ(cf.len, tmo->dlc);
+  std::memcpy(bytes.data(), cf.data, 8);
+  EXPECT_NEAR(tmo->signal("command_timeout")->decode(bytes), 250.0, 1e-9);
+}
+
+TEST_F(Vcan, SilenceIsDetectedWithinItsTimeout) {
+  // GIVEN a healthy link
+  FirmwareNode fw;
+  ASSERT_TRUE(fw.start());
+  pump(600, true, 1.0, 1.0);
+  ASSERT_EQ(client_.health(monoNs()), MotorControllerHealth::kOk);
+  // WHEN the firmware goes silent
+  fw.stop();
+  const std::int64_t stopped = monoNs();
+  std::int64_t encoder_lost_at = 0;
+  std::int64_t heartbeat_lost_at = 0;
+  while (monoNs() - stopped < 2'000'000'000 && heartbeat_lost_at == 0) {
+    (void)client_.poll(5);
+    const auto h = client_.health(monoNs());
+    if (encoder_lost_at == 0 && h != MotorControllerHealth::kOk)
+      encoder_lost_at = monoNs();
+    if (h == MotorControllerHealth::kHeartbeatLost)
+      heartbeat_lost_at = monoNs();
+  }
+  // THEN encoder silence shows after its 50 ms and heartbeat loss after its 300 ms, each
+  // measured from the last frame received, within a poll period plus TCG slack
+  const MotorControllerConfig c;
+  ASSERT_NE(encoder_lost_at, 0);
+  ASSERT_NE(heartbeat_lost_at, 0);
+  const std::int64_t since_encoder = encoder_lost_at - client_.lastEncoderNs();
+  const std::int64_t since_heartbeat = heartbeat_lost_at - client_.status().timestamp_ns;
+  EXPECT_GT(since_encoder, c.encoder_timeout_ns);
+  EXPECT_LT(since_encoder, c.encoder_timeout_ns + 60'000'000);
+  EXPECT_GT(since_heartbeat, c.heartbeat_timeout_ns);
+  EXPECT_LT(since_heartbeat, c.heartbeat_timeout_ns + 60'000'000);
+}
+
+TEST_F(Vcan, MalformedAndForeignFramesAreCountedNeverCrash) {
+  // GIVEN frames with wrong DLCs, undefined commands, an extended id and another node's
+  const std::uint8_t junk[8] = {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
+  ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, DIVSNAV_CAN_CMD_HEARTBEAT), 3, junk));
+  ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, DIVSNAV_CAN_CMD_ENCODER_POSITIONS), 0));
+  ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, DIVSNAV_CAN_CMD_ENCODER_VELOCITIES), 7, junk));
+  ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, 0x1F), 8, junk));
+  ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, 0x00), 1, junk));
+  ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, 0x01) | CAN_EFF_FLAG, 8, junk));    // not 11-bit
+  ASSERT_TRUE(raw_.send(divsnav_can_id(9, DIVSNAV_CAN_CMD_HEARTBEAT), 8, junk));  // node 9
+  // WHEN the client reads for a while
+  pump(300, false);
+  // THEN the kernel filter kept out the extended and the node-9 frame, and the rest is
+  // counted: 3 wrong DLCs, 2 unknown ids, nothing decoded
+  EXPECT_EQ(client_.stats().wrong_dlc, 3u);
+  EXPECT_EQ(client_.stats().unknown_id, 2u);
+  EXPECT_EQ(client_.stats().other_nodes, 0u);
+  EXPECT_EQ(client_.stats().heartbeats, 0u);
+  EXPECT_EQ(client_.stats().encoder_positions, 0u);
+  EXPECT_EQ(bus_.stats().rx_frames, 5u);
+
+  // AND 2000 random frames of this node (any command, any DLC 0 … 8, random bytes) are all
+  // accounted for, without a crash
+  std::mt19937 rng(7);
+  std::uint64_t expected_bad = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const std::uint32_t cmd = rng() % 32;
+    const auto len = static_cast<std::uint8_t>(rng() % 9);
+    std::uint8_t data[8];
+    for (auto& b : data)
+      b = static_cast<std::uint8_t>(rng());
+    const int dlc = divsnav_can_dlc_of(cmd);
+    if (dlc < 0 || dlc != len)
+      ++expected_bad;
+    ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, cmd), len, data));
+    if (i % 64 == 0)
+      pump(5, false);  // keep the socket's receive queue from overflowing
+  }
+  pump(300, false);
+  const auto& s = client_.stats();
+  EXPECT_EQ(s.wrong_dlc + s.unknown_id, 5u + expected_bad);
+}
+
+TEST_F(Vcan, InterfaceDownAndUpIsADisconnectAndARecovery) {
+  // GIVEN a working bus
+  CanFrame f;
+  f.id = divsnav_can_id(kNode, DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY);
+  f.dlc = 4;
+  ASSERT_EQ(bus_.write(f), Status::kOk);
+  // WHEN the interface goes down
+  ASSERT_TRUE(raw_.setLink(false));
+  // THEN reads and writes report kDisconnected (and do not spin: read waits its timeout)
+  CanFrame in;
+  Status r = Status::kOk;
+  for (int i = 0; i < 10 && r != Status::kDisconnected; ++i)
+    r = bus_.read(in, 20);
+  EXPECT_EQ(r, Status::kDisconnected) << bus_.lastError();
+  EXPECT_EQ(bus_.write(f), Status::kDisconnected);
+  const std::int64_t t0 = monoNs();
+  EXPECT_EQ(bus_.read(in, 50), Status::kDisconnected);
+  EXPECT_GE(monoNs() - t0, 15'000'000);  // waited (for the 20 ms reopen interval at least)
+  EXPECT_GE(bus_.stats().disconnects, 1u);
+  // WHEN it comes back up
+  ASSERT_TRUE(raw_.setLink(true));
+  // THEN the bus reopens by itself and frames flow both ways again
+  Status w = Status::kDisconnected;
+  for (int i = 0; i < 50 && w != Status::kOk; ++i) {
+    w = bus_.write(f);
+    if (w != Status::kOk)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(w, Status::kOk) << bus_.lastError();
+  EXPECT_GE(bus_.stats().reopens, 1u);
+  can_frame cf{};
+  EXPECT_TRUE(raw_.receive(f.id, cf, 1000));
+  const std::uint8_t hb[8] = {0, 0, 0, 0, DIVSNAV_CAN_STATE_IDLE, 1, 0, 0};
+  ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, DIVSNAV_CAN_CMD_HEARTBEAT), 8, hb));
+  Status got = Status::kTimeout;
+  for (int i = 0; i < 20 && got != Status::kOk; ++i)
+    got = bus_.read(in, 50);
+  ASSERT_EQ(got, Status::kOk) << bus_.lastError();
+  EXPECT_EQ(in.id, divsnav_can_id(kNode, DIVSNAV_CAN_CMD_HEARTBEAT));
+}
+
+TEST_F(Vcan, FirmwareDeadmanStopsTheWheelsWhenTheDaemonStopsSending) {
+  // GIVEN the firmware driving at 3 rad/s on the daemon's set-points
+  FirmwareNode fw;
+  ASSERT_TRUE(fw.start());
+  pump(800, true, 3.0, 3.0);
+  ASSERT_EQ(fw.state(), DIVSNAV_CAN_STATE_RUNNING);
+  // WHEN the daemon stops sending (as if it died) for the 200 ms deadman + the ramp down
+  pump(1000, false);
+  // THEN the firmware reports IDLE with COMMAND_TIMEOUT and its wheels stand still
+  EXPECT_EQ(fw.state(), DIVSNAV_CAN_STATE_IDLE);
+  EXPECT_EQ(client_.status().state, DIVSNAV_CAN_STATE_IDLE);
+  EXPECT_TRUE(client_.status().error_bits & DIVSNAV_CAN_ERROR_COMMAND_TIMEOUT);
+  const double a = fw.wheelAngle().left;
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_NEAR(fw.wheelAngle().left, a, 1e-3);
+}
+
+}  // namespace
