@@ -19,7 +19,7 @@ double CameraModel::principalU_px() const {
 }
 
 double CameraModel::principalV_px() const {
-  return 0.5 * height + focalLength_px() * std::tan(pitch_deg * kDegToRad);
+  return 0.5 * height - focalLength_px() * std::tan(pitch_deg * kDegToRad);
 }
 
 Pose2D CameraModel::cameraPose(const Pose2D& robot) const {

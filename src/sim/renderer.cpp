@@ -24,6 +24,9 @@ constexpr int kExposureLookBack = 24;  // slots searched back for the last jump
 constexpr std::size_t kNoiseTableSize = 4096;
 constexpr double kPersonRadius_m = 0.25;
 constexpr double kPersonHeight_m = 1.7;
+constexpr double kSkyTexelsPerUnit = 128.0;  // cloud layer: one 512-texel tile per 4 units
+constexpr double kSkyHazeUnits = 3.0;        // clouds fade to haze towards the horizon
+constexpr double kSkyDarkening = 0.3;        // the sky is darker high up
 
 /// A surface ready for casting: geometry in world coordinates plus draw constants.
 struct CastSurface {
@@ -80,15 +83,11 @@ struct Renderer::State {
 
   // Camera constants.
   double f = 1, cx = 0, cy = 0, h = 0.5;
-  std::vector<double> col_k;                // (cx - (i + 0.5)) / f
-  std::vector<double> col_angle;            // atan(col_k)
-  std::vector<std::uint8_t> sky_row_v;      // sky texture row per image row
-  std::vector<std::uint8_t> sky_row_shade;  // 0..256 scale per image row
+  std::vector<double> col_k;  // (cx - (i + 0.5)) / f
 
   // Per frame scratch.
   std::vector<Hit> hits;       // width * kMaxHitsPerColumn
   std::vector<int> hit_count;  // per column
-  std::vector<std::uint8_t> sky_col_u;
 
   std::array<std::int16_t, kNoiseTableSize> noise{};
   std::array<std::uint8_t, 256> lut{};
@@ -268,31 +267,17 @@ bool Renderer::configure(const World& world, const CameraModel& camera,
   s.shadow_fwd.resize(s.frame_shadows.size());
 
   // Camera constants.
-  const int w = camera.width, hgt = camera.height;
+  const int w = camera.width;
   s.f = camera.focalLength_px();
   s.cx = camera.principalU_px();
   s.cy = camera.principalV_px();
   s.h = camera.mount_height_m;
   s.col_k.resize(static_cast<std::size_t>(w));
-  s.col_angle.resize(static_cast<std::size_t>(w));
   for (int i = 0; i < w; ++i) {
     s.col_k[static_cast<std::size_t>(i)] = (s.cx - (i + 0.5)) / s.f;
-    s.col_angle[static_cast<std::size_t>(i)] = std::atan(s.col_k[static_cast<std::size_t>(i)]);
-  }
-  s.sky_row_v.resize(static_cast<std::size_t>(hgt));
-  s.sky_row_shade.resize(static_cast<std::size_t>(hgt));
-  for (int j = 0; j < hgt; ++j) {
-    const double elev = std::atan(std::max(0.0, s.cy - (j + 0.5)) / s.f);  // radians up
-    const double e = elev / (0.5 * std::numbers::pi);
-    // Clouds are compressed towards the horizon like a dome; the sky darkens upwards.
-    s.sky_row_v[static_cast<std::size_t>(j)] =
-        static_cast<std::uint8_t>(static_cast<int>(std::sqrt(e) * 700.0) & 255);
-    s.sky_row_shade[static_cast<std::size_t>(j)] =
-        static_cast<std::uint8_t>(std::lround(255.0 * (1.0 - 0.35 * std::sqrt(e))));
   }
   s.hits.resize(static_cast<std::size_t>(w) * kMaxHitsPerColumn);
   s.hit_count.resize(static_cast<std::size_t>(w));
-  s.sky_col_u.resize(static_cast<std::size_t>(w));
 
   detail::Rng nrng(detail::hash64(conditions.seed, 0x9015e));
   for (auto& n : s.noise) {
@@ -391,16 +376,10 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
   const Texture& sky_tex = s.textures->texture(Material::kSky);
   const double floor_tpm = materialTexelsPerMetre(env.floor);
   const double ceil_tpm = materialTexelsPerMetre(Material::kCeiling);
-  if (!env.has_ceiling) {
-    constexpr double kSkyRepeats = 6.0;
-    const double scale = kSkyRepeats * sky_tex.size() / (2.0 * std::numbers::pi);
-    for (int i = 0; i < w; ++i) {
-      const double az = cam.theta_rad + s.col_angle[static_cast<std::size_t>(i)];
-      s.sky_col_u[static_cast<std::size_t>(i)] =
-          static_cast<std::uint8_t>(static_cast<std::int64_t>(std::floor(az * scale)) & 255);
-    }
-  }
-  auto plane = [&](std::uint8_t* row, double depth, const Texture& tex, double tpm, double z_m) {
+  // Draws one row of a horizontal plane z_m above (or below) the camera seen from (ox, oy):
+  // texel * keep * gain + haze * (1 - keep). Returns the row's first point and per-column step.
+  auto plane = [&](std::uint8_t* row, double ox, double oy, double depth, const Texture& tex,
+                   double tpm, double z_m, double keep, double gain) {
     depth = std::min(depth, kMaxPlaneDepth_m);
     const int level =
         mipLevel(depth / f * tpm * std::sqrt(std::max(1.0, depth / z_m)), tex.levels());
@@ -410,13 +389,12 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
     const std::uint8_t* data = tex.levelData(level);
     // Floor point of column i: camera + depth * (forward + k_i * left), k_i linear in i.
     const double k0 = s.col_k[0];
-    const double px = cam.x_m + depth * (c - k0 * sn);
-    const double py = cam.y_m + depth * (sn + k0 * c);
+    const double px = ox + depth * (c - k0 * sn);
+    const double py = oy + depth * (sn + k0 * c);
     const double step = depth / f;  // k decreases by 1/f per column
     std::uint32_t u = toFixed(px * tpm_l), v = toFixed(py * tpm_l);
     const std::uint32_t du = toFixed(step * sn * tpm_l), dv = toFixed(-step * c * tpm_l);
-    const double keep = hazeKeep(env, depth);
-    const int a = static_cast<int>(std::lround(256.0 * keep));
+    const int a = static_cast<int>(std::lround(256.0 * keep * gain));
     const int b = static_cast<int>(std::lround(256.0 * haze * (1.0 - keep)));
     for (int i = 0; i < w; ++i) {
       const std::uint32_t tu = (u >> 16) & mask, tv = (v >> 16) & mask;
@@ -431,7 +409,8 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
     const double dv = (j + 0.5) - cy;
     if (dv > 1e-9) {
       const double depth = f * h / dv;
-      const auto line = plane(row, depth, floor_tex, floor_tpm, h);
+      const auto line =
+          plane(row, cam.x_m, cam.y_m, depth, floor_tex, floor_tpm, h, hazeKeep(env, depth), 1.0);
       // Shadows: the row's floor points are line[0..1] + i * line[2..3].
       for (std::size_t k = 0; k < nshadow; ++k) {
         const ShadowDisc& d = s.frame_shadows[k];
@@ -455,16 +434,14 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       }
     } else if (dv < -1e-9 && env.has_ceiling) {
       const double zc = env.ceiling_height_m - h;
-      (void)plane(row, f * zc / -dv, ceil_tex, ceil_tpm, zc);
+      (void)plane(row, cam.x_m, cam.y_m, f * zc / -dv, ceil_tex, ceil_tpm, zc, 1.0, 1.0);
     } else if (dv < -1e-9) {
-      const std::uint8_t* data = sky_tex.levelData(0);
-      const int tv = s.sky_row_v[static_cast<std::size_t>(j)];
-      const int shade = s.sky_row_shade[static_cast<std::size_t>(j)];
-      const std::uint8_t* srow = data + (tv << sky_tex.log2Size());
-      for (int i = 0; i < w; ++i) {
-        row[i] = static_cast<std::uint8_t>(
-            (srow[s.sky_col_u[static_cast<std::size_t>(i)]] * shade) >> 8);
-      }
+      // Sky: a cloud layer 1 unit up seen from a fixed origin, so it rotates with the heading
+      // but never translates (it is at infinity); it fades into the haze at the horizon.
+      const double depth = f / -dv;
+      const double keep = std::exp2(-depth / kSkyHazeUnits);
+      (void)plane(row, 0.0, 0.0, depth, sky_tex, kSkyTexelsPerUnit, 1.0, keep,
+                  1.0 - kSkyDarkening * keep);
     } else {
       std::memset(row, haze, static_cast<std::size_t>(w));
     }

@@ -142,6 +142,33 @@ float smooth(float t) {
   return t * t * (3.0f - 2.0f * t);
 }
 
+/// Lattice values of (seed, period), cached while one texture is generated (hashing every
+/// lattice corner of every texel would dominate the world's generation time).
+struct Lattice {
+  std::uint64_t seed;
+  int period;
+  std::vector<float> values;
+};
+thread_local std::vector<Lattice> t_lattices;
+
+const float* latticeFor(std::uint64_t seed, int period) {
+  for (const Lattice& l : t_lattices) {
+    if (l.seed == seed && l.period == period) {
+      return l.values.data();
+    }
+  }
+  Lattice l{seed, period, std::vector<float>(static_cast<std::size_t>(period) * period)};
+  for (int b = 0; b < period; ++b) {
+    for (int a = 0; a < period; ++a) {
+      l.values[static_cast<std::size_t>(b * period + a)] = static_cast<float>(
+          unitFromHash(hash64(seed, static_cast<std::uint64_t>(a), static_cast<std::uint64_t>(b),
+                              static_cast<std::uint64_t>(period))));
+    }
+  }
+  t_lattices.push_back(std::move(l));
+  return t_lattices.back().values.data();
+}
+
 /// Periodic value noise: lattice of period cells across the tile, values in [0, 1].
 float valueNoise(std::uint64_t seed, int period, float x, float y) {
   const float fx = x * static_cast<float>(period) / kSize;
@@ -150,11 +177,11 @@ float valueNoise(std::uint64_t seed, int period, float x, float y) {
   const int iy = static_cast<int>(std::floor(fy));
   const float tx = smooth(fx - static_cast<float>(ix));
   const float ty = smooth(fy - static_cast<float>(iy));
+  const float* lat = latticeFor(seed, period);
   auto lattice = [&](int a, int b) {
-    const auto pa = static_cast<std::uint64_t>(((a % period) + period) % period);
-    const auto pb = static_cast<std::uint64_t>(((b % period) + period) % period);
-    return static_cast<float>(
-        unitFromHash(hash64(seed, pa, pb, static_cast<std::uint64_t>(period))));
+    const int pa = ((a % period) + period) % period;
+    const int pb = ((b % period) + period) % period;
+    return lat[pb * period + pa];
   };
   const float a = lattice(ix, iy), b = lattice(ix + 1, iy);
   const float c = lattice(ix, iy + 1), d = lattice(ix + 1, iy + 1);
@@ -479,15 +506,22 @@ Canvas person(std::uint64_t seed) {
   return c;
 }
 
-Canvas sky(std::uint64_t seed) {
-  Canvas c;
-  for (int y = 0; y < kSize; ++y) {
-    for (int x = 0; x < kSize; ++x) {
-      const float n = fbm(seed, 4, 6, static_cast<float>(x), static_cast<float>(y));
-      c.at(x, y) = 0.72f + 0.25f * std::clamp((n - 0.45f) * 3.0f, 0.0f, 1.0f);
+/// The sky dome: 512 x 512 (it is seen magnified), clouds with sharp edges and fine detail.
+Texture skyTexture(std::uint64_t seed) {
+  constexpr int kSkyLog2 = 9, kSky = 1 << kSkyLog2;
+  std::vector<std::uint8_t> texels(static_cast<std::size_t>(kSky) * kSky);
+  for (int y = 0; y < kSky; ++y) {
+    for (int x = 0; x < kSky; ++x) {
+      const float fx = 0.5f * static_cast<float>(x), fy = 0.5f * static_cast<float>(y);
+      const float n = fbm(seed, 4, 7, fx, fy);
+      const float detail = fbm(seed + 99, 64, 3, fx, fy);
+      const float cloud = std::clamp((n - 0.42f) * 5.0f, 0.0f, 1.0f);
+      const float v = 0.6f + 0.3f * cloud + 0.12f * cloud * (detail - 0.5f);
+      texels[static_cast<std::size_t>(y * kSky + x)] =
+          static_cast<std::uint8_t>(std::lround(255.0f * std::clamp(v, 0.06f, 0.97f)));
     }
   }
-  return c;
+  return *Texture::fromTexels(kSkyLog2, std::move(texels));
 }
 
 Canvas uniform(float value) {
@@ -497,6 +531,7 @@ Canvas uniform(float value) {
 }
 
 Texture toTexture(const Canvas& c, float lo, float hi) {
+  t_lattices.clear();
   std::vector<std::uint8_t> texels(c.v.size());
   for (std::size_t i = 0; i < c.v.size(); ++i) {
     const float v = std::clamp(c.v[i], lo, hi);
@@ -543,7 +578,7 @@ Canvas proceduralCanvas(Material m, std::uint64_t seed) {
     case Material::kPerson:
       return person(s);
     case Material::kSky:
-      return sky(s);
+      break;  // skyTexture()
     case Material::kMarkerBlack:
       return uniform(0.0f);
     case Material::kMarkerWhite:
@@ -565,16 +600,24 @@ bool hasImageExtension(const std::filesystem::path& p) {
   return ext == ".png" || ext == ".jpg" || ext == ".jpeg";
 }
 
+Texture proceduralTexture(Material m, std::uint64_t seed) {
+  if (m == Material::kSky) {
+    Texture t = skyTexture(hash64(seed, static_cast<std::uint64_t>(m), 0x7e47));
+    t_lattices.clear();
+    return t;
+  }
+  // Markers are exact; everything else avoids the extremes so shading never clips.
+  const float lo = isMarker(m) ? 0.0f : 0.06f;
+  const float hi = isMarker(m) ? 1.0f : 0.97f;
+  return toTexture(proceduralCanvas(m, seed), lo, hi);
+}
+
 }  // namespace
 
 std::shared_ptr<const TextureSet> TextureSet::procedural(std::uint64_t seed) {
   auto set = std::make_shared<TextureSet>();
   for (int i = 0; i < kMaterialCount; ++i) {
-    const auto m = static_cast<Material>(i);
-    // Markers are exact; everything else avoids the extremes so shading never clips.
-    const float lo = isMarker(m) ? 0.0f : 0.06f;
-    const float hi = isMarker(m) ? 1.0f : 0.97f;
-    set->textures_[static_cast<std::size_t>(i)] = toTexture(proceduralCanvas(m, seed), lo, hi);
+    set->textures_[static_cast<std::size_t>(i)] = proceduralTexture(static_cast<Material>(i), seed);
   }
   return set;
 }
@@ -590,6 +633,9 @@ std::shared_ptr<const TextureSet> TextureSet::fromDirectory(const std::string& d
   };
   namespace fs = std::filesystem;
   std::error_code ec;
+  if (!fs::exists(dir, ec)) {
+    return fail(ec ? ec.message() : "does not exist");
+  }
   if (!fs::is_directory(dir, ec)) {
     return fail(ec ? ec.message() : "not a directory");
   }
@@ -642,8 +688,7 @@ std::shared_ptr<const TextureSet> TextureSet::fromDirectory(const std::string& d
   for (int i = 0; i < kMaterialCount; ++i) {
     const auto m = static_cast<Material>(i);
     if (m == Material::kSky || isMarker(m)) {
-      set->textures_[static_cast<std::size_t>(i)] = toTexture(
-          proceduralCanvas(m, seed), isMarker(m) ? 0.0f : 0.06f, isMarker(m) ? 1.0f : 0.97f);
+      set->textures_[static_cast<std::size_t>(i)] = proceduralTexture(m, seed);
     } else {
       set->textures_[static_cast<std::size_t>(i)] = photos[(start + k++) % n];
     }

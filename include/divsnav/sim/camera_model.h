@@ -13,10 +13,10 @@ namespace divsnav::sim {
 /// heading, mount_height_m above the floor; the optical axis is horizontal along the heading.
 /// Pixel coordinates are continuous: u grows to the right, v downwards, pixel (i, j) covers
 /// [i, i+1) x [j, j+1) and its centre is (i + 0.5, j + 0.5). Principal point
-/// (width/2, height/2 + verticalShift_px()), focal length focalLength_px() (square pixels).
+/// (principalU_px(), principalV_px()), focal length focalLength_px() (square pixels).
 ///
 /// \b Pitch approximation: a pitch is modelled as a vertical shift of the principal point by
-/// f * tan(pitch) ("pitch > 0 looks down" moves the horizon up in the image), not as a true
+/// -f * tan(pitch) (looking down, pitch > 0, moves the horizon up in the image), not as a true
 /// rotation. Vertical world lines therefore stay vertical in the image, which is what the
 /// column ray caster needs. It is exact at the image's centre row and a good approximation for
 /// the few degrees a webcam is tilted; project() and Renderer::render() use the same model.
@@ -34,7 +34,7 @@ struct CameraModel {
   [[nodiscard]] double focalLength_px() const;
   /// \brief Principal point column, pixels (width / 2).
   [[nodiscard]] double principalU_px() const;
-  /// \brief Principal point row including the pitch shift, pixels: height/2 + f*tan(pitch).
+  /// \brief Principal point row including the pitch shift, pixels: height/2 - f*tan(pitch).
   [[nodiscard]] double principalV_px() const;
 
   /// \brief Projects the world point (x, y, z up), metres, seen from \a robot, to pixel (u, v).

@@ -15,9 +15,9 @@ struct Conditions {
   double illumination_gain = 1.0;
   /// \brief Gamma applied before the gain: out = 255 * gain * (in/255)^gamma (> 0).
   double gamma = 1.0;
-  /// \brief Azimuth of the dominant (sun/window) light, degrees CCW from world +x. Changes the
-  /// shading of every vertical surface (Lambert term on the surface normal) and the floor
-  /// shadows cast by objects.
+  /// \brief Azimuth the dominant (sun/window) light comes from, degrees CCW from world +x.
+  /// Vertical surfaces get 0.6 + 0.4 max(0, n.l) (n: their normal, l: towards the light);
+  /// objects standing on the floor cast a disc shadow offset away from the light.
   double light_direction_deg = 0.0;
   /// \brief Gaussian sensor noise, standard deviation in gray levels (>= 0).
   double noise_sigma = 0.0;

@@ -1,0 +1,111 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "divsnav/sim/camera_model.h"
+
+namespace divsnav::sim {
+namespace {
+
+// Default camera: 640 x 480, 60 degrees: f = 320 / tan(30 deg) = 320 * sqrt(3).
+constexpr double kF = 320.0 * 1.7320508075688772;
+
+TEST(CameraModel, FocalLengthOfTheDefaultCamera) {
+  // GIVEN the default camera THEN f = 320 sqrt(3) and the principal point is the image centre
+  const CameraModel cam;
+  EXPECT_NEAR(cam.focalLength_px(), kF, 1e-9);
+  EXPECT_DOUBLE_EQ(cam.principalU_px(), 320.0);
+  EXPECT_DOUBLE_EQ(cam.principalV_px(), 240.0);
+}
+
+TEST(CameraModel, ProjectsKnownPointsToHandComputedPixels) {
+  // GIVEN the robot at the origin looking along +x, camera 0.5 m up
+  const CameraModel cam;
+  const Pose2D robot{0.0, 0.0, 0.0};
+  double u = 0, v = 0;
+  // WHEN a point straight ahead at camera height THEN it lands on the principal point
+  ASSERT_TRUE(cam.project(robot, 10.0, 0.0, 0.5, u, v));
+  EXPECT_NEAR(u, 320.0, 1e-9);
+  EXPECT_NEAR(v, 240.0, 1e-9);
+  // WHEN 1 m to the left at 10 m THEN f/10 pixels left of centre
+  ASSERT_TRUE(cam.project(robot, 10.0, 1.0, 0.5, u, v));
+  EXPECT_NEAR(u, 320.0 - kF / 10.0, 1e-9);
+  // WHEN on the floor 5 m ahead THEN 0.5 f / 5 pixels below centre
+  ASSERT_TRUE(cam.project(robot, 5.0, 0.0, 0.0, u, v));
+  EXPECT_NEAR(u, 320.0, 1e-9);
+  EXPECT_NEAR(v, 240.0 + 0.5 * kF / 5.0, 1e-9);
+  // WHEN 2 m above the camera at 4 m, 1 m to the right THEN up and right
+  ASSERT_TRUE(cam.project(robot, 4.0, -1.0, 2.5, u, v));
+  EXPECT_NEAR(u, 320.0 + kF / 4.0, 1e-9);
+  EXPECT_NEAR(v, 240.0 - 2.0 * kF / 4.0, 1e-9);
+}
+
+TEST(CameraModel, FollowsTheRobotPose) {
+  // GIVEN the robot at (1, 2) heading +y (90 deg)
+  const CameraModel cam;
+  const Pose2D robot{1.0, 2.0, 0.5 * std::numbers::pi};
+  double u = 0, v = 0;
+  // WHEN a point 10 m further along +y THEN it is dead ahead
+  ASSERT_TRUE(cam.project(robot, 1.0, 12.0, 0.5, u, v));
+  EXPECT_NEAR(u, 320.0, 1e-9);
+  // WHEN the point is at smaller x (the robot's left when heading +y) THEN it is left of centre
+  ASSERT_TRUE(cam.project(robot, 0.0, 12.0, 0.5, u, v));
+  EXPECT_NEAR(u, 320.0 - kF / 10.0, 1e-9);
+}
+
+TEST(CameraModel, PointsBehindTheCameraAreRejected) {
+  const CameraModel cam;
+  double u = -7, v = -7;
+  // GIVEN points behind or level with the optical centre THEN project() says no and leaves u, v
+  EXPECT_FALSE(cam.project({}, -1.0, 0.0, 0.5, u, v));
+  EXPECT_FALSE(cam.project({}, 0.0, 3.0, 0.5, u, v));
+  EXPECT_EQ(u, -7);
+  EXPECT_EQ(v, -7);
+}
+
+TEST(CameraModel, PitchDownMovesTheHorizonUp) {
+  // GIVEN a camera pitched 5 deg down
+  CameraModel cam;
+  cam.pitch_deg = 5.0;
+  double u = 0, v = 0;
+  // WHEN a far point at camera height THEN it appears f tan(5 deg) above the centre row
+  ASSERT_TRUE(cam.project({}, 1000.0, 0.0, 0.5, u, v));
+  EXPECT_NEAR(v, 240.0 - kF * std::tan(5.0 * std::numbers::pi / 180.0), 1e-6);
+}
+
+TEST(CameraModel, ForwardOffsetMovesTheOpticalCentre) {
+  // GIVEN a camera 0.2 m ahead of the robot centre
+  CameraModel cam;
+  cam.forward_offset_m = 0.2;
+  double u = 0, v = 0;
+  // WHEN a point 10 m ahead of the camera and 1 m left THEN f/10 pixels left
+  ASSERT_TRUE(cam.project({}, 10.2, 1.0, 0.5, u, v));
+  EXPECT_NEAR(u, 320.0 - kF / 10.0, 1e-9);
+  const Pose2D c = cam.cameraPose({1.0, 1.0, std::numbers::pi});
+  EXPECT_NEAR(c.x_m, 0.8, 1e-12);
+  EXPECT_NEAR(c.y_m, 1.0, 1e-12);
+}
+
+TEST(CameraModel, ValidateRejectsBadFields) {
+  EXPECT_FALSE(CameraModel{}.validate().has_value());
+  CameraModel cam;
+  cam.width = 0;
+  EXPECT_TRUE(cam.validate().has_value());
+  cam = {};
+  cam.hfov_deg = 180.0;
+  EXPECT_TRUE(cam.validate().has_value());
+  cam = {};
+  cam.mount_height_m = -0.1;
+  EXPECT_TRUE(cam.validate().has_value());
+  cam = {};
+  cam.pitch_deg = 75.0;
+  ASSERT_TRUE(cam.validate().has_value());
+  EXPECT_NE(cam.validate()->find("pitch_deg"), std::string::npos);
+  cam = {};
+  cam.forward_offset_m = std::nan("");
+  EXPECT_TRUE(cam.validate().has_value());
+}
+
+}  // namespace
+}  // namespace divsnav::sim
