@@ -7,12 +7,12 @@ add_executable(test_core
   test_divs_stream.cpp
   test_shift.cpp
   test_shift_property.cpp)
-target_link_libraries(test_core PRIVATE divsnav_core divsnav_warnings opencv_core opencv_imgproc
+target_link_libraries(test_core PRIVATE divsnav_core divsnav_eval divsnav_warnings opencv_core opencv_imgproc
                       GTest::gtest_main)
 gtest_discover_tests(test_core PROPERTIES LABELS core DISCOVERY_TIMEOUT 60)
 
 # Its own executable: it replaces the global operator new to count allocations.
 add_executable(test_core_allocations test_allocations.cpp)
-target_link_libraries(test_core_allocations PRIVATE divsnav_core divsnav_warnings opencv_core
+target_link_libraries(test_core_allocations PRIVATE divsnav_core divsnav_eval divsnav_warnings opencv_core
                       GTest::gtest_main)
 gtest_discover_tests(test_core_allocations PROPERTIES LABELS core DISCOVERY_TIMEOUT 60)

@@ -11,7 +11,7 @@
 
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/frame_selector.h"
-#include "scene.h"
+#include "synthetic_corridor.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -86,7 +86,7 @@ TEST(Allocations, ReplayStepAllocatesNothingAfterWarmUp) {
       p.correspondence = correspondence;
       DriftEstimator estimator;
       ASSERT_FALSE(estimator.configure(p, width, height).has_value());
-      const test::CorridorScene scene(9);
+      const eval::CorridorScene scene(9);
       std::vector<cv::Mat> frames;
       for (int k = 0; k < 60; ++k) {
         frames.push_back(scene.render(0.015 * k, 0.01, 0.0, width, height));

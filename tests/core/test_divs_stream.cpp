@@ -6,7 +6,7 @@
 
 #include "divsnav/core/divs_stream.h"
 #include "reference.h"
-#include "scene.h"
+#include "synthetic_corridor.h"
 
 namespace divsnav::core {
 namespace {
@@ -74,17 +74,17 @@ TEST(DivsStream, NoChangeVectorUntilWBinaryImagesSinceTimeZero) {
   std::mt19937 rng(3);
   // THEN w + 1 frames are needed (w differences)
   for (int i = 0; i < 5; ++i) {
-    EXPECT_FALSE(stream.push(viewOf(test::randomImage(rng, 64, 16)))) << i;
+    EXPECT_FALSE(stream.push(viewOf(eval::randomImage(rng, 64, 16)))) << i;
   }
-  EXPECT_TRUE(stream.push(viewOf(test::randomImage(rng, 64, 16))));
+  EXPECT_TRUE(stream.push(viewOf(eval::randomImage(rng, 64, 16))));
   // WHEN a time zero is declared THEN the stream starts over
   stream.reset();
   EXPECT_FALSE(stream.ready());
   EXPECT_EQ(stream.binaryCount(), 0);
   for (int i = 0; i < 5; ++i) {
-    EXPECT_FALSE(stream.push(viewOf(test::randomImage(rng, 64, 16)))) << i;
+    EXPECT_FALSE(stream.push(viewOf(eval::randomImage(rng, 64, 16)))) << i;
   }
-  EXPECT_TRUE(stream.push(viewOf(test::randomImage(rng, 64, 16))));
+  EXPECT_TRUE(stream.push(viewOf(eval::randomImage(rng, 64, 16))));
 }
 
 TEST(DivsStream, EmptyDifferenceGivesAllZeroBinaryImage) {
@@ -154,7 +154,7 @@ TEST_P(DivsStreamMatchesFromScratch, BitForBitOverALongStream) {
   DivsStream stream;
   ASSERT_FALSE(stream.configure(p, c.width, c.height, /*keep_change_image=*/true).has_value());
   std::mt19937 rng(static_cast<std::uint32_t>(c.width * 31 + c.w));
-  const test::CorridorScene scene(11);
+  const eval::CorridorScene scene(11);
   std::deque<cv::Mat> history;  // processed (downscaled) frames, the oracle's input
   for (int k = 0; k < 160; ++k) {
     cv::Mat frame;
@@ -164,7 +164,7 @@ TEST_P(DivsStreamMatchesFromScratch, BitForBitOverALongStream) {
       cv::randu(noise, 0, 3);
       frame += noise;
     } else {
-      frame = test::randomImage(rng, c.width, c.height);
+      frame = eval::randomImage(rng, c.width, c.height);
     }
     // A sub-view with a stride wider than the image exercises stride handling.
     cv::Mat padded(c.height, c.width + 13, CV_8UC1, cv::Scalar(0));
@@ -216,7 +216,7 @@ TEST(DivsStream, ChangeVectorWithoutChangeImageIsTheSame) {
   EXPECT_TRUE(lean.changeCounts().empty());
   std::mt19937 rng(5);
   for (int k = 0; k < 60; ++k) {
-    const cv::Mat frame = test::randomImage(rng, 200, 100);
+    const cv::Mat frame = eval::randomImage(rng, 200, 100);
     lean.push(viewOf(frame));
     full.push(viewOf(frame));
     // THEN their change vectors agree at every frame

@@ -5,7 +5,7 @@
 #include <random>
 
 #include "divsnav/core/otsu.h"
-#include "scene.h"
+#include "synthetic_corridor.h"
 
 namespace divsnav::core {
 namespace {
@@ -60,7 +60,7 @@ TEST(Otsu, EqualsOpenCvOnRandomImages) {
   for (int i = 0; i < 300; ++i) {
     const int w = 8 + static_cast<int>(rng() % 200);
     const int h = 4 + static_cast<int>(rng() % 120);
-    const cv::Mat image = test::randomImage(rng, w, h);
+    const cv::Mat image = eval::randomImage(rng, w, h);
     // THEN our threshold is OpenCV's THRESH_OTSU threshold
     ASSERT_EQ(otsuThreshold(histogramOf(image)), static_cast<int>(opencvOtsu(image)))
         << "image " << i << " " << w << "x" << h;
@@ -69,7 +69,7 @@ TEST(Otsu, EqualsOpenCvOnRandomImages) {
 
 TEST(Otsu, EqualsOpenCvOnRealLookingDifferenceImages) {
   // GIVEN difference images of a corridor walked forward (full frame and the upper half)
-  const test::CorridorScene scene(7);
+  const eval::CorridorScene scene(7);
   cv::Mat previous = scene.render(0.0, 0.0, 0.0, 320, 240);
   for (int k = 1; k <= 30; ++k) {
     const cv::Mat current = scene.render(0.015 * k, 0.0, 0.0, 320, 240);

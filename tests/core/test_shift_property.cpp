@@ -10,7 +10,7 @@
 #include "divsnav/core/divs_stream.h"
 #include "divsnav/core/shift_estimator.h"
 #include "divsnav/core/shift_selector.h"
-#include "scene.h"
+#include "synthetic_corridor.h"
 
 namespace divsnav::core {
 namespace {
@@ -24,7 +24,7 @@ constexpr int kWideWidth = kWidth + 2 * kMarginPx;
 // The teach walk, rendered once on frames wide enough to crop any shift from.
 const std::vector<cv::Mat>& wideWalk() {
   static const std::vector<cv::Mat> frames = [] {
-    const test::CorridorScene scene(2024);
+    const eval::CorridorScene scene(2024);
     // Horizontal field of view of the crop is 60°; the wide frame sees more at the sides.
     const double f = 0.5 * kWidth / std::tan(M_PI / 6.0);
     const double wide_hfov_deg = 360.0 / M_PI * std::atan(0.5 * kWideWidth / f);

@@ -1,8 +1,10 @@
 #pragma once
 
-// Test-only frame generators: a textured corridor seen by a pinhole camera moving forward
-// (real perspective, so near wall texture moves faster than far texture: parallax), and random
-// images. Deterministic from their seeds.
+// Synthetic frame generators for trying divs-eval and for the tests: a textured corridor seen
+// by a pinhole camera moving forward (real perspective, so near wall texture moves faster than
+// far texture: parallax), and random images. Deterministic from their seeds. Header-only; the
+// closed-loop simulator (src/sim) has the full renderer — this is the small, fixed scene that
+// the core's property tests and `divs-eval synth` share.
 
 #include <cmath>
 #include <cstdint>
@@ -10,7 +12,7 @@
 #include <random>
 #include <vector>
 
-namespace divsnav::test {
+namespace divsnav::eval {
 
 /// \brief A straight corridor: walls at y = ±half_width_m, floor z = 0, ceiling z = height_m,
 /// an end wall at x = end_m. Surfaces carry a deterministic blocky texture (posters, doors,
@@ -147,4 +149,4 @@ inline cv::Mat randomImage(std::mt19937& rng, int width, int height) {
   return image;
 }
 
-}  // namespace divsnav::test
+}  // namespace divsnav::eval

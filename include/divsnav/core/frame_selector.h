@@ -5,11 +5,12 @@ namespace divsnav::core {
 /// \brief Frame selection by travelled distance, p(t, k) of eq. 14.
 ///
 /// Frames arrive with the encoder distance travelled at their capture time. The first frame
-/// seen while moving is selected (eq. 1); afterwards a frame is selected when the distance
-/// travelled since the last selected frame reaches q. A frame whose distance has not grown
-/// since the previous frame (the robot is stationary) is never selected, so eq. 3 can hold.
+/// after a time zero is selected (eq. 1, p(t, 1) = t); afterwards a frame is selected when the
+/// distance travelled since the last selected frame reaches q. A stationary robot's distance
+/// does not grow, so none of its frames is selected until it has moved q again: successive
+/// selected frames are always at least q apart, which is what lets eq. 3 hold.
 ///
-/// State: idle (no frame seen) → tracking. reset() returns to idle (a new time zero).
+/// State: idle (no frame since time zero) → tracking. reset() returns to idle.
 /// Real-time safe: no allocation, no I/O. Not thread-safe.
 class FrameSelector {
  public:
@@ -23,17 +24,16 @@ class FrameSelector {
   /// \return true when the frame is selected.
   [[nodiscard]] bool offer(double distance_m);
 
-  /// \brief Forgets every frame: the next moving frame is selected (time zero).
+  /// \brief Forgets every frame: the next frame offered is selected (time zero).
   void reset() { state_ = State::kIdle; }
 
   /// \brief Distance of the last selected frame, metres (0 before any selection).
   [[nodiscard]] double lastSelectedDistance() const { return last_selected_m_; }
 
  private:
-  enum class State { kIdle, kWaitingForMotion, kTracking };
+  enum class State { kIdle, kTracking };
   double selection_distance_m_;
   State state_ = State::kIdle;
-  double previous_m_ = 0.0;
   double last_selected_m_ = 0.0;
 };
 

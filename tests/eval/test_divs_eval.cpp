@@ -1,0 +1,237 @@
+// divs-eval end to end: the tool is run as a user would, on sequence folders written to a
+// temporary directory, and its CSV output and exit status are checked.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "sequence.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Run {
+  int status;
+  std::string out;
+  std::string err;
+};
+
+Run run(const std::string& args) {
+  static int counter = 0;
+  const fs::path dir = fs::temp_directory_path();
+  const fs::path out = dir / ("divs_eval_out_" + std::to_string(::getpid()) + "_" +
+                              std::to_string(counter));
+  const fs::path err = dir / ("divs_eval_err_" + std::to_string(::getpid()) + "_" +
+                              std::to_string(counter++));
+  const std::string command =
+      std::string(DIVS_EVAL) + " " + args + " >" + out.string() + " 2>" + err.string();
+  const int raw = std::system(command.c_str());
+  auto slurp = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  };
+  Run r{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
+  fs::remove(out);
+  fs::remove(err);
+  return r;
+}
+
+std::vector<std::vector<std::string>> readCsv(const fs::path& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::stringstream s(line);
+    std::string f;
+    while (std::getline(s, f, ',')) {
+      fields.push_back(f);
+    }
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+int lineCount(const std::string& text) {
+  int n = 0;
+  for (const char c : text) {
+    n += c == '\n' ? 1 : 0;
+  }
+  return n;
+}
+
+class DivsEval : public testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("divs_eval_test_" + std::to_string(::getpid()) + "_" +
+            testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(DivsEval, ShiftOfASyntheticPairIsTheGeneratedShift) {
+  // GIVEN a teach/replay pair whose replay view is moved 4 columns right, gain ×1.5
+  const auto synth = run("synth " + (dir_ / "seq").string() +
+                         " --shift-columns 4 --frames 40 --width 600 --height 200 --gain 1.5");
+  ASSERT_EQ(synth.status, 0) << synth.err;
+  // WHEN divs-eval shift runs on them
+  const fs::path csv = dir_ / "shift.csv";
+  const auto r = run("shift " + (dir_ / "seq/teach").string() + " " +
+                     (dir_ / "seq/replay").string() + " --csv " + csv.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  // THEN each row has the DESIGN.md columns and estimates +4 with the law's Δθ = 4°, Δy = 4 cm
+  const auto rows = readCsv(csv);
+  ASSERT_GE(rows.size(), 2U);
+  ASSERT_EQ(rows[0].size(), 6U + 99U);
+  EXPECT_EQ(rows[0][0], "frame");
+  EXPECT_EQ(rows[0][1], "teach_frame");
+  EXPECT_EQ(rows[0][2], "shift");
+  EXPECT_EQ(rows[0][5], "delta_y_m");
+  EXPECT_EQ(rows[0][6], "S-49");
+  EXPECT_EQ(rows[0][55], "S0");
+  EXPECT_EQ(rows[0][104], "S49");
+  // 40 frames, w = 25: the replay has change vectors from its 26th frame on
+  EXPECT_EQ(rows.size(), 1U + 15U);
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i][0], rows[i][1]) << "same distance → same frame";
+    EXPECT_EQ(rows[i][2], "4");
+    EXPECT_DOUBLE_EQ(std::stod(rows[i][4]), 4.0);
+    EXPECT_DOUBLE_EQ(std::stod(rows[i][5]), 0.04);
+  }
+  EXPECT_NE(r.out.find("median shift +4 columns"), std::string::npos) << r.out;
+}
+
+TEST_F(DivsEval, VectorsWritesOneRowPerSelectedFrameWithDValues) {
+  ASSERT_EQ(run("synth " + (dir_ / "seq").string() + " --frames 30 --width 320 --height 120")
+                .status,
+            0);
+  const fs::path csv = dir_ / "v.csv";
+  const auto r = run("vectors " + (dir_ / "seq/teach").string() + " --csv " + csv.string() +
+                     " --w 10 --d 20 --e 4");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto rows = readCsv(csv);
+  // 30 frames, w = 10 → vectors from the 11th frame: 20 rows of frame + 20 values
+  ASSERT_EQ(rows.size(), 21U);
+  EXPECT_EQ(rows[0].size(), 21U);
+  EXPECT_EQ(rows[0][20], "v19");
+  EXPECT_EQ(rows[1][0], "frame_000010.png");
+  double sum = 0;
+  for (std::size_t j = 1; j < rows[1].size(); ++j) {
+    sum += std::stod(rows[1][j]);
+  }
+  EXPECT_GT(sum, 0.0) << "a textured corridor walked forward changes";
+}
+
+TEST_F(DivsEval, FrameSelectionFollowsOdometryDistance) {
+  // GIVEN frames every 1.1 cm with q = 2 cm → every other frame selected
+  const fs::path seq = dir_ / "seq";
+  divsnav::eval::SequenceWriter writer;
+  std::string error;
+  ASSERT_TRUE(writer.open(seq, error)) << error;
+  for (int k = 0; k < 30; ++k) {
+    cv::Mat frame(40, 80, CV_8UC1);
+    cv::randu(frame, 0, 256);
+    ASSERT_TRUE(writer.append(frame, {"", 0.1 * k, 0.011 * k, 0, 0, 0}, error)) << error;
+  }
+  ASSERT_TRUE(writer.close(error)) << error;
+  const fs::path csv = dir_ / "v.csv";
+  const auto r =
+      run("vectors " + seq.string() + " --csv " + csv.string() + " --q 0.02 --w 3 --d 8 --e 2");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto rows = readCsv(csv);
+  // selected: frames 0, 2, 4, … 28 (every 2.2 cm): 15; w = 3 → vectors from the 4th on
+  ASSERT_EQ(rows.size(), 1U + 12U);
+  EXPECT_EQ(rows[1][0], "frame_000006.png");
+  EXPECT_EQ(rows[2][0], "frame_000008.png");
+}
+
+struct BadInput {
+  const char* name;
+  const char* args;  // {d} is the test directory
+  const char* mentions;
+};
+
+class DivsEvalBadInput : public DivsEval, public testing::WithParamInterface<BadInput> {};
+
+TEST_P(DivsEvalBadInput, OneClearLineAndExit2) {
+  // GIVEN a good sequence, a corrupt one, a mismatched one and an empty folder
+  ASSERT_EQ(run("synth " + (dir_ / "good").string() + " --frames 30 --width 200 --height 60")
+                .status,
+            0);
+  fs::create_directories(dir_ / "empty");
+  fs::create_directories(dir_ / "corrupt");
+  fs::copy(dir_ / "good/teach/frame_000000.png", dir_ / "corrupt/a.png");
+  std::ofstream(dir_ / "corrupt/b.png") << "not a png";
+  fs::create_directories(dir_ / "mixed");
+  fs::copy(dir_ / "good/teach/frame_000000.png", dir_ / "mixed/a.png");
+  cv::imwrite((dir_ / "mixed/b.png").string(), cv::Mat(10, 10, CV_8UC1, cv::Scalar(3)));
+  fs::create_directories(dir_ / "badodo");
+  fs::copy(dir_ / "good/teach/frame_000000.png", dir_ / "badodo/a.png");
+  std::ofstream(dir_ / "badodo/odometry.csv") << "frame,t,distance,x,y,theta\na.png,0,zero,0,0,0\n";
+  fs::create_directories(dir_ / "noodo");
+  fs::copy(dir_ / "good/teach/frame_000000.png", dir_ / "noodo/a.png");
+  fs::copy(dir_ / "good/teach/frame_000001.png", dir_ / "noodo/b.png");
+  const fs::path keep = dir_ / "existing.csv";
+  std::ofstream(keep) << "precious\n";
+
+  std::string args = GetParam().args;
+  for (std::size_t at; (at = args.find("{d}")) != std::string::npos;) {
+    args.replace(at, 3, dir_.string());
+  }
+  // WHEN divs-eval runs on bad input
+  const auto r = run(args);
+  // THEN exit 2, exactly one line on stderr naming the problem, and no output clobbered
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(lineCount(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(GetParam().mentions), std::string::npos) << r.err;
+  std::ifstream in(keep);
+  std::string content;
+  std::getline(in, content);
+  EXPECT_EQ(content, "precious");
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, DivsEvalBadInput,
+    testing::Values(
+        BadInput{"MissingFolder", "vectors {d}/nope --csv {d}/existing.csv", "no such directory"},
+        BadInput{"EmptyFolder", "vectors {d}/empty --csv {d}/existing.csv", "no frames"},
+        BadInput{"CorruptImage", "vectors {d}/corrupt --csv {d}/existing.csv --w 1 --e 2",
+                 "unreadable image"},
+        BadInput{"MismatchedSizes", "vectors {d}/mixed --csv {d}/existing.csv", "differs"},
+        BadInput{"BadOdometry", "vectors {d}/badodo --csv {d}/existing.csv", "odometry.csv:2"},
+        BadInput{"DistanceNeedsOdometry",
+                 "shift {d}/noodo {d}/noodo --csv {d}/existing.csv", "no odometry.csv"},
+        BadInput{"TeachReplaySizes",
+                 "shift {d}/good/teach {d}/mixed --csv {d}/existing.csv --correspondence index",
+                 "differs"},
+        BadInput{"EAboveD", "vectors {d}/good/teach --csv {d}/existing.csv --d 5 --e 5",
+                 "divs.e"},
+        BadInput{"WZero", "vectors {d}/good/teach --csv {d}/existing.csv --w 0", "divs.w"},
+        BadInput{"BadRegion", "vectors {d}/good/teach --csv {d}/existing.csv --otsu-region mid",
+                 "--otsu-region"},
+        BadInput{"UnknownOption", "vectors {d}/good/teach --csv {d}/existing.csv --bogus 1",
+                 "bogus"},
+        BadInput{"NoSubcommand", "", "subcommand"},
+        BadInput{"TooWideBins", "vectors {d}/good/teach --csv {d}/existing.csv --d 300 --e 5",
+                 "fewer than divs.d"}),
+    [](const testing::TestParamInfo<BadInput>& param_info) {
+      return std::string(param_info.param.name);
+    });
+
+}  // namespace
