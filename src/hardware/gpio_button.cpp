@@ -1,8 +1,11 @@
 #include "divsnav/hardware/gpio_button.h"
 
+#include <poll.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <ctime>
 #include <gpiod.hpp>
 #include <system_error>
@@ -25,6 +28,7 @@ namespace {
 
 struct GpioButton::Line {
   gpiod::line line;
+  int fd = -1;  ///< the line's event fd while requested (owned by line)
 };
 
 GpioButton::GpioButton(GpioButtonConfig config)
@@ -71,6 +75,7 @@ Status GpioButton::activate() {
     // Physical levels are requested (no FLAG_ACTIVE_LOW): the polarity is applied here, the
     // same way for the sampled level and for the edges.
     line_->line.request({config_.consumer, gpiod::line_request::EVENT_BOTH_EDGES, 0});
+    line_->fd = line_->line.event_get_fd();
     const bool high = line_->line.get_value() != 0;
     debouncer_ = Debouncer(config_.debounce);
     debouncer_.reset(high != config_.active_low, monotonicNowNs());
@@ -84,6 +89,18 @@ Status GpioButton::activate() {
   return Status::kOk;
 }
 
+int GpioButton::edgePending(int timeout_ms) {
+  // poll(2) on the line's event fd, not gpiod::line::event_wait(): that one builds a
+  // line_bulk (a std::vector) on every call. A hung-up fd counts as pending: event_read()
+  // then throws ENODEV, which read() reports as kDisconnected.
+  pollfd p{line_->fd, POLLIN | POLLPRI, 0};
+  int r;
+  do {
+    r = ::poll(&p, 1, timeout_ms);
+  } while (r < 0 && errno == EINTR);
+  return r < 0 ? -errno : (r > 0 ? 1 : 0);
+}
+
 Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
   if (lifecycle_ != Lifecycle::kActive)
     return fail(Status::kError, "read() while not active");
@@ -94,7 +111,8 @@ Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
       // The clock first, then the edges already queued: those happened before now_ns, so
       // the debouncer must see them before it may settle a level at now_ns.
       const std::int64_t now_ns = monotonicNowNs();
-      while (line_->line.event_wait(std::chrono::nanoseconds(0))) {
+      int pending;
+      while ((pending = edgePending(0)) > 0) {
         const gpiod::line_event edge = line_->line.event_read();
         ++raw_edges_;
         const bool high = edge.event_type == gpiod::line_event::RISING_EDGE;
@@ -104,6 +122,8 @@ Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
           return Status::kOk;
         }
       }
+      if (pending < 0)
+        return fail(Status::kError, std::string("poll: ") + std::strerror(-pending));
       if (auto done = debouncer_.poll(now_ns)) {
         event = *done;
         return Status::kOk;
@@ -114,8 +134,10 @@ Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
       std::int64_t wake_ns = deadline_ns;
       if (auto settle = debouncer_.nextDeadline())
         wake_ns = std::min(wake_ns, *settle);
-      (void)line_->line.event_wait(
-          std::chrono::nanoseconds(std::max<std::int64_t>(wake_ns - now_ns, 0)));
+      const std::int64_t wait_ns = std::max<std::int64_t>(wake_ns - now_ns, 0);
+      pending = edgePending(static_cast<int>((wait_ns + 999'999) / 1'000'000));
+      if (pending < 0)
+        return fail(Status::kError, std::string("poll: ") + std::strerror(-pending));
     }
   } catch (const std::system_error& e) {
     return fail(isGone(e) ? Status::kDisconnected : Status::kError, e.what());

@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "allocation_counter.h"
 #include "divsnav/hardware/gpio_button.h"
 
 namespace divsnav::hw {
@@ -21,6 +22,7 @@ namespace {
 using std::chrono::milliseconds;
 constexpr std::int64_t kMs = 1'000'000;
 constexpr int kButtonOffset = 3;  // tests/kernel/vminit names gpio-sim line 3 "teach_button"
+constexpr const char* kSimConfig = "/sys/kernel/config/gpio-sim/divsnav";
 
 // Debounce for the tests: 50 ms settle (bounces come ~1 ms apart, TCG may stretch that to a
 // few ms), long press from 800 ms.
@@ -29,10 +31,35 @@ constexpr DebounceConfig kDebounce{.settle_ns = 50 * kMs, .long_press_ns = 800 *
 class SimButton : public ::testing::Test {
  protected:
   void SetUp() override {
-    const char* sysfs = std::getenv("DIVSNAV_GPIOSIM_SYSFS");
-    ASSERT_NE(sysfs, nullptr) << "DIVSNAV_GPIOSIM_SYSFS not set: not in the kernel-test guest?";
-    pull_path_ = std::string(sysfs) + "/sim_gpio" + std::to_string(kButtonOffset) + "/pull";
+    ASSERT_NE(std::getenv("DIVSNAV_GPIOSIM_SYSFS"), nullptr)
+        << "DIVSNAV_GPIOSIM_SYSFS not set: not in the kernel-test guest?";
+    findPullFile();
+  }
+  // The sim's pull file, from its configfs entry (the chip may have been recreated).
+  void findPullFile() {
+    const std::string dev = readLine(std::string(kSimConfig) + "/dev_name");
+    const std::string chip = readLine(std::string(kSimConfig) + "/bank0/chip_name");
+    pull_path_ = "/sys/devices/platform/" + dev + "/" + chip + "/sim_gpio" +
+                 std::to_string(kButtonOffset) + "/pull";
     ASSERT_EQ(::access(pull_path_.c_str(), W_OK), 0) << pull_path_;
+  }
+  static std::string readLine(const std::string& path) {
+    char buf[128] = {};
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    if (fd < 0)
+      return {};
+    const ssize_t n = ::read(fd, buf, sizeof buf - 1);
+    ::close(fd);
+    std::string s(buf, n > 0 ? static_cast<std::size_t>(n) : 0);
+    while (!s.empty() && (s.back() == '\n' || s.back() == ' '))
+      s.pop_back();
+    return s;
+  }
+  static void setLive(bool live) {
+    const int fd = ::open((std::string(kSimConfig) + "/live").c_str(), O_WRONLY);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::write(fd, live ? "1" : "0", 1), 1);
+    ::close(fd);
   }
   void TearDown() override {
     if (driver_.joinable())
@@ -82,7 +109,9 @@ class SimButton : public ::testing::Test {
     int timeout = first_timeout_ms;
     for (;;) {
       ButtonEvent e{};
+      const std::uint64_t before = test::threadAllocations();
       const Status s = button_->read(e, timeout);
+      read_allocations_ += test::threadAllocations() - before;
       if (s == Status::kTimeout)
         break;
       EXPECT_EQ(s, Status::kOk) << button_->lastError();
@@ -95,6 +124,7 @@ class SimButton : public ::testing::Test {
   }
 
   std::string pull_path_;
+  std::uint64_t read_allocations_ = 0;  ///< heap allocations inside read(), this thread
   std::unique_ptr<GpioButton> button_;
   std::thread driver_;
 };
@@ -128,6 +158,8 @@ TEST_F(SimButton, BouncesOneMillisecondApartGiveOnePress) {
   EXPECT_EQ(events[0].press, ButtonPress::kShort);
   EXPECT_GE(events[0].duration_ns, 250 * kMs);
   EXPECT_GE(button_->rawEdges(), 10u);
+  // AND read() allocated nothing while doing so (real-time path)
+  EXPECT_EQ(read_allocations_, 0u);
 }
 
 TEST_F(SimButton, LongPressIsReportedAsLong) {
@@ -186,6 +218,25 @@ TEST_F(SimButton, GlitchShorterThanSettleTimeGivesNothing) {
   ButtonEvent e{};
   EXPECT_EQ(button_->read(e, 1000), Status::kTimeout);
   EXPECT_EQ(button_->rawEdges(), 2u);
+}
+
+TEST_F(SimButton, ChipRemovalGivesDisconnectedAndReconfigureRecovers) {
+  // GIVEN an active button
+  start(false);
+  // WHEN the GPIO chip goes away under it (gpio-sim device taken down)
+  setLive(false);
+  // THEN read() reports kDisconnected
+  ButtonEvent e{};
+  EXPECT_EQ(button_->read(e, 1000), Status::kDisconnected) << button_->lastError();
+  // WHEN the chip comes back THEN cleanup + configure + activate find the line again
+  button_->cleanup();
+  setLive(true);
+  findPullFile();
+  start(false);
+  driver_ = std::thread(press, this, false, 200, 0);
+  const auto events = readAll(3000, 600);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].press, ButtonPress::kShort);
 }
 
 TEST_F(SimButton, UnknownLineNameIsAnError) {

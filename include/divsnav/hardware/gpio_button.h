@@ -56,6 +56,9 @@ class GpioButton final : public Button {
   struct Line;  ///< holds the gpiod::line, keeps <gpiod.hpp> out of this header
 
   Status fail(Status status, const std::string& what);
+  /// Waits up to \a timeout_ms for an edge on the line: 1 when one is pending (or the line
+  /// hung up: event_read() then reports ENODEV), 0 on timeout, -errno on failure.
+  [[nodiscard]] int edgePending(int timeout_ms);
 
   GpioButtonConfig config_;
   Lifecycle lifecycle_ = Lifecycle::kUnconfigured;
