@@ -10,7 +10,8 @@ gtest_discover_tests(test_camera_formats PROPERTIES LABELS hardware DISCOVERY_TI
 
 add_executable(test_v4l2_camera_vivid
   ${CMAKE_CURRENT_LIST_DIR}/test_v4l2_camera_vivid.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/vivid_loopback.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/vivid_loopback.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/allocation_counter.cpp)
 target_link_libraries(test_v4l2_camera_vivid PRIVATE divsnav_hw_camera divsnav_warnings
                       GTest::gtest_main)
 if(COMMAND divsnav_add_kernel_test)

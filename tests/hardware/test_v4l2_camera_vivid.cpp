@@ -9,8 +9,10 @@
 #include <cstring>
 #include <ctime>
 #include <memory>
+#include <utility>
 #include <vector>
 
+#include "allocation_counter.h"
 #include "divsnav/hardware/v4l2_camera.h"
 #include "vivid_loopback.h"
 
@@ -82,11 +84,14 @@ class VividCamera : public ::testing::Test {
   }
   // Loopback in fourcc, one first frame on the cable, camera configured and streaming.
   void start(std::uint32_t code, PixelFormat format, const std::string& device = "0") {
+    start(code, std::vector<PixelFormat>{format}, device);
+  }
+  void start(std::uint32_t code, std::vector<PixelFormat> formats, const std::string& device) {
     ASSERT_TRUE(loop_.open(code)) << loop_.error();
     ASSERT_TRUE(loop_.show(code == V4L2_PIX_FMT_YUYV ? yuyvOf(grayPattern(0)) : grayPattern(0)))
         << loop_.error();
     camera_ = std::make_unique<V4l2Camera>(V4l2CameraConfig{
-        .device = device, .width = kW, .height = kH, .fps = 60, .formats = {format}});
+        .device = device, .width = kW, .height = kH, .fps = 60, .formats = std::move(formats)});
     ASSERT_EQ(camera_->configure(), Status::kOk) << camera_->lastError();
     ASSERT_EQ(camera_->activate(), Status::kOk) << camera_->lastError();
   }
@@ -133,6 +138,40 @@ TEST_F(VividCamera, YuyvFramesArriveAsTheirExactLumaPlane) {
   EXPECT_EQ(camera_->pixelFormat(), PixelFormat::kYuyv);
   // WHEN five images are injected THEN their Y planes arrive bit-exact
   expectPatternsArrive(V4L2_PIX_FMT_YUYV, 5);
+}
+
+TEST_F(VividCamera, FallsBackToTheNextPreferredFormatAndReportsTheFrameInterval) {
+  // GIVEN a device without MJPEG and a preference MJPEG, then GREY
+  start(V4L2_PIX_FMT_GREY, {PixelFormat::kMjpeg, PixelFormat::kGrey}, "0");
+  // THEN GREY is used, and the interval is 640x480p60's (1001 * 1000 / 60 us, ~16.7 ms)
+  EXPECT_EQ(camera_->pixelFormat(), PixelFormat::kGrey);
+  EXPECT_GT(camera_->frameIntervalNs(), 16'000'000);
+  EXPECT_LT(camera_->frameIntervalNs(), 17'500'000);
+  expectPatternsArrive(V4L2_PIX_FMT_GREY, 1);
+}
+
+TEST_F(VividCamera, SteadyStateReadAllocatesNothing) {
+  for (const auto& [code, format] : {std::pair{V4L2_PIX_FMT_GREY, PixelFormat::kGrey},
+                                     std::pair{V4L2_PIX_FMT_YUYV, PixelFormat::kYuyv}}) {
+    // GIVEN a streaming camera, warmed up
+    start(code, format);
+    expectPatternsArrive(code, 1);
+    // WHEN 30 frames are read
+    std::uint64_t allocations = 0;
+    int frames = 0;
+    for (int i = 0; i < 30; ++i) {
+      CameraFrame f{};
+      const std::uint64_t before = test::threadAllocations();
+      const Status st = camera_->read(f, 2000);
+      allocations += test::threadAllocations() - before;
+      frames += st == Status::kOk ? 1 : 0;
+    }
+    // THEN all arrived and read() made no heap allocation (real-time path)
+    EXPECT_EQ(frames, 30) << pixelFormatName(format);
+    EXPECT_EQ(allocations, 0u) << pixelFormatName(format);
+    camera_->cleanup();
+    loop_.close();
+  }
 }
 
 TEST_F(VividCamera, ByIdSymlinkIsResolvedToTheNode) {
