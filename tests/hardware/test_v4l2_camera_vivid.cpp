@@ -208,6 +208,8 @@ TEST_F(VividCamera, StallGivesTimeoutAndFramesResume) {
   // WHEN the driver delivers again THEN frames resume, still bit-exact
   ASSERT_TRUE(loop_.setControl("Percentage of Dropped Buffers", 0)) << loop_.error();
   expectPatternsArrive(V4L2_PIX_FMT_GREY, 1);
+  // AND the frames lost during the stall show up as a gap in the numbering
+  EXPECT_GT(camera_->stats().dropped, 0u);
 }
 
 TEST_F(VividCamera, UnplugGivesDisconnectedAndTheCameraIsReopenedWhenItReturns) {
