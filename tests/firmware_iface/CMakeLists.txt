@@ -20,3 +20,15 @@ target_compile_options(divsnav_can_c_header_test PRIVATE -Wall -Wextra -Wpedanti
 target_link_libraries(divsnav_can_c_header_test PRIVATE divsnav_can_protocol)
 add_test(NAME firmware_iface.c_header COMMAND divsnav_can_c_header_test)
 set_tests_properties(firmware_iface.c_header PROPERTIES LABELS "firmware_iface")
+
+# divs-fwsim refuses a bad interface or argument with one line on stderr and exit status 2.
+if(TARGET divs-fwsim)
+  foreach(case IN ITEMS "--interface;nope0" "--node;99" "--bogus")
+    string(MAKE_C_IDENTIFIER "${case}" case_name)
+    add_test(NAME firmware_iface.fwsim_refuses${case_name}
+             COMMAND sh -c "\"$0\" \"$@\" 2>\"$TMPDIR_FWSIM\" >/dev/null; rc=$?; n=$(wc -l <\"$TMPDIR_FWSIM\"); [ $rc -eq 2 ] && [ $n -eq 1 ]"
+                     $<TARGET_FILE:divs-fwsim> ${case})
+    set_tests_properties(firmware_iface.fwsim_refuses${case_name} PROPERTIES LABELS "firmware_iface"
+      ENVIRONMENT "TMPDIR_FWSIM=${CMAKE_CURRENT_BINARY_DIR}/fwsim${case_name}.err")
+  endforeach()
+endif()

@@ -15,7 +15,9 @@ gtest_discover_tests(test_can_host PROPERTIES LABELS hardware DISCOVERY_TIMEOUT 
 add_executable(test_can_vcan ${CMAKE_CURRENT_LIST_DIR}/test_can_vcan.cpp)
 target_link_libraries(test_can_vcan PRIVATE divsnav_hw_can divsnav_wheel_odometry
   divsnav_firmware_model divsnav_can_protocol divsnav_test_dbc divsnav_warnings GTest::gtest_main)
-target_compile_definitions(test_can_vcan PRIVATE DIVSNAV_CAN_DBC_PATH="${DIVSNAV_CAN_DBC}")
+target_compile_definitions(test_can_vcan PRIVATE DIVSNAV_CAN_DBC_PATH="${DIVSNAV_CAN_DBC}"
+  DIVS_FWSIM_PATH="$<TARGET_FILE:divs-fwsim>")
+add_dependencies(test_can_vcan divs-fwsim)
 if(COMMAND divsnav_add_kernel_test)
   divsnav_add_kernel_test(NAME can_vcan COMMAND $<TARGET_FILE:test_can_vcan> SETUP can
                           TIMEOUT 120)

@@ -9,10 +9,12 @@
 #include <poll.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstring>
 #include <mutex>
 #include <random>
@@ -398,6 +400,33 @@ TEST_F(Vcan, FirmwareDeadmanStopsTheWheelsWhenTheDaemonStopsSending) {
   const double a = fw.wheelAngle().left;
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_NEAR(fw.wheelAngle().left, a, 1e-3);
+}
+
+TEST_F(Vcan, FwsimToolSpeaksTheProtocol) {
+  // GIVEN tools/divs-fwsim started on vcan0 as a separate process
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl(DIVS_FWSIM_PATH, DIVS_FWSIM_PATH, "--interface", kIf, "--duration-s", "30",
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // WHEN it has had time to start (the binary loads over 9p under TCG: allow 10 s)
+  for (int i = 0; i < 100 && client_.stats().heartbeats < 2; ++i)
+    pump(100, false);
+  ASSERT_GE(client_.stats().heartbeats, 2u) << "no heartbeat from divs-fwsim";
+  // AND the daemon side turns the robot on the spot, left wheel forward, right backward
+  pump(1000, true, 2.0, -2.0);
+  // THEN the firmware runs, and the odometry turned clockwise without travelling
+  EXPECT_EQ(client_.status().state, DIVSNAV_CAN_STATE_RUNNING);
+  EXPECT_LT(odo_.pose().theta_rad, -0.2);
+  EXPECT_NEAR(odo_.distance(), 0.0, 1e-3);
+  // AND SIGTERM ends it cleanly
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
 }  // namespace

@@ -1,0 +1,173 @@
+// divs-fwsim — the motor-controller firmware model on a real CAN interface, so that candump /
+// cansend users (and a divsd on another socket) can play with the protocol without a robot.
+//
+//   sudo ip link add dev vcan0 type vcan && sudo ip link set vcan0 up
+//   divs-fwsim --interface vcan0 &
+//   candump -td vcan0                 # 021 heartbeat 10 Hz, 029/02A encoders 100 Hz
+//   cansend vcan0 02D#E8030000        # left wheel 1.000 rad/s, right 0: the left count grows
+//   cansend vcan0 022#                # ESTOP (latched);  cansend vcan0 038#  clears it
+//
+// The model is stepped by CLOCK_MONOTONIC in 1 ms ticks (clock_nanosleep, absolute), the
+// frames it receives act at once. Ends on SIGINT/SIGTERM or after --duration-s.
+// Exit status: 0 done, 2 bad arguments or interface, 1 the bus failed while running.
+
+// GCC 12 reports a false "potential null pointer dereference" inside libstdc++ as inlined
+// into CLI11's detail::split (a known optimiser false positive). Silence it for the standard
+// and CLI11 headers only: the region ends before any of this file's code.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wnull-dereference"
+#include <signal.h>
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+#pragma GCC diagnostic pop
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <ctime>
+
+#include "divsnav/hardware/socketcan_bus.h"
+#include "divsnav_can.h"
+#include "firmware_iface/model/firmware_model.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void onSignal(int) {
+  g_stop = true;
+}
+
+std::int64_t monoNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+const char* stateName(std::uint8_t state) {
+  switch (state) {
+    case DIVSNAV_CAN_STATE_BOOT:
+      return "BOOT";
+    case DIVSNAV_CAN_STATE_IDLE:
+      return "IDLE";
+    case DIVSNAV_CAN_STATE_RUNNING:
+      return "RUNNING";
+    case DIVSNAV_CAN_STATE_ESTOP:
+      return "ESTOP";
+    case DIVSNAV_CAN_STATE_FAULT:
+      return "FAULT";
+    default:
+      return "?";
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Run the divsnav motor-controller firmware model on a SocketCAN interface."};
+  std::string interface = "vcan0";
+  int node_id = DIVSNAV_CAN_DEFAULT_NODE_ID;
+  double duration_s = 0.0;
+  bool verbose = false;
+  divsnav::firmware::FirmwareModelConfig fw;
+  app.add_option("-i,--interface", interface, "CAN interface (e.g. vcan0, can0)");
+  app.add_option("-n,--node", node_id, "node id of the firmware")->check(CLI::Range(0, 63));
+  app.add_option("-d,--duration-s", duration_s,
+                 "stop after this many seconds (0: run until signalled)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--command-timeout-s", fw.command_timeout_s, "deadman timeout at boot, s")
+      ->check(CLI::Range(0.01, 5.0));
+  app.add_option("--max-velocity", fw.max_velocity_rad_s, "wheel velocity limit, rad/s")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-accel", fw.max_accel_rad_s2, "wheel acceleration limit, rad/s^2")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--time-constant-s", fw.speed_loop_time_constant_s,
+                 "first-order wheel response, s (0: ideal)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("-v,--verbose", verbose, "print state changes and once a second the wheel state");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "divs-fwsim: %s\n", e.what());
+    return 2;
+  }
+  fw.node_id = static_cast<std::uint8_t>(node_id);
+
+  divsnav::hw::SocketCanConfig bus_config;
+  bus_config.interface = interface;
+  bus_config.filters = {{divsnav_can_id(static_cast<std::uint32_t>(node_id), 0), 0x7E0, false}};
+  bus_config.error_frames = false;
+  divsnav::hw::SocketCanBus bus(bus_config);
+  if (bus.configure() != divsnav::hw::Status::kOk || bus.activate() != divsnav::hw::Status::kOk) {
+    std::fprintf(stderr, "divs-fwsim: %s\n", bus.lastError().c_str());
+    return 2;
+  }
+
+  struct sigaction sa {};
+  sa.sa_handler = onSignal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  divsnav::firmware::FirmwareModel model(fw);
+  const std::int64_t tick_ns = 1'000'000;
+  const std::int64_t start = monoNs();
+  const auto end = duration_s > 0 ? start + static_cast<std::int64_t>(duration_s * 1e9) : INT64_MAX;
+  std::int64_t next_tick = start + tick_ns;
+  std::int64_t model_ns = start;
+  std::int64_t next_report = start + 1'000'000'000;
+  std::uint8_t last_state = 0xFF;
+  std::uint64_t bus_failures = 0;
+  if (verbose) {
+    std::fprintf(stderr, "divs-fwsim: node %d on %s\n", node_id, interface.c_str());
+  }
+
+  while (!g_stop && monoNs() < end) {
+    // Take every frame that arrives until the next tick is due.
+    for (;;) {
+      const std::int64_t now = monoNs();
+      const int wait_ms =
+          static_cast<int>(std::max<std::int64_t>(0, (next_tick - now) / 1'000'000));
+      divsnav::hw::CanFrame frame;
+      const auto s = bus.read(frame, wait_ms);
+      if (s == divsnav::hw::Status::kOk) {
+        model.receive(frame);
+        continue;
+      }
+      if (s == divsnav::hw::Status::kError)
+        ++bus_failures;
+      if (monoNs() >= next_tick || s != divsnav::hw::Status::kOk)
+        break;
+    }
+    const timespec ts{static_cast<time_t>(next_tick / 1'000'000'000),
+                      static_cast<long>(next_tick % 1'000'000'000)};
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+    const std::int64_t now = monoNs();
+    model.step(static_cast<double>(now - model_ns) * 1e-9);
+    model_ns = now;
+    next_tick = std::max(next_tick + tick_ns, now);
+    divsnav::hw::CanFrame out;
+    while (model.popTransmit(out)) {
+      if (bus.write(out) == divsnav::hw::Status::kError)
+        ++bus_failures;
+    }
+    if (bus_failures > 1000) {
+      std::fprintf(stderr, "divs-fwsim: bus keeps failing: %s\n", bus.lastError().c_str());
+      return 1;
+    }
+    if (verbose && model.state() != last_state) {
+      last_state = model.state();
+      std::fprintf(stderr, "divs-fwsim: state %s, errors 0x%02x\n", stateName(last_state),
+                   static_cast<unsigned>(model.errorBits()));
+    }
+    if (verbose && now >= next_report) {
+      next_report += 1'000'000'000;
+      std::fprintf(stderr, "divs-fwsim: wheels %.3f / %.3f rad/s, %.3f / %.3f rad\n",
+                   model.wheelVelocity().left, model.wheelVelocity().right, model.wheelAngle().left,
+                   model.wheelAngle().right);
+    }
+  }
+  return 0;
+}
