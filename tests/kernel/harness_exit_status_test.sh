@@ -3,10 +3,13 @@
 set -u
 vmrun=$1 work=$2
 fail=0
-# GIVEN a guest job that exits 3, WHEN run through vmrun, THEN vmrun exits 3.
-"$vmrun" --workdir "$work" --setup "" --timeout 60 -- sh -c 'echo in-guest; exit 3'
+# GIVEN a guest job that exits 3, WHEN run through vmrun, THEN vmrun exits 3
+# (AND the job sees the host's /tmp, where build trees of CI clones often live: exit 9 if not).
+probe=$(mktemp "${TMPDIR:-/tmp}/divsnav-vmrun-probe.XXXXXX")
+trap 'rm -f "$probe"' EXIT
+"$vmrun" --workdir "$work" --setup "" --timeout 60 -- sh -c 'test -f "$1" || exit 9; exit 3' sh "$probe"
 rc=$?
-[[ $rc -eq 3 ]] || { echo "FAIL: exit 3 in the guest came back as $rc"; fail=1; }
+[[ $rc -eq 3 ]] || { echo "FAIL: exit 3 in the guest came back as $rc (9: host file not visible)"; fail=1; }
 # GIVEN a command that does not exist, WHEN run through vmrun, THEN the status is 127 (not 0).
 "$vmrun" --workdir "$work" --setup "" --timeout 60 -- /nonexistent/divsnav-no-such-program
 rc=$?
