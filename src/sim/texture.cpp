@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <functional>
+#include <mutex>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -615,9 +617,27 @@ Texture proceduralTexture(Material m, std::uint64_t seed) {
 }  // namespace
 
 std::shared_ptr<const TextureSet> TextureSet::procedural(std::uint64_t seed) {
+  // The sets are immutable, so the last few are kept and shared: teach and replay worlds, and
+  // test suites, generate the same seed many times and the textures are most of the cost.
+  static std::mutex mutex;
+  static std::deque<std::pair<std::uint64_t, std::shared_ptr<const TextureSet>>> cache;
+  constexpr std::size_t kCacheSize = 4;
+  {
+    const std::lock_guard lock(mutex);
+    for (const auto& [s, set] : cache) {
+      if (s == seed) {
+        return set;
+      }
+    }
+  }
   auto set = std::make_shared<TextureSet>();
   for (int i = 0; i < kMaterialCount; ++i) {
     set->textures_[static_cast<std::size_t>(i)] = proceduralTexture(static_cast<Material>(i), seed);
+  }
+  const std::lock_guard lock(mutex);
+  cache.emplace_back(seed, set);
+  if (cache.size() > kCacheSize) {
+    cache.pop_front();
   }
   return set;
 }

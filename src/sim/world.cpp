@@ -114,6 +114,17 @@ class Path {
     at(s, p, t);
     return p + d * leftOf(t);
   }
+  /// Distance from q to the polyline, metres.
+  [[nodiscard]] double distance(Vec2 q) const {
+    double best = 1e300;
+    for (std::size_t i = 1; i < p_.size(); ++i) {
+      const Vec2 d = p_[i] - p_[i - 1];
+      const double len2 = dot(d, d);
+      const double t = len2 > 0 ? std::clamp(dot(q - p_[i - 1], d) / len2, 0.0, 1.0) : 0.0;
+      best = std::min(best, norm(q - (p_[i - 1] + t * d)));
+    }
+    return best;
+  }
   /// Offset polyline (left positive) with mitred joins.
   [[nodiscard]] std::vector<Vec2> offset(double d) const {
     std::vector<Vec2> out;
@@ -194,9 +205,30 @@ class Builder {
   double routeEnd() const { return s1_; }
 
   void structure(const Surface& s) { w_.addStructure(s); }
-  int object(Vec2 at, std::vector<Surface> s, bool removable = true) {
+  /// Adds an object unless it would stand within \a clearance_m of the (extended) route, which
+  /// happens near turns, where one leg's roadside is the next leg's lane. Returns -1 then.
+  int object(Vec2 at, std::vector<Surface> s, bool removable = true,
+             double clearance_m = kClearance_m) {
+    for (const Surface& f : s) {
+      if (closestToPath(f) < clearance_m) {
+        return -1;
+      }
+    }
     return w_.addObject(WorldObject{at.x, at.y, removable}, std::move(s));
   }
+  [[nodiscard]] double closestToPath(const Surface& f) const {
+    if (f.shape == SurfaceShape::kCylinder) {
+      return path_.distance({f.x0_m, f.y0_m}) - f.radius_m;
+    }
+    const Vec2 a{f.x0_m, f.y0_m}, b{f.x1_m, f.y1_m};
+    const int n = 1 + static_cast<int>(norm(b - a) / 0.2);
+    double best = 1e300;
+    for (int k = 0; k <= n; ++k) {
+      best = std::min(best, path_.distance(a + (static_cast<double>(k) / n) * (b - a)));
+    }
+    return best;
+  }
+  static constexpr double kClearance_m = 1.2;
 
   void tree(Vec2 c) {
     const double trunk_h = rng_.uniform(1.8, 3.0);
@@ -241,28 +273,33 @@ class Builder {
       structure(f);
     }
   }
-  /// Far buildings around the whole extended path, beyond \a min_lateral metres.
+  /// Far buildings all around the extended path: on a jittered grid, wherever a cell is
+  /// between \a min_lateral and \a max_lateral metres from the path (turns included), so the
+  /// view ends on buildings in every direction.
   void skyline(double min_lateral, double max_lateral, double spacing) {
-    for (double s = 0.0; s < path_.length(); s += spacing * rng_.uniform(0.7, 1.3)) {
-      for (double side : {1.0, -1.0}) {
-        if (rng_.chance(0.2)) {
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (const Vec2& p : path_.points()) {
+      x0 = std::min(x0, p.x);
+      y0 = std::min(y0, p.y);
+      x1 = std::max(x1, p.x);
+      y1 = std::max(y1, p.y);
+    }
+    const double m = max_lateral + spacing;
+    for (double y = y0 - m; y <= y1 + m; y += spacing) {
+      for (double x = x0 - m; x <= x1 + m; x += spacing) {
+        const Vec2 c{x + rng_.uniform(-0.3, 0.3) * spacing, y + rng_.uniform(-0.3, 0.3) * spacing};
+        const double along = rng_.uniform(10, 25), across = rng_.uniform(10, 20);
+        const double height = rng_.uniform(8, 40);
+        // Blocks aligned with the start of the route, a few turned.
+        const Vec2 d0 = path_.points()[1] - path_.points()[0];
+        const double yaw =
+            std::atan2(d0.y, d0.x) + (rng_.chance(0.25) ? rng_.uniform(-0.6, 0.6) : 0.0);
+        const bool wanted = rng_.chance(0.85);
+        const double d = path_.distance(c);
+        if (!wanted || d - 0.5 * std::hypot(along, across) < min_lateral || d > max_lateral) {
           continue;
         }
-        Vec2 p, t;
-        path_.at(s, p, t);
-        const double lat = rng_.uniform(min_lateral, max_lateral);
-        const double w = rng_.uniform(10, 30), dpt = rng_.uniform(10, 20);
-        building(p + side * (lat + 0.5 * dpt) * leftOf(t), t, w, dpt, rng_.uniform(8, 40));
-      }
-    }
-    // Across both ends, so the view ahead ends on buildings, not on the void.
-    for (int end = 0; end < 2; ++end) {
-      Vec2 p, t;
-      path_.at(end == 0 ? 0.0 : path_.length(), p, t);
-      const Vec2 out = end == 0 ? -1.0 * t : t;
-      for (double lat = -60; lat <= 60; lat += rng_.uniform(18, 30)) {
-        building(p + rng_.uniform(5, 25) * out + lat * leftOf(t), t, rng_.uniform(10, 20),
-                 rng_.uniform(12, 25), rng_.uniform(8, 35));
+        building(c, {std::cos(yaw), std::sin(yaw)}, along, across, height);
       }
     }
   }
@@ -275,7 +312,12 @@ class Builder {
 };
 
 /// A corridor wall along one offset polyline: plaster with doors, posters and furniture.
-void corridorWall(Builder& b, const std::vector<Vec2>& line, double side, double height) {
+constexpr double kCorridorClearance_m = 0.85;
+
+/// \a offset_m: distance of the wall from the route; furniture keeps kCorridorClearance_m free.
+void corridorWall(Builder& b, const std::vector<Vec2>& line, double side, double offset_m,
+                  double height) {
+  const double room = offset_m - kCorridorClearance_m;  // depth furniture may take
   Rng& rng = b.rng();
   double u_base = rng.uniform(0, 10);
   for (std::size_t i = 1; i < line.size(); ++i) {
@@ -319,20 +361,25 @@ void corridorWall(Builder& b, const std::vector<Vec2>& line, double side, double
         const Vec2 off = 0.015 * inward;
         b.object(at(t + 0.5 * w) + off,
                  {segment(at(t) + off, at(t + w) + off, z0, z0 + rng.uniform(0.5, 0.9),
-                          Material::kPoster, rng.uniform(0, 10), rng.uniform(0, 1))});
+                          Material::kPoster, rng.uniform(0, 10), rng.uniform(0, 1))},
+                 true, kCorridorClearance_m - 0.05);
         t += w;
-      } else if (pick < 0.85) {
-        const double w = rng.uniform(0.4, 1.2), dpt = rng.uniform(0.3, 0.45);
+      } else if (pick < 0.85 && room >= 0.2) {
+        const double w = rng.uniform(0.4, 1.2), dpt = std::min(room - 0.02, rng.uniform(0.3, 0.45));
         const Vec2 c = at(t + 0.5 * w) + (0.5 * dpt + 0.02) * inward;
-        b.object(c, box(c, d, w, dpt, 0.0, rng.uniform(0.7, 1.9), Material::kFurniture,
-                        rng.uniform(0, 10)));
+        b.object(
+            c,
+            box(c, d, w, dpt, 0.0, rng.uniform(0.7, 1.9), Material::kFurniture, rng.uniform(0, 10)),
+            true, kCorridorClearance_m - 0.05);
         t += w;
-      } else if (pick < 0.93) {
-        const Vec2 c = at(t + 0.25) + 0.25 * inward;
-        b.object(c, {cylinder(c, rng.uniform(0.15, 0.25), 0.0, rng.uniform(0.4, 0.9),
-                              Material::kMetal, rng.uniform(0, 5))});
+      } else if (pick < 0.93 && room >= 0.32) {
+        const double r = std::min(0.5 * room - 0.01, rng.uniform(0.15, 0.25));
+        const Vec2 c = at(t + 0.25) + (r + 0.01) * inward;
+        b.object(c,
+                 {cylinder(c, r, 0.0, rng.uniform(0.4, 0.9), Material::kMetal, rng.uniform(0, 5))},
+                 true, kCorridorClearance_m - 0.05);
         t += 0.5;
-      } else {
+      } else if (room >= 0.3) {
         // Pillar standing out of the wall (fixed structure).
         const Vec2 c = at(t + 0.2) + 0.15 * inward;
         for (const Surface& s :
@@ -357,8 +404,8 @@ void buildCorridor(Builder& b, World& w, Environment& env) {
   env.haze_distance_m = 0.0;
   const auto l = b.path().offset(left);
   const auto r = b.path().offset(-right);
-  corridorWall(b, l, 1.0, height);
-  corridorWall(b, r, -1.0, height);
+  corridorWall(b, l, 1.0, left, height);
+  corridorWall(b, r, -1.0, right, height);
   // End walls with a window-like brick panel.
   b.structure(segment(l.front(), r.front(), 0.0, height, Material::kBrick));
   b.structure(segment(l.back(), r.back(), 0.0, height, Material::kBrick));
@@ -395,12 +442,14 @@ void buildEntrance(Builder& b, Environment& env) {
     Surface open = segment(c - 1.5 * t, c + 1.5 * t, 0.0, 2.6, Material::kRoomInterior);
     open.door_state = DoorState::kOpenOnly;
     b.structure(open);
-    for (double k : {-2.5, 2.5}) {  // canopy pillars
-      b.structure(
-          cylinder(p + k * t + side * (facade_d - 2.5) * n, 0.25, 0.0, 3.5, Material::kConcrete));
-    }
-    b.structure(segment(c - 3.0 * t - side * 2.8 * n, c + 3.0 * t - side * 2.8 * n, 3.2, 3.8,
-                        Material::kConcrete));
+    // Canopy on two pillars (skipped where a turn brings the route close).
+    b.object(
+        c,
+        {cylinder(p - 2.5 * t + side * (facade_d - 2.5) * n, 0.25, 0.0, 3.5, Material::kConcrete),
+         cylinder(p + 2.5 * t + side * (facade_d - 2.5) * n, 0.25, 0.0, 3.5, Material::kConcrete),
+         segment(c - 3.0 * t - side * 2.8 * n, c + 3.0 * t - side * 2.8 * n, 3.2, 3.8,
+                 Material::kConcrete)},
+        false);
   }
   // Street furniture and trees along both sides.
   for (double s = 0.0; s < path.length(); s += rng.uniform(1.5, 4.0)) {
@@ -474,7 +523,7 @@ void buildParking(Builder& b, Environment& env) {
     path.at(s, p, t);
     b.tree(p + side * rng.uniform(aisle + 15.0, aisle + 19.0) * leftOf(t));
   }
-  b.skyline(30.0, 90.0, 30.0);
+  b.skyline(30.0, 110.0, 28.0);
 }
 
 }  // namespace

@@ -258,8 +258,9 @@ TEST(Renderer, EveryPresetIsTexturedInEveryImageRegion) {
   for (auto preset : {WorldPreset::kCorridor, WorldPreset::kEntrance, WorldPreset::kParking}) {
     SCOPED_TRACE(std::string(worldPresetName(preset)));
     // GIVEN the view from three places along the route
+    const World w = generated(preset, 2);
     for (double x : {0.0, 5.0, 10.0}) {
-      const auto img = renderOnce(generated(preset, 2), {}, {}, {x, 0.0, 0.0}, 0.0);
+      const auto img = renderOnce(w, {}, {}, {x, 0.0, 0.0}, 0.0);
       ASSERT_EQ(img.size(), 640u * 480u);
       // THEN every cell of a 4x4 grid has edges (no flat wall, floor or sky anywhere)
       const auto g = gradientGrid(img);

@@ -160,10 +160,34 @@ TEST(World, OutdoorPresetsHaveFarBuildingsAndTheirOwnFurniture) {
     if (preset == WorldPreset::kParking) {
       EXPECT_GT(countMaterial(*w, Material::kCar), 40);
     }
-    // AND nothing stands on the route itself
-    for (const Surface& s : w->surfaces()) {
-      for (double x = 0.0; x <= 10.0; x += 0.25) {
-        ASSERT_GT(distanceTo(s, x, 0.0), 0.8) << "surface on the route at x=" << x;
+  }
+}
+
+TEST(World, NothingStandsOnARouteWithTurns) {
+  // GIVEN a route with a left and a right turn (where one leg's roadside is the next one's lane)
+  for (auto preset : {WorldPreset::kCorridor, WorldPreset::kEntrance, WorldPreset::kParking}) {
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      SCOPED_TRACE(std::string(worldPresetName(preset)) + " seed " + std::to_string(seed));
+      WorldConfig c = straightRoute(preset, seed);
+      c.route = {{0, 0, 0}, {8, 0, 0}, {8, 8, 0}, {16, 8, 0}};
+      std::string error;
+      const auto w = World::generate(c, &error);
+      ASSERT_TRUE(w) << error;
+      // THEN no surface (closed doors included) comes within 0.8 m of the route
+      std::vector<std::array<double, 2>> route_points;
+      for (double s = 0.0; s <= 24.0; s += 0.2) {
+        route_points.push_back(s <= 8    ? std::array{s, 0.0}
+                               : s <= 16 ? std::array{8.0, s - 8.0}
+                                         : std::array{s - 8.0, 8.0});
+      }
+      for (const Surface& surf : w->surfaces()) {
+        if (surf.door_state == DoorState::kOpenOnly) {
+          continue;  // swung leaves stand in the wall's recess, checked with the doors closed
+        }
+        for (const auto& p : route_points) {
+          ASSERT_GT(distanceTo(surf, p[0], p[1]), 0.8)
+              << "material " << static_cast<int>(surf.material) << " at " << p[0] << "," << p[1];
+        }
       }
     }
   }
@@ -179,6 +203,28 @@ TEST(Texture, MipLevelsAreBoxAverages) {
   EXPECT_EQ(t->texel(1, 0, 0), 85);   // (0 + 100 + 200 + 40) / 4
   EXPECT_FALSE(Texture::fromTexels(2, {1, 2, 3}).has_value());
   EXPECT_FALSE(Texture::fromTexels(13, {}).has_value());
+}
+
+TEST(Texture, ProceduralTexturesAreDeterministicAndSeeded) {
+  // GIVEN the set of seed 100, then enough other seeds to push it out of the cache
+  const auto first = TextureSet::procedural(100);
+  for (std::uint64_t s = 101; s < 110; ++s) {
+    (void)TextureSet::procedural(s);
+  }
+  const auto again = TextureSet::procedural(100);
+  const auto other = TextureSet::procedural(101);
+  ASSERT_NE(first.get(), again.get()) << "expected a regenerated set";
+  // THEN regenerating gives the same texels, another seed different ones
+  for (int m = 0; m < kMaterialCount; ++m) {
+    const Texture& a = first->texture(static_cast<Material>(m));
+    const Texture& b = again->texture(static_cast<Material>(m));
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_TRUE(std::equal(a.levelData(0), a.levelData(0) + a.size() * a.size(), b.levelData(0)))
+        << "material " << m;
+  }
+  const Texture& a = first->texture(Material::kBrick);
+  const Texture& c = other->texture(Material::kBrick);
+  EXPECT_FALSE(std::equal(a.levelData(0), a.levelData(0) + a.size() * a.size(), c.levelData(0)));
 }
 
 TEST(TextureDir, PhotographsBecomeTheSurfaceTextures) {

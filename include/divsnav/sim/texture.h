@@ -64,7 +64,8 @@ class Texture {
 class TextureSet {
  public:
   /// \brief Procedural textures (bricks, tiles, facades with windows, foliage, clouds, ...),
-  /// with edges at all scales. Deterministic in \a seed.
+  /// with edges at all scales. Deterministic in \a seed. Thread-safe; the sets of the last
+  /// few seeds are cached and shared (they are immutable).
   [[nodiscard]] static std::shared_ptr<const TextureSet> procedural(std::uint64_t seed);
 
   /// \brief Textures from the photographs (*.png, *.jpg, *.jpeg, any case) in \a dir.
