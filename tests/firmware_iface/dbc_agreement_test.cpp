@@ -275,6 +275,31 @@ TEST_F(DbcAgreement, SignalsMatchTheCPackFunctionsBitForBit) {
   }
 }
 
+TEST_F(DbcAgreement, RandomPayloadsDecodeAlikeInCAndDbc) {
+  // GIVEN random payloads, so every bit of every field is exercised over the C types' full
+  // ranges (a DBC signal one bit short of its C field would pass the packing test above)
+  std::mt19937_64 rng(11);
+  for (const CMessage& c : cMessages()) {
+    SCOPED_TRACE(c.name);
+    const DbcMessage* m = dbc_.message(c.name);
+    ASSERT_NE(m, nullptr);
+    for (int i = 0; i < 200; ++i) {
+      Bytes d{};
+      const std::uint64_t bits = rng();
+      for (std::size_t k = 0; k < 8; ++k)
+        d[k] = static_cast<std::uint8_t>(bits >> (8 * k));
+      // WHEN the C side and the DBC both decode them
+      Values by_c;
+      ASSERT_TRUE(c.unpack(d, static_cast<std::uint8_t>(m->dlc), by_c));
+      // THEN they agree on every signal
+      for (const auto& s : m->signals) {
+        const double v = by_c.at(s.name);
+        EXPECT_NEAR(s.decode(d), v, std::max(s.scale * 1e-3, std::abs(v) * 1e-6)) << s.name;
+      }
+    }
+  }
+}
+
 TEST_F(DbcAgreement, DbcSignalRangesMatchWhatTheCSideSaturatesTo) {
   // GIVEN a velocity far beyond the int16 range of SET_WHEEL_VELOCITY
   divsnav_can_set_wheel_velocity in{1e6f, -1e6f};

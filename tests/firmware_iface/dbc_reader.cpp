@@ -1,8 +1,8 @@
 #include "dbc_reader.h"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
-#include <regex>
 
 namespace divsnav::test {
 
@@ -70,9 +70,6 @@ std::optional<DbcFile> readDbc(const std::string& path, std::string& error) {
     error = path + ": cannot open";
     return std::nullopt;
   }
-  static const std::regex bo(R"(^BO_\s+(\d+)\s+(\w+)\s*:\s*(\d+)\s+(\w+)\s*$)");
-  static const std::regex sg(
-      R"(^\s+SG_\s+(\w+)\s*:\s*(\d+)\|(\d+)@([01])([+-])\s*\(([^,]+),([^)]+)\)\s*\[([^|]+)\|([^\]]+)\]\s*"([^"]*)\"\s*(.*)$)");
   DbcFile file;
   std::string line;
   int number = 0;
@@ -81,40 +78,50 @@ std::optional<DbcFile> readDbc(const std::string& path, std::string& error) {
     if (!line.empty() && line.back() == '\r')
       line.pop_back();
     const std::string where = path + ":" + std::to_string(number) + ": ";
-    std::smatch m;
     if (line.rfind("BO_ ", 0) == 0) {
-      if (!std::regex_match(line, m, bo)) {
+      // BO_ <id> <name>: <dlc> <transmitter>
+      unsigned long id = 0;
+      char name[128] = "";
+      int dlc = -1;
+      char tx[128] = "";
+      int end = 0;
+      if (std::sscanf(line.c_str(), "BO_ %lu %127[A-Za-z0-9_]: %d %127s %n", &id, name, &dlc, tx,
+                      &end) != 4 ||
+          static_cast<std::size_t>(end) != line.size() || dlc < 0 || dlc > 8) {
         error = where + "malformed BO_ line";
         return std::nullopt;
       }
-      DbcMessage msg;
-      msg.id = static_cast<std::uint32_t>(std::stoul(m[1]));
-      msg.name = m[2];
-      msg.dlc = std::stoi(m[3]);
-      msg.transmitter = m[4];
-      file.messages.push_back(std::move(msg));
-    } else if (line.find("SG_ ") != std::string::npos && line.rfind(" ", 0) == 0) {
-      if (!std::regex_match(line, m, sg) || file.messages.empty()) {
+      file.messages.push_back({static_cast<std::uint32_t>(id), name, dlc, tx, {}});
+    } else if (line.rfind(" SG_ ", 0) == 0) {
+      // SG_ <name> : <start>|<length>@<order><sign> (<scale>,<offset>) [<min>|<max>] "<unit>" <rx>
+      DbcSignal s;
+      char name[128] = "";
+      char order = 0;
+      char sign = 0;
+      char unit[64] = "";
+      int end = 0;
+      const int n = std::sscanf(
+          line.c_str(), " SG_ %127[A-Za-z0-9_] : %d|%d@%c%c (%lf,%lf) [%lf|%lf] \"%63[^\"]\" %n",
+          name, &s.start_bit, &s.length, &order, &sign, &s.scale, &s.offset, &s.minimum, &s.maximum,
+          unit, &end);
+      // An empty unit ("") leaves %[ unmatched: accept 9 fields when the line has "" there.
+      const bool empty_unit = n == 9 && line.find("] \"\"") != std::string::npos;
+      if ((n != 10 && !empty_unit) || file.messages.empty() || (order != '0' && order != '1') ||
+          (sign != '+' && sign != '-')) {
         error = where + "malformed SG_ line";
         return std::nullopt;
       }
-      DbcSignal s;
-      s.name = m[1];
-      s.start_bit = std::stoi(m[2]);
-      s.length = std::stoi(m[3]);
-      s.little_endian = m[4] == "1";
-      s.is_signed = m[5] == "-";
-      s.scale = std::stod(m[6]);
-      s.offset = std::stod(m[7]);
-      s.minimum = std::stod(m[8]);
-      s.maximum = std::stod(m[9]);
-      s.unit = m[10];
+      s.name = name;
+      s.unit = empty_unit ? "" : unit;
+      s.little_endian = order == '1';
+      s.is_signed = sign == '-';
       if (!s.little_endian) {
         error = where + "Motorola byte order is not supported by this reader";
         return std::nullopt;
       }
-      if (s.length < 1 || s.length > 64 || s.start_bit + s.length > 64) {
-        error = where + "signal outside the 8-byte payload";
+      if (s.length < 1 || s.length > 64 || s.start_bit < 0 || s.start_bit + s.length > 64 ||
+          s.scale == 0.0) {
+        error = where + "signal outside the 8-byte payload (or zero scale)";
         return std::nullopt;
       }
       file.messages.back().signals.push_back(std::move(s));

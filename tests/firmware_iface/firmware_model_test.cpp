@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <vector>
 
 namespace {
@@ -326,6 +327,42 @@ TEST(FirmwareModel, RebootRestartsEncoderCounts) {
   ASSERT_FALSE(hbs.empty());
   EXPECT_EQ(hbs.front().state, DIVSNAV_CAN_STATE_BOOT);
   EXPECT_NEAR(model.wheelAngle().left, 0.0, 1e-9);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(FirmwareModelFuzz, RandomFramesNeverBreakTheInvariants) {
+  // GIVEN a model fed 100 000 random frames (ids around its node, any DLC, random bytes,
+  // some error/extended flags) interleaved with steps
+  FirmwareModel model;
+  std::mt19937 rng(12345);
+  std::uint64_t addressed = 0;
+  for (int i = 0; i < 100000; ++i) {
+    CanFrame f;
+    f.id = rng() % 0x80;  // nodes 0 … 3, every command
+    f.dlc = static_cast<std::uint8_t>(rng() % 9);
+    for (auto& b : f.data)
+      b = static_cast<std::uint8_t>(rng());
+    f.extended = rng() % 50 == 0;
+    f.error = rng() % 50 == 0;
+    if (!f.extended && !f.error && divsnav_can_node_of(f.id) == kNode)
+      ++addressed;
+    model.receive(f);
+    if (i % 10 == 0)
+      model.step(0.001);
+    (void)drain(model);
+    // THEN the wheels never exceed the velocity limit the model has now (SET_LIMITS frames
+    // change it: at most 65.535 rad/s) and every value stays finite
+    ASSERT_TRUE(std::isfinite(model.wheelVelocity().left));
+    ASSERT_TRUE(std::isfinite(model.wheelAngle().right));
+    ASSERT_LE(std::abs(model.setpoint().left), 65.536);
+    ASSERT_LE(model.state(), DIVSNAV_CAN_STATE_FAULT);
+  }
+  // AND every frame is accounted for
+  EXPECT_EQ(model.stats().frames_received, addressed);
+  EXPECT_EQ(model.stats().frames_received + model.stats().frames_ignored, 100000u);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <deque>
+#include <random>
 
 #include "divsnav/hardware/motor_controller_client.h"
 #include "divsnav/hardware/wheel_odometry.h"
@@ -244,6 +245,47 @@ TEST(MotorControllerClient, AnotherCommandersSetpointIsObserved) {
   EXPECT_DOUBLE_EQ(client.observedSetpoint().right_rad_s, -0.5);
   EXPECT_EQ(client.observedSetpoint().timestamp_ns, 42);
   EXPECT_EQ(client.stats().observed_setpoints, 1u);
+}
+
+TEST(MotorControllerClient, RandomFramesAreAllAccountedFor) {
+  // GIVEN 100 000 random frames: any 11-bit id of nodes 0 … 3, any DLC, random bytes, some
+  // extended and error frames
+  FirmwareModel model;
+  ModelBus bus(model);
+  MotorControllerClient client(bus, MotorControllerConfig{});
+  std::mt19937 rng(99);
+  std::uint64_t valid_host_commands = 0;
+  constexpr int kFrames = 100000;
+  for (int i = 0; i < kFrames; ++i) {
+    CanFrame f;
+    f.id = rng() % 0x80;
+    f.dlc = static_cast<std::uint8_t>(rng() % 9);
+    for (auto& b : f.data)
+      b = static_cast<std::uint8_t>(rng());
+    f.extended = rng() % 50 == 0;
+    f.error = !f.extended && rng() % 50 == 0;
+    f.timestamp_ns = i + 1;
+    const std::uint32_t cmd = divsnav_can_command_of(f.id);
+    if (!f.extended && !f.error && divsnav_can_node_of(f.id) == DIVSNAV_CAN_DEFAULT_NODE_ID &&
+        divsnav_can_dlc_of(cmd) == f.dlc &&
+        (cmd == DIVSNAV_CAN_CMD_ESTOP || cmd == DIVSNAV_CAN_CMD_CLEAR_ERRORS ||
+         cmd == DIVSNAV_CAN_CMD_SET_COMMAND_TIMEOUT || cmd == DIVSNAV_CAN_CMD_SET_LIMITS)) {
+      ++valid_host_commands;  // other commanders' traffic: legitimate, nothing to count
+    }
+    // WHEN the client handles each
+    client.handle(f);
+    divsnav::hw::EncoderSample s;
+    while (client.popEncoderSample(s)) {
+    }
+  }
+  // THEN every frame landed in exactly one counter, and nothing crashed
+  const auto& st = client.stats();
+  EXPECT_EQ(st.heartbeats + st.encoder_positions + st.encoder_velocities + st.observed_setpoints +
+                st.wrong_dlc + st.unknown_id + st.other_nodes + st.error_frames +
+                valid_host_commands,
+            static_cast<std::uint64_t>(kFrames));
+  EXPECT_GT(st.wrong_dlc, 0u);
+  EXPECT_GT(st.heartbeats, 0u);
 }
 
 }  // namespace
