@@ -19,10 +19,10 @@ std::optional<std::string> validate(const NavParams& params) {
     }
   });
   if (!error && params.correction_turn_rate_radps >= params.pause_turn_rate_radps &&
-      params.mode == ControlMode::kContinuous) {
+      params.mode == ControlMode::kContinuous && params.stabilize == 0) {
     error =
-        "control.correction_turn_rate must be below control.pause_turn_rate, or the "
-        "corrections would pause estimation";
+        "control.correction_turn_rate must be below control.pause_turn_rate without "
+        "stabilisation, or the corrections would pause estimation";
   }
   return error;
 }

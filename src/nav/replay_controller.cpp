@@ -58,6 +58,11 @@ std::optional<std::string> ReplayController::configure(const core::DivsParams& d
   nav_ = nav;
   selector_ = core::FrameSelector(divs.selection_distance_m);
   window_offset_rad_.assign(static_cast<std::size_t>(divs.window_frames) + 1, 0.0);
+  width_ = width;
+  height_ = height;
+  focal_px_ = 0.5 * width / std::tan(0.5 * nav.camera_hfov_deg * kRadPerDeg);
+  source_column_.assign(static_cast<std::size_t>(width), 0);
+  stabilized_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0);
   configured_ = true;
   state_ = ReplayState::kIdle;
   return std::nullopt;
@@ -77,6 +82,7 @@ bool ReplayController::start(const Route* route, const OdometrySample& origin) {
   selector_.reset();
   window_head_ = 0;
   window_count_ = 0;
+  anchor_pending_ = true;
   heading_offset_rad_ = 0.0;
   last_command_turn_radps_ = 0.0;
   maneuver_count_ = 0;
@@ -89,12 +95,36 @@ void ReplayController::timeZero() {
   selector_.reset();
   window_head_ = 0;
   window_count_ = 0;
+  anchor_pending_ = true;
   state_ = ReplayState::kFilling;
 }
 
+core::ImageView ReplayController::stabilize(const core::ImageView& frame, double delta_rad) {
+  const double c = 0.5 * width_;
+  for (int u = 0; u < width_; ++u) {
+    const double angle = std::atan((u + 0.5 - c) / focal_px_) + delta_rad;
+    int source = -1;
+    if (std::abs(angle) < 0.5 * std::numbers::pi - 1e-3) {
+      source = static_cast<int>(std::floor(c + focal_px_ * std::tan(angle)));
+    }
+    source_column_[static_cast<std::size_t>(u)] = source >= 0 && source < width_ ? source : -1;
+  }
+  for (int y = 0; y < height_; ++y) {
+    const std::uint8_t* in = frame.row(y);
+    std::uint8_t* out = stabilized_.data() + static_cast<std::ptrdiff_t>(y) * width_;
+    for (int u = 0; u < width_; ++u) {
+      const int source = source_column_[static_cast<std::size_t>(u)];
+      out[u] = source >= 0 ? in[source] : 0;
+    }
+  }
+  return core::ImageView{stabilized_.data(), width_, height_, width_};
+}
+
 bool ReplayController::turning(double taught_turn_radps) const {
+  // Stabilised frames do not see the correction turns; raw ones do.
+  const bool stabilized = nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0;
   return std::abs(taught_turn_radps) > nav_.pause_turn_rate_radps ||
-         std::abs(last_command_turn_radps_) > nav_.pause_turn_rate_radps;
+         (!stabilized && std::abs(last_command_turn_radps_) > nav_.pause_turn_rate_radps);
 }
 
 ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
@@ -123,9 +153,17 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
   }
 
   const Pose2 pose = relative(origin_.pose, odometry.pose);
+  const double offset_rad = wrapAngle(pose.theta_rad - taught.pose.theta_rad);
+  const bool stabilizing = nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0 &&
+                           frame.width == width_ && frame.height == height_;
+  if (anchor_pending_) {
+    anchor_offset_rad_ = offset_rad;
+    anchor_pending_ = false;
+  }
+  const core::ImageView input =
+      stabilizing ? stabilize(frame, wrapAngle(offset_rad - anchor_offset_rad_)) : frame;
   const int ring = static_cast<int>(window_offset_rad_.size());
-  window_offset_rad_[static_cast<std::size_t>(window_head_)] =
-      wrapAngle(pose.theta_rad - taught.pose.theta_rad);
+  window_offset_rad_[static_cast<std::size_t>(window_head_)] = offset_rad;
   window_head_ = (window_head_ + 1) % ring;
   window_count_ = std::min(window_count_ + 1, ring);
 
@@ -133,7 +171,7 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
   position.index = 0;
   position.time_s = static_cast<double>(odometry.timestamp_ns - origin_.timestamp_ns) / kNsPerS;
   position.distance_m = distance_m;
-  const core::DriftResult result = estimator_.step(frame, position, route_->teachRoute());
+  const core::DriftResult result = estimator_.step(input, position, route_->teachRoute());
   info.pushed = true;
   if (!result.valid) {
     info.state = state_;
@@ -165,7 +203,8 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
           mean += window_offset_rad_[static_cast<std::size_t>(i)];
         }
         mean /= std::max(window_count_, 1);
-        const double target = mean - result.drift.delta_theta_deg * kRadPerDeg -
+        const double reference = stabilizing ? anchor_offset_rad_ : mean;
+        const double target = reference - result.drift.delta_theta_deg * kRadPerDeg -
                               nav_.lateral_heading_gain_rad_per_m * result.drift.delta_y_m;
         heading_offset_rad_ += nav_.estimate_blend * (target - heading_offset_rad_);
         break;

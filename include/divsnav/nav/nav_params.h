@@ -27,19 +27,27 @@ struct NavParams {
   double maneuver_heading_tolerance_deg = 0.3;
   /// Turn rate of in-place turns and the cap of steering rates, rad/s.
   double max_turn_rate_radps = 0.6;
-  /// Estimation pauses while the taught or commanded |turn rate| exceeds this, rad/s.
+  /// Estimation pauses while the taught |turn rate| exceeds this, rad/s — or the commanded
+  /// one, unless continuous mode stabilises its frames.
   double pause_turn_rate_radps = 0.12;
   /// Continuous mode: heading-loop gain, 1/s (turn rate per radian of heading error).
-  double heading_gain_per_s = 1.2;
+  double heading_gain_per_s = 2.0;
   /// Continuous mode: cap of the correction turn rate added to the taught one, rad/s.
-  /// Kept below pause_turn_rate_radps so that corrections never pause estimation.
-  double correction_turn_rate_radps = 0.1;
+  /// Without stabilisation it must stay below pause_turn_rate_radps (corrections would pause
+  /// estimation otherwise); with stabilisation corrections never pause it.
+  double correction_turn_rate_radps = 0.3;
   /// Continuous mode: weight of the lateral drift Δy in the heading target, rad per metre.
   double lateral_heading_gain_rad_per_m = 0.5;
   /// Continuous mode: low-pass weight of each new estimate in the heading target, 0 … 1.
   double estimate_blend = 0.35;
   /// Estimates with a confidence below this are ignored, 0 … 1.
   double min_confidence = 0.0;
+  /// Continuous mode: 1 = feed the DiVS stream heading-stabilised frames (each frame's columns
+  /// remapped by the odometry heading change since the last time zero, as if the camera had
+  /// kept its heading), so the steering does not clutter the change image (Fig. 6); 0 = raw.
+  int stabilize = 1;
+  /// Horizontal field of view of the camera, degrees (for the stabilisation's column remap).
+  double camera_hfov_deg = 60.0;
 };
 
 /// \brief Description of one numeric navigation parameter.
@@ -80,6 +88,11 @@ void forEachNavParam(Params& params, Visitor&& visit) {
         params.estimate_blend);
   visit(NavParamInfo{"min_confidence", "", 0.0, 1.0, "estimates below this are ignored"},
         params.min_confidence);
+  visit(NavParamInfo{"stabilize", "0|1", 0, 1,
+                     "continuous: heading-stabilise frames by odometry before DiVS"},
+        params.stabilize);
+  visit(NavParamInfo{"camera_hfov", "deg", 1.0, 170.0, "camera horizontal field of view"},
+        params.camera_hfov_deg);
 }
 
 /// \brief Checks \a params; std::nullopt when valid, otherwise one sentence saying why not.

@@ -58,10 +58,14 @@ struct ReplayFrameInfo {
 ///   goal pose (x + L, y − Δy, θ − Δθ) — towards the goal point, then an in-place turn to the
 ///   goal heading — discarding frames; at the goal it declares a time zero and drives blind
 ///   until w binary images exist again;
-/// - continuous: each estimate sets a heading target θ_ref − Δθ − k_y·Δy (θ_ref: the mean
-///   odometry heading over the frames in the change image), blended into a running target kept
-///   relative to the taught heading; a capped proportional heading loop adds its turn rate to
-///   the taught one. No blind phases.
+/// - continuous: each estimate sets a heading target θ_ref − Δθ − k_y·Δy, blended into a
+///   running target kept relative to the taught heading; a capped proportional heading loop
+///   adds its turn rate to the taught one. No blind phases. With NavParams::stabilize the
+///   frames are heading-stabilised before the stream sees them: every column is remapped by
+///   the odometry heading change δ since the last time zero (u_src = c + f·tan(atan((u − c)/f)
+///   + δ), pixels outside the frame are 0), so the stream sees a camera that kept the anchor
+///   heading and θ_ref is that anchor; without it θ_ref is the mean odometry heading over the
+///   frames in the change image.
 /// Estimation pauses (frames discarded) while the taught or commanded turn rate exceeds
 /// NavParams::pause_turn_rate_radps and resumes with a time zero. When the taught length has
 /// been driven the replay finishes and commands zero.
@@ -130,6 +134,16 @@ class ReplayController {
   int window_count_ = 0;
 
   double heading_offset_rad_ = 0.0;  // target of (θ_odom − θ_taught), continuous mode
+
+  // Heading stabilisation (continuous mode): anchor offset and the remapped frame.
+  bool anchor_pending_ = true;
+  double anchor_offset_rad_ = 0.0;
+  double focal_px_ = 0.0;
+  std::vector<int> source_column_;
+  std::vector<std::uint8_t> stabilized_;
+  int width_ = 0;
+  int height_ = 0;
+  [[nodiscard]] core::ImageView stabilize(const core::ImageView& frame, double delta_rad);
   double last_command_turn_radps_ = 0.0;
 
   Pose2 maneuver_goal_;

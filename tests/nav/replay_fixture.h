@@ -1,0 +1,79 @@
+#pragma once
+
+// A taught straight route of synthetic frames and a tiny unicycle to replay it on.
+
+#include <cmath>
+#include <cstdint>
+
+#include "divsnav/core/params.h"
+#include "divsnav/nav/nav_types.h"
+#include "divsnav/nav/replay_controller.h"
+#include "divsnav/nav/route.h"
+#include "divsnav/nav/teach_recorder.h"
+#include "synthetic_sequence.h"
+
+namespace divsnav::nav::test {
+
+constexpr double kFrameSpacing_m = 0.02;  // frames 2 cm apart, every one selected (q = 1.5 cm)
+constexpr int kColumnsPerBin = 2;         // SyntheticSequence::kWidth / d
+
+/// Teaches \a frames synthetic frames along x at 0.3 m/s; \a turn(distance) gives the taught
+/// turn rate (the pose stays on x: only the commanded profile carries the turn).
+template <typename Turn>
+Route teachStraight(const core::DivsParams& divs, const NavParams& nav, int frames, Turn&& turn) {
+  TeachRecorder recorder;
+  if (recorder.configure(divs, nav, SyntheticSequence::kWidth, SyntheticSequence::kHeight,
+                         static_cast<std::size_t>(frames) + 10)) {
+    return {};
+  }
+  SyntheticSequence sequence;
+  recorder.start(OdometrySample{});
+  for (int k = 0; k < frames; ++k) {
+    const double d = kFrameSpacing_m * k;
+    OdometrySample odo{static_cast<std::int64_t>(d / 0.3 * 1e9), d, Pose2{d, 0.0, 0.0}};
+    (void)recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, turn(d)});
+  }
+  return recorder.takeRoute();
+}
+
+/// A unicycle integrating the controller's commands; frames are offered every 2 cm of travel
+/// as frame index = distance / 2 cm of the taught sequence, moved by \a shift_px.
+class ReplayDriver {
+ public:
+  ReplayDriver(ReplayController& controller, int shift_px)
+      : controller_(controller), shift_px_(shift_px) {}
+
+  /// Advances 10 ms: command, integrate, maybe a frame. \return the frame info (selected false
+  /// when no frame was due).
+  ReplayFrameInfo tick() {
+    const VelocityCommand c = controller_.command(odometry_);
+    last_command_ = c;
+    const double dt = 0.01;
+    const double mid = odometry_.pose.theta_rad + 0.5 * c.angular_radps * dt;
+    odometry_.pose.x_m += c.linear_mps * dt * std::cos(mid);
+    odometry_.pose.y_m += c.linear_mps * dt * std::sin(mid);
+    odometry_.pose.theta_rad += c.angular_radps * dt;
+    odometry_.distance_m += std::abs(c.linear_mps) * dt;
+    odometry_.timestamp_ns += 10'000'000;
+    ReplayFrameInfo info;
+    if (odometry_.distance_m >= next_frame_m_) {
+      next_frame_m_ += kFrameSpacing_m;
+      const int k = static_cast<int>(std::lround(odometry_.distance_m / kFrameSpacing_m));
+      info = controller_.onFrame(sequence_.frame(k, shift_px_), odometry_);
+    }
+    return info;
+  }
+  void setShift(int shift_px) { shift_px_ = shift_px; }
+  const OdometrySample& odometry() const { return odometry_; }
+  const VelocityCommand& lastCommand() const { return last_command_; }
+
+ private:
+  ReplayController& controller_;
+  int shift_px_;
+  SyntheticSequence sequence_;
+  OdometrySample odometry_{};
+  double next_frame_m_ = 0.0;
+  VelocityCommand last_command_{};
+};
+
+}  // namespace divsnav::nav::test

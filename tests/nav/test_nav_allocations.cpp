@@ -1,0 +1,84 @@
+// Counts heap allocations of the replay step: after warm-up, onFrame() and command() must not
+// allocate (DESIGN.md §3, §5). Its own executable because it replaces the global operator new.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <vector>
+
+#include "divsnav/nav/replay_controller.h"
+#include "replay_fixture.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) {
+    return p;
+  }
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+
+namespace divsnav::nav {
+namespace {
+
+struct Count {
+  long allocations = -1;
+  int estimates = 0;
+};
+
+Count allocationsDuringReplay(ControlMode mode, int shift_px) {
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  NavParams nav;
+  nav.mode = mode;
+  const Route route = test::teachStraight(divs, nav, 400, [](double) { return 0.0; });
+  ReplayController controller;
+  if (controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                           test::SyntheticSequence::kHeight) ||
+      !controller.start(&route, {})) {
+    return {};
+  }
+  test::ReplayDriver driver(controller, shift_px);
+  for (int i = 0; i < 200; ++i) {
+    (void)driver.tick();  // warm-up: the synthetic frame buffer reaches its size here
+  }
+  const long before = g_allocations.load();
+  int estimates = 0;
+  for (int i = 0; i < 1500 && !controller.finished(); ++i) {
+    estimates += driver.tick().estimate ? 1 : 0;
+  }
+  const long after = g_allocations.load();
+  return Count{after - before, estimates};
+}
+
+TEST(NavAllocations, ReplayStepAllocatesNothingAfterWarmUp) {
+  // GIVEN a started replay WHEN hundreds of frames and commands go through it
+  // THEN no heap allocation happens, in either closed-loop mode (manoeuvres included)
+  const Count continuous = allocationsDuringReplay(ControlMode::kContinuous, 4);
+  EXPECT_EQ(continuous.allocations, 0);
+  EXPECT_GT(continuous.estimates, 20);  // the loop really estimated (and stabilised) frames
+  const Count paper = allocationsDuringReplay(ControlMode::kPaper, 4);
+  EXPECT_EQ(paper.allocations, 0);
+  EXPECT_GE(paper.estimates, 3);  // estimates, each followed by a manoeuvre and a blind refill
+}
+
+TEST(NavAllocations, CounterSeesAllocations) {
+  // GIVEN the counting operator new WHEN a vector allocates THEN the counter moves
+  const long before = g_allocations.load();
+  std::vector<int> v(100);
+  v.resize(10000);
+  EXPECT_GE(g_allocations.load() - before, 2);
+}
+
+}  // namespace
+}  // namespace divsnav::nav

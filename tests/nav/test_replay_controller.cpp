@@ -1,0 +1,248 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "divsnav/nav/replay_controller.h"
+#include "replay_fixture.h"
+
+namespace divsnav::nav {
+namespace {
+
+using test::kColumnsPerBin;
+using test::ReplayDriver;
+using test::teachStraight;
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+core::DivsParams smallWindow() {
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  return divs;
+}
+
+double noTurn(double) {
+  return 0.0;
+}
+
+TEST(ReplayController, RefusesRoutesItCannotReplay) {
+  // GIVEN a configured controller
+  ReplayController controller;
+  ASSERT_FALSE(controller.configure(smallWindow(), NavParams{}, test::SyntheticSequence::kWidth,
+                                    test::SyntheticSequence::kHeight));
+  // WHEN started on nothing or on an empty route THEN it refuses and stays idle
+  Route empty;
+  EXPECT_FALSE(controller.start(nullptr, {}));
+  EXPECT_FALSE(controller.start(&empty, {}));
+  EXPECT_EQ(controller.state(), ReplayState::kIdle);
+  EXPECT_DOUBLE_EQ(controller.command({}).linear_mps, 0.0);
+}
+
+TEST(ReplayController, PaperModeManoeuvresToTheRelativeGoalThenRefillsBlind) {
+  // GIVEN a taught straight route and a replay whose content sits 3 bins to the right
+  // (the robot is turned left: the clipped law says Δθ = 3°, Δy = 0.03 m)
+  const core::DivsParams divs = smallWindow();
+  NavParams nav;
+  nav.mode = ControlMode::kPaper;
+  const Route route = teachStraight(divs, nav, 300, noTurn);
+  ASSERT_GT(route.vectorCount(), 100u);
+  ReplayController controller;
+  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                                    test::SyntheticSequence::kHeight));
+  ASSERT_TRUE(controller.start(&route, {}));
+  ReplayDriver driver(controller, 3 * kColumnsPerBin);
+
+  // WHEN it drives until the first estimate
+  ReplayFrameInfo info;
+  int pushed = 0;
+  for (int i = 0; i < 2000 && !info.estimate; ++i) {
+    info = driver.tick();
+    pushed += info.pushed ? 1 : 0;
+  }
+  // THEN the estimate comes with the w-th binary image, is +3 and starts a manoeuvre
+  ASSERT_TRUE(info.estimate);
+  EXPECT_EQ(pushed, divs.window_frames + 1);
+  EXPECT_EQ(info.shift_columns, 3);
+  EXPECT_NEAR(info.delta_theta_deg, 3.0, 1e-9);
+  EXPECT_NEAR(info.delta_y_m, 0.03, 1e-9);
+  EXPECT_TRUE(info.maneuver_started);
+  EXPECT_EQ(controller.state(), ReplayState::kManeuver);
+  const Pose2 start = driver.odometry().pose;
+
+  // AND while manoeuvring it turns right and discards every frame
+  driver.setShift(0);
+  bool turned_right = false;
+  int ticks = 0;
+  while (controller.state() == ReplayState::kManeuver && ticks < 2000) {
+    info = driver.tick();
+    EXPECT_FALSE(info.pushed);
+    turned_right = turned_right || driver.lastCommand().angular_radps < 0.0;
+    ++ticks;
+  }
+  EXPECT_TRUE(turned_right);
+  // AND it ends at the goal (x + L, y − Δy, θ − Δθ) with a new time zero
+  ASSERT_EQ(controller.state(), ReplayState::kFilling);
+  const Pose2 end = relative(start, driver.odometry().pose);
+  EXPECT_NEAR(end.theta_rad, -3.0 * kDeg, nav.maneuver_heading_tolerance_deg * kDeg + 1e-3);
+  EXPECT_NEAR(end.x_m, nav.maneuver_length_m, 0.03);
+  EXPECT_NEAR(end.y_m, -0.03, 0.02);
+
+  // AND then it runs blind: the next estimate needs w new binary images
+  pushed = 0;
+  info = {};
+  for (int i = 0; i < 2000 && !info.estimate; ++i) {
+    info = driver.tick();
+    pushed += info.pushed ? 1 : 0;
+    if (!info.estimate && info.selected) {
+      EXPECT_DOUBLE_EQ(driver.lastCommand().angular_radps, 0.0);  // straight while blind
+    }
+  }
+  ASSERT_TRUE(info.estimate);
+  EXPECT_EQ(pushed, divs.window_frames + 1);
+  EXPECT_EQ(info.shift_columns, 0);
+  EXPECT_FALSE(info.maneuver_started);  // |s| < 1: no manoeuvre
+  EXPECT_EQ(controller.maneuverCount(), 1);
+}
+
+/// Drives a continuous-mode replay with content moved by \a shift_bins until \a estimates
+/// estimates have come, and returns the last turn-rate command.
+double continuousTurnAfter(int shift_bins, int estimates) {
+  const core::DivsParams divs = smallWindow();
+  NavParams nav;
+  nav.mode = ControlMode::kContinuous;
+  const Route route = teachStraight(divs, nav, 300, noTurn);
+  ReplayController controller;
+  if (controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                           test::SyntheticSequence::kHeight) ||
+      !controller.start(&route, {})) {
+    return std::nan("");
+  }
+  ReplayDriver driver(controller, shift_bins * kColumnsPerBin);
+  int seen = 0;
+  for (int i = 0; i < 3000 && seen < estimates; ++i) {
+    seen += driver.tick().estimate ? 1 : 0;
+  }
+  EXPECT_EQ(controller.state(), ReplayState::kTracking);
+  return controller.command(driver.odometry()).angular_radps;
+}
+
+TEST(ReplayController, ContinuousModeSteersAgainstTheShift) {
+  // GIVEN continuous mode WHEN replay content sits to the right (robot turned left)
+  // THEN it turns right; content to the left: it turns left; no shift: straight on
+  EXPECT_LT(continuousTurnAfter(+3, 2), -0.01);
+  EXPECT_GT(continuousTurnAfter(-3, 2), 0.01);
+  EXPECT_NEAR(continuousTurnAfter(0, 2), 0.0, 1e-9);
+}
+
+TEST(ReplayController, ContinuousCorrectionIsCappedAndStabilisedFramesNeverPause) {
+  // GIVEN continuous mode with stabilisation, a stiff heading loop and a large shift (10 bins:
+  // Δθ clipped to 10°)
+  const core::DivsParams divs = smallWindow();
+  NavParams nav;
+  nav.mode = ControlMode::kContinuous;
+  nav.heading_gain_per_s = 10.0;
+  const Route route = teachStraight(divs, nav, 300, noTurn);
+  ReplayController controller;
+  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                                    test::SyntheticSequence::kHeight));
+  ASSERT_TRUE(controller.start(&route, {}));
+  ReplayDriver driver(controller, 10 * kColumnsPerBin);
+  double strongest = 0.0;
+  for (int i = 0; i < 800; ++i) {
+    const ReplayFrameInfo info = driver.tick();
+    strongest = std::max(strongest, std::abs(driver.lastCommand().angular_radps));
+    // THEN turning above the pause threshold never pauses estimation (frames are stabilised)
+    EXPECT_NE(info.state, ReplayState::kPaused);
+  }
+  // AND the correction saturates at its cap, never beyond
+  EXPECT_NEAR(strongest, nav.correction_turn_rate_radps, 1e-9);
+  EXPECT_GT(nav.correction_turn_rate_radps, nav.pause_turn_rate_radps);
+}
+
+TEST(ReplayController, UnstabilisedCorrectionsBeyondThePauseThresholdAreRejected) {
+  // GIVEN continuous mode without stabilisation and a correction cap above the pause threshold
+  NavParams nav;
+  nav.mode = ControlMode::kContinuous;
+  nav.stabilize = 0;
+  nav.correction_turn_rate_radps = 0.2;
+  nav.pause_turn_rate_radps = 0.12;
+  // THEN the parameters are refused: every correction would pause estimation
+  ReplayController controller;
+  EXPECT_TRUE(controller.configure(smallWindow(), nav, test::SyntheticSequence::kWidth,
+                                   test::SyntheticSequence::kHeight));
+  nav.correction_turn_rate_radps = 0.1;
+  EXPECT_FALSE(controller.configure(smallWindow(), nav, test::SyntheticSequence::kWidth,
+                                    test::SyntheticSequence::kHeight));
+}
+
+TEST(ReplayController, OpenLoopFollowsTheTaughtProfileWhateverTheShift) {
+  // GIVEN open-loop mode and a replay shifted by 5 bins
+  const core::DivsParams divs = smallWindow();
+  NavParams nav;
+  nav.mode = ControlMode::kOpenLoop;
+  const Route route = teachStraight(divs, nav, 200, noTurn);
+  ReplayController controller;
+  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                                    test::SyntheticSequence::kHeight));
+  ASSERT_TRUE(controller.start(&route, {}));
+  ReplayDriver driver(controller, 5 * kColumnsPerBin);
+  int estimates = 0;
+  for (int i = 0; i < 500; ++i) {
+    estimates += driver.tick().estimate ? 1 : 0;
+    // THEN every command is the taught 0.3 m/s straight on
+    ASSERT_NEAR(driver.lastCommand().linear_mps, 0.3, 1e-6);
+    ASSERT_DOUBLE_EQ(driver.lastCommand().angular_radps, 0.0);
+  }
+  EXPECT_GT(estimates, 50);
+}
+
+TEST(ReplayController, PausesEstimationInTaughtTurnsAndResumesWithATimeZero) {
+  // GIVEN a route whose taught turn rate is 0.3 rad/s between 1.0 m and 1.4 m
+  const core::DivsParams divs = smallWindow();
+  NavParams nav;
+  nav.mode = ControlMode::kOpenLoop;
+  auto turn = [](double d) { return d >= 1.0 && d < 1.4 ? 0.3 : 0.0; };
+  const Route route = teachStraight(divs, nav, 200, turn);
+  ReplayController controller;
+  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                                    test::SyntheticSequence::kHeight));
+  ASSERT_TRUE(controller.start(&route, {}));
+  ReplayDriver driver(controller, 0);
+  int paused_frames = 0;
+  int pushed_after = 0;
+  int estimate_after_at = -1;
+  bool turned = false;
+  for (int i = 0; i < 3000 && !controller.finished(); ++i) {
+    const ReplayFrameInfo info = driver.tick();
+    const double d = driver.odometry().distance_m;
+    turned = turned || driver.lastCommand().angular_radps > 0.2;
+    if (!info.selected) {
+      continue;
+    }
+    if (d > 1.02 && d < 1.38) {
+      // THEN inside the turn frames are discarded
+      EXPECT_EQ(info.state, ReplayState::kPaused) << d;
+      EXPECT_FALSE(info.pushed) << d;
+      ++paused_frames;
+    }
+    if (d > 1.42 && estimate_after_at < 0) {
+      pushed_after += info.pushed ? 1 : 0;
+      if (info.estimate) {
+        estimate_after_at = pushed_after;
+      }
+    }
+  }
+  // AND the taught turn is driven, and after it the stream refills from a time zero
+  EXPECT_TRUE(turned);
+  EXPECT_GT(paused_frames, 10);
+  EXPECT_GE(estimate_after_at, divs.window_frames);
+  EXPECT_LE(estimate_after_at, divs.window_frames + 1);
+  // AND the replay ends at the taught length with a zero command
+  EXPECT_TRUE(controller.finished());
+  EXPECT_DOUBLE_EQ(controller.command(driver.odometry()).linear_mps, 0.0);
+  EXPECT_NEAR(driver.odometry().distance_m, route.length_m(), 0.01);
+}
+
+}  // namespace
+}  // namespace divsnav::nav

@@ -1,0 +1,121 @@
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "divsnav/core/params.h"
+#include "divsnav/nav/route.h"
+#include "divsnav/nav/teach_recorder.h"
+#include "synthetic_sequence.h"
+
+namespace divsnav::nav {
+namespace {
+
+TEST(Route, StorageFitsTheBudgetPerFrame) {
+  // GIVEN a route for the paper's d = 50
+  Route route;
+  route.reserve(10, 50);
+  // THEN one selected frame costs at most 256 bytes (DESIGN.md §5)
+  EXPECT_LE(route.bytesPerFrame(), 256u);
+  EXPECT_GE(route.bytesPerFrame(), 200u);  // the 50-float vector alone is 200 bytes
+}
+
+TEST(Route, AppendsRefuseBeyondCapacityAndWrongSizes) {
+  // GIVEN a route with room for two frames of 3-bin vectors
+  Route route;
+  route.reserve(2, 3);
+  const std::vector<core::ChangeValue> v3 = {1.0f, 2.0f, 3.0f};
+  const std::vector<core::ChangeValue> v2 = {1.0f, 2.0f};
+  // WHEN three entries are appended THEN the third is refused
+  EXPECT_TRUE(route.appendProfile(0.0, 0.0, {}, {}));
+  EXPECT_TRUE(route.appendProfile(0.1, 0.015, {}, {}));
+  EXPECT_FALSE(route.appendProfile(0.2, 0.03, {}, {}));
+  // AND a vector of the wrong length is refused
+  EXPECT_FALSE(route.appendVector(0.0, 0.0, v2));
+  EXPECT_TRUE(route.appendVector(0.0, 0.0, v3));
+  EXPECT_EQ(route.vectorCount(), 1u);
+  EXPECT_FLOAT_EQ(route.vector(0)[2], 3.0f);
+  EXPECT_DOUBLE_EQ(route.length_m(), 0.015);
+}
+
+TEST(ProfileCursor, InterpolatesCommandAndPoseByDistance) {
+  // GIVEN a profile at 0 m (0.2 m/s, 0 rad/s, x 0) and 1 m (0.4 m/s, 0.1 rad/s, x 1, θ 0.2)
+  Route route;
+  route.reserve(4, 2);
+  ASSERT_TRUE(route.appendProfile(0.0, 0.0, Pose2{0.0, 0.0, 0.0}, VelocityCommand{0.2, 0.0}));
+  ASSERT_TRUE(route.appendProfile(5.0, 1.0, Pose2{1.0, 0.0, 0.2}, VelocityCommand{0.4, 0.1}));
+  ProfileCursor cursor(&route);
+  // WHEN read at 0.25 m THEN values are a quarter of the way
+  const ProfileCursor::Sample s = cursor.at(0.25);
+  EXPECT_NEAR(s.command.linear_mps, 0.25, 1e-6);
+  EXPECT_NEAR(s.command.angular_radps, 0.025, 1e-6);
+  EXPECT_NEAR(s.pose.x_m, 0.25, 1e-6);
+  EXPECT_NEAR(s.pose.theta_rad, 0.05, 1e-6);
+  // AND beyond the end the last entry holds
+  EXPECT_NEAR(cursor.at(3.0).command.linear_mps, 0.4, 1e-6);
+  // AND a lookup behind the cursor still answers correctly
+  EXPECT_NEAR(cursor.at(0.5).command.linear_mps, 0.3, 1e-6);
+}
+
+TEST(TeachRecorder, RecordsVectorsOnceTheStreamHoldsWBinaryImages) {
+  // GIVEN a recorder with w = 5 and frames 2 cm apart (q = 1.5 cm: every frame is selected)
+  core::DivsParams divs;
+  divs.window_frames = 5;
+  TeachRecorder recorder;
+  ASSERT_FALSE(recorder.configure(divs, NavParams{}, test::SyntheticSequence::kWidth,
+                                  test::SyntheticSequence::kHeight, 100));
+  test::SyntheticSequence sequence;
+  recorder.start(OdometrySample{1'000'000'000, 3.0, Pose2{1.0, 2.0, 0.5}});
+  std::vector<TeachFrameResult> results;
+  for (int k = 0; k < 12; ++k) {
+    OdometrySample odo{1'000'000'000 + k * 66'000'000LL, 3.0 + 0.02 * k,
+                       Pose2{1.0 + 0.02 * k * 0.8776, 2.0 + 0.02 * k * 0.4794, 0.5}};
+    results.push_back(recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, 0.0}));
+  }
+  // THEN the first frame is selected (eq. 1) and it and the next w − 1 frames only add
+  // profile entries (w binary images need w + 1 frames)
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_EQ(results[static_cast<std::size_t>(k)], TeachFrameResult::kProfile) << k;
+  }
+  for (int k = 5; k < 12; ++k) {
+    EXPECT_EQ(results[static_cast<std::size_t>(k)], TeachFrameResult::kVector) << k;
+  }
+  const Route& route = recorder.route();
+  EXPECT_EQ(route.profileSize(), 12u);
+  EXPECT_EQ(route.vectorCount(), 7u);
+  // AND distances, times and poses are relative to the start sample
+  EXPECT_NEAR(route.profileDistance_m()[11], 0.22, 1e-9);
+  EXPECT_NEAR(route.profileTime_s()[11], 11 * 0.066, 1e-9);
+  EXPECT_NEAR(route.pose(11).x_m, 0.22, 1e-4);
+  EXPECT_NEAR(route.pose(11).y_m, 0.0, 1e-4);
+  EXPECT_NEAR(route.pose(11).theta_rad, 0.0, 1e-6);
+  EXPECT_NEAR(route.vectorDistance_m()[0], 0.10, 1e-9);
+}
+
+TEST(TeachRecorder, TurnsResetTheStreamSoNoVectorMixesATurnIn) {
+  // GIVEN a recorder (w = 5, pause above 0.12 rad/s) and an operator turning at 0.3 rad/s
+  // between frames 10 and 14
+  core::DivsParams divs;
+  divs.window_frames = 5;
+  TeachRecorder recorder;
+  ASSERT_FALSE(recorder.configure(divs, NavParams{}, test::SyntheticSequence::kWidth,
+                                  test::SyntheticSequence::kHeight, 100));
+  test::SyntheticSequence sequence;
+  recorder.start(OdometrySample{});
+  std::vector<TeachFrameResult> results;
+  for (int k = 0; k < 30; ++k) {
+    const bool turning = k >= 10 && k < 14;
+    OdometrySample odo{k * 66'000'000LL, 0.02 * k, Pose2{0.02 * k, 0.0, 0.0}};
+    results.push_back(
+        recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, turning ? 0.3 : 0.0}));
+  }
+  // THEN frames in the turn, and the w frames after it, carry no vector
+  for (int k = 10; k < 19; ++k) {
+    EXPECT_EQ(results[static_cast<std::size_t>(k)], TeachFrameResult::kProfile) << k;
+  }
+  EXPECT_EQ(results[9], TeachFrameResult::kVector);
+  EXPECT_EQ(results[19], TeachFrameResult::kVector);
+  EXPECT_EQ(recorder.route().profileSize(), 30u);
+}
+
+}  // namespace
+}  // namespace divsnav::nav
