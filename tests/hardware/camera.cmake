@@ -1,5 +1,6 @@
 # Camera backend tests: host-only (formats, decoders, refusals) and, in the qemu guest against
-# vivid's loopback, label "kernel".
+# vivid's output → capture loopback (GREY, YUYV, stall, unplug) and v4l2loopback (MJPEG), label
+# "kernel".
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 
@@ -10,11 +11,12 @@ gtest_discover_tests(test_camera_formats PROPERTIES LABELS hardware DISCOVERY_TI
 
 add_executable(test_v4l2_camera_vivid
   ${CMAKE_CURRENT_LIST_DIR}/test_v4l2_camera_vivid.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_v4l2_camera_loopback.cpp
   ${CMAKE_CURRENT_LIST_DIR}/vivid_loopback.cpp
   ${CMAKE_CURRENT_LIST_DIR}/allocation_counter.cpp)
 target_link_libraries(test_v4l2_camera_vivid PRIVATE divsnav_hw_camera divsnav_warnings
-                      GTest::gtest_main)
+                      PkgConfig::TURBOJPEG GTest::gtest_main)
 if(COMMAND divsnav_add_kernel_test)
   divsnav_add_kernel_test(NAME camera_vivid COMMAND $<TARGET_FILE:test_v4l2_camera_vivid>
-                          SETUP vivid TIMEOUT 180)
+                          SETUP vivid,loopback TIMEOUT 180)
 endif()
