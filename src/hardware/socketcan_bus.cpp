@@ -233,17 +233,23 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
   if (lifecycle_ != Lifecycle::kActive)
     return fail(Status::kError, "read while not active", 0);
   if (ensureConnected() != Status::kOk) {
-    // Wait as a read would (a caller's loop must not spin), then look once more.
-    const std::int64_t wait_ns =
-        std::min<std::int64_t>(static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000,
-                               std::max<std::int64_t>(0, next_reopen_ns_ - nowNs(CLOCK_MONOTONIC)));
-    if (wait_ns > 0) {
-      const timespec ts{static_cast<time_t>(wait_ns / 1'000'000'000),
-                        static_cast<long>(wait_ns % 1'000'000'000)};
-      clock_nanosleep(CLOCK_MONOTONIC, 0, &ts, nullptr);
+    // Disconnected: wait out the timeout as a read would (a caller's loop must not spin),
+    // looking for the interface every reopen interval, and go on reading once it is back.
+    const std::int64_t deadline =
+        nowNs(CLOCK_MONOTONIC) + static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000;
+    for (;;) {
+      const std::int64_t now = nowNs(CLOCK_MONOTONIC);
+      if (now >= deadline)
+        return Status::kDisconnected;
+      const std::int64_t wake = std::min(deadline, std::max(next_reopen_ns_, now));
+      const timespec ts{static_cast<time_t>(wake / 1'000'000'000),
+                        static_cast<long>(wake % 1'000'000'000)};
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+      if (ensureConnected() == Status::kOk)
+        break;
     }
-    if (ensureConnected() != Status::kOk)
-      return Status::kDisconnected;
+    timeout_ms = static_cast<int>(
+        std::max<std::int64_t>(0, (deadline - nowNs(CLOCK_MONOTONIC)) / 1'000'000));
   }
   if (pending_count_ > 0 && flushPending() == Status::kDisconnected)
     return Status::kDisconnected;

@@ -15,6 +15,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <random>
@@ -361,7 +362,7 @@ TEST_F(Vcan, InterfaceDownAndUpIsADisconnectAndARecovery) {
   EXPECT_EQ(bus_.write(f), Status::kDisconnected);
   const std::int64_t t0 = monoNs();
   EXPECT_EQ(bus_.read(in, 50), Status::kDisconnected);
-  EXPECT_GE(monoNs() - t0, 15'000'000);  // waited (for the 20 ms reopen interval at least)
+  EXPECT_GE(monoNs() - t0, 49'000'000);  // waited its whole timeout: no spinning caller
   EXPECT_GE(bus_.stats().disconnects, 1u);
   // WHEN it comes back up
   ASSERT_TRUE(raw_.setLink(true));
@@ -427,6 +428,31 @@ TEST_F(Vcan, FwsimToolSpeaksTheProtocol) {
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   EXPECT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+TEST_F(Vcan, InterfaceRemovedAndRecreatedIsFoundAgain) {
+  // GIVEN a working bus WHEN vcan0 is deleted (the USB-CAN adapter unplugged)
+  ASSERT_EQ(std::system("ip link del dev vcan0"), 0);
+  // THEN reads report kDisconnected
+  CanFrame in;
+  Status r = Status::kOk;
+  for (int i = 0; i < 10 && r != Status::kDisconnected; ++i)
+    r = bus_.read(in, 20);
+  EXPECT_EQ(r, Status::kDisconnected) << bus_.lastError();
+  // WHEN it is created again (a new ifindex)
+  ASSERT_EQ(std::system("ip link add dev vcan0 type vcan && ip link set vcan0 up"), 0);
+  RawSocket raw;  // the fixture's raw socket was bound to the old interface
+  ASSERT_TRUE(raw.ok());
+  // THEN the bus binds to the new interface by itself and receives again
+  const std::uint8_t hb[8] = {0, 0, 0, 0, DIVSNAV_CAN_STATE_IDLE, 1, 0, 0};
+  Status got = Status::kTimeout;
+  for (int i = 0; i < 40 && got != Status::kOk; ++i) {
+    ASSERT_TRUE(raw.send(divsnav_can_id(kNode, DIVSNAV_CAN_CMD_HEARTBEAT), 8, hb));
+    got = bus_.read(in, 50);
+  }
+  ASSERT_EQ(got, Status::kOk) << bus_.lastError();
+  EXPECT_EQ(in.id, divsnav_can_id(kNode, DIVSNAV_CAN_CMD_HEARTBEAT));
+  EXPECT_GE(bus_.stats().reopens, 1u);
 }
 
 }  // namespace

@@ -55,9 +55,13 @@ struct SocketCanStats {
 /// kept one, so only the latest set-point goes out, and kept frames are sent, oldest first,
 /// at the start of the next read() or write(). write() returns kOk for a kept frame.
 ///
-/// Interface down (ENETDOWN) or gone (ENODEV): read()/write() return kDisconnected, once per
-/// call, and every reopen_interval_ms look whether the interface is up again; when it is, the
-/// socket is reopened and bound with the same settings and the call proceeds.
+/// Interface down (ENETDOWN) or gone (ENODEV): the call that notices returns kDisconnected at
+/// once and drops the kept-back frames (stale set-points never go out after an outage). From
+/// then on, every reopen_interval_ms, read()/write() look whether the interface is up again;
+/// when it is, the socket is reopened and bound with the same settings (a re-created
+/// interface's new index is found) and the call proceeds. While disconnected, write() returns
+/// kDisconnected at once and read() waits its whole timeout (looking meanwhile) before it
+/// does, so a caller's loop never spins.
 ///
 /// Receive timestamps come from the kernel (SO_TIMESTAMPNS, CLOCK_REALTIME) and are moved
 /// onto CLOCK_MONOTONIC with the offset between the two clocks read at each receive (a
