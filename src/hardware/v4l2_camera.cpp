@@ -309,9 +309,6 @@ Status V4l2Camera::tryReopen(int timeout_ms) {
     if (s == Status::kOk) {
       disconnected_ = false;
       ++stats_.reopens;
-      // Frame numbers keep counting up across the reopen; the driver restarts at 0.
-      sequence_base_ += static_cast<std::uint64_t>(last_sequence_) + 1;
-      last_sequence_ = 0;
       return Status::kOk;
     }
     release();
@@ -378,16 +375,26 @@ Status V4l2Camera::read(CameraFrame& frame, int timeout_ms) {
     const Buffer& buffer = buffers_[vb.index];
     held_index_ = static_cast<int>(vb.index);
 
-    // Frame numbering: the driver's 32-bit counter, widened; gaps are dropped frames.
+    // Frame numbering: the driver's 32-bit counter widened to 64 bits (modulo arithmetic takes
+    // wraps in its stride); gaps are dropped frames. The output is strictly increasing: a
+    // counter that repeats or steps back (vivid does under load), or restarts at a reopen, is
+    // continued from the last frame.
+    std::uint64_t number = vb.sequence;
     if (have_sequence_) {
-      if (vb.sequence < last_sequence_)
-        sequence_base_ += std::uint64_t{1} << 32;
       const std::uint32_t step = vb.sequence - last_sequence_;
-      if (step > 1)
+      if (step == 0 || step > 0x8000'0000u) {
+        number = last_number_ + 1;
+      } else {
+        number = last_number_ + step;
         stats_.dropped += step - 1;
+      }
+    } else if (numbered_) {
+      number = last_number_ + 1;
     }
     have_sequence_ = true;
+    numbered_ = true;
     last_sequence_ = vb.sequence;
+    last_number_ = number;
 
     const std::size_t used = std::min<std::size_t>(vb.bytesused, buffer.length);
     bool usable = (vb.flags & V4L2_BUF_FLAG_ERROR) == 0;
@@ -429,7 +436,7 @@ Status V4l2Camera::read(CameraFrame& frame, int timeout_ms) {
     } else {
       frame.timestamp_ns = monotonicNowNs();
     }
-    frame.sequence = sequence_base_ + vb.sequence;
+    frame.sequence = number;
     ++stats_.frames;
     return Status::kOk;
   }

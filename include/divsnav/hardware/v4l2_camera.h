@@ -46,7 +46,8 @@ struct V4l2CameraStats {
 /// once so the driver can go) and keeps returning it, after waiting its timeout, until the
 /// device node is back; then read() reopens it with the same settings (this one call
 /// allocates and may take a few ms) and frames flow again. kTimeout means no frame within the
-/// timeout: a stall when it persists.
+/// timeout: a stall when it persists. CameraFrame::sequence is strictly increasing over the
+/// object's life (across reopens too); a jump of n means n - 1 frames were lost.
 ///
 /// Real-time safety: read() neither allocates, locks nor logs in steady state (GREY: the frame
 /// views the driver's buffer; YUYV: copied into a buffer sized at configure(); MJPEG: see
@@ -115,9 +116,10 @@ class V4l2Camera final : public Camera {
   int held_index_ = -1;  ///< buffer dequeued and lent out by the last read(), -1 when none
   std::vector<std::uint8_t> gray_;  ///< converted output for YUYV and MJPEG
   MjpegDecoder decoder_;
-  bool have_sequence_ = false;
-  std::uint32_t last_sequence_ = 0;
-  std::uint64_t sequence_base_ = 0;  ///< 2^32 per wrap of the driver's 32-bit counter
+  bool have_sequence_ = false;       ///< last_sequence_ is from the current stream
+  bool numbered_ = false;            ///< a frame has been numbered (last_number_ valid)
+  std::uint32_t last_sequence_ = 0;  ///< the driver's counter on the last frame
+  std::uint64_t last_number_ = 0;    ///< CameraFrame::sequence of the last frame
   V4l2CameraStats stats_;
 };
 
