@@ -152,6 +152,42 @@ class Path {
   std::vector<double> s_;
 };
 
+/// Douglas-Peucker: drops points closer than \a tolerance_m to the simplified line, so dense
+/// polylines (a point every few centimetres) become long straight legs and sampled arcs.
+std::vector<Vec2> simplify(const std::vector<Vec2>& pts, double tolerance_m) {
+  std::vector<bool> keep(pts.size(), false);
+  keep.front() = keep.back() = true;
+  std::vector<std::pair<std::size_t, std::size_t>> stack{{0, pts.size() - 1}};
+  while (!stack.empty()) {
+    const auto [a, b] = stack.back();
+    stack.pop_back();
+    const Vec2 d = pts[b] - pts[a];
+    const double len = norm(d);
+    double worst = -1.0;
+    std::size_t at = a;
+    for (std::size_t i = a + 1; i < b; ++i) {
+      const Vec2 q = pts[i] - pts[a];
+      const double dist = len > 1e-12 ? std::abs(q.x * d.y - q.y * d.x) / len : norm(q);
+      if (dist > worst) {
+        worst = dist;
+        at = i;
+      }
+    }
+    if (worst > tolerance_m) {
+      keep[at] = true;
+      stack.push_back({a, at});
+      stack.push_back({at, b});
+    }
+  }
+  std::vector<Vec2> out;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (keep[i]) {
+      out.push_back(pts[i]);
+    }
+  }
+  return out;
+}
+
 Surface segment(Vec2 a, Vec2 b, double z0, double z1, Material m, double u_off = 0.0,
                 double v_off = 0.0) {
   Surface s;
@@ -233,10 +269,15 @@ class Builder {
   void tree(Vec2 c) {
     const double trunk_h = rng_.uniform(1.8, 3.0);
     const double crown_r = rng_.uniform(0.9, 2.0);
+    const double crown_h = rng_.uniform(2.0, 4.5);
     const double u = rng_.uniform(0, 10);
+    // A crown of three tiers narrowing upwards, over a trunk that reaches into it.
     object(c, {cylinder(c, rng_.uniform(0.1, 0.22), 0.0, trunk_h + 0.5, Material::kBark, u),
-               cylinder(c, crown_r, trunk_h, trunk_h + rng_.uniform(2.0, 4.5), Material::kFoliage,
-                        u)});
+               cylinder(c, crown_r, trunk_h, trunk_h + 0.5 * crown_h, Material::kFoliage, u),
+               cylinder(c, 0.8 * crown_r, trunk_h + 0.5 * crown_h, trunk_h + 0.8 * crown_h,
+                        Material::kFoliage, u + 3),
+               cylinder(c, 0.5 * crown_r, trunk_h + 0.8 * crown_h, trunk_h + crown_h,
+                        Material::kFoliage, u + 6)});
   }
   void pole(Vec2 c, double height, double radius) {
     object(c, {cylinder(c, radius, 0.0, height, Material::kMetal, rng_.uniform(0, 10))});
@@ -313,6 +354,7 @@ class Builder {
 
 /// A corridor wall along one offset polyline: plaster with doors, posters and furniture.
 constexpr double kCorridorClearance_m = 0.85;
+constexpr double kRouteTolerance_m = 0.03;  // the layout follows the route this closely
 
 /// \a offset_m: distance of the wall from the route; furniture keeps kCorridorClearance_m free.
 void corridorWall(Builder& b, const std::vector<Vec2>& line, double side, double offset_m,
@@ -326,12 +368,12 @@ void corridorWall(Builder& b, const std::vector<Vec2>& line, double side, double
     const Vec2 d = unit(e - a);
     const Vec2 inward = -side * leftOf(d);  // from the wall towards the corridor centre
     auto at = [&](double t) { return a + t * d; };
-    double t = 0.0;
+    double t = 1.0;  // keep clear of the mitred corners
     double wall_from = 0.0;
     // Features only where the segment is long enough to be clear of the mitred corners.
     while (len > 4.0 && t < len - 3.0) {
       t += rng.uniform(0.6, 3.0);
-      if (t < 1.0 || t > len - 3.0) {
+      if (t > len - 3.0) {
         break;
       }
       const double pick = rng.unit();
@@ -567,7 +609,7 @@ std::optional<World> World::generate(const WorldConfig& config, std::string* err
   ext.push_back(pts.front() - extension * d0);
   ext.insert(ext.end(), pts.begin(), pts.end());
   ext.push_back(pts.back() + extension * d1);
-  const Path path(std::move(ext));
+  const Path path(simplify(ext, kRouteTolerance_m));
 
   World w = empty(Environment{}, std::move(textures));
   w.route_.clear();

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
@@ -138,6 +139,43 @@ TEST(World, CorridorWallsFollowTheRouteThroughATurnAndBeyondItsEnds) {
                           [](const Surface& s) { return s.door_state == DoorState::kOpenOnly; }));
 }
 
+TEST(World, EveryCorridorSeedHasDoorsAndPostersAlongTheRoute) {
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    std::string error;
+    const auto w = World::generate(straightRoute(WorldPreset::kCorridor, seed), &error);
+    ASSERT_TRUE(w) << error;
+    // THEN within the 10 m route and 15 m ahead of it there are closed doors and posters
+    int doors = 0, posters = 0;
+    for (const Surface& s : w->surfaces()) {
+      const bool near = s.x0_m > -2.0 && s.x0_m < 25.0;
+      doors += near && s.material == Material::kDoor && s.door_state == DoorState::kClosedOnly;
+      posters += near && s.material == Material::kPoster;
+    }
+    EXPECT_GE(doors, 2);
+    EXPECT_GE(posters, 2);
+  }
+}
+
+TEST(World, DenseRoutePolylinesGiveTheSameKindOfWorld) {
+  // GIVEN a 10 m straight route given as a point every 5 cm (as divs-sim samples routes)
+  WorldConfig dense = straightRoute(WorldPreset::kCorridor, 4);
+  dense.route.clear();
+  for (int i = 0; i <= 200; ++i) {
+    dense.route.push_back({0.05 * i, 0.0, 0.0});
+  }
+  std::string error;
+  const auto w = World::generate(dense, &error);
+  const auto sparse = World::generate(straightRoute(WorldPreset::kCorridor, 4), &error);
+  ASSERT_TRUE(w && sparse) << error;
+  // THEN the corridor has doors and posters along long walls, exactly as from the two-point
+  // route, and keeps the dense route for the movers
+  EXPECT_EQ(w->surfaces().size(), sparse->surfaces().size());
+  EXPECT_GT(countMaterial(*w, Material::kDoor), 2);
+  EXPECT_GT(countMaterial(*w, Material::kPoster), 2);
+  EXPECT_EQ(w->route().size(), 201u);
+}
+
 TEST(World, OutdoorPresetsHaveFarBuildingsAndTheirOwnFurniture) {
   for (auto preset : {WorldPreset::kEntrance, WorldPreset::kParking}) {
     SCOPED_TRACE(std::string(worldPresetName(preset)));
@@ -164,22 +202,38 @@ TEST(World, OutdoorPresetsHaveFarBuildingsAndTheirOwnFurniture) {
 }
 
 TEST(World, NothingStandsOnARouteWithTurns) {
-  // GIVEN a route with a left and a right turn (where one leg's roadside is the next one's lane)
+  // GIVEN a route with a left and a right turn (where one leg's roadside is the next one's lane),
+  // or a sampled arc
+  std::vector<std::array<double, 2>> route_points;
   for (auto preset : {WorldPreset::kCorridor, WorldPreset::kEntrance, WorldPreset::kParking}) {
     for (std::uint64_t seed : {1u, 2u, 3u}) {
       SCOPED_TRACE(std::string(worldPresetName(preset)) + " seed " + std::to_string(seed));
       WorldConfig c = straightRoute(preset, seed);
       c.route = {{0, 0, 0}, {8, 0, 0}, {8, 8, 0}, {16, 8, 0}};
-      std::string error;
-      const auto w = World::generate(c, &error);
-      ASSERT_TRUE(w) << error;
-      // THEN no surface (closed doors included) comes within 0.8 m of the route
-      std::vector<std::array<double, 2>> route_points;
+      route_points.clear();
       for (double s = 0.0; s <= 24.0; s += 0.2) {
         route_points.push_back(s <= 8    ? std::array{s, 0.0}
                                : s <= 16 ? std::array{8.0, s - 8.0}
                                          : std::array{s - 8.0, 8.0});
       }
+      if (seed == 3) {
+        // A 90 deg left arc of radius 2 m sampled every 5 cm, then 6 m straight.
+        c.route.clear();
+        route_points.clear();
+        for (int i = 0; i <= 62; ++i) {
+          const double a = 0.5 * std::numbers::pi * i / 62.0;
+          c.route.push_back({2.0 * std::sin(a), 2.0 - 2.0 * std::cos(a), 0.0});
+          route_points.push_back({c.route.back().x_m, c.route.back().y_m});
+        }
+        for (double y = 2.0; y <= 8.0; y += 0.2) {
+          route_points.push_back({2.0, y});
+        }
+        c.route.push_back({2.0, 8.0, 0.0});
+      }
+      std::string error;
+      const auto w = World::generate(c, &error);
+      ASSERT_TRUE(w) << error;
+      // THEN no surface (closed doors included) comes within 0.8 m of the route
       for (const Surface& surf : w->surfaces()) {
         if (surf.door_state == DoorState::kOpenOnly) {
           continue;  // swung leaves stand in the wall's recess, checked with the doors closed

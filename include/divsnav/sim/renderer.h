@@ -15,10 +15,14 @@ namespace divsnav::sim {
 /// \brief Draws what the robot's camera sees in a World: a per-column ray caster.
 ///
 /// Vertical surfaces (segments, cylinders) are intersected per image column and painted far
-/// to near with perspective-correct, mip-mapped texture lookups; floor and ceiling are cast per
-/// row, the sky is a dome at infinity (rotates with the heading, no parallax). Then shading
-/// from Conditions::light_direction_deg, haze, gamma/gain, auto-exposure and sensor noise.
-/// The geometry is exactly CameraModel::project()'s (including its pitch approximation).
+/// to near (at most 48 per column, the nearest kept) with perspective-correct, mip-mapped,
+/// nearest-texel lookups; floor and ceiling are cast per row; the sky is a cloud layer seen from
+/// a fixed origin, so it rotates with the heading but shows no parallax, fading into the haze
+/// at the horizon. Then shading from Conditions::light_direction_deg, floor shadows, haze,
+/// gamma/gain, auto-exposure and sensor noise. The geometry is exactly CameraModel::project()'s
+/// (including its pitch approximation): a pixel is covered when its centre is.
+///
+/// Cost: about 1 ms (corridor, entrance) to 2 ms (parking) per 640x480 frame on one core.
 ///
 /// State machine: Unconfigured --configure()--> Configured; configure() may be called again
 /// (e.g. per traversal with new Conditions). render() refuses to work when Unconfigured.
