@@ -11,11 +11,20 @@
 
 namespace {
 std::atomic<long> g_allocations{0};
+
+// Out of line so that GCC does not pair an inlined new with free() and warn about a
+// mismatched allocation (-Wmismatched-new-delete, seen in the sanitizer build).
+[[gnu::noinline]] void* acquire(std::size_t n) {
+  return std::malloc(n == 0 ? 1 : n);
+}
+[[gnu::noinline]] void release(void* p) noexcept {
+  std::free(p);
+}
 }  // namespace
 
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) {
+  if (void* p = acquire(n)) {
     return p;
   }
   throw std::bad_alloc();
@@ -24,16 +33,16 @@ void* operator new[](std::size_t n) {
   return operator new(n);
 }
 void operator delete(void* p) noexcept {
-  std::free(p);
+  release(p);
 }
 void operator delete[](void* p) noexcept {
-  std::free(p);
+  release(p);
 }
 void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
+  release(p);
 }
 void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
+  release(p);
 }
 
 namespace divsnav::sim {
