@@ -86,6 +86,8 @@ bool ReplayController::start(const Route* route, const OdometrySample& origin) {
   heading_offset_rad_ = 0.0;
   last_command_turn_radps_ = 0.0;
   maneuver_count_ = 0;
+  low_confidence_run_ = 0;
+  reacquire_count_ = 0;
   state_ = ReplayState::kFilling;
   return true;
 }
@@ -198,6 +200,15 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
         }
         break;
       case ControlMode::kContinuous: {
+        if (result.shift.confidence < nav_.track_confidence) {
+          if (++low_confidence_run_ >= nav_.reacquire_estimates) {
+            low_confidence_run_ = 0;
+            ++reacquire_count_;
+            timeZero();  // the lock is lost: refill and select from the argmax again
+          }
+          break;
+        }
+        low_confidence_run_ = 0;
         double mean = 0.0;
         for (int i = 0; i < window_count_; ++i) {
           mean += window_offset_rad_[static_cast<std::size_t>(i)];

@@ -42,6 +42,11 @@ struct NavParams {
   double estimate_blend = 0.35;
   /// Estimates with a confidence below this are ignored, 0 … 1.
   double min_confidence = 0.0;
+  /// Continuous mode: estimates below this confidence do not move the heading target, 0 … 1.
+  double track_confidence = 0.05;
+  /// Continuous mode: after this many low-confidence estimates in a row the lock is taken as
+  /// lost: a time zero, so the stream refills and selection restarts from the argmax.
+  int reacquire_estimates = 10;
   /// Continuous mode: 1 = feed the DiVS stream heading-stabilised frames (each frame's columns
   /// remapped by the odometry heading change since the last time zero, as if the camera had
   /// kept its heading), so the steering does not clutter the change image (Fig. 6); 0 = raw.
@@ -88,6 +93,12 @@ void forEachNavParam(Params& params, Visitor&& visit) {
         params.estimate_blend);
   visit(NavParamInfo{"min_confidence", "", 0.0, 1.0, "estimates below this are ignored"},
         params.min_confidence);
+  visit(NavParamInfo{"track_confidence", "", 0.0, 1.0,
+                     "continuous: estimates below this do not steer"},
+        params.track_confidence);
+  visit(NavParamInfo{"reacquire_estimates", "estimates", 1, 100000,
+                     "continuous: low-confidence estimates in a row before a time zero"},
+        params.reacquire_estimates);
   visit(NavParamInfo{"stabilize", "0|1", 0, 1,
                      "continuous: heading-stabilise frames by odometry before DiVS"},
         params.stabilize);

@@ -65,7 +65,8 @@ struct ReplayFrameInfo {
 ///   the odometry heading change δ since the last time zero (u_src = c + f·tan(atan((u − c)/f)
 ///   + δ), pixels outside the frame are 0), so the stream sees a camera that kept the anchor
 ///   heading and θ_ref is that anchor; without it θ_ref is the mean odometry heading over the
-///   frames in the change image.
+///   frames in the change image. Estimates below NavParams::track_confidence do not steer;
+///   NavParams::reacquire_estimates of them in a row mean the lock is lost: a time zero.
 /// Estimation pauses (frames discarded) while the taught or commanded turn rate exceeds
 /// NavParams::pause_turn_rate_radps and resumes with a time zero. When the taught length has
 /// been driven the replay finishes and commands zero.
@@ -106,6 +107,8 @@ class ReplayController {
   [[nodiscard]] double headingOffsetTarget_rad() const { return heading_offset_rad_; }
   /// \brief Number of manoeuvres started (paper mode).
   [[nodiscard]] int maneuverCount() const { return maneuver_count_; }
+  /// \brief Number of lost locks that forced a time zero (continuous mode).
+  [[nodiscard]] int reacquireCount() const { return reacquire_count_; }
   [[nodiscard]] const core::DriftEstimator& estimator() const { return estimator_; }
 
  private:
@@ -149,6 +152,8 @@ class ReplayController {
   Pose2 maneuver_goal_;
   ManeuverPhase maneuver_phase_ = ManeuverPhase::kDrive;
   int maneuver_count_ = 0;
+  int low_confidence_run_ = 0;
+  int reacquire_count_ = 0;
 };
 
 }  // namespace divsnav::nav
