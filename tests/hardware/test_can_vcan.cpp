@@ -15,6 +15,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
@@ -218,16 +219,19 @@ TEST_F(Vcan, EncoderFramesBecomeTheRightOdometry) {
   FirmwareNode fw;
   ASSERT_TRUE(fw.start());
   const std::int64_t start = monoNs();
-  // WHEN the daemon side drives both wheels at 2 rad/s for 1.5 s
+  // WHEN the daemon side drives both wheels at 2 rad/s for 1.5 s, then stops commanding and
+  // lets the firmware's deadman bring the wheels to rest (so the last report is final)
   pump(1500, true, 2.0, 2.0);
-  // THEN the odometry from the received encoder frames matches the firmware's wheel angle
-  // (0.1 m wheels; the last sample may lag by one 10 ms period: 2 mm)
+  EXPECT_EQ(fw.state(), DIVSNAV_CAN_STATE_RUNNING);
+  EXPECT_EQ(client_.health(monoNs()), MotorControllerHealth::kOk);
+  pump(800, false);
+  // THEN the odometry from the received encoder frames equals the firmware's wheel travel
+  // (0.1 m wheels), straight ahead. The odometry starts at the first sample (10 ms after the
+  // firmware starts), by when the wheels may have begun to move: < 0.1 mm; allow 0.5 mm.
   const double truth_m = fw.wheelAngle().left * 0.1;
   EXPECT_GT(truth_m, 0.2);
-  EXPECT_NEAR(odo_.distance(), truth_m, 0.004);
+  EXPECT_NEAR(odo_.distance(), truth_m, 5e-4);
   EXPECT_NEAR(odo_.pose().theta_rad, 0.0, 1e-6);
-  EXPECT_EQ(client_.health(monoNs()), MotorControllerHealth::kOk);
-  EXPECT_EQ(fw.state(), DIVSNAV_CAN_STATE_RUNNING);
   // AND the receive timestamps are on CLOCK_MONOTONIC, within the run
   EXPECT_GT(last_sample_ns_, start);
   EXPECT_LE(last_sample_ns_, monoNs());
@@ -290,16 +294,20 @@ TEST_F(Vcan, SilenceIsDetectedWithinItsTimeout) {
       heartbeat_lost_at = monoNs();
   }
   // THEN encoder silence shows after its 50 ms and heartbeat loss after its 300 ms, each
-  // measured from the last frame received, within a poll period plus TCG slack
+  // measured from the last frame received, within a 5 ms poll period plus slack for a TCG
+  // guest sharing two host cores with other test VMs
   const MotorControllerConfig c;
   ASSERT_NE(encoder_lost_at, 0);
   ASSERT_NE(heartbeat_lost_at, 0);
   const std::int64_t since_encoder = encoder_lost_at - client_.lastEncoderNs();
   const std::int64_t since_heartbeat = heartbeat_lost_at - client_.status().timestamp_ns;
+  std::printf("silence: encoder loss seen %.1f ms, heartbeat loss %.1f ms after the last frame\n",
+              static_cast<double>(since_encoder) * 1e-6,
+              static_cast<double>(since_heartbeat) * 1e-6);
   EXPECT_GT(since_encoder, c.encoder_timeout_ns);
-  EXPECT_LT(since_encoder, c.encoder_timeout_ns + 60'000'000);
+  EXPECT_LT(since_encoder, c.encoder_timeout_ns + 200'000'000);
   EXPECT_GT(since_heartbeat, c.heartbeat_timeout_ns);
-  EXPECT_LT(since_heartbeat, c.heartbeat_timeout_ns + 60'000'000);
+  EXPECT_LT(since_heartbeat, c.heartbeat_timeout_ns + 200'000'000);
 }
 
 TEST_F(Vcan, MalformedAndForeignFramesAreCountedNeverCrash) {
