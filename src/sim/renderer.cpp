@@ -301,6 +301,20 @@ std::uint32_t toFixed(double texels) {
   return static_cast<std::uint32_t>(static_cast<std::int64_t>(std::llround(texels * 65536.0)));
 }
 
+/// Bilinear texel at 16.16 fixed-point (u, v), already shifted by half a texel; wraps.
+inline int bilinear(const std::uint8_t* data, int l2, std::uint32_t mask, std::uint32_t u,
+                    std::uint32_t v) {
+  const std::uint32_t u0 = (u >> 16) & mask, v0 = (v >> 16) & mask;
+  const std::uint32_t u1 = (u0 + 1) & mask, v1 = (v0 + 1) & mask;
+  const int fu = static_cast<int>((u >> 8) & 255u), fv = static_cast<int>((v >> 8) & 255u);
+  const int top = data[(v0 << l2) | u0] * (256 - fu) + data[(v0 << l2) | u1] * fu;
+  const int bot = data[(v1 << l2) | u0] * (256 - fu) + data[(v1 << l2) | u1] * fu;
+  return (top * (256 - fv) + bot * fv) >> 16;
+}
+
+constexpr std::uint32_t kHalfTexel = 1u << 15;  // 0.5 in 16.16 fixed point
+constexpr std::uint32_t kOneTexel = 1u << 16;
+
 double hazeKeep(const Environment& env, double depth) {
   return env.haze_distance_m > 0.0 ? std::exp2(-depth / env.haze_distance_m) : 1.0;
 }
@@ -396,11 +410,23 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
     const std::uint32_t du = toFixed(step * sn * tpm_l), dv = toFixed(-step * c * tpm_l);
     const int a = static_cast<int>(std::lround(256.0 * keep * gain));
     const int b = static_cast<int>(std::lround(256.0 * haze * (1.0 - keep)));
-    for (int i = 0; i < w; ++i) {
-      const std::uint32_t tu = (u >> 16) & mask, tv = (v >> 16) & mask;
-      row[i] = static_cast<std::uint8_t>((data[(tv << l2) | tu] * a + b) >> 8);
-      u += du;
-      v += dv;
+    const bool magnified = level == 0 && step * tpm_l < 1.0;
+    if (magnified) {
+      // Close to the camera: bilinear, so texels do not show as blocks.
+      u -= kHalfTexel;
+      v -= kHalfTexel;
+      for (int i = 0; i < w; ++i) {
+        row[i] = static_cast<std::uint8_t>((bilinear(data, l2, mask, u, v) * a + b) >> 8);
+        u += du;
+        v += dv;
+      }
+    } else {
+      for (int i = 0; i < w; ++i) {
+        const std::uint32_t tu = (u >> 16) & mask, tv = (v >> 16) & mask;
+        row[i] = static_cast<std::uint8_t>((data[(tv << l2) | tu] * a + b) >> 8);
+        u += du;
+        v += dv;
+      }
     }
     return std::array<double, 4>{px, py, step * sn, -step * c};
   };
@@ -590,7 +616,8 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       const int l2 = tex.log2Size() - level;
       const std::uint32_t mask = (1u << l2) - 1u;
       const std::uint8_t* data = tex.levelData(level);
-      const std::uint32_t tu = (toFixed(hit.u_m * tpm_l) >> 16) & mask;
+      const std::uint32_t ufix = toFixed(hit.u_m * tpm_l);
+      const std::uint32_t tu = (ufix >> 16) & mask;
       std::uint32_t v = toFixed(((cs.z1 + cs.v_off - h) + ((j0 + 0.5) - cy) / inv) * tpm_l);
       const std::uint32_t dv = toFixed(tpm_l / inv);
       const double keep = hazeKeep(env, depth);
@@ -598,10 +625,21 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       const int gb = static_cast<int>(std::lround(256.0 * haze * (1.0 - keep)));
       std::uint8_t* p = out.data() + static_cast<std::size_t>(j0) * static_cast<std::size_t>(w) +
                         static_cast<std::size_t>(i);
-      for (int j = j0; j < j1; ++j) {
-        *p = static_cast<std::uint8_t>((data[(((v >> 16) & mask) << l2) | tu] * ga + gb) >> 8);
-        p += w;
-        v += dv;
+      if (level == 0 && dv < kOneTexel) {
+        // Close to the camera: bilinear, so texels do not show as blocks.
+        v -= kHalfTexel;
+        for (int j = j0; j < j1; ++j) {
+          *p = static_cast<std::uint8_t>(
+              (bilinear(data, l2, mask, ufix - kHalfTexel, v) * ga + gb) >> 8);
+          p += w;
+          v += dv;
+        }
+      } else {
+        for (int j = j0; j < j1; ++j) {
+          *p = static_cast<std::uint8_t>((data[(((v >> 16) & mask) << l2) | tu] * ga + gb) >> 8);
+          p += w;
+          v += dv;
+        }
       }
     }
   }
