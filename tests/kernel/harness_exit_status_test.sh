@@ -18,5 +18,15 @@ rc=$?
 "$vmrun" --workdir "$work" --setup bogus -- true 2>/dev/null
 rc=$?
 [[ $rc -eq 125 ]] || { echo "FAIL: --setup bogus gave $rc"; fail=1; }
+# GIVEN a guest that cannot boot (an initramfs without /init: the kernel panics)
+# WHEN run through vmrun THEN it retries the boot and gives 125, never the job's status.
+broken=$(mktemp -d "${TMPDIR:-/tmp}/divsnav-vmrun-broken.XXXXXX")
+trap 'rm -f "$probe"; rm -rf "$broken"' EXIT
+ln -s "$(readlink -f "$work/vmlinux")" "$broken/vmlinux"
+echo "not an initramfs" | gzip >"$broken/initrd.gz"
+out=$(VMRUN_BOOT_ATTEMPTS=2 "$vmrun" --workdir "$broken" --setup "" --timeout 60 -- true 2>&1)
+rc=$?
+[[ $rc -eq 125 ]] || { echo "FAIL: an unbootable guest gave $rc"; fail=1; }
+[[ $out == *"attempt 2 of 2"* ]] || { echo "FAIL: no boot retries reported"; fail=1; }
 [[ $fail -eq 0 ]] && echo "PASS: exit statuses propagate"
 exit $fail
