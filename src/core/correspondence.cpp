@@ -25,20 +25,17 @@ std::size_t Correspondence::match(const TeachTrack& teach, const StepPosition& r
   if (n == 0) {
     return 0;
   }
-  std::size_t found = last_;
-  switch (mode_) {
-    case CorrespondenceMode::kIndex:
-      found = replay.index < n ? replay.index : n - 1;  // eq. 11, clamped to the route
-      break;
-    case CorrespondenceMode::kTime:
-      found = closestFrom(teach.time_s, last_ < n ? last_ : n - 1, replay.time_s);  // eq. 12
-      break;
-    case CorrespondenceMode::kDistance:
-      found = closestFrom(teach.distance_m, last_ < n ? last_ : n - 1, replay.distance_m);
-      break;
+  const std::size_t from = last_ < n ? last_ : n - 1;
+  std::size_t found = 0;
+  if (mode_ == CorrespondenceMode::kIndex) {
+    found = replay.index < n ? replay.index : n - 1;  // eq. 11, clamped to the route
+  } else if (mode_ == CorrespondenceMode::kTime) {
+    found = closestFrom(teach.time_s, from, replay.time_s);  // eq. 12
+  } else {
+    found = closestFrom(teach.distance_m, from, replay.distance_m);  // eq. 13
   }
-  if (found < last_) {
-    found = last_ < n ? last_ : n - 1;  // the monotonic clamp
+  if (found < from) {
+    found = from;  // the monotonic clamp
   }
   last_ = found;
   return found;

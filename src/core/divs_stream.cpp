@@ -38,7 +38,7 @@ void histogramRow(const std::uint8_t* levels, int width, std::uint32_t (&sub)[4]
 // independent even where consecutive levels repeat (as interleaved sub-histograms are).
 void binHistogramRow(const std::uint8_t* levels, int width, const std::uint32_t* bin_offsets,
                      std::uint32_t* bin_histograms) {
-  const int quarter = width / 4;
+  const std::ptrdiff_t quarter = width / 4;
   const std::uint8_t* l0 = levels;
   const std::uint8_t* l1 = levels + quarter;
   const std::uint8_t* l2 = levels + 2 * quarter;
@@ -47,13 +47,13 @@ void binHistogramRow(const std::uint8_t* levels, int width, const std::uint32_t*
   const std::uint32_t* o1 = bin_offsets + quarter;
   const std::uint32_t* o2 = bin_offsets + 2 * quarter;
   const std::uint32_t* o3 = bin_offsets + 3 * quarter;
-  for (int c = 0; c < quarter; ++c) {
+  for (std::ptrdiff_t c = 0; c < quarter; ++c) {
     ++bin_histograms[o0[c] + l0[c]];
     ++bin_histograms[o1[c] + l1[c]];
     ++bin_histograms[o2[c] + l2[c]];
     ++bin_histograms[o3[c] + l3[c]];
   }
-  for (int c = 4 * quarter; c < width; ++c) {
+  for (std::ptrdiff_t c = 4 * quarter; c < width; ++c) {
     ++bin_histograms[bin_offsets[c] + levels[c]];
   }
 }
@@ -121,7 +121,7 @@ const std::uint8_t* DivsStream::downscaled(const ImageView& frame) {
     for (int x = 0; x < width_; ++x) {
       int sum = 0;
       for (int dy = 0; dy < f; ++dy) {
-        const std::uint8_t* in = frame.row(y * f + dy) + x * f;
+        const std::uint8_t* in = frame.row(y * f + dy) + static_cast<std::ptrdiff_t>(x) * f;
         for (int dx = 0; dx < f; ++dx) {
           sum += in[dx];
         }

@@ -12,8 +12,10 @@ std::optional<std::string> ShiftEstimator::configure(int bins, int window) {
   }
   bins_ = bins;
   window_ = window;
-  teach_windows_.assign(static_cast<std::size_t>((bins - window) * window), 0.0);
-  replay_windows_.assign(static_cast<std::size_t>((bins - window + 1) * window), 0.0);
+  teach_windows_.assign(static_cast<std::size_t>(bins - window) * static_cast<std::size_t>(window),
+                        0.0);
+  replay_windows_.assign(
+      static_cast<std::size_t>(bins - window + 1) * static_cast<std::size_t>(window), 0.0);
   return std::nullopt;
 }
 

@@ -13,6 +13,10 @@
 #include "divsnav/core/frame_selector.h"
 #include "synthetic_corridor.h"
 
+// The replacements below pair malloc with free by design; GCC cannot see that once they are
+// inlined into callers and warns about new/free pairs.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace

@@ -8,11 +8,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <opencv2/imgcodecs.hpp>
 
 #include "sequence.h"
 
@@ -29,10 +28,10 @@ struct Run {
 Run run(const std::string& args) {
   static int counter = 0;
   const fs::path dir = fs::temp_directory_path();
-  const fs::path out = dir / ("divs_eval_out_" + std::to_string(::getpid()) + "_" +
-                              std::to_string(counter));
-  const fs::path err = dir / ("divs_eval_err_" + std::to_string(::getpid()) + "_" +
-                              std::to_string(counter++));
+  const fs::path out =
+      dir / ("divs_eval_out_" + std::to_string(::getpid()) + "_" + std::to_string(counter));
+  const fs::path err =
+      dir / ("divs_eval_err_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
   const std::string command =
       std::string(DIVS_EVAL) + " " + args + " >" + out.string() + " 2>" + err.string();
   const int raw = std::system(command.c_str());
@@ -75,9 +74,9 @@ int lineCount(const std::string& text) {
 class DivsEval : public testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("divs_eval_test_" + std::to_string(::getpid()) + "_" +
-            testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ =
+        fs::temp_directory_path() / ("divs_eval_test_" + std::to_string(::getpid()) + "_" +
+                                     testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -118,9 +117,8 @@ TEST_F(DivsEval, ShiftOfASyntheticPairIsTheGeneratedShift) {
 }
 
 TEST_F(DivsEval, VectorsWritesOneRowPerSelectedFrameWithDValues) {
-  ASSERT_EQ(run("synth " + (dir_ / "seq").string() + " --frames 30 --width 320 --height 120")
-                .status,
-            0);
+  ASSERT_EQ(
+      run("synth " + (dir_ / "seq").string() + " --frames 30 --width 320 --height 120").status, 0);
   const fs::path csv = dir_ / "v.csv";
   const auto r = run("vectors " + (dir_ / "seq/teach").string() + " --csv " + csv.string() +
                      " --w 10 --d 20 --e 4");
@@ -171,9 +169,8 @@ class DivsEvalBadInput : public DivsEval, public testing::WithParamInterface<Bad
 
 TEST_P(DivsEvalBadInput, OneClearLineAndExit2) {
   // GIVEN a good sequence, a corrupt one, a mismatched one and an empty folder
-  ASSERT_EQ(run("synth " + (dir_ / "good").string() + " --frames 30 --width 200 --height 60")
-                .status,
-            0);
+  ASSERT_EQ(
+      run("synth " + (dir_ / "good").string() + " --frames 30 --width 200 --height 60").status, 0);
   fs::create_directories(dir_ / "empty");
   fs::create_directories(dir_ / "corrupt");
   fs::copy(dir_ / "good/teach/frame_000000.png", dir_ / "corrupt/a.png");
@@ -215,13 +212,12 @@ INSTANTIATE_TEST_SUITE_P(
                  "unreadable image"},
         BadInput{"MismatchedSizes", "vectors {d}/mixed --csv {d}/existing.csv", "differs"},
         BadInput{"BadOdometry", "vectors {d}/badodo --csv {d}/existing.csv", "odometry.csv:2"},
-        BadInput{"DistanceNeedsOdometry",
-                 "shift {d}/noodo {d}/noodo --csv {d}/existing.csv", "no odometry.csv"},
+        BadInput{"DistanceNeedsOdometry", "shift {d}/noodo {d}/noodo --csv {d}/existing.csv",
+                 "no odometry.csv"},
         BadInput{"TeachReplaySizes",
                  "shift {d}/good/teach {d}/mixed --csv {d}/existing.csv --correspondence index",
                  "differs"},
-        BadInput{"EAboveD", "vectors {d}/good/teach --csv {d}/existing.csv --d 5 --e 5",
-                 "divs.e"},
+        BadInput{"EAboveD", "vectors {d}/good/teach --csv {d}/existing.csv --d 5 --e 5", "divs.e"},
         BadInput{"WZero", "vectors {d}/good/teach --csv {d}/existing.csv --w 0", "divs.w"},
         BadInput{"BadRegion", "vectors {d}/good/teach --csv {d}/existing.csv --otsu-region mid",
                  "--otsu-region"},

@@ -40,7 +40,9 @@ struct Failure {
   std::string message;
 };
 
-[[noreturn]] void fail(const std::string& message) { throw Failure{message}; }
+[[noreturn]] void fail(const std::string& message) {
+  throw Failure{message};
+}
 
 /// An output file that appears only when complete (write, flush, rename).
 class AtomicCsv {
@@ -207,8 +209,8 @@ int runVectors(const fs::path& folder, const fs::path& csv_path, const DivsParam
   return 0;
 }
 
-int runShift(const fs::path& teach_folder, const fs::path& replay_folder,
-             const fs::path& csv_path, const DivsParams& params) {
+int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const fs::path& csv_path,
+             const DivsParams& params) {
   const auto teach = open(teach_folder);
   const auto replay = open(replay_folder);
   requireOdometry(teach, params);
@@ -308,8 +310,8 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder,
   return 0;
 }
 
-int runSynth(const fs::path& out, int shift_columns, int frames, int width, int height,
-             double gain, const DivsParams& params) {
+int runSynth(const fs::path& out, int shift_columns, int frames, int width, int height, double gain,
+             const DivsParams& params) {
   // The replay sees the teach view moved shift_columns change-vector columns to the right
   // (what a robot turned to the left of the teach path sees), under a lighting gain.
   const double column_px = static_cast<double>(width) / params.bins;
@@ -340,9 +342,10 @@ int runSynth(const fs::path& out, int shift_columns, int frames, int width, int 
   if (!teach.close(error) || !replay.close(error)) {
     fail(error);
   }
-  std::printf("divs-eval: wrote %d teach and %d replay frames (%dx%d, replay shifted %+d columns"
-              " = %+d px, gain %.2f) to %s\n",
-              frames, frames, width, height, shift_columns, shift_px, gain, out.c_str());
+  std::printf(
+      "divs-eval: wrote %d teach and %d replay frames (%dx%d, replay shifted %+d columns"
+      " = %+d px, gain %.2f) to %s\n",
+      frames, frames, width, height, shift_columns, shift_px, gain, out.c_str());
   return 0;
 }
 

@@ -5,9 +5,8 @@
 #include <charconv>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
-
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 namespace divsnav::eval {
 namespace fs = std::filesystem;
@@ -197,8 +196,8 @@ bool SequenceWriter::close(std::string& error) {
   out << "frame,t,distance,x,y,theta\n";
   out.precision(9);
   for (const auto& r : rows_) {
-    out << r.frame << ',' << r.time_s << ',' << r.distance_m << ',' << r.x_m << ',' << r.y_m
-        << ',' << r.theta_rad << '\n';
+    out << r.frame << ',' << r.time_s << ',' << r.distance_m << ',' << r.x_m << ',' << r.y_m << ','
+        << r.theta_rad << '\n';
   }
   out.close();
   if (!out) {

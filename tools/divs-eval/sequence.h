@@ -4,11 +4,10 @@
 // optional odometry.csv (header frame,t,distance,x,y,theta; seconds, metres, radians).
 
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 namespace divsnav::eval {
 

@@ -39,6 +39,7 @@ using ChangeValue = float;
 class DivsStream {
  public:
   DivsStream() = default;
+  ~DivsStream() = default;
   DivsStream(const DivsStream&) = delete;
   DivsStream& operator=(const DivsStream&) = delete;
   DivsStream(DivsStream&&) = default;
