@@ -10,9 +10,9 @@ namespace divsnav::hw {
 
 /// \brief One captured grayscale frame, borrowed from the camera.
 struct CameraFrame {
-  core::ImageView image;       ///< 8-bit gray; valid until the next read() or deactivate()
-  std::int64_t timestamp_ns;   ///< capture time, CLOCK_MONOTONIC, nanoseconds
-  std::uint64_t sequence;      ///< driver frame counter; gaps mean dropped frames
+  core::ImageView image;      ///< 8-bit gray; valid until the next read() or deactivate()
+  std::int64_t timestamp_ns;  ///< capture time, CLOCK_MONOTONIC, nanoseconds
+  std::uint64_t sequence;     ///< driver frame counter; gaps mean dropped frames
 };
 
 /// \brief A source of grayscale frames: a V4L2 webcam on the robot, a rendered world in the

@@ -10,12 +10,12 @@ namespace divsnav::hw {
 
 /// \brief One classic CAN frame (11- or 29-bit id, up to 8 data bytes).
 struct CanFrame {
-  std::uint32_t id = 0;               ///< identifier without flag bits
-  bool extended = false;              ///< 29-bit identifier
-  bool error = false;                 ///< an error frame (id holds the CAN_ERR_* class bits)
-  std::uint8_t dlc = 0;               ///< data length, 0 … 8
+  std::uint32_t id = 0;   ///< identifier without flag bits
+  bool extended = false;  ///< 29-bit identifier
+  bool error = false;     ///< an error frame (id holds the CAN_ERR_* class bits)
+  std::uint8_t dlc = 0;   ///< data length, 0 … 8
   std::array<std::uint8_t, 8> data{};
-  std::int64_t timestamp_ns = 0;      ///< receive time, CLOCK_MONOTONIC, nanoseconds
+  std::int64_t timestamp_ns = 0;  ///< receive time, CLOCK_MONOTONIC, nanoseconds
 };
 
 /// \brief A CAN bus: SocketCAN on the robot, an in-process bus to the firmware model in the
