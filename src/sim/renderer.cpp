@@ -39,6 +39,7 @@ struct CastSurface {
   double u_off = 0, v_off = 0;
   double texels_per_m = 1;
   const Texture* texture = nullptr;
+  bool one_sided = false;
 };
 
 struct Hit {
@@ -116,6 +117,7 @@ CastSurface makeCast(const Surface& s, const TextureSet& tex, double lx, double 
   c.v_off = s.texture_v_offset_m;
   c.texels_per_m = materialTexelsPerMetre(s.material) * (s.texture_scale > 0 ? s.texture_scale : 1);
   c.texture = &tex.texture(s.material);
+  c.one_sided = s.one_sided;
   if (s.shape == SurfaceShape::kSegment) {
     c.length = std::hypot(c.x1 - c.x0, c.y1 - c.y0);
     if (c.length > 0) {
@@ -500,6 +502,9 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
   };
   auto cast = [&](const CastSurface& cs) {
     if (cs.shape == SurfaceShape::kSegment) {
+      if (cs.one_sided && (cam.x_m - cs.x0) * cs.nx + (cam.y_m - cs.y0) * cs.ny >= 0) {
+        return;  // a back face: the camera is on the inner (left) side of the outline
+      }
       double fa, la, fb, lb;
       toCam(cs.x0, cs.y0, fa, la);
       toCam(cs.x1, cs.y1, fb, lb);

@@ -224,10 +224,15 @@ std::vector<Surface> box(Vec2 c, Vec2 d, double along, double across, double z0,
                          Material m, double u_off) {
   const Vec2 a = 0.5 * along * d;
   const Vec2 b = 0.5 * across * leftOf(d);
-  const Vec2 p0 = c - a - b, p1 = c + a - b, p2 = c + a + b, p3 = c - a + b;
-  return {segment(p0, p1, z0, z1, m, u_off), segment(p1, p2, z0, z1, m, u_off + along),
-          segment(p2, p3, z0, z1, m, u_off + along + across),
-          segment(p3, p0, z0, z1, m, u_off + 2 * along + across)};
+  const Vec2 p0 = c - a - b, p1 = c + a - b, p2 = c + a + b, p3 = c - a + b;  // CCW
+  std::vector<Surface> faces{segment(p0, p1, z0, z1, m, u_off),
+                             segment(p1, p2, z0, z1, m, u_off + along),
+                             segment(p2, p3, z0, z1, m, u_off + along + across),
+                             segment(p3, p0, z0, z1, m, u_off + 2 * along + across)};
+  for (Surface& f : faces) {
+    f.one_sided = true;  // the inside of a box is never seen
+  }
+  return faces;
 }
 
 class Builder {

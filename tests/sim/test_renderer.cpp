@@ -161,6 +161,31 @@ TEST(Renderer, DrawsAKnownObjectWherePprojectSaysItIs) {
   EXPECT_NE(img[static_cast<std::size_t>(v) * 640 + static_cast<std::size_t>(u)], 0);
 }
 
+TEST(Renderer, OneSidedFacesAreSeenOnlyFromOutside) {
+  auto blackPixels = [](const std::vector<std::uint8_t>& img) {
+    return std::count(img.begin(), img.end(), std::uint8_t{0});
+  };
+  for (bool towards_camera : {true, false}) {
+    // GIVEN a one-sided black wall 5 m ahead whose outside (its right) faces the camera or not
+    World w = emptyOutdoor();
+    Surface s;
+    s.x0_m = s.x1_m = 5.0;
+    s.y0_m = towards_camera ? 1.0 : -1.0;
+    s.y1_m = -s.y0_m;
+    s.z_top_m = 1.0;
+    s.material = Material::kMarkerBlack;
+    s.one_sided = true;
+    w.addStructure(s);
+    const auto img = renderOnce(w, {}, {}, {}, 0.0);
+    // THEN it is drawn (2 m x 1 m at 5 m: about 222 x 111 pixels) only when its outside faces us
+    if (towards_camera) {
+      EXPECT_NEAR(static_cast<double>(blackPixels(img)), (2.0 * kF / 5.0) * (kF / 5.0), 500.0);
+    } else {
+      EXPECT_EQ(blackPixels(img), 0);
+    }
+  }
+}
+
 TEST(Renderer, NearObjectsMoveMoreThanFarOnesForASidewaysStep) {
   // GIVEN a thin black pole 3 m ahead (left of centre) and a thick one 30 m ahead (right)
   World w = emptyOutdoor();

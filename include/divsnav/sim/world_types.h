@@ -78,6 +78,9 @@ struct Surface {
   /// structure (walls, buildings) that landscape changes never touch.
   int object_id = -1;
   DoorState door_state = DoorState::kAlways;
+  /// \brief Segments only: drawn only when seen from the right of (x0,y0)->(x1,y1), i.e. the
+  /// outside of a closed counter-clockwise outline (box faces); false: seen from both sides.
+  bool one_sided = false;
 };
 
 /// \brief A movable/removable thing made of one or more surfaces (a car, a tree, a poster).
