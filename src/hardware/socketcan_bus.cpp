@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -26,6 +27,26 @@ std::int64_t nowNs(clockid_t clock) {
   timespec ts{};
   clock_gettime(clock, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+/// CLOCK_MONOTONIC − CLOCK_REALTIME, ns. The two clocks cannot be read at once: read
+/// realtime, monotonic, realtime and keep the tightest bracket of three tries, so being
+/// preempted between two reads (milliseconds in a loaded VM) does not skew the offset.
+std::int64_t monotonicMinusRealtimeNs() {
+  std::int64_t best_span = INT64_MAX;
+  std::int64_t offset = 0;
+  for (int i = 0; i < 3; ++i) {
+    const std::int64_t r1 = nowNs(CLOCK_REALTIME);
+    const std::int64_t m = nowNs(CLOCK_MONOTONIC);
+    const std::int64_t r2 = nowNs(CLOCK_REALTIME);
+    if (r2 - r1 < best_span) {
+      best_span = r2 - r1;
+      offset = m - (r1 + (r2 - r1) / 2);
+    }
+    if (best_span < 20'000)
+      break;  // 20 µs: good enough, the usual case on the first try
+  }
+  return offset;
 }
 
 bool isDisconnect(int err) {
@@ -297,11 +318,13 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
   }
   const std::int64_t mono = nowNs(CLOCK_MONOTONIC);
   if (stamp_ns != 0) {
-    const std::int64_t real = nowNs(CLOCK_REALTIME);
-    stamp_ns = std::min(mono, stamp_ns + (mono - real));
+    stamp_ns = std::min(mono, stamp_ns + monotonicMinusRealtimeNs());
   } else {
     stamp_ns = mono;
   }
+  // Never before the previous frame: a realtime clock step must not reorder frames.
+  stamp_ns = std::max(stamp_ns, last_stamp_ns_);
+  last_stamp_ns_ = stamp_ns;
 
   frame = CanFrame{};
   frame.timestamp_ns = stamp_ns;

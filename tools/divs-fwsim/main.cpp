@@ -7,8 +7,8 @@
 //   cansend vcan0 02D#E8030000        # left wheel 1.000 rad/s, right 0: the left count grows
 //   cansend vcan0 022#                # ESTOP (latched);  cansend vcan0 038#  clears it
 //
-// The model is stepped by CLOCK_MONOTONIC in 1 ms ticks (clock_nanosleep, absolute), the
-// frames it receives act at once. Ends on SIGINT/SIGTERM or after --duration-s.
+// The model is stepped by CLOCK_MONOTONIC in 1 ms ticks (clock_nanosleep, absolute); a frame
+// it receives acts at its kernel receive time. Ends on SIGINT/SIGTERM or after --duration-s.
 // Exit status: 0 done, 2 bad arguments or interface, 1 the bus failed while running.
 
 // GCC 12 reports a false "potential null pointer dereference" inside libstdc++ as inlined
@@ -124,8 +124,23 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "divs-fwsim: node %d on %s\n", node_id, interface.c_str());
   }
 
+  // Advances the model to \a t_ns (CLOCK_MONOTONIC) and sends what it transmitted.
+  auto advanceTo = [&](std::int64_t t_ns) {
+    if (t_ns > model_ns) {
+      model.step(static_cast<double>(t_ns - model_ns) * 1e-9);
+      model_ns = t_ns;
+    }
+    divsnav::hw::CanFrame out;
+    while (model.popTransmit(out)) {
+      if (bus.write(out) == divsnav::hw::Status::kError)
+        ++bus_failures;
+    }
+  };
+
   while (!g_stop && monoNs() < end) {
-    // Take every frame that arrives until the next tick is due.
+    // Take every frame that arrives until the next tick is due; each acts at its receive
+    // time, so a stalled process (or a slow guest) replays them with their real spacing
+    // instead of tripping the deadman.
     for (;;) {
       const std::int64_t now = monoNs();
       const int wait_ms =
@@ -133,26 +148,20 @@ int main(int argc, char** argv) {
       divsnav::hw::CanFrame frame;
       const auto s = bus.read(frame, wait_ms);
       if (s == divsnav::hw::Status::kOk) {
+        advanceTo(frame.timestamp_ns);
         model.receive(frame);
         continue;
       }
       if (s == divsnav::hw::Status::kError)
         ++bus_failures;
-      if (monoNs() >= next_tick || s != divsnav::hw::Status::kOk)
-        break;
+      break;
     }
     const timespec ts{static_cast<time_t>(next_tick / 1'000'000'000),
                       static_cast<long>(next_tick % 1'000'000'000)};
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
     const std::int64_t now = monoNs();
-    model.step(static_cast<double>(now - model_ns) * 1e-9);
-    model_ns = now;
+    advanceTo(now);
     next_tick = std::max(next_tick + tick_ns, now);
-    divsnav::hw::CanFrame out;
-    while (model.popTransmit(out)) {
-      if (bus.write(out) == divsnav::hw::Status::kError)
-        ++bus_failures;
-    }
     if (bus_failures > 1000) {
       std::fprintf(stderr, "divs-fwsim: bus keeps failing: %s\n", bus.lastError().c_str());
       return 1;

@@ -65,7 +65,8 @@ struct SocketCanStats {
 ///
 /// Receive timestamps come from the kernel (SO_TIMESTAMPNS, CLOCK_REALTIME) and are moved
 /// onto CLOCK_MONOTONIC with the offset between the two clocks read at each receive (a
-/// realtime clock step shifts only the frames queued across it).
+/// realtime clock step shifts only the frames queued across it); they never go backwards
+/// from one frame to the next and never lie in the future.
 ///
 /// Real-time safety: read() and write() make syscalls only (no allocation, lock or log);
 /// lastError() text is written into storage reserved at construction. configure() and the
@@ -119,6 +120,7 @@ class SocketCanBus final : public CanBus {
   bool adopted_ = false;
   bool connected_ = false;
   std::int64_t next_reopen_ns_ = 0;
+  std::int64_t last_stamp_ns_ = 0;
   Lifecycle lifecycle_ = Lifecycle::kUnconfigured;
   std::array<CanFrame, kPendingSlots> pending_{};
   std::size_t pending_count_ = 0;
