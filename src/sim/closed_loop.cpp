@@ -11,14 +11,14 @@
 
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/frame_selector.h"
+#include "divsnav/hardware/motor_controller_client.h"
+#include "divsnav/hardware/wheel_odometry.h"
 #include "divsnav/nav/diff_drive.h"
 #include "divsnav/nav/teach_recorder.h"
-#include "divsnav/sim/encoder_odometry.h"
 #include "divsnav/sim/renderer.h"
 #include "divsnav/sim/robot_model.h"
 #include "divsnav/sim/sim_camera.h"
 #include "divsnav/sim/sim_can_bus.h"
-#include "divsnav_can.h"
 
 namespace divsnav::sim {
 
@@ -131,20 +131,26 @@ class FrameWriter {
   std::size_t count_ = 0;
 };
 
-/// Everything one traversal needs: bus, robot with firmware, renderer, camera, odometry.
+/// Everything one traversal needs: bus, robot with firmware, renderer, camera, and the host
+/// side exactly as the daemon runs it (hw::MotorControllerClient, hw::WheelOdometry).
 struct Rig {
   SimCanBus bus;
   VirtualRobot robot;
   Renderer renderer;
   SimCamera camera;
   nav::DiffDriveGeometry geometry;
-  EncoderOdometry odometry;
+  hw::MotorControllerClient client;
+  hw::WheelOdometry wheel_odometry;
+  nav::OdometrySample odometry;
+  int samples = 0;
 
   Rig(const Scenario& s, const RobotConfig& robot_config)
       : robot(robot_config, firmware::FirmwareModelConfig{}, &bus),
         camera(&renderer, &robot, s.camera_fps),
         geometry{s.robot.wheel_radius_m, s.robot.track_width_m},
-        odometry(geometry) {}
+        client(bus, hw::MotorControllerConfig{}),
+        wheel_odometry(hw::WheelOdometryConfig{s.robot.wheel_radius_m, s.robot.wheel_radius_m,
+                                               s.robot.track_width_m}) {}
 
   bool setUp(const Scenario& s, const World& world, const Conditions& conditions,
              const Pose2D& start, std::string* error) {
@@ -166,21 +172,23 @@ struct Rig {
   /// One control period: physics, then the host reads what the firmware sent.
   void advance() {
     robot.step(kControlPeriod_s);
-    hw::CanFrame frame;
-    while (bus.read(frame, 0) == hw::Status::kOk) {
-      odometry.onFrame(frame);
+    while (client.poll(0) == hw::Status::kOk) {
+    }
+    hw::EncoderSample sample;
+    while (client.popEncoderSample(sample)) {
+      (void)wheel_odometry.update(sample.left_counts, sample.right_counts);
+      odometry.timestamp_ns = sample.timestamp_ns;
+      odometry.distance_m = wheel_odometry.distance();
+      odometry.pose = nav::Pose2{wheel_odometry.pose().x_m, wheel_odometry.pose().y_m,
+                                 nav::wrapAngle(wheel_odometry.pose().theta_rad)};
+      ++samples;
     }
   }
+  [[nodiscard]] bool odometryValid() const { return samples >= 2; }
 
   void send(const nav::VelocityCommand& command) {
     const nav::WheelSpeeds wheels = nav::toWheelSpeeds(command, geometry);
-    divsnav_can_set_wheel_velocity m{static_cast<float>(wheels.left_radps),
-                                     static_cast<float>(wheels.right_radps)};
-    hw::CanFrame frame;
-    frame.id = divsnav_can_id(DIVSNAV_CAN_DEFAULT_NODE_ID, DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY);
-    frame.dlc = divsnav_can_pack_set_wheel_velocity(&m, frame.data.data());
-    frame.timestamp_ns = robot.timeNs();
-    (void)bus.write(frame);
+    (void)client.sendWheelVelocity(wheels.left_radps, wheels.right_radps);
   }
 
   double timeS() const { return static_cast<double>(robot.timeNs()) * 1e-9; }
@@ -321,11 +329,11 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
   while (rig.timeS() < timeout_s) {
     rig.advance();
     const Pose2D truth = rig.robot.pose();
-    if (!rig.odometry.valid()) {
+    if (!rig.odometryValid()) {
       rig.send({});
       continue;
     }
-    const nav::OdometrySample odo = rig.odometry.sample();
+    const nav::OdometrySample odo = rig.odometry;
     hw::CameraFrame frame{};
     if (rig.camera.read(frame, 0) == hw::Status::kOk) {
       ++result.frames;
@@ -483,11 +491,11 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
   const double timeout_s = 2.0 + s.timeout_factor * std::max(teach.duration_s, 1.0);
   while (rig.timeS() < timeout_s) {
     rig.advance();
-    if (!rig.odometry.valid()) {
+    if (!rig.odometryValid()) {
       rig.send({});
       continue;
     }
-    const nav::OdometrySample odo = rig.odometry.sample();
+    const nav::OdometrySample odo = rig.odometry;
     if (!started) {
       if (!controller.start(&teach.route, odo)) {
         *error = "replay: the taught route cannot be replayed";

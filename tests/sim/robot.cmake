@@ -1,0 +1,29 @@
+# Tests of the virtual robot, the scenarios and the closed loop (issue 3).
+add_executable(test_sim_robot
+  ${CMAKE_CURRENT_LIST_DIR}/test_robot.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_scenario.cpp)
+target_link_libraries(test_sim_robot PRIVATE divsnav_sim_robot divsnav_warnings GTest::gtest_main)
+gtest_discover_tests(test_sim_robot PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
+
+# Each closed-loop case renders a few thousand frames: seconds each, 30 s budget each.
+add_executable(test_sim_closed_loop ${CMAKE_CURRENT_LIST_DIR}/test_closed_loop.cpp)
+target_link_libraries(test_sim_closed_loop PRIVATE divsnav_sim_robot divsnav_warnings
+                      GTest::gtest_main)
+gtest_discover_tests(test_sim_closed_loop PROPERTIES LABELS sim TIMEOUT 60
+                     DISCOVERY_TIMEOUT 60)
+
+# divs-sim's command line: bad input is one line on stderr and exit status 2.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_scenario.toml "[world]\npreset = \"corridor\"\nspeed = 3\n")
+add_test(NAME divs_sim.bad_scenario_exits_2
+  COMMAND sh -c "\"$0\" run \"$1\" --out \"$2\" 2>\"$2.err\"; s=$?; cat \"$2.err\"; test $s -eq 2 && grep -q 'bad_scenario.toml:3: unknown key world.speed' \"$2.err\" && test $(wc -l < \"$2.err\") -eq 1"
+          $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/bad_scenario.toml
+          ${CMAKE_CURRENT_BINARY_DIR}/bad_scenario_out)
+add_test(NAME divs_sim.missing_scenario_exits_2
+  COMMAND sh -c "\"$0\" run /nonexistent.toml --out \"$1\"; test $? -eq 2"
+          $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/missing_out)
+add_test(NAME divs_sim.bad_option_exits_2
+  COMMAND sh -c "\"$0\" run \"$1\" --out \"$2\" --mode sideways; test $? -eq 2"
+          $<TARGET_FILE:divs-sim> ${PROJECT_SOURCE_DIR}/config/scenarios/corridor_demo.toml
+          ${CMAKE_CURRENT_BINARY_DIR}/bad_option_out)
+set_tests_properties(divs_sim.bad_scenario_exits_2 divs_sim.missing_scenario_exits_2
+                     divs_sim.bad_option_exits_2 PROPERTIES LABELS sim)

@@ -1,0 +1,134 @@
+// Closed-loop teach and replay in the simulated world: the robot must converge onto the taught
+// path, and the same scenario must give the same numbers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "divsnav/sim/closed_loop.h"
+#include "divsnav/sim/scenario.h"
+
+namespace divsnav::sim {
+namespace {
+
+struct Outcome {
+  RunMetrics metrics;
+  std::size_t rows = 0;
+  Pose2D end;
+  int estimates = 0;
+};
+
+// 320 × 240 keeps each case within a few seconds of rendering even under a parallel ctest.
+constexpr const char* kSmallCamera = "[camera]\nwidth = 320\nheight = 240\n";
+
+Outcome run(const std::string& text) {
+  std::string error;
+  const auto scenario = parseScenario(kSmallCamera + text, "test.toml", &error);
+  EXPECT_TRUE(scenario.has_value()) << error;
+  if (!scenario) {
+    return {};
+  }
+  const auto world = ClosedLoop::makeWorld(*scenario, &error);
+  EXPECT_TRUE(world.has_value()) << error;
+  if (!world) {
+    return {};
+  }
+  TraversalOptions options;
+  options.keep_shift_vectors = false;
+  const auto teach = ClosedLoop::teach(*scenario, *world, options, &error);
+  EXPECT_TRUE(teach.has_value()) << error;
+  if (!teach) {
+    return {};
+  }
+  const auto replay = ClosedLoop::replay(*scenario, *world, *teach, options, &error);
+  EXPECT_TRUE(replay.has_value()) << error;
+  if (!replay) {
+    return {};
+  }
+  Outcome out;
+  out.metrics = ClosedLoop::metrics(*teach, *replay);
+  out.rows = replay->rows.size();
+  out.end = replay->rows.back().truth;
+  out.estimates = static_cast<int>(replay->estimates.size());
+  return out;
+}
+
+std::string corridor(const std::string& replay, const std::string& mode) {
+  return "[world]\npreset = \"corridor\"\n[replay]\n" + replay + "\n[control]\nmode = \"" + mode +
+         "\"\n";
+}
+
+TEST(ClosedLoop, SameScenarioSameNumbers) {
+  // GIVEN a short corridor run with slip and lighting changes (everything seeded)
+  const std::string text =
+      "[route]\nlength_m = 5\n[robot]\nslip_sigma = 0.01\n"
+      "[replay]\ninitial_heading_offset_deg = 4\nlighting_gain = 0.8\nnoise_sigma = 2\n"
+      "[control]\nmode = \"continuous\"\n";
+  // WHEN it runs twice THEN every number is identical
+  const Outcome a = run(text);
+  const Outcome b = run(text);
+  ASSERT_GT(a.rows, 100u);
+  EXPECT_EQ(a.rows, b.rows);
+  EXPECT_EQ(a.estimates, b.estimates);
+  EXPECT_EQ(a.metrics.final_lateral_error_m, b.metrics.final_lateral_error_m);
+  EXPECT_EQ(a.metrics.final_heading_error_deg, b.metrics.final_heading_error_deg);
+  EXPECT_EQ(a.metrics.mean_abs_lateral_error_m, b.metrics.mean_abs_lateral_error_m);
+  EXPECT_EQ(a.end.x_m, b.end.x_m);
+  EXPECT_EQ(a.end.theta_rad, b.end.theta_rad);
+}
+
+TEST(ClosedLoop, OpenLoopKeepsTheInitialTurn) {
+  // GIVEN a replay started 5° to the left and no correction
+  const Outcome o = run(corridor("initial_heading_offset_deg = 5", "open_loop"));
+  // THEN it ends 10 m · sin 5° ≈ 0.87 m to the left, still turned 5°
+  EXPECT_TRUE(o.metrics.completed);
+  EXPECT_NEAR(o.metrics.final_lateral_error_m, 0.87, 0.05);
+  EXPECT_NEAR(o.metrics.final_heading_error_deg, 5.0, 0.3);
+  EXPECT_NEAR(o.metrics.route_length_m, 10.0, 0.05);
+}
+
+TEST(ClosedLoop, PaperModeCorrectsALeftTurn) {
+  // GIVEN a replay started 5° to the left, the paper's manoeuvre
+  const Outcome o = run(corridor("initial_heading_offset_deg = 5", "paper"));
+  // THEN it ends on the path: |lateral| ≤ 0.10 m, |heading| ≤ 2°
+  EXPECT_TRUE(o.metrics.completed);
+  EXPECT_LE(std::abs(o.metrics.final_lateral_error_m), 0.10);
+  EXPECT_LE(std::abs(o.metrics.final_heading_error_deg), 2.0);
+  EXPECT_GE(o.metrics.maneuvers, 1);
+}
+
+TEST(ClosedLoop, ContinuousModeCorrectsARightTurn) {
+  // GIVEN a replay started 5° to the right, continuous correction
+  const Outcome o = run(corridor("initial_heading_offset_deg = -5", "continuous"));
+  // THEN it ends on the path without a single manoeuvre
+  EXPECT_TRUE(o.metrics.completed);
+  EXPECT_LE(std::abs(o.metrics.final_lateral_error_m), 0.10);
+  EXPECT_LE(std::abs(o.metrics.final_heading_error_deg), 2.0);
+  EXPECT_LE(o.metrics.max_lateral_error_m, 0.15);
+  EXPECT_EQ(o.metrics.maneuvers, 0);
+}
+
+TEST(ClosedLoop, ContinuousModeHalvesALateralOffsetInTheCorridor) {
+  // GIVEN a replay started 0.25 m to the left, parallel to the path
+  const Outcome o = run(corridor("initial_lateral_offset_m = 0.25", "continuous"));
+  // THEN the offset is at least halved by the end
+  EXPECT_TRUE(o.metrics.completed);
+  EXPECT_NEAR(o.metrics.initial_lateral_error_m, 0.25, 0.01);
+  EXPECT_LE(std::abs(o.metrics.final_lateral_error_m), 0.125);
+}
+
+TEST(ClosedLoop, CurvedRouteIsFollowedWithPausesInTheTurn) {
+  // GIVEN a route with a 90° left turn and a replay started 3° to the left
+  const Outcome o =
+      run("[route]\nsegments = [ { length_m = 4.0 }, { turn_deg = 90.0, radius_m = 2.0 }, "
+          "{ length_m = 3.0 } ]\n[replay]\ninitial_heading_offset_deg = 3\n[control]\n"
+          "mode = \"continuous\"\n");
+  // THEN it completes on the path (open loop would end ≈ 0.3 m off: the 3° kept over 7 m)
+  EXPECT_TRUE(o.metrics.completed);
+  EXPECT_NEAR(o.metrics.route_length_m, 4.0 + 3.0 + std::acos(-1.0), 0.05);
+  EXPECT_LE(std::abs(o.metrics.final_lateral_error_m), 0.10);
+  EXPECT_LE(std::abs(o.metrics.final_heading_error_deg), 2.0);
+}
+
+}  // namespace
+}  // namespace divsnav::sim
