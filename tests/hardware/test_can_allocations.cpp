@@ -1,0 +1,117 @@
+// The CAN real-time path allocates nothing after start-up: SocketCanBus read/write (also when
+// the queue is full and when the peer is gone), MotorControllerClient poll/handle/send,
+// WheelOdometry and the firmware model's receive/step/popTransmit. Every operator new in this
+// binary is counted.
+#include <gtest/gtest.h>
+#include <linux/can.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <vector>
+
+#include "divsnav/hardware/motor_controller_client.h"
+#include "divsnav/hardware/socketcan_bus.h"
+#include "divsnav/hardware/wheel_odometry.h"
+#include "divsnav_can.h"
+#include "firmware_iface/model/firmware_model.h"
+
+namespace {
+std::atomic<std::uint64_t> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size))
+    return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) {
+  return operator new(size);
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}
+
+namespace {
+
+using divsnav::hw::CanFrame;
+using divsnav::hw::Status;
+
+TEST(CanAllocations, SteadyStateCanPathAllocatesNothing) {
+  // GIVEN a bus on a socketpair, the client, odometry and a firmware model, all set up
+  int fds[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0, fds), 0);
+  divsnav::hw::SocketCanBus bus(divsnav::hw::SocketCanConfig{});
+  ASSERT_EQ(bus.configureWithSocket(fds[0]), Status::kOk);
+  ASSERT_EQ(bus.activate(), Status::kOk);
+  divsnav::hw::MotorControllerClient client(bus, divsnav::hw::MotorControllerConfig{});
+  divsnav::hw::WheelOdometry odo;
+  divsnav::firmware::FirmwareModel model;
+
+  // A heartbeat as the kernel would deliver it, sent by the peer for bus.read() to take.
+  can_frame hb{};
+  hb.can_id = divsnav_can_id(DIVSNAV_CAN_DEFAULT_NODE_ID, DIVSNAV_CAN_CMD_HEARTBEAT);
+  hb.len = 8;
+
+  {  // the counter does count
+    const std::uint64_t c0 = g_allocations.load();
+    auto* probe = new std::vector<int>(3);
+    delete probe;
+    ASSERT_GE(g_allocations.load() - c0, 2u);
+  }
+  const std::uint64_t before = g_allocations.load();
+  // WHEN 2000 cycles run: the model steps and its frames go into the client, the odometry
+  // integrates, the peer's heartbeats come in through bus.read(), set-points go out through
+  // bus.write() (the peer never reads them, so the queue fills and keep-latest runs too)
+  for (int i = 0; i < 2000; ++i) {
+    model.step(0.001);
+    CanFrame f;
+    while (model.popTransmit(f))
+      client.handle(f);
+    divsnav::hw::EncoderSample s;
+    while (client.popEncoderSample(s))
+      (void)odo.update(s.left_counts, s.right_counts);
+    if (i % 10 == 0) {
+      ASSERT_EQ(::send(fds[1], &hb, sizeof hb, MSG_DONTWAIT), static_cast<ssize_t>(sizeof hb));
+    }
+    (void)client.poll(0);
+    (void)client.sendWheelVelocity(1.0, 1.0);
+    CanFrame sp;
+    sp.id = divsnav_can_id(DIVSNAV_CAN_DEFAULT_NODE_ID, DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY);
+    const divsnav_can_set_wheel_velocity v{1.0f, 1.0f};
+    sp.dlc = divsnav_can_pack_set_wheel_velocity(&v, sp.data.data());
+    model.receive(sp);
+    (void)client.health(i);
+  }
+  // AND the peer goes away (error text is written on this path)
+  ::close(fds[1]);
+  CanFrame f;
+  f.id = 0x2D;
+  f.dlc = 4;
+  for (int i = 0; i < 10; ++i) {
+    (void)bus.write(f);
+    (void)bus.read(f, 0);
+  }
+  const std::uint64_t after = g_allocations.load();
+  // THEN nothing was allocated
+  EXPECT_EQ(after - before, 0u);
+  EXPECT_GT(bus.stats().tx_replaced, 0u);            // the full-queue path did run
+  EXPECT_EQ(client.stats().heartbeats, 200u + 21u);  // the peer's + the model's (10 Hz, 2 s)
+  EXPECT_GT(client.stats().encoder_positions, 100u);
+  EXPECT_GT(odo.distance(), 0.0);
+  EXPECT_GE(bus.stats().disconnects, 1u);
+}
+
+}  // namespace
