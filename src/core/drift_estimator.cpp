@@ -1,5 +1,7 @@
 #include "divsnav/core/drift_estimator.h"
 
+#include <algorithm>
+
 namespace divsnav::core {
 
 std::optional<std::string> DriftEstimator::configure(const DivsParams& params, int width,
@@ -14,6 +16,8 @@ std::optional<std::string> DriftEstimator::configure(const DivsParams& params, i
   correspondence_ = Correspondence(params.correspondence);
   selector_ = ShiftSelector(params.selection);
   shift_vector_.assign(static_cast<std::size_t>(estimator_.shiftVectorSize()), 0.0);
+  candidate_vector_.assign(shift_vector_.size(), 0.0);
+  visual_index_ = 0;
   pair_counts_.resize(shift_vector_.size());
   for (int i = 0; i < estimator_.shiftVectorSize(); ++i) {
     pair_counts_[static_cast<std::size_t>(i)] = estimator_.pairCount(i - (params.bins - 1));
@@ -28,12 +32,34 @@ DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& pos
   if (route.size() == 0 || route.bins != params_.bins) {
     return result;
   }
-  // The correspondence advances with every frame, blind or not, so it tracks the route.
-  result.teach_index = correspondence_.match(route.track, position);
-  if (!ready) {
-    return result;
+  if (params_.correspondence == CorrespondenceMode::kVisual) {
+    if (!ready) {
+      result.teach_index = std::min(visual_index_, route.size() - 1);
+      return result;
+    }
+    // The teach vector, from the last match on, whose shift vector peaks highest.
+    const std::size_t first = std::min(visual_index_, route.size() - 1);
+    const std::size_t last =
+        std::min(route.size() - 1, first + static_cast<std::size_t>(params_.visual_window_vectors));
+    double best_peak = 0.0;
+    for (std::size_t i = first; i <= last; ++i) {
+      estimator_.estimate(route.vector(i), stream_.changeVector(), candidate_vector_);
+      const double peak = *std::max_element(candidate_vector_.begin(), candidate_vector_.end());
+      if (i == first || peak > best_peak) {
+        best_peak = peak;
+        visual_index_ = i;
+        shift_vector_.swap(candidate_vector_);
+      }
+    }
+    result.teach_index = visual_index_;
+  } else {
+    // The correspondence advances with every frame, blind or not, so it tracks the route.
+    result.teach_index = correspondence_.match(route.track, position);
+    if (!ready) {
+      return result;
+    }
+    estimator_.estimate(route.vector(result.teach_index), stream_.changeVector(), shift_vector_);
   }
-  estimator_.estimate(route.vector(result.teach_index), stream_.changeVector(), shift_vector_);
   result.shift = selector_.select(shift_vector_, pair_counts_);
   result.drift = driftFromShift(result.shift.shift_columns, params_);
   result.valid = true;
@@ -48,6 +74,7 @@ void DriftEstimator::timeZero() {
 void DriftEstimator::restart() {
   timeZero();
   correspondence_.reset();
+  visual_index_ = 0;
 }
 
 }  // namespace divsnav::core

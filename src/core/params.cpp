@@ -25,7 +25,8 @@ struct EnumNames<CorrespondenceMode> {
   static constexpr std::pair<CorrespondenceMode, std::string_view> kNames[] = {
       {CorrespondenceMode::kDistance, "distance"},
       {CorrespondenceMode::kTime, "time"},
-      {CorrespondenceMode::kIndex, "index"}};
+      {CorrespondenceMode::kIndex, "index"},
+      {CorrespondenceMode::kVisual, "visual"}};
 };
 
 template <typename Enum>

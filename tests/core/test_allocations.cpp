@@ -84,8 +84,8 @@ TEST(Allocations, ReplayStepAllocatesNothingAfterWarmUp) {
   const int height = 240;
   DivsParams p;
   for (const auto mode : {ShiftSelection::kHillClimb, ShiftSelection::kArgmax}) {
-    for (const auto correspondence :
-         {CorrespondenceMode::kDistance, CorrespondenceMode::kTime, CorrespondenceMode::kIndex}) {
+    for (const auto correspondence : {CorrespondenceMode::kDistance, CorrespondenceMode::kTime,
+                                      CorrespondenceMode::kIndex, CorrespondenceMode::kVisual}) {
       p.selection = mode;
       p.correspondence = correspondence;
       DriftEstimator estimator;

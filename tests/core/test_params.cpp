@@ -123,10 +123,10 @@ TEST(DivsParams, EveryParameterIsListedOnceWithUnitAndRange) {
       ++enums;
     }
   });
-  // THEN 9 numeric and 3 enumerated parameters are listed, each name once
-  EXPECT_EQ(numeric, 9);
+  // THEN 10 numeric and 3 enumerated parameters are listed, each name once
+  EXPECT_EQ(numeric, 10);
   EXPECT_EQ(enums, 3);
-  EXPECT_EQ(names.size(), 12U);
+  EXPECT_EQ(names.size(), 13U);
 }
 
 }  // namespace

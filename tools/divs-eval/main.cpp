@@ -164,10 +164,12 @@ divsnav::eval::Sequence open(const fs::path& folder) {
 }
 
 void requireOdometry(const divsnav::eval::Sequence& s, const DivsParams& params) {
-  if (!s.hasOdometry() && params.correspondence != divsnav::core::CorrespondenceMode::kIndex) {
+  using divsnav::core::CorrespondenceMode;
+  if (!s.hasOdometry() && params.correspondence != CorrespondenceMode::kIndex &&
+      params.correspondence != CorrespondenceMode::kVisual) {
     fail(s.folder.string() + ": no odometry.csv, which correspondence '" +
          std::string(toString(params.correspondence)) +
-         "' needs (use --correspondence index for folders without odometry)");
+         "' needs (use --correspondence index or visual for folders without odometry)");
   }
 }
 
@@ -366,7 +368,9 @@ int main(int argc, char** argv) {
     sub->add_option("--downscale", params.downscale, "integer downscale before differencing");
     sub->add_option("--otsu-region", otsu_region, "full | upper");
     sub->add_option("--selection", selection, "hill_climb | argmax");
-    sub->add_option("--correspondence", correspondence, "distance | time | index");
+    sub->add_option("--correspondence", correspondence, "distance | time | index | visual");
+    sub->add_option("--visual-window", params.visual_window_vectors,
+                    "teach vectors searched ahead by visual correspondence");
   };
 
   std::string seq;
@@ -415,7 +419,8 @@ int main(int argc, char** argv) {
       fail("--selection must be hill_climb or argmax, not '" + selection + "'");
     }
     if (!fromString(correspondence, params.correspondence)) {
-      fail("--correspondence must be distance, time or index, not '" + correspondence + "'");
+      fail("--correspondence must be distance, time, index or visual, not '" + correspondence +
+           "'");
     }
     if (auto error = validate(params)) {
       fail(*error);

@@ -37,7 +37,10 @@ struct DriftResult {
 /// pair it with a teach change vector, estimate and select the shift, apply the control law.
 ///
 /// Composes DivsStream, Correspondence, ShiftEstimator, ShiftSelector and driftFromShift()
-/// exactly as the paper chains them. timeZero() resets the stream, selector and (optionally)
+/// exactly as the paper chains them. With visual correspondence the teach vector is chosen
+/// among the visual_window + 1 vectors from the last match on, as the one whose shift vector
+/// peaks highest against the replay vector (never moving backwards); it costs one WINC per
+/// candidate. timeZero() resets the stream, selector and (optionally)
 /// nothing else: the correspondence clamp survives a time zero because the robot does not
 /// move backwards along the route.
 ///
@@ -67,7 +70,9 @@ class DriftEstimator {
   ShiftEstimator estimator_;
   ShiftSelector selector_;
   std::vector<double> shift_vector_;
+  std::vector<double> candidate_vector_;  // visual correspondence scratch
   std::vector<int> pair_counts_;
+  std::size_t visual_index_ = 0;
 };
 
 }  // namespace divsnav::core

@@ -23,6 +23,8 @@ enum class CorrespondenceMode {
   kDistance,  ///< eq. 13: closest travelled distance since the start of the step
   kTime,      ///< eq. 12: closest time since the start of the step
   kIndex,     ///< eq. 11: the same selection index
+  kVisual,    ///< beyond the paper: the teach vector, ahead of the last match, whose shift
+              ///< vector peaks highest — from the change vectors alone, no odometry
 };
 
 /// \brief Every parameter of the DiVS method, with the paper's defaults.
@@ -38,6 +40,7 @@ struct DivsParams {
   OtsuRegion otsu_region = OtsuRegion::kFull;
   ShiftSelection selection = ShiftSelection::kHillClimb;
   CorrespondenceMode correspondence = CorrespondenceMode::kDistance;
+  int visual_window_vectors = 10;            ///< teach vectors searched past the last visual match
   double heading_gain_deg_per_column = 1.0;  ///< g_θ of eq. 15
   double heading_limit_deg = 10.0;           ///< clip of eq. 15
   double lateral_gain_m_per_column = 0.01;   ///< g_y of eq. 16
@@ -81,8 +84,11 @@ void forEachParam(Params& params, Visitor&& visit) {
   visit(EnumParamInfo{"otsu_region", "difference histogram region for Otsu: full | upper"},
         params.otsu_region);
   visit(EnumParamInfo{"selection", "shift selection: hill_climb | argmax"}, params.selection);
-  visit(EnumParamInfo{"correspondence", "teach/replay pairing: distance | time | index"},
+  visit(EnumParamInfo{"correspondence", "teach/replay pairing: distance | time | index | visual"},
         params.correspondence);
+  visit(NumericParamInfo{"visual_window", "vectors", 1, 1000,
+                         "teach vectors searched past the last match by visual correspondence"},
+        params.visual_window_vectors);
   visit(NumericParamInfo{"heading_gain", "deg/column", 1e-6, 90.0, "g_theta of eq. 15"},
         params.heading_gain_deg_per_column);
   visit(NumericParamInfo{"heading_limit", "deg", 1e-6, 90.0, "heading drift clip of eq. 15"},

@@ -1,0 +1,112 @@
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "divsnav/core/drift_estimator.h"
+#include "synthetic_corridor.h"
+
+namespace divsnav::core {
+namespace {
+
+ImageView viewOf(const cv::Mat& image) {
+  return ImageView{image.data, image.cols, image.rows, static_cast<std::ptrdiff_t>(image.step)};
+}
+
+constexpr int kWidth = 320;
+constexpr int kHeight = 160;
+constexpr double kStep = 0.015;
+
+// A teach route recorded every 1.5 cm along a corridor.
+struct Recorded {
+  std::vector<double> time;
+  std::vector<double> distance;
+  std::vector<ChangeValue> vectors;
+  TeachRoute route(int bins) const { return TeachRoute{{time, distance}, vectors, bins}; }
+};
+
+Recorded teachRun(const DivsParams& p, const eval::CorridorScene& scene, int frames) {
+  Recorded r;
+  DivsStream stream;
+  EXPECT_FALSE(stream.configure(p, kWidth, kHeight).has_value());
+  for (int k = 0; k < frames; ++k) {
+    if (stream.push(viewOf(scene.render(kStep * k, 0.0, 0.0, kWidth, kHeight)))) {
+      r.time.push_back(0.05 * k);
+      r.distance.push_back(kStep * k);
+      r.vectors.insert(r.vectors.end(), stream.changeVector().begin(), stream.changeVector().end());
+    }
+  }
+  return r;
+}
+
+// Replays the corridor starting \a offset_frames ahead of the teach start while odometry claims
+// it started at the teach start; returns (replay vector index, teach index) pairs.
+std::vector<int> shifts;  // of the last replayRun()
+
+std::vector<std::pair<std::size_t, std::size_t>> replayRun(const DivsParams& p,
+                                                           const eval::CorridorScene& scene,
+                                                           const TeachRoute& route,
+                                                           int offset_frames, int frames) {
+  DriftEstimator estimator;
+  EXPECT_FALSE(estimator.configure(p, kWidth, kHeight).has_value());
+  std::vector<std::pair<std::size_t, std::size_t>> matches;
+  shifts.clear();
+  std::size_t vectors = 0;
+  for (int k = 0; k < frames; ++k) {
+    const cv::Mat frame = scene.render(kStep * (k + offset_frames), 0.0, 0.0, kWidth, kHeight);
+    const double odometry_m = kStep * k;  // wrong by offset_frames × 1.5 cm
+    const auto w = static_cast<std::size_t>(p.window_frames);
+    const std::size_t index =
+        static_cast<std::size_t>(k) >= w ? static_cast<std::size_t>(k) - w : 0;
+    const DriftResult r = estimator.step(viewOf(frame), {index, 0.05 * k, odometry_m}, route);
+    if (r.valid) {
+      matches.emplace_back(vectors++, r.teach_index);
+      shifts.push_back(r.shift.shift_columns);
+    }
+  }
+  return matches;
+}
+
+TEST(DriftEstimator, VisualCorrespondenceFindsThePlaceOdometryGetsWrong) {
+  // GIVEN a teach route and a replay that starts 8 frames (12 cm) further along, with odometry
+  // that does not know it
+  const eval::CorridorScene scene(31);
+  DivsParams p;
+  p.window_frames = 10;
+  const Recorded teach = teachRun(p, scene, 80);
+  const TeachRoute route = teach.route(p.bins);
+  // WHEN paired by distance THEN every replay vector k is paired with teach vector k (wrong)
+  p.correspondence = CorrespondenceMode::kDistance;
+  for (const auto& [k, teach_index] : replayRun(p, scene, route, 8, 50)) {
+    EXPECT_EQ(teach_index, k);
+  }
+  // WHEN paired visually THEN replay vector k is paired with teach vector k + 8 (the truth)
+  p.correspondence = CorrespondenceMode::kVisual;
+  p.visual_window_vectors = 12;
+  const auto matches = replayRun(p, scene, route, 8, 50);
+  ASSERT_GT(matches.size(), 30U);
+  for (const auto& [k, teach_index] : matches) {
+    EXPECT_EQ(teach_index, k + 8) << "replay vector " << k;
+  }
+  // AND correctly paired, a straight replay of a straight teach shows no shift
+  for (const int s : shifts) {
+    EXPECT_EQ(s, 0);
+  }
+}
+
+TEST(DriftEstimator, VisualCorrespondenceNeverMovesBackwards) {
+  // GIVEN a replay that goes past the end of the taught route
+  const eval::CorridorScene scene(32);
+  DivsParams p;
+  p.window_frames = 10;
+  p.correspondence = CorrespondenceMode::kVisual;
+  const Recorded teach = teachRun(p, scene, 40);
+  const auto matches = replayRun(p, scene, teach.route(p.bins), 0, 60);
+  // THEN the matches are non-decreasing and end on the last teach vector
+  for (std::size_t i = 1; i < matches.size(); ++i) {
+    EXPECT_GE(matches[i].second, matches[i - 1].second);
+  }
+  EXPECT_EQ(matches.back().second, teach.time.size() - 1);
+}
+
+}  // namespace
+}  // namespace divsnav::core
