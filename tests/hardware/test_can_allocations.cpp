@@ -22,9 +22,20 @@ namespace {
 std::atomic<std::uint64_t> g_allocations{0};
 }  // namespace
 
+namespace {
+// Out of line, so that GCC does not pair an inlined new with free() and warn about a
+// mismatched allocation (-Wmismatched-new-delete).
+[[gnu::noinline]] void* acquire(std::size_t n) {
+  return std::malloc(n == 0 ? 1 : n);
+}
+[[gnu::noinline]] void release(void* p) noexcept {
+  std::free(p);
+}
+}  // namespace
+
 void* operator new(std::size_t size) {
   ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size))
+  if (void* p = acquire(size))
     return p;
   throw std::bad_alloc();
 }
@@ -32,16 +43,16 @@ void* operator new[](std::size_t size) {
   return operator new(size);
 }
 void operator delete(void* p) noexcept {
-  std::free(p);
+  release(p);
 }
 void operator delete[](void* p) noexcept {
-  std::free(p);
+  release(p);
 }
 void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
+  release(p);
 }
 void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
+  release(p);
 }
 
 namespace {
