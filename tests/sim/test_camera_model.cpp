@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "divsnav/sim/camera_model.h"
+#include "divsnav/sim/conditions.h"
 
 namespace divsnav::sim {
 namespace {
@@ -105,6 +106,39 @@ TEST(CameraModel, ValidateRejectsBadFields) {
   cam = {};
   cam.forward_offset_m = std::nan("");
   EXPECT_TRUE(cam.validate().has_value());
+}
+
+TEST(Conditions, ValidateNamesTheBadField) {
+  EXPECT_FALSE(Conditions{}.validate().has_value());
+  // GIVEN one out-of-range field at a time THEN validate() names it
+  auto reason = [](auto change) {
+    Conditions c;
+    change(c);
+    return c.validate().value_or("");
+  };
+  EXPECT_NE(reason([](Conditions& c) { c.illumination_gain = 0.0; }).find("illumination_gain"),
+            std::string::npos);
+  EXPECT_NE(reason([](Conditions& c) { c.gamma = -1.0; }).find("gamma"), std::string::npos);
+  EXPECT_NE(reason([](Conditions& c) {
+              c.light_direction_deg = std::nan("");
+            }).find("light_direction_deg"),
+            std::string::npos);
+  EXPECT_NE(reason([](Conditions& c) { c.noise_sigma = -0.5; }).find("noise_sigma"),
+            std::string::npos);
+  EXPECT_NE(reason([](Conditions& c) { c.auto_exposure_step = 1.0; }).find("auto_exposure_step"),
+            std::string::npos);
+  EXPECT_NE(reason([](Conditions& c) { c.moving_objects = 65; }).find("moving_objects"),
+            std::string::npos);
+  EXPECT_NE(reason([](Conditions& c) {
+              c.removed_objects_fraction = -0.1;
+            }).find("removed_objects_fraction"),
+            std::string::npos);
+  // AND the edges of the ranges are accepted
+  Conditions edge;
+  edge.noise_sigma = 0.0;
+  edge.moving_objects = 64;
+  edge.removed_objects_fraction = 1.0;
+  EXPECT_FALSE(edge.validate().has_value());
 }
 
 }  // namespace

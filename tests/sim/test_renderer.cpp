@@ -110,7 +110,32 @@ TEST(Renderer, RefusesBadConfigurationAndBuffers) {
   EXPECT_TRUE(r.render({}, 0.0, img));
 }
 
-TEST(Renderer, DrawsAKnownObjectWherePprojectSaysItIs) {
+TEST(Renderer, AFailedReconfigureKeepsThePreviousOne) {
+  // GIVEN a renderer configured with half the light
+  const World w = emptyOutdoor();
+  Renderer r;
+  std::string error;
+  Conditions dim;
+  dim.illumination_gain = 0.5;
+  ASSERT_TRUE(r.configure(w, {}, dim, &error)) << error;
+  std::vector<std::uint8_t> before(640 * 480), after(640 * 480);
+  ASSERT_TRUE(r.render({}, 0.0, before));
+  // WHEN configure() is called again with a bad camera
+  CameraModel bad;
+  bad.width = -1;
+  EXPECT_FALSE(r.configure(w, bad, {}, &error));
+  // THEN it still renders the old configuration
+  EXPECT_TRUE(r.configured());
+  EXPECT_EQ(r.camera().width, 640);
+  ASSERT_TRUE(r.render({}, 0.0, after));
+  EXPECT_TRUE(before == after);
+  // AND a good reconfigure takes effect
+  ASSERT_TRUE(r.configure(w, {}, {}, &error)) << error;
+  ASSERT_TRUE(r.render({}, 0.0, after));
+  EXPECT_GT(mean(after), 1.8 * mean(before));
+}
+
+TEST(Renderer, DrawsAKnownObjectWhereProjectSaysItIs) {
   // GIVEN a black box 0.6 m wide, 0.2-1.4 m high, 6 m ahead, seen by a pitched camera mounted
   // ahead of the robot centre from a rotated pose
   World w = emptyOutdoor();

@@ -41,7 +41,8 @@ class Renderer {
   /// \brief Prepares drawing \a world through \a camera under \a conditions: applies removals,
   /// moves and door states, seeds the movers, sizes every buffer. Not real-time safe.
   /// The Renderer keeps its own copy of what it needs (the World may be destroyed after).
-  /// \param[out] error one-line reason when the camera or the conditions are invalid.
+  /// \param[out] error one-line reason when the camera or the conditions are invalid; the
+  /// previous configuration (if any) then stays in force.
   [[nodiscard]] bool configure(const World& world, const CameraModel& camera,
                                const Conditions& conditions, std::string* error);
 
