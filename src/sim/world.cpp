@@ -359,7 +359,8 @@ class Builder {
 
 /// A corridor wall along one offset polyline: plaster with doors, posters and furniture.
 constexpr double kCorridorClearance_m = 0.85;
-constexpr double kRouteTolerance_m = 0.03;  // the layout follows the route this closely
+constexpr double kRouteTolerance_m = 0.03;    // the layout follows the route this closely
+constexpr double kMaxRouteLength_m = 2000.0;  // bounds the world's size and generation time
 
 /// \a offset_m: distance of the wall from the route; furniture keeps kCorridorClearance_m free.
 void corridorWall(Builder& b, const std::vector<Vec2>& line, double side, double offset_m,
@@ -594,8 +595,16 @@ std::optional<World> World::generate(const WorldConfig& config, std::string* err
   if (pts.size() < 2) {
     return fail("world route needs at least 2 distinct points");
   }
-  if (pts.size() > 10000) {
-    return fail("world route has more than 10000 points");
+  if (pts.size() > 100000) {
+    return fail("world route has more than 100000 points");
+  }
+  double length_m = 0.0;
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    length_m += norm(pts[i] - pts[i - 1]);
+  }
+  if (length_m > kMaxRouteLength_m) {
+    return fail("world route is " + std::to_string(length_m) + " m long; at most " +
+                std::to_string(static_cast<int>(kMaxRouteLength_m)) + " m are supported");
   }
   std::shared_ptr<const TextureSet> textures;
   if (config.texture_dir.empty()) {

@@ -65,6 +65,11 @@ TEST(World, RejectsRoutesWithoutTwoDistinctPoints) {
   error.clear();
   EXPECT_FALSE(World::generate(c, &error).has_value());
   EXPECT_NE(error.find("non-finite"), std::string::npos);
+  // GIVEN a route far longer than any experiment THEN an error, not minutes of generation
+  c.route = {{0, 0, 0}, {1e6, 0, 0}};
+  error.clear();
+  EXPECT_FALSE(World::generate(c, &error).has_value());
+  EXPECT_NE(error.find("at most 2000 m"), std::string::npos) << error;
 }
 
 TEST(World, SameSeedGivesTheSameWorldAndAnotherSeedAnotherOne) {

@@ -53,8 +53,8 @@ class World {
  public:
   /// \brief Lays out the preset's world around config.route, deterministically from
   /// config.seed (same seed: same world; another seed: another layout).
-  /// \param[out] error one-line reason on failure (route with < 2 distinct points, texture
-  /// folder missing/empty/unreadable).
+  /// \param[out] error one-line reason on failure (route with < 2 distinct points, a
+  /// non-finite point or longer than 2 km; texture folder missing/empty/unreadable).
   [[nodiscard]] static std::optional<World> generate(const WorldConfig& config, std::string* error);
 
   /// \brief An empty world (floor and sky/ceiling only) for hand-built scenes and tests.
