@@ -13,6 +13,17 @@
 namespace divsnav::sim {
 
 /// \brief The environments of the paper.
+///
+/// All presets follow the route (turns included) and extend 25 m (indoor) or 60 m (outdoor)
+/// beyond both of its ends; nothing but floor comes within 0.8 m of the route.
+/// - corridor: walls 1.0-1.8 m either side, 2.5-3.0 m high, tiled floor, ceiling with light
+///   panels, doors (closed leaf or open onto a dark room), posters, cabinets, bins, pillars,
+///   brick end walls.
+/// - entrance: paved plaza; a building facade 6-10 m to one side with a glass entrance and a
+///   canopy; trees, poles, bollards, signs, benches and hedges 1.5-9 m away; a low wall 10-14 m
+///   on the other side; buildings 25-70 m away all around; clouds; haze.
+/// - parking: asphalt with painted lines; two rows of parked cars each side (first fronts
+///   2.8-3.6 m away), light poles, trees, buildings 30-110 m away all around; clouds; haze.
 enum class WorldPreset {
   kCorridor,  ///< indoor: walls 1-2 m away, doors, posters, ceiling
   kEntrance,  ///< outdoor: a building entrance, plaza, trees, poles, far buildings
