@@ -15,7 +15,8 @@ namespace divsnav::sim {
 /// \brief The environments of the paper.
 ///
 /// All presets follow the route (turns included) and extend 25 m (indoor) or 60 m (outdoor)
-/// beyond both of its ends; nothing but floor comes within 0.8 m of the route.
+/// beyond both of its ends; no surface comes within 0.8 m of the route (only the people of
+/// Conditions::moving_objects cross it).
 /// - corridor: walls 1.0-1.8 m either side, 2.5-3.0 m high, tiled floor, ceiling with light
 ///   panels, doors (closed leaf or open onto a dark room), posters, cabinets, bins, pillars,
 ///   brick end walls.
