@@ -49,11 +49,14 @@ struct SocketCanStats {
 ///   →cleanup()→ unconfigured.
 /// configure() opens and binds the raw socket, installs the filters and the error mask and
 /// turns on kernel receive timestamps; frames are accepted by read()/write() only while active.
+/// configure() returns kDisconnected when the interface does not exist or is down (try again
+/// later) and kError for anything else (no CAN support, bad name, too many filters).
 ///
 /// Transmit never blocks. When the kernel's queue is full (ENOBUFS, EAGAIN) the frame is kept
 /// in one of kPendingSlots slots, one per CAN id: a newer frame with the same id replaces the
 /// kept one, so only the latest set-point goes out, and kept frames are sent, oldest first,
-/// at the start of the next read() or write(). write() returns kOk for a kept frame.
+/// at the start of the next read() or write(). write() returns kOk for a kept frame. (vcan
+/// never fills up; tests/hardware/test_can_socketcan_bus.cpp drives this path on a socketpair.)
 ///
 /// Interface down (ENETDOWN) or gone (ENODEV): the call that notices returns kDisconnected at
 /// once and drops the kept-back frames (stale set-points never go out after an outage). From
