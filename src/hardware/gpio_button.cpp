@@ -1,6 +1,8 @@
 #include "divsnav/hardware/gpio_button.h"
 
+#include <linux/gpio.h>
 #include <poll.h>
+#include <sys/ioctl.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -85,6 +87,7 @@ Status GpioButton::activate() {
     return fail(Status::kError, e.what());
   }
   raw_edges_ = 0;
+  resyncs_ = 0;
   lifecycle_ = Lifecycle::kActive;
   return Status::kOk;
 }
@@ -124,6 +127,27 @@ Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
       }
       if (pending < 0)
         return fail(Status::kError, std::string("poll: ") + std::strerror(-pending));
+      // Before a level settles, check it against the line itself: the v1 uAPI can merge two
+      // edges that come close together into one event (its threaded handler reads the level
+      // to tell rising from falling), which would leave the debouncer on the wrong level.
+      if (auto settle = debouncer_.nextDeadline(); settle && *settle <= now_ns) {
+        gpiohandle_data data{};  // the event fd answers this ioctl; no allocation, unlike
+                                 // gpiod::line::get_value()
+        if (::ioctl(line_->fd, GPIOHANDLE_GET_LINE_VALUES_IOCTL, &data) < 0) {
+          const int e = errno;
+          return fail(e == ENODEV ? Status::kDisconnected : Status::kError,
+                      std::string("reading the level: ") + std::strerror(e));
+        }
+        const bool level = (data.values[0] != 0) != config_.active_low;
+        if (level != debouncer_.rawPressed()) {
+          ++resyncs_;
+          if (auto done = debouncer_.edge(level, now_ns)) {
+            event = *done;
+            return Status::kOk;
+          }
+          continue;
+        }
+      }
       if (auto done = debouncer_.poll(now_ns)) {
         event = *done;
         return Status::kOk;

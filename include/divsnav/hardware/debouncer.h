@@ -42,6 +42,8 @@ class Debouncer {
   [[nodiscard]] std::optional<std::int64_t> nextDeadline() const;
   /// \brief The debounced level.
   [[nodiscard]] bool pressed() const { return stable_pressed_; }
+  /// \brief The latest raw level reported by edge() (or reset()).
+  [[nodiscard]] bool rawPressed() const { return raw_pressed_; }
 
  private:
   [[nodiscard]] std::optional<ButtonEvent> settle();

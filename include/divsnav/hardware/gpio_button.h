@@ -50,6 +50,9 @@ class GpioButton final : public Button {
   [[nodiscard]] unsigned int lineOffset() const { return offset_; }
   /// \brief Raw edges seen since activate() (bounces included).
   [[nodiscard]] std::uint64_t rawEdges() const { return raw_edges_; }
+  /// \brief Times the line's level disagreed with the edges read (a lost edge) and the
+  /// debouncer was resynchronised (since activate()).
+  [[nodiscard]] std::uint64_t resyncs() const { return resyncs_; }
   [[nodiscard]] Lifecycle lifecycle() const { return lifecycle_; }
 
  private:
@@ -67,6 +70,7 @@ class GpioButton final : public Button {
   std::string chip_name_;
   unsigned int offset_ = 0;
   std::uint64_t raw_edges_ = 0;
+  std::uint64_t resyncs_ = 0;
   std::string error_;
 };
 
