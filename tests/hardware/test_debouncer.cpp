@@ -147,5 +147,18 @@ TEST(Debouncer, ZeroSettleTimeFollowsEveryEdge) {
   EXPECT_EQ(e->duration_ns, 1 * kMs);
 }
 
+TEST(Debouncer, RawLevelFollowsEdgesWhileTheStableOneWaits) {
+  // GIVEN a released button WHEN an edge arrives THEN the raw level changes at once
+  Debouncer d = makeDebouncer();
+  d.reset(false, 0);
+  EXPECT_FALSE(d.rawPressed());
+  EXPECT_FALSE(d.edge(true, 100 * kMs));
+  EXPECT_TRUE(d.rawPressed());
+  // AND the debounced level only after the settle time
+  EXPECT_FALSE(d.pressed());
+  EXPECT_FALSE(d.poll(120 * kMs));
+  EXPECT_TRUE(d.pressed());
+}
+
 }  // namespace
 }  // namespace divsnav::hw
