@@ -304,7 +304,7 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
   }
   if (n == 0 && adopted_)
     return disconnected("peer closed the socket", 0);
-  if (static_cast<std::size_t>(n) != sizeof cf) {
+  if (static_cast<std::size_t>(n) != sizeof cf || (msg.msg_flags & MSG_TRUNC) != 0) {
     return fail(Status::kError, "receive: not a classic CAN frame", 0);
   }
 

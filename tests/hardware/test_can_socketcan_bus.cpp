@@ -159,6 +159,38 @@ TEST_F(SocketPairBus, FullQueueKeepsOnlyTheLatestFramePerId) {
   EXPECT_EQ(bus_.pendingCount(), 0u);
 }
 
+TEST_F(SocketPairBus, RecordsThatAreNotClassicFramesAreRefusedAndReadingGoesOn) {
+  // GIVEN a 3-byte record, a CAN FD sized record (72 bytes) and then a valid frame
+  const std::uint8_t shorty[3] = {1, 2, 3};
+  ASSERT_EQ(::send(peer_, shorty, sizeof shorty, 0), 3);
+  std::uint8_t fd_sized[72] = {};
+  ASSERT_EQ(::send(peer_, fd_sized, sizeof fd_sized, 0), 72);
+  can_frame ok{};
+  ok.can_id = 0x29;
+  ok.len = 8;
+  ASSERT_EQ(::send(peer_, &ok, sizeof ok, 0), static_cast<ssize_t>(sizeof ok));
+  // WHEN read THEN the first two are errors with a reason, and the valid one still arrives
+  CanFrame f;
+  EXPECT_EQ(bus_.read(f, 100), Status::kError);
+  EXPECT_NE(bus_.lastError().find("not a classic CAN frame"), std::string::npos);
+  EXPECT_EQ(bus_.read(f, 100), Status::kError);
+  ASSERT_EQ(bus_.read(f, 100), Status::kOk);
+  EXPECT_EQ(f.id, 0x29u);
+  EXPECT_EQ(bus_.stats().rx_frames, 1u);
+}
+
+TEST_F(SocketPairBus, AnOversizedDlcFromTheKernelIsClampedToEight) {
+  // GIVEN a record claiming 15 data bytes (a classic frame can carry 8)
+  can_frame cf{};
+  cf.can_id = 0x21;
+  cf.len = 15;
+  ASSERT_EQ(::send(peer_, &cf, sizeof cf, 0), static_cast<ssize_t>(sizeof cf));
+  CanFrame f;
+  ASSERT_EQ(bus_.read(f, 100), Status::kOk);
+  // THEN the frame says 8, never more than its data array holds
+  EXPECT_EQ(f.dlc, 8);
+}
+
 TEST_F(SocketPairBus, LosingThePeerIsADisconnect) {
   ::close(peer_);
   peer_ = -1;
