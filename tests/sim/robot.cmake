@@ -3,6 +3,8 @@ add_executable(test_sim_robot
   ${CMAKE_CURRENT_LIST_DIR}/test_robot.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_scenario.cpp)
 target_link_libraries(test_sim_robot PRIVATE divsnav_sim_robot divsnav_warnings GTest::gtest_main)
+target_compile_definitions(test_sim_robot PRIVATE
+  DIVSNAV_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/config/scenarios")
 gtest_discover_tests(test_sim_robot PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 
 # Each closed-loop case renders a few thousand frames: seconds each, 30 s budget each.

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 #include <string>
 
@@ -149,6 +150,26 @@ TEST(Route, SegmentsBuildTheRightPolyline) {
   EXPECT_NEAR(points.back().x_m, 6.0, 1e-9);
   EXPECT_NEAR(points.back().y_m, 3.0, 1e-9);
   EXPECT_NEAR(points.back().theta_rad, std::numbers::pi / 2.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace divsnav::sim
+
+namespace divsnav::sim {
+namespace {
+
+TEST(Scenario, ShippedScenariosParse) {
+  // GIVEN every scenario under config/scenarios THEN each parses without an error
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(DIVSNAV_SCENARIO_DIR)) {
+    if (entry.path().extension() != ".toml") {
+      continue;
+    }
+    std::string error;
+    EXPECT_TRUE(loadScenario(entry.path().string(), &error).has_value()) << error;
+    ++count;
+  }
+  EXPECT_GE(count, 1);
 }
 
 }  // namespace
