@@ -1,8 +1,10 @@
 #include "sequence.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -57,6 +59,50 @@ std::string trim(std::string s) {
 
 }  // namespace
 
+bool parseOdometryCsv(const std::string& text, const std::string& source,
+                      std::vector<OdometryRow>& rows, std::string& error) {
+  rows.clear();
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line) || trim(line) != "frame,t,distance,x,y,theta") {
+    error = source + ":1: header must be 'frame,t,distance,x,y,theta'";
+    return false;
+  }
+  int line_number = 1;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (trim(line).empty()) {
+      continue;
+    }
+    const auto fields = splitCsv(line);
+    const std::string where = source + ":" + std::to_string(line_number) + ": ";
+    if (fields.size() != 6) {
+      error = where + "expected 6 fields, found " + std::to_string(fields.size());
+      return false;
+    }
+    OdometryRow row;
+    row.frame = trim(fields[0]);
+    double* targets[] = {&row.time_s, &row.distance_m, &row.x_m, &row.y_m, &row.theta_rad};
+    const char* names[] = {"t", "distance", "x", "y", "theta"};
+    for (std::size_t i = 0; i < 5; ++i) {
+      if (!parseDouble(fields[i + 1], *targets[i])) {
+        error = where + names[i] + " '" + trim(fields[i + 1]) + "' is not a number";
+        return false;
+      }
+    }
+    if (!rows.empty() && row.distance_m < rows.back().distance_m) {
+      error = where + "distance decreases (travelled distance must be non-decreasing)";
+      return false;
+    }
+    if (!rows.empty() && row.time_s < rows.back().time_s) {
+      error = where + "time decreases";
+      return false;
+    }
+    rows.push_back(row);
+  }
+  return true;
+}
+
 std::optional<Sequence> openSequence(const fs::path& folder, std::string& error) {
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) {
@@ -85,47 +131,14 @@ std::optional<Sequence> openSequence(const fs::path& folder, std::string& error)
     return sequence;
   }
   std::ifstream in(csv);
+  std::stringstream text;
+  text << in.rdbuf();
   if (!in) {
     error = csv.string() + ": cannot be read";
     return std::nullopt;
   }
-  std::string line;
-  if (!std::getline(in, line) || trim(line) != "frame,t,distance,x,y,theta") {
-    error = csv.string() + ":1: header must be 'frame,t,distance,x,y,theta'";
+  if (!parseOdometryCsv(text.str(), csv.string(), sequence.odometry, error)) {
     return std::nullopt;
-  }
-  int line_number = 1;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (trim(line).empty()) {
-      continue;
-    }
-    const auto fields = splitCsv(line);
-    const std::string where = csv.string() + ":" + std::to_string(line_number) + ": ";
-    if (fields.size() != 6) {
-      error = where + "expected 6 fields, found " + std::to_string(fields.size());
-      return std::nullopt;
-    }
-    OdometryRow row;
-    row.frame = trim(fields[0]);
-    double* targets[] = {&row.time_s, &row.distance_m, &row.x_m, &row.y_m, &row.theta_rad};
-    const char* names[] = {"t", "distance", "x", "y", "theta"};
-    for (int i = 0; i < 5; ++i) {
-      if (!parseDouble(fields[static_cast<std::size_t>(i) + 1], *targets[i])) {
-        error = where + names[i] + " '" + trim(fields[static_cast<std::size_t>(i) + 1]) +
-                "' is not a number";
-        return std::nullopt;
-      }
-    }
-    if (!sequence.odometry.empty() && row.distance_m < sequence.odometry.back().distance_m) {
-      error = where + "distance decreases (travelled distance must be non-decreasing)";
-      return std::nullopt;
-    }
-    if (!sequence.odometry.empty() && row.time_s < sequence.odometry.back().time_s) {
-      error = where + "time decreases";
-      return std::nullopt;
-    }
-    sequence.odometry.push_back(row);
   }
   if (sequence.odometry.size() != sequence.frames.size()) {
     error = csv.string() + ": " + std::to_string(sequence.odometry.size()) + " rows for " +

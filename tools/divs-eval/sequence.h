@@ -29,6 +29,12 @@ struct Sequence {
   [[nodiscard]] bool hasOdometry() const { return !odometry.empty(); }
 };
 
+/// \brief Parses the text of an odometry.csv (named \a source in messages).
+/// \param[out] rows the rows, in order.
+/// \param[out] error one line "source:line: what is wrong" when false is returned.
+[[nodiscard]] bool parseOdometryCsv(const std::string& text, const std::string& source,
+                                    std::vector<OdometryRow>& rows, std::string& error);
+
 /// \brief Lists \a folder and reads its odometry.csv.
 /// \param[out] error one line saying what is wrong, when the result is empty.
 [[nodiscard]] std::optional<Sequence> openSequence(const std::filesystem::path& folder,
