@@ -31,7 +31,7 @@ Input mutate(const std::vector<Input>& corpus, std::mt19937_64& rng) {
   const int operations = 1 + static_cast<int>(rng() % 8);
   for (int i = 0; i < operations; ++i) {
     const std::size_t at = input.empty() ? 0 : rng() % (input.size() + 1);
-    switch (rng() % 6) {
+    switch (rng() % 7) {
       case 0:
         if (!input.empty()) {
           input[at % input.size()] ^= static_cast<std::uint8_t>(1U << (rng() % 8));
@@ -65,6 +65,26 @@ Input mutate(const std::vector<Input>& corpus, std::mt19937_64& rng) {
                          other.begin() + static_cast<std::ptrdiff_t>(from),
                          other.begin() + static_cast<std::ptrdiff_t>(from + n));
           }
+        }
+        break;
+      case 5:
+        if (!input.empty()) {  // replace a whole field (between separators) by a token
+          auto separator = [](std::uint8_t c) {
+            return c == ',' || c == '\n' || c == '=' || c == ' ' || c == ';';
+          };
+          std::size_t begin = at % input.size();
+          std::size_t end = begin;
+          while (begin > 0 && !separator(input[begin - 1])) {
+            --begin;
+          }
+          while (end < input.size() && !separator(input[end])) {
+            ++end;
+          }
+          const char* token = kTokens[rng() % std::size(kTokens)];
+          const std::size_t length = token[0] == '\0' ? 1 : std::strlen(token);
+          input.erase(input.begin() + static_cast<std::ptrdiff_t>(begin),
+                      input.begin() + static_cast<std::ptrdiff_t>(end));
+          input.insert(input.begin() + static_cast<std::ptrdiff_t>(begin), token, token + length);
         }
         break;
       default:
