@@ -16,9 +16,11 @@ namespace {
 constexpr double kNear_m = 0.02;             // surfaces closer than this are not drawn
 constexpr double kMaxPlaneDepth_m = 5000.0;  // floor/ceiling beyond this are flat mean
 constexpr int kMaxHitsPerColumn = 48;
-constexpr double kAmbient = 0.6;         // share of light that does not depend on direction
-constexpr int kShadowFactor = 165;       // floor under a shadow keeps 165/256 of its light
-constexpr double kExposureSlot_s = 0.5;  // auto-exposure may jump at most once per slot
+constexpr double kAmbient = 0.6;                // share of light that does not depend on direction
+constexpr int kShadowFactor = 165;              // floor under a shadow keeps 165/256 of its light
+constexpr double kShadowLengthPerHeight = 1.0;  // outdoor wall shadows: sun 45 degrees up
+constexpr double kShadowRange_m = 120.0;        // shadows farther ahead are not drawn
+constexpr double kExposureSlot_s = 0.5;         // auto-exposure may jump at most once per slot
 constexpr double kExposureJumpChance = 0.25;
 constexpr int kExposureLookBack = 24;  // slots searched back for the last jump
 constexpr std::size_t kNoiseTableSize = 4096;
@@ -53,6 +55,12 @@ struct ShadowDisc {
   double x = 0, y = 0, r = 0;
 };
 
+/// Floor shadow of a wall outdoors: the wall's foot and its foot moved away from the light by
+/// its height (sun 45 degrees up). Counter-clockwise.
+struct ShadowQuad {
+  std::array<double, 4> x{}, y{};
+};
+
 struct Mover {
   double cx = 0, cy = 0;  // crossing point
   double nx = 0, ny = 0;  // crossing direction (unit)
@@ -75,8 +83,12 @@ struct Renderer::State {
   std::shared_ptr<const TextureSet> textures;
   double light_x = 1, light_y = 0;
 
-  std::vector<CastSurface> surfaces;  // static, after removals/moves/doors
-  std::vector<ShadowDisc> shadows;    // static objects
+  std::vector<CastSurface> surfaces;         // static, after removals/moves/doors
+  std::vector<ShadowDisc> shadows;           // static objects
+  std::vector<ShadowQuad> quads;             // static walls (outdoor)
+  std::vector<std::uint32_t> frame_quads;    // per frame: indices of the visible quads
+  std::vector<double> quad_fmin, quad_fmax;  // per frame: their forward extent, metres
+  std::vector<std::uint8_t> row_mask;        // per floor row: 1 where shadowed
   std::vector<Mover> movers;
   std::vector<CastSurface> mover_surfaces;  // per frame
   std::vector<ShadowDisc> frame_shadows;    // per frame: visible discs (camera frame)
@@ -228,6 +240,38 @@ bool Renderer::configure(const World& world, const CameraModel& camera,
     s.shadows.push_back({0.5 * (e.x0 + e.x1) - off * s.light_x,
                          0.5 * (e.y0 + e.y1) - off * s.light_y, std::max(0.15, r)});
   }
+
+  // Outdoors, walls standing on the ground shade the floor away from the light.
+  if (!env.has_ceiling) {
+    for (const Surface& surf : world.surfaces()) {
+      if (surf.shape != SurfaceShape::kSegment || surf.object_id >= 0 ||
+          surf.door_state != DoorState::kAlways || surf.z_bottom_m > 0.3 || surf.z_top_m < 0.5) {
+        continue;
+      }
+      const double len = surf.z_top_m * kShadowLengthPerHeight;
+      const double sx = -len * s.light_x, sy = -len * s.light_y;
+      ShadowQuad q;
+      q.x = {surf.x0_m, surf.x1_m, surf.x1_m + sx, surf.x0_m + sx};
+      q.y = {surf.y0_m, surf.y1_m, surf.y1_m + sy, surf.y0_m + sy};
+      double area2 = 0.0;
+      for (int k = 0; k < 4; ++k) {
+        const auto a = static_cast<std::size_t>(k), b = static_cast<std::size_t>((k + 1) % 4);
+        area2 += q.x[a] * q.y[b] - q.x[b] * q.y[a];
+      }
+      if (std::abs(area2) < 1e-9) {
+        continue;  // light along the wall: no shadow on the floor
+      }
+      if (area2 < 0.0) {
+        std::swap(q.x[1], q.x[3]);
+        std::swap(q.y[1], q.y[3]);
+      }
+      s.quads.push_back(q);
+    }
+  }
+  s.frame_quads.resize(s.quads.size());
+  s.quad_fmin.resize(s.quads.size());
+  s.quad_fmax.resize(s.quads.size());
+  s.row_mask.assign(static_cast<std::size_t>(camera.width), 0);
 
   // People crossing the route at walking speed.
   const auto& route = world.route();
@@ -385,6 +429,22 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
   for (const CastSurface& m : s.mover_surfaces) {
     addShadow({m.x0 - 0.3 * s.light_x, m.y0 - 0.3 * s.light_y, 0.35});
   }
+  std::size_t nquad = 0;
+  for (std::size_t k = 0; k < s.quads.size(); ++k) {
+    const ShadowQuad& q = s.quads[k];
+    double fmin = 1e300, fmax = -1e300;
+    for (std::size_t v = 0; v < 4; ++v) {
+      const double fwd = (q.x[v] - cam.x_m) * c + (q.y[v] - cam.y_m) * sn;
+      fmin = std::min(fmin, fwd);
+      fmax = std::max(fmax, fwd);
+    }
+    if (fmax > kNear_m && fmin < kShadowRange_m) {
+      s.frame_quads[nquad] = static_cast<std::uint32_t>(k);
+      s.quad_fmin[nquad] = fmin;
+      s.quad_fmax[nquad] = fmax;
+      ++nquad;
+    }
+  }
 
   // 1. Floor, ceiling and sky, row by row.
   const Texture& floor_tex = s.textures->texture(env.floor);
@@ -439,7 +499,17 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       const double depth = f * h / dv;
       const auto line =
           plane(row, cam.x_m, cam.y_m, depth, floor_tex, floor_tpm, h, hazeKeep(env, depth), 1.0);
-      // Shadows: the row's floor points are line[0..1] + i * line[2..3].
+      // Shadows: the row's floor point of column i is line[0..1] + i * line[2..3].
+      int lo = w, hi = -1;
+      auto mark = [&](double t0, double t1) {
+        const int i0 = std::max(0, static_cast<int>(std::ceil(t0)));
+        const int i1 = std::min(w - 1, static_cast<int>(std::floor(t1)));
+        for (int i = i0; i <= i1; ++i) {
+          s.row_mask[static_cast<std::size_t>(i)] = 1;
+        }
+        lo = std::min(lo, i0);
+        hi = std::max(hi, i1);
+      };
       for (std::size_t k = 0; k < nshadow; ++k) {
         const ShadowDisc& d = s.frame_shadows[k];
         if (std::abs(s.shadow_fwd[k] - depth) > d.r) {
@@ -454,10 +524,39 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
           continue;
         }
         const double sq = std::sqrt(disc);
-        const int i0 = std::max(0, static_cast<int>(std::ceil((-qb - sq) / (2.0 * qa) - 0.5)));
-        const int i1 = std::min(w - 1, static_cast<int>(std::floor((-qb + sq) / (2.0 * qa) - 0.5)));
-        for (int i = i0; i <= i1; ++i) {
+        mark((-qb - sq) / (2.0 * qa), (-qb + sq) / (2.0 * qa));
+      }
+      for (std::size_t k = 0; k < nquad; ++k) {
+        if (depth < s.quad_fmin[k] || depth > s.quad_fmax[k]) {
+          continue;
+        }
+        // Inside the CCW quad: cross(edge, p - vertex) >= 0 for all four edges, each linear
+        // in the column i.
+        const ShadowQuad& q = s.quads[s.frame_quads[k]];
+        double t0 = 0.0, t1 = w - 1.0;
+        for (std::size_t e = 0; e < 4 && t0 <= t1; ++e) {
+          const std::size_t n = (e + 1) % 4;
+          const double ex = q.x[n] - q.x[e], ey = q.y[n] - q.y[e];
+          const double a = ex * (line[1] - q.y[e]) - ey * (line[0] - q.x[e]);
+          const double b = ex * line[3] - ey * line[2];
+          if (std::abs(b) < 1e-15) {
+            if (a < 0.0) {
+              t1 = -1.0;
+            }
+          } else if (b > 0.0) {
+            t0 = std::max(t0, -a / b);
+          } else {
+            t1 = std::min(t1, -a / b);
+          }
+        }
+        if (t0 <= t1) {
+          mark(t0, t1);
+        }
+      }
+      for (int i = lo; i <= hi; ++i) {
+        if (s.row_mask[static_cast<std::size_t>(i)] != 0) {
           row[i] = static_cast<std::uint8_t>((row[i] * kShadowFactor) >> 8);
+          s.row_mask[static_cast<std::size_t>(i)] = 0;
         }
       }
     } else if (dv < -1e-9 && env.has_ceiling) {

@@ -384,6 +384,41 @@ TEST(Conditions, LightDirectionChangesTheShading) {
   EXPECT_NEAR(left_b / left_a, 1.0, 0.05);
 }
 
+TEST(Conditions, OutdoorWallsCastShadowsAwayFromTheLight) {
+  // GIVEN a 3 m high wall across the view 10 m ahead, outdoors
+  World w = emptyOutdoor();
+  Surface wall;
+  wall.x0_m = wall.x1_m = 10.0;
+  wall.y0_m = -3.0;
+  wall.y1_m = 3.0;
+  wall.z_top_m = 3.0;
+  wall.material = Material::kBrick;
+  w.addStructure(wall);
+  const CameraModel cam;
+  Conditions from_ahead, from_behind;
+  from_ahead.light_direction_deg = 0.0;     // light beyond the wall: shadow towards us
+  from_behind.light_direction_deg = 180.0;  // light behind us: shadow behind the wall
+  const auto shaded = renderOnce(w, cam, from_ahead, {}, 0.0);
+  const auto lit = renderOnce(w, cam, from_behind, {}, 0.0);
+  auto at = [&](const std::vector<std::uint8_t>& img, double x, double y) {
+    double u = 0, v = 0;
+    EXPECT_TRUE(cam.project({}, x, y, 0.0, u, v));
+    return static_cast<double>(
+        img[static_cast<std::size_t>(v) * 640 + static_cast<std::size_t>(u)]);
+  };
+  // THEN the floor 1-2.5 m in front of the wall is in its shadow (a wall's height long) only
+  // with the light from beyond, darkened to 165/256
+  for (double x : {7.5, 8.0, 9.0}) {
+    for (double y : {-1.0, 0.0, 1.5}) {
+      EXPECT_NEAR(at(shaded, x, y) / at(lit, x, y), 165.0 / 256.0, 0.03) << x << "," << y;
+    }
+  }
+  // AND the floor beyond the shadow's length is lit in both
+  for (double y : {-1.0, 0.0, 1.5}) {
+    EXPECT_EQ(at(shaded, 6.0, y), at(lit, 6.0, y));
+  }
+}
+
 TEST(Conditions, RemovedObjectsAndOpenDoorsChangeTheLandscape) {
   for (auto preset : {WorldPreset::kCorridor, WorldPreset::kParking, WorldPreset::kEntrance}) {
     SCOPED_TRACE(std::string(worldPresetName(preset)));

@@ -17,7 +17,9 @@ struct Conditions {
   double gamma = 1.0;
   /// \brief Azimuth the dominant (sun/window) light comes from, degrees CCW from world +x.
   /// Vertical surfaces get 0.6 + 0.4 max(0, n.l) (n: their normal, l: towards the light);
-  /// objects standing on the floor cast a disc shadow offset away from the light.
+  /// objects standing on the floor cast a disc shadow offset away from the light, and outdoors
+  /// walls and buildings cast their shadow on the ground (sun 45 degrees up: as long as the wall
+  /// is high). Shadowed floor keeps 165/256 of its light.
   double light_direction_deg = 0.0;
   /// \brief Gaussian sensor noise, standard deviation in gray levels (>= 0).
   double noise_sigma = 0.0;
