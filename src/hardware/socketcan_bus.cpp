@@ -153,6 +153,17 @@ Status SocketCanBus::openSocket() {
     closeSocket();
     return fail(Status::kError, "setsockopt(SO_TIMESTAMPNS)", err);
   }
+  // Frames the kernel dropped because the receive queue was full come with every frame as a
+  // running count (best effort: only the statistic depends on it).
+  (void)::setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
+  if (config_.receive_buffer_bytes > 0 &&
+      ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &config_.receive_buffer_bytes,
+                   sizeof config_.receive_buffer_bytes) < 0) {
+    const int err = errno;
+    closeSocket();
+    return fail(Status::kError, "setsockopt(SO_RCVBUF)", err);
+  }
+  rx_overflow_base_ = stats_.rx_dropped;
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
   addr.can_ifindex = ifindex;
@@ -287,7 +298,8 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
 
   can_frame cf{};
   iovec iov{&cf, sizeof cf};
-  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec)) + 64];
+  alignas(
+      cmsghdr) char control[CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t)) + 64];
   msghdr msg{};
   msg.msg_iov = &iov;
   msg.msg_iovlen = 1;
@@ -314,6 +326,10 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
       timespec ts{};
       std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
       stamp_ns = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+    } else if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
+      std::uint32_t dropped = 0;
+      std::memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
+      stats_.rx_dropped = rx_overflow_base_ + dropped;
     }
   }
   const std::int64_t mono = nowNs(CLOCK_MONOTONIC);

@@ -350,6 +350,7 @@ TEST_F(Vcan, MalformedAndForeignFramesAreCountedNeverCrash) {
   // accounted for, without a crash
   std::mt19937 rng(7);
   std::uint64_t expected_bad = 0;
+  std::uint64_t sent = 0;
   for (int i = 0; i < 2000; ++i) {
     const std::uint32_t cmd = rng() % 32;
     const auto len = static_cast<std::uint8_t>(rng() % 9);
@@ -360,10 +361,18 @@ TEST_F(Vcan, MalformedAndForeignFramesAreCountedNeverCrash) {
     if (dlc < 0 || dlc != len)
       ++expected_bad;
     ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, cmd), len, data));
-    if (i % 64 == 0)
-      pump(5, false);  // keep the socket's receive queue from overflowing
+    ++sent;
+    if (i % 32 == 31) {
+      // Let the reader catch up so the socket's receive queue never overflows, however slow
+      // the guest is (a drop would show in rx_dropped and break the count below).
+      const std::int64_t deadline = monoNs() + 2'000'000'000;
+      while (bus_.stats().rx_frames < 5 + sent && monoNs() < deadline)
+        pump(2, false);
+    }
   }
   pump(300, false);
+  EXPECT_EQ(bus_.stats().rx_dropped, 0u);
+  EXPECT_EQ(bus_.stats().rx_frames, 5u + sent);
   const auto& s = client_.stats();
   EXPECT_EQ(s.wrong_dlc + s.unknown_id, 5u + expected_bad);
 }
@@ -476,6 +485,30 @@ TEST_F(Vcan, InterfaceRemovedAndRecreatedIsFoundAgain) {
   ASSERT_EQ(got, Status::kOk) << bus_.lastError();
   EXPECT_EQ(in.id, divsnav_can_id(kNode, DIVSNAV_CAN_CMD_HEARTBEAT));
   EXPECT_GE(bus_.stats().reopens, 1u);
+}
+
+TEST_F(Vcan, FramesTheKernelDropsAreCounted) {
+  // GIVEN a bus with a tiny receive buffer that nobody reads while 500 frames arrive
+  SocketCanConfig c = hostConfig();
+  c.receive_buffer_bytes = 4096;
+  SocketCanBus small(c);
+  ASSERT_EQ(small.configure(), Status::kOk) << small.lastError();
+  ASSERT_EQ(small.activate(), Status::kOk);
+  const std::uint8_t hb[8] = {0, 0, 0, 0, DIVSNAV_CAN_STATE_IDLE, 0, 0, 0};
+  for (int i = 0; i < 500; ++i) {
+    ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, DIVSNAV_CAN_CMD_HEARTBEAT), 8, hb));
+  }
+  // WHEN everything queued is read, and one more frame arrives (the kernel reports its drop
+  // count with each frame, as of when that frame was queued)
+  CanFrame f;
+  while (small.read(f, 50) == Status::kOk) {
+  }
+  ASSERT_TRUE(raw_.send(divsnav_can_id(kNode, DIVSNAV_CAN_CMD_HEARTBEAT), 8, hb));
+  ASSERT_EQ(small.read(f, 1000), Status::kOk);
+  // THEN the frames that did not fit are counted, and none is unaccounted for
+  EXPECT_GT(small.stats().rx_dropped, 0u);
+  EXPECT_LT(small.stats().rx_frames, 501u);
+  EXPECT_EQ(small.stats().rx_frames + small.stats().rx_dropped, 501u);
 }
 
 }  // namespace

@@ -24,14 +24,19 @@ struct SocketCanConfig {
   std::vector<CanFilter> filters;
   /// Receive error frames (bus-off, controller problems, …) as CanFrame::error frames.
   bool error_frames = true;
+  /// Kernel receive buffer, bytes (SO_RCVBUF; 0: the system default). Frames that do not
+  /// fit are dropped by the kernel and counted in SocketCanStats::rx_dropped.
+  int receive_buffer_bytes = 0;
   /// While disconnected, how often read()/write() look whether the interface is back, ms.
   int reopen_interval_ms = 100;
 };
 
 /// \brief Event counters of a SocketCanBus (monotonic over the object's life).
 struct SocketCanStats {
-  std::uint64_t rx_frames = 0;            ///< data frames returned by read()
-  std::uint64_t rx_error_frames = 0;      ///< error frames returned by read()
+  std::uint64_t rx_frames = 0;        ///< data frames returned by read()
+  std::uint64_t rx_error_frames = 0;  ///< error frames returned by read()
+  std::uint64_t rx_dropped =
+      0;  ///< kernel drops (queue full), as of the last frame read (SO_RXQ_OVFL)
   std::uint64_t bus_off = 0;              ///< error frames with CAN_ERR_BUSOFF
   std::uint64_t controller_problems = 0;  ///< error frames with CAN_ERR_CRTL
   std::uint64_t tx_frames = 0;            ///< frames handed to the kernel
@@ -124,6 +129,7 @@ class SocketCanBus final : public CanBus {
   bool connected_ = false;
   std::int64_t next_reopen_ns_ = 0;
   std::int64_t last_stamp_ns_ = 0;
+  std::uint64_t rx_overflow_base_ = 0;  ///< rx_dropped before the current socket was opened
   Lifecycle lifecycle_ = Lifecycle::kUnconfigured;
   std::array<CanFrame, kPendingSlots> pending_{};
   std::size_t pending_count_ = 0;
