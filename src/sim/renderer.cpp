@@ -347,6 +347,15 @@ std::uint32_t toFixed(double texels) {
   return static_cast<std::uint32_t>(static_cast<std::int64_t>(std::llround(texels * 65536.0)));
 }
 
+/// ceil()/floor() of a pixel coordinate as an int, clamped first so that far-off-image values
+/// (grazing surfaces, huge focal lengths) cannot overflow the conversion.
+inline int ceilPx(double v) {
+  return static_cast<int>(std::ceil(std::clamp(v, -1e7, 1e7)));
+}
+inline int floorPx(double v) {
+  return static_cast<int>(std::floor(std::clamp(v, -1e7, 1e7)));
+}
+
 /// Bilinear texel at 16.16 fixed-point (u, v), already shifted by half a texel; wraps.
 inline int bilinear(const std::uint8_t* data, int l2, std::uint32_t mask, std::uint32_t u,
                     std::uint32_t v) {
@@ -389,6 +398,10 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
   State& s = *state_;
   const int w = s.camera.width, hgt = s.camera.height;
   if (out.size() != static_cast<std::size_t>(w) * static_cast<std::size_t>(hgt)) {
+    return false;
+  }
+  if (!std::isfinite(robot.x_m) || !std::isfinite(robot.y_m) || !std::isfinite(robot.theta_rad) ||
+      !std::isfinite(time_s) || std::abs(robot.x_m) > 1e6 || std::abs(robot.y_m) > 1e6) {
     return false;
   }
   const Pose2D cam = s.camera.cameraPose(robot);
@@ -502,8 +515,8 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       // Shadows: the row's floor point of column i is line[0..1] + i * line[2..3].
       int lo = w, hi = -1;
       auto mark = [&](double t0, double t1) {
-        const int i0 = std::max(0, static_cast<int>(std::ceil(t0)));
-        const int i1 = std::min(w - 1, static_cast<int>(std::floor(t1)));
+        const int i0 = std::max(0, ceilPx(t0));
+        const int i1 = std::min(w - 1, floorPx(t1));
         for (int i = i0; i <= i1; ++i) {
           s.row_mask[static_cast<std::size_t>(i)] = 1;
         }
@@ -622,8 +635,8 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
         cb_l = la + t * dla;
       }
       const double ua = s.cx - f * ca_l / ca_f, ub = s.cx - f * cb_l / cb_f;
-      const int i0 = std::max(0, static_cast<int>(std::ceil(std::min(ua, ub) - 0.5)));
-      const int i1 = std::min(w - 1, static_cast<int>(std::floor(std::max(ua, ub) - 0.5)));
+      const int i0 = std::max(0, ceilPx(std::min(ua, ub) - 0.5));
+      const int i1 = std::min(w - 1, floorPx(std::max(ua, ub) - 0.5));
       if (i0 > i1) {
         return;
       }
@@ -662,8 +675,8 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
         return;
       }
       const double ua = s.cx - f * std::tan(hi), ub = s.cx - f * std::tan(lo);
-      const int i0 = std::max(0, static_cast<int>(std::ceil(ua - 0.5)));
-      const int i1 = std::min(w - 1, static_cast<int>(std::floor(ub - 0.5)));
+      const int i0 = std::max(0, ceilPx(ua - 0.5));
+      const int i1 = std::min(w - 1, floorPx(ub - 0.5));
       for (int i = i0; i <= i1; ++i) {
         const double k = s.col_k[static_cast<std::size_t>(i)];
         const double qa = 1.0 + k * k, qb = fc + k * lc, qc = d2 - r2;
@@ -709,8 +722,8 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       const double depth = static_cast<double>(hit.depth);
       const double inv = f / depth;
       const double vtop = cy - (cs.z1 - h) * inv, vbot = cy - (cs.z0 - h) * inv;
-      const int j0 = std::max(0, static_cast<int>(std::ceil(vtop - 0.5)));
-      const int j1 = std::min(hgt, static_cast<int>(std::ceil(vbot - 0.5)));
+      const int j0 = std::max(0, ceilPx(vtop - 0.5));
+      const int j1 = std::min(hgt, ceilPx(vbot - 0.5));
       if (j0 >= j1) {
         continue;
       }

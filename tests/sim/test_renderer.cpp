@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <numbers>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -107,7 +108,41 @@ TEST(Renderer, RefusesBadConfigurationAndBuffers) {
   std::vector<std::uint8_t> small(640 * 479, 7);
   EXPECT_FALSE(r.render({}, 0.0, small));
   EXPECT_EQ(small.front(), 7);
+  // AND a finite pose and time
+  img.assign(img.size(), 7);
+  EXPECT_FALSE(r.render({std::nan(""), 0.0, 0.0}, 0.0, img));
+  EXPECT_FALSE(r.render({0.0, 0.0, std::numeric_limits<double>::infinity()}, 0.0, img));
+  EXPECT_FALSE(r.render({}, std::nan(""), img));
+  EXPECT_EQ(img.front(), 7);
   EXPECT_TRUE(r.render({}, 0.0, img));
+}
+
+TEST(Renderer, ExtremeCamerasAndPosesStillRender) {
+  // GIVEN wide, narrow, tall, pitched cameras and poses inside walls or far from the world
+  CameraModel wide;
+  wide.hfov_deg = 169.0;
+  wide.width = 1000;
+  wide.height = 60;
+  CameraModel narrow;
+  narrow.hfov_deg = 1.5;
+  narrow.width = 64;
+  narrow.height = 400;
+  narrow.pitch_deg = -59.0;
+  CameraModel low;
+  low.mount_height_m = 0.01;
+  low.pitch_deg = 59.0;
+  for (auto preset : {WorldPreset::kCorridor, WorldPreset::kParking}) {
+    const World w = generated(preset, 3);
+    for (const CameraModel& cam : {wide, narrow, low}) {
+      for (const Pose2D& pose :
+           {Pose2D{0.0, 1.2, 1.0}, Pose2D{5.0, -1.0, -2.0}, Pose2D{9e5, -9e5, 0.3}}) {
+        // THEN every frame renders (the sanitizer build checks that nothing overflows)
+        const auto img = renderOnce(w, cam, {}, pose, 0.0);
+        EXPECT_EQ(img.size(),
+                  static_cast<std::size_t>(cam.width) * static_cast<std::size_t>(cam.height));
+      }
+    }
+  }
 }
 
 TEST(Renderer, AFailedReconfigureKeepsThePreviousOne) {

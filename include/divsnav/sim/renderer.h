@@ -48,10 +48,11 @@ class Renderer {
 
   /// \brief Renders the view from \a robot at simulation time \a time_s (movers, exposure
   /// jumps and noise depend on it) into \a out: width*height gray pixels, row-major, no padding.
-  /// \return false (out untouched) when not configured or out.size() != width*height.
+  /// \return false (out untouched) when not configured, out.size() != width*height, or the
+  /// pose or time is not finite (or the pose is more than 1000 km out).
   [[nodiscard]] bool render(const Pose2D& robot, double time_s, std::span<std::uint8_t> out);
 
-  /// \brief The camera given to configure().
+  /// \brief The camera given to configure() (a default CameraModel before that).
   [[nodiscard]] const CameraModel& camera() const;
   /// \brief True after a successful configure().
   [[nodiscard]] bool configured() const;
