@@ -24,6 +24,11 @@ namespace divsnav::sim {
 ///
 /// Cost: about 1 ms (corridor, entrance) to 2 ms (parking) per 640x480 frame on one core.
 ///
+/// Not modelled: shadows on vertical surfaces (walls only shade by their own orientation),
+/// inter-reflections, lens distortion, blur and vignetting, motion blur, rolling shutter;
+/// mip levels are picked per column/row without blending between levels; people are textured
+/// cylinders that walk through anything, the robot included.
+///
 /// State machine: Unconfigured --configure()--> Configured; configure() may be called again
 /// (e.g. per traversal with new Conditions). render() refuses to work when Unconfigured.
 ///
