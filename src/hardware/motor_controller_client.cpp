@@ -65,7 +65,6 @@ void MotorControllerClient::handle(const CanFrame& frame) {
     return;
   }
   // Anything decodable from our node proves the bus works again after a bus-off.
-  last_frame_ns_ = frame.timestamp_ns;
   if (bus_off_ && frame.timestamp_ns > bus_off_ns_)
     bus_off_ = false;
 

@@ -129,7 +129,6 @@ class MotorControllerClient {
   WheelVelocities velocities_;
   WheelVelocities observed_setpoint_;
   std::int64_t last_encoder_ns_ = 0;
-  std::int64_t last_frame_ns_ = 0;
   std::int64_t bus_off_ns_ = 0;
   bool bus_off_ = false;
   bool have_velocity_counter_ = false;
