@@ -56,8 +56,8 @@ struct FirmwareModelStats {
 /// reference ramps to zero, COMMAND_TIMEOUT is set and the state becomes IDLE until the next
 /// set-point (the deadman does not latch; ESTOP does).
 ///
-/// Heartbeats go out at the first tick and then every heartbeat_period_s; encoder reports at
-/// every multiple of encoder_period_s.
+/// The BOOT heartbeat goes out at the first tick, the following ones at every multiple of
+/// heartbeat_period_s; encoder reports at every multiple of encoder_period_s.
 ///
 /// State (reported in HEARTBEAT): BOOT (first heartbeat after construction or reboot()) →
 /// IDLE ⇄ RUNNING (fresh set-points); any → ESTOP on ESTOP, ESTOP → IDLE on CLEAR_ERRORS; any →

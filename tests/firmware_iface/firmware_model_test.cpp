@@ -217,7 +217,7 @@ TEST(FirmwareModel, FirstHeartbeatSaysBootThenIdle) {
   FirmwareModel model;
   model.step(0.25);
   const auto hbs = heartbeats(drain(model));
-  ASSERT_EQ(hbs.size(), 3u);  // at 1 ms, 101 ms, 201 ms
+  ASSERT_EQ(hbs.size(), 3u);  // at 1 ms (BOOT), then on the 100 ms grid: 100 ms, 200 ms
   EXPECT_EQ(hbs[0].state, DIVSNAV_CAN_STATE_BOOT);
   EXPECT_EQ(hbs[1].state, DIVSNAV_CAN_STATE_IDLE);
   EXPECT_EQ(hbs[1].alive_counter, static_cast<std::uint8_t>(hbs[0].alive_counter + 1));
@@ -263,6 +263,16 @@ TEST(FirmwareModel, EncoderFaultStopsTheWheelsAndTheReports) {
   }
   EXPECT_EQ(heartbeats(frames).back().state, DIVSNAV_CAN_STATE_FAULT);
   EXPECT_NEAR(model.wheelVelocity().left, 0.0, 1e-3);
+}
+
+TEST(FirmwareModel, AnUndrainedTransmitQueueDropsAndCounts) {
+  // GIVEN a model whose frames nobody takes WHEN 1 s passes (100 × 2 encoder frames and 11
+  // heartbeats: the BOOT one at 1 ms, then at 100, 200, … 1000 ms = 211 frames)
+  FirmwareModel model;
+  model.step(1.0);
+  // THEN the queue holds its 64 oldest frames and the other 147 are counted as dropped
+  EXPECT_EQ(drain(model).size(), FirmwareModel::kTxQueueCapacity);
+  EXPECT_EQ(model.stats().tx_dropped, 211u - FirmwareModel::kTxQueueCapacity);
 }
 
 TEST(FirmwareModel, StepSizeDoesNotChangeTheResult) {
