@@ -6,8 +6,10 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -30,6 +32,10 @@ constexpr DebounceConfig kDebounce{.settle_ns = 80 * kMs, .long_press_ns = 800 *
 
 class SimButton : public ::testing::Test {
  protected:
+  struct Hold {  ///< steady_clock ns around the first press and the first release edge
+    std::int64_t press_from = 0, press_to = 0, release_from = 0, release_to = 0;
+    bool distorted = false;  ///< a bounce gap grew past half the settle time
+  };
   void SetUp() override {
     ASSERT_NE(std::getenv("DIVSNAV_GPIOSIM_SYSFS"), nullptr)
         << "DIVSNAV_GPIOSIM_SYSFS not set: not in the kernel-test guest?";
@@ -77,6 +83,7 @@ class SimButton : public ::testing::Test {
     ::close(fd);
   }
   void start(bool active_low) {
+    active_low_ = active_low;
     setLevel(active_low);  // released
     button_ = std::make_unique<GpioButton>(GpioButtonConfig{
         .line_name = "teach_button", .active_low = active_low, .debounce = kDebounce});
@@ -85,42 +92,90 @@ class SimButton : public ::testing::Test {
     ASSERT_EQ(button_->activate(), Status::kOk) << button_->lastError();
   }
   // A press held hold_ms, with `bounces` extra edge pairs 1 ms apart at press and release.
-  // Records the hold as it really happened (first press edge to first release edge, on this
-  // thread's clock): on a loaded host the guest can stall for hundreds of ms mid-press.
+  // Records when the first press edge and the first release edge were made, each bracketed
+  // by this thread's clock before and after the write: on a loaded host the guest can stall
+  // for hundreds of ms at any point, so only the brackets say what the hold really was.
   static void press(SimButton* self, bool active_low, int hold_ms, int bounces) {
     const bool down = !active_low;
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto now = [] { return std::chrono::steady_clock::now().time_since_epoch().count(); };
+    Hold& h = self->holds_[self->hold_count_++ % 8];
+    h = Hold{};
+    // A bounce edge that came more than half the settle time after the previous edge makes
+    // a different signal from the one meant: the run is marked distorted (and redone).
+    std::int64_t last = 0;
+    const auto edge = [&](bool level) {
+      const std::int64_t t = now();
+      if (last != 0 && t - last > kDebounce.settle_ns / 2)
+        h.distorted = true;
+      self->setLevel(level);
+      last = now();
+    };
+    h.press_from = now();
+    edge(down);
+    h.press_to = last;
     for (int i = 0; i < bounces; ++i) {
-      self->setLevel(down);
       std::this_thread::sleep_for(milliseconds(1));
-      self->setLevel(!down);
+      edge(!down);
       std::this_thread::sleep_for(milliseconds(1));
+      edge(down);
     }
-    self->setLevel(down);
     std::this_thread::sleep_for(milliseconds(hold_ms));
-    const auto t1 = std::chrono::steady_clock::now();
-    self->holds_ns_[self->hold_count_++ % 8] = (t1 - t0).count();
+    h.release_from = now();
+    last = 0;
+    edge(!down);
+    h.release_to = last;
+    // A stall in the hold or inside a write: the edge times are no longer the ones meant.
+    if (h.release_from - h.press_to > hold_ms * kMs + 100 * kMs ||
+        h.press_to - h.press_from > 30 * kMs || h.release_to - h.release_from > 30 * kMs)
+      h.distorted = true;
     for (int i = 0; i < bounces; ++i) {
-      self->setLevel(!down);
       std::this_thread::sleep_for(milliseconds(1));
-      self->setLevel(down);
+      edge(down);
       std::this_thread::sleep_for(milliseconds(1));
+      edge(!down);
     }
-    self->setLevel(!down);
   }
-  // The event matches press number i as driven: duration within 60 ms of the real hold, and
-  // long/short as that hold was (unless it fell within 60 ms of the threshold).
+  // Runs \a stimulus on a second thread while reading events, and redoes the whole run (up
+  // to 4 times, the button restarted) when a guest stall distorted the stimulus.
+  std::vector<ButtonEvent> drive(const std::function<void()>& stimulus, int first_timeout_ms,
+                                 int quiet_ms) {
+    std::vector<ButtonEvent> events;
+    for (int attempt = 1; attempt <= 4; ++attempt) {
+      hold_count_ = 0;
+      read_allocations_ = 0;
+      driver_ = std::thread(stimulus);
+      events = readAll(first_timeout_ms, quiet_ms);
+      driver_.join();
+      bool distorted = false;
+      for (int i = 0; i < hold_count_; ++i)
+        distorted = distorted || holds_[i].distorted;
+      if (!distorted)
+        return events;
+      std::printf("stimulus distorted by a guest stall (attempt %d), running it again\n", attempt);
+      button_->cleanup();
+      start(active_low_);
+    }
+    ADD_FAILURE() << "the guest stalled the stimulus four times running";
+    return events;
+  }
+  // The event matches press number i as driven: its duration lies within the bracket of the
+  // real hold, and it is long/short as that hold was (unless the bracket spans
+  // the threshold).
   void expectMatchesHold(const ButtonEvent& e, int i) {
     if (driver_.joinable())
       driver_.join();
-    const std::int64_t hold = holds_ns_[i];
-    EXPECT_NEAR(static_cast<double>(e.duration_ns), static_cast<double>(hold), 60.0 * kMs)
-        << "press " << i;
-    if (hold >= kDebounce.long_press_ns + 60 * kMs) {
-      EXPECT_EQ(e.press, ButtonPress::kLong) << "press " << i << " held " << hold / kMs << " ms";
+    const Hold& h = holds_[i];
+    const std::int64_t shortest = h.release_from - h.press_to;
+    const std::int64_t longest = h.release_to - h.press_from;
+    // 50 ms slack: gpio-sim raises its interrupt through irq_work, which under TCG on a busy
+    // host runs ticks after the write that made the edge (seen: 10 ms and more).
+    EXPECT_GE(e.duration_ns, shortest - 50 * kMs) << "press " << i;
+    EXPECT_LE(e.duration_ns, longest + 50 * kMs) << "press " << i;
+    if (shortest - 50 * kMs >= kDebounce.long_press_ns) {
+      EXPECT_EQ(e.press, ButtonPress::kLong) << "press " << i << " held " << shortest / kMs;
     }
-    if (hold <= kDebounce.long_press_ns - 60 * kMs) {
-      EXPECT_EQ(e.press, ButtonPress::kShort) << "press " << i << " held " << hold / kMs << " ms";
+    if (longest + 50 * kMs < kDebounce.long_press_ns) {
+      EXPECT_EQ(e.press, ButtonPress::kShort) << "press " << i << " held " << longest / kMs;
     }
   }
   // Every event read until the button stays quiet for quiet_ms.
@@ -145,8 +200,9 @@ class SimButton : public ::testing::Test {
 
   std::string pull_path_;
   std::uint64_t read_allocations_ = 0;  ///< heap allocations inside read(), this thread
-  std::int64_t holds_ns_[8] = {};       ///< real holds of the presses driven, ns
+  Hold holds_[8] = {};                  ///< the presses driven, in order
   int hold_count_ = 0;
+  bool active_low_ = false;
   std::unique_ptr<GpioButton> button_;
   std::thread driver_;
 };
@@ -156,8 +212,7 @@ TEST_F(SimButton, ShortPressGivesExactlyOneShortEvent) {
   start(false);
   // WHEN pressed for 200 ms
   const auto t0 = std::chrono::steady_clock::now();
-  driver_ = std::thread(press, this, false, 200, 0);
-  const auto events = readAll(3000, 600);
+  const auto events = drive([this] { press(this, false, 200, 0); }, 3000, 600);
   // THEN exactly one short press of about 200 ms
   ASSERT_EQ(events.size(), 1u);
   expectMatchesHold(events[0], 0);
@@ -171,8 +226,7 @@ TEST_F(SimButton, BouncesOneMillisecondApartGiveOnePress) {
   // GIVEN an active-high button
   start(false);
   // WHEN pressed for 300 ms with 4 bounces at press and at release (edges ~1 ms apart)
-  driver_ = std::thread(press, this, false, 300, 4);
-  const auto events = readAll(3000, 600);
+  const auto events = drive([this] { press(this, false, 300, 4); }, 3000, 600);
   // THEN exactly one short press comes out (the v1 uAPI may merge edges 1 ms apart, so the
   // raw edge count is only bounded below)
   ASSERT_EQ(events.size(), 1u);
@@ -186,8 +240,7 @@ TEST_F(SimButton, LongPressIsReportedAsLong) {
   // GIVEN an active-high button with long presses from 800 ms
   start(false);
   // WHEN held for 1200 ms, with bounces
-  driver_ = std::thread(press, this, false, 1200, 3);
-  const auto events = readAll(4000, 600);
+  const auto events = drive([this] { press(this, false, 1200, 3); }, 4000, 600);
   // THEN one long press as long as the hold
   ASSERT_EQ(events.size(), 1u);
   EXPECT_EQ(events[0].press, ButtonPress::kLong);
@@ -198,8 +251,7 @@ TEST_F(SimButton, ActiveLowButtonIsPressedWhenPulledDown) {
   // GIVEN an active-low button (idle high)
   start(true);
   // WHEN pulled low for 200 ms
-  driver_ = std::thread(press, this, true, 200, 2);
-  const auto events = readAll(3000, 600);
+  const auto events = drive([this] { press(this, true, 200, 2); }, 3000, 600);
   // THEN one short press
   ASSERT_EQ(events.size(), 1u);
   expectMatchesHold(events[0], 0);
@@ -209,14 +261,14 @@ TEST_F(SimButton, SequenceOfPressesComesOutInOrder) {
   // GIVEN an active-high button
   start(false);
   // WHEN short, long, short presses follow each other 200 ms apart
-  driver_ = std::thread([this] {
+  const auto sequence = [this] {
     press(this, false, 150, 2);
     std::this_thread::sleep_for(milliseconds(200));
     press(this, false, 1000, 2);
     std::this_thread::sleep_for(milliseconds(200));
     press(this, false, 150, 2);
-  });
-  const auto events = readAll(3000, 2000);  // the long press takes 1.2 s between events
+  };
+  const auto events = drive(sequence, 3000, 2000);  // the long press: 1.2 s between events
   // THEN exactly three events, in that order, with rising timestamps
   ASSERT_EQ(events.size(), 3u);
   for (int i = 0; i < 3; ++i)
@@ -257,8 +309,7 @@ TEST_F(SimButton, ChipRemovalGivesDisconnectedAndReconfigureRecovers) {
   setLive(true);
   findPullFile();
   start(false);
-  driver_ = std::thread(press, this, false, 200, 0);
-  const auto events = readAll(3000, 600);
+  const auto events = drive([this] { press(this, false, 200, 0); }, 3000, 600);
   ASSERT_EQ(events.size(), 1u);
   expectMatchesHold(events[0], 0);
 }
