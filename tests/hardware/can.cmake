@@ -28,3 +28,9 @@ if(COMMAND divsnav_add_kernel_test)
   divsnav_add_kernel_test(NAME can_vcan COMMAND $<TARGET_FILE:test_can_vcan> SETUP can
                           TIMEOUT 120)
 endif()
+
+# CAN payload fuzz target (tests/fuzz's driver; corpus in tests/hardware/corpus/can_frames).
+if(COMMAND divsnav_add_fuzz_target)
+  divsnav_add_fuzz_target(can_frames SOURCES ${CMAKE_CURRENT_LIST_DIR}/fuzz_can_frames.cpp
+    LIBRARIES divsnav_hw_can divsnav_firmware_model divsnav_can_protocol)
+endif()
