@@ -69,8 +69,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     model.receive(f);
     model.step(0.001 * (flags >> 6));
     divsnav::hw::CanFrame out;
-    while (model.popTransmit(out))
-      client.handle(out), ++frames;
+    while (model.popTransmit(out)) {
+      client.handle(out);
+      ++frames;
+    }
     divsnav::hw::EncoderSample s;
     while (client.popEncoderSample(s)) {
     }
@@ -84,7 +86,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::uint64_t counted = st.heartbeats + st.encoder_positions + st.encoder_velocities +
                                 st.observed_setpoints + st.wrong_dlc + st.unknown_id +
                                 st.other_nodes + st.error_frames + legitimate;
-  if (counted != frames)
-    std::abort();
+  if (counted != frames) {
+    std::abort();  // a frame fell through the client's accounting
+  }
   return 0;
 }
