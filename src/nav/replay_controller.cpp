@@ -17,6 +17,8 @@ constexpr double kManeuverReach_m = 0.02;
 // Manoeuvre: gain of the final in-place turn, 1/s, and its smallest turn rate, rad/s.
 constexpr double kManeuverTurnGain = 2.0;
 constexpr double kManeuverMinTurn_radps = 0.03;
+// Continuous mode: largest heading bias the lateral correction may add, radians (10°).
+constexpr double kMaxLateralBias_rad = 10.0 * kRadPerDeg;
 
 double clampAbs(double value, double limit) {
   return std::clamp(value, -limit, limit);
@@ -88,6 +90,9 @@ bool ReplayController::start(const Route* route, const OdometrySample& origin) {
   maneuver_count_ = 0;
   low_confidence_run_ = 0;
   reacquire_count_ = 0;
+  lateral_sum_m_rad_ = 0.0;
+  lateral_distance_m_ = 0.0;
+  last_distance_m_ = 0.0;
   state_ = ReplayState::kFilling;
   return true;
 }
@@ -294,8 +299,17 @@ VelocityCommand ReplayController::command(const OdometrySample& odometry) {
   out.angular_radps = taught.command.angular_radps;
   if (nav_.mode == ControlMode::kContinuous) {
     const double offset = wrapAngle(pose.theta_rad - taught.pose.theta_rad);
-    const double correction = clampAbs(nav_.heading_gain_per_s * (heading_offset_rad_ - offset),
-                                       nav_.correction_turn_rate_radps);
+    const double ds = std::max(0.0, distance_m - last_distance_m_);
+    last_distance_m_ = distance_m;
+    lateral_sum_m_rad_ += ds * offset;
+    lateral_distance_m_ += ds;
+    double target = heading_offset_rad_;
+    if (nav_.lateral_lookahead_m > 0.0) {
+      target -=
+          clampAbs(std::atan2(lateralEstimate_m(), nav_.lateral_lookahead_m), kMaxLateralBias_rad);
+    }
+    const double correction =
+        clampAbs(nav_.heading_gain_per_s * (target - offset), nav_.correction_turn_rate_radps);
     out.angular_radps += correction;
     last_command_turn_radps_ = correction;
   } else {

@@ -38,6 +38,13 @@ struct NavParams {
   double correction_turn_rate_radps = 0.3;
   /// Continuous mode: weight of the lateral drift Δy in the heading target, rad per metre.
   double lateral_heading_gain_rad_per_m = 0.5;
+  /// Continuous mode: lookahead of the dead-reckoned lateral correction, metres; 0 = off.
+  /// The lateral drift the estimated heading error has caused since the start (odometry
+  /// path integrated against the current heading target) is steered out over this distance.
+  /// Experimental, off by default: it halves the final error of outdoor ±10° cases at 3 m,
+  /// but where the target also carries lateral parallax (a corridor started off to the side)
+  /// it re-reads the approach as a heading error and can diverge.
+  double lateral_lookahead_m = 0.0;
   /// Continuous mode: low-pass weight of each new estimate in the heading target, 0 … 1.
   double estimate_blend = 0.35;
   /// Estimates with a confidence below this are ignored, 0 … 1.
@@ -89,6 +96,9 @@ void forEachNavParam(Params& params, Visitor&& visit) {
   visit(NavParamInfo{"lateral_heading_gain", "rad/m", 0.0, 10.0,
                      "continuous: weight of the lateral drift in the heading target"},
         params.lateral_heading_gain_rad_per_m);
+  visit(NavParamInfo{"lateral_lookahead", "m", 0.0, 100.0,
+                     "continuous: lookahead of the dead-reckoned lateral correction (0: off)"},
+        params.lateral_lookahead_m);
   visit(NavParamInfo{"estimate_blend", "", 0.0, 1.0, "continuous: low-pass weight of estimates"},
         params.estimate_blend);
   visit(NavParamInfo{"min_confidence", "", 0.0, 1.0, "estimates below this are ignored"},
