@@ -78,7 +78,7 @@ double materialTexelsPerMetre(Material material) {
     case Material::kConcrete:
       return 128.0;
     case Material::kCar:
-      return 256.0 / 1.5;  // one car height
+      return 256.0 / 4.8;  // one car length
     case Material::kBark:
       return 256.0;
     case Material::kFoliage:
@@ -91,6 +91,8 @@ double materialTexelsPerMetre(Material material) {
       return 96.0;
     case Material::kPerson:
       return 256.0 / 1.7;  // one person height
+    case Material::kCarFront:
+      return 256.0 / 1.8;  // one car width
     case Material::kSky:
     case Material::kMarkerBlack:
     case Material::kMarkerWhite:
@@ -399,21 +401,51 @@ Canvas concrete(std::uint64_t seed) {
 Canvas car(std::uint64_t seed) {
   Canvas c;
   Rng rng(seed);
-  // Vertical layout over one car height (1.5 m = 256 texels): roof, windows, body, wheels.
+  // One 4.8 m tile (53 texels/m) of a car's side. Rows 0-40: the body (0.75 m) with doors,
+  // handles and two wheels 3 m apart; rows 128-157: the cabin (0.55 m) with its windows.
   c.fillRect(0, 0, kSize, kSize, 0.55f);
-  c.fillRect(0, 0, kSize, 20, 0.65f);       // roof edge
-  c.fillRect(0, 20, kSize, 95, 0.18f);      // windows
-  c.fillRect(0, 95, kSize, 102, 0.8f);      // chrome line
-  c.fillRect(0, 200, kSize, kSize, 0.12f);  // wheels and shadow
-  for (int x : {30, 160}) {
-    c.fillRect(x, 20, x + 8, 95, 0.5f);  // pillars
-    c.fillCircle(x + 30, 210, 30, 0.08f);
-    c.fillCircle(x + 30, 210, 14, 0.6f);
+  c.fillRect(0, 0, kSize, 4, 0.72f);  // shoulder line
+  for (int x : {88, 152}) {
+    c.fillRect(x, 4, x + 2, 36, 0.3f);          // door gaps
+    c.fillRect(x + 10, 11, x + 22, 14, 0.85f);  // handles
   }
-  c.fillRect(100, 130, 125, 136, 0.85f);  // door handle
-  c.fillRect(0, 102, 3, 200, 0.3f);
-  addNoise(c, seed, 8, 5, 0.18f);
-  addSpeckle(c, rng, 2000, 0.1f);
+  c.fillRect(0, 34, kSize, 40, 0.35f);  // sill
+  for (int x : {48, 208}) {
+    c.fillCircle(x, 40, 19, 0.08f);  // tyres
+    c.fillCircle(x, 40, 8, 0.6f);    // hubs
+  }
+  c.fillRect(0, 128, kSize, 131, 0.7f);   // roof edge
+  c.fillRect(0, 131, kSize, 155, 0.15f);  // windows
+  for (int x : {0, 84, 168, 250}) {
+    c.fillRect(x, 131, x + 6, 155, 0.5f);  // pillars
+  }
+  c.fillRect(0, 155, kSize, 157, 0.8f);  // chrome
+  addNoise(c, seed, 8, 5, 0.15f);
+  addSpeckle(c, rng, 1500, 0.1f);
+  return c;
+}
+
+Canvas carFront(std::uint64_t seed) {
+  Canvas c;
+  Rng rng(seed);
+  // One 1.8 m tile; a car body (0.75 m) shows its top 107 texel rows: bonnet edge, grille,
+  // headlights, bumper with a number plate. The rest of the tile is plain body paint.
+  c.fillRect(0, 0, kSize, kSize, 0.55f);
+  c.fillRect(0, 0, kSize, 8, 0.7f);    // bonnet edge
+  c.fillRect(70, 30, 186, 62, 0.12f);  // grille
+  for (int y = 34; y < 60; y += 6) {
+    c.fillRect(72, y, 184, y + 2, 0.35f);  // grille slats
+  }
+  c.fillRect(14, 28, 58, 50, 0.92f);  // headlights
+  c.fillRect(198, 28, 242, 50, 0.92f);
+  c.fillRect(0, 72, kSize, 96, 0.3f);  // bumper
+  c.fillRect(98, 76, 158, 92, 0.9f);   // number plate
+  for (int x = 104; x < 152; x += 8) {
+    c.fillRect(x, 80, x + 4, 88, 0.15f);  // plate characters
+  }
+  c.fillRect(0, 96, kSize, 107, 0.1f);  // shadow under the bumper
+  addNoise(c, seed, 8, 5, 0.15f);
+  addSpeckle(c, rng, 1500, 0.1f);
   return c;
 }
 
@@ -581,6 +613,8 @@ Canvas proceduralCanvas(Material m, std::uint64_t seed) {
       return person(s);
     case Material::kSky:
       break;  // skyTexture()
+    case Material::kCarFront:
+      return carFront(s);
     case Material::kMarkerBlack:
       return uniform(0.0f);
     case Material::kMarkerWhite:

@@ -296,17 +296,18 @@ class Builder {
   }
   void car(Vec2 c, Vec2 length_dir) {
     const double len = rng_.uniform(4.0, 4.8), wid = rng_.uniform(1.7, 1.9);
-    const double u = rng_.uniform(0, 20);
-    const double v = rng_.uniform(-0.05, 0.05);
-    auto body = box(c, length_dir, len, wid, 0.2, 0.95, Material::kCar, u);
-    for (auto& s : body) {
-      s.texture_v_offset_m = 0.6 + v;  // body part of the car texture
-      s.texture_scale = 1.0;
+    // Body: the car texture's top rows on the sides (wheels from the rear end), the front
+    // texture on the ends; cabin: the texture's window rows (from 2.4 m down in the tile).
+    auto body = box(c, length_dir, len, wid, 0.2, 0.95, Material::kCar, 0.0);
+    body[0].texture_u_offset_m = body[2].texture_u_offset_m = 0.0;
+    for (std::size_t end : {1u, 3u}) {  // box() faces 1 and 3 are the car's ends
+      body[end].material = Material::kCarFront;
+      body[end].texture_u_offset_m = 0.0;
     }
     auto cabin = box(c - rng_.uniform(0.0, 0.4) * length_dir, length_dir, len * 0.55, wid * 0.9,
-                     0.95, rng_.uniform(1.4, 1.55), Material::kCar, u + 3);
+                     0.95, rng_.uniform(1.4, 1.55), Material::kCar, rng_.uniform(0, 5));
     for (auto& s : cabin) {
-      s.texture_v_offset_m = 0.05;  // window band
+      s.texture_v_offset_m = 2.4;
     }
     body.insert(body.end(), cabin.begin(), cabin.end());
     object(c, std::move(body));

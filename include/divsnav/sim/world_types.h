@@ -37,6 +37,7 @@ enum class Material : std::uint8_t {
   kSky,           ///< sky dome (at infinity)
   kMarkerBlack,   ///< uniform 0 (tests, calibration targets)
   kMarkerWhite,   ///< uniform 255 (tests, calibration targets)
+  kCarFront,      ///< car fronts and backs: lights, grille, number plate (one 1.8 m tile)
   kCount,         ///< number of materials (not a material)
 };
 
