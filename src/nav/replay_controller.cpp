@@ -93,6 +93,8 @@ bool ReplayController::start(const Route* route, const OdometrySample& origin) {
   lateral_sum_m_rad_ = 0.0;
   lateral_distance_m_ = 0.0;
   last_distance_m_ = 0.0;
+  lateral_locked_ = false;
+  lateral_m_ = 0.0;
   state_ = ReplayState::kFilling;
   return true;
 }
@@ -223,6 +225,11 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
         const double target = reference - result.drift.delta_theta_deg * kRadPerDeg -
                               nav_.lateral_heading_gain_rad_per_m * result.drift.delta_y_m;
         heading_offset_rad_ += nav_.estimate_blend * (target - heading_offset_rad_);
+        if (!lateral_locked_) {
+          // The drift of the blind start, judged with the first confident heading target.
+          lateral_m_ = lateral_sum_m_rad_ - target * lateral_distance_m_;
+          lateral_locked_ = true;
+        }
         break;
       }
     }
@@ -303,6 +310,9 @@ VelocityCommand ReplayController::command(const OdometrySample& odometry) {
     last_distance_m_ = distance_m;
     lateral_sum_m_rad_ += ds * offset;
     lateral_distance_m_ += ds;
+    if (lateral_locked_) {
+      lateral_m_ += ds * std::sin(offset - heading_offset_rad_);
+    }
     double target = heading_offset_rad_;
     if (nav_.lateral_lookahead_m > 0.0) {
       target -=

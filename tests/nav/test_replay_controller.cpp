@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 #include "divsnav/nav/replay_controller.h"
 #include "replay_fixture.h"
@@ -242,6 +243,52 @@ TEST(ReplayController, PausesEstimationInTaughtTurnsAndResumesWithATimeZero) {
   EXPECT_TRUE(controller.finished());
   EXPECT_DOUBLE_EQ(controller.command(driver.odometry()).linear_mps, 0.0);
   EXPECT_NEAR(driver.odometry().distance_m, route.length_m(), 0.01);
+}
+
+}  // namespace
+}  // namespace divsnav::nav
+
+namespace divsnav::nav {
+namespace {
+
+/// Continuous replay with content moved by \a shift_bins; returns the dead-reckoned lateral
+/// drift and the turn command right after the first estimate.
+std::pair<double, double> afterFirstEstimate(int shift_bins, double lookahead_m) {
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  NavParams nav;
+  nav.mode = ControlMode::kContinuous;
+  nav.lateral_lookahead_m = lookahead_m;
+  const Route route = test::teachStraight(divs, nav, 300, [](double) { return 0.0; });
+  ReplayController controller;
+  if (controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                           test::SyntheticSequence::kHeight) ||
+      !controller.start(&route, {})) {
+    return {std::nan(""), std::nan("")};
+  }
+  test::ReplayDriver driver(controller, shift_bins * test::kColumnsPerBin);
+  for (int i = 0; i < 2000 && !driver.tick().estimate; ++i) {
+  }
+  return {controller.lateralEstimate_m(), controller.command(driver.odometry()).angular_radps};
+}
+
+TEST(ReplayController, DeadReckonsTheLateralDriftOfTheBlindStart) {
+  // GIVEN a replay turned left (content 3 bins right: Δθ = 3°) that drove the blind start
+  // (w = 8 frames, 2 cm apart) straight on
+  // WHEN the first estimate arrives
+  const auto [lateral_left, turn_plain] = afterFirstEstimate(+3, 0.0);
+  const auto [lateral_right, turn_plain_right] = afterFirstEstimate(-3, 0.0);
+  // THEN the drift of the blind start is dead-reckoned with the first estimate's heading:
+  // ≈ 3° · the 0.18 m driven blind (w + 1 frames 2 cm apart, plus the last tick's travel)
+  EXPECT_GT(lateral_left, 0.16 * 3.0 * kDeg);
+  EXPECT_LT(lateral_left, 0.22 * 3.0 * kDeg);
+  EXPECT_LT(lateral_right, 0.0);
+  // AND with a lateral lookahead the robot turns right harder than without
+  const auto [lateral_with, turn_with] = afterFirstEstimate(+3, 1.0);
+  EXPECT_DOUBLE_EQ(lateral_with, lateral_left);
+  EXPECT_LT(turn_with, turn_plain);
+  EXPECT_LT(turn_plain, 0.0);
+  (void)turn_plain_right;
 }
 
 }  // namespace

@@ -65,11 +65,12 @@ struct ReplayFrameInfo {
 ///   the odometry heading change δ since the last time zero (u_src = c + f·tan(atan((u − c)/f)
 ///   + δ), pixels outside the frame are 0), so the stream sees a camera that kept the anchor
 ///   heading and θ_ref is that anchor; without it θ_ref is the mean odometry heading over the
-///   frames in the change image. The lateral drift the heading error has caused is dead-
-///   reckoned from odometry against the current target, y ≈ Σ ds·(offset − target), and
-///   steered out over NavParams::lateral_lookahead_m. Estimates below NavParams::track_confidence
-///   do not steer; NavParams::reacquire_estimates of them in a row mean the lock is lost: a time
-///   zero.
+///   frames in the change image. Optionally (NavParams::lateral_lookahead_m > 0) the lateral
+///   drift the heading error has caused is dead-reckoned and steered out over the lookahead:
+///   at the first confident estimate y = Σ ds·(offset − target) over the blind start, then
+///   y += ds·sin(offset − target) with the target of the moment. Estimates below
+///   NavParams::track_confidence do not steer; NavParams::reacquire_estimates of them in a row mean
+///   the lock is lost: a time zero.
 /// Estimation pauses (frames discarded) while the taught or commanded turn rate exceeds
 /// NavParams::pause_turn_rate_radps and resumes with a time zero. When the taught length has
 /// been driven the replay finishes and commands zero.
@@ -107,9 +108,7 @@ class ReplayController {
   /// \brief The shift vector behind the last estimate (2d−1 values, index s + d − 1).
   [[nodiscard]] std::span<const double> shiftVector() const { return estimator_.shiftVector(); }
   /// \brief Dead-reckoned lateral drift of continuous mode (+ = left), metres.
-  [[nodiscard]] double lateralEstimate_m() const {
-    return lateral_sum_m_rad_ - heading_offset_rad_ * lateral_distance_m_;
-  }
+  [[nodiscard]] double lateralEstimate_m() const { return lateral_m_; }
   /// \brief Heading target of continuous mode relative to the taught heading, radians.
   [[nodiscard]] double headingOffsetTarget_rad() const { return heading_offset_rad_; }
   /// \brief Number of manoeuvres started (paper mode).
@@ -163,6 +162,8 @@ class ReplayController {
   double lateral_sum_m_rad_ = 0.0;   // Σ ds · (θ_odom − θ_taught), since the start
   double lateral_distance_m_ = 0.0;  // Σ ds since the start
   double last_distance_m_ = 0.0;
+  bool lateral_locked_ = false;  // the first confident estimate has set lateral_m_
+  double lateral_m_ = 0.0;       // dead-reckoned lateral drift, + = left, metres
   int reacquire_count_ = 0;
 };
 
