@@ -1,8 +1,11 @@
 // Closed-loop teach and replay in the simulated world: the robot must converge onto the taught
 // path, and the same scenario must give the same numbers.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "divsnav/sim/closed_loop.h"
@@ -128,6 +131,48 @@ TEST(ClosedLoop, CurvedRouteIsFollowedWithPausesInTheTurn) {
   EXPECT_NEAR(o.metrics.route_length_m, 4.0 + 3.0 + std::acos(-1.0), 0.05);
   EXPECT_LE(std::abs(o.metrics.final_lateral_error_m), 0.10);
   EXPECT_LE(std::abs(o.metrics.final_heading_error_deg), 2.0);
+}
+
+}  // namespace
+}  // namespace divsnav::sim
+
+namespace divsnav::sim {
+namespace {
+
+TEST(ClosedLoop, SavedFramesAreASequenceFolder) {
+  // GIVEN a short teach with frame saving into a fresh folder
+  std::string error;
+  const auto scenario = parseScenario(
+      "[camera]\nwidth = 160\nheight = 120\n[route]\nlength_m = 1.0\n", "t.toml", &error);
+  ASSERT_TRUE(scenario.has_value()) << error;
+  const auto world = ClosedLoop::makeWorld(*scenario, &error);
+  ASSERT_TRUE(world.has_value()) << error;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("divsnav_frames_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  TraversalOptions options;
+  options.save_frames_dir = dir.string();
+  const auto teach = ClosedLoop::teach(*scenario, *world, options, &error);
+  ASSERT_TRUE(teach.has_value()) << error;
+  // THEN it holds one PNG per selected frame and odometry.csv in the DESIGN.md §4 format
+  std::ifstream csv(dir / "odometry.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line, "frame,t,distance,x,y,theta");
+  std::size_t rows = 0;
+  double last_distance = -1.0;
+  while (std::getline(csv, line)) {
+    const std::string name = line.substr(0, line.find(','));
+    EXPECT_TRUE(std::filesystem::exists(dir / name)) << name;
+    const double distance = std::stod(line.substr(line.find(',', line.find(',') + 1) + 1));
+    EXPECT_GE(distance, last_distance);  // distance never decreases
+    last_distance = distance;
+    ++rows;
+  }
+  EXPECT_EQ(rows, teach->selected_frames);
+  EXPECT_EQ(rows, teach->route.profileSize());
+  EXPECT_NEAR(last_distance, 1.0, 0.05);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
