@@ -44,8 +44,11 @@ class Axes {
       if (dashed && (i / 6) % 2 == 1) {
         continue;
       }
-      cv::line(image_, map(points[i - 1].x, points[i - 1].y), map(points[i].x, points[i].y), color,
-               thickness, cv::LINE_AA);
+      cv::Point a = map(points[i - 1].x, points[i - 1].y);
+      cv::Point b = map(points[i].x, points[i].y);
+      if (cv::clipLine(area(), a, b)) {  // nothing is drawn outside the plot area
+        cv::line(image_, a, b, color, thickness, cv::LINE_AA);
+      }
     }
   }
   void dot(double x, double y, const cv::Scalar& color, int radius = 2) {
