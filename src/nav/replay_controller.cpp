@@ -225,7 +225,9 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
         const double target = reference - result.drift.delta_theta_deg * kRadPerDeg -
                               nav_.lateral_heading_gain_rad_per_m * result.drift.delta_y_m;
         heading_offset_rad_ += nav_.estimate_blend * (target - heading_offset_rad_);
-        if (!lateral_locked_) {
+        // A clipped Δθ (|s| beyond the law's range, typically lateral parallax close to walls)
+        // says nothing reliable about the heading: it does not judge the blind start.
+        if (!lateral_locked_ && std::abs(result.drift.delta_theta_deg) < divs_.heading_limit_deg) {
           // The drift of the blind start, judged with the first confident heading target.
           lateral_m_ = lateral_sum_m_rad_ - target * lateral_distance_m_;
           lateral_locked_ = true;

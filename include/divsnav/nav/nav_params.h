@@ -39,12 +39,11 @@ struct NavParams {
   /// Continuous mode: weight of the lateral drift Δy in the heading target, rad per metre.
   double lateral_heading_gain_rad_per_m = 0.5;
   /// Continuous mode: lookahead of the dead-reckoned lateral correction, metres; 0 = off.
-  /// The lateral drift the estimated heading error has caused since the start (odometry
-  /// path integrated against the current heading target) is steered out over this distance.
-  /// Experimental, off by default: it halves the final error of outdoor ±10° cases at 3 m,
-  /// but where the target also carries lateral parallax (a corridor started off to the side)
-  /// it re-reads the approach as a heading error and can diverge.
-  double lateral_lookahead_m = 0.0;
+  /// The lateral drift the heading error caused while the stream first filled (blind) is
+  /// judged once with the first confident, unclipped heading estimate, then propagated by
+  /// odometry against the current target, and steered out over this distance. It recovers
+  /// what the paper's Δy recovers by coincidence (g_y / g_θ ≈ the blind distance per degree).
+  double lateral_lookahead_m = 3.0;
   /// Continuous mode: low-pass weight of each new estimate in the heading target, 0 … 1.
   double estimate_blend = 0.35;
   /// Estimates with a confidence below this are ignored, 0 … 1.
