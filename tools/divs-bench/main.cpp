@@ -20,6 +20,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -279,9 +280,18 @@ class RatioReporter : public benchmark::BenchmarkReporter {
       : inner_(std::move(inner)) {}
   bool ReportContext(const Context& context) override { return inner_->ReportContext(context); }
   void ReportRuns(const std::vector<Run>& runs) override {
+    // With --benchmark_repetitions the median aggregate stands for the benchmark; without,
+    // its single run does.
     for (const Run& run : runs) {
-      if (run.run_type == Run::RT_Iteration && !run.error_occurred) {
-        seconds_[run.benchmark_name()] = run.GetAdjustedRealTime();
+      if (run.error_occurred) {
+        continue;
+      }
+      const std::string name = run.run_name.str();
+      if (run.run_type == Run::RT_Aggregate && run.aggregate_name == "median") {
+        seconds_[name] = run.GetAdjustedRealTime();
+        medians_.insert(name);
+      } else if (run.run_type == Run::RT_Iteration && medians_.count(name) == 0) {
+        seconds_[name] = run.GetAdjustedRealTime();
       }
     }
     inner_->ReportRuns(runs);
@@ -320,6 +330,7 @@ class RatioReporter : public benchmark::BenchmarkReporter {
 
   std::unique_ptr<benchmark::BenchmarkReporter> inner_;
   std::map<std::string, double> seconds_;
+  std::set<std::string> medians_;
 };
 
 }  // namespace
