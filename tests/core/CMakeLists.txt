@@ -12,8 +12,9 @@ target_link_libraries(test_core PRIVATE divsnav_core divsnav_eval divsnav_warnin
                       GTest::gtest_main)
 gtest_discover_tests(test_core PROPERTIES LABELS core DISCOVERY_TIMEOUT 60)
 
-# Its own executable: it replaces the global operator new to count allocations.
+# Its own executable: it links the counting operator new (tests/support).
 add_executable(test_core_allocations test_allocations.cpp)
-target_link_libraries(test_core_allocations PRIVATE divsnav_core divsnav_eval divsnav_warnings opencv_core
+target_link_libraries(test_core_allocations PRIVATE divsnav_core divsnav_eval divsnav_warnings
+                      divsnav_test_allocation_counter opencv_core
                       GTest::gtest_main)
 gtest_discover_tests(test_core_allocations PROPERTIES LABELS core DISCOVERY_TIMEOUT 60)

@@ -1,80 +1,24 @@
 // The real-time path must not allocate: after warm-up, a replay step (stream update, WINC,
 // selection, correspondence, control law) performs zero heap allocations. This executable
-// replaces the global operator new to count them.
+// links the counting operator new (tests/support).
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "allocation_counter.h"
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/frame_selector.h"
 #include "synthetic_corridor.h"
-
-// The replacements below pair malloc with free by design; GCC cannot see that once they are
-// inlined into callers and warns about new/free pairs.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) {
-    return p;
-  }
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  return operator new(size);
-}
-void* operator new(std::size_t size, std::align_val_t align) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const auto a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) {
-    return p;
-  }
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size, std::align_val_t align) {
-  return operator new(size, align);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
 
 namespace divsnav::core {
 namespace {
 
 TEST(Allocations, TheCounterSeesAllocations) {
   // GIVEN the counting allocator, an allocation is seen (so a zero below means something)
-  const long before = g_allocations.load();
+  const auto before = test::allocations();
   auto* v = new std::vector<int>(100);
-  EXPECT_GE(g_allocations.load() - before, 2);
+  EXPECT_GE(test::allocations() - before, 2U);
   delete v;
 }
 
@@ -127,14 +71,14 @@ TEST(Allocations, ReplayStepAllocatesNothingAfterWarmUp) {
       };
       run(0, 30);  // warm-up: the stream fills
       // WHEN steps run after warm-up, including a time zero
-      const long before = g_allocations.load();
+      const auto before = test::allocations();
       const int valid = run(30, 20);
       estimator.timeZero();
       run(50, 10);
-      const long allocations = g_allocations.load() - before;
+      const auto allocations = test::allocations() - before;
       // THEN estimates were produced and not one allocation happened
       EXPECT_GT(valid, 0);
-      EXPECT_EQ(allocations, 0) << toString(mode) << "/" << toString(correspondence);
+      EXPECT_EQ(allocations, 0U) << toString(mode) << "/" << toString(correspondence);
     }
   }
 }

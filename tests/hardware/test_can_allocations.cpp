@@ -7,53 +7,14 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "allocation_counter.h"
 #include "divsnav/hardware/motor_controller_client.h"
 #include "divsnav/hardware/socketcan_bus.h"
 #include "divsnav/hardware/wheel_odometry.h"
 #include "divsnav_can.h"
 #include "firmware_iface/model/firmware_model.h"
-
-namespace {
-std::atomic<std::uint64_t> g_allocations{0};
-}  // namespace
-
-namespace {
-// Out of line, so that GCC does not pair an inlined new with free() and warn about a
-// mismatched allocation (-Wmismatched-new-delete).
-[[gnu::noinline]] void* acquire(std::size_t n) {
-  return std::malloc(n == 0 ? 1 : n);
-}
-[[gnu::noinline]] void release(void* p) noexcept {
-  std::free(p);
-}
-}  // namespace
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = acquire(size))
-    return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  return operator new(size);
-}
-void operator delete(void* p) noexcept {
-  release(p);
-}
-void operator delete[](void* p) noexcept {
-  release(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  release(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  release(p);
-}
 
 namespace {
 
@@ -77,12 +38,12 @@ TEST(CanAllocations, SteadyStateCanPathAllocatesNothing) {
   hb.len = 8;
 
   {  // the counter does count
-    const std::uint64_t c0 = g_allocations.load();
+    const std::uint64_t c0 = divsnav::test::allocations();
     auto* probe = new std::vector<int>(3);
     delete probe;
-    ASSERT_GE(g_allocations.load() - c0, 2u);
+    ASSERT_GE(divsnav::test::allocations() - c0, 2u);
   }
-  const std::uint64_t before = g_allocations.load();
+  const std::uint64_t before = divsnav::test::allocations();
   // WHEN 2000 cycles run: the model steps and its frames go into the client, the odometry
   // integrates, the peer's heartbeats come in through bus.read(), set-points go out through
   // bus.write() (the peer never reads them, so the queue fills and keep-latest runs too)
@@ -115,7 +76,7 @@ TEST(CanAllocations, SteadyStateCanPathAllocatesNothing) {
     (void)bus.write(f);
     (void)bus.read(f, 0);
   }
-  const std::uint64_t after = g_allocations.load();
+  const std::uint64_t after = divsnav::test::allocations();
   // THEN nothing was allocated
   EXPECT_EQ(after - before, 0u);
   EXPECT_GT(bus.stats().tx_replaced, 0u);            // the full-queue path did run

@@ -6,5 +6,6 @@ gtest_discover_tests(test_nav PROPERTIES LABELS nav DISCOVERY_TIMEOUT 60)
 
 # Its own executable: it replaces the global operator new to count allocations.
 add_executable(test_nav_allocations test_nav_allocations.cpp)
-target_link_libraries(test_nav_allocations PRIVATE divsnav_nav divsnav_warnings GTest::gtest_main)
+target_link_libraries(test_nav_allocations PRIVATE divsnav_nav divsnav_warnings
+                      divsnav_test_allocation_counter GTest::gtest_main)
 gtest_discover_tests(test_nav_allocations PROPERTIES LABELS nav DISCOVERY_TIMEOUT 60)

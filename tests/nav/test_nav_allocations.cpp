@@ -2,31 +2,11 @@
 // allocate (DESIGN.md §3, §5). Its own executable because it replaces the global operator new.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "allocation_counter.h"
 #include "divsnav/nav/replay_controller.h"
 #include "replay_fixture.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) {
-    return p;
-  }
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace divsnav::nav {
 namespace {
@@ -52,13 +32,13 @@ Count allocationsDuringReplay(ControlMode mode, int shift_px) {
   for (int i = 0; i < 200; ++i) {
     (void)driver.tick();  // warm-up: the synthetic frame buffer reaches its size here
   }
-  const long before = g_allocations.load();
+  const auto before = divsnav::test::allocations();
   int estimates = 0;
   for (int i = 0; i < 1500 && !controller.finished(); ++i) {
     estimates += driver.tick().estimate ? 1 : 0;
   }
-  const long after = g_allocations.load();
-  return Count{after - before, estimates};
+  const auto after = divsnav::test::allocations();
+  return Count{static_cast<long>(after - before), estimates};
 }
 
 TEST(NavAllocations, ReplayStepAllocatesNothingAfterWarmUp) {
@@ -74,10 +54,10 @@ TEST(NavAllocations, ReplayStepAllocatesNothingAfterWarmUp) {
 
 TEST(NavAllocations, CounterSeesAllocations) {
   // GIVEN the counting operator new WHEN a vector allocates THEN the counter moves
-  const long before = g_allocations.load();
+  const auto before = divsnav::test::allocations();
   std::vector<int> v(100);
   v.resize(10000);
-  EXPECT_GE(g_allocations.load() - before, 2);
+  EXPECT_GE(divsnav::test::allocations() - before, 2U);
 }
 
 }  // namespace

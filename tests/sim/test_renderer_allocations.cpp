@@ -3,47 +3,8 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "allocation_counter.h"
 #include "divsnav/sim/renderer.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-
-// Out of line so that GCC does not pair an inlined new with free() and warn about a
-// mismatched allocation (-Wmismatched-new-delete, seen in the sanitizer build).
-[[gnu::noinline]] void* acquire(std::size_t n) {
-  return std::malloc(n == 0 ? 1 : n);
-}
-[[gnu::noinline]] void release(void* p) noexcept {
-  std::free(p);
-}
-}  // namespace
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = acquire(n)) {
-    return p;
-  }
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  return operator new(n);
-}
-void operator delete(void* p) noexcept {
-  release(p);
-}
-void operator delete[](void* p) noexcept {
-  release(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  release(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  release(p);
-}
 
 namespace divsnav::sim {
 namespace {
@@ -66,15 +27,15 @@ TEST(RendererAllocations, RenderAllocatesNothing) {
   ASSERT_TRUE(r.configure(*world, {}, cond, &error)) << error;
   std::vector<std::uint8_t> img(640 * 480);
   // WHEN rendering 50 frames along the route
-  const long before = g_allocations.load();
+  const auto before = divsnav::test::allocations();
   bool ok = true;
   for (int k = 0; k < 50; ++k) {
     ok = r.render({0.2 * k, 0.01 * k, 0.002 * k}, 0.04 * k, img) && ok;
   }
-  const long after = g_allocations.load();
+  const auto after = divsnav::test::allocations();
   // THEN nothing was allocated
   EXPECT_TRUE(ok);
-  EXPECT_EQ(after - before, 0);
+  EXPECT_EQ(after - before, 0U);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@ gtest_discover_tests(test_sim_world PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 # Its own executable: it replaces the global operator new to count allocations.
 add_executable(test_sim_renderer_allocations ${CMAKE_CURRENT_LIST_DIR}/test_renderer_allocations.cpp)
 target_link_libraries(test_sim_renderer_allocations PRIVATE divsnav_sim_world divsnav_warnings
+                      divsnav_test_allocation_counter
                       GTest::gtest_main)
 gtest_discover_tests(test_sim_renderer_allocations PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 
