@@ -29,8 +29,6 @@ std::size_t Correspondence::match(const TeachTrack& teach, const StepPosition& r
   std::size_t found = 0;
   if (mode_ == CorrespondenceMode::kIndex) {
     found = replay.index < n ? replay.index : n - 1;  // eq. 11, clamped to the route
-  } else if (mode_ == CorrespondenceMode::kVisual) {
-    found = from;  // DriftEstimator searches the vectors; the clamp is all that is kept here
   } else if (mode_ == CorrespondenceMode::kTime) {
     found = closestFrom(teach.time_s, from, replay.time_s);  // eq. 12
   } else {

@@ -33,14 +33,19 @@ DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& pos
     return result;
   }
   if (params_.correspondence == CorrespondenceMode::kVisual) {
+    // The expected position comes from the travelled distance, as eq. 13 gives it; it keeps
+    // advancing through blind phases (time zeros), so the search window is where the robot is.
+    const std::size_t expected = correspondence_.match(route.track, position);
     if (!ready) {
-      result.teach_index = std::min(visual_index_, route.size() - 1);
+      result.teach_index = std::max(visual_index_, std::min(expected, route.size() - 1));
       return result;
     }
-    // The teach vector, from the last match on, whose shift vector peaks highest.
-    const std::size_t first = std::min(visual_index_, route.size() - 1);
-    const std::size_t last =
-        std::min(route.size() - 1, first + static_cast<std::size_t>(params_.visual_window_vectors));
+    // The teach vector within ±visual_window of the expected one, never behind the last
+    // match, whose shift vector peaks highest against the replay vector.
+    const auto window = static_cast<std::size_t>(params_.visual_window_vectors);
+    const std::size_t first = std::min(
+        std::max(visual_index_, expected > window ? expected - window : 0), route.size() - 1);
+    const std::size_t last = std::min(route.size() - 1, std::max(first, expected) + window);
     double best_peak = 0.0;
     for (std::size_t i = first; i <= last; ++i) {
       estimator_.estimate(route.vector(i), stream_.changeVector(), candidate_vector_);

@@ -28,8 +28,8 @@ struct TeachTrack {
 /// monotonic clamp). Because the answer never moves backwards, each call costs amortised O(1),
 /// independent of the route length. reset() starts again from teach frame 0.
 ///
-/// kVisual needs the change vectors and is carried out by DriftEstimator; here it only holds
-/// the clamp (match() returns the previous answer).
+/// kVisual needs the change vectors and is carried out by DriftEstimator; here it pairs by
+/// distance, which gives the visual search its expected position.
 ///
 /// Real-time safe. Not thread-safe.
 class Correspondence {

@@ -38,9 +38,10 @@ struct DriftResult {
 ///
 /// Composes DivsStream, Correspondence, ShiftEstimator, ShiftSelector and driftFromShift()
 /// exactly as the paper chains them. With visual correspondence the teach vector is chosen
-/// among the visual_window + 1 vectors from the last match on, as the one whose shift vector
-/// peaks highest against the replay vector (never moving backwards); it costs one WINC per
-/// candidate. timeZero() resets the stream, selector and (optionally)
+/// within ±visual_window vectors of the position the travelled distance expects (eq. 13),
+/// never behind the last match, as the one whose shift vector peaks highest against the replay
+/// vector; it costs one WINC per candidate. Without odometry, callers pass the frame count as
+/// distance on both steps. timeZero() resets the stream, selector and (optionally)
 /// nothing else: the correspondence clamp survives a time zero because the robot does not
 /// move backwards along the route.
 ///

@@ -23,8 +23,8 @@ enum class CorrespondenceMode {
   kDistance,  ///< eq. 13: closest travelled distance since the start of the step
   kTime,      ///< eq. 12: closest time since the start of the step
   kIndex,     ///< eq. 11: the same selection index
-  kVisual,    ///< beyond the paper: the teach vector, ahead of the last match, whose shift
-              ///< vector peaks highest — from the change vectors alone, no odometry
+  kVisual,    ///< beyond the paper: the teach vector near the expected position whose
+              ///< shift vector peaks highest — the change vectors correct the odometry
 };
 
 /// \brief Every parameter of the DiVS method, with the paper's defaults.
@@ -87,7 +87,7 @@ void forEachParam(Params& params, Visitor&& visit) {
   visit(EnumParamInfo{"correspondence", "teach/replay pairing: distance | time | index | visual"},
         params.correspondence);
   visit(NumericParamInfo{"visual_window", "vectors", 1, 1000,
-                         "teach vectors searched past the last match by visual correspondence"},
+                         "teach vectors searched each side of the expected position (visual)"},
         params.visual_window_vectors);
   visit(NumericParamInfo{"heading_gain", "deg/column", 1e-6, 90.0, "g_theta of eq. 15"},
         params.heading_gain_deg_per_column);
