@@ -8,7 +8,10 @@ add_library(divsnav_core STATIC
   shift_selector.cpp
   correspondence.cpp
   control_law.cpp
-  drift_estimator.cpp)
+  drift_estimator.cpp
+  ground_profile.cpp
+  ground_lateral_estimator.cpp
+  change_vector_codec.cpp)
 target_include_directories(divsnav_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_core PRIVATE divsnav_warnings)
 set_target_properties(divsnav_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -61,7 +61,7 @@ void binHistogramRow(const std::uint8_t* levels, int width, const std::uint32_t*
 }  // namespace
 
 std::optional<std::string> DivsStream::configure(const DivsParams& params, int width, int height,
-                                                 bool keep_change_image) {
+                                                 bool keep_change_image, BinnedRows binned) {
   if (auto error = validateForImage(params, width, height)) {
     return error;
   }
@@ -70,7 +70,7 @@ std::optional<std::string> DivsStream::configure(const DivsParams& params, int w
   downscale_ = params.downscale;
   width_ = width / downscale_;
   height_ = height / downscale_;
-  upper_rows_ = height_ / 2;
+  upper_rows_ = binned == BinnedRows::kAll ? height_ : height_ / 2;
   bins_ = params.bins;
   window_frames_ = params.window_frames;
   region_ = params.otsu_region;

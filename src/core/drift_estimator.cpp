@@ -2,7 +2,19 @@
 
 #include <algorithm>
 
+#include "divsnav/core/change_vector_codec.h"
+
 namespace divsnav::core {
+
+std::span<const ChangeValue> TeachRoute::vector(std::size_t i,
+                                                std::span<ChangeValue> scratch) const {
+  const auto d = static_cast<std::size_t>(bins);
+  if (!vectors.empty()) {
+    return vectors.subspan(i * d, d);
+  }
+  decodeChangeVector(codes.subspan(i * d, d), scales[i], scratch.first(d));
+  return scratch.first(d);
+}
 
 std::optional<std::string> DriftEstimator::configure(const DivsParams& params, int width,
                                                      int height) {
@@ -19,6 +31,7 @@ std::optional<std::string> DriftEstimator::configure(const DivsParams& params, i
   candidate_vector_.assign(shift_vector_.size(), 0.0);
   visual_index_ = 0;
   pair_counts_.resize(shift_vector_.size());
+  teach_scratch_.assign(static_cast<std::size_t>(params.bins), 0.0F);
   for (int i = 0; i < estimator_.shiftVectorSize(); ++i) {
     pair_counts_[static_cast<std::size_t>(i)] = estimator_.pairCount(i - (params.bins - 1));
   }
@@ -48,7 +61,8 @@ DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& pos
     const std::size_t last = std::min(route.size() - 1, std::max(first, expected) + window);
     double best_peak = 0.0;
     for (std::size_t i = first; i <= last; ++i) {
-      estimator_.estimate(route.vector(i), stream_.changeVector(), candidate_vector_);
+      estimator_.estimate(route.vector(i, teach_scratch_), stream_.changeVector(),
+                          candidate_vector_);
       const double peak = *std::max_element(candidate_vector_.begin(), candidate_vector_.end());
       if (i == first || peak > best_peak) {
         best_peak = peak;
@@ -63,7 +77,8 @@ DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& pos
     if (!ready) {
       return result;
     }
-    estimator_.estimate(route.vector(result.teach_index), stream_.changeVector(), shift_vector_);
+    estimator_.estimate(route.vector(result.teach_index, teach_scratch_), stream_.changeVector(),
+                        shift_vector_);
   }
   result.shift = selector_.select(shift_vector_, pair_counts_);
   result.drift = driftFromShift(result.shift.shift_columns, params_);

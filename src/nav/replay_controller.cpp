@@ -62,7 +62,17 @@ std::optional<std::string> ReplayController::configure(const core::DivsParams& d
   window_offset_rad_.assign(static_cast<std::size_t>(divs.window_frames) + 1, 0.0);
   width_ = width;
   height_ = height;
-  focal_px_ = 0.5 * width / std::tan(0.5 * nav.camera_hfov_deg * kRadPerDeg);
+  if (auto error = ground_.configure(nav.ground, divs, width, height)) {
+    return error;
+  }
+  if (ground_.enabled()) {
+    if (auto error = ground_estimator_.configure(nav.ground.bins, divs.correlation_window,
+                                                 ground_.binWidth_m(), nav.ground.max_offset_m)) {
+      return error;
+    }
+  }
+  ground_teach_.assign(static_cast<std::size_t>(nav.ground.bins), 0.0F);
+  focal_px_ = 0.5 * width / std::tan(0.5 * nav.ground.camera_hfov_deg * kRadPerDeg);
   source_column_.assign(static_cast<std::size_t>(width), 0);
   stabilized_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0);
   configured_ = true;
@@ -81,6 +91,8 @@ bool ReplayController::start(const Route* route, const OdometrySample& origin) {
   command_cursor_.reset(route);
   origin_ = origin;
   estimator_.restart();
+  ground_pending_ = true;
+  ground_active_ = ground_.enabled() && route->groundBins() == ground_.bins();
   selector_.reset();
   window_head_ = 0;
   window_count_ = 0;
@@ -101,6 +113,7 @@ bool ReplayController::start(const Route* route, const OdometrySample& origin) {
 
 void ReplayController::timeZero() {
   estimator_.timeZero();
+  ground_pending_ = true;
   selector_.reset();
   window_head_ = 0;
   window_count_ = 0;
@@ -180,6 +193,19 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
   position.index = 0;
   position.time_s = static_cast<double>(odometry.timestamp_ns - origin_.timestamp_ns) / kNsPerS;
   position.distance_m = distance_m;
+  // The floor grid is sampled from the raw frame, yawed exactly (by odometry) to a reference
+  // heading that stays fixed while the ground stream fills — a moving one would make successive
+  // grids differ by a rotation, all change. The reference is the heading the controller takes
+  // for the taught one; when that belief moves by more than ground_rebase, the ground stream
+  // starts again from the new belief, so L = y + X_g·ψ carries only its residual error ψ.
+  if (ground_active_ && (ground_pending_ || std::abs(heading_offset_rad_ - ground_reference_rad_) >
+                                                nav_.ground_rebase_deg * kRadPerDeg)) {
+    ground_.reset();
+    ground_reference_rad_ = heading_offset_rad_;
+    ground_pending_ = false;
+  }
+  const bool ground_ready =
+      ground_active_ && ground_.push(frame, wrapAngle(offset_rad - ground_reference_rad_));
   const core::DriftResult result = estimator_.step(input, position, route_->teachRoute());
   info.pushed = true;
   if (!result.valid) {
@@ -195,6 +221,13 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
   info.confidence = result.shift.confidence;
   info.delta_theta_deg = result.drift.delta_theta_deg;
   info.delta_y_m = result.drift.delta_y_m;
+  if (ground_ready && result.teach_index < route_->vectorCount()) {
+    route_->groundVector(result.teach_index, ground_teach_);
+    const core::GroundLateral ground = ground_estimator_.estimate(ground_teach_, ground_.vector());
+    info.ground_valid = ground.valid;
+    info.ground_lateral_m = ground.lateral_m;
+    info.ground_confidence = ground.confidence;
+  }
 
   if (result.shift.confidence >= nav_.min_confidence) {
     switch (nav_.mode) {
@@ -207,7 +240,23 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
         }
         break;
       case ControlMode::kContinuous: {
-        if (result.shift.confidence < nav_.track_confidence) {
+        const bool shift_ok = result.shift.confidence >= nav_.track_confidence;
+        double mean = 0.0;
+        for (int i = 0; i < window_count_; ++i) {
+          mean += window_offset_rad_[static_cast<std::size_t>(i)];
+        }
+        mean /= std::max(window_count_, 1);
+        const double reference = stabilizing ? anchor_offset_rad_ : mean;
+        const double shift_target = reference - result.drift.delta_theta_deg * kRadPerDeg -
+                                    nav_.lateral_heading_gain_rad_per_m * result.drift.delta_y_m;
+        // The floor is read in the believed heading's frame: it is trusted only while the shift
+        // puts that belief within ground_gate of its own target (not during a big heading
+        // correction, when the rotated floor no longer matches the teach one).
+        const bool ground_ok = nav_.ground_weight > 0.0 && info.ground_valid &&
+                               info.ground_confidence >= nav_.ground_confidence &&
+                               (!shift_ok || std::abs(shift_target - ground_reference_rad_) <=
+                                                 nav_.ground_gate_deg * kRadPerDeg);
+        if (!shift_ok && !ground_ok) {
           if (++low_confidence_run_ >= nav_.reacquire_estimates) {
             low_confidence_run_ = 0;
             ++reacquire_count_;
@@ -216,18 +265,24 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
           break;
         }
         low_confidence_run_ = 0;
-        double mean = 0.0;
-        for (int i = 0; i < window_count_; ++i) {
-          mean += window_offset_rad_[static_cast<std::size_t>(i)];
+        double target = shift_target;
+        if (ground_ok) {
+          // The heading that points the reference heading's look-ahead floor point, which sits
+          // L to the side, back onto the taught path: L = y + X_g·ψ_ref, so aiming at it makes
+          // y decay over X_g whatever the heading error was.
+          const double ground_target =
+              ground_reference_rad_ -
+              std::atan2(info.ground_lateral_m, ground_.effectiveDistance_m());
+          target = shift_ok ? (1.0 - nav_.ground_weight) * shift_target +
+                                  nav_.ground_weight * ground_target
+                            : ground_target;
         }
-        mean /= std::max(window_count_, 1);
-        const double reference = stabilizing ? anchor_offset_rad_ : mean;
-        const double target = reference - result.drift.delta_theta_deg * kRadPerDeg -
-                              nav_.lateral_heading_gain_rad_per_m * result.drift.delta_y_m;
         heading_offset_rad_ += nav_.estimate_blend * (target - heading_offset_rad_);
         // A clipped Δθ (|s| beyond the law's range, typically lateral parallax close to walls)
-        // says nothing reliable about the heading: it does not judge the blind start.
-        if (!lateral_locked_ && std::abs(result.drift.delta_theta_deg) < divs_.heading_limit_deg) {
+        // says nothing reliable about the heading: it does not judge the blind start. The floor,
+        // when it is used, observes the lateral drift itself.
+        if (!lateral_locked_ && shift_ok && !groundSteers() &&
+            std::abs(result.drift.delta_theta_deg) < divs_.heading_limit_deg) {
           // The drift of the blind start, judged with the first confident heading target.
           lateral_m_ = lateral_sum_m_rad_ - target * lateral_distance_m_;
           lateral_locked_ = true;
@@ -316,7 +371,7 @@ VelocityCommand ReplayController::command(const OdometrySample& odometry) {
       lateral_m_ += ds * std::sin(offset - heading_offset_rad_);
     }
     double target = heading_offset_rad_;
-    if (nav_.lateral_lookahead_m > 0.0) {
+    if (nav_.lateral_lookahead_m > 0.0 && !groundSteers()) {
       target -=
           clampAbs(std::atan2(lateralEstimate_m(), nav_.lateral_lookahead_m), kMaxLateralBias_rad);
     }

@@ -2,23 +2,24 @@
 
 #include <algorithm>
 
+#include "divsnav/core/change_vector_codec.h"
+
 namespace divsnav::nav {
 
-void Route::reserve(std::size_t max_frames, int bins) {
+void Route::reserve(std::size_t max_frames, int bins, int ground_bins) {
   capacity_ = max_frames;
   bins_ = bins;
-  profile_time_s_.clear();
-  profile_distance_m_.clear();
-  profile_pose_command_.clear();
-  vector_time_s_.clear();
-  vector_distance_m_.clear();
-  vectors_.clear();
+  ground_bins_ = std::max(ground_bins, 0);
+  clear();
   profile_time_s_.reserve(max_frames);
   profile_distance_m_.reserve(max_frames);
   profile_pose_command_.reserve(max_frames);
   vector_time_s_.reserve(max_frames);
   vector_distance_m_.reserve(max_frames);
-  vectors_.reserve(max_frames * static_cast<std::size_t>(std::max(bins, 0)));
+  codes_.reserve(max_frames * static_cast<std::size_t>(std::max(bins, 0)));
+  scales_.reserve(max_frames);
+  ground_codes_.reserve(max_frames * static_cast<std::size_t>(ground_bins_));
+  ground_scales_.reserve(ground_bins_ > 0 ? max_frames : 0);
 }
 
 void Route::clear() {
@@ -27,7 +28,10 @@ void Route::clear() {
   profile_pose_command_.clear();
   vector_time_s_.clear();
   vector_distance_m_.clear();
-  vectors_.clear();
+  codes_.clear();
+  scales_.clear();
+  ground_codes_.clear();
+  ground_scales_.clear();
 }
 
 bool Route::appendProfile(double time_s, double distance_m, const Pose2& pose,
@@ -45,13 +49,22 @@ bool Route::appendProfile(double time_s, double distance_m, const Pose2& pose,
 }
 
 bool Route::appendVector(double time_s, double distance_m,
-                         std::span<const core::ChangeValue> vector) {
-  if (vector_distance_m_.size() >= capacity_ || vector.size() != static_cast<std::size_t>(bins_)) {
+                         std::span<const core::ChangeValue> vector,
+                         std::span<const core::ChangeValue> ground_vector) {
+  if (vector_distance_m_.size() >= capacity_ || vector.size() != static_cast<std::size_t>(bins_) ||
+      ground_vector.size() != static_cast<std::size_t>(ground_bins_)) {
     return false;
   }
   vector_time_s_.push_back(time_s);
   vector_distance_m_.push_back(distance_m);
-  vectors_.insert(vectors_.end(), vector.begin(), vector.end());
+  codes_.resize(codes_.size() + vector.size());  // within the reserved capacity
+  scales_.push_back(
+      core::encodeChangeVector(vector, std::span<std::uint16_t>(codes_).last(vector.size())));
+  if (ground_bins_ > 0) {
+    ground_codes_.resize(ground_codes_.size() + ground_vector.size());
+    ground_scales_.push_back(core::encodeChangeVector(
+        ground_vector, std::span<std::uint16_t>(ground_codes_).last(ground_vector.size())));
+  }
   return true;
 }
 
@@ -60,8 +73,11 @@ double Route::length_m() const {
 }
 
 std::size_t Route::bytesPerFrame() const {
-  return 2 * sizeof(double) + sizeof(PoseCommand) + 2 * sizeof(double) +
-         static_cast<std::size_t>(bins_) * sizeof(core::ChangeValue);
+  const auto coded = [](int bins) {
+    return bins > 0 ? static_cast<std::size_t>(bins) * sizeof(std::uint16_t) + sizeof(float) : 0;
+  };
+  return 2 * sizeof(double) + sizeof(PoseCommand) + 2 * sizeof(double) + coded(bins_) +
+         coded(ground_bins_);
 }
 
 Pose2 Route::pose(std::size_t i) const {
@@ -78,14 +94,22 @@ core::TeachRoute Route::teachRoute() const {
   core::TeachRoute teach;
   teach.track.time_s = vector_time_s_;
   teach.track.distance_m = vector_distance_m_;
-  teach.vectors = vectors_;
   teach.bins = bins_;
+  teach.codes = codes_;
+  teach.scales = scales_;
   return teach;
 }
 
-std::span<const core::ChangeValue> Route::vector(std::size_t i) const {
-  return std::span<const core::ChangeValue>(vectors_).subspan(i * static_cast<std::size_t>(bins_),
-                                                              static_cast<std::size_t>(bins_));
+void Route::vector(std::size_t i, std::span<core::ChangeValue> out) const {
+  const auto d = static_cast<std::size_t>(bins_);
+  core::decodeChangeVector(std::span<const std::uint16_t>(codes_).subspan(i * d, d), scales_[i],
+                           out);
+}
+
+void Route::groundVector(std::size_t i, std::span<core::ChangeValue> out) const {
+  const auto g = static_cast<std::size_t>(ground_bins_);
+  core::decodeChangeVector(std::span<const std::uint16_t>(ground_codes_).subspan(i * g, g),
+                           ground_scales_[i], out);
 }
 
 ProfileCursor::Sample ProfileCursor::at(double distance_m) {

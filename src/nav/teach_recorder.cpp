@@ -23,11 +23,14 @@ std::optional<std::string> TeachRecorder::configure(const core::DivsParams& divs
   if (auto error = stream_.configure(divs, width, height)) {
     return error;
   }
+  if (auto error = ground_.configure(nav.ground, divs, width, height)) {
+    return error;
+  }
   divs_ = divs;
   nav_ = nav;
   max_frames_ = max_frames;
   selector_ = core::FrameSelector(divs.selection_distance_m);
-  route_.reserve(max_frames, divs.bins);
+  route_.reserve(max_frames, divs.bins, nav.ground.bins);
   configured_ = true;
   recording_ = false;
   return std::nullopt;
@@ -38,10 +41,11 @@ void TeachRecorder::start(const OdometrySample& origin) {
     return;
   }
   if (route_.capacity() != max_frames_) {
-    route_.reserve(max_frames_, divs_.bins);  // after takeRoute(): the only allocation
-  }
+    route_.reserve(max_frames_, divs_.bins, nav_.ground.bins);  // after takeRoute(): the only
+  }                                                             // allocation
   route_.clear();
   stream_.reset();
+  ground_.reset();
   selector_.reset();
   origin_ = origin;
   have_last_selected_ = false;
@@ -81,12 +85,17 @@ TeachFrameResult TeachRecorder::offer(const core::ImageView& frame, const Odomet
                        std::abs(measured_turn_radps) > nav_.pause_turn_rate_radps;
   if (turning) {
     stream_.reset();  // no change vector may mix the turn in; a time zero after it
+    ground_.reset();
     return TeachFrameResult::kProfile;
   }
+  // The teach defines the floor grid's reference heading: the camera's own (yaw 0).
+  const bool ground_ready = ground_.push(frame, 0.0);
   if (!stream_.push(frame)) {
     return TeachFrameResult::kProfile;
   }
-  if (!route_.appendVector(time_s, distance_m, stream_.changeVector())) {
+  const std::span<const core::ChangeValue> ground_vector =
+      ground_ready ? ground_.vector() : std::span<const core::ChangeValue>{};
+  if (!route_.appendVector(time_s, distance_m, stream_.changeVector(), ground_vector)) {
     return TeachFrameResult::kProfile;
   }
   return TeachFrameResult::kVector;

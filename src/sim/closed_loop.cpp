@@ -525,6 +525,10 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
         row.delta_theta_deg = info.delta_theta_deg;
         row.delta_y_m = info.delta_y_m;
         row.maneuver = info.maneuver_started;
+        row.ground_valid = info.ground_valid;
+        row.ground_lateral_m = info.ground_lateral_m;
+        row.ground_confidence = info.ground_confidence;
+        row.heading_target_deg = controller.headingOffsetTarget_rad() * 180.0 / std::numbers::pi;
         if (options.keep_shift_vectors) {
           row.shift_vector.assign(controller.shiftVector().begin(), controller.shiftVector().end());
         }

@@ -172,13 +172,16 @@ bool writePathCsv(const std::string& path, const ReplayResult& replay, std::stri
 bool writeEstimatesCsv(const std::string& path, const std::vector<EstimateRow>& estimates,
                        std::string* error) {
   std::ofstream out(path);
-  out << "pairing,t,distance,teach_index,shift,confidence,delta_theta_deg,delta_y_m,maneuver\n";
+  out << "pairing,t,distance,teach_index,shift,confidence,delta_theta_deg,delta_y_m,maneuver,"
+         "ground_lateral_m,ground_confidence,heading_target_deg\n";
   char line[256];
   for (std::size_t i = 0; i < estimates.size(); ++i) {
     const EstimateRow& e = estimates[i];
-    std::snprintf(line, sizeof line, "%zu,%.3f,%.4f,%zu,%d,%.4f,%.3f,%.4f,%d\n", i, e.t_s,
-                  e.distance_m, e.teach_index, e.shift_columns, e.confidence, e.delta_theta_deg,
-                  e.delta_y_m, e.maneuver ? 1 : 0);
+    std::snprintf(line, sizeof line, "%zu,%.3f,%.4f,%zu,%d,%.4f,%.3f,%.4f,%d,%s,%.4f,%.3f\n", i,
+                  e.t_s, e.distance_m, e.teach_index, e.shift_columns, e.confidence,
+                  e.delta_theta_deg, e.delta_y_m, e.maneuver ? 1 : 0,
+                  e.ground_valid ? std::to_string(e.ground_lateral_m).c_str() : "",
+                  e.ground_confidence, e.heading_target_deg);
     out << line;
   }
   if (!out) {

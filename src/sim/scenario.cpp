@@ -224,6 +224,11 @@ void parseControl(const toml::table& table, nav::NavParams& p) {
       r.fail(*r.take("mode"), "mode must be open_loop, paper or continuous");
     }
   }
+  for (const char* camera_key : {"camera_height", "camera_pitch", "camera_hfov"}) {
+    if (const toml::node* node = r.take(camera_key)) {
+      r.fail(*node, std::string(camera_key) + " comes from the [camera] table in a scenario");
+    }
+  }
   nav::forEachNavParam(p, [&](const nav::NavParamInfo& info, auto& value) {
     const std::string key(info.name);
     if constexpr (std::is_same_v<std::decay_t<decltype(value)>, int>) {
@@ -370,6 +375,10 @@ std::optional<Scenario> parseScenario(const std::string& text, const std::string
     }
     return std::nullopt;
   }
+  // The navigation sees the simulated camera the way a robot's config describes its own.
+  s.nav.ground.camera_height_m = s.camera.mount_height_m;
+  s.nav.ground.camera_pitch_deg = s.camera.pitch_deg;
+  s.nav.ground.camera_hfov_deg = s.camera.hfov_deg;
   s.world.route = routePolyline(s.route);
   return s;
 }

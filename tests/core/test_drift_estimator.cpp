@@ -21,7 +21,7 @@ struct Recorded {
   std::vector<double> time;
   std::vector<double> distance;
   std::vector<ChangeValue> vectors;
-  TeachRoute route(int bins) const { return TeachRoute{{time, distance}, vectors, bins}; }
+  TeachRoute route(int bins) const { return TeachRoute{{time, distance}, vectors, bins, {}, {}}; }
 };
 
 Recorded teachRun(const DivsParams& p, const eval::CorridorScene& scene, int frames) {

@@ -112,6 +112,7 @@ double continuousTurnAfter(int shift_bins, int estimates) {
   const core::DivsParams divs = smallWindow();
   NavParams nav;
   nav.mode = ControlMode::kContinuous;
+  nav.ground_weight = 0.0;  // the change vectors alone (the floor is tested in tests/sim)
   const Route route = teachStraight(divs, nav, 300, noTurn);
   ReplayController controller;
   if (controller.configure(divs, nav, test::SyntheticSequence::kWidth,
@@ -142,6 +143,7 @@ TEST(ReplayController, ContinuousCorrectionIsCappedAndStabilisedFramesNeverPause
   const core::DivsParams divs = smallWindow();
   NavParams nav;
   nav.mode = ControlMode::kContinuous;
+  nav.ground_weight = 0.0;  // the change vectors alone (the floor is tested in tests/sim)
   nav.heading_gain_per_s = 10.0;
   const Route route = teachStraight(divs, nav, 300, noTurn);
   ReplayController controller;
@@ -258,6 +260,7 @@ std::pair<double, double> afterFirstEstimate(int shift_bins, double lookahead_m)
   divs.window_frames = 8;
   NavParams nav;
   nav.mode = ControlMode::kContinuous;
+  nav.ground_weight = 0.0;  // dead reckoning serves only without the floor
   nav.lateral_lookahead_m = lookahead_m;
   const Route route = test::teachStraight(divs, nav, 300, [](double) { return 0.0; });
   ReplayController controller;

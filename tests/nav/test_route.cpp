@@ -11,12 +11,38 @@ namespace divsnav::nav {
 namespace {
 
 TEST(Route, StorageFitsTheBudgetPerFrame) {
-  // GIVEN a route for the paper's d = 50
+  // GIVEN a route for the paper's d = 50 with the default 48-bin ground vectors
   Route route;
-  route.reserve(10, 50);
+  route.reserve(10, 50, core::GroundParams{}.bins);
   // THEN one selected frame costs at most 256 bytes (DESIGN.md §5)
   EXPECT_LE(route.bytesPerFrame(), 256u);
-  EXPECT_GE(route.bytesPerFrame(), 200u);  // the 50-float vector alone is 200 bytes
+  EXPECT_GE(route.bytesPerFrame(), 2u * (50 + 48));  // the two vectors' codes alone
+}
+
+TEST(Route, StoredVectorsDecodeWithinHalfACode) {
+  // GIVEN a route with 6-bin change vectors and 4-bin ground vectors
+  Route route;
+  route.reserve(2, 6, 4);
+  const std::vector<core::ChangeValue> v = {0.0f, 1.04f, 1234.5f, 7.25f, 3071.96f, 0.5f};
+  const std::vector<core::ChangeValue> g = {2.0f, 0.0f, 10.0f, 3.3f};
+  // WHEN both are stored, and a vector without its ground vector is offered
+  ASSERT_TRUE(route.appendVector(0.0, 0.0, v, g));
+  EXPECT_FALSE(route.appendVector(0.0, 0.0, v));
+  // THEN they read back within half a code of the largest value, zeros exactly
+  std::vector<core::ChangeValue> out(6), ground(4);
+  route.vector(0, out);
+  route.groundVector(0, ground);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    EXPECT_NEAR(out[i], v[i], 0.5 * 3071.96 / 65535.0) << i;
+  }
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    EXPECT_NEAR(ground[i], g[i], 0.5 * 10.0 / 65535.0) << i;
+  }
+  EXPECT_EQ(out[0], 0.0f);
+  // AND the estimator's view decodes the same values
+  std::vector<core::ChangeValue> scratch(6);
+  const auto view = route.teachRoute().vector(0, scratch);
+  EXPECT_EQ(std::vector<core::ChangeValue>(view.begin(), view.end()), out);
 }
 
 TEST(Route, AppendsRefuseBeyondCapacityAndWrongSizes) {
@@ -33,7 +59,9 @@ TEST(Route, AppendsRefuseBeyondCapacityAndWrongSizes) {
   EXPECT_FALSE(route.appendVector(0.0, 0.0, v2));
   EXPECT_TRUE(route.appendVector(0.0, 0.0, v3));
   EXPECT_EQ(route.vectorCount(), 1u);
-  EXPECT_FLOAT_EQ(route.vector(0)[2], 3.0f);
+  std::vector<core::ChangeValue> out(3);
+  route.vector(0, out);
+  EXPECT_NEAR(out[2], 3.0f, 1e-4);
   EXPECT_DOUBLE_EQ(route.length_m(), 0.015);
 }
 

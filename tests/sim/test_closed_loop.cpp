@@ -120,6 +120,22 @@ TEST(ClosedLoop, ContinuousModeHalvesALateralOffsetInTheCorridor) {
   EXPECT_LE(std::abs(o.metrics.final_lateral_error_m), 0.125);
 }
 
+TEST(ClosedLoop, TheFloorHalvesALateralOffsetOutdoors) {
+  // GIVEN a replay started 0.25 m to the right in the parking lot, where distant scenery moves
+  // by under one change-vector column for such an offset (the paper's Fig. 11)
+  const std::string scenario =
+      "[world]\npreset = \"parking\"\n[replay]\ninitial_lateral_offset_m = -0.25\n"
+      "wheel_radius_error = 0.01\n[control]\nmode = \"continuous\"\n";
+  // WHEN continuous mode replays it with the floor's look-ahead offset (the default)
+  const Outcome with_floor = run(scenario);
+  // THEN the offset is at least halved
+  EXPECT_TRUE(with_floor.metrics.completed);
+  EXPECT_LE(std::abs(with_floor.metrics.final_lateral_error_m), 0.125);
+  // AND without the floor (ground_weight = 0) the change vectors alone do not get there
+  const Outcome without_floor = run(scenario + "ground_weight = 0\n");
+  EXPECT_GT(std::abs(without_floor.metrics.final_lateral_error_m), 0.125);
+}
+
 TEST(ClosedLoop, CurvedRouteIsFollowedWithPausesInTheTurn) {
   // GIVEN a route with a 90° left turn and a replay started 3° to the left
   const Outcome o =

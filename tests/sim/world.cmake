@@ -4,8 +4,9 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_executable(test_sim_world
   ${CMAKE_CURRENT_LIST_DIR}/test_camera_model.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_world.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/test_renderer.cpp)
-target_link_libraries(test_sim_world PRIVATE divsnav_sim_world divsnav_warnings opencv_core
+  ${CMAKE_CURRENT_LIST_DIR}/test_renderer.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_ground_profile.cpp)
+target_link_libraries(test_sim_world PRIVATE divsnav_sim_world divsnav_core divsnav_warnings opencv_core
                       opencv_imgproc opencv_imgcodecs GTest::gtest_main)
 gtest_discover_tests(test_sim_world PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 

@@ -190,7 +190,7 @@ void replayStep(benchmark::State& state, int width, int height) {
     time[k] = 0.05 * static_cast<double>(k);
     distance[k] = params.selection_distance_m * static_cast<double>(k);
   }
-  const divsnav::core::TeachRoute route{{time, distance}, vectors, params.bins};
+  const divsnav::core::TeachRoute route{{time, distance}, vectors, params.bins, {}, {}};
   std::size_t i = 0;
   std::size_t k = 0;
   for (auto _ : state) {

@@ -247,7 +247,8 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
          std::to_string(params.window_frames) + " needs " +
          std::to_string(params.window_frames + 1) + ")");
   }
-  const divsnav::core::TeachRoute route{{teach_time, teach_distance}, teach_vectors, params.bins};
+  const divsnav::core::TeachRoute route{
+      {teach_time, teach_distance}, teach_vectors, params.bins, {}, {}};
 
   AtomicCsv csv(csv_path);
   csv.out() << "frame,teach_frame,shift,confidence,delta_theta_deg,delta_y_m";

@@ -15,6 +15,12 @@ namespace divsnav::core {
 /// \brief One value of a change vector: a sum of change-image pixels over a column bin.
 using ChangeValue = float;
 
+/// \brief Rows of the (downscaled) image that the change vector's bins sum over.
+enum class BinnedRows {
+  kUpperHalf,  ///< rows 0 … ⌊m/2⌋−1, the paper's eq. 8
+  kAll,        ///< every row (images that hold only the region of interest, e.g. the ground)
+};
+
 /// \brief The Differential Visual Stream of one camera: difference images, Otsu binary images,
 /// the change image and the change vector over the last w binary images (eqs. 4–8).
 ///
@@ -22,7 +28,8 @@ using ChangeValue = float;
 /// D = |I_{k−1} − I_k|; Otsu's threshold T of D's histogram over the configured region gives
 /// the binary image B = [D > T] (B = 0 when D is all zero). The change vector is
 /// v_j = Σ_{bin j} C with C = (1/w) Σ_{last w} B over the upper half of the image, rows
-/// 0 … ⌊m/2⌋−1, bin j covering columns ⌊j·n/d⌋ … ⌊(j+1)·n/d⌋−1.
+/// 0 … ⌊m/2⌋−1 (or every row, BinnedRows::kAll), bin j covering columns
+/// ⌊j·n/d⌋ … ⌊(j+1)·n/d⌋−1.
 ///
 /// Per-frame cost does not depend on w: the stream keeps each binary image's per-bin counts in
 /// a ring and a running total, so v_j = total_j / w exactly equals the from-scratch mean.
@@ -47,9 +54,11 @@ class DivsStream {
 
   /// \brief Prepares the stream for frames of \a width × \a height pixels (before downscale).
   /// \param[in] keep_change_image also maintain the full change image C (costs a second pass).
+  /// \param[in] binned rows the change vector sums over (the paper: the upper half).
   /// \return std::nullopt on success, otherwise why the parameters cannot be used.
   [[nodiscard]] std::optional<std::string> configure(const DivsParams& params, int width,
-                                                     int height, bool keep_change_image = false);
+                                                     int height, bool keep_change_image = false,
+                                                     BinnedRows binned = BinnedRows::kUpperHalf);
 
   /// \brief Adds the next selected frame. Its size must be the configured one.
   /// \return true when a change vector is available after this frame (ready()).

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <span>
 #include <string>
@@ -14,15 +15,18 @@
 
 namespace divsnav::core {
 
-/// \brief A taught route as the estimator reads it: positions and change vectors.
+/// \brief A taught route as the estimator reads it: positions and change vectors, either as
+/// floats (tools, tests) or as the codes a stored route keeps (change_vector_codec.h).
 struct TeachRoute {
   TeachTrack track;                      ///< one entry per teach change vector
-  std::span<const ChangeValue> vectors;  ///< size() × bins values, row-major
+  std::span<const ChangeValue> vectors;  ///< size() × bins values, row-major (or empty)
   int bins = 0;                          ///< d of the vectors
+  std::span<const std::uint16_t> codes;  ///< size() × bins codes, when vectors is empty
+  std::span<const float> scales;         ///< one scale per coded vector
   [[nodiscard]] std::size_t size() const { return track.size(); }
-  [[nodiscard]] std::span<const ChangeValue> vector(std::size_t i) const {
-    return vectors.subspan(i * static_cast<std::size_t>(bins), static_cast<std::size_t>(bins));
-  }
+  /// \brief Vector \a i: a view of the floats, or decoded into \a scratch (bins values).
+  [[nodiscard]] std::span<const ChangeValue> vector(std::size_t i,
+                                                    std::span<ChangeValue> scratch) const;
 };
 
 /// \brief The result of one replay step.
@@ -71,7 +75,8 @@ class DriftEstimator {
   ShiftEstimator estimator_;
   ShiftSelector selector_;
   std::vector<double> shift_vector_;
-  std::vector<double> candidate_vector_;  // visual correspondence scratch
+  std::vector<double> candidate_vector_;    // visual correspondence scratch
+  std::vector<ChangeValue> teach_scratch_;  // a decoded teach vector
   std::vector<int> pair_counts_;
   std::size_t visual_index_ = 0;
 };

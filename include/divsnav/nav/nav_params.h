@@ -4,6 +4,8 @@
 #include <string>
 #include <string_view>
 
+#include "divsnav/core/ground_profile.h"
+
 namespace divsnav::nav {
 
 /// \brief How the replay turns drift estimates into motion.
@@ -57,8 +59,19 @@ struct NavParams {
   /// remapped by the odometry heading change since the last time zero, as if the camera had
   /// kept its heading), so the steering does not clutter the change image (Fig. 6); 0 = raw.
   int stabilize = 1;
-  /// Horizontal field of view of the camera, degrees (for the stabilisation's column remap).
-  double camera_hfov_deg = 60.0;
+  /// Continuous mode: weight of the floor's look-ahead offset (core::GroundProfile) in the
+  /// heading target, 0 … 1; the change vector's shift has the rest. 0 = the floor is not used.
+  double ground_weight = 0.7;
+  /// Continuous mode: ground estimates below this confidence are not used, 0 … 1.
+  double ground_confidence = 0.1;
+  /// Continuous mode: the floor steers only while the shift's heading target is within this of
+  /// the heading the floor is read in, degrees.
+  double ground_gate_deg = 8.0;
+  /// Continuous mode: when the believed taught heading moves this far from the one the floor
+  /// grid is read in, the ground stream restarts from the new belief, degrees.
+  double ground_rebase_deg = 3.0;
+  /// Camera mount and floor grid (the camera_hfov also serves the stabilisation's remap).
+  core::GroundParams ground;
 };
 
 /// \brief Description of one numeric navigation parameter.
@@ -111,8 +124,21 @@ void forEachNavParam(Params& params, Visitor&& visit) {
   visit(NavParamInfo{"stabilize", "0|1", 0, 1,
                      "continuous: heading-stabilise frames by odometry before DiVS"},
         params.stabilize);
-  visit(NavParamInfo{"camera_hfov", "deg", 1.0, 170.0, "camera horizontal field of view"},
-        params.camera_hfov_deg);
+  visit(NavParamInfo{"ground_weight", "", 0.0, 1.0,
+                     "continuous: weight of the floor's look-ahead offset (0: off)"},
+        params.ground_weight);
+  visit(NavParamInfo{"ground_confidence", "", 0.0, 1.0,
+                     "continuous: ground estimates below this are not used"},
+        params.ground_confidence);
+  visit(NavParamInfo{"ground_gate", "deg", 0.0, 90.0,
+                     "continuous: the floor steers while the shift agrees within this"},
+        params.ground_gate_deg);
+  visit(NavParamInfo{"ground_rebase", "deg", 0.0, 90.0,
+                     "continuous: the floor grid's heading is re-based beyond this"},
+        params.ground_rebase_deg);
+  core::forEachGroundParam(params.ground, [&](const core::NumericParamInfo& info, auto& value) {
+    visit(NavParamInfo{info.name, info.unit, info.min, info.max, info.description}, value);
+  });
 }
 
 /// \brief Checks \a params; std::nullopt when valid, otherwise one sentence saying why not.

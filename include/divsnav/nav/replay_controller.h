@@ -9,6 +9,8 @@
 
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/frame_selector.h"
+#include "divsnav/core/ground_lateral_estimator.h"
+#include "divsnav/core/ground_profile.h"
 #include "divsnav/core/image_view.h"
 #include "divsnav/core/params.h"
 #include "divsnav/nav/nav_params.h"
@@ -40,6 +42,9 @@ struct ReplayFrameInfo {
   double delta_theta_deg = 0.0;            ///< Δθ of the clipped law (when estimate)
   double delta_y_m = 0.0;                  ///< Δy of the clipped law (when estimate)
   bool maneuver_started = false;           ///< paper mode: this estimate started a manoeuvre
+  bool ground_valid = false;               ///< a floor comparison came with the estimate
+  double ground_lateral_m = 0.0;           ///< its look-ahead lateral offset L (+ = left)
+  double ground_confidence = 0.0;          ///< its confidence
   ReplayState state = ReplayState::kIdle;  ///< state after the frame
 };
 
@@ -71,6 +76,16 @@ struct ReplayFrameInfo {
 ///   y += ds·sin(offset − target) with the target of the moment. Estimates below
 ///   NavParams::track_confidence do not steer; NavParams::reacquire_estimates of them in a row mean
 ///   the lock is lost: a time zero.
+///   Beyond the paper, when the route carries ground vectors (core::GroundProfile) and
+///   NavParams::ground_weight > 0, the floor steers too: each frame's floor grid is read in a
+///   reference heading (the heading target when the ground stream last restarted; it restarts
+///   when the target moves more than NavParams::ground_rebase_deg away), compared with the
+///   teach's (core::GroundLateralEstimator) to give the look-ahead offset L = y + X_g·ψ, and
+///   the heading target blends in reference − atan(L / X_g) with that weight — aiming the
+///   look-ahead point at the path makes a sideways offset decay over about X_g / weight metres,
+///   which far scenery alone cannot (Fig. 11). It is used only while its confidence reaches
+///   NavParams::ground_confidence and the shift's target is within NavParams::ground_gate_deg
+///   of the reference; it replaces the dead-reckoned lateral correction.
 /// Estimation pauses (frames discarded) while the taught or commanded turn rate exceeds
 /// NavParams::pause_turn_rate_radps and resumes with a time zero. When the taught length has
 /// been driven the replay finishes and commands zero.
@@ -116,6 +131,12 @@ class ReplayController {
   /// \brief Number of lost locks that forced a time zero (continuous mode).
   [[nodiscard]] int reacquireCount() const { return reacquire_count_; }
   [[nodiscard]] const core::DriftEstimator& estimator() const { return estimator_; }
+  [[nodiscard]] const core::GroundProfile& ground() const { return ground_; }
+  /// \brief True when the floor's look-ahead offset steers (continuous mode, a weight above 0,
+  /// a ground profile configured and a route that carries ground vectors).
+  [[nodiscard]] bool groundSteers() const {
+    return ground_active_ && nav_.ground_weight > 0.0 && nav_.mode == ControlMode::kContinuous;
+  }
 
  private:
   enum class ManeuverPhase { kDrive, kTurn };
@@ -129,6 +150,12 @@ class ReplayController {
   NavParams nav_;
   bool configured_ = false;
   core::DriftEstimator estimator_;
+  core::GroundProfile ground_;
+  core::GroundLateralEstimator ground_estimator_;
+  std::vector<core::ChangeValue> ground_teach_;  // decoded teach ground vector
+  bool ground_active_ = false;                   // the route carries ground vectors
+  bool ground_pending_ = true;                   // the ground stream restarts at the next frame
+  double ground_reference_rad_ = 0.0;            // heading offset the floor grid is read in
   core::FrameSelector selector_;
   const Route* route_ = nullptr;
   ProfileCursor frame_cursor_;

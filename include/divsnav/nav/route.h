@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -16,11 +17,13 @@ namespace divsnav::nav {
 /// - the **profile**, one entry per selected frame: time and distance since the teach start,
 ///   odometry pose in the teach's odometry frame and the operator's velocity command;
 /// - the **vectors**, one entry per selected frame that had a change vector (the teach stream
-///   was ready): time, distance and the d-bin change vector, readable as a core::TeachRoute.
+///   was ready): time, distance, the d-bin change vector and, when the route has them, the
+///   ground vector (core::GroundProfile) of the same frame; readable as a core::TeachRoute.
 ///
-/// Storage per selected frame is 16 + 12 + 8 bytes of profile plus 16 + 4·d bytes of vector
-/// (252 bytes at d = 50, within the 256-byte budget). reserve() allocates once; the append
-/// calls never allocate and refuse when the reserved capacity is used up.
+/// Vectors are kept as 16-bit codes with a scale each (core::encodeChangeVector()). Storage per
+/// selected frame is 16 + 20 bytes of profile plus 16 + 2·d + 4 bytes of vector and 2·g + 4
+/// bytes of ground vector (256 bytes at d = 50, g = 48: the 256-byte budget). reserve()
+/// allocates once; the append calls never allocate and refuse when the capacity is used up.
 ///
 /// Not thread-safe. Appends are real-time safe after reserve().
 class Route {
@@ -31,23 +34,27 @@ class Route {
   Route(Route&&) = default;
   Route& operator=(Route&&) = default;
 
-  /// \brief Allocates room for \a max_frames selected frames of \a bins-value vectors and
-  /// empties the route. Not real-time safe.
-  void reserve(std::size_t max_frames, int bins);
+  /// \brief Allocates room for \a max_frames selected frames of \a bins-value change vectors
+  /// and \a ground_bins-value ground vectors (0: none) and empties the route. Not real-time
+  /// safe.
+  void reserve(std::size_t max_frames, int bins, int ground_bins = 0);
   /// \brief Empties the route, keeping its capacity.
   void clear();
 
   /// \brief Appends a profile entry. \return false when the capacity is used up.
   [[nodiscard]] bool appendProfile(double time_s, double distance_m, const Pose2& pose,
                                    const VelocityCommand& command);
-  /// \brief Appends a change vector of bins() values. \return false when full or mis-sized.
+  /// \brief Appends a change vector of bins() values and, when groundBins() > 0, the ground
+  /// vector of groundBins() values. \return false when full or mis-sized.
   [[nodiscard]] bool appendVector(double time_s, double distance_m,
-                                  std::span<const core::ChangeValue> vector);
+                                  std::span<const core::ChangeValue> vector,
+                                  std::span<const core::ChangeValue> ground_vector = {});
 
   [[nodiscard]] std::size_t profileSize() const { return profile_distance_m_.size(); }
   [[nodiscard]] std::size_t vectorCount() const { return vector_distance_m_.size(); }
   [[nodiscard]] std::size_t capacity() const { return capacity_; }
   [[nodiscard]] int bins() const { return bins_; }
+  [[nodiscard]] int groundBins() const { return ground_bins_; }
   [[nodiscard]] bool empty() const { return profile_distance_m_.empty(); }
   /// \brief Travelled distance of the last profile entry, metres (0 when empty).
   [[nodiscard]] double length_m() const;
@@ -63,7 +70,10 @@ class Route {
 
   /// \brief The vector table as the core estimator reads it (borrows this route's storage).
   [[nodiscard]] core::TeachRoute teachRoute() const;
-  [[nodiscard]] std::span<const core::ChangeValue> vector(std::size_t i) const;
+  /// \brief Change vector \a i decoded into \a out (bins() values).
+  void vector(std::size_t i, std::span<core::ChangeValue> out) const;
+  /// \brief Ground vector \a i decoded into \a out (groundBins() values).
+  void groundVector(std::size_t i, std::span<core::ChangeValue> out) const;
   [[nodiscard]] std::span<const double> vectorDistance_m() const { return vector_distance_m_; }
 
  private:
@@ -73,12 +83,16 @@ class Route {
   };
   std::size_t capacity_ = 0;
   int bins_ = 0;
+  int ground_bins_ = 0;
   std::vector<double> profile_time_s_;
   std::vector<double> profile_distance_m_;
   std::vector<PoseCommand> profile_pose_command_;
   std::vector<double> vector_time_s_;
   std::vector<double> vector_distance_m_;
-  std::vector<core::ChangeValue> vectors_;
+  std::vector<std::uint16_t> codes_;
+  std::vector<float> scales_;
+  std::vector<std::uint16_t> ground_codes_;
+  std::vector<float> ground_scales_;
 };
 
 /// \brief Reads a route's profile by travelled distance, moving forward only.

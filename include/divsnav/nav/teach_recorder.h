@@ -7,6 +7,7 @@
 
 #include "divsnav/core/divs_stream.h"
 #include "divsnav/core/frame_selector.h"
+#include "divsnav/core/ground_profile.h"
 #include "divsnav/core/image_view.h"
 #include "divsnav/core/params.h"
 #include "divsnav/nav/nav_params.h"
@@ -33,6 +34,9 @@ enum class TeachFrameResult {
 /// binary images its change vector is recorded too. While the taught turn rate (commanded or
 /// measured between selected frames) exceeds NavParams::pause_turn_rate_radps the stream is
 /// reset (a time zero), so no change vector mixes a turn into it — the replay pauses there too.
+///
+/// With NavParams::ground enabled (ground bins > 0) each vector entry also keeps the ground
+/// vector of the same frame (core::GroundProfile, the teach camera's heading as reference).
 ///
 /// Times, distances and poses are stored relative to the start() sample.
 ///
@@ -72,6 +76,7 @@ class TeachRecorder {
   bool configured_ = false;
   bool recording_ = false;
   core::DivsStream stream_;
+  core::GroundProfile ground_;
   core::FrameSelector selector_;
   Route route_;
   OdometrySample origin_;

@@ -40,6 +40,10 @@ struct EstimateRow {
   double delta_theta_deg = 0.0;
   double delta_y_m = 0.0;
   bool maneuver = false;
+  bool ground_valid = false;         ///< a floor comparison came with the estimate
+  double ground_lateral_m = 0.0;     ///< its look-ahead lateral offset (+ = left)
+  double ground_confidence = 0.0;    ///< its confidence
+  double heading_target_deg = 0.0;   ///< continuous mode's heading target after the estimate
   std::vector<double> shift_vector;  ///< S, 2d−1 values, index s + d − 1
 };
 

@@ -1,0 +1,120 @@
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "divsnav/core/divs_stream.h"
+#include "divsnav/core/image_view.h"
+#include "divsnav/core/params.h"
+
+namespace divsnav::core {
+
+/// \brief Camera mount and ground grid of the ground profile (beyond the paper).
+///
+/// Each field is declared once here with its unit; forEachGroundParam() lists them.
+struct GroundParams {
+  int bins = 32;                  ///< lateral bins of the ground vector; 0 = no ground profile
+  double half_width_m = 0.8;      ///< the grid spans lateral positions ±half_width_m
+  double far_m = 6.0;             ///< farthest ground distance in the grid, metres
+  double max_offset_m = 0.5;      ///< largest lateral offset the comparison searches, metres
+  double camera_height_m = 0.5;   ///< height of the camera's centre above a flat floor
+  double camera_pitch_deg = 0.0;  ///< downward tilt of the optical axis, degrees
+  double camera_hfov_deg = 60.0;  ///< horizontal field of view, degrees (centred pinhole)
+};
+
+/// \brief Calls visit(const NumericParamInfo&, int&|double&) for every ground parameter, in
+/// declaration order. The single list of the ground profile's parameters.
+template <typename Params, typename Visitor>
+void forEachGroundParam(Params& params, Visitor&& visit) {
+  visit(NumericParamInfo{"ground_bins", "bins", 0, 1024,
+                         "lateral bins of the ground change vector (0: off)"},
+        params.bins);
+  visit(NumericParamInfo{"ground_half_width", "m", 0.05, 20.0, "lateral half-width of the grid"},
+        params.half_width_m);
+  visit(NumericParamInfo{"ground_far", "m", 0.2, 100.0, "farthest ground distance in the grid"},
+        params.far_m);
+  visit(NumericParamInfo{"ground_max_offset", "m", 0.01, 20.0,
+                         "largest lateral offset the ground comparison searches"},
+        params.max_offset_m);
+  visit(NumericParamInfo{"camera_height", "m", 0.01, 10.0, "camera height above the floor"},
+        params.camera_height_m);
+  visit(NumericParamInfo{"camera_pitch", "deg", -45.0, 60.0, "downward tilt of the camera"},
+        params.camera_pitch_deg);
+  visit(NumericParamInfo{"camera_hfov", "deg", 1.0, 170.0, "camera horizontal field of view"},
+        params.camera_hfov_deg);
+}
+
+/// \brief Checks \a params; std::nullopt when valid, otherwise one sentence saying why not.
+[[nodiscard]] std::optional<std::string> validate(const GroundParams& params);
+
+/// \brief The Differential Visual Stream of the floor in front of the robot, binned by lateral
+/// position on the floor instead of by image column (beyond the paper).
+///
+/// Why: a sideways offset y moves distant scenery by y/D radians only — outdoors (D of tens of
+/// metres) a quarter metre is under one change-vector column, the same signature as a fraction
+/// of a degree of heading, so the upper-half vector cannot tell the two apart (the paper's
+/// Fig. 11). The floor is close and at a known geometry: resampled onto a grid of floor
+/// positions (x forward from far_m down to the bottom image row, y lateral ±half_width_m), a
+/// sideways offset becomes a shift of the grid's columns by y metres at every distance.
+///
+/// Each pushed frame is sampled at the grid's floor cells as seen by a camera yawed \a yaw_rad
+/// to the left of the grid's reference heading — each cell the mean of the pixels between its
+/// projected edges on two image rows (point samples alias) — then fed to a DivsStream with
+/// the method's w and Otsu region whose bins span the whole grid: the ground vector g has bins
+/// lateral bins of 2·half_width_m/bins metres, ordered left to right as the image columns are.
+/// Grid rows are every second image row below the horizon out to far_m; grid points outside
+/// the frame are 0 in every frame, so they never change.
+///
+/// Comparing a replay g with the teach g at the same place (GroundLateralEstimator) gives
+/// L = y + X_g·ψ: the lateral offset of the floor about X_g = effectiveDistance_m() ahead, with
+/// ψ the heading error of the grid's reference heading — the offset of a look-ahead point.
+///
+/// configure() allocates; push() and reset() are real-time safe. Not thread-safe.
+class GroundProfile {
+ public:
+  /// \brief Prepares for \a width × \a height frames. \return std::nullopt or why not.
+  [[nodiscard]] std::optional<std::string> configure(const GroundParams& ground,
+                                                     const DivsParams& divs, int width, int height);
+  /// \brief Adds the next selected frame, seen yawed \a yaw_rad (+ = left) from the grid's
+  /// reference heading. \return true when a ground vector is available (ready()).
+  bool push(const ImageView& frame, double yaw_rad);
+  /// \brief A time zero: every earlier frame is forgotten.
+  void reset() { stream_.reset(); }
+
+  [[nodiscard]] bool enabled() const { return bins_ > 0; }
+  [[nodiscard]] bool ready() const { return enabled() && stream_.ready(); }
+  /// \brief The ground vector (bins() values); meaningful only when ready().
+  [[nodiscard]] std::span<const ChangeValue> vector() const { return stream_.changeVector(); }
+  [[nodiscard]] int bins() const { return bins_; }
+  /// \brief Lateral width of one bin, metres.
+  [[nodiscard]] double binWidth_m() const { return bin_width_m_; }
+  /// \brief Mean floor distance of the grid rows, metres: X_g of L = y + X_g·ψ.
+  [[nodiscard]] double effectiveDistance_m() const { return effective_distance_m_; }
+  /// \brief The last sampled grid (gridWidth() × gridHeight(), row-major; far rows first).
+  [[nodiscard]] std::span<const std::uint8_t> grid() const { return grid_; }
+  [[nodiscard]] int gridWidth() const { return grid_width_; }
+  [[nodiscard]] int gridHeight() const { return grid_height_; }
+
+ private:
+  void sampleGrid(const ImageView& frame, double yaw_rad);
+
+  GroundParams params_;
+  int bins_ = 0;
+  int width_ = 0;
+  int height_ = 0;
+  int grid_width_ = 0;
+  int grid_height_ = 0;
+  double focal_px_ = 0.0;
+  double bin_width_m_ = 0.0;
+  double effective_distance_m_ = 0.0;
+  std::vector<double> row_distance_m_;  // floor distance of each grid row
+  std::vector<double> col_lateral_m_;   // lateral position of each grid column, + = left
+  std::vector<std::uint8_t> grid_;
+  int first_row_ = 0;                  // first image row with prefix sums
+  std::vector<std::uint32_t> prefix_;  // per image row from first_row_: width + 1 prefix sums
+  DivsStream stream_;
+};
+
+}  // namespace divsnav::core

@@ -1,0 +1,105 @@
+// The ground profile (core::GroundProfile, core::GroundLateralEstimator) on rendered worlds:
+// a sideways offset is read in metres, and the yaw compensation undoes a turned camera.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "divsnav/core/ground_lateral_estimator.h"
+#include "divsnav/core/ground_profile.h"
+#include "divsnav/sim/renderer.h"
+#include "divsnav/sim/world.h"
+
+namespace divsnav::sim {
+namespace {
+
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+
+class GroundProfileOnWorld : public ::testing::TestWithParam<WorldPreset> {
+ protected:
+  void SetUp() override {
+    WorldConfig wc;
+    wc.preset = GetParam();
+    wc.route = {{0, 0, 0}, {10, 0, 0}};
+    std::string error;
+    world_ = World::generate(wc, &error);
+    ASSERT_TRUE(world_) << error;
+    ASSERT_TRUE(renderer_.configure(*world_, {}, {}, &error)) << error;
+    ASSERT_FALSE(core::validate(ground_).has_value());
+  }
+
+  // The ground vector after driving 40 frames 1.5 cm apart from x = 2 m at lateral offset
+  // y_m, camera heading heading(k) radians, compensated by yaw(k).
+  template <typename Heading, typename Yaw>
+  std::vector<core::ChangeValue> drive(double y_m, Heading heading, Yaw yaw) {
+    core::GroundProfile profile;
+    EXPECT_FALSE(profile.configure(ground_, divs_, 640, 480).has_value());
+    std::vector<std::uint8_t> image(640 * 480);
+    for (int k = 0; k < 40; ++k) {
+      EXPECT_TRUE(renderer_.render({2.0 + 0.015 * k, y_m, heading(k)}, 0.05 * k, image));
+      profile.push(core::ImageView{image.data(), 640, 480, 640}, yaw(k));
+    }
+    EXPECT_TRUE(profile.ready());
+    effective_distance_m_ = profile.effectiveDistance_m();
+    bin_width_m_ = profile.binWidth_m();
+    return {profile.vector().begin(), profile.vector().end()};
+  }
+
+  core::GroundLateral compare(const std::vector<core::ChangeValue>& teach,
+                              const std::vector<core::ChangeValue>& replay) {
+    core::GroundLateralEstimator estimator;
+    EXPECT_FALSE(
+        estimator
+            .configure(ground_.bins, divs_.correlation_window, bin_width_m_, ground_.max_offset_m)
+            .has_value());
+    return estimator.estimate(teach, replay);
+  }
+
+  std::optional<World> world_;
+  Renderer renderer_;
+  core::GroundParams ground_;
+  core::DivsParams divs_;
+  double effective_distance_m_ = 0.0;
+  double bin_width_m_ = 0.0;
+};
+
+TEST_P(GroundProfileOnWorld, ReadsASidewaysOffsetInMetres) {
+  const auto zero = [](int) { return 0.0; };
+  // GIVEN the teach's ground vector on the path
+  const auto teach = drive(0.0, zero, zero);
+  for (const double y : {-0.3, -0.12, 0.07, 0.25}) {
+    // WHEN the replay drives the same stretch y metres to the side (+ = left)
+    const core::GroundLateral lateral = compare(teach, drive(y, zero, zero));
+    // THEN the floor says so to within 3 cm (0.6 bin), confidently
+    ASSERT_TRUE(lateral.valid);
+    EXPECT_NEAR(lateral.lateral_m, y, 0.03) << "y = " << y;
+    EXPECT_GT(lateral.confidence, 0.1) << "y = " << y;
+  }
+}
+
+TEST_P(GroundProfileOnWorld, YawCompensationUndoesATurnedCamera) {
+  const auto zero = [](int) { return 0.0; };
+  const auto teach = drive(0.0, zero, zero);
+  // GIVEN a replay on the path whose camera swings ±3° while it drives
+  const auto swing = [](int k) { return 3.0 * kRadPerDeg * std::sin(0.3 * k); };
+  // WHEN its grid is read with the swing compensated
+  const core::GroundLateral compensated = compare(teach, drive(0.0, swing, swing));
+  // THEN it matches the teach: no offset, confident
+  ASSERT_TRUE(compensated.valid);
+  EXPECT_NEAR(compensated.lateral_m, 0.0, 0.02);
+  EXPECT_GT(compensated.confidence, 0.1);
+  // AND a constant 2° turn, uncompensated, reads as the look-ahead offset X_g·ψ
+  const double psi = 2.0 * kRadPerDeg;
+  const auto turned = [psi](int) { return psi; };
+  const core::GroundLateral look_ahead = compare(teach, drive(0.0, turned, zero));
+  ASSERT_TRUE(look_ahead.valid);
+  EXPECT_NEAR(look_ahead.lateral_m, effective_distance_m_ * psi, 0.03);
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, GroundProfileOnWorld,
+                         ::testing::Values(WorldPreset::kCorridor, WorldPreset::kEntrance,
+                                           WorldPreset::kParking));
+
+}  // namespace
+}  // namespace divsnav::sim
