@@ -35,7 +35,6 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   width_ = width;
   height_ = height;
   row_distance_m_.clear();
-  col_lateral_m_.clear();
   grid_.clear();
   grid_width_ = 0;
   grid_height_ = 0;
@@ -69,20 +68,24 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   grid_width_ = 2 * bins_;
   grid_height_ = static_cast<int>(row_distance_m_.size());
   bin_width_m_ = 2.0 * ground.half_width_m / bins_;
-  for (int j = 0; j < grid_width_; ++j) {
-    col_lateral_m_.push_back(ground.half_width_m -
-                             (j + 0.5) * 2.0 * ground.half_width_m / grid_width_);
-  }
   double sum = 0.0;
   for (const double d : row_distance_m_) {
     sum += d;
   }
   effective_distance_m_ = sum / static_cast<double>(row_distance_m_.size());
   grid_.assign(static_cast<std::size_t>(grid_width_) * static_cast<std::size_t>(grid_height_), 0);
+  footprints_.assign(grid_.size(), Footprint{});
   // The farthest grid row's image row, less a margin for yaw, pitch and the two-row footprint.
-  first_row_ = std::max(0, height - 2 * grid_height_ - 8);
+  // (Only the rows and columns some cell covers are summed, so the margin costs nothing.)
+  first_row_ = std::max(0, height - 2 * grid_height_ - 32);
   prefix_.assign(
       static_cast<std::size_t>(height - first_row_) * (static_cast<std::size_t>(width) + 1), 0);
+  span_begin_.assign(static_cast<std::size_t>(height - first_row_), 0);
+  span_end_.assign(static_cast<std::size_t>(height - first_row_), 0);
+  reciprocal_.assign(2 * (static_cast<std::size_t>(width) + 1), 0.0F);
+  for (std::size_t n = 1; n < reciprocal_.size(); ++n) {
+    reciprocal_[n] = 1.0F / static_cast<float>(n);
+  }
 
   DivsParams grid_params = divs;
   grid_params.bins = bins_;
@@ -99,60 +102,94 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
   const double h = params_.camera_height_m;
   const double cx = 0.5 * width_;
   const double cy = 0.5 * height_;
-  const double half_cell = params_.half_width_m / grid_width_;
-  // Row prefix sums of the rows the grid can touch: a cell is the mean over its footprint (two
-  // image rows, the columns between its projected edges). Point samples would alias the floor
-  // texture, whose pixels near the robot are ten times finer than a cell, so that an offset
-  // that is not a whole number of cells would look like different floor altogether.
-  const auto stride = static_cast<std::size_t>(width_) + 1;
-  for (int v = first_row_; v < height_; ++v) {
-    std::uint32_t* prefix = prefix_.data() + static_cast<std::size_t>(v - first_row_) * stride;
-    const std::uint8_t* in = frame.row(v);
-    prefix[0] = 0;
-    for (int u = 0; u < width_; ++u) {
-      prefix[u + 1] = prefix[u] + in[u];
-    }
-  }
-  // Image column of a floor point in the frame of the camera yawed left by yaw_rad, then
-  // pitched down; false when it is behind the camera.
-  const auto project = [&](double x, double y, double& u, double& v) {
-    const double forward = x * cos_yaw + y * sin_yaw;
-    const double left = -x * sin_yaw + y * cos_yaw;
-    const double z = forward * cos_pitch + h * sin_pitch;
-    const double down = h * cos_pitch - forward * sin_pitch;
-    if (z <= 1e-6) {
-      return false;
-    }
-    u = cx - focal_px_ * left / z;
-    v = cy + focal_px_ * down / z;
-    return true;
-  };
-  std::uint8_t* out = grid_.data();
+  const double cell_m = 2.0 * params_.half_width_m / grid_width_;
+  const auto rows = static_cast<std::size_t>(height_ - first_row_);
+  std::fill(span_begin_.begin(), span_begin_.end(), width_);
+  std::fill(span_end_.begin(), span_end_.end(), 0);
+
+  // 1. Each cell's footprint: the image columns between its projected edges on two image rows
+  // (its centre's and the one above). Edges are shared by neighbours; the floor point of an
+  // edge is seen by the camera yawed left by yaw_rad, then pitched down.
   for (int r = 0; r < grid_height_; ++r) {
     const double x = row_distance_m_[static_cast<std::size_t>(r)];
-    for (int j = 0; j < grid_width_; ++j) {
-      const double y = col_lateral_m_[static_cast<std::size_t>(j)];
-      std::uint8_t value = 0;
-      double u_left = 0.0;
-      double u_right = 0.0;
-      double v_left = 0.0;
-      double v_right = 0.0;
-      if (project(x, y + half_cell, u_left, v_left) &&
-          project(x, y - half_cell, u_right, v_right)) {
-        const auto u0 = static_cast<int>(std::floor(std::min(u_left, u_right)));
-        const int u1 = std::max(u0 + 1, static_cast<int>(std::floor(std::max(u_left, u_right))));
-        const auto v = static_cast<int>(std::floor(0.5 * (v_left + v_right)));
-        if (u0 >= 0 && u1 <= width_ && v - 1 >= first_row_ && v < height_) {
-          const std::uint32_t* p1 =
-              prefix_.data() + static_cast<std::size_t>(v - first_row_) * stride;
-          const std::uint32_t* p0 = p1 - stride;
-          const std::uint32_t sum = p1[u1] - p1[u0] + p0[u1] - p0[u0];
-          const auto count = static_cast<std::uint32_t>(2 * (u1 - u0));
-          value = static_cast<std::uint8_t>((sum + count / 2) / count);
+    double previous_u = 0.0;
+    double previous_v = 0.0;
+    bool previous_valid = false;
+    for (int e = 0; e <= grid_width_; ++e) {
+      const double y = params_.half_width_m - e * cell_m;
+      const double forward = x * cos_yaw + y * sin_yaw;
+      const double left = -x * sin_yaw + y * cos_yaw;
+      const double z = forward * cos_pitch + h * sin_pitch;
+      const double down = h * cos_pitch - forward * sin_pitch;
+      const bool valid = z > 1e-6;
+      const double inverse = valid ? focal_px_ / z : 0.0;
+      const double u = cx - left * inverse;
+      const double v = cy + down * inverse;
+      if (e > 0) {
+        Footprint& cell = footprints_[static_cast<std::size_t>(r * grid_width_ + e - 1)];
+        cell.row = -1;
+        const double v_mid = 0.5 * (previous_v + v);
+        if (valid && previous_valid && previous_u >= 0.0 && u <= width_ &&
+            v_mid >= first_row_ + 1 && v_mid < height_) {
+          // Truncation is floor here: every coordinate is ≥ 0 (std::floor is a libm call on
+          // baseline x86-64, and this runs 12 000 times a frame).
+          const auto u0 = static_cast<int>(std::min(previous_u, u));
+          const int u1 = std::max(u0 + 1, static_cast<int>(std::max(previous_u, u)));
+          if (u1 <= width_) {
+            cell.row = static_cast<int>(v_mid);
+            cell.begin = u0;
+            cell.end = u1;
+            for (const int image_row : {cell.row - 1, cell.row}) {
+              const auto i = static_cast<std::size_t>(image_row - first_row_);
+              span_begin_[i] = std::min(span_begin_[i], u0);
+              span_end_[i] = std::max(span_end_[i], u1);
+            }
+          }
         }
       }
-      *out++ = value;
+      previous_u = u;
+      previous_v = v;
+      previous_valid = valid;
     }
+  }
+
+  // 2. Prefix sums of each image row over the columns its cells cover — no more: the far rows
+  // need a few hundred pixels, not the whole row.
+  const auto stride = static_cast<std::size_t>(width_) + 1;
+  for (std::size_t i = 0; i < rows; ++i) {
+    const int begin = span_begin_[i];
+    const int end = span_end_[i];
+    if (begin >= end) {
+      continue;
+    }
+    std::uint32_t* prefix = prefix_.data() + i * stride;
+    const std::uint8_t* in = frame.row(first_row_ + static_cast<int>(i));
+    std::uint32_t sum = 0;
+    prefix[begin] = 0;
+    for (int u = begin; u < end; ++u) {
+      sum += in[u];
+      prefix[u + 1] = sum;
+    }
+  }
+
+  // 3. Each cell is the mean of its footprint. Point samples would alias the floor texture,
+  // whose pixels near the robot are ten times finer than a cell: an offset that is not a whole
+  // number of cells would then look like different floor altogether.
+  std::uint8_t* out = grid_.data();
+  for (const Footprint& cell : footprints_) {
+    std::uint8_t value = 0;
+    if (cell.row >= 0) {
+      const std::uint32_t* q1 =
+          prefix_.data() + static_cast<std::size_t>(cell.row - first_row_) * stride;
+      const std::uint32_t* q0 = q1 - stride;
+      const std::uint32_t sum = q1[cell.end] - q1[cell.begin] + q0[cell.end] - q0[cell.begin];
+      // The mean as a multiplication: an integer division per cell would cost more than the
+      // rest of this pass.
+      const int count = 2 * (cell.end - cell.begin);
+      const float mean = static_cast<float>(sum) * reciprocal_[static_cast<std::size_t>(count)];
+      value = static_cast<std::uint8_t>(std::min(255.0F, mean + 0.5F));
+    }
+    *out++ = value;
   }
 }
 

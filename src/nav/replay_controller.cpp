@@ -249,14 +249,7 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
         const double reference = stabilizing ? anchor_offset_rad_ : mean;
         const double shift_target = reference - result.drift.delta_theta_deg * kRadPerDeg -
                                     nav_.lateral_heading_gain_rad_per_m * result.drift.delta_y_m;
-        // The floor is read in the believed heading's frame: it is trusted only while the shift
-        // puts that belief within ground_gate of its own target (not during a big heading
-        // correction, when the rotated floor no longer matches the teach one).
-        const bool ground_ok = nav_.ground_weight > 0.0 && info.ground_valid &&
-                               info.ground_confidence >= nav_.ground_confidence &&
-                               (!shift_ok || std::abs(shift_target - ground_reference_rad_) <=
-                                                 nav_.ground_gate_deg * kRadPerDeg);
-        if (!shift_ok && !ground_ok) {
+        if (!shift_ok) {
           if (++low_confidence_run_ >= nav_.reacquire_estimates) {
             low_confidence_run_ = 0;
             ++reacquire_count_;
@@ -265,6 +258,14 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
           break;
         }
         low_confidence_run_ = 0;
+        // The floor is read in a reference heading's frame. It never steers alone — a turned
+        // grid can match the teach's at a wrong offset with some confidence — only together with
+        // a confident shift whose target lies within ground_gate of that reference (not during
+        // a big heading correction, when the rotated floor no longer matches the teach's).
+        const bool ground_ok =
+            nav_.ground_weight > 0.0 && info.ground_valid &&
+            info.ground_confidence >= nav_.ground_confidence &&
+            std::abs(shift_target - ground_reference_rad_) <= nav_.ground_gate_deg * kRadPerDeg;
         double target = shift_target;
         if (ground_ok) {
           // The heading that points the reference heading's look-ahead floor point, which sits
@@ -273,15 +274,17 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
           const double ground_target =
               ground_reference_rad_ -
               std::atan2(info.ground_lateral_m, ground_.effectiveDistance_m());
-          target = shift_ok ? (1.0 - nav_.ground_weight) * shift_target +
-                                  nav_.ground_weight * ground_target
-                            : ground_target;
+          target = (1.0 - nav_.ground_weight) * shift_target + nav_.ground_weight * ground_target;
         }
         heading_offset_rad_ += nav_.estimate_blend * (target - heading_offset_rad_);
+        // A taught route is never replayed further off its heading than this: a runaway of
+        // wrong estimates (a garbage argmax after a lost lock) cannot turn the robot around.
+        heading_offset_rad_ =
+            clampAbs(heading_offset_rad_, nav_.max_heading_offset_deg * kRadPerDeg);
         // A clipped Δθ (|s| beyond the law's range, typically lateral parallax close to walls)
         // says nothing reliable about the heading: it does not judge the blind start. The floor,
         // when it is used, observes the lateral drift itself.
-        if (!lateral_locked_ && shift_ok && !groundSteers() &&
+        if (!lateral_locked_ && !groundSteers() &&
             std::abs(result.drift.delta_theta_deg) < divs_.heading_limit_deg) {
           // The drift of the blind start, judged with the first confident heading target.
           lateral_m_ = lateral_sum_m_rad_ - target * lateral_distance_m_;

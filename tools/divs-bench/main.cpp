@@ -26,6 +26,8 @@
 
 #include "divsnav/core/divs_stream.h"
 #include "divsnav/core/drift_estimator.h"
+#include "divsnav/core/ground_lateral_estimator.h"
+#include "divsnav/core/ground_profile.h"
 
 namespace {
 
@@ -166,24 +168,41 @@ void update(benchmark::State& state, int width, int height) {
 }
 
 // ReplayStep: update + WINC + selection + correspondence + control law, against a 10 m route.
-void replayStep(benchmark::State& state, int width, int height) {
+// With the floor (ReplayStepWithFloor) also the ground profile's update and its comparison with
+// the teach's ground vector, as continuous mode runs them (core::GroundProfile, beyond the paper).
+void replayStep(benchmark::State& state, int width, int height, bool with_floor) {
   const FramePool& frames = pool(width, height);
   const divsnav::core::DivsParams params;
+  const divsnav::core::GroundParams ground_params;
   divsnav::core::DriftEstimator estimator;
+  divsnav::core::GroundProfile ground;
+  divsnav::core::GroundLateralEstimator ground_estimator;
   if (auto error = estimator.configure(params, width, height)) {
     state.SkipWithError(error->c_str());
     return;
   }
+  if (auto error = ground.configure(ground_params, params, width, height)) {
+    state.SkipWithError(error->c_str());
+    return;
+  }
+  (void)ground_estimator.configure(ground_params.bins, params.correlation_window,
+                                   ground.binWidth_m(), ground_params.max_offset_m);
   // A 10 m teach route: one change vector every 1.5 cm, taken from the same kind of frames.
   const std::size_t n = 667;
   std::vector<double> time(n);
   std::vector<double> distance(n);
   std::vector<divsnav::core::ChangeValue> vectors;
+  std::vector<divsnav::core::ChangeValue> ground_vectors;
   divsnav::core::DivsStream teach;
+  divsnav::core::GroundProfile teach_ground;
   (void)teach.configure(params, width, height);
+  (void)teach_ground.configure(ground_params, params, width, height);
   for (std::size_t k = 0; k < n + 25; ++k) {
-    if (teach.push(frames.view(k + 7)) && vectors.size() < n * 50) {
+    const bool ground_ready = teach_ground.push(frames.view(k + 7), 0.0);
+    if (teach.push(frames.view(k + 7)) && ground_ready && vectors.size() < n * 50) {
       vectors.insert(vectors.end(), teach.changeVector().begin(), teach.changeVector().end());
+      ground_vectors.insert(ground_vectors.end(), teach_ground.vector().begin(),
+                            teach_ground.vector().end());
     }
   }
   for (std::size_t k = 0; k < n; ++k) {
@@ -191,16 +210,30 @@ void replayStep(benchmark::State& state, int width, int height) {
     distance[k] = params.selection_distance_m * static_cast<double>(k);
   }
   const divsnav::core::TeachRoute route{{time, distance}, vectors, params.bins, {}, {}};
+  const auto ground_bins = static_cast<std::size_t>(ground_params.bins);
   std::size_t i = 0;
   std::size_t k = 0;
   for (auto _ : state) {
     const divsnav::core::StepPosition position{
         k, 0.05 * static_cast<double>(k), params.selection_distance_m * static_cast<double>(k)};
-    benchmark::DoNotOptimize(estimator.step(frames.view(i), position, route));
+    if (with_floor) {
+      // A small, changing yaw: the grid is re-projected every frame, as in a replay.
+      const divsnav::core::DriftResult result = estimator.step(frames.view(i), position, route);
+      const bool ready = ground.push(frames.view(i), 0.001 * static_cast<double>(k % 7));
+      if (ready && result.valid) {
+        const std::span<const divsnav::core::ChangeValue> teach_ground_vector(
+            ground_vectors.data() + result.teach_index * ground_bins, ground_bins);
+        benchmark::DoNotOptimize(ground_estimator.estimate(teach_ground_vector, ground.vector()));
+      }
+      benchmark::DoNotOptimize(result);
+    } else {
+      benchmark::DoNotOptimize(estimator.step(frames.view(i), position, route));
+    }
     i = i + 1 == frames.size() ? 0 : i + 1;
     if (++k == n) {  // end of the route: start a new replay
       k = 0;
       estimator.restart();
+      ground.reset();
     }
   }
   setFrameCounters(state, width, height);
@@ -301,6 +334,7 @@ class RatioReporter : public benchmark::BenchmarkReporter {
     ratio("Update/640x480", "Floor/640x480", 1.5);
     ratio("Update/320x240", "Floor/320x240", 1.5);
     ratio("ReplayStep/640x480", "Update/640x480", 1.2);
+    ratio("ReplayStepWithFloor/640x480", "Update/640x480", 1.2);
     ratio("FromScratch/640x480", "Update/640x480", 0.0);
     ratio("OpenCvRunningSum/640x480", "Update/640x480", 0.0);
   }
@@ -356,7 +390,10 @@ int main(int argc, char** argv) {
     const std::string tag = "/" + std::to_string(s.width) + "x" + std::to_string(s.height);
     benchmark::RegisterBenchmark(("Floor" + tag).c_str(), floorPass, s.width, s.height);
     benchmark::RegisterBenchmark(("Update" + tag).c_str(), update, s.width, s.height);
-    benchmark::RegisterBenchmark(("ReplayStep" + tag).c_str(), replayStep, s.width, s.height);
+    benchmark::RegisterBenchmark(("ReplayStep" + tag).c_str(), replayStep, s.width, s.height,
+                                 false);
+    benchmark::RegisterBenchmark(("ReplayStepWithFloor" + tag).c_str(), replayStep, s.width,
+                                 s.height, true);
     benchmark::RegisterBenchmark(("OpenCvRunningSum" + tag).c_str(), openCvRunningSum, s.width,
                                  s.height);
     benchmark::RegisterBenchmark(("FromScratch" + tag).c_str(), fromScratch, s.width, s.height);

@@ -110,10 +110,18 @@ class GroundProfile {
   double bin_width_m_ = 0.0;
   double effective_distance_m_ = 0.0;
   std::vector<double> row_distance_m_;  // floor distance of each grid row
-  std::vector<double> col_lateral_m_;   // lateral position of each grid column, + = left
   std::vector<std::uint8_t> grid_;
+  struct Footprint {  // of one grid cell in the current frame
+    int row = -1;     // its lower image row (it also covers the one above); -1: outside
+    int begin = 0;    // first image column
+    int end = 0;      // one past its last image column
+  };
+  std::vector<Footprint> footprints_;  // per grid cell, recomputed every frame
   int first_row_ = 0;                  // first image row with prefix sums
   std::vector<std::uint32_t> prefix_;  // per image row from first_row_: width + 1 prefix sums
+  std::vector<int> span_begin_;        // per image row from first_row_: the columns summed
+  std::vector<int> span_end_;
+  std::vector<float> reciprocal_;  // 1 / n for the pixel counts of a footprint
   DivsStream stream_;
 };
 

@@ -70,6 +70,9 @@ struct NavParams {
   /// Continuous mode: when the believed taught heading moves this far from the one the floor
   /// grid is read in, the ground stream restarts from the new belief, degrees.
   double ground_rebase_deg = 3.0;
+  /// Continuous mode: the heading target never leaves the taught heading (by odometry) by
+  /// more than this, degrees.
+  double max_heading_offset_deg = 15.0;
   /// Camera mount and floor grid (the camera_hfov also serves the stabilisation's remap).
   core::GroundParams ground;
 };
@@ -136,6 +139,9 @@ void forEachNavParam(Params& params, Visitor&& visit) {
   visit(NavParamInfo{"ground_rebase", "deg", 0.0, 90.0,
                      "continuous: the floor grid's heading is re-based beyond this"},
         params.ground_rebase_deg);
+  visit(NavParamInfo{"max_heading_offset", "deg", 0.1, 90.0,
+                     "continuous: bound of the heading target around the taught heading"},
+        params.max_heading_offset_deg);
   core::forEachGroundParam(params.ground, [&](const core::NumericParamInfo& info, auto& value) {
     visit(NavParamInfo{info.name, info.unit, info.min, info.max, info.description}, value);
   });

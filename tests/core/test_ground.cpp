@@ -1,0 +1,94 @@
+// Ground profile geometry and configuration, the ground comparison on hand-made vectors, and
+// the 16-bit change-vector codec.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "divsnav/core/change_vector_codec.h"
+#include "divsnav/core/ground_lateral_estimator.h"
+#include "divsnav/core/ground_profile.h"
+
+namespace divsnav::core {
+namespace {
+
+TEST(GroundProfile, GridRowsSeeTheFloorOutToFarM) {
+  // GIVEN the defaults: a 640×480, 60° camera 0.5 m above the floor, level
+  GroundProfile profile;
+  ASSERT_FALSE(profile.configure(GroundParams{}, DivsParams{}, 640, 480).has_value());
+  // THEN every second row from the bottom out to 6 m is a grid row: the bottom row (centre
+  // 239.5 px below the middle) sees the floor at h·f/239.5 = 1.16 m, 6 m is h·f/6 = 46 px below
+  const double f = 320.0 / std::tan(30.0 * 3.14159265358979 / 180.0);
+  EXPECT_EQ(profile.gridHeight(), static_cast<int>((239.5 - 0.5 * f / 6.0) / 2.0) + 1);
+  EXPECT_EQ(profile.gridWidth(), 2 * GroundParams{}.bins);
+  EXPECT_DOUBLE_EQ(profile.binWidth_m(), 1.6 / 32);
+  // AND the look-ahead distance X_g is the mean row distance, between the nearest and 6 m
+  EXPECT_GT(profile.effectiveDistance_m(), 0.5 * f / 239.5);
+  EXPECT_LT(profile.effectiveDistance_m(), 6.0);
+}
+
+TEST(GroundProfile, RefusesGeometriesWithoutFloorAndBadParameters) {
+  GroundProfile profile;
+  GroundParams up;
+  up.camera_pitch_deg = -40.0;  // looking up: the frame holds no floor within 6 m
+  EXPECT_TRUE(profile.configure(up, DivsParams{}, 640, 480).has_value());
+  GroundParams narrow;
+  narrow.bins = 4;  // not more than e = 5
+  EXPECT_TRUE(profile.configure(narrow, DivsParams{}, 640, 480).has_value());
+  GroundParams nan;
+  nan.camera_height_m = std::nan("");
+  EXPECT_TRUE(validate(nan).has_value());
+  // AND bins = 0 switches the profile off without error; frames are then ignored
+  GroundParams off;
+  off.bins = 0;
+  ASSERT_FALSE(profile.configure(off, DivsParams{}, 640, 480).has_value());
+  EXPECT_FALSE(profile.enabled());
+  std::vector<std::uint8_t> frame(640 * 480, 7);
+  EXPECT_FALSE(profile.push(ImageView{frame.data(), 640, 480, 640}, 0.0));
+}
+
+TEST(GroundLateralEstimator, ReadsAFractionalShiftInMetres) {
+  // GIVEN a smooth 32-bin profile and its copy moved 2.4 bins to the right (5 cm bins)
+  const auto profile = [](double x) {
+    return 10.0 + 6.0 * std::exp(-0.5 * (x - 12.0) * (x - 12.0) / 4.0) +
+           4.0 * std::exp(-0.5 * (x - 21.0) * (x - 21.0) / 2.0);
+  };
+  std::vector<ChangeValue> teach(32);
+  std::vector<ChangeValue> replay(32);
+  for (int j = 0; j < 32; ++j) {
+    teach[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j));
+    replay[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j - 2.4));
+  }
+  GroundLateralEstimator estimator;
+  ASSERT_FALSE(estimator.configure(32, 5, 0.05, 0.5).has_value());
+  // WHEN compared THEN the robot is 0.12 m left (content to the right), to a fifth of a bin
+  const GroundLateral lateral = estimator.estimate(teach, replay);
+  ASSERT_TRUE(lateral.valid);
+  EXPECT_NEAR(lateral.shift_bins, 2.4, 0.2);
+  EXPECT_NEAR(lateral.lateral_m, 0.12, 0.01);
+  // AND the mirror case reads the other way
+  EXPECT_NEAR(estimator.estimate(replay, teach).lateral_m, -0.12, 0.01);
+  // AND a mis-sized vector is not compared
+  EXPECT_FALSE(estimator.estimate(std::vector<ChangeValue>(31), replay).valid);
+}
+
+TEST(ChangeVectorCodec, KeepsEveryValueWithinHalfACodeAndZerosExact) {
+  const std::vector<ChangeValue> v = {0.0F, 0.001F, 17.25F, 3071.96F, 1e-7F};
+  std::vector<std::uint16_t> codes(v.size());
+  const float scale = encodeChangeVector(v, codes);
+  EXPECT_EQ(codes[3], 65535);
+  std::vector<ChangeValue> back(v.size());
+  decodeChangeVector(codes, scale, back);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    EXPECT_NEAR(back[i], v[i], 0.5 * 3071.96 / 65535.0 + 1e-6) << i;
+  }
+  EXPECT_EQ(back[0], 0.0F);
+  // AND an all-zero vector (a stream that saw no change) encodes as zeros
+  const std::vector<ChangeValue> zeros(4, 0.0F);
+  std::vector<std::uint16_t> zero_codes(4, 99);
+  EXPECT_EQ(encodeChangeVector(zeros, zero_codes), 0.0F);
+  EXPECT_EQ(zero_codes, std::vector<std::uint16_t>(4, 0));
+}
+
+}  // namespace
+}  // namespace divsnav::core
