@@ -27,5 +27,15 @@ add_test(NAME divs_sim.bad_option_exits_2
   COMMAND sh -c "\"$0\" run \"$1\" --out \"$2\" --mode sideways; test $? -eq 2"
           $<TARGET_FILE:divs-sim> ${PROJECT_SOURCE_DIR}/config/scenarios/corridor_demo.toml
           ${CMAKE_CURRENT_BINARY_DIR}/bad_option_out)
+add_test(NAME divs_sim.bad_seeds_exit_2
+  COMMAND sh -c "\"$0\" sweep --out \"$1\" --seeds 1,two 2>/dev/null; test $? -eq 2 && test ! -e \"$1\""
+          $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/bad_seeds_out)
+# A control key the scenario must take from [camera] is refused with its line.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/camera_in_control.toml "[control]\nmode = \"continuous\"\ncamera_height = 0.3\n")
+add_test(NAME divs_sim.camera_key_in_control_exits_2
+  COMMAND sh -c "\"$0\" run \"$1\" --out \"$2\" 2>\"$2.err\"; s=$?; cat \"$2.err\"; test $s -eq 2 && grep -q 'camera_in_control.toml:3: control.camera_height comes from the' \"$2.err\""
+          $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/camera_in_control.toml
+          ${CMAKE_CURRENT_BINARY_DIR}/camera_in_control_out)
 set_tests_properties(divs_sim.bad_scenario_exits_2 divs_sim.missing_scenario_exits_2
-                     divs_sim.bad_option_exits_2 PROPERTIES LABELS sim)
+                     divs_sim.bad_option_exits_2 divs_sim.bad_seeds_exit_2
+                     divs_sim.camera_key_in_control_exits_2 PROPERTIES LABELS sim)

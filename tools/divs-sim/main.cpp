@@ -1,7 +1,7 @@
 // divs-sim — closed-loop teach and replay of the DiVS navigation in the simulated world.
 //
 //   divs-sim run SCENARIO.toml --out DIR [--save-frames] [--mode M]
-//   divs-sim sweep --out DIR [--base SCENARIO.toml] [--jobs N]
+//   divs-sim sweep --out DIR [--base SCENARIO.toml] [--jobs N] [--seeds 1,2,3]
 //   divs-sim fig8 SCENARIO.toml --out DIR [--save-frames]
 //
 // Bad input (scenario, options, unwritable folders) prints one line and exits with status 2.
@@ -16,6 +16,7 @@
 #include <iostream>
 #include <mutex>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -153,20 +154,19 @@ struct SweepCase {
   std::optional<ReplayResult> replay;
 };
 
-int sweep(const std::string& out, const std::string& base_file, int jobs) {
+// Targets met per control mode over one or more sweeps, and how often continuous mode ended at
+// least as close to the path as paper mode did in the same case.
+struct SweepTotals {
+  int paper_met = 0;
+  int paper_cases = 0;
+  int continuous_met = 0;
+  int continuous_cases = 0;
+  int continuous_not_worse = 0;
+};
+
+int sweepOnce(const std::string& out, const Scenario& base, int jobs, SweepTotals& totals) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string error;
-  Scenario base;
-  if (!base_file.empty()) {
-    auto s = divsnav::sim::loadScenario(base_file, &error);
-    if (!s) {
-      return fail(error);
-    }
-    base = std::move(*s);
-  } else {
-    auto s = divsnav::sim::parseScenario("", "<defaults>", &error);
-    base = std::move(*s);
-  }
   if (!makeDir(out, &error)) {
     return fail(error);
   }
@@ -262,6 +262,23 @@ int sweep(const std::string& out, const std::string& base_file, int jobs) {
       ++closed;
       met += target ? 1 : 0;
     }
+    if (c.mode == ControlMode::kPaper) {
+      ++totals.paper_cases;
+      totals.paper_met += target ? 1 : 0;
+    }
+    if (c.mode == ControlMode::kContinuous) {
+      ++totals.continuous_cases;
+      totals.continuous_met += target ? 1 : 0;
+      for (const SweepCase& other : cases) {
+        if (other.mode == ControlMode::kPaper && other.preset == c.preset && other.kind == c.kind &&
+            other.value == c.value) {
+          totals.continuous_not_worse +=
+              std::abs(m.final_lateral_error_m) <= std::abs(other.metrics->final_lateral_error_m)
+                  ? 1
+                  : 0;
+        }
+      }
+    }
     const std::string mode(divsnav::nav::toString(c.mode));
     char offset[32];
     std::snprintf(offset, sizeof offset, c.kind == "heading" ? "%+g deg" : "%+g m", c.value);
@@ -307,6 +324,62 @@ int sweep(const std::string& out, const std::string& base_file, int jobs) {
               cases.size(), seconds(t0), met, closed);
   std::printf("wrote %s/sweep.csv, %s/sweep.md and %s/*_paths.png\n", out.c_str(), out.c_str(),
               out.c_str());
+  return 0;
+}
+
+// The sweep, on the base scenario's world or once per world seed of \a seeds (each into
+// OUT/seed-K/, with OUT/summary.md over them): one seed's layout can flatter a change.
+int sweep(const std::string& out, const std::string& base_file, int jobs,
+          const std::vector<std::uint64_t>& seeds) {
+  std::string error;
+  Scenario base;
+  if (!base_file.empty()) {
+    auto s = divsnav::sim::loadScenario(base_file, &error);
+    if (!s) {
+      return fail(error);
+    }
+    base = std::move(*s);
+  } else {
+    auto s = divsnav::sim::parseScenario("", "<defaults>", &error);
+    base = std::move(*s);
+  }
+  if (seeds.empty()) {
+    SweepTotals totals;
+    return sweepOnce(out, base, jobs, totals);
+  }
+  if (!makeDir(out, &error)) {
+    return fail(error);
+  }
+  std::ostringstream md;
+  md << "| world seed | paper: targets met | continuous: targets met | continuous at least as "
+        "close as paper |\n|---|---|---|---|\n";
+  SweepTotals all;
+  for (const std::uint64_t seed : seeds) {
+    Scenario seeded = base;
+    seeded.world.seed = seed;
+    SweepTotals totals;
+    const std::string dir = out + "/seed-" + std::to_string(seed);
+    if (const int status = sweepOnce(dir, seeded, jobs, totals); status != 0) {
+      return status;
+    }
+    md << "| " << seed << " | " << totals.paper_met << " of " << totals.paper_cases << " | "
+       << totals.continuous_met << " of " << totals.continuous_cases << " | "
+       << totals.continuous_not_worse << " of " << totals.continuous_cases << " |\n";
+    all.paper_met += totals.paper_met;
+    all.paper_cases += totals.paper_cases;
+    all.continuous_met += totals.continuous_met;
+    all.continuous_cases += totals.continuous_cases;
+    all.continuous_not_worse += totals.continuous_not_worse;
+  }
+  md << "| all | " << all.paper_met << " of " << all.paper_cases << " | " << all.continuous_met
+     << " of " << all.continuous_cases << " | " << all.continuous_not_worse << " of "
+     << all.continuous_cases << " |\n";
+  std::ofstream file(out + "/summary.md");
+  file << md.str();
+  if (!file) {
+    return fail(out + "/summary.md: cannot write the summary");
+  }
+  std::printf("wrote %s/summary.md over %zu world seeds\n", out.c_str(), seeds.size());
   return 0;
 }
 
@@ -413,6 +486,10 @@ int main(int argc, char** argv) {
   sw->add_option("--out", out, "output folder")->required();
   sw->add_option("--base", base, "scenario whose settings every case starts from");
   sw->add_option("--jobs", jobs, "worker threads")->check(CLI::Range(1, 64));
+  std::vector<std::uint64_t> seeds;
+  sw->add_option("--seeds", seeds,
+                 "world seeds: one sweep per seed into OUT/seed-K/, and OUT/summary.md")
+      ->delimiter(',');
 
   CLI::App* f8 = app.add_subcommand("fig8", "offline Fig. 8: teach paths with initial turns");
   f8->add_option("scenario", scenario, "scenario TOML file")->required();
@@ -431,7 +508,7 @@ int main(int argc, char** argv) {
     return runScenario(scenario, out, save_frames, mode);
   }
   if (*sw) {
-    return sweep(out, base, jobs);
+    return sweep(out, base, jobs, seeds);
   }
   return fig8(scenario, out, save_frames);
 }
