@@ -30,7 +30,7 @@ class Axes {
     cv::rectangle(image_, {left_, top_}, {right_, bottom_}, cv::Scalar(0, 0, 0), 1);
     text(title, {left_, 22}, 0.6);
     text(xlabel, {(left_ + right_) / 2 - 40, height - 15}, 0.5);
-    text(ylabel, {5, top_ + 15}, 0.45);
+    text(ylabel, {5, top_ - 10}, 0.45);  // above the axes: never on a tick label
     ticks();
   }
   cv::Point map(double x, double y) const {
