@@ -22,8 +22,9 @@ namespace divsnav::nav {
 ///
 /// Vectors are kept as 16-bit codes with a scale each (core::encodeChangeVector()). Storage per
 /// selected frame is 16 + 20 bytes of profile plus 16 + 2·d + 4 bytes of vector and 2·g + 4
-/// bytes of ground vector (256 bytes at d = 50, g = 48: the 256-byte budget). reserve()
-/// allocates once; the append calls never allocate and refuse when the capacity is used up.
+/// bytes of ground vector: 224 bytes at d = 50, g = 32, within the 256-byte budget up to
+/// g = 48. reserve() allocates once; the append calls never allocate and refuse when the
+/// capacity is used up.
 ///
 /// Not thread-safe. Appends are real-time safe after reserve().
 class Route {
