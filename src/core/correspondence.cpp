@@ -7,12 +7,14 @@ namespace {
 
 // Walks forward from \a start over a non-decreasing sequence to the entry closest to
 // \a target (ties: the later entry). Entries before \a start are never considered.
-std::size_t closestFrom(std::span<const double> values, std::size_t start, double target) {
+template <typename T>
+std::size_t closestFrom(std::span<const T> values, std::size_t start, double target) {
   std::size_t i = start;
-  while (i + 1 < values.size() && values[i + 1] <= target) {
+  const auto at = [&](std::size_t j) { return static_cast<double>(values[j]); };
+  while (i + 1 < values.size() && at(i + 1) <= target) {
     ++i;
   }
-  if (i + 1 < values.size() && std::abs(values[i + 1] - target) <= std::abs(values[i] - target)) {
+  if (i + 1 < values.size() && std::abs(at(i + 1) - target) <= std::abs(at(i) - target)) {
     ++i;
   }
   return i;
@@ -27,8 +29,12 @@ std::size_t Correspondence::match(const TeachTrack& teach, const StepPosition& r
   }
   const std::size_t from = last_ < n ? last_ : n - 1;
   std::size_t found = 0;
-  if (mode_ == CorrespondenceMode::kIndex) {
-    found = replay.index < n ? replay.index : n - 1;  // eq. 11, clamped to the route
+  if (mode_ == CorrespondenceMode::kIndex) {  // eq. 11
+    if (teach.selection_index.size() == n) {
+      found = closestFrom(teach.selection_index, from, static_cast<double>(replay.index));
+    } else {
+      found = replay.index < n ? replay.index : n - 1;  // clamped to the route
+    }
   } else if (mode_ == CorrespondenceMode::kTime) {
     found = closestFrom(teach.time_s, from, replay.time_s);  // eq. 12
   } else {

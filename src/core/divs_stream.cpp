@@ -75,6 +75,7 @@ std::optional<std::string> DivsStream::configure(const DivsParams& params, int w
   window_frames_ = params.window_frames;
   region_ = params.otsu_region;
   keep_change_image_ = keep_change_image;
+  refused_frames_ = 0;
 
   const auto pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
   previous_.assign(pixels, 0);
@@ -105,6 +106,7 @@ void DivsStream::reset() {
   binary_count_ = 0;
   ring_head_ = 0;
   last_threshold_ = 0;
+  last_difference_empty_ = false;
   histogram_.fill(0);
   std::fill(ring_.begin(), ring_.end(), 0U);
   std::fill(totals_.begin(), totals_.end(), 0U);
@@ -133,8 +135,9 @@ const std::uint8_t* DivsStream::downscaled(const ImageView& frame) {
 }
 
 bool DivsStream::push(const ImageView& frame) {
-  if (!frame.valid() || frame.width != input_width_ || frame.height != input_height_) {
-    return ready();  // contract violation: the frame is ignored, the stream is unchanged
+  if (!accepts(frame)) {
+    ++refused_frames_;  // never estimated from: the stream is unchanged
+    return false;
   }
   const std::uint8_t* current = frame.data;
   std::ptrdiff_t stride = frame.stride_bytes;
@@ -187,6 +190,7 @@ bool DivsStream::push(const ImageView& frame) {
   const bool empty = histogram_[0] == total;
   const std::uint8_t threshold = empty ? std::uint8_t{255} : otsuThreshold(histogram_);
   last_threshold_ = empty ? std::uint8_t{0} : threshold;
+  last_difference_empty_ = empty;
 
   // Per-bin counts of B = [D > T]: the bin histograms' mass above T.
   std::uint32_t* slot = ring_.data() + static_cast<std::size_t>(ring_head_) * bins_;

@@ -41,6 +41,11 @@ std::optional<std::string> DriftEstimator::configure(const DivsParams& params, i
 DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& position,
                                  const TeachRoute& route) {
   DriftResult result;
+  if (!stream_.accepts(frame)) {
+    (void)stream_.push(frame);  // counts the refusal
+    result.status = DriftStatus::kRefused;
+    return result;
+  }
   const bool ready = stream_.push(frame);
   if (route.size() == 0 || route.bins != params_.bins) {
     return result;
@@ -80,9 +85,16 @@ DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& pos
     estimator_.estimate(route.vector(result.teach_index, teach_scratch_), stream_.changeVector(),
                         shift_vector_);
   }
-  result.shift = selector_.select(shift_vector_, pair_counts_);
+  // A frame identical to the previous one (a stalled camera, a blank view) says nothing about
+  // where the robot is now: whatever the stream still holds is from before.
+  result.shift = stream_.lastDifferenceEmpty() ? ShiftEstimate{}
+                                               : selector_.select(shift_vector_, pair_counts_);
+  if (!result.shift.valid) {
+    result.status = DriftStatus::kNoEstimate;
+    return result;
+  }
   result.drift = driftFromShift(result.shift.shift_columns, params_);
-  result.valid = true;
+  result.status = DriftStatus::kEstimate;
   return result;
 }
 

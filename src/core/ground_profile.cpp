@@ -195,7 +195,7 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
 
 bool GroundProfile::push(const ImageView& frame, double yaw_rad) {
   if (!enabled() || !frame.valid() || frame.width != width_ || frame.height != height_) {
-    return ready();  // contract violation: the frame is ignored, the stream is unchanged
+    return false;  // refused: the stream is unchanged and nothing may be read from it now
   }
   sampleGrid(frame, yaw_rad);
   return stream_.push(ImageView{grid_.data(), grid_width_, grid_height_, grid_width_});

@@ -81,19 +81,41 @@ std::optional<std::string> ReplayController::configure(const core::DivsParams& d
 }
 
 bool ReplayController::start(const Route* route, const OdometrySample& origin) {
-  if (!configured_ || route == nullptr || route->empty() || route->vectorCount() == 0 ||
-      route->bins() != divs_.bins) {
-    state_ = ReplayState::kIdle;
+  state_ = ReplayState::kIdle;
+  if (!configured_) {
+    start_refusal_ = "the replay is not configured";
     return false;
   }
+  if (route == nullptr || route->empty() || route->vectorCount() == 0) {
+    start_refusal_ = "the route is empty (no change vector)";
+    return false;
+  }
+  const RouteParams replay_params{divs_, nav_.ground, width_, height_};
+  if (const char* reason = incompatibility(route->params(), replay_params)) {
+    start_refusal_ = reason;
+    return false;
+  }
+  if (route->bins() != divs_.bins) {
+    start_refusal_ = "d (change-vector bins) differs from the route's";
+    return false;
+  }
+  start_refusal_ = nullptr;
   route_ = route;
   frame_cursor_.reset(route);
   command_cursor_.reset(route);
   origin_ = origin;
   estimator_.restart();
   ground_pending_ = true;
-  ground_active_ = ground_.enabled() && route->groundBins() == ground_.bins();
+  ground_active_ = nav_.mode == ControlMode::kContinuous && nav_.ground_weight > 0.0 &&
+                   ground_.enabled() && route->groundBins() == ground_.bins();
   selector_.reset();
+  selection_index_ = 0;
+  profile_time_s_ = 0.0;
+  profile_time_rate_ = 0.0;
+  have_last_command_ = false;
+  unusable_distance_m_ = 0.0;
+  last_frame_distance_m_ = 0.0;
+  low_confidence_ = false;
   window_head_ = 0;
   window_count_ = 0;
   anchor_pending_ = true;
@@ -153,7 +175,13 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
                                           const OdometrySample& odometry) {
   ReplayFrameInfo info;
   info.state = state_;
+  info.low_confidence = low_confidence_;
   if (state_ == ReplayState::kIdle || state_ == ReplayState::kFinished) {
+    return info;
+  }
+  if (!frame.valid() || frame.width != width_ || frame.height != height_) {
+    ++refused_frames_;  // never selected, never estimated from: as if it had not come
+    info.refused = true;
     return info;
   }
   const double distance_m = odometry.distance_m - origin_.distance_m;
@@ -161,6 +189,9 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
   if (!info.selected) {
     return info;
   }
+  const std::size_t selection_index = selection_index_++;
+  const double frame_ds_m = std::max(0.0, distance_m - last_frame_distance_m_);
+  last_frame_distance_m_ = distance_m;
   if (state_ == ReplayState::kManeuver) {
     return info;  // frames taken while manoeuvring are discarded (Fig. 6)
   }
@@ -176,8 +207,7 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
 
   const Pose2 pose = relative(origin_.pose, odometry.pose);
   const double offset_rad = wrapAngle(pose.theta_rad - taught.pose.theta_rad);
-  const bool stabilizing = nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0 &&
-                           frame.width == width_ && frame.height == height_;
+  const bool stabilizing = nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0;
   if (anchor_pending_) {
     anchor_offset_rad_ = offset_rad;
     anchor_pending_ = false;
@@ -190,8 +220,15 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
   window_count_ = std::min(window_count_ + 1, ring);
 
   core::StepPosition position;
-  position.index = 0;
-  position.time_s = static_cast<double>(odometry.timestamp_ns - origin_.timestamp_ns) / kNsPerS;
+  position.index = selection_index;
+  // The profile clock ran at its last rate since the last command.
+  position.time_s =
+      profile_time_s_ +
+      (have_last_command_
+           ? profile_time_rate_ *
+                 std::max(0.0,
+                          static_cast<double>(odometry.timestamp_ns - last_command_ns_) / kNsPerS)
+           : 0.0);
   position.distance_m = distance_m;
   // The floor grid is sampled from the raw frame, yawed exactly (by odometry) to a reference
   // heading that stays fixed while the ground stream fills — a moving one would make successive
@@ -208,7 +245,29 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
       ground_active_ && ground_.push(frame, wrapAngle(offset_rad - ground_reference_rad_));
   const core::DriftResult result = estimator_.step(input, position, route_->teachRoute());
   info.pushed = true;
-  if (!result.valid) {
+  // Usable: an estimate confident enough for this mode to act on.
+  const double usable_confidence = nav_.mode == ControlMode::kContinuous
+                                       ? std::max(nav_.min_confidence, nav_.track_confidence)
+                                       : nav_.min_confidence;
+  if (result.valid() && result.shift.confidence >= usable_confidence) {
+    unusable_distance_m_ = 0.0;
+    low_confidence_ = false;
+  } else {
+    unusable_distance_m_ += frame_ds_m;
+    low_confidence_ = low_confidence_ || unusable_distance_m_ >= nav_.low_confidence_distance_m;
+  }
+  info.low_confidence = low_confidence_;
+  if (result.status == core::DriftStatus::kNoEstimate) {
+    info.no_estimate = true;
+    // A flat shift vector in continuous mode counts as a lost lock, like a low confidence.
+    if (nav_.mode == ControlMode::kContinuous &&
+        ++low_confidence_run_ >= nav_.reacquire_estimates) {
+      low_confidence_run_ = 0;
+      ++reacquire_count_;
+      timeZero();
+    }
+  }
+  if (!result.valid()) {
     info.state = state_;
     return info;
   }
@@ -229,69 +288,66 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
     info.ground_confidence = ground.confidence;
   }
 
-  if (result.shift.confidence >= nav_.min_confidence) {
-    switch (nav_.mode) {
-      case ControlMode::kOpenLoop:
-        break;
-      case ControlMode::kPaper:
-        if (std::abs(result.shift.shift_columns) >= nav_.maneuver_min_shift_columns) {
-          startManeuver(pose, result.drift.delta_theta_deg, result.drift.delta_y_m);
-          info.maneuver_started = true;
-        }
-        break;
-      case ControlMode::kContinuous: {
-        const bool shift_ok = result.shift.confidence >= nav_.track_confidence;
-        double mean = 0.0;
-        for (int i = 0; i < window_count_; ++i) {
-          mean += window_offset_rad_[static_cast<std::size_t>(i)];
-        }
-        mean /= std::max(window_count_, 1);
-        const double reference = stabilizing ? anchor_offset_rad_ : mean;
-        const double shift_target = reference - result.drift.delta_theta_deg * kRadPerDeg -
-                                    nav_.lateral_heading_gain_rad_per_m * result.drift.delta_y_m;
-        if (!shift_ok) {
-          if (++low_confidence_run_ >= nav_.reacquire_estimates) {
-            low_confidence_run_ = 0;
-            ++reacquire_count_;
-            timeZero();  // the lock is lost: refill and select from the argmax again
-          }
-          break;
-        }
-        low_confidence_run_ = 0;
-        // The floor is read in a reference heading's frame. It never steers alone — a turned
-        // grid can match the teach's at a wrong offset with some confidence — only together with
-        // a confident shift whose target lies within ground_gate of that reference (not during
-        // a big heading correction, when the rotated floor no longer matches the teach's).
-        const bool ground_ok =
-            nav_.ground_weight > 0.0 && info.ground_valid &&
-            info.ground_confidence >= nav_.ground_confidence &&
-            std::abs(shift_target - ground_reference_rad_) <= nav_.ground_gate_deg * kRadPerDeg;
-        double target = shift_target;
-        if (ground_ok) {
-          // The heading that points the reference heading's look-ahead floor point, which sits
-          // L to the side, back onto the taught path: L = y + X_g·ψ_ref, so aiming at it makes
-          // y decay over X_g whatever the heading error was.
-          const double ground_target =
-              ground_reference_rad_ -
-              std::atan2(info.ground_lateral_m, ground_.effectiveDistance_m());
-          target = (1.0 - nav_.ground_weight) * shift_target + nav_.ground_weight * ground_target;
-        }
-        heading_offset_rad_ += nav_.estimate_blend * (target - heading_offset_rad_);
-        // A taught route is never replayed further off its heading than this: a runaway of
-        // wrong estimates (a garbage argmax after a lost lock) cannot turn the robot around.
-        heading_offset_rad_ =
-            clampAbs(heading_offset_rad_, nav_.max_heading_offset_deg * kRadPerDeg);
-        // A clipped Δθ (|s| beyond the law's range, typically lateral parallax close to walls)
-        // says nothing reliable about the heading: it does not judge the blind start. The floor,
-        // when it is used, observes the lateral drift itself.
-        if (!lateral_locked_ && !groundSteers() &&
-            std::abs(result.drift.delta_theta_deg) < divs_.heading_limit_deg) {
-          // The drift of the blind start, judged with the first confident heading target.
-          lateral_m_ = lateral_sum_m_rad_ - target * lateral_distance_m_;
-          lateral_locked_ = true;
+  switch (nav_.mode) {
+    case ControlMode::kOpenLoop:
+      break;
+    case ControlMode::kPaper:
+      if (result.shift.confidence >= nav_.min_confidence &&
+          std::abs(result.shift.shift_columns) >= nav_.maneuver_min_shift_columns) {
+        startManeuver(pose, result.drift.delta_theta_deg, result.drift.delta_y_m);
+        info.maneuver_started = true;
+      }
+      break;
+    case ControlMode::kContinuous: {
+      const bool shift_ok = result.shift.confidence >= usable_confidence;
+      double mean = 0.0;
+      for (int i = 0; i < window_count_; ++i) {
+        mean += window_offset_rad_[static_cast<std::size_t>(i)];
+      }
+      mean /= std::max(window_count_, 1);
+      const double reference = stabilizing ? anchor_offset_rad_ : mean;
+      const double shift_target = reference - result.drift.delta_theta_deg * kRadPerDeg -
+                                  nav_.lateral_heading_gain_rad_per_m * result.drift.delta_y_m;
+      if (!shift_ok) {
+        if (++low_confidence_run_ >= nav_.reacquire_estimates) {
+          low_confidence_run_ = 0;
+          ++reacquire_count_;
+          timeZero();  // the lock is lost: refill and select from the argmax again
         }
         break;
       }
+      low_confidence_run_ = 0;
+      // The floor is read in a reference heading's frame. It never steers alone — a turned
+      // grid can match the teach's at a wrong offset with some confidence — only together with
+      // a confident shift whose target lies within ground_gate of that reference (not during
+      // a big heading correction, when the rotated floor no longer matches the teach's).
+      const bool ground_ok =
+          info.ground_valid && info.ground_confidence >= nav_.ground_confidence &&
+          std::abs(shift_target - ground_reference_rad_) <= nav_.ground_gate_deg * kRadPerDeg;
+      double target = shift_target;
+      if (ground_ok) {
+        // The heading that points the reference heading's look-ahead floor point, which sits
+        // L to the side, back onto the taught path: L = y + X_g·ψ_ref, so aiming at it makes
+        // y decay over X_g whatever the heading error was.
+        const double ground_target =
+            ground_reference_rad_ -
+            std::atan2(info.ground_lateral_m, ground_.effectiveDistance_m());
+        target = (1.0 - nav_.ground_weight) * shift_target + nav_.ground_weight * ground_target;
+      }
+      heading_offset_rad_ += nav_.estimate_blend * (target - heading_offset_rad_);
+      // A taught route is never replayed further off its heading than this: a runaway of
+      // wrong estimates (a garbage argmax after a lost lock) cannot turn the robot around.
+      heading_offset_rad_ = clampAbs(heading_offset_rad_, nav_.max_heading_offset_deg * kRadPerDeg);
+      // A clipped Δθ (|s| beyond the law's range, typically lateral parallax close to walls)
+      // says nothing reliable about the heading: it does not judge the blind start. The floor,
+      // when it is used, observes the lateral drift itself.
+      if (!lateral_locked_ && !groundSteers() &&
+          std::abs(result.drift.delta_theta_deg) < divs_.heading_limit_deg) {
+        // The drift of the blind start, judged with the first confident heading target.
+        lateral_m_ = lateral_sum_m_rad_ - target * lateral_distance_m_;
+        lateral_locked_ = true;
+      }
+      break;
     }
   }
   info.state = state_;
@@ -337,20 +393,41 @@ VelocityCommand ReplayController::maneuverCommand(const Pose2& now, double speed
 }
 
 VelocityCommand ReplayController::command(const OdometrySample& odometry) {
-  VelocityCommand out;
   if (state_ == ReplayState::kIdle || state_ == ReplayState::kFinished) {
     last_command_turn_radps_ = 0.0;
-    return out;
+    profile_time_rate_ = 0.0;
+    return {};
   }
+  // The profile clock (time correspondence) advances at the rate the last command set.
+  if (have_last_command_) {
+    profile_time_s_ +=
+        profile_time_rate_ *
+        std::max(0.0, static_cast<double>(odometry.timestamp_ns - last_command_ns_) / kNsPerS);
+  }
+  last_command_ns_ = odometry.timestamp_ns;
+  have_last_command_ = true;
+  const ProfileCommand profile = profileCommand(odometry);
+  // Progress along the taught profile per second of taught time: the forward speed commanded
+  // over the speed the profile asks for here.
+  profile_time_rate_ = profile.speed_mps > 0.0
+                           ? std::clamp(profile.out.linear_mps / profile.speed_mps, 0.0, 1.0)
+                           : 0.0;
+  return profile.out;
+}
+
+ReplayController::ProfileCommand ReplayController::profileCommand(const OdometrySample& odometry) {
+  ProfileCommand result;
+  VelocityCommand& out = result.out;
   const double distance_m = odometry.distance_m - origin_.distance_m;
   if (distance_m >= route_->length_m()) {
     state_ = ReplayState::kFinished;
     last_command_turn_radps_ = 0.0;
-    return out;
+    return result;
   }
   const ProfileCursor::Sample taught = command_cursor_.at(distance_m);
   // Never stand still before the end: a profile recorded from rest starts at a crawl.
   const double speed_mps = std::max(taught.command.linear_mps, 0.05);
+  result.speed_mps = speed_mps;
   const Pose2 pose = relative(origin_.pose, odometry.pose);
 
   if (state_ == ReplayState::kManeuver) {
@@ -360,7 +437,7 @@ VelocityCommand ReplayController::command(const OdometrySample& odometry) {
       out.linear_mps = speed_mps;
       out.angular_radps = taught.command.angular_radps;
     }
-    return out;
+    return result;
   }
   out.linear_mps = speed_mps;
   out.angular_radps = taught.command.angular_radps;
@@ -386,7 +463,7 @@ VelocityCommand ReplayController::command(const OdometrySample& odometry) {
     last_command_turn_radps_ = 0.0;
   }
   out.angular_radps = clampAbs(out.angular_radps, nav_.max_turn_rate_radps);
-  return out;
+  return result;
 }
 
 }  // namespace divsnav::nav

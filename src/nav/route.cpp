@@ -6,6 +6,36 @@
 
 namespace divsnav::nav {
 
+const char* incompatibility(const RouteParams& taught, const RouteParams& replay) {
+  if (taught.width != replay.width || taught.height != replay.height) {
+    return "the camera frame size differs from the route's";
+  }
+  const core::DivsParams& t = taught.divs;
+  const core::DivsParams& r = replay.divs;
+  if (t.window_frames != r.window_frames) {
+    return "w (binary images per change image) differs from the route's";
+  }
+  if (t.bins != r.bins) {
+    return "d (change-vector bins) differs from the route's";
+  }
+  if (t.selection_distance_m != r.selection_distance_m) {
+    return "q (distance between selected frames) differs from the route's";
+  }
+  if (t.downscale != r.downscale) {
+    return "the image downscale differs from the route's";
+  }
+  if (t.otsu_region != r.otsu_region) {
+    return "the Otsu region differs from the route's";
+  }
+  // The floor geometry: every parameter but the comparison's search range.
+  core::GroundParams replay_ground = replay.ground;
+  replay_ground.max_offset_m = taught.ground.max_offset_m;
+  if (!(replay_ground == taught.ground)) {
+    return "the floor geometry (ground grid or camera mount) differs from the route's";
+  }
+  return nullptr;
+}
+
 void Route::reserve(std::size_t max_frames, int bins, int ground_bins) {
   capacity_ = max_frames;
   bins_ = bins;
@@ -16,6 +46,7 @@ void Route::reserve(std::size_t max_frames, int bins, int ground_bins) {
   profile_pose_command_.reserve(max_frames);
   vector_time_s_.reserve(max_frames);
   vector_distance_m_.reserve(max_frames);
+  vector_selection_.reserve(max_frames);
   codes_.reserve(max_frames * static_cast<std::size_t>(std::max(bins, 0)));
   scales_.reserve(max_frames);
   ground_codes_.reserve(max_frames * static_cast<std::size_t>(ground_bins_));
@@ -28,6 +59,7 @@ void Route::clear() {
   profile_pose_command_.clear();
   vector_time_s_.clear();
   vector_distance_m_.clear();
+  vector_selection_.clear();
   codes_.clear();
   scales_.clear();
   ground_codes_.clear();
@@ -52,11 +84,13 @@ bool Route::appendVector(double time_s, double distance_m,
                          std::span<const core::ChangeValue> vector,
                          std::span<const core::ChangeValue> ground_vector) {
   if (vector_distance_m_.size() >= capacity_ || vector.size() != static_cast<std::size_t>(bins_) ||
-      ground_vector.size() != static_cast<std::size_t>(ground_bins_)) {
+      ground_vector.size() != static_cast<std::size_t>(ground_bins_) ||
+      profile_distance_m_.empty()) {
     return false;
   }
   vector_time_s_.push_back(time_s);
   vector_distance_m_.push_back(distance_m);
+  vector_selection_.push_back(static_cast<std::uint32_t>(profile_distance_m_.size() - 1));
   codes_.resize(codes_.size() + vector.size());  // within the reserved capacity
   scales_.push_back(
       core::encodeChangeVector(vector, std::span<std::uint16_t>(codes_).last(vector.size())));
@@ -76,8 +110,8 @@ std::size_t Route::bytesPerFrame() const {
   const auto coded = [](int bins) {
     return bins > 0 ? static_cast<std::size_t>(bins) * sizeof(std::uint16_t) + sizeof(float) : 0;
   };
-  return 2 * sizeof(double) + sizeof(PoseCommand) + 2 * sizeof(double) + coded(bins_) +
-         coded(ground_bins_);
+  return 2 * sizeof(double) + sizeof(PoseCommand) + 2 * sizeof(double) + sizeof(std::uint32_t) +
+         coded(bins_) + coded(ground_bins_);
 }
 
 Pose2 Route::pose(std::size_t i) const {
@@ -94,6 +128,7 @@ core::TeachRoute Route::teachRoute() const {
   core::TeachRoute teach;
   teach.track.time_s = vector_time_s_;
   teach.track.distance_m = vector_distance_m_;
+  teach.track.selection_index = vector_selection_;
   teach.bins = bins_;
   teach.codes = codes_;
   teach.scales = scales_;

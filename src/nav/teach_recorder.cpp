@@ -29,6 +29,8 @@ std::optional<std::string> TeachRecorder::configure(const core::DivsParams& divs
   divs_ = divs;
   nav_ = nav;
   max_frames_ = max_frames;
+  route_params_ = RouteParams{divs, nav.ground, width, height};
+  refused_frames_ = 0;
   selector_ = core::FrameSelector(divs.selection_distance_m);
   route_.reserve(max_frames, divs.bins, nav.ground.bins);
   configured_ = true;
@@ -40,10 +42,8 @@ void TeachRecorder::start(const OdometrySample& origin) {
   if (!configured_) {
     return;
   }
-  if (route_.capacity() != max_frames_) {
-    route_.reserve(max_frames_, divs_.bins, nav_.ground.bins);  // after takeRoute(): the only
-  }                                                             // allocation
   route_.clear();
+  route_.setParams(route_params_);
   stream_.reset();
   ground_.reset();
   selector_.reset();
@@ -56,6 +56,10 @@ TeachFrameResult TeachRecorder::offer(const core::ImageView& frame, const Odomet
                                       const VelocityCommand& command) {
   if (!recording_) {
     return TeachFrameResult::kNotStarted;
+  }
+  if (!stream_.accepts(frame)) {
+    ++refused_frames_;
+    return TeachFrameResult::kRefused;
   }
   const double distance_m = odometry.distance_m - origin_.distance_m;
   if (!selector_.offer(distance_m)) {
@@ -105,6 +109,9 @@ Route TeachRecorder::takeRoute() {
   recording_ = false;
   Route out = std::move(route_);
   route_ = Route();
+  if (configured_) {
+    route_.reserve(max_frames_, divs_.bins, nav_.ground.bins);
+  }
   return out;
 }
 

@@ -427,6 +427,7 @@ std::optional<std::vector<EstimateRow>> ClosedLoop::compare(const Scenario& othe
   bool have_origin = false;
   nav::OdometrySample origin;
   const core::TeachRoute teach = reference.route.teachRoute();
+  std::size_t selected = 0;
   auto observe = [&](const hw::CameraFrame& frame, const nav::OdometrySample& odo) {
     if (!have_origin) {
       origin = odo;
@@ -437,10 +438,11 @@ std::optional<std::vector<EstimateRow>> ClosedLoop::compare(const Scenario& othe
       return;
     }
     core::StepPosition position;
+    position.index = selected++;
     position.distance_m = distance;
     position.time_s = static_cast<double>(odo.timestamp_ns - origin.timestamp_ns) * 1e-9;
     const core::DriftResult r = estimator.step(frame.image, position, teach);
-    if (!r.valid) {
+    if (!r.valid()) {
       return;
     }
     EstimateRow row;

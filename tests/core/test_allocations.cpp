@@ -51,7 +51,7 @@ TEST(Allocations, ReplayStepAllocatesNothingAfterWarmUp) {
               static_cast<float>((i * 7 + static_cast<std::size_t>(j) * 3) % 11);
         }
       }
-      const TeachRoute route{TeachTrack{time, distance}, vectors, p.bins, {}, {}};
+      const TeachRoute route{TeachTrack{time, distance, {}}, vectors, p.bins, {}, {}};
       FrameSelector selector(p.selection_distance_m);
       auto run = [&](int first, int count) {
         int valid = 0;
@@ -65,7 +65,7 @@ TEST(Allocations, ReplayStepAllocatesNothingAfterWarmUp) {
                                static_cast<std::ptrdiff_t>(frame.step)};
           const DriftResult r =
               estimator.step(view, StepPosition{static_cast<std::size_t>(k), 0.05 * k, d}, route);
-          valid += r.valid ? 1 : 0;
+          valid += r.valid() ? 1 : 0;
         }
         return valid;
       };

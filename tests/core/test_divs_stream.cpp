@@ -104,7 +104,7 @@ TEST(DivsStream, EmptyDifferenceGivesAllZeroBinaryImage) {
   }
 }
 
-TEST(DivsStream, WrongFrameSizeIsIgnored) {
+TEST(DivsStream, WrongFrameSizeIsRefusedAndCounted) {
   DivsParams p;
   p.window_frames = 2;
   DivsStream stream;
@@ -112,6 +112,23 @@ TEST(DivsStream, WrongFrameSizeIsIgnored) {
   cv::Mat small(10, 100, CV_8UC1, cv::Scalar(1));
   EXPECT_FALSE(stream.push(viewOf(small)));
   EXPECT_EQ(stream.binaryCount(), 0);
+  // GIVEN a ready stream
+  std::mt19937 rng(7);
+  for (int i = 0; i < 3; ++i) {
+    stream.push(viewOf(eval::randomImage(rng, 100, 20)));
+  }
+  ASSERT_TRUE(stream.ready());
+  const std::vector<ChangeValue> before(stream.changeVector().begin(), stream.changeVector().end());
+  // WHEN a frame of another size (or without pixels) arrives
+  EXPECT_FALSE(stream.accepts(viewOf(small)));
+  // THEN it is refused — push() does not report the stale vector as this frame's — counted,
+  // and the stream is unchanged
+  EXPECT_FALSE(stream.push(viewOf(small)));
+  EXPECT_FALSE(stream.push(ImageView{}));
+  EXPECT_EQ(stream.refusedFrames(), 3U);
+  EXPECT_TRUE(stream.ready());
+  EXPECT_EQ(std::vector<ChangeValue>(stream.changeVector().begin(), stream.changeVector().end()),
+            before);
 }
 
 struct StreamCase {

@@ -21,7 +21,9 @@ struct Recorded {
   std::vector<double> time;
   std::vector<double> distance;
   std::vector<ChangeValue> vectors;
-  TeachRoute route(int bins) const { return TeachRoute{{time, distance}, vectors, bins, {}, {}}; }
+  TeachRoute route(int bins) const {
+    return TeachRoute{{time, distance, {}}, vectors, bins, {}, {}};
+  }
 };
 
 Recorded teachRun(const DivsParams& p, const eval::CorridorScene& scene, int frames) {
@@ -58,7 +60,7 @@ std::vector<std::pair<std::size_t, std::size_t>> replayRun(const DivsParams& p,
     const std::size_t index =
         static_cast<std::size_t>(k) >= w ? static_cast<std::size_t>(k) - w : 0;
     const DriftResult r = estimator.step(viewOf(frame), {index, 0.05 * k, odometry_m}, route);
-    if (r.valid) {
+    if (r.valid()) {
       matches.emplace_back(vectors++, r.teach_index);
       shifts.push_back(r.shift.shift_columns);
     }

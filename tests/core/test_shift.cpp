@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -98,7 +99,7 @@ TEST(ShiftSelector, HillClimbStopsOnPlateausAndBreaksTiesTowardTheGlobalPeak) {
   const std::vector<int> n(7, 1);
   EXPECT_EQ(selector.select(std::vector<double>{0, 0, 0, 5, 0, 0, 0}, n).shift_columns, 0);
   // a plateau: neighbours equal, not strictly higher → stay
-  EXPECT_EQ(selector.select(std::vector<double>{1, 1, 1, 1, 1, 1, 1}, n).shift_columns, 0);
+  EXPECT_EQ(selector.select(std::vector<double>{1, 1, 1, 1, 1, 1, 2}, n).shift_columns, 0);
   // both neighbours higher and equal → toward the global maximum (index 0)
   EXPECT_EQ(selector.select(std::vector<double>{9, 0, 2, 1, 2, 0, 0}, n).shift_columns, -1);
 }
@@ -114,10 +115,67 @@ TEST(ShiftSelector, ConfidenceIsPeakMarginPerWindowPair) {
   EXPECT_DOUBLE_EQ(selector.select(std::vector<double>(7, 1.0), n).confidence, 0.0);
 }
 
+TEST(ShiftSelector, AFlatShiftVectorIsNoEstimate) {
+  // GIVEN the pair counts of d = 50, e = 5 and the shift vector of two flat change vectors (a
+  // frozen camera, a lens cap, darkness: every window has zero variance, so S = 0)
+  ShiftEstimator estimator;
+  ASSERT_FALSE(estimator.configure(50, 5).has_value());
+  std::vector<int> n(static_cast<std::size_t>(estimator.shiftVectorSize()));
+  for (int i = 0; i < estimator.shiftVectorSize(); ++i) {
+    n[static_cast<std::size_t>(i)] = estimator.pairCount(i - 49);
+  }
+  const auto zero =
+      shiftVector(estimator, std::vector<float>(50, 0.0F), std::vector<float>(50, 0.0F));
+  for (const ShiftSelection mode : {ShiftSelection::kArgmax, ShiftSelection::kHillClimb}) {
+    ShiftSelector selector(mode);
+    // WHEN a shift is selected THEN there is none: not s = −(d − 1), the first entry
+    const ShiftEstimate flat = selector.select(zero, n);
+    EXPECT_FALSE(flat.valid);
+    EXPECT_EQ(flat.shift_columns, 0);
+    EXPECT_EQ(flat.confidence, 0.0);
+    // AND a vector whose reachable entries are all equal, or all at or below zero mean
+    // correlation, is none either
+    EXPECT_FALSE(selector.select(std::vector<double>(zero.size(), 0.25), n).valid);
+    std::array<double, 99> negative{};
+    negative.fill(-1.0);
+    negative[49] = 0.0;
+    EXPECT_FALSE(selector.select(negative, n).valid);
+  }
+  // AND a flat vector between two real ones leaves the hill climb where it was
+  ShiftSelector selector(ShiftSelection::kHillClimb);
+  ASSERT_EQ(zero.size(), 99U);
+  std::array<double, 99> peaked{};
+  peaked[49 + 3] = 5.0;
+  peaked[49 - 10] = 9.0;
+  std::array<double, 99> first{};
+  first[49 + 3] = 5.0;
+  ASSERT_EQ(selector.select(first, n).shift_columns, 3);
+  EXPECT_FALSE(selector.select(zero, n).valid);
+  EXPECT_EQ(selector.select(peaked, n).shift_columns, 3);  // climbs from s = 3, not from 0
+}
+
+TEST(ShiftSelector, NeverSelectsAShiftNoWindowPairProduces) {
+  // GIVEN d = 4, e = 2 (s = −3, −2 and 3 have no window pairs; their S stays 0) and a shift
+  // vector whose reachable entries are all negative but one less so
+  const std::vector<int> n = {0, 0, 1, 2, 2, 1, 0};
+  const std::vector<double> s = {0, 0, -0.5, -2, -1, 0.2, 0};
+  // WHEN argmax or a hill climb starting next to the unreachable end selects
+  ShiftSelector argmax(ShiftSelection::kArgmax);
+  ShiftSelector climb(ShiftSelection::kHillClimb);
+  ASSERT_TRUE(climb.select(std::vector<double>{0, 0, 0, 0, 0, 1, 0}, n).valid);  // s = +2
+  const std::vector<double> later = {0, 0, 0.3, -2, -1, -0.4, 0};
+  // THEN only reachable shifts come out: argmax s = +2, and the climb from s = +2 stays on
+  // its local peak, never stepping up onto the unreachable s = +3
+  EXPECT_EQ(argmax.select(s, n).shift_columns, 2);
+  const ShiftEstimate climbed = climb.select(later, n);
+  EXPECT_TRUE(climbed.valid);
+  EXPECT_EQ(climbed.shift_columns, 2);  // −0.4: −1 to its left, nothing to its right
+}
+
 TEST(Correspondence, ByDistanceEq13WithMonotonicClamp) {
   const std::vector<double> time = {0, 1, 2, 3, 4};
   const std::vector<double> distance = {0.0, 0.5, 1.0, 1.5, 2.0};
-  const TeachTrack teach{time, distance};
+  const TeachTrack teach{time, distance, {}};
   Correspondence c(CorrespondenceMode::kDistance);
   EXPECT_EQ(c.match(teach, {0, 0.0, 0.1}), 0U);
   EXPECT_EQ(c.match(teach, {1, 0.0, 0.8}), 2U);   // |1.0 − .8| < |0.5 − .8|
@@ -131,7 +189,7 @@ TEST(Correspondence, ByDistanceEq13WithMonotonicClamp) {
 TEST(Correspondence, ByTimeEq12AndByIndexEq11) {
   const std::vector<double> time = {0.0, 0.1, 0.2, 0.4, 0.8};
   const std::vector<double> distance = {0, 0, 0, 0, 0};
-  const TeachTrack teach{time, distance};
+  const TeachTrack teach{time, distance, {}};
   Correspondence by_time(CorrespondenceMode::kTime);
   EXPECT_EQ(by_time.match(teach, {7, 0.33, 5.0}), 3U);
   EXPECT_EQ(by_time.match(teach, {8, 0.65, 5.0}), 4U);
@@ -139,6 +197,22 @@ TEST(Correspondence, ByTimeEq12AndByIndexEq11) {
   EXPECT_EQ(by_index.match(teach, {2, 9.0, 9.0}), 2U);
   EXPECT_EQ(by_index.match(teach, {1, 9.0, 9.0}), 2U);  // clamp
   EXPECT_EQ(by_index.match(teach, {17, 9.0, 9.0}), 4U);
+}
+
+TEST(Correspondence, ByIndexPairsSelectionIndicesNotVectorOrdinals) {
+  // GIVEN teach vectors recorded at selection indices 25…27 and, after a turn reset the teach
+  // stream, 60…61 (the selected frames between had no change vector)
+  const std::vector<double> time(5, 0.0);
+  const std::vector<double> distance(5, 0.0);
+  const std::vector<std::uint32_t> selected = {25, 26, 27, 60, 61};
+  const TeachTrack teach{time, distance, selected};
+  Correspondence by_index(CorrespondenceMode::kIndex);
+  // WHEN replay frames with selection indices 26, 40 and 61 are paired
+  // THEN each goes to the teach vector nearest in selection index (eq. 11), never backwards
+  EXPECT_EQ(by_index.match(teach, {26, 0.0, 0.0}), 1U);
+  EXPECT_EQ(by_index.match(teach, {40, 0.0, 0.0}), 2U);
+  EXPECT_EQ(by_index.match(teach, {61, 0.0, 0.0}), 4U);
+  EXPECT_EQ(by_index.match(teach, {30, 0.0, 0.0}), 4U);  // the monotonic clamp
 }
 
 TEST(ControlLaw, Eq15And16ClipAtTheirLimits) {

@@ -116,6 +116,56 @@ TEST_F(DivsEval, ShiftOfASyntheticPairIsTheGeneratedShift) {
   EXPECT_NE(r.out.find("median shift +4 columns"), std::string::npos) << r.out;
 }
 
+TEST_F(DivsEval, AFrozenOrBlankReplayHasRowsWithoutAnEstimate) {
+  // GIVEN a synthetic teach and replays made of its frames, the camera freezing after frame 30
+  // (the same frame again and again) or going blank (a lens cap), odometry still advancing
+  ASSERT_EQ(run("synth " + (dir_ / "seq").string() +
+                " --shift-columns 0 --frames 60 --width 400 --height 120")
+                .status,
+            0);
+  for (const std::string fault : {"frozen", "blank"}) {
+    const fs::path replay = dir_ / fault;
+    divsnav::eval::SequenceWriter writer;
+    std::string error;
+    ASSERT_TRUE(writer.open(replay, error)) << error;
+    cv::Mat last;
+    for (int k = 0; k < 60; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%06d.png", k);
+      cv::Mat frame = cv::imread((dir_ / "seq/replay" / name).string(), cv::IMREAD_GRAYSCALE);
+      ASSERT_FALSE(frame.empty()) << name;
+      if (k >= 30) {
+        frame = fault == "frozen" ? last : cv::Mat(frame.size(), CV_8UC1, cv::Scalar(0));
+      }
+      last = frame;
+      ASSERT_TRUE(writer.append(frame, {"", 0.05 * k, 0.016 * k, 0.016 * k, 0, 0}, error))
+          << error;
+    }
+    ASSERT_TRUE(writer.close(error)) << error;
+    // WHEN divs-eval shift compares it with the teach
+    const fs::path csv = dir_ / (fault + ".csv");
+    const auto r = run("shift " + (dir_ / "seq/teach").string() + " " + replay.string() +
+                       " --csv " + csv.string());
+    ASSERT_EQ(r.status, 0) << r.err;
+    const auto rows = readCsv(csv);
+    // THEN frames 25–30 are estimates (0 columns), and from frame 31 on (frame 30 still differs
+    // from 29 when the view goes blank) every row has no estimate: empty shift, confidence,
+    // delta_theta_deg and delta_y_m — never the full-scale s = −49 of an all-zero S
+    ASSERT_EQ(rows.size(), 1U + 35U) << fault;
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+      const int frame = 24 + static_cast<int>(i);
+      ASSERT_EQ(rows[i].size(), 6U + 99U) << fault << " row " << i;
+      if (frame <= 29 || (fault == "blank" && frame == 30)) {
+        EXPECT_EQ(rows[i][2], "0") << fault << " frame " << frame;
+      } else {
+        for (std::size_t f = 2; f <= 5; ++f) {
+          EXPECT_EQ(rows[i][f], "") << fault << " frame " << frame << " field " << f;
+        }
+      }
+    }
+  }
+}
+
 TEST_F(DivsEval, VectorsWritesOneRowPerSelectedFrameWithDValues) {
   ASSERT_EQ(
       run("synth " + (dir_ / "seq").string() + " --frames 30 --width 320 --height 120").status, 0);

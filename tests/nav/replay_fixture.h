@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "divsnav/core/params.h"
 #include "divsnav/nav/nav_types.h"
@@ -36,6 +37,13 @@ Route teachStraight(const core::DivsParams& divs, const NavParams& nav, int fram
   return recorder.takeRoute();
 }
 
+/// What the replay camera delivers instead of the scene.
+enum class CameraFault {
+  kNone,
+  kFrozen,  ///< the last good frame, again and again (a stalled camera)
+  kBlank,   ///< a uniform frame (lens cap, darkness, saturation)
+};
+
 /// A unicycle integrating the controller's commands; frames are offered every 2 cm of travel
 /// as frame index = distance / 2 cm of the taught sequence, moved by \a shift_px.
 class ReplayDriver {
@@ -59,11 +67,24 @@ class ReplayDriver {
     if (odometry_.distance_m >= next_frame_m_) {
       next_frame_m_ += kFrameSpacing_m;
       const int k = static_cast<int>(std::lround(odometry_.distance_m / kFrameSpacing_m));
-      info = controller_.onFrame(sequence_.frame(k, shift_px_), odometry_);
+      if (fault_ == CameraFault::kNone) {
+        frozen_k_ = k;
+      }
+      if (fault_ == CameraFault::kBlank) {
+        blank_.assign(
+            static_cast<std::size_t>(SyntheticSequence::kWidth) * SyntheticSequence::kHeight, 200);
+        info = controller_.onFrame(
+            core::ImageView{blank_.data(), SyntheticSequence::kWidth, SyntheticSequence::kHeight,
+                            SyntheticSequence::kWidth},
+            odometry_);
+      } else {
+        info = controller_.onFrame(sequence_.frame(frozen_k_, shift_px_), odometry_);
+      }
     }
     return info;
   }
   void setShift(int shift_px) { shift_px_ = shift_px; }
+  void setFault(CameraFault fault) { fault_ = fault; }
   const OdometrySample& odometry() const { return odometry_; }
   const VelocityCommand& lastCommand() const { return last_command_; }
 
@@ -74,6 +95,9 @@ class ReplayDriver {
   OdometrySample odometry_{};
   double next_frame_m_ = 0.0;
   VelocityCommand last_command_{};
+  CameraFault fault_ = CameraFault::kNone;
+  int frozen_k_ = 0;
+  std::vector<std::uint8_t> blank_;
 };
 
 }  // namespace divsnav::nav::test

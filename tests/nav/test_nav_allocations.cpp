@@ -6,6 +6,7 @@
 
 #include "allocation_counter.h"
 #include "divsnav/nav/replay_controller.h"
+#include "divsnav/nav/teach_recorder.h"
 #include "replay_fixture.h"
 
 namespace divsnav::nav {
@@ -50,6 +51,37 @@ TEST(NavAllocations, ReplayStepAllocatesNothingAfterWarmUp) {
   const Count paper = allocationsDuringReplay(ControlMode::kPaper, 4);
   EXPECT_EQ(paper.allocations, 0);
   EXPECT_GE(paper.estimates, 3);  // estimates, each followed by a manoeuvre and a blind refill
+}
+
+TEST(NavAllocations, TeachStartAfterTakingTheRouteAllocatesNothing) {
+  // GIVEN a recorder that recorded a route and handed it over
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  TeachRecorder recorder;
+  ASSERT_FALSE(recorder.configure(divs, NavParams{}, test::SyntheticSequence::kWidth,
+                                  test::SyntheticSequence::kHeight, 500));
+  test::SyntheticSequence sequence;
+  for (int round = 0; round < 2; ++round) {
+    // WHEN a new teach starts (the button, on the real-time path) and records frames
+    const auto before = divsnav::test::allocations();
+    recorder.start(OdometrySample{});
+    int vectors = 0;
+    for (int k = 0; k < 100; ++k) {
+      const double d = test::kFrameSpacing_m * k;
+      const OdometrySample odo{static_cast<std::int64_t>(d / 0.3 * 1e9), d, Pose2{d, 0.0, 0.0}};
+      vectors += recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, 0.0}) ==
+                         TeachFrameResult::kVector
+                     ? 1
+                     : 0;
+    }
+    // THEN neither start() nor offer() allocates (the synthetic frames are sized in round 0)
+    if (round > 0) {
+      EXPECT_EQ(divsnav::test::allocations() - before, 0U);
+    }
+    EXPECT_GT(vectors, 80);
+    const Route route = recorder.takeRoute();  // allocates the successor, off the RT path
+    EXPECT_EQ(route.vectorCount(), static_cast<std::size_t>(vectors));
+  }
 }
 
 TEST(NavAllocations, CounterSeesAllocations) {

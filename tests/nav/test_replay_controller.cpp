@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "divsnav/nav/replay_controller.h"
 #include "replay_fixture.h"
@@ -292,6 +294,175 @@ TEST(ReplayController, DeadReckonsTheLateralDriftOfTheBlindStart) {
   EXPECT_LT(turn_with, turn_plain);
   EXPECT_LT(turn_plain, 0.0);
   (void)turn_plain_right;
+}
+
+}  // namespace
+}  // namespace divsnav::nav
+
+namespace divsnav::nav {
+namespace {
+
+using test::CameraFault;
+
+struct FaultRun {
+  int estimates_after = 0;            // estimates after the fault's first frame
+  int maneuvers_after = 0;            // manoeuvres started once it began
+  double max_turn_radps = 0.0;        // largest |turn command| once it began
+  double low_confidence_at_m = -1.0;  // distance into the fault when the fault signal rose
+  bool started = false;
+};
+
+/// Replays a route on the path (no shift) in \a mode; after 1 m the camera goes \a fault.
+FaultRun replayWithCameraFault(ControlMode mode, CameraFault fault) {
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  NavParams nav;
+  nav.mode = mode;
+  const Route route = test::teachStraight(divs, nav, 300, [](double) { return 0.0; });
+  ReplayController controller;
+  FaultRun run;
+  if (controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                           test::SyntheticSequence::kHeight) ||
+      !controller.start(&route, {})) {
+    return run;
+  }
+  run.started = true;
+  test::ReplayDriver driver(controller, 0);
+  constexpr double kFaultAt_m = 1.0;
+  bool onset_seen = false;
+  for (int i = 0; i < 3000 && !controller.finished(); ++i) {
+    const bool faulty = driver.odometry().distance_m >= kFaultAt_m;
+    driver.setFault(faulty ? fault : CameraFault::kNone);
+    const ReplayFrameInfo info = driver.tick();
+    if (!faulty) {
+      continue;
+    }
+    // The first faulty frame still differs from the last good one (scene → blank): a real
+    // change, which may give one estimate; every later one must not.
+    run.estimates_after += info.estimate && onset_seen ? 1 : 0;
+    onset_seen = onset_seen || info.selected;
+    run.maneuvers_after += info.maneuver_started ? 1 : 0;
+    run.max_turn_radps = std::max(run.max_turn_radps, std::abs(driver.lastCommand().angular_radps));
+    if (info.low_confidence && run.low_confidence_at_m < 0.0) {
+      run.low_confidence_at_m = driver.odometry().distance_m - kFaultAt_m;
+    }
+  }
+  return run;
+}
+
+TEST(ReplayController, ABlankOrFrozenCameraNeverSteersAndRaisesLowConfidence) {
+  for (const ControlMode mode :
+       {ControlMode::kOpenLoop, ControlMode::kPaper, ControlMode::kContinuous}) {
+    for (const CameraFault fault : {CameraFault::kFrozen, CameraFault::kBlank}) {
+      // GIVEN a replay on the taught path WHEN its camera freezes or goes blank after 1 m
+      const FaultRun run = replayWithCameraFault(mode, fault);
+      const std::string what =
+          std::string(toString(mode)) + (fault == CameraFault::kFrozen ? ", frozen" : ", blank");
+      ASSERT_TRUE(run.started) << what;
+      // THEN no estimate comes out of it (not s = −(d − 1) from a flat shift vector), no
+      // manoeuvre starts and the robot is not steered
+      EXPECT_EQ(run.estimates_after, 0) << what;
+      EXPECT_EQ(run.maneuvers_after, 0) << what;
+      EXPECT_LT(run.max_turn_radps, 1e-3) << what;
+      // AND after low_confidence_distance (1.5 m) without a usable estimate the fault signal
+      // rises, so the daemon can stop the robot
+      EXPECT_GE(run.low_confidence_at_m, NavParams{}.low_confidence_distance_m - 0.05) << what;
+      EXPECT_LE(run.low_confidence_at_m, NavParams{}.low_confidence_distance_m + 0.1) << what;
+    }
+  }
+}
+
+TEST(ReplayController, AFrameOfAnotherSizeIsRefusedNotEstimated) {
+  // GIVEN a replay whose stream is tracking
+  const core::DivsParams divs = smallWindow();
+  NavParams nav;
+  nav.mode = ControlMode::kOpenLoop;
+  const Route route = teachStraight(divs, nav, 200, noTurn);
+  ReplayController controller;
+  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                                    test::SyntheticSequence::kHeight));
+  ASSERT_TRUE(controller.start(&route, {}));
+  ReplayDriver driver(controller, 0);
+  for (int i = 0; i < 2000 && controller.state() != ReplayState::kTracking; ++i) {
+    (void)driver.tick();
+  }
+  ASSERT_EQ(controller.state(), ReplayState::kTracking);
+  // WHEN a frame of another size comes, well past the selection distance
+  std::vector<std::uint8_t> small(50 * 20, 9);
+  OdometrySample odo = driver.odometry();
+  odo.distance_m += 0.05;
+  const ReplayFrameInfo info = controller.onFrame(core::ImageView{small.data(), 50, 20, 50}, odo);
+  // THEN it is refused and counted: not selected, no estimate from the stale stream
+  EXPECT_TRUE(info.refused);
+  EXPECT_FALSE(info.selected);
+  EXPECT_FALSE(info.estimate);
+  EXPECT_EQ(controller.refusedFrames(), 1u);
+  EXPECT_EQ(controller.estimator().refusedFrames(), 0u);  // it never reached the estimator
+}
+
+TEST(ReplayController, RefusesARouteTaughtWithOtherParameters) {
+  // GIVEN a route taught with w = 8
+  const core::DivsParams taught = smallWindow();
+  const Route route = teachStraight(taught, NavParams{}, 100, noTurn);
+  ASSERT_GT(route.vectorCount(), 0u);
+  // WHEN a replay configured with w = 10 starts on it
+  core::DivsParams other = taught;
+  other.window_frames = 10;
+  ReplayController controller;
+  ASSERT_FALSE(controller.configure(other, NavParams{}, test::SyntheticSequence::kWidth,
+                                    test::SyntheticSequence::kHeight));
+  // THEN it refuses, says why and stays idle
+  EXPECT_FALSE(controller.start(&route, {}));
+  ASSERT_NE(controller.startRefusal(), nullptr);
+  EXPECT_NE(std::string(controller.startRefusal()).find("w "), std::string::npos);
+  EXPECT_EQ(controller.state(), ReplayState::kIdle);
+  // AND with the route's own parameters it starts
+  ASSERT_FALSE(controller.configure(taught, NavParams{}, test::SyntheticSequence::kWidth,
+                                    test::SyntheticSequence::kHeight));
+  EXPECT_TRUE(controller.start(&route, {}));
+  EXPECT_EQ(controller.startRefusal(), nullptr);
+}
+
+TEST(ReplayController, IndexAndTimeCorrespondenceAdvanceAsDistanceDoes) {
+  // GIVEN the same replay (content 2 bins right, paper mode: manoeuvres and blind refills)
+  // paired by distance, by selection index and by time along the taught profile
+  std::vector<std::vector<std::size_t>> teach_indices;
+  for (const core::CorrespondenceMode mode :
+       {core::CorrespondenceMode::kDistance, core::CorrespondenceMode::kIndex,
+        core::CorrespondenceMode::kTime}) {
+    core::DivsParams divs = smallWindow();
+    divs.correspondence = mode;
+    NavParams nav;
+    nav.mode = ControlMode::kPaper;
+    const Route route = teachStraight(divs, nav, 300, noTurn);
+    ReplayController controller;
+    ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                                      test::SyntheticSequence::kHeight));
+    ASSERT_TRUE(controller.start(&route, {}));
+    ReplayDriver driver(controller, 2 * kColumnsPerBin);
+    std::vector<std::size_t> indices;
+    for (int i = 0; i < 4000 && !controller.finished(); ++i) {
+      const ReplayFrameInfo info = driver.tick();
+      if (info.estimate) {
+        indices.push_back(info.teach_index);
+      }
+    }
+    EXPECT_GE(controller.maneuverCount(), 3) << core::toString(mode);
+    teach_indices.push_back(indices);
+  }
+  // THEN every mode pairs its estimates with teach vectors that advance along the route, as
+  // by distance: never stuck at vector 0, and within a couple of vectors of distance's
+  const auto& by_distance = teach_indices[0];
+  ASSERT_GE(by_distance.size(), 4u);
+  for (std::size_t m = 1; m < teach_indices.size(); ++m) {
+    const auto& other = teach_indices[m];
+    ASSERT_EQ(other.size(), by_distance.size()) << m;
+    EXPECT_GT(other.back(), by_distance.size());
+    for (std::size_t i = 0; i < other.size(); ++i) {
+      EXPECT_NEAR(static_cast<double>(other[i]), static_cast<double>(by_distance[i]), 2.0)
+          << "mode " << m << ", estimate " << i;
+    }
+  }
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <string>
 #include <vector>
 
 #include "divsnav/core/params.h"
@@ -26,6 +27,8 @@ TEST(Route, StoredVectorsDecodeWithinHalfACode) {
   const std::vector<core::ChangeValue> v = {0.0f, 1.04f, 1234.5f, 7.25f, 3071.96f, 0.5f};
   const std::vector<core::ChangeValue> g = {2.0f, 0.0f, 10.0f, 3.3f};
   // WHEN both are stored, and a vector without its ground vector is offered
+  EXPECT_FALSE(route.appendVector(0.0, 0.0, v, g));  // no profile entry for it yet
+  ASSERT_TRUE(route.appendProfile(0.0, 0.0, {}, {}));
   ASSERT_TRUE(route.appendVector(0.0, 0.0, v, g));
   EXPECT_FALSE(route.appendVector(0.0, 0.0, v));
   // THEN they read back within half a code of the largest value, zeros exactly
@@ -117,6 +120,82 @@ TEST(TeachRecorder, RecordsVectorsOnceTheStreamHoldsWBinaryImages) {
   EXPECT_NEAR(route.pose(11).y_m, 0.0, 1e-4);
   EXPECT_NEAR(route.pose(11).theta_rad, 0.0, 1e-6);
   EXPECT_NEAR(route.vectorDistance_m()[0], 0.10, 1e-9);
+  // AND each vector knows the selection index of its frame (eq. 11)
+  ASSERT_EQ(route.vectorSelectionIndex().size(), 7u);
+  EXPECT_EQ(route.vectorSelectionIndex()[0], 5u);
+  EXPECT_EQ(route.vectorSelectionIndex()[6], 11u);
+  // AND the route records what it was taught with
+  EXPECT_EQ(route.params().divs.window_frames, 5);
+  EXPECT_EQ(route.params().width, test::SyntheticSequence::kWidth);
+  EXPECT_EQ(route.params().height, test::SyntheticSequence::kHeight);
+  EXPECT_EQ(route.params().ground, NavParams{}.ground);
+}
+
+TEST(TeachRecorder, RefusesFramesOfAnotherSize) {
+  // GIVEN a recording teach whose stream is ready
+  core::DivsParams divs;
+  divs.window_frames = 3;
+  TeachRecorder recorder;
+  ASSERT_FALSE(recorder.configure(divs, NavParams{}, test::SyntheticSequence::kWidth,
+                                  test::SyntheticSequence::kHeight, 100));
+  test::SyntheticSequence sequence;
+  recorder.start(OdometrySample{});
+  int k = 0;
+  for (; k < 6; ++k) {
+    OdometrySample odo{k * 66'000'000LL, 0.02 * k, Pose2{0.02 * k, 0.0, 0.0}};
+    (void)recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, 0.0});
+  }
+  ASSERT_EQ(recorder.route().vectorCount(), 3u);
+  // WHEN a frame of another size arrives (a camera that changed its format), selected by
+  // distance
+  std::vector<std::uint8_t> small(50 * 20, 7);
+  const OdometrySample odo{k * 66'000'000LL, 0.02 * k, Pose2{0.02 * k, 0.0, 0.0}};
+  const TeachFrameResult result =
+      recorder.offer(core::ImageView{small.data(), 50, 20, 50}, odo, VelocityCommand{0.3, 0.0});
+  // THEN it is refused and counted: no profile entry, and above all no stale vector
+  EXPECT_EQ(result, TeachFrameResult::kRefused);
+  EXPECT_EQ(recorder.refusedFrames(), 1u);
+  EXPECT_EQ(recorder.route().profileSize(), 6u);
+  EXPECT_EQ(recorder.route().vectorCount(), 3u);
+  // AND the next good frame is recorded as usual
+  EXPECT_EQ(recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, 0.0}),
+            TeachFrameResult::kVector);
+}
+
+TEST(Route, IncompatibleTeachParametersAreNamed) {
+  // GIVEN the parameters a route was taught with
+  RouteParams taught;
+  taught.width = 640;
+  taught.height = 480;
+  // THEN the same ones, or ones that differ only in how vectors are compared, are compatible
+  EXPECT_EQ(incompatibility(taught, taught), nullptr);
+  RouteParams comparison = taught;
+  comparison.divs.correlation_window = 7;
+  comparison.divs.heading_gain_deg_per_column = 2.0;
+  comparison.divs.selection = core::ShiftSelection::kArgmax;
+  comparison.divs.correspondence = core::CorrespondenceMode::kVisual;
+  comparison.ground.max_offset_m = 0.3;
+  EXPECT_EQ(incompatibility(taught, comparison), nullptr);
+  // AND each parameter that shapes the vectors is named when it differs
+  const auto differs = [&](auto change, const char* word) {
+    RouteParams replay = taught;
+    change(replay);
+    const char* reason = incompatibility(taught, replay);
+    ASSERT_NE(reason, nullptr) << word;
+    EXPECT_NE(std::string(reason).find(word), std::string::npos) << reason;
+  };
+  differs([](RouteParams& r) { r.width = 320; }, "frame size");
+  differs([](RouteParams& r) { r.height = 240; }, "frame size");
+  differs([](RouteParams& r) { r.divs.window_frames = 24; }, "w ");
+  differs([](RouteParams& r) { r.divs.bins = 40; }, "d ");
+  differs([](RouteParams& r) { r.divs.selection_distance_m = 0.02; }, "q ");
+  differs([](RouteParams& r) { r.divs.downscale = 2; }, "downscale");
+  differs([](RouteParams& r) { r.divs.otsu_region = core::OtsuRegion::kUpper; }, "Otsu");
+  differs([](RouteParams& r) { r.ground.bins = 16; }, "floor");
+  differs([](RouteParams& r) { r.ground.camera_height_m = 0.4; }, "floor");
+  differs([](RouteParams& r) { r.ground.camera_pitch_deg = 5.0; }, "floor");
+  differs([](RouteParams& r) { r.ground.camera_hfov_deg = 70.0; }, "floor");
+  differs([](RouteParams& r) { r.ground.far_m = 4.0; }, "floor");
 }
 
 TEST(TeachRecorder, TurnsResetTheStreamSoNoVectorMixesATurnIn) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -134,6 +135,64 @@ TEST(ClosedLoop, TheFloorHalvesALateralOffsetOutdoors) {
   // AND without the floor (ground_weight = 0) the change vectors alone do not get there
   const Outcome without_floor = run(scenario + "ground_weight = 0\n");
   EXPECT_GT(std::abs(without_floor.metrics.final_lateral_error_m), 0.125);
+}
+
+// A run's estimates and how far each one's teach vector is, along the route, from the robot.
+struct Pairing {
+  RunMetrics metrics;
+  std::size_t estimates = 0;
+  double max_pairing_gap_m = 0.0;  // |teach vector distance − replay distance|, over estimates
+  double last_teach_distance_m = 0.0;
+};
+
+Pairing pairing(const std::string& text) {
+  std::string error;
+  const auto scenario = parseScenario(kSmallCamera + text, "test.toml", &error);
+  EXPECT_TRUE(scenario.has_value()) << error;
+  const auto world = scenario ? ClosedLoop::makeWorld(*scenario, &error) : std::nullopt;
+  TraversalOptions options;
+  options.keep_shift_vectors = false;
+  const auto teach = world ? ClosedLoop::teach(*scenario, *world, options, &error) : std::nullopt;
+  const auto replay =
+      teach ? ClosedLoop::replay(*scenario, *world, *teach, options, &error) : std::nullopt;
+  EXPECT_TRUE(replay.has_value()) << error;
+  Pairing out;
+  if (!replay) {
+    return out;
+  }
+  out.metrics = ClosedLoop::metrics(*teach, *replay);
+  const auto distances = teach->route.vectorDistance_m();
+  for (const EstimateRow& row : replay->estimates) {
+    const double taught = distances[row.teach_index];
+    out.max_pairing_gap_m = std::max(out.max_pairing_gap_m, std::abs(taught - row.distance_m));
+    out.last_teach_distance_m = taught;
+    ++out.estimates;
+  }
+  return out;
+}
+
+TEST(ClosedLoop, EveryCorrespondenceModeTracksTheRouteAndCorrectsAHeadingError) {
+  for (const std::string mode : {"paper", "continuous"}) {
+    for (const std::string correspondence : {"distance", "time", "index", "visual"}) {
+      // GIVEN a replay started 5° to the left, paired with the teach by this correspondence
+      const Pairing p = pairing(
+          "[world]\npreset = \"corridor\"\n[replay]\n"
+          "initial_heading_offset_deg = 5\n[control]\nmode = \"" +
+          mode + "\"\n[divs]\ncorrespondence = \"" + correspondence + "\"\n");
+      const std::string what = mode + ", " + correspondence;
+      // THEN it ends on the path: |lateral| ≤ 0.10 m, |heading| ≤ 2°
+      EXPECT_TRUE(p.metrics.completed) << what;
+      EXPECT_LE(std::abs(p.metrics.final_lateral_error_m), 0.10) << what;
+      EXPECT_LE(std::abs(p.metrics.final_heading_error_deg), 2.0) << what;
+      // AND its teach position advanced as the distance does: every estimate paired with a
+      // teach vector within 0.15 m of the robot's travelled distance (visual: within its
+      // search window of ±10 vectors, 0.15 m, around that, plus the no-going-back clamp), the
+      // last near the end
+      ASSERT_GT(p.estimates, 5u) << what;
+      EXPECT_LE(p.max_pairing_gap_m, correspondence == "visual" ? 0.20 : 0.15) << what;
+      EXPECT_GT(p.last_teach_distance_m, 0.9 * p.metrics.route_length_m) << what;
+    }
+  }
 }
 
 TEST(ClosedLoop, CurvedRouteIsFollowedWithPausesInTheTurn) {

@@ -209,7 +209,7 @@ void replayStep(benchmark::State& state, int width, int height, bool with_floor)
     time[k] = 0.05 * static_cast<double>(k);
     distance[k] = params.selection_distance_m * static_cast<double>(k);
   }
-  const divsnav::core::TeachRoute route{{time, distance}, vectors, params.bins, {}, {}};
+  const divsnav::core::TeachRoute route{{time, distance, {}}, vectors, params.bins, {}, {}};
   const auto ground_bins = static_cast<std::size_t>(ground_params.bins);
   std::size_t i = 0;
   std::size_t k = 0;
@@ -220,7 +220,7 @@ void replayStep(benchmark::State& state, int width, int height, bool with_floor)
       // A small, changing yaw: the grid is re-projected every frame, as in a replay.
       const divsnav::core::DriftResult result = estimator.step(frames.view(i), position, route);
       const bool ready = ground.push(frames.view(i), 0.001 * static_cast<double>(k % 7));
-      if (ready && result.valid) {
+      if (ready && result.valid()) {
         const std::span<const divsnav::core::ChangeValue> teach_ground_vector(
             ground_vectors.data() + result.teach_index * ground_bins, ground_bins);
         benchmark::DoNotOptimize(ground_estimator.estimate(teach_ground_vector, ground.vector()));

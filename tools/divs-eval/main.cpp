@@ -221,21 +221,25 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
   // The teach route: every teach change vector with its position since the teach start.
   std::vector<double> teach_time;
   std::vector<double> teach_distance;
+  std::vector<std::uint32_t> teach_selection;  // selection index of each vector's frame
   std::vector<divsnav::core::ChangeValue> teach_vectors;
   std::vector<std::string> teach_names;
   cv::Size teach_size;
   {
     divsnav::core::DivsStream stream;
     bool configured = false;
+    std::uint32_t selected = 0;
     forEachSelectedFrame(teach, params, "teach", [&](const SelectedFrame& f) {
       if (!configured) {
         configureOrFail(stream, params, f.image, teach.frames[f.file_index]);
         teach_size = f.image.size();
         configured = true;
       }
+      const std::uint32_t index = selected++;
       if (stream.push(viewOf(f.image))) {
         teach_time.push_back(f.time_s);
         teach_distance.push_back(f.distance_m);
+        teach_selection.push_back(index);
         teach_vectors.insert(teach_vectors.end(), stream.changeVector().begin(),
                              stream.changeVector().end());
         teach_names.push_back(teach.frames[f.file_index].filename().string());
@@ -248,7 +252,7 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
          std::to_string(params.window_frames + 1) + ")");
   }
   const divsnav::core::TeachRoute route{
-      {teach_time, teach_distance}, teach_vectors, params.bins, {}, {}};
+      {teach_time, teach_distance, teach_selection}, teach_vectors, params.bins, {}, {}};
 
   AtomicCsv csv(csv_path);
   csv.out() << "frame,teach_frame,shift,confidence,delta_theta_deg,delta_y_m";
@@ -261,6 +265,7 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
   bool configured = false;
   std::size_t selected = 0;
   std::vector<int> shifts;
+  std::size_t no_estimates = 0;
   double confidence_sum = 0.0;
   forEachSelectedFrame(replay, params, "replay", [&](const SelectedFrame& f) {
     if (!configured) {
@@ -275,20 +280,24 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
       }
       configured = true;
     }
-    // Eq. 11 pairs the k-th change vectors of the two steps: count from the first vector.
-    const std::size_t w = static_cast<std::size_t>(params.window_frames);
-    const std::size_t index = selected >= w ? selected - w : 0;
-    ++selected;
+    // Eq. 11 pairs the k-th selected frames of the two steps.
+    const std::size_t index = selected++;
     const auto result = estimator.step(viewOf(f.image), {index, f.time_s, f.distance_m}, route);
-    if (!result.valid) {
+    if (result.status == divsnav::core::DriftStatus::kNoEstimate) {
+      // A flat shift vector (a frozen or blank camera): a row without an estimate.
+      ++no_estimates;
+      csv.out() << replay.frames[f.file_index].filename().string() << ','
+                << teach_names[result.teach_index] << ",,,,";
+    } else if (result.valid()) {
+      shifts.push_back(result.shift.shift_columns);
+      confidence_sum += result.shift.confidence;
+      csv.out() << replay.frames[f.file_index].filename().string() << ','
+                << teach_names[result.teach_index] << ',' << result.shift.shift_columns << ','
+                << result.shift.confidence << ',' << result.drift.delta_theta_deg << ','
+                << result.drift.delta_y_m;
+    } else {
       return;
     }
-    shifts.push_back(result.shift.shift_columns);
-    confidence_sum += result.shift.confidence;
-    csv.out() << replay.frames[f.file_index].filename().string() << ','
-              << teach_names[result.teach_index] << ',' << result.shift.shift_columns << ','
-              << result.shift.confidence << ',' << result.drift.delta_theta_deg << ','
-              << result.drift.delta_y_m;
     for (const double s : estimator.shiftVector()) {
       csv.out() << ',' << s;
     }
@@ -296,8 +305,15 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
   });
   csv.commit();
   if (shifts.empty()) {
-    std::printf("divs-eval: no estimate (the replay has fewer than w + 1 = %d selected frames)\n",
-                params.window_frames + 1);
+    if (no_estimates > 0) {
+      std::printf(
+          "divs-eval: no estimate: all %zu shift vectors written to %s are flat (a "
+          "frozen or blank camera?)\n",
+          no_estimates, csv_path.c_str());
+    } else {
+      std::printf("divs-eval: no estimate (the replay has fewer than w + 1 = %d selected frames)\n",
+                  params.window_frames + 1);
+    }
     return 0;
   }
   std::vector<int> sorted = shifts;
@@ -307,9 +323,9 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
   const auto drift = divsnav::core::driftFromShift(median, params);
   std::printf(
       "divs-eval: %zu estimates written to %s; median shift %+d columns "
-      "(delta_theta %+.1f deg, delta_y %+.2f m), mean confidence %.2f\n",
+      "(delta_theta %+.1f deg, delta_y %+.2f m), mean confidence %.2f; %zu flat (no estimate)\n",
       shifts.size(), csv_path.c_str(), median, drift.delta_theta_deg, drift.delta_y_m,
-      confidence_sum / static_cast<double>(shifts.size()));
+      confidence_sum / static_cast<double>(shifts.size()), no_estimates);
   return 0;
 }
 

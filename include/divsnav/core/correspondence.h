@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 
 #include "divsnav/core/params.h"
@@ -9,21 +10,26 @@ namespace divsnav::core {
 
 /// \brief Where a selected frame sits along its step (teach or replay), since the step began.
 struct StepPosition {
-  std::size_t index = 0;    ///< selection index k, from 0
+  std::size_t index = 0;    ///< selection index k: selected frames before this one in the step
   double time_s = 0.0;      ///< time since the start of the step, seconds
   double distance_m = 0.0;  ///< travelled distance since the start of the step, metres
 };
 
-/// \brief The teach step's frame positions, as recorded (non-decreasing time and distance).
+/// \brief The teach step's frame positions, as recorded (non-decreasing time, distance and
+/// selection index).
 struct TeachTrack {
   std::span<const double> time_s;      ///< per teach frame, seconds since the teach start
   std::span<const double> distance_m;  ///< per teach frame, metres since the teach start
+  /// Per teach frame, its selection index k in the teach (selected frames before it, counting
+  /// those that had no change vector). Empty: frame i of the track has index i.
+  std::span<const std::uint32_t> selection_index;
   [[nodiscard]] std::size_t size() const { return distance_m.size(); }
 };
 
 /// \brief Frame correspondence c(t_t, t_r, k) by index, time or distance (eqs. 11–13).
 ///
-/// Returns the teach index whose index, time or distance is closest to the replay frame's
+/// Returns the teach frame whose selection index, time or distance is closest to the replay
+/// frame's
 /// (ties go to the later teach frame), and never one earlier than the previous answer (the
 /// monotonic clamp). Because the answer never moves backwards, each call costs amortised O(1),
 /// independent of the route length. reset() starts again from teach frame 0.

@@ -60,9 +60,17 @@ class DivsStream {
                                                      int height, bool keep_change_image = false,
                                                      BinnedRows binned = BinnedRows::kUpperHalf);
 
-  /// \brief Adds the next selected frame. Its size must be the configured one.
-  /// \return true when a change vector is available after this frame (ready()).
+  /// \brief Adds the next selected frame. A frame that accepts() refuses (no pixels, or not
+  /// the configured size) is refused and counted (refusedFrames()); the stream is unchanged.
+  /// \return true when this frame was taken and a change vector is available after it
+  /// (ready()); false after a refused frame.
   bool push(const ImageView& frame);
+  /// \brief True when \a frame has pixels and the configured size: push() would take it.
+  [[nodiscard]] bool accepts(const ImageView& frame) const {
+    return frame.valid() && frame.width == input_width_ && frame.height == input_height_;
+  }
+  /// \brief Frames push() refused since configure().
+  [[nodiscard]] std::uint64_t refusedFrames() const { return refused_frames_; }
 
   /// \brief Declares a time zero: every earlier frame is forgotten.
   void reset();
@@ -76,6 +84,10 @@ class DivsStream {
   [[nodiscard]] std::span<const ChangeValue> changeVector() const { return change_vector_; }
   /// \brief Running per-bin totals Σ_{last w} Σ_{bin} B (integers; v = total / w).
   [[nodiscard]] std::span<const std::uint32_t> binTotals() const { return totals_; }
+  /// \brief True when the last pushed frame was identical to the one before it (an all-zero
+  /// difference image): a robot that moves never sees that, a stalled camera repeating its
+  /// frame or a blank image does. False after reset() and for the first frame.
+  [[nodiscard]] bool lastDifferenceEmpty() const { return last_difference_empty_; }
   /// \brief Otsu threshold T used for the last binary image.
   [[nodiscard]] std::uint8_t lastThreshold() const { return last_threshold_; }
   /// \brief Histogram of the last difference image over the Otsu region.
@@ -102,11 +114,13 @@ class DivsStream {
   int downscale_ = 1;
   OtsuRegion region_ = OtsuRegion::kFull;
   bool keep_change_image_ = false;
+  std::uint64_t refused_frames_ = 0;
 
   bool have_previous_ = false;
   int binary_count_ = 0;
   int ring_head_ = 0;
   std::uint8_t last_threshold_ = 0;
+  bool last_difference_empty_ = false;
   Histogram256 histogram_{};
 
   std::vector<std::uint8_t> previous_;         // previous frame, width × height

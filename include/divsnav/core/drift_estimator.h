@@ -29,12 +29,23 @@ struct TeachRoute {
                                                     std::span<ChangeValue> scratch) const;
 };
 
+/// \brief What one replay step produced.
+enum class DriftStatus {
+  kRefused,     ///< the frame could not be used (no pixels, wrong size): nothing changed
+  kFilling,     ///< the replay stream is still filling after a time zero: no shift vector yet
+  kNoEstimate,  ///< a shift vector, but a flat one (ShiftSelector), or the frame repeated the
+                ///< previous one exactly (DivsStream::lastDifferenceEmpty()): no estimate
+  kEstimate,    ///< a shift estimate and its drift
+};
+
 /// \brief The result of one replay step.
 struct DriftResult {
-  bool valid = false;           ///< false while the replay stream is still filling
-  std::size_t teach_index = 0;  ///< corresponding teach change vector
-  ShiftEstimate shift;          ///< selected shift and confidence
-  DriftEstimate drift;          ///< Δθ, Δy from the clipped law
+  DriftStatus status = DriftStatus::kFilling;
+  std::size_t teach_index = 0;  ///< corresponding teach change vector (not when refused)
+  ShiftEstimate shift;          ///< selected shift and confidence (when an estimate)
+  DriftEstimate drift;          ///< Δθ, Δy from the clipped law (when an estimate)
+  /// \brief True when the step produced an estimate.
+  [[nodiscard]] bool valid() const { return status == DriftStatus::kEstimate; }
 };
 
 /// \brief One replay step of the method: update the replay stream with a selected frame,
@@ -55,7 +66,9 @@ class DriftEstimator {
   [[nodiscard]] std::optional<std::string> configure(const DivsParams& params, int width,
                                                      int height);
 
-  /// \brief Processes a selected replay frame at \a position against \a route.
+  /// \brief Processes a selected replay frame at \a position against \a route. A frame the
+  /// stream does not accept is refused and counted; it advances nothing (not even the
+  /// correspondence).
   [[nodiscard]] DriftResult step(const ImageView& frame, const StepPosition& position,
                                  const TeachRoute& route);
 
@@ -67,6 +80,8 @@ class DriftEstimator {
   [[nodiscard]] const DivsStream& stream() const { return stream_; }
   /// \brief The shift vector of the last valid step (2d−1 values, index s + d − 1).
   [[nodiscard]] std::span<const double> shiftVector() const { return shift_vector_; }
+  /// \brief Frames step() refused since configure().
+  [[nodiscard]] std::uint64_t refusedFrames() const { return stream_.refusedFrames(); }
 
  private:
   DivsParams params_;

@@ -22,6 +22,7 @@ struct GroundParams {
   double camera_height_m = 0.5;   ///< height of the camera's centre above a flat floor
   double camera_pitch_deg = 0.0;  ///< downward tilt of the optical axis, degrees
   double camera_hfov_deg = 60.0;  ///< horizontal field of view, degrees (centred pinhole)
+  friend bool operator==(const GroundParams&, const GroundParams&) = default;
 };
 
 /// \brief Calls visit(const NumericParamInfo&, int&|double&) for every ground parameter, in
@@ -78,7 +79,9 @@ class GroundProfile {
   [[nodiscard]] std::optional<std::string> configure(const GroundParams& ground,
                                                      const DivsParams& divs, int width, int height);
   /// \brief Adds the next selected frame, seen yawed \a yaw_rad (+ = left) from the grid's
-  /// reference heading. \return true when a ground vector is available (ready()).
+  /// reference heading. \return true when the frame was taken and a ground vector is
+  /// available (ready()); false for a frame without pixels or of another size (refused, the
+  /// stream unchanged).
   bool push(const ImageView& frame, double yaw_rad);
   /// \brief A time zero: every earlier frame is forgotten.
   void reset() { stream_.reset(); }

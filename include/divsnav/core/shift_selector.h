@@ -8,11 +8,18 @@ namespace divsnav::core {
 
 /// \brief A definite shift chosen from a shift vector, with its confidence.
 struct ShiftEstimate {
+  bool valid = false;       ///< false: no estimate (a flat shift vector); the rest is 0
   int shift_columns = 0;    ///< s, change-vector columns (see ShiftEstimator for the sign)
   double confidence = 0.0;  ///< peak margin per window pair, 0 (ambiguous) … 1 (clear)
 };
 
 /// \brief Shift selection over successive shift vectors (Fig. 5).
+///
+/// Only reachable entries (N(s) > 0: some window pair produces that shift) are ever selected.
+/// A shift vector whose reachable entries are all equal, or whose best mean correlation per
+/// window pair S[s]/N(s) does not exceed kMinPeakCorrelation, carries no estimate — what a
+/// stalled camera, a lens cap, darkness, saturation or a blank wall give (every window flat,
+/// S = 0) — and select() returns an invalid estimate without touching the hill climb's state.
 ///
 /// Argmax mode takes the first maximum of every vector. Hill-climb mode takes the argmax at
 /// the first vector after every time zero; afterwards it starts from the previous estimate and
@@ -37,6 +44,10 @@ class ShiftSelector {
   void reset() { has_previous_ = false; }
 
   [[nodiscard]] ShiftSelection mode() const { return mode_; }
+
+  /// \brief Noise floor: a peak whose mean correlation per window pair is at most this is no
+  /// estimate (a Pearson correlation, −1 … 1).
+  static constexpr double kMinPeakCorrelation = 1e-6;
 
  private:
   ShiftSelection mode_;

@@ -48,8 +48,12 @@ struct NavParams {
   double lateral_lookahead_m = 3.0;
   /// Continuous mode: low-pass weight of each new estimate in the heading target, 0 … 1.
   double estimate_blend = 0.35;
-  /// Estimates with a confidence below this are ignored, 0 … 1.
-  double min_confidence = 0.0;
+  /// Estimates with a confidence below this are ignored, 0 … 1 (paper mode: no manoeuvre).
+  double min_confidence = 0.05;
+  /// The replay raises its low-confidence fault (ReplayController::lowConfidence()) after this
+  /// distance of frames fed to the DiVS stream without a usable estimate (valid, and confident
+  /// enough to act on), metres; blind refills count, manoeuvres and taught turns do not.
+  double low_confidence_distance_m = 1.5;
   /// Continuous mode: estimates below this confidence do not move the heading target, 0 … 1.
   double track_confidence = 0.05;
   /// Continuous mode: after this many low-confidence estimates in a row the lock is taken as
@@ -118,6 +122,9 @@ void forEachNavParam(Params& params, Visitor&& visit) {
         params.estimate_blend);
   visit(NavParamInfo{"min_confidence", "", 0.0, 1.0, "estimates below this are ignored"},
         params.min_confidence);
+  visit(NavParamInfo{"low_confidence_distance", "m", 0.05, 1000.0,
+                     "distance without a usable estimate that raises low_confidence"},
+        params.low_confidence_distance_m);
   visit(NavParamInfo{"track_confidence", "", 0.0, 1.0,
                      "continuous: estimates below this do not steer"},
         params.track_confidence);

@@ -33,9 +33,11 @@ enum class ReplayState {
 
 /// \brief What the replay did with one camera frame (for logs, plots and tests).
 struct ReplayFrameInfo {
+  bool refused = false;                    ///< no pixels or not the configured size: unused
   bool selected = false;                   ///< the frame was selected (q metres since the last one)
   bool pushed = false;                     ///< it fed the DiVS stream (not discarded)
   bool estimate = false;                   ///< a new drift estimate came out of it
+  bool no_estimate = false;                ///< a shift vector came out of it, but a flat one
   std::size_t teach_index = 0;             ///< corresponding teach vector (when estimate)
   int shift_columns = 0;                   ///< selected shift s (when estimate)
   double confidence = 0.0;                 ///< its confidence (when estimate)
@@ -45,6 +47,7 @@ struct ReplayFrameInfo {
   bool ground_valid = false;               ///< a floor comparison came with the estimate
   double ground_lateral_m = 0.0;           ///< its look-ahead lateral offset L (+ = left)
   double ground_confidence = 0.0;          ///< its confidence
+  bool low_confidence = false;             ///< the low-confidence fault is raised after it
   ReplayState state = ReplayState::kIdle;  ///< state after the frame
 };
 
@@ -86,9 +89,24 @@ struct ReplayFrameInfo {
 ///   which far scenery alone cannot (Fig. 11). It is used only while its confidence reaches
 ///   NavParams::ground_confidence and the shift's target is within NavParams::ground_gate_deg
 ///   of the reference; it replaces the dead-reckoned lateral correction.
+/// The floor is sampled only where it steers (continuous mode, ground_weight > 0).
 /// Estimation pauses (frames discarded) while the taught or commanded turn rate exceeds
 /// NavParams::pause_turn_rate_radps and resumes with a time zero. When the taught length has
 /// been driven the replay finishes and commands zero.
+///
+/// Correspondence (core::DivsParams::correspondence): by distance since the start; by
+/// selection index (every selected frame counts, the discarded ones too, and pairs with the
+/// teach vector of the nearest teach selection index); by time along the taught profile — a
+/// clock that runs with the commanded progress along the profile, out.linear / taught speed
+/// (1 while the profile is driven, less while a manoeuvre creeps forward, 0 while it turns in
+/// place), since manoeuvres are time the teach never spent; or visually around the distance.
+///
+/// Safety: a frame of another size than the configured one is refused and counted, never
+/// estimated. A flat shift vector (a frozen or blank camera, darkness) is no estimate and
+/// never steers. When the frames fed to the stream over NavParams::low_confidence_distance_m
+/// brought no usable estimate (valid and at least NavParams::min_confidence — continuous mode:
+/// also NavParams::track_confidence), lowConfidence() is raised until the next usable one: a
+/// fault the caller acts on (the daemon stops the robot).
 ///
 /// State machine: idle →start()→ filling →(w binary images)→ tracking →(paper: |s| ≥ 1)→
 /// manoeuvre →(goal reached)→ filling …; any moving state →(turn)→ paused →(turn over)→
@@ -108,9 +126,11 @@ class ReplayController {
                                                      const NavParams& nav, int width, int height);
 
   /// \brief Begins replaying \a route (borrowed; must outlive the replay and not be empty,
-  /// with change vectors of the configured d) from \a origin.
-  /// \return false when the route cannot be replayed.
+  /// taught with compatible parameters: nav::incompatibility()) from \a origin.
+  /// \return false when the route cannot be replayed; startRefusal() says why.
   [[nodiscard]] bool start(const Route* route, const OdometrySample& origin);
+  /// \brief Why the last start() refused (a static sentence), or nullptr after a start.
+  [[nodiscard]] const char* startRefusal() const { return start_refusal_; }
 
   /// \brief Processes one camera frame captured at \a odometry.
   ReplayFrameInfo onFrame(const core::ImageView& frame, const OdometrySample& odometry);
@@ -130,17 +150,26 @@ class ReplayController {
   [[nodiscard]] int maneuverCount() const { return maneuver_count_; }
   /// \brief Number of lost locks that forced a time zero (continuous mode).
   [[nodiscard]] int reacquireCount() const { return reacquire_count_; }
+  /// \brief True while the low-confidence fault is raised (see the class description).
+  [[nodiscard]] bool lowConfidence() const { return low_confidence_; }
+  /// \brief Frames onFrame() refused since configure().
+  [[nodiscard]] std::uint64_t refusedFrames() const { return refused_frames_; }
+  /// \brief The clock of time correspondence: time along the taught profile, seconds.
+  [[nodiscard]] double profileTime_s() const { return profile_time_s_; }
   [[nodiscard]] const core::DriftEstimator& estimator() const { return estimator_; }
   [[nodiscard]] const core::GroundProfile& ground() const { return ground_; }
   /// \brief True when the floor's look-ahead offset steers (continuous mode, a weight above 0,
   /// a ground profile configured and a route that carries ground vectors).
-  [[nodiscard]] bool groundSteers() const {
-    return ground_active_ && nav_.ground_weight > 0.0 && nav_.mode == ControlMode::kContinuous;
-  }
+  [[nodiscard]] bool groundSteers() const { return ground_active_; }
 
  private:
   enum class ManeuverPhase { kDrive, kTurn };
 
+  struct ProfileCommand {
+    VelocityCommand out;     // the command
+    double speed_mps = 0.0;  // the forward speed the profile asks for here (0: none)
+  };
+  [[nodiscard]] ProfileCommand profileCommand(const OdometrySample& odometry);
   void timeZero();
   [[nodiscard]] bool turning(double taught_turn_radps) const;
   void startManeuver(const Pose2& now, double delta_theta_deg, double delta_y_m);
@@ -153,11 +182,21 @@ class ReplayController {
   core::GroundProfile ground_;
   core::GroundLateralEstimator ground_estimator_;
   std::vector<core::ChangeValue> ground_teach_;  // decoded teach ground vector
-  bool ground_active_ = false;                   // the route carries ground vectors
-  bool ground_pending_ = true;                   // the ground stream restarts at the next frame
-  double ground_reference_rad_ = 0.0;            // heading offset the floor grid is read in
+  bool ground_active_ = false;  // continuous, ground_weight > 0, the route has ground vectors
+  bool ground_pending_ = true;  // the ground stream restarts at the next frame
+  double ground_reference_rad_ = 0.0;  // heading offset the floor grid is read in
   core::FrameSelector selector_;
   const Route* route_ = nullptr;
+  const char* start_refusal_ = nullptr;
+  std::uint64_t refused_frames_ = 0;
+  std::size_t selection_index_ = 0;   // selected frames since the start (eq. 11)
+  double profile_time_s_ = 0.0;       // time along the taught profile (eq. 12)
+  double profile_time_rate_ = 0.0;    // its rate at the last command
+  std::int64_t last_command_ns_ = 0;  // odometry time of the last command
+  bool have_last_command_ = false;
+  double unusable_distance_m_ = 0.0;    // stream-fed distance since the last usable estimate
+  double last_frame_distance_m_ = 0.0;  // distance of the last selected frame
+  bool low_confidence_ = false;
   ProfileCursor frame_cursor_;
   ProfileCursor command_cursor_;
   OdometrySample origin_;

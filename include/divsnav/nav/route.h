@@ -7,9 +7,27 @@
 
 #include "divsnav/core/divs_stream.h"
 #include "divsnav/core/drift_estimator.h"
+#include "divsnav/core/ground_profile.h"
+#include "divsnav/core/params.h"
 #include "divsnav/nav/nav_types.h"
 
 namespace divsnav::nav {
+
+/// \brief What a route's vectors were made with: the method's and the floor's parameters and
+/// the camera's frame size. A replay must make its vectors the same way.
+struct RouteParams {
+  core::DivsParams divs;
+  core::GroundParams ground;
+  int width = 0;   ///< camera frame width, pixels (before downscale)
+  int height = 0;  ///< camera frame height, pixels
+};
+
+/// \brief Why vectors made with \a replay cannot be compared with a route taught with
+/// \a taught: a static sentence naming the first parameter that differs, or nullptr when they
+/// can. Compared: the frame size, w, d, q, downscale, the Otsu region and the floor geometry
+/// (every core::GroundParams parameter but the comparison's search range); the gains, limits,
+/// selection and correspondence act on the comparison only and may differ. Real-time safe.
+[[nodiscard]] const char* incompatibility(const RouteParams& taught, const RouteParams& replay);
 
 /// \brief A taught route: what the robot recorded at every selected teach frame.
 ///
@@ -20,10 +38,13 @@ namespace divsnav::nav {
 ///   was ready): time, distance, the d-bin change vector and, when the route has them, the
 ///   ground vector (core::GroundProfile) of the same frame; readable as a core::TeachRoute.
 ///
+/// Each vector entry also keeps the selection index of its frame (the profile entry it was
+/// recorded with, for eq. 11), and the route keeps the RouteParams it was taught with.
+///
 /// Vectors are kept as 16-bit codes with a scale each (core::encodeChangeVector()). Storage per
-/// selected frame is 16 + 20 bytes of profile plus 16 + 2·d + 4 bytes of vector and 2·g + 4
-/// bytes of ground vector: 224 bytes at d = 50, g = 32, within the 256-byte budget up to
-/// g = 48. reserve() allocates once; the append calls never allocate and refuse when the
+/// selected frame is 16 + 20 bytes of profile plus 16 + 4 + 2·d + 4 bytes of vector and 2·g + 4
+/// bytes of ground vector: 228 bytes at d = 50, g = 32, within the 256-byte budget up to
+/// g = 46. reserve() allocates once; the append calls never allocate and refuse when the
 /// capacity is used up.
 ///
 /// Not thread-safe. Appends are real-time safe after reserve().
@@ -46,7 +67,8 @@ class Route {
   [[nodiscard]] bool appendProfile(double time_s, double distance_m, const Pose2& pose,
                                    const VelocityCommand& command);
   /// \brief Appends a change vector of bins() values and, when groundBins() > 0, the ground
-  /// vector of groundBins() values. \return false when full or mis-sized.
+  /// vector of groundBins() values, for the frame of the last profile entry (its selection
+  /// index). \return false when full, mis-sized or without a profile entry.
   [[nodiscard]] bool appendVector(double time_s, double distance_m,
                                   std::span<const core::ChangeValue> vector,
                                   std::span<const core::ChangeValue> ground_vector = {});
@@ -76,6 +98,14 @@ class Route {
   /// \brief Ground vector \a i decoded into \a out (groundBins() values).
   void groundVector(std::size_t i, std::span<core::ChangeValue> out) const;
   [[nodiscard]] std::span<const double> vectorDistance_m() const { return vector_distance_m_; }
+  /// \brief Per vector, the selection index (profile entry) of its frame.
+  [[nodiscard]] std::span<const std::uint32_t> vectorSelectionIndex() const {
+    return vector_selection_;
+  }
+
+  /// \brief The parameters the route was taught with (set by the recorder).
+  [[nodiscard]] const RouteParams& params() const { return params_; }
+  void setParams(const RouteParams& params) { params_ = params; }
 
  private:
   struct PoseCommand {  // 20 bytes per frame
@@ -83,6 +113,7 @@ class Route {
     float linear_mps, angular_radps;
   };
   std::size_t capacity_ = 0;
+  RouteParams params_;
   int bins_ = 0;
   int ground_bins_ = 0;
   std::vector<double> profile_time_s_;
@@ -90,6 +121,7 @@ class Route {
   std::vector<PoseCommand> profile_pose_command_;
   std::vector<double> vector_time_s_;
   std::vector<double> vector_distance_m_;
+  std::vector<std::uint32_t> vector_selection_;
   std::vector<std::uint16_t> codes_;
   std::vector<float> scales_;
   std::vector<std::uint16_t> ground_codes_;

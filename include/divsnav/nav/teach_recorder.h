@@ -24,6 +24,7 @@ enum class TeachFrameResult {
   kVector,      ///< selected; profile entry and change vector recorded
   kRouteFull,   ///< selected but the route's capacity is used up; nothing recorded
   kNotStarted,  ///< start() has not been called
+  kRefused,     ///< the frame has no pixels or not the configured size; nothing recorded
 };
 
 /// \brief Records a taught route from camera frames, odometry and the operator's commands.
@@ -38,10 +39,13 @@ enum class TeachFrameResult {
 /// With NavParams::ground enabled (ground bins > 0) each vector entry also keeps the ground
 /// vector of the same frame (core::GroundProfile, the teach camera's heading as reference).
 ///
-/// Times, distances and poses are stored relative to the start() sample.
+/// Times, distances and poses are stored relative to the start() sample; the route records the
+/// parameters and frame size it was taught with (RouteParams). A frame of another size than
+/// the configured one is refused and counted (refusedFrames()), never recorded.
 ///
 /// State machine: unconfigured →configure()→ idle →start()→ recording →start()→ recording a
-/// new route. configure() allocates; start() and offer() are real-time safe. Not thread-safe.
+/// new route. configure() and takeRoute() allocate; start() and offer() are real-time safe.
+/// Not thread-safe.
 class TeachRecorder {
  public:
   TeachRecorder() = default;
@@ -63,8 +67,11 @@ class TeachRecorder {
                          const VelocityCommand& command);
 
   [[nodiscard]] const Route& route() const { return route_; }
-  /// \brief Hands the recorded route over; the recorder must be start()ed again.
+  /// \brief Hands the recorded route over and allocates its successor, so the next start()
+  /// does not allocate. The recorder must be start()ed again. Not real-time safe.
   [[nodiscard]] Route takeRoute();
+  /// \brief Frames offer() refused (see TeachFrameResult::kRefused) since configure().
+  [[nodiscard]] std::uint64_t refusedFrames() const { return refused_frames_; }
   /// \brief The teach stream (for logs and plots).
   [[nodiscard]] const core::DivsStream& stream() const { return stream_; }
   [[nodiscard]] bool recording() const { return recording_; }
@@ -73,6 +80,8 @@ class TeachRecorder {
   core::DivsParams divs_;
   NavParams nav_;
   std::size_t max_frames_ = 0;
+  RouteParams route_params_;
+  std::uint64_t refused_frames_ = 0;
   bool configured_ = false;
   bool recording_ = false;
   core::DivsStream stream_;
