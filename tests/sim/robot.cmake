@@ -30,6 +30,9 @@ add_test(NAME divs_sim.bad_option_exits_2
 add_test(NAME divs_sim.bad_seeds_exit_2
   COMMAND sh -c "\"$0\" sweep --out \"$1\" --seeds 1,two 2>/dev/null; test $? -eq 2 && test ! -e \"$1\""
           $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/bad_seeds_out)
+add_test(NAME divs_sim.bad_modes_exit_2
+  COMMAND sh -c "\"$0\" sweep --out \"$1\" --modes paper,fast 2>\"$1.err\"; s=$?; test $s -eq 2 && test ! -e \"$1\" && grep -q \"not 'fast'\" \"$1.err\""
+          $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/bad_modes_out)
 # A control key the scenario must take from [camera] is refused with its line.
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/camera_in_control.toml "[control]\nmode = \"continuous\"\ncamera_height = 0.3\n")
 add_test(NAME divs_sim.camera_key_in_control_exits_2
@@ -37,5 +40,5 @@ add_test(NAME divs_sim.camera_key_in_control_exits_2
           $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/camera_in_control.toml
           ${CMAKE_CURRENT_BINARY_DIR}/camera_in_control_out)
 set_tests_properties(divs_sim.bad_scenario_exits_2 divs_sim.missing_scenario_exits_2
-                     divs_sim.bad_option_exits_2 divs_sim.bad_seeds_exit_2
+                     divs_sim.bad_option_exits_2 divs_sim.bad_seeds_exit_2 divs_sim.bad_modes_exit_2
                      divs_sim.camera_key_in_control_exits_2 PROPERTIES LABELS sim)

@@ -2,6 +2,7 @@
 //
 //   divs-sim run SCENARIO.toml --out DIR [--save-frames] [--mode M]
 //   divs-sim sweep --out DIR [--base SCENARIO.toml] [--jobs N] [--seeds 1,2,3]
+//                  [--modes open_loop,paper,continuous]
 //   divs-sim fig8 SCENARIO.toml --out DIR [--save-frames]
 //
 // Bad input (scenario, options, unwritable folders) prints one line and exits with status 2.
@@ -164,7 +165,8 @@ struct SweepTotals {
   int continuous_not_worse = 0;
 };
 
-int sweepOnce(const std::string& out, const Scenario& base, int jobs, SweepTotals& totals) {
+int sweepOnce(const std::string& out, const Scenario& base, int jobs,
+              const std::vector<divsnav::nav::ControlMode>& modes, SweepTotals& totals) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string error;
   if (!makeDir(out, &error)) {
@@ -202,8 +204,7 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs, SweepTotal
   std::vector<SweepCase> cases;
   using divsnav::nav::ControlMode;
   for (const std::string& preset : presets) {
-    for (ControlMode mode :
-         {ControlMode::kOpenLoop, ControlMode::kPaper, ControlMode::kContinuous}) {
+    for (const ControlMode mode : modes) {
       for (double h : {-10.0, -5.0, -2.0, 2.0, 5.0, 10.0}) {
         cases.push_back(SweepCase{preset, "heading", h, mode, std::nullopt, std::nullopt});
       }
@@ -302,8 +303,7 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs, SweepTotal
 
   // Fig. 12-style plots per preset and mode: the heading-offset replays over the teach.
   for (std::size_t p = 0; p < presets.size(); ++p) {
-    for (ControlMode mode :
-         {ControlMode::kOpenLoop, ControlMode::kPaper, ControlMode::kContinuous}) {
+    for (const ControlMode mode : modes) {
       std::vector<PathSeries> series;
       std::vector<std::string> labels;
       for (const SweepCase& c : cases) {
@@ -330,7 +330,29 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs, SweepTotal
 // The sweep, on the base scenario's world or once per world seed of \a seeds (each into
 // OUT/seed-K/, with OUT/summary.md over them): one seed's layout can flatter a change.
 int sweep(const std::string& out, const std::string& base_file, int jobs,
-          const std::vector<std::uint64_t>& seeds) {
+          const std::vector<std::uint64_t>& seeds, const std::string& mode_list) {
+  std::vector<std::string> mode_names;
+  for (std::size_t begin = 0; begin < mode_list.size();) {
+    const std::size_t comma = std::min(mode_list.find(',', begin), mode_list.size());
+    mode_names.push_back(mode_list.substr(begin, comma - begin));
+    begin = comma + 1;
+  }
+  using divsnav::nav::ControlMode;
+  std::vector<ControlMode> modes;
+  for (const ControlMode mode :
+       {ControlMode::kOpenLoop, ControlMode::kPaper, ControlMode::kContinuous}) {
+    const std::string_view name = divsnav::nav::toString(mode);
+    if (mode_names.empty() ||
+        std::find(mode_names.begin(), mode_names.end(), name) != mode_names.end()) {
+      modes.push_back(mode);
+    }
+  }
+  for (const std::string& name : mode_names) {
+    ControlMode mode{};
+    if (!divsnav::nav::fromString(name, mode)) {
+      return fail("--modes takes open_loop, paper and continuous, not '" + name + "'");
+    }
+  }
   std::string error;
   Scenario base;
   if (!base_file.empty()) {
@@ -345,7 +367,7 @@ int sweep(const std::string& out, const std::string& base_file, int jobs,
   }
   if (seeds.empty()) {
     SweepTotals totals;
-    return sweepOnce(out, base, jobs, totals);
+    return sweepOnce(out, base, jobs, modes, totals);
   }
   if (!makeDir(out, &error)) {
     return fail(error);
@@ -359,7 +381,7 @@ int sweep(const std::string& out, const std::string& base_file, int jobs,
     seeded.world.seed = seed;
     SweepTotals totals;
     const std::string dir = out + "/seed-" + std::to_string(seed);
-    if (const int status = sweepOnce(dir, seeded, jobs, totals); status != 0) {
+    if (const int status = sweepOnce(dir, seeded, jobs, modes, totals); status != 0) {
       return status;
     }
     md << "| " << seed << " | " << totals.paper_met << " of " << totals.paper_cases << " | "
@@ -490,6 +512,10 @@ int main(int argc, char** argv) {
   sw->add_option("--seeds", seeds,
                  "world seeds: one sweep per seed into OUT/seed-K/, and OUT/summary.md")
       ->delimiter(',');
+  // One string split here: CLI11's vector<string> option trips GCC 12's -Wnull-dereference.
+  std::string sweep_modes;
+  sw->add_option("--modes", sweep_modes,
+                 "control modes to run: open_loop,paper,continuous (default: all three)");
 
   CLI::App* f8 = app.add_subcommand("fig8", "offline Fig. 8: teach paths with initial turns");
   f8->add_option("scenario", scenario, "scenario TOML file")->required();
@@ -508,7 +534,7 @@ int main(int argc, char** argv) {
     return runScenario(scenario, out, save_frames, mode);
   }
   if (*sw) {
-    return sweep(out, base, jobs, seeds);
+    return sweep(out, base, jobs, seeds, sweep_modes);
   }
   return fig8(scenario, out, save_frames);
 }
