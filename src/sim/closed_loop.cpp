@@ -487,6 +487,9 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
   }
   const PathProjector projector(teach.true_path, teach.true_arc_m);
   const nav::Pose2 believed_start = toNav(teach.start_pose);
+  const SimCamera::Fault fault = s.replay_camera_fault == "frozen"  ? SimCamera::Fault::kFrozen
+                                 : s.replay_camera_fault == "blank" ? SimCamera::Fault::kBlank
+                                                                    : SimCamera::Fault::kNone;
   bool started = false;
   nav::OdometrySample origin;
   PathRow last;
@@ -500,16 +503,24 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
     const nav::OdometrySample odo = rig.odometry;
     if (!started) {
       if (!controller.start(&teach.route, odo)) {
-        *error = "replay: the taught route cannot be replayed";
+        *error = std::string("replay: the taught route cannot be replayed: ") +
+                 controller.startRefusal();
         return std::nullopt;
       }
       origin = odo;
       started = true;
     }
+    if (fault != SimCamera::Fault::kNone && rig.camera.fault() == SimCamera::Fault::kNone &&
+        odo.distance_m - origin.distance_m >= s.replay_camera_fault_after_m) {
+      rig.camera.setFault(fault);
+    }
     hw::CameraFrame frame{};
     if (rig.camera.read(frame, 0) == hw::Status::kOk) {
       ++result.frames;
       const nav::ReplayFrameInfo info = controller.onFrame(frame.image, odo);
+      if (info.low_confidence && result.low_confidence_at_m < 0.0) {
+        result.low_confidence_at_m = odo.distance_m - origin.distance_m;
+      }
       if (info.selected) {
         const double t = static_cast<double>(odo.timestamp_ns - origin.timestamp_ns) * 1e-9;
         if (!writer.write(frame, odo, t, odo.distance_m - origin.distance_m,

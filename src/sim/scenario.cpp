@@ -313,6 +313,14 @@ void parseTables(const toml::table& root, Scenario& s) {
          r.number("wheel_radius_error", s.replay_wheel_radius_error, -0.2, 0.2);
          r.number("wheel_radius_difference", s.replay_wheel_radius_difference, -0.2, 0.2);
          r.number("timeout_factor", s.timeout_factor, 1.1, 100.0);
+         if (const toml::node* node = r.take("camera_fault")) {
+           const auto fault = node->value_exact<std::string>();
+           if (!fault || (*fault != "none" && *fault != "frozen" && *fault != "blank")) {
+             r.fail(*node, "camera_fault must be \"none\", \"frozen\" or \"blank\"");
+           }
+           s.replay_camera_fault = *fault;
+         }
+         r.number("camera_fault_after_m", s.replay_camera_fault_after_m, 0.0, 1000.0);
          readConditions(r, s.replay_conditions);
          r.finish();
          if (auto error = s.replay_conditions.validate()) {

@@ -1,5 +1,6 @@
 #include "divsnav/sim/sim_camera.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace divsnav::sim {
@@ -49,10 +50,13 @@ hw::Status SimCamera::read(hw::CameraFrame& frame, int /*timeout_ms*/) {
     return hw::Status::kTimeout;
   }
   next_frame_ns_ += period_ns_;
-  if (!renderer_->render(robot_->pose(), static_cast<double>(now) * 1e-9, buffer_)) {
+  if (fault_ == Fault::kBlank) {
+    std::fill(buffer_.begin(), buffer_.end(), std::uint8_t{0});
+  } else if (fault_ == Fault::kNone &&
+             !renderer_->render(robot_->pose(), static_cast<double>(now) * 1e-9, buffer_)) {
     last_error_ = "the renderer refused the frame";
     return hw::Status::kError;
-  }
+  }  // kFrozen: the buffer keeps the last frame
   frame.image = core::ImageView{buffer_.data(), width_, height_, width_};
   frame.timestamp_ns = now;
   frame.sequence = sequence_++;

@@ -195,6 +195,46 @@ TEST(ClosedLoop, EveryCorrespondenceModeTracksTheRouteAndCorrectsAHeadingError) 
   }
 }
 
+TEST(ClosedLoop, AFrozenOrBlankCameraNeverSteersTheRobot) {
+  for (const std::string mode : {"paper", "continuous"}) {
+    for (const std::string fault : {"frozen", "blank"}) {
+      // GIVEN a corridor replay started on the path whose camera freezes (the last frame again
+      // and again) or goes black after 3 m
+      std::string error;
+      const auto scenario =
+          parseScenario(std::string(kSmallCamera) +
+                            "[world]\npreset = \"corridor\"\n[replay]\ncamera_fault = \"" + fault +
+                            "\"\ncamera_fault_after_m = 3\n[control]\nmode = \"" + mode + "\"\n",
+                        "test.toml", &error);
+      ASSERT_TRUE(scenario.has_value()) << error;
+      const auto world = ClosedLoop::makeWorld(*scenario, &error);
+      ASSERT_TRUE(world.has_value()) << error;
+      TraversalOptions options;
+      options.keep_shift_vectors = false;
+      const auto teach = ClosedLoop::teach(*scenario, *world, options, &error);
+      ASSERT_TRUE(teach.has_value()) << error;
+      const auto replay = ClosedLoop::replay(*scenario, *world, *teach, options, &error);
+      ASSERT_TRUE(replay.has_value()) << error;
+      const RunMetrics m = ClosedLoop::metrics(*teach, *replay);
+      const std::string what = mode + ", " + fault;
+      // THEN no estimate comes after the fault's onset (a stale or flat view is no estimate;
+      // the old argmax of an all-zero S was a full-scale s = −49) and the robot keeps the
+      // path: it is never steered by what it no longer sees
+      int after = 0;
+      for (const EstimateRow& row : replay->estimates) {
+        after += row.distance_m > 3.02 ? 1 : 0;
+      }
+      EXPECT_EQ(after, 0) << what;
+      EXPECT_TRUE(m.completed) << what;
+      EXPECT_LE(std::abs(m.final_lateral_error_m), 0.05) << what;
+      EXPECT_LE(std::abs(m.final_heading_error_deg), 1.0) << what;
+      // AND the replay raises its low-confidence fault 1.5 m into the fault
+      EXPECT_GE(replay->low_confidence_at_m, 3.0 + 1.4) << what;
+      EXPECT_LE(replay->low_confidence_at_m, 3.0 + 1.7) << what;
+    }
+  }
+}
+
 TEST(ClosedLoop, CurvedRouteIsFollowedWithPausesInTheTurn) {
   // GIVEN a route with a 90° left turn and a replay started 3° to the left
   const Outcome o =

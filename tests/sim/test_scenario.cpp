@@ -119,6 +119,10 @@ TEST(Scenario, BadValuesNameTheirLine) {
             "s.toml:2: divs.selection has an unknown value");
   EXPECT_EQ(parseError("[replay]\nmoving_objects = 65\n"),
             "s.toml:2: replay.moving_objects = 65 is outside [0, 64]");
+  EXPECT_EQ(parseError("[replay]\n\ncamera_fault = \"dusty\"\n"),
+            "s.toml:3: replay.camera_fault must be \"none\", \"frozen\" or \"blank\"");
+  EXPECT_EQ(parseError("[replay]\ncamera_fault = 1\n"),
+            "s.toml:2: replay.camera_fault must be \"none\", \"frozen\" or \"blank\"");
 }
 
 TEST(Scenario, RouteMistakesAreCaught) {

@@ -73,6 +73,7 @@ struct ReplayResult {
   double duration_s = 0.0;
   std::size_t frames = 0;
   int maneuvers = 0;
+  double low_confidence_at_m = -1.0;  ///< distance where low_confidence first rose; −1: never
 };
 
 /// \brief Final and overall errors of a replay against its teach (true poses).

@@ -42,6 +42,9 @@ struct Scenario {
   double replay_wheel_radius_error = 0.0;       ///< both wheels' true radius · (1 + this), replay
   double replay_wheel_radius_difference = 0.0;  ///< right − left relative radius, replay
   Conditions replay_conditions;
+  /// Replay camera fault ("none", "frozen", "blank") from replay_camera_fault_after_m on.
+  std::string replay_camera_fault = "none";
+  double replay_camera_fault_after_m = 0.0;  ///< travelled distance of its onset, metres
 
   nav::NavParams nav;
   core::DivsParams divs;

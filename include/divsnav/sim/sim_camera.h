@@ -21,6 +21,12 @@ namespace divsnav::sim {
 /// Lifecycle as hw::Lifecycle. Not thread-safe.
 class SimCamera final : public hw::Camera {
  public:
+  /// \brief What the camera delivers instead of the scene (fault injection).
+  enum class Fault {
+    kNone,
+    kFrozen,  ///< the last frame again, with new timestamps (a stalled camera)
+    kBlank,   ///< a black frame (lens cap, darkness)
+  };
   /// \param[in] renderer configured renderer (borrowed). \param[in] robot pose source (borrowed).
   SimCamera(Renderer* renderer, const VirtualRobot* robot, double fps);
   SimCamera(const SimCamera&) = delete;
@@ -35,6 +41,9 @@ class SimCamera final : public hw::Camera {
   [[nodiscard]] int height() const override { return height_; }
   [[nodiscard]] const std::string& lastError() const override { return last_error_; }
 
+  /// \brief Delivers \a fault from the next frame on (kNone: the scene again). Real-time safe.
+  void setFault(Fault fault) { fault_ = fault; }
+  [[nodiscard]] Fault fault() const { return fault_; }
   /// \brief Simulation time of the next frame, nanoseconds.
   [[nodiscard]] std::int64_t nextFrameNs() const { return next_frame_ns_; }
   /// \brief The pixels of the last frame (width × height, row-major).
@@ -46,6 +55,7 @@ class SimCamera final : public hw::Camera {
   std::int64_t period_ns_;
   std::int64_t next_frame_ns_ = 0;
   std::uint64_t sequence_ = 0;
+  Fault fault_ = Fault::kNone;
   int width_ = 0;
   int height_ = 0;
   hw::Lifecycle lifecycle_ = hw::Lifecycle::kUnconfigured;
