@@ -327,6 +327,17 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs,
   return 0;
 }
 
+// The summary cells of \a totals: "-" for what a mode left out of the sweep did not measure.
+std::string summaryCells(const SweepTotals& totals) {
+  const auto of = [](int met, int cases) {
+    return cases > 0 ? std::to_string(met) + " of " + std::to_string(cases) : std::string("-");
+  };
+  const bool both = totals.paper_cases > 0 && totals.continuous_cases > 0;
+  return of(totals.paper_met, totals.paper_cases) + " | " +
+         of(totals.continuous_met, totals.continuous_cases) + " | " +
+         (both ? of(totals.continuous_not_worse, totals.continuous_cases) : std::string("-"));
+}
+
 // The sweep, on the base scenario's world or once per world seed of \a seeds (each into
 // OUT/seed-K/, with OUT/summary.md over them): one seed's layout can flatter a change.
 int sweep(const std::string& out, const std::string& base_file, int jobs,
@@ -384,18 +395,14 @@ int sweep(const std::string& out, const std::string& base_file, int jobs,
     if (const int status = sweepOnce(dir, seeded, jobs, modes, totals); status != 0) {
       return status;
     }
-    md << "| " << seed << " | " << totals.paper_met << " of " << totals.paper_cases << " | "
-       << totals.continuous_met << " of " << totals.continuous_cases << " | "
-       << totals.continuous_not_worse << " of " << totals.continuous_cases << " |\n";
+    md << "| " << seed << " | " << summaryCells(totals) << " |\n";
     all.paper_met += totals.paper_met;
     all.paper_cases += totals.paper_cases;
     all.continuous_met += totals.continuous_met;
     all.continuous_cases += totals.continuous_cases;
     all.continuous_not_worse += totals.continuous_not_worse;
   }
-  md << "| all | " << all.paper_met << " of " << all.paper_cases << " | " << all.continuous_met
-     << " of " << all.continuous_cases << " | " << all.continuous_not_worse << " of "
-     << all.continuous_cases << " |\n";
+  md << "| all | " << summaryCells(all) << " |\n";
   std::ofstream file(out + "/summary.md");
   file << md.str();
   if (!file) {
