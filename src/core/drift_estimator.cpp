@@ -63,7 +63,9 @@ DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& pos
     const auto window = static_cast<std::size_t>(params_.visual_window_vectors);
     const std::size_t first = std::min(
         std::max(visual_index_, expected > window ? expected - window : 0), route.size() - 1);
-    const std::size_t last = std::min(route.size() - 1, std::max(first, expected) + window);
+    // At most visual_window past the expected vector: a match that ran ahead waits there for
+    // the distance to catch up instead of pulling its own window further ahead every step.
+    const std::size_t last = std::min(route.size() - 1, std::max(first, expected + window));
     double best_peak = 0.0;
     for (std::size_t i = first; i <= last; ++i) {
       estimator_.estimate(route.vector(i, teach_scratch_), stream_.changeVector(),

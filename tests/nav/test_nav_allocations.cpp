@@ -17,11 +17,12 @@ struct Count {
   int estimates = 0;
 };
 
-Count allocationsDuringReplay(ControlMode mode, int shift_px) {
+Count allocationsDuringReplay(ControlMode mode, int shift_px, int stabilize = 0) {
   core::DivsParams divs;
   divs.window_frames = 8;
   NavParams nav;
   nav.mode = mode;
+  nav.stabilize = stabilize;
   const Route route = test::teachStraight(divs, nav, 400, [](double) { return 0.0; });
   ReplayController controller;
   if (controller.configure(divs, nav, test::SyntheticSequence::kWidth,
@@ -47,7 +48,10 @@ TEST(NavAllocations, ReplayStepAllocatesNothingAfterWarmUp) {
   // THEN no heap allocation happens, in either closed-loop mode (manoeuvres included)
   const Count continuous = allocationsDuringReplay(ControlMode::kContinuous, 4);
   EXPECT_EQ(continuous.allocations, 0);
-  EXPECT_GT(continuous.estimates, 20);  // the loop really estimated (and stabilised) frames
+  EXPECT_GT(continuous.estimates, 20);  // the loop really estimated frames
+  const Count stabilised = allocationsDuringReplay(ControlMode::kContinuous, 4, 1);
+  EXPECT_EQ(stabilised.allocations, 0);
+  EXPECT_GT(stabilised.estimates, 20);
   const Count paper = allocationsDuringReplay(ControlMode::kPaper, 4);
   EXPECT_EQ(paper.allocations, 0);
   EXPECT_GE(paper.estimates, 3);  // estimates, each followed by a manoeuvre and a blind refill

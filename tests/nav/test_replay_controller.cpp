@@ -139,30 +139,40 @@ TEST(ReplayController, ContinuousModeSteersAgainstTheShift) {
   EXPECT_NEAR(continuousTurnAfter(0, 2), 0.0, 1e-9);
 }
 
-TEST(ReplayController, ContinuousCorrectionIsCappedAndStabilisedFramesNeverPause) {
-  // GIVEN continuous mode with stabilisation, a stiff heading loop and a large shift (10 bins:
-  // Δθ clipped to 10°)
-  const core::DivsParams divs = smallWindow();
-  NavParams nav;
-  nav.mode = ControlMode::kContinuous;
-  nav.ground_weight = 0.0;  // the change vectors alone (the floor is tested in tests/sim)
-  nav.heading_gain_per_s = 10.0;
-  const Route route = teachStraight(divs, nav, 300, noTurn);
-  ReplayController controller;
-  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
-                                    test::SyntheticSequence::kHeight));
-  ASSERT_TRUE(controller.start(&route, {}));
-  ReplayDriver driver(controller, 10 * kColumnsPerBin);
-  double strongest = 0.0;
-  for (int i = 0; i < 800; ++i) {
-    const ReplayFrameInfo info = driver.tick();
-    strongest = std::max(strongest, std::abs(driver.lastCommand().angular_radps));
-    // THEN turning above the pause threshold never pauses estimation (frames are stabilised)
-    EXPECT_NE(info.state, ReplayState::kPaused);
+TEST(ReplayController, ContinuousCorrectionIsCappedAndNeverPausesEstimation) {
+  for (const int stabilize : {0, 1}) {
+    // GIVEN continuous mode on raw frames (the default: corrections capped below the pause
+    // threshold) or on stabilised ones (a cap above it), a stiff heading loop and a large
+    // shift (10 bins: Δθ clipped to 10°)
+    const core::DivsParams divs = smallWindow();
+    NavParams nav;
+    nav.mode = ControlMode::kContinuous;
+    nav.ground_weight = 0.0;  // the change vectors alone (the floor is tested in tests/sim)
+    nav.heading_gain_per_s = 10.0;
+    nav.stabilize = stabilize;
+    if (stabilize != 0) {
+      nav.correction_turn_rate_radps = 0.3;
+    }
+    const Route route = teachStraight(divs, nav, 300, noTurn);
+    ReplayController controller;
+    ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                                      test::SyntheticSequence::kHeight));
+    ASSERT_TRUE(controller.start(&route, {}));
+    ReplayDriver driver(controller, 10 * kColumnsPerBin);
+    double strongest = 0.0;
+    int estimates = 0;
+    for (int i = 0; i < 800; ++i) {
+      const ReplayFrameInfo info = driver.tick();
+      strongest = std::max(strongest, std::abs(driver.lastCommand().angular_radps));
+      estimates += info.estimate ? 1 : 0;
+      // THEN the correction never pauses estimation
+      EXPECT_NE(info.state, ReplayState::kPaused) << stabilize;
+    }
+    EXPECT_GT(estimates, 50) << stabilize;
+    // AND the correction saturates at its cap, never beyond
+    EXPECT_NEAR(strongest, nav.correction_turn_rate_radps, 1e-9) << stabilize;
+    EXPECT_EQ(nav.correction_turn_rate_radps > nav.pause_turn_rate_radps, stabilize != 0);
   }
-  // AND the correction saturates at its cap, never beyond
-  EXPECT_NEAR(strongest, nav.correction_turn_rate_radps, 1e-9);
-  EXPECT_GT(nav.correction_turn_rate_radps, nav.pause_turn_rate_radps);
 }
 
 TEST(ReplayController, UnstabilisedCorrectionsBeyondThePauseThresholdAreRejected) {

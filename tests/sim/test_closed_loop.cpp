@@ -186,10 +186,10 @@ TEST(ClosedLoop, EveryCorrespondenceModeTracksTheRouteAndCorrectsAHeadingError) 
       EXPECT_LE(std::abs(p.metrics.final_heading_error_deg), 2.0) << what;
       // AND its teach position advanced as the distance does: every estimate paired with a
       // teach vector within 0.15 m of the robot's travelled distance (visual: within its
-      // search window of ±10 vectors, 0.15 m, around that, plus the no-going-back clamp), the
-      // last near the end
+      // search window of ±10 vectors around that, ≈ 0.2 m at 2 cm per selected frame, plus
+      // one), the last near the end
       ASSERT_GT(p.estimates, 5u) << what;
-      EXPECT_LE(p.max_pairing_gap_m, correspondence == "visual" ? 0.20 : 0.15) << what;
+      EXPECT_LE(p.max_pairing_gap_m, correspondence == "visual" ? 0.25 : 0.15) << what;
       EXPECT_GT(p.last_teach_distance_m, 0.9 * p.metrics.route_length_m) << what;
     }
   }
