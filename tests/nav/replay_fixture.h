@@ -2,6 +2,8 @@
 
 // A taught straight route of synthetic frames and a tiny unicycle to replay it on.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -35,6 +37,20 @@ Route teachStraight(const core::DivsParams& divs, const NavParams& nav, int fram
     (void)recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, turn(d)});
   }
   return recorder.takeRoute();
+}
+
+/// Configures \a controller for the synthetic frames and starts it on \a route from rest.
+inline ::testing::AssertionResult configureAndStart(ReplayController& controller,
+                                                    const core::DivsParams& divs,
+                                                    const NavParams& nav, const Route& route) {
+  if (auto error =
+          controller.configure(divs, nav, SyntheticSequence::kWidth, SyntheticSequence::kHeight)) {
+    return ::testing::AssertionFailure() << "configure: " << *error;
+  }
+  if (!controller.start(&route, {})) {
+    return ::testing::AssertionFailure() << "start: " << controller.startRefusal();
+  }
+  return ::testing::AssertionSuccess();
 }
 
 /// What the replay camera delivers instead of the scene.

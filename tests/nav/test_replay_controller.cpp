@@ -51,9 +51,7 @@ TEST(ReplayController, PaperModeManoeuvresToTheRelativeGoalThenRefillsBlind) {
   const Route route = teachStraight(divs, nav, 300, noTurn);
   ASSERT_GT(route.vectorCount(), 100u);
   ReplayController controller;
-  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
-                                    test::SyntheticSequence::kHeight));
-  ASSERT_TRUE(controller.start(&route, {}));
+  ASSERT_TRUE(test::configureAndStart(controller, divs, nav, route));
   ReplayDriver driver(controller, 3 * kColumnsPerBin);
 
   // WHEN it drives until the first estimate
@@ -155,9 +153,7 @@ TEST(ReplayController, ContinuousCorrectionIsCappedAndNeverPausesEstimation) {
     }
     const Route route = teachStraight(divs, nav, 300, noTurn);
     ReplayController controller;
-    ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
-                                      test::SyntheticSequence::kHeight));
-    ASSERT_TRUE(controller.start(&route, {}));
+    ASSERT_TRUE(test::configureAndStart(controller, divs, nav, route));
     ReplayDriver driver(controller, 10 * kColumnsPerBin);
     double strongest = 0.0;
     int estimates = 0;
@@ -198,9 +194,7 @@ TEST(ReplayController, OpenLoopFollowsTheTaughtProfileWhateverTheShift) {
   nav.mode = ControlMode::kOpenLoop;
   const Route route = teachStraight(divs, nav, 200, noTurn);
   ReplayController controller;
-  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
-                                    test::SyntheticSequence::kHeight));
-  ASSERT_TRUE(controller.start(&route, {}));
+  ASSERT_TRUE(test::configureAndStart(controller, divs, nav, route));
   ReplayDriver driver(controller, 5 * kColumnsPerBin);
   int estimates = 0;
   for (int i = 0; i < 500; ++i) {
@@ -220,9 +214,7 @@ TEST(ReplayController, PausesEstimationInTaughtTurnsAndResumesWithATimeZero) {
   auto turn = [](double d) { return d >= 1.0 && d < 1.4 ? 0.3 : 0.0; };
   const Route route = teachStraight(divs, nav, 200, turn);
   ReplayController controller;
-  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
-                                    test::SyntheticSequence::kHeight));
-  ASSERT_TRUE(controller.start(&route, {}));
+  ASSERT_TRUE(test::configureAndStart(controller, divs, nav, route));
   ReplayDriver driver(controller, 0);
   int paused_frames = 0;
   int pushed_after = 0;
@@ -389,9 +381,7 @@ TEST(ReplayController, AFrameOfAnotherSizeIsRefusedNotEstimated) {
   nav.mode = ControlMode::kOpenLoop;
   const Route route = teachStraight(divs, nav, 200, noTurn);
   ReplayController controller;
-  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
-                                    test::SyntheticSequence::kHeight));
-  ASSERT_TRUE(controller.start(&route, {}));
+  ASSERT_TRUE(test::configureAndStart(controller, divs, nav, route));
   ReplayDriver driver(controller, 0);
   for (int i = 0; i < 2000 && controller.state() != ReplayState::kTracking; ++i) {
     (void)driver.tick();
@@ -446,9 +436,7 @@ TEST(ReplayController, IndexAndTimeCorrespondenceAdvanceAsDistanceDoes) {
     nav.mode = ControlMode::kPaper;
     const Route route = teachStraight(divs, nav, 300, noTurn);
     ReplayController controller;
-    ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
-                                      test::SyntheticSequence::kHeight));
-    ASSERT_TRUE(controller.start(&route, {}));
+    ASSERT_TRUE(test::configureAndStart(controller, divs, nav, route));
     ReplayDriver driver(controller, 2 * kColumnsPerBin);
     std::vector<std::size_t> indices;
     for (int i = 0; i < 4000 && !controller.finished(); ++i) {
