@@ -20,7 +20,7 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
-option(DIVSNAV_WERROR "Treat warnings as errors" ON)
+option(DIVSNAV_WERROR "Treat warnings as errors (tools/setup and tools/check turn it on)" OFF)
 option(DIVSNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 # Project-wide warning set. Third-party headers come in as SYSTEM through their imported targets,

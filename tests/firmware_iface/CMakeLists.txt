@@ -12,11 +12,12 @@ target_compile_definitions(divsnav_firmware_iface_test PRIVATE
   DIVSNAV_CAN_DBC_PATH="${DIVSNAV_CAN_DBC}")
 gtest_discover_tests(divsnav_firmware_iface_test PROPERTIES LABELS "firmware_iface")
 
-# The header must stay plain C for the microcontroller: build it as C99 with pedantic errors.
+# The header must stay plain C for the microcontroller: build it as C99 with pedantic errors
+# (and its warnings as errors where the project's checks build, DIVSNAV_WERROR).
 add_executable(divsnav_can_c_header_test c_header_test.c)
 set_target_properties(divsnav_can_c_header_test PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
 target_compile_options(divsnav_can_c_header_test PRIVATE -Wall -Wextra -Wpedantic -Wconversion
-  -Werror -pedantic-errors)
+  $<$<BOOL:${DIVSNAV_WERROR}>:-Werror> -pedantic-errors)
 target_link_libraries(divsnav_can_c_header_test PRIVATE divsnav_can_protocol)
 add_test(NAME firmware_iface.c_header COMMAND divsnav_can_c_header_test)
 set_tests_properties(firmware_iface.c_header PROPERTIES LABELS "firmware_iface")

@@ -387,7 +387,12 @@ int main(int argc, char** argv) {
     int height;
   };
   for (const Size s : {Size{640, 480}, Size{320, 240}}) {
-    const std::string tag = "/" + std::to_string(s.width) + "x" + std::to_string(s.height);
+    // Built by appending: GCC 12 at -O3 warns (-Wrestrict, a false positive) on a chain of
+    // std::string operator+ starting from a literal.
+    std::string tag = "/";
+    tag += std::to_string(s.width);
+    tag += 'x';
+    tag += std::to_string(s.height);
     benchmark::RegisterBenchmark(("Floor" + tag).c_str(), floorPass, s.width, s.height);
     benchmark::RegisterBenchmark(("Update" + tag).c_str(), update, s.width, s.height);
     benchmark::RegisterBenchmark(("ReplayStep" + tag).c_str(), replayStep, s.width, s.height,
