@@ -1,7 +1,18 @@
 // divs-bench — performance of the DiVS core against the floor no exact method can beat and
 // against the published implementation's way (DESIGN.md §5). Google Benchmark; run with
-// --benchmark_format=json for machines. After the runs the ratios the targets name are printed
-// on stderr:  Update ≤ 1.5 × Floor (both sizes), ReplayStep ≤ 1.2 × Update.
+// --benchmark_format=json for machines (--benchmark_filter=REGEX picks benchmarks,
+// --benchmark_repetitions=N repeats them). After the runs the ratios the targets name are
+// printed on stderr: Update ≤ 1.5 × Floor (both sizes), every replay step ≤ 1.2 × Update.
+//
+// The replay steps, per control mode (ReplayStepOpenLoop, ReplayStepPaper, ReplayStepContinuous
+// and ReplayStepVisual, the last continuous mode with visual correspondence), time what the
+// daemon runs per selected frame: nav::ReplayController::onFrame() — stabilisation remap, floor
+// profile and its comparison, route decoding, WINC, selection, correspondence, control law, as
+// that mode runs them with the default parameters — plus one command() call, on a route
+// nav::TeachRecorder recorded (16-bit codes). command() runs at the motor loop's rate, a few
+// times per selected frame; ReplayCommand times one call alone. ReplayStep and
+// ReplayStepWithFloor time the core estimator alone (core::DriftEstimator, with or without the
+// floor), without the nav layer around it.
 //
 // Frames are never already in cache: every benchmark walks a pool of distinct frame buffers
 // twice the size of the last-level cache, so each new frame comes from memory, as a camera's
@@ -28,6 +39,11 @@
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/ground_lateral_estimator.h"
 #include "divsnav/core/ground_profile.h"
+#include "divsnav/nav/nav_params.h"
+#include "divsnav/nav/nav_types.h"
+#include "divsnav/nav/replay_controller.h"
+#include "divsnav/nav/route.h"
+#include "divsnav/nav/teach_recorder.h"
 
 namespace {
 
@@ -239,6 +255,152 @@ void replayStep(benchmark::State& state, int width, int height, bool with_floor)
   setFrameCounters(state, width, height);
 }
 
+// The taught drive: straight along x at 0.3 m/s, one frame a little over q apart, so that every
+// frame is selected; the k-th frame is the pool's k-th. \a theta_rad is the odometry heading.
+constexpr double kSpeed_mps = 0.3;
+constexpr double kFrameSpacing_m = 1.01 * divsnav::core::DivsParams{}.selection_distance_m;
+
+divsnav::nav::OdometrySample driveOdometry(std::size_t k, double theta_rad) {
+  const double distance_m = kFrameSpacing_m * static_cast<double>(k);
+  divsnav::nav::OdometrySample odometry;
+  odometry.timestamp_ns = static_cast<std::int64_t>(distance_m / kSpeed_mps * 1e9);
+  odometry.distance_m = distance_m;
+  odometry.pose = divsnav::nav::Pose2{distance_m, 0.0, theta_rad};
+  return odometry;
+}
+
+// A route recorded as the daemon records one — nav::TeachRecorder with the default parameters:
+// change and ground vectors as 16-bit codes — over the whole frame pool (tens of metres), so that
+// a replay of it walks every pool frame once and no frame is in cache. Empty when the recorder
+// refuses (the benchmark then reports why start() failed).
+const divsnav::nav::Route& taughtRoute(int width, int height) {
+  static std::map<std::pair<int, int>, std::unique_ptr<divsnav::nav::Route>> routes;
+  auto& slot = routes[{width, height}];
+  if (!slot) {
+    slot = std::make_unique<divsnav::nav::Route>();
+    const FramePool& frames = pool(width, height);
+    divsnav::nav::TeachRecorder recorder;
+    if (auto error = recorder.configure(divsnav::core::DivsParams{}, divsnav::nav::NavParams{},
+                                        width, height, frames.size())) {
+      std::fprintf(stderr, "divs-bench: teach: %s\n", error->c_str());
+      return *slot;
+    }
+    recorder.start(divsnav::nav::OdometrySample{});
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      (void)recorder.offer(frames.view(k), driveOdometry(k, 0.0),
+                           divsnav::nav::VelocityCommand{kSpeed_mps, 0.0});
+    }
+    *slot = recorder.takeRoute();
+  }
+  return *slot;
+}
+
+enum class ReplayMode { kOpenLoop, kPaper, kContinuous, kVisual };
+
+// ReplayStep<Mode>: one selected frame of a replay as the daemon runs it — onFrame() and one
+// command() — in a control mode with the default parameters (kVisual: continuous mode with
+// visual correspondence). The replay drives the taught drive again: frame k shows what the
+// teach saw at k (the shift stays 0, so paper mode never leaves the per-frame path for a
+// manoeuvre, which discards frames), its odometry heading wobbling by up to 0.34° so that the
+// stabilisation remap and the floor grid's yaw change every frame. At the end of the route a
+// new replay starts (w blind frames per lap of thousands). Counters: the fraction of frames
+// that gave an estimate and a floor comparison.
+void replayMode(benchmark::State& state, int width, int height, ReplayMode mode) {
+  const FramePool& frames = pool(width, height);
+  const divsnav::nav::Route& route = taughtRoute(width, height);
+  divsnav::core::DivsParams divs;
+  divsnav::nav::NavParams nav;
+  switch (mode) {
+    case ReplayMode::kOpenLoop:
+      nav.mode = divsnav::nav::ControlMode::kOpenLoop;
+      break;
+    case ReplayMode::kPaper:
+      nav.mode = divsnav::nav::ControlMode::kPaper;
+      break;
+    case ReplayMode::kContinuous:
+      nav.mode = divsnav::nav::ControlMode::kContinuous;
+      break;
+    case ReplayMode::kVisual:
+      nav.mode = divsnav::nav::ControlMode::kContinuous;
+      divs.correspondence = divsnav::core::CorrespondenceMode::kVisual;
+      break;
+  }
+  divsnav::nav::ReplayController controller;
+  if (auto error = controller.configure(divs, nav, width, height)) {
+    state.SkipWithError(error->c_str());
+    return;
+  }
+  if (!controller.start(&route, divsnav::nav::OdometrySample{})) {
+    state.SkipWithError("the taught route cannot be replayed");
+    return;
+  }
+  const std::size_t lap = frames.size() - 1;  // stops one frame before the route's end
+  std::size_t k = 0;
+  std::int64_t estimates = 0;
+  std::int64_t floor_comparisons = 0;
+  for (auto _ : state) {
+    const divsnav::nav::OdometrySample odometry =
+        driveOdometry(k, 0.001 * static_cast<double>(k % 7));
+    const auto info = controller.onFrame(frames.view(k), odometry);
+    const divsnav::nav::VelocityCommand command = controller.command(odometry);
+    estimates += info.estimate ? 1 : 0;
+    floor_comparisons += info.ground_valid ? 1 : 0;
+    benchmark::DoNotOptimize(info);
+    benchmark::DoNotOptimize(command);
+    if (++k == lap) {  // end of the route: start a new replay
+      k = 0;
+      if (!controller.start(&route, divsnav::nav::OdometrySample{})) {
+        state.SkipWithError("the taught route cannot be replayed again");
+        return;
+      }
+    }
+  }
+  setFrameCounters(state, width, height);
+  state.counters["estimates"] =
+      benchmark::Counter(static_cast<double>(estimates), benchmark::Counter::kAvgIterations);
+  state.counters["floor"] = benchmark::Counter(static_cast<double>(floor_comparisons),
+                                               benchmark::Counter::kAvgIterations);
+}
+
+// ReplayCommand: one command() of a continuous-mode replay (the motor loop's call, 10 ms of
+// driving between calls), with no frame in between.
+void replayCommand(benchmark::State& state, int width, int height) {
+  const divsnav::nav::Route& route = taughtRoute(width, height);
+  divsnav::nav::NavParams nav;
+  nav.mode = divsnav::nav::ControlMode::kContinuous;
+  divsnav::nav::ReplayController controller;
+  if (auto error = controller.configure(divsnav::core::DivsParams{}, nav, width, height)) {
+    state.SkipWithError(error->c_str());
+    return;
+  }
+  if (!controller.start(&route, divsnav::nav::OdometrySample{})) {
+    state.SkipWithError("the taught route cannot be replayed");
+    return;
+  }
+  const double step_m = kSpeed_mps * 0.01;
+  const auto calls_per_lap = static_cast<std::size_t>(
+      kFrameSpacing_m * static_cast<double>(pool(width, height).size() - 1) / step_m);
+  std::size_t n = 0;
+  for (auto _ : state) {
+    divsnav::nav::OdometrySample odometry;
+    odometry.distance_m = step_m * static_cast<double>(n);
+    odometry.timestamp_ns = static_cast<std::int64_t>(n) * 10'000'000;
+    odometry.pose =
+        divsnav::nav::Pose2{odometry.distance_m, 0.0, 0.001 * static_cast<double>(n % 7)};
+    benchmark::DoNotOptimize(controller.command(odometry));
+    if (++n == calls_per_lap) {
+      n = 0;
+      if (!controller.start(&route, divsnav::nav::OdometrySample{})) {
+        state.SkipWithError("the taught route cannot be replayed again");
+        return;
+      }
+    }
+  }
+  state.counters["us_per_call"] =
+      benchmark::Counter(1e-6 * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 // FromScratch: the published implementation's way — every frame, the w differences of the last
 // w + 1 frames are recomputed, each Otsu-thresholded, averaged into the change image, and the
 // change vector summed from it (OpenCV, as Cight does it).
@@ -335,6 +497,10 @@ class RatioReporter : public benchmark::BenchmarkReporter {
     ratio("Update/320x240", "Floor/320x240", 1.5);
     ratio("ReplayStep/640x480", "Update/640x480", 1.2);
     ratio("ReplayStepWithFloor/640x480", "Update/640x480", 1.2);
+    ratio("ReplayStepOpenLoop/640x480", "Update/640x480", 1.2);
+    ratio("ReplayStepPaper/640x480", "Update/640x480", 1.2);
+    ratio("ReplayStepContinuous/640x480", "Update/640x480", 1.2);
+    ratio("ReplayStepVisual/640x480", "Update/640x480", 1.2);
     ratio("FromScratch/640x480", "Update/640x480", 0.0);
     ratio("OpenCvRunningSum/640x480", "Update/640x480", 0.0);
   }
@@ -393,15 +559,22 @@ int main(int argc, char** argv) {
     tag += std::to_string(s.width);
     tag += 'x';
     tag += std::to_string(s.height);
-    benchmark::RegisterBenchmark(("Floor" + tag).c_str(), floorPass, s.width, s.height);
-    benchmark::RegisterBenchmark(("Update" + tag).c_str(), update, s.width, s.height);
-    benchmark::RegisterBenchmark(("ReplayStep" + tag).c_str(), replayStep, s.width, s.height,
-                                 false);
-    benchmark::RegisterBenchmark(("ReplayStepWithFloor" + tag).c_str(), replayStep, s.width,
-                                 s.height, true);
-    benchmark::RegisterBenchmark(("OpenCvRunningSum" + tag).c_str(), openCvRunningSum, s.width,
-                                 s.height);
-    benchmark::RegisterBenchmark(("FromScratch" + tag).c_str(), fromScratch, s.width, s.height);
+    const auto add = [&](const char* name, auto function, auto... args) {
+      std::string full = name;
+      full += tag;
+      benchmark::RegisterBenchmark(full.c_str(), function, s.width, s.height, args...);
+    };
+    add("Floor", floorPass);
+    add("Update", update);
+    add("ReplayStep", replayStep, false);
+    add("ReplayStepWithFloor", replayStep, true);
+    add("ReplayStepOpenLoop", replayMode, ReplayMode::kOpenLoop);
+    add("ReplayStepPaper", replayMode, ReplayMode::kPaper);
+    add("ReplayStepContinuous", replayMode, ReplayMode::kContinuous);
+    add("ReplayStepVisual", replayMode, ReplayMode::kVisual);
+    add("ReplayCommand", replayCommand);
+    add("OpenCvRunningSum", openCvRunningSum);
+    add("FromScratch", fromScratch);
   }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) {
