@@ -22,6 +22,7 @@ endif()
 
 option(DIVSNAV_WERROR "Treat warnings as errors (tools/setup and tools/check turn it on)" OFF)
 option(DIVSNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DIVSNAV_LIBFUZZER "Coverage-guided fuzzing: libFuzzer fuzz targets (clang only)" OFF)
 
 # Project-wide warning set. Third-party headers come in as SYSTEM through their imported targets,
 # so OpenCV's C++20 warnings never reach us and we never lower our own level for them.
@@ -33,6 +34,18 @@ target_compile_options(divsnav_warnings INTERFACE
 if(DIVSNAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+endif()
+# libFuzzer is guided by the coverage of the code a target reaches, not only of the target's own
+# file: every project object gets libFuzzer's coverage instrumentation (fuzzer-no-link), every
+# program links its runtime, and the fuzz targets (tests/fuzz) add libFuzzer's main. Without
+# the libraries instrumented the odometry CSV target sees 37 edges instead of 259.
+if(DIVSNAV_LIBFUZZER)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DIVSNAV_LIBFUZZER needs clang: -DCMAKE_C_COMPILER=clang "
+                        "-DCMAKE_CXX_COMPILER=clang++ (Debian: clang libclang-rt-14-dev)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=fuzzer-no-link)
 endif()
 
 enable_testing()

@@ -1,9 +1,8 @@
 # Fuzz targets for every parser (DESIGN.md §6). Each target defines LLVMFuzzerTestOneInput;
 # in the normal build it links the deterministic driver and runs as a ctest test (label fuzz)
 # over its corpus plus seeded mutations, also under ASan/UBSan in tools/check. With clang and
-# -DDIVSNAV_LIBFUZZER=ON they link libFuzzer instead, for coverage-guided runs by hand:
-#   build/tests/fuzz/fuzz_odometry_csv tests/fuzz/corpus/odometry_csv
-option(DIVSNAV_LIBFUZZER "Link fuzz targets against libFuzzer (clang only)" OFF)
+# -DDIVSNAV_LIBFUZZER=ON (root CMakeLists.txt: it instruments every project library the targets
+# reach) they link libFuzzer instead, for coverage-guided runs by hand (README, "Fuzzing").
 
 add_library(divsnav_fuzz_driver OBJECT fuzz_driver.cpp)
 target_link_libraries(divsnav_fuzz_driver PRIVATE divsnav_warnings)
@@ -29,3 +28,13 @@ function(divsnav_add_fuzz_target name)
 endfunction()
 
 divsnav_add_fuzz_target(odometry_csv SOURCES fuzz_odometry_csv.cpp LIBRARIES divsnav_eval)
+
+# The coverage-guided mode itself (labels fuzz, libfuzzer): a clang build of the targets against
+# libFuzzer in build/libfuzzer, whose targets must see the library code they call. Not in a
+# libFuzzer build itself.
+if(NOT DIVSNAV_LIBFUZZER)
+  add_test(NAME fuzz_libfuzzer_coverage
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/libfuzzer_coverage_test.sh ${PROJECT_SOURCE_DIR}
+            ${CMAKE_BINARY_DIR}/libfuzzer)
+  set_tests_properties(fuzz_libfuzzer_coverage PROPERTIES LABELS "fuzz;libfuzzer" TIMEOUT 1200)
+endif()

@@ -21,7 +21,10 @@ programs+=(modprobe rmmod) # tests/hardware/vivid_loopback.cpp, tests/kernel/har
 # tests/kernel: setup, vmrun, harness_exit_status_test.sh
 programs+=(apt-cache dpkg dpkg-deb depmod flock od sha256sum xz tar cpio gzip make gcc find sort
            du head tail cut mktemp timeout busybox qemu-system-x86_64)
+programs+=(clang clang++)  # tests/fuzz/libfuzzer_coverage_test.sh
 files=(/usr/share/qemu/qboot.rom /usr/include/stdio.h)  # vmrun's -bios; libc6-dev for the modules
+# libFuzzer's runtime, which clang links for -fsanitize=fuzzer
+files+=("$(clang -print-resource-dir 2>/dev/null)/lib/linux/libclang_rt.fuzzer-x86_64.a")
 
 mapfile -t listed < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$list" | grep -v '^$')
 # What installing the list brings: its packages and their direct dependencies (apt installs
