@@ -28,46 +28,19 @@ files+=("$(clang -print-resource-dir 2>/dev/null)/lib/linux/libclang_rt.fuzzer-x
 
 mapfile -t listed < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$list" | grep -v '^$')
 # What installing the list brings: its packages and their direct dependencies (apt installs
-# those with them: g++ brings gcc-12 and g++-12, which own cc and c++).
+# those with them: g++ brings gcc-12 and g++-12, which own cc and c++). One dpkg-query call.
 declare -A brought=()
-for pkg in "${listed[@]}"; do
-  brought[$pkg]="listed"
+for pkg in "${listed[@]}"; do brought[$pkg]="listed"; done
+while IFS=$'\t' read -r pkg deps; do
   while read -r dep; do
     [[ -n $dep && -z ${brought[$dep]:-} ]] && brought[$dep]="pulled in by $pkg"
-  done < <(dpkg-query -W -f='${Depends}, ${Pre-Depends}' "$pkg" 2>/dev/null |
-           tr ',|' '\n\n' | sed -e 's/(.*)//' -e 's/:.*//' -e 's/[[:space:]]//g')
-done
-# owner PATH: the package that ships PATH (usr-merged roots register /bin, /sbin, /lib paths;
-# alternatives and diversions resolved).
-owner() {
-  local real candidate pkg
-  real=$(readlink -f "$1")
-  for candidate in "$1" "${1#/usr}" "$real" "${real#/usr}"; do
-    pkg=$(dpkg -S "$candidate" 2>/dev/null | grep -v '^diversion by' | head -1 | cut -d: -f1)
-    if [[ -n $pkg ]]; then
-      echo "$pkg"
-      return
-    fi
-  done
-}
-check() {  # check WHAT PATH
-  local pkg priority
-  pkg=$(owner "$2")
-  if [[ -z $pkg ]]; then
-    echo "FAIL $1 ($2) belongs to no Debian package"
-    fail=1
-    return
-  fi
-  priority=$(dpkg-query -W -f='${Priority}' "$pkg" 2>/dev/null)
-  if [[ -n ${brought[$pkg]:-} ]]; then
-    echo "ok   $1: $pkg (${brought[$pkg]})"
-  elif [[ $priority == required ]]; then
-    echo "ok   $1: $pkg (priority required: in every Debian root)"
-  else
-    echo "FAIL $1 comes from $pkg (priority $priority): add $pkg to $list"
-    fail=1
-  fi
-}
+  done < <(tr ',|' '\n\n' <<<"$deps" | sed -e 's/(.*)//' -e 's/:.*//' -e 's/[[:space:]]//g')
+done < <(dpkg-query -W -f='${Package}\t${Depends}, ${Pre-Depends}\n' "${listed[@]}" 2>/dev/null)
+
+# Each program's and file's path, and the paths dpkg may have it under (usr-merged roots
+# register /bin, /sbin, /lib; alternatives and diversions resolved by readlink).
+declare -A path_of=()
+whats=()
 for program in "${programs[@]}"; do
   path=$(type -P "$program")
   if [[ -z $path ]]; then
@@ -75,7 +48,8 @@ for program in "${programs[@]}"; do
     fail=1
     continue
   fi
-  check "$program" "$path"
+  path_of[$program]=$path
+  whats+=("$program")
 done
 for file in "${files[@]}"; do
   if [[ ! -e $file ]]; then
@@ -83,6 +57,42 @@ for file in "${files[@]}"; do
     fail=1
     continue
   fi
-  check "$file" "$file"
+  path_of[$file]=$file
+  whats+=("$file")
+done
+candidates() {  # candidates PATH: the names dpkg may know PATH by, best first
+  local real
+  real=$(readlink -f "$1")
+  printf '%s\n' "$1" "${1#/usr}" "$real" "${real#/usr}"
+}
+mapfile -t all < <(for what in "${whats[@]}"; do candidates "${path_of[$what]}"; done | sort -u)
+# One dpkg -S call for every name: "package[, package…]: path" lines (diversions skipped).
+declare -A owner_of=()
+while read -r line; do
+  [[ $line =~ ^([^\ ]+)(,\ [^:]*)?:\ (/.*)$ ]] || continue
+  owner_of[${BASH_REMATCH[3]}]=${BASH_REMATCH[1]%%:*}
+done < <(dpkg -S "${all[@]}" 2>/dev/null)
+declare -A priority_of=()
+while read -r pkg priority; do
+  priority_of[$pkg]=$priority
+done < <(dpkg-query -W -f='${Package} ${Priority}\n' "${owner_of[@]}" 2>/dev/null)
+
+for what in "${whats[@]}"; do
+  pkg=
+  while read -r candidate; do
+    pkg=${owner_of[$candidate]:-}
+    [[ -n $pkg ]] && break
+  done < <(candidates "${path_of[$what]}")
+  if [[ -z $pkg ]]; then
+    echo "FAIL $what (${path_of[$what]}) belongs to no Debian package"
+    fail=1
+  elif [[ -n ${brought[$pkg]:-} ]]; then
+    echo "ok   $what: $pkg (${brought[$pkg]})"
+  elif [[ ${priority_of[$pkg]:-} == required ]]; then
+    echo "ok   $what: $pkg (priority required: in every Debian root)"
+  else
+    echo "FAIL $what comes from $pkg (priority ${priority_of[$pkg]:-unknown}): add $pkg to $list"
+    fail=1
+  fi
 done
 exit $fail
