@@ -138,8 +138,7 @@ TEST_F(DivsEval, AFrozenOrBlankReplayHasRowsWithoutAnEstimate) {
         frame = fault == "frozen" ? last : cv::Mat(frame.size(), CV_8UC1, cv::Scalar(0));
       }
       last = frame;
-      ASSERT_TRUE(writer.append(frame, {"", 0.05 * k, 0.016 * k, 0.016 * k, 0, 0}, error))
-          << error;
+      ASSERT_TRUE(writer.append(frame, {"", 0.05 * k, 0.016 * k, 0.016 * k, 0, 0}, error)) << error;
     }
     ASSERT_TRUE(writer.close(error)) << error;
     // WHEN divs-eval shift compares it with the teach
