@@ -19,7 +19,7 @@ double CameraModel::principalU_px() const {
 }
 
 double CameraModel::principalV_px() const {
-  return 0.5 * height - focalLength_px() * std::tan(pitch_deg * kDegToRad);
+  return 0.5 * height;
 }
 
 Pose2D CameraModel::cameraPose(const Pose2D& robot) const {
@@ -34,14 +34,19 @@ bool CameraModel::project(const Pose2D& robot, double x, double y, double z, dou
   const double s = std::sin(cam.theta_rad);
   const double dx = x - cam.x_m;
   const double dy = y - cam.y_m;
-  const double depth = dx * c + dy * s;
+  const double forward = dx * c + dy * s;
   const double left = -dx * s + dy * c;
+  const double down = mount_height_m - z;
+  const double pitch = pitch_deg * kDegToRad;
+  const double cos_p = std::cos(pitch);
+  const double sin_p = std::sin(pitch);
+  const double depth = forward * cos_p + down * sin_p;  // along the optical axis
   if (!(depth >= kMinDepth_m)) {
     return false;
   }
   const double f = focalLength_px();
   u = principalU_px() - f * left / depth;
-  v = principalV_px() - f * (z - mount_height_m) / depth;
+  v = principalV_px() + f * (down * cos_p - forward * sin_p) / depth;
   return true;
 }
 

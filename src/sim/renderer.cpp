@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numbers>
 
 #include "world_random.h"
@@ -29,6 +30,9 @@ constexpr double kPersonHeight_m = 1.7;
 constexpr double kSkyTexelsPerUnit = 128.0;  // cloud layer: one 512-texel tile per 4 units
 constexpr double kSkyHazeUnits = 3.0;        // clouds fade to haze towards the horizon
 constexpr double kSkyDarkening = 0.3;        // the sky is darker high up
+// A pitched camera casts its vertical surfaces in a level canvas at most this many times the
+// image's width (steeper views get coarser canvas columns instead of a wider canvas).
+constexpr int kMaxCanvasWidthFactor = 4;
 
 /// A surface ready for casting: geometry in world coordinates plus draw constants.
 struct CastSurface {
@@ -96,11 +100,25 @@ struct Renderer::State {
 
   // Camera constants.
   double f = 1, cx = 0, cy = 0, h = 0.5;
+  double cos_pitch = 1, sin_pitch = 0;
+  bool pitched = false;
   std::vector<double> col_k;  // (cx - (i + 0.5)) / f
 
+  // Vertical surfaces are cast per column of a level camera: the image itself when the camera
+  // is level; else a canvas with one row per image row (row j holds what the level directions
+  // of image row j see, which all share one down-per-forward slope) and canvas columns spaced
+  // by azimuth tangent 1 / canvas_f, then looked up per image pixel.
+  int canvas_w = 0;
+  double canvas_f = 1, canvas_cx = 0;
+  std::vector<double> canvas_k;       // per canvas column: (canvas_cx - (c + 0.5)) / canvas_f
+  std::vector<double> row_slope;      // per row: down per forward metre of its rays (±inf)
+  std::vector<double> row_forward;    // per row: forward component of its unit-z ray
+  std::vector<std::uint8_t> canvas;   // canvas_w * height, pitched only
+  std::vector<std::uint8_t> covered;  // canvas_w * height: 1 where a surface was painted
+
   // Per frame scratch.
-  std::vector<Hit> hits;       // width * kMaxHitsPerColumn
-  std::vector<int> hit_count;  // per column
+  std::vector<Hit> hits;       // canvas_w * kMaxHitsPerColumn
+  std::vector<int> hit_count;  // per canvas column
 
   std::array<std::int16_t, kNoiseTableSize> noise{};
   std::array<std::uint8_t, 256> lut{};
@@ -322,8 +340,52 @@ bool Renderer::configure(const World& world, const CameraModel& camera,
   for (int i = 0; i < w; ++i) {
     s.col_k[static_cast<std::size_t>(i)] = (s.cx - (i + 0.5)) / s.f;
   }
-  s.hits.resize(static_cast<std::size_t>(w) * kMaxHitsPerColumn);
-  s.hit_count.resize(static_cast<std::size_t>(w));
+  const double pitch = camera.pitch_deg * std::numbers::pi / 180.0;
+  s.cos_pitch = std::cos(pitch);
+  s.sin_pitch = std::sin(pitch);
+  s.pitched = camera.pitch_deg != 0.0;
+  const int hgt = camera.height;
+  s.row_slope.resize(static_cast<std::size_t>(hgt));
+  s.row_forward.resize(static_cast<std::size_t>(hgt));
+  double min_forward = 1.0;  // of the rows that look ahead
+  for (int j = 0; j < hgt; ++j) {
+    // The ray of row j, (x, (j + 0.5 - cy) / f, 1) in the camera, in the level frame.
+    const double b = ((j + 0.5) - s.cy) / s.f;
+    const double forward = s.cos_pitch - b * s.sin_pitch;
+    const double down = b * s.cos_pitch + s.sin_pitch;
+    s.row_forward[static_cast<std::size_t>(j)] = forward;
+    constexpr double kMinForward = 1e-6;
+    if (forward > kMinForward) {
+      s.row_slope[static_cast<std::size_t>(j)] = down / forward;
+      min_forward = std::min(min_forward, forward);
+    } else {  // looking past the vertical: no vertical surface ahead is seen
+      s.row_slope[static_cast<std::size_t>(j)] = down > 0.0
+                                                     ? std::numeric_limits<double>::infinity()
+                                                     : -std::numeric_limits<double>::infinity();
+    }
+  }
+  if (s.pitched) {
+    // Row j's pixels look along level azimuth tangents col_k / forward_j: the canvas spans the
+    // widest row, at the image's resolution while that fits kMaxCanvasWidthFactor widths.
+    const double scale = std::min(1.0, kMaxCanvasWidthFactor * min_forward);
+    s.canvas_f = s.f * scale;
+    s.canvas_w = static_cast<int>(std::ceil(w * scale / min_forward)) + 2;
+    s.canvas_cx = 0.5 * s.canvas_w;
+  } else {
+    s.canvas_f = s.f;
+    s.canvas_w = w;
+    s.canvas_cx = s.cx;
+  }
+  s.canvas_k.resize(static_cast<std::size_t>(s.canvas_w));
+  for (int c = 0; c < s.canvas_w; ++c) {
+    s.canvas_k[static_cast<std::size_t>(c)] = (s.canvas_cx - (c + 0.5)) / s.canvas_f;
+  }
+  const std::size_t canvas_size =
+      s.pitched ? static_cast<std::size_t>(s.canvas_w) * static_cast<std::size_t>(hgt) : 0;
+  s.canvas.resize(canvas_size);
+  s.covered.resize(canvas_size);
+  s.hits.resize(static_cast<std::size_t>(s.canvas_w) * kMaxHitsPerColumn);
+  s.hit_count.resize(static_cast<std::size_t>(s.canvas_w));
 
   detail::Rng nrng(detail::hash64(conditions.seed, 0x9015e));
   for (auto& n : s.noise) {
@@ -345,6 +407,12 @@ int mipLevel(double texels_per_pixel, int levels) {
 
 std::uint32_t toFixed(double texels) {
   return static_cast<std::uint32_t>(static_cast<std::int64_t>(std::llround(texels * 65536.0)));
+}
+
+/// toFixed() truncating instead of rounding (a conversion, no libm call), for per-pixel use on
+/// coordinates known to be far below 2^47 texels.
+inline std::uint32_t toFixedTruncated(double texels) {
+  return static_cast<std::uint32_t>(static_cast<std::int64_t>(texels * 65536.0));
 }
 
 /// ceil()/floor() of a pixel coordinate as an int, clamped first so that far-off-image values
@@ -466,21 +534,24 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
   const double floor_tpm = materialTexelsPerMetre(env.floor);
   const double ceil_tpm = materialTexelsPerMetre(Material::kCeiling);
   // Draws one row of a horizontal plane z_m above (or below) the camera seen from (ox, oy):
-  // texel * keep * gain + haze * (1 - keep). Returns the row's first point and per-column step.
-  auto plane = [&](std::uint8_t* row, double ox, double oy, double depth, const Texture& tex,
-                   double tpm, double z_m, double keep, double gain) {
-    depth = std::min(depth, kMaxPlaneDepth_m);
+  // texel * keep * gain + haze * (1 - keep). The row's rays meet the plane at t times their
+  // level-frame direction (forward, k_i left, ±1 up or down per unit of t): a pitched row is
+  // still one line across the heading, at forward distance t * forward. Returns the row's
+  // first point and per-column step.
+  auto plane = [&](std::uint8_t* row, double ox, double oy, double t, double forward,
+                   const Texture& tex, double tpm, double z_m, double keep, double gain) {
+    t = std::min(t, kMaxPlaneDepth_m);
     const int level =
-        mipLevel(depth / f * tpm * std::sqrt(std::max(1.0, depth / z_m)), tex.levels());
+        mipLevel(t / f * tpm * std::sqrt(std::max(1.0, std::abs(t * forward) / z_m)), tex.levels());
     const double tpm_l = tpm / static_cast<double>(1 << level);
     const int l2 = tex.log2Size() - level;
     const std::uint32_t mask = (1u << l2) - 1u;
     const std::uint8_t* data = tex.levelData(level);
-    // Floor point of column i: camera + depth * (forward + k_i * left), k_i linear in i.
+    // Plane point of column i: camera + t * (forward * heading + k_i * left), k_i linear in i.
     const double k0 = s.col_k[0];
-    const double px = ox + depth * (c - k0 * sn);
-    const double py = oy + depth * (sn + k0 * c);
-    const double step = depth / f;  // k decreases by 1/f per column
+    const double px = ox + t * (forward * c - k0 * sn);
+    const double py = oy + t * (forward * sn + k0 * c);
+    const double step = t / f;  // k decreases by 1/f per column
     std::uint32_t u = toFixed(px * tpm_l), v = toFixed(py * tpm_l);
     const std::uint32_t du = toFixed(step * sn * tpm_l), dv = toFixed(-step * c * tpm_l);
     const int a = static_cast<int>(std::lround(256.0 * keep * gain));
@@ -507,11 +578,15 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
   };
   for (int j = 0; j < hgt; ++j) {
     std::uint8_t* row = out.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(w);
-    const double dv = (j + 0.5) - cy;
+    // Row j's rays, scaled by f: (f * k, dv cos p + f sin p down, f cos p - dv sin p forward).
+    const double dv_image = (j + 0.5) - cy;
+    const double dv = dv_image * s.cos_pitch + f * s.sin_pitch;
+    const double forward = s.row_forward[static_cast<std::size_t>(j)];
     if (dv > 1e-9) {
-      const double depth = f * h / dv;
-      const auto line =
-          plane(row, cam.x_m, cam.y_m, depth, floor_tex, floor_tpm, h, hazeKeep(env, depth), 1.0);
+      const double t = f * h / dv;
+      const double depth = t * forward;  // the row's forward distance on the floor
+      const auto line = plane(row, cam.x_m, cam.y_m, t, forward, floor_tex, floor_tpm, h,
+                              hazeKeep(env, std::abs(depth)), 1.0);
       // Shadows: the row's floor point of column i is line[0..1] + i * line[2..3].
       int lo = w, hi = -1;
       auto mark = [&](double t0, double t1) {
@@ -574,20 +649,22 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       }
     } else if (dv < -1e-9 && env.has_ceiling) {
       const double zc = env.ceiling_height_m - h;
-      (void)plane(row, cam.x_m, cam.y_m, f * zc / -dv, ceil_tex, ceil_tpm, zc, 1.0, 1.0);
+      (void)plane(row, cam.x_m, cam.y_m, f * zc / -dv, forward, ceil_tex, ceil_tpm, zc, 1.0, 1.0);
     } else if (dv < -1e-9) {
       // Sky: a cloud layer 1 unit up seen from a fixed origin, so it rotates with the heading
       // but never translates (it is at infinity); it fades into the haze at the horizon.
-      const double depth = f / -dv;
-      const double keep = std::exp2(-depth / kSkyHazeUnits);
-      (void)plane(row, 0.0, 0.0, depth, sky_tex, kSkyTexelsPerUnit, 1.0, keep,
+      const double t = f / -dv;
+      const double keep = std::exp2(-std::abs(t * forward) / kSkyHazeUnits);
+      (void)plane(row, 0.0, 0.0, t, forward, sky_tex, kSkyTexelsPerUnit, 1.0, keep,
                   1.0 - kSkyDarkening * keep);
     } else {
       std::memset(row, haze, static_cast<std::size_t>(w));
     }
   }
 
-  // 2. Vertical surfaces: collect the hits of every column.
+  // 2. Vertical surfaces: collect the hits of every (canvas) column.
+  const int cw = s.canvas_w;
+  const double cf = s.canvas_f;
   std::fill(s.hit_count.begin(), s.hit_count.end(), 0);
   auto addHit = [&](int col, double depth, double u_m, double shade, const CastSurface* surf) {
     Hit* hs = s.hits.data() + static_cast<std::size_t>(col) * kMaxHitsPerColumn;
@@ -634,9 +711,9 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
         cb_f = kNear_m;
         cb_l = la + t * dla;
       }
-      const double ua = s.cx - f * ca_l / ca_f, ub = s.cx - f * cb_l / cb_f;
+      const double ua = s.canvas_cx - cf * ca_l / ca_f, ub = s.canvas_cx - cf * cb_l / cb_f;
       const int i0 = std::max(0, ceilPx(std::min(ua, ub) - 0.5));
-      const int i1 = std::min(w - 1, floorPx(std::max(ua, ub) - 0.5));
+      const int i1 = std::min(cw - 1, floorPx(std::max(ua, ub) - 0.5));
       if (i0 > i1) {
         return;
       }
@@ -644,7 +721,7 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       const double side = (cam.x_m - cs.x0) * cs.nx + (cam.y_m - cs.y0) * cs.ny;
       const double shade = side >= 0 ? cs.shade_pos : cs.shade_neg;
       for (int i = i0; i <= i1; ++i) {
-        const double k = s.col_k[static_cast<std::size_t>(i)];
+        const double k = s.canvas_k[static_cast<std::size_t>(i)];
         const double denom = dfa * k - dla;
         if (std::abs(denom) < 1e-12) {
           continue;
@@ -674,11 +751,11 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       if (lo >= hi) {
         return;
       }
-      const double ua = s.cx - f * std::tan(hi), ub = s.cx - f * std::tan(lo);
+      const double ua = s.canvas_cx - cf * std::tan(hi), ub = s.canvas_cx - cf * std::tan(lo);
       const int i0 = std::max(0, ceilPx(ua - 0.5));
-      const int i1 = std::min(w - 1, floorPx(ub - 0.5));
+      const int i1 = std::min(cw - 1, floorPx(ub - 0.5));
       for (int i = i0; i <= i1; ++i) {
-        const double k = s.col_k[static_cast<std::size_t>(i)];
+        const double k = s.canvas_k[static_cast<std::size_t>(i)];
         const double qa = 1.0 + k * k, qb = fc + k * lc, qc = d2 - r2;
         const double disc = qb * qb - qa * qc;
         if (disc < 0.0) {
@@ -703,8 +780,15 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
     cast(cs);
   }
 
-  // 3. Paint every column far to near.
-  for (int i = 0; i < w; ++i) {
+  // 3. Paint every column far to near: into the image, or for a pitched camera into the
+  // canvas, whose row j covers the heights h - depth * row_slope[j] of image row j.
+  std::uint8_t* target = s.pitched ? s.canvas.data() : out.data();
+  if (s.pitched) {
+    std::fill(s.covered.begin(), s.covered.end(), std::uint8_t{0});
+  }
+  const double* slope_begin = s.row_slope.data();
+  const double* slope_end = slope_begin + hgt;
+  for (int i = 0; i < cw; ++i) {
     Hit* hs = s.hits.data() + static_cast<std::size_t>(i) * kMaxHitsPerColumn;
     const int n = s.hit_count[static_cast<std::size_t>(i)];
     for (int a = 1; a < n; ++a) {  // insertion sort, farthest first
@@ -721,9 +805,18 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       const CastSurface& cs = *hit.surface;
       const double depth = static_cast<double>(hit.depth);
       const double inv = f / depth;
-      const double vtop = cy - (cs.z1 - h) * inv, vbot = cy - (cs.z0 - h) * inv;
-      const int j0 = std::max(0, ceilPx(vtop - 0.5));
-      const int j1 = std::min(hgt, ceilPx(vbot - 0.5));
+      int j0 = 0;
+      int j1 = 0;
+      if (s.pitched) {  // the rows whose ray meets the surface's height range at this depth
+        j0 = static_cast<int>(std::lower_bound(slope_begin, slope_end, (h - cs.z1) / depth) -
+                              slope_begin);
+        j1 = static_cast<int>(std::lower_bound(slope_begin, slope_end, (h - cs.z0) / depth) -
+                              slope_begin);
+      } else {
+        const double vtop = cy - (cs.z1 - h) * inv, vbot = cy - (cs.z0 - h) * inv;
+        j0 = std::max(0, ceilPx(vtop - 0.5));
+        j1 = std::min(hgt, ceilPx(vbot - 0.5));
+      }
       if (j0 >= j1) {
         continue;
       }
@@ -735,13 +828,44 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
       const std::uint8_t* data = tex.levelData(level);
       const std::uint32_t ufix = toFixed(hit.u_m * tpm_l);
       const std::uint32_t tu = (ufix >> 16) & mask;
-      std::uint32_t v = toFixed(((cs.z1 + cs.v_off - h) + ((j0 + 0.5) - cy) / inv) * tpm_l);
-      const std::uint32_t dv = toFixed(tpm_l / inv);
       const double keep = hazeKeep(env, depth);
       const int ga = static_cast<int>(std::lround(256.0 * static_cast<double>(hit.shade) * keep));
       const int gb = static_cast<int>(std::lround(256.0 * haze * (1.0 - keep)));
-      std::uint8_t* p = out.data() + static_cast<std::size_t>(j0) * static_cast<std::size_t>(w) +
-                        static_cast<std::size_t>(i);
+      const std::size_t stride = static_cast<std::size_t>(s.pitched ? cw : w);
+      std::uint8_t* p =
+          target + static_cast<std::size_t>(j0) * stride + static_cast<std::size_t>(i);
+      const bool magnified = level == 0 && tpm_l / inv < 1.0;
+      if (s.pitched) {
+        // Texture row of image row j: the height h - depth * row_slope[j] below the top.
+        const double v0 = (cs.z1 + cs.v_off - h) * tpm_l;
+        const double dv_per_slope = depth * tpm_l;
+        std::uint8_t* mark_at =
+            s.covered.data() + static_cast<std::size_t>(j0) * stride + static_cast<std::size_t>(i);
+        const double* slope = s.row_slope.data() + j0;
+        // Every painted row's slope is finite, and its height within the surface's: v stays
+        // within a surface height of texels, far from overflowing the conversion.
+        if (magnified) {
+          for (int j = j0; j < j1; ++j) {
+            const std::uint32_t v = toFixedTruncated(v0 + dv_per_slope * *slope++) - kHalfTexel;
+            *p = static_cast<std::uint8_t>(
+                (bilinear(data, l2, mask, ufix - kHalfTexel, v) * ga + gb) >> 8);
+            *mark_at = 1;
+            p += stride;
+            mark_at += stride;
+          }
+        } else {
+          for (int j = j0; j < j1; ++j) {
+            const std::uint32_t v = toFixedTruncated(v0 + dv_per_slope * *slope++);
+            *p = static_cast<std::uint8_t>((data[(((v >> 16) & mask) << l2) | tu] * ga + gb) >> 8);
+            *mark_at = 1;
+            p += stride;
+            mark_at += stride;
+          }
+        }
+        continue;
+      }
+      std::uint32_t v = toFixed(((cs.z1 + cs.v_off - h) + ((j0 + 0.5) - cy) / inv) * tpm_l);
+      const std::uint32_t dv = toFixed(tpm_l / inv);
       if (level == 0 && dv < kOneTexel) {
         // Close to the camera: bilinear, so texels do not show as blocks.
         v -= kHalfTexel;
@@ -756,6 +880,33 @@ bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t
           *p = static_cast<std::uint8_t>((data[(((v >> 16) & mask) << l2) | tu] * ga + gb) >> 8);
           p += w;
           v += dv;
+        }
+      }
+    }
+  }
+  // A pitched camera: each image pixel takes the canvas pixel its level direction falls in,
+  // where a surface was painted. Image row j's pixel i looks along the level azimuth tangent
+  // col_k[i] / forward_j, i.e. canvas column canvas_cx + (i + 0.5 - cx) * canvas_f / (f *
+  // forward_j).
+  if (s.pitched) {
+    for (int j = 0; j < hgt; ++j) {
+      const double forward = s.row_forward[static_cast<std::size_t>(j)];
+      if (!std::isfinite(s.row_slope[static_cast<std::size_t>(j)])) {
+        continue;  // looking past the vertical: nothing was painted
+      }
+      const double scale = cf / (f * forward);  // canvas columns per image column
+      const double offset = s.canvas_cx - s.cx * scale;
+      // Image columns whose canvas column is within the canvas.
+      const int i0 = std::max(0, ceilPx(-offset / scale - 0.5));
+      const int i1 = std::min(w - 1, floorPx((cw - offset) / scale - 0.5));
+      const std::size_t row = static_cast<std::size_t>(j) * static_cast<std::size_t>(cw);
+      const std::uint8_t* src = s.canvas.data() + row;
+      const std::uint8_t* cov = s.covered.data() + row;
+      std::uint8_t* dst = out.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(w);
+      for (int i = i0; i <= i1; ++i) {
+        const int col = static_cast<int>(offset + (i + 0.5) * scale);  // ≥ 0 here
+        if (col < cw && cov[col] != 0) {
+          dst[i] = src[col];
         }
       }
     }

@@ -11,7 +11,8 @@
 namespace divsnav::sim {
 namespace {
 
-void renderPreset(benchmark::State& state, WorldPreset preset, bool conditions) {
+void renderPreset(benchmark::State& state, WorldPreset preset, bool conditions,
+                  double pitch_deg = 0.0) {
   WorldConfig wc;
   wc.preset = preset;
   wc.route = {{0, 0, 0}, {10, 0, 0}};
@@ -28,8 +29,10 @@ void renderPreset(benchmark::State& state, WorldPreset preset, bool conditions) 
     cond.auto_exposure_step = 0.1;
     cond.light_direction_deg = 40;
   }
+  CameraModel camera;
+  camera.pitch_deg = pitch_deg;  // a pitched camera casts walls in a level canvas
   Renderer r;
-  if (!r.configure(*world, {}, cond, &error)) {
+  if (!r.configure(*world, camera, cond, &error)) {
     state.SkipWithError(error.c_str());
     return;
   }
@@ -63,6 +66,10 @@ BENCHMARK_CAPTURE(renderPreset, entrance, WorldPreset::kEntrance, false)
 BENCHMARK_CAPTURE(renderPreset, parking, WorldPreset::kParking, false)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(renderPreset, parking_conditions, WorldPreset::kParking, true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(renderPreset, corridor_pitch10, WorldPreset::kCorridor, false, 10.0)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(renderPreset, parking_pitch10, WorldPreset::kParking, false, 10.0)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(generatePreset, corridor, WorldPreset::kCorridor)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(generatePreset, parking, WorldPreset::kParking)->Unit(benchmark::kMillisecond);

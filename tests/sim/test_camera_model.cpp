@@ -75,6 +75,31 @@ TEST(CameraModel, PitchDownMovesTheHorizonUp) {
   EXPECT_NEAR(v, 240.0 - kF * std::tan(5.0 * std::numbers::pi / 180.0), 1e-6);
 }
 
+TEST(CameraModel, PitchIsARotationOfTheCamera) {
+  // GIVEN a camera 0.5 m up pitched 30 deg down
+  CameraModel cam;
+  cam.pitch_deg = 30.0;
+  const double p = 30.0 * std::numbers::pi / 180.0;
+  double u = 0, v = 0;
+  // WHEN a floor point 1 m ahead THEN it projects through the rotated axes: depth along the
+  // optical axis x cos p + h sin p, below it h cos p - x sin p (the principal point stays put)
+  EXPECT_DOUBLE_EQ(cam.principalV_px(), 240.0);
+  ASSERT_TRUE(cam.project({}, 1.0, 0.0, 0.0, u, v));
+  const double depth = std::cos(p) + 0.5 * std::sin(p);
+  EXPECT_NEAR(v, 240.0 + kF * (0.5 * std::cos(p) - std::sin(p)) / depth, 1e-9);
+  // WHEN a floor point 1 m ahead and 0.5 m left THEN its column shrinks with that depth
+  ASSERT_TRUE(cam.project({}, 1.0, 0.5, 0.0, u, v));
+  EXPECT_NEAR(u, 320.0 - kF * 0.5 / depth, 1e-9);
+  // AND a vertical pole off to the side leans in the image: its foot and its top at 1 m above
+  // the camera are in different columns (they would share one were pitch a shift of the image)
+  double u_foot = 0, u_top = 0;
+  ASSERT_TRUE(cam.project({}, 3.0, 1.0, 0.0, u_foot, v));
+  ASSERT_TRUE(cam.project({}, 3.0, 1.0, 1.5, u_top, v));
+  EXPECT_NEAR(u_foot, 320.0 - kF * 1.0 / (3.0 * std::cos(p) + 0.5 * std::sin(p)), 1e-9);
+  EXPECT_NEAR(u_top, 320.0 - kF * 1.0 / (3.0 * std::cos(p) - 1.0 * std::sin(p)), 1e-9);
+  EXPECT_LT(u_top, u_foot - 20.0);
+}
+
 TEST(CameraModel, ForwardOffsetMovesTheOpticalCentre) {
   // GIVEN a camera 0.2 m ahead of the robot centre
   CameraModel cam;

@@ -221,6 +221,61 @@ TEST(Renderer, DrawsAKnownObjectWhereProjectSaysItIs) {
   EXPECT_NE(img[static_cast<std::size_t>(v) * 640 + static_cast<std::size_t>(u)], 0);
 }
 
+TEST(Renderer, APitchedCameraIsARotatedPinhole) {
+  // GIVEN a black box 4 m ahead, 1.2 m to the left, from the floor to 0.8 m, and a thin black
+  // pole to the right, seen by a camera pitched 15 deg down
+  World w = emptyOutdoor();
+  (void)w.addObject({4.0, 1.2, false}, markerBox(4.0, 1.2, 0.3, 0.0, 0.8));
+  w.addStructure(markerPole(4.0, -1.0, 0.02, 1.0));
+  CameraModel cam;
+  cam.pitch_deg = 15.0;
+  const auto img = renderOnce(w, cam, {}, {}, 0.0);
+  ASSERT_EQ(img.size(), 640u * 480u);
+  // WHEN the box's corners are projected THEN the black pixels left of the centre fill their
+  // bounding box (pixel centres inside), +-1 px
+  double umin = 1e9, umax = -1e9, vmin = 1e9, vmax = -1e9;
+  for (double x : {3.7, 4.3}) {
+    for (double y : {0.9, 1.5}) {
+      for (double z : {0.0, 0.8}) {
+        double u = 0, v = 0;
+        ASSERT_TRUE(cam.project({}, x, y, z, u, v));
+        umin = std::min(umin, u);
+        umax = std::max(umax, u);
+        vmin = std::min(vmin, v);
+        vmax = std::max(vmax, v);
+      }
+    }
+  }
+  int c0 = 640, c1 = -1, r0 = 480, r1 = -1;
+  for (int j = 0; j < 480; ++j) {
+    for (int i = 0; i < 320; ++i) {
+      if (img[static_cast<std::size_t>(j) * 640 + static_cast<std::size_t>(i)] == 0) {
+        c0 = std::min(c0, i);
+        c1 = std::max(c1, i);
+        r0 = std::min(r0, j);
+        r1 = std::max(r1, j);
+      }
+    }
+  }
+  ASSERT_GE(c1, 0) << "box not drawn";
+  EXPECT_NEAR(c0, std::ceil(umin - 0.5), 1.0);
+  EXPECT_NEAR(c1, std::floor(umax - 0.5), 1.0);
+  EXPECT_NEAR(r0, std::ceil(vmin - 0.5), 1.0);
+  EXPECT_NEAR(r1, std::ceil(vmax - 0.5) - 1.0, 1.0);
+  // AND the pole leans as project() says: its black pixels sit at its projected column on the
+  // row of every height, and its top is well right of its foot
+  double u_foot = 0, u_top = 0, v = 0;
+  for (double z : {0.1, 0.5, 0.9}) {
+    double u = 0;
+    ASSERT_TRUE(cam.project({}, 4.0, -1.0, z, u, v));
+    const auto row = static_cast<int>(v);
+    std::vector<std::uint8_t> line(img.begin() + row * 640, img.begin() + (row + 1) * 640);
+    EXPECT_NEAR(blackCentroid(line, 640, 320, 640), u, 1.0) << "z = " << z;
+    (z < 0.5 ? u_foot : u_top) = u;
+  }
+  EXPECT_GT(u_top, u_foot + 5.0);
+}
+
 TEST(Renderer, OneSidedFacesAreSeenOnlyFromOutside) {
   auto blackPixels = [](const std::vector<std::uint8_t>& img) {
     return std::count(img.begin(), img.end(), std::uint8_t{0});

@@ -10,16 +10,15 @@ namespace divsnav::sim {
 /// \brief The simulated webcam: an ideal pinhole camera mounted on the robot.
 ///
 /// Geometry: the optical centre sits forward_offset_m ahead of the robot centre along its
-/// heading, mount_height_m above the floor; the optical axis is horizontal along the heading.
+/// heading, mount_height_m above the floor; the optical axis points along the heading, tilted
+/// down by pitch_deg (a rotation about the camera's horizontal axis; no roll, no yaw against
+/// the heading). A point forward f_m, left l_m and down d_m from the optical centre (robot
+/// frame) is at depth z = f_m cos p + d_m sin p along the optical axis and
+/// u = cx − focal · l_m / z, v = cy + focal · (d_m cos p − f_m sin p) / z.
 /// Pixel coordinates are continuous: u grows to the right, v downwards, pixel (i, j) covers
-/// [i, i+1) x [j, j+1) and its centre is (i + 0.5, j + 0.5). Principal point
-/// (principalU_px(), principalV_px()), focal length focalLength_px() (square pixels).
-///
-/// \b Pitch approximation: a pitch is modelled as a vertical shift of the principal point by
-/// -f * tan(pitch) (looking down, pitch > 0, moves the horizon up in the image), not as a true
-/// rotation. Vertical world lines therefore stay vertical in the image, which is what the
-/// column ray caster needs. It is exact at the image's centre row and a good approximation for
-/// the few degrees a webcam is tilted; project() and Renderer::render() use the same model.
+/// [i, i+1) x [j, j+1) and its centre is (i + 0.5, j + 0.5). Principal point (width / 2,
+/// height / 2), focal length focalLength_px() (square pixels). A pitched camera sees vertical
+/// world lines converge: off the image centre they lean.
 ///
 /// Plain value type; all methods are const, allocation-free and real-time safe.
 struct CameraModel {
@@ -34,7 +33,7 @@ struct CameraModel {
   [[nodiscard]] double focalLength_px() const;
   /// \brief Principal point column, pixels (width / 2).
   [[nodiscard]] double principalU_px() const;
-  /// \brief Principal point row including the pitch shift, pixels: height/2 - f*tan(pitch).
+  /// \brief Principal point row, pixels (height / 2): where the optical axis meets the image.
   [[nodiscard]] double principalV_px() const;
 
   /// \brief Projects the world point (x, y, z up), metres, seen from \a robot, to pixel (u, v).

@@ -19,10 +19,17 @@ namespace divsnav::sim {
 /// nearest-texel lookups; floor and ceiling are cast per row; the sky is a cloud layer seen from
 /// a fixed origin, so it rotates with the heading but shows no parallax, fading into the haze
 /// at the horizon. Then shading from Conditions::light_direction_deg, floor shadows, haze,
-/// gamma/gain, auto-exposure and sensor noise. The geometry is exactly CameraModel::project()'s
-/// (including its pitch approximation): a pixel is covered when its centre is.
+/// gamma/gain, auto-exposure and sensor noise. The geometry is CameraModel::project()'s, pitch
+/// included (a rotated pinhole): a pixel is covered when its centre is. A level camera casts
+/// its image columns directly; a pitched one draws floor, ceiling and sky per image row
+/// exactly (a row of a camera without roll meets a horizontal plane in a line across the
+/// heading) and casts vertical surfaces per column of a level canvas whose row j holds image
+/// row j's rays; each pixel then takes the canvas column nearest its level azimuth (within half
+/// a canvas column; canvas columns are image-column sized unless the view is steep enough to
+/// need more than four image widths of canvas, when they get coarser).
 ///
-/// Cost: about 1 ms (corridor, entrance) to 2 ms (parking) per 640x480 frame on one core.
+/// Cost per 640x480 frame on one core: about 1 ms (corridor, entrance) to 2 ms (parking) level,
+/// 1.3 to 1.5 times that pitched.
 ///
 /// Not modelled: shadows on vertical surfaces (walls only shade by their own orientation),
 /// inter-reflections, lens distortion, blur and vignetting, motion blur, rolling shutter;
