@@ -8,8 +8,10 @@ namespace divsnav::core {
 namespace {
 
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
-// Rays closer than this to the horizon (radians) do not meet the floor within the grid.
+// Rays closer than this to the horizon (radians) do not meet the floor within the grid; rays
+// closer than this to the vertical (or past it) do not look at the floor ahead.
 constexpr double kMinDepression_rad = 1e-3;
+constexpr double kMaxDepression_rad = 0.5 * std::numbers::pi - 1e-3;
 
 }  // namespace
 
@@ -49,9 +51,13 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   }
   focal_px_ = 0.5 * width / std::tan(0.5 * ground.camera_hfov_deg * kRadPerDeg);
   const double pitch = ground.camera_pitch_deg * kRadPerDeg;
-  // Every second image row from the bottom up, while the floor it sees is within far_m.
+  // Every second image row from the bottom up, while the floor it sees is within far_m. Rows
+  // at or past the vertical (a steep pitch with a tall field of view) see no floor ahead.
   for (int v = height - 1; v >= 0; v -= 2) {
     const double depression = std::atan((v + 0.5 - 0.5 * height) / focal_px_) + pitch;
+    if (depression > kMaxDepression_rad) {
+      continue;
+    }
     if (depression < kMinDepression_rad) {
       break;
     }
@@ -59,11 +65,11 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
     if (distance > ground.far_m) {
       break;
     }
-    row_distance_m_.push_back(distance);
+    row_distance_m_.push_back(ground.camera_forward_m + distance);
   }
   std::reverse(row_distance_m_.begin(), row_distance_m_.end());  // far rows first
   if (row_distance_m_.size() < 2) {
-    return "the camera sees less than two grid rows of floor within ground_far";
+    return "the camera sees less than two grid rows of floor ahead within ground_far";
   }
   grid_width_ = 2 * bins_;
   grid_height_ = static_cast<int>(row_distance_m_.size());
@@ -100,6 +106,7 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
   const double cos_pitch = std::cos(pitch);
   const double sin_pitch = std::sin(pitch);
   const double h = params_.camera_height_m;
+  const double a = params_.camera_forward_m;
   const double cx = 0.5 * width_;
   const double cy = 0.5 * height_;
   const double cell_m = 2.0 * params_.half_width_m / grid_width_;
@@ -109,7 +116,8 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
 
   // 1. Each cell's footprint: the image columns between its projected edges on two image rows
   // (its centre's and the one above). Edges are shared by neighbours; the floor point of an
-  // edge is seen by the camera yawed left by yaw_rad, then pitched down.
+  // edge is seen by the camera of a robot yawed left by yaw_rad about its turning centre (the
+  // camera a ahead of it), then pitched down.
   for (int r = 0; r < grid_height_; ++r) {
     const double x = row_distance_m_[static_cast<std::size_t>(r)];
     double previous_u = 0.0;
@@ -117,7 +125,7 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
     bool previous_valid = false;
     for (int e = 0; e <= grid_width_; ++e) {
       const double y = params_.half_width_m - e * cell_m;
-      const double forward = x * cos_yaw + y * sin_yaw;
+      const double forward = x * cos_yaw + y * sin_yaw - a;
       const double left = -x * sin_yaw + y * cos_yaw;
       const double z = forward * cos_pitch + h * sin_pitch;
       const double down = h * cos_pitch - forward * sin_pitch;

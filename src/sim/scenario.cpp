@@ -224,7 +224,8 @@ void parseControl(const toml::table& table, nav::NavParams& p) {
       r.fail(*r.take("mode"), "mode must be open_loop, paper or continuous");
     }
   }
-  for (const char* camera_key : {"camera_height", "camera_pitch", "camera_hfov"}) {
+  for (const char* camera_key :
+       {"camera_height", "camera_pitch", "camera_hfov", "camera_forward"}) {
     if (const toml::node* node = r.take(camera_key)) {
       r.fail(*node, std::string(camera_key) + " comes from the [camera] table in a scenario");
     }
@@ -379,6 +380,7 @@ std::optional<Scenario> parseScenario(const std::string& text, const std::string
   s.nav.ground.camera_height_m = s.camera.mount_height_m;
   s.nav.ground.camera_pitch_deg = s.camera.pitch_deg;
   s.nav.ground.camera_hfov_deg = s.camera.hfov_deg;
+  s.nav.ground.camera_forward_m = s.camera.forward_offset_m;
   s.world.route = routePolyline(s.route);
   return s;
 }

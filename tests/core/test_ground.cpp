@@ -47,6 +47,52 @@ TEST(GroundProfile, RefusesGeometriesWithoutFloorAndBadParameters) {
   EXPECT_FALSE(profile.push(ImageView{frame.data(), 640, 480, 640}, 0.0));
 }
 
+TEST(GroundProfile, RowsLookingPastTheVerticalAreNotUsed) {
+  // GIVEN a very wide camera pitched 60° down: its lower rows look past the vertical, where
+  // h / tan(depression) is a negative distance
+  GroundParams steep;
+  steep.camera_pitch_deg = 60.0;
+  steep.camera_hfov_deg = 170.0;
+  GroundProfile profile;
+  ASSERT_FALSE(profile.configure(steep, DivsParams{}, 640, 480).has_value());
+  // THEN the grid holds exactly the rows that see the floor ahead within 6 m, far first
+  const double f = 320.0 / std::tan(85.0 * 3.14159265358979 / 180.0);
+  int rows = 0;
+  for (int v = 479; v >= 0; v -= 2) {
+    const double depression = std::atan((v + 0.5 - 240.0) / f) + 60.0 * 3.14159265358979 / 180.0;
+    if (depression > 1e-3 && depression < 0.5 * 3.14159265358979 - 1e-3 &&
+        0.5 / std::tan(depression) <= 6.0) {
+      ++rows;
+    }
+  }
+  EXPECT_EQ(profile.gridHeight(), rows);
+  ASSERT_EQ(profile.rowDistances_m().size(), static_cast<std::size_t>(rows));
+  for (std::size_t r = 1; r < profile.rowDistances_m().size(); ++r) {
+    EXPECT_GT(profile.rowDistances_m()[r], 0.0);
+    EXPECT_LT(profile.rowDistances_m()[r], profile.rowDistances_m()[r - 1]);
+  }
+  EXPECT_GT(profile.effectiveDistance_m(), 0.0);
+  // AND frames are sampled without touching memory outside them (the sanitizer build checks)
+  std::vector<std::uint8_t> frame(640 * 480, 90);
+  EXPECT_FALSE(profile.push(ImageView{frame.data(), 640, 480, 640}, 0.1));
+}
+
+TEST(GroundProfile, DistancesAreFromTheTurningCentre) {
+  // GIVEN the default camera and the same camera 0.15 m ahead of the robot's turning centre
+  GroundProfile centred;
+  ASSERT_FALSE(centred.configure(GroundParams{}, DivsParams{}, 640, 480).has_value());
+  GroundParams ahead_params;
+  ahead_params.camera_forward_m = 0.15;
+  GroundProfile ahead;
+  ASSERT_FALSE(ahead.configure(ahead_params, DivsParams{}, 640, 480).has_value());
+  // THEN the same rows are 0.15 m farther from the centre, and so is the look-ahead point
+  ASSERT_EQ(ahead.gridHeight(), centred.gridHeight());
+  for (std::size_t r = 0; r < ahead.rowDistances_m().size(); ++r) {
+    EXPECT_DOUBLE_EQ(ahead.rowDistances_m()[r], centred.rowDistances_m()[r] + 0.15);
+  }
+  EXPECT_NEAR(ahead.effectiveDistance_m(), centred.effectiveDistance_m() + 0.15, 1e-12);
+}
+
 TEST(GroundLateralEstimator, ReadsAFractionalShiftInMetres) {
   // GIVEN a smooth 32-bin profile and its copy moved 2.4 bins to the right (5 cm bins)
   const auto profile = [](double x) {

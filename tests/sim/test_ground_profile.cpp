@@ -1,5 +1,6 @@
 // The ground profile (core::GroundProfile, core::GroundLateralEstimator) on rendered worlds:
-// a sideways offset is read in metres, and the yaw compensation undoes a turned camera.
+// a sideways offset is read in metres, the yaw compensation undoes a turned camera, and a
+// pitched camera mounted ahead of the turning centre sees the floor where it is.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -25,12 +26,22 @@ class GroundProfileOnWorld : public ::testing::TestWithParam<WorldPreset> {
     std::string error;
     world_ = World::generate(wc, &error);
     ASSERT_TRUE(world_) << error;
-    ASSERT_TRUE(renderer_.configure(*world_, {}, {}, &error)) << error;
+    useCamera({});
+  }
+
+  // Renders through \a camera; the ground profile is told its mount, as a robot's config would.
+  void useCamera(const CameraModel& camera) {
+    std::string error;
+    ASSERT_TRUE(renderer_.configure(*world_, camera, {}, &error)) << error;
+    ground_.camera_height_m = camera.mount_height_m;
+    ground_.camera_pitch_deg = camera.pitch_deg;
+    ground_.camera_hfov_deg = camera.hfov_deg;
+    ground_.camera_forward_m = camera.forward_offset_m;
     ASSERT_FALSE(core::validate(ground_).has_value());
   }
 
   // The ground vector after driving 40 frames 1.5 cm apart from x = 2 m at lateral offset
-  // y_m, camera heading heading(k) radians, compensated by yaw(k).
+  // y_m, robot heading heading(k) radians, compensated by yaw(k).
   template <typename Heading, typename Yaw>
   std::vector<core::ChangeValue> drive(double y_m, Heading heading, Yaw yaw) {
     core::GroundProfile profile;
@@ -43,6 +54,7 @@ class GroundProfileOnWorld : public ::testing::TestWithParam<WorldPreset> {
     EXPECT_TRUE(profile.ready());
     effective_distance_m_ = profile.effectiveDistance_m();
     bin_width_m_ = profile.binWidth_m();
+    grid_.assign(profile.grid().begin(), profile.grid().end());
     return {profile.vector().begin(), profile.vector().end()};
   }
 
@@ -57,6 +69,7 @@ class GroundProfileOnWorld : public ::testing::TestWithParam<WorldPreset> {
   }
 
   std::optional<World> world_;
+  std::vector<std::uint8_t> grid_;  // the last grid drive() sampled
   Renderer renderer_;
   core::GroundParams ground_;
   core::DivsParams divs_;
@@ -100,6 +113,56 @@ TEST_P(GroundProfileOnWorld, YawCompensationUndoesATurnedCamera) {
 INSTANTIATE_TEST_SUITE_P(Presets, GroundProfileOnWorld,
                          ::testing::Values(WorldPreset::kCorridor, WorldPreset::kEntrance,
                                            WorldPreset::kParking));
+
+TEST(GroundProfileGeometry, TheGridSeesABoxWhereItStands) {
+  for (const double pitch_deg : {0.0, 10.0, 25.0}) {
+    // GIVEN a black box whose near face stands 2 m ahead of the robot's turning centre, seen by
+    // a camera 0.2 m ahead of that centre, pitched down
+    Environment env;
+    env.floor = Material::kPaving;
+    World world = World::empty(env, TextureSet::procedural(1));
+    std::vector<Surface> faces;
+    const double xs[5] = {2.0, 2.6, 2.6, 2.0, 2.0};
+    const double ys[5] = {0.4, 0.4, -0.4, -0.4, 0.4};
+    for (int k = 0; k < 4; ++k) {
+      Surface face;
+      face.x0_m = xs[k];
+      face.y0_m = ys[k];
+      face.x1_m = xs[k + 1];
+      face.y1_m = ys[k + 1];
+      face.z_top_m = 1.0;
+      face.material = Material::kMarkerBlack;
+      faces.push_back(face);
+    }
+    (void)world.addObject({2.3, 0.0, false}, faces);
+    CameraModel camera;
+    camera.pitch_deg = pitch_deg;
+    camera.forward_offset_m = 0.2;
+    Renderer renderer;
+    std::string error;
+    ASSERT_TRUE(renderer.configure(world, camera, {}, &error)) << error;
+    core::GroundParams ground;
+    ground.camera_pitch_deg = pitch_deg;
+    ground.camera_forward_m = 0.2;
+    core::GroundProfile profile;
+    ASSERT_FALSE(profile.configure(ground, core::DivsParams{}, 640, 480).has_value());
+    std::vector<std::uint8_t> image(640 * 480);
+    ASSERT_TRUE(renderer.render({}, 0.0, image));
+    (void)profile.push(core::ImageView{image.data(), 640, 480, 640}, 0.0);
+    // WHEN the grid's two centre columns are read from near to far
+    const int width = profile.gridWidth();
+    const auto distances = profile.rowDistances_m();
+    double first_black_m = -1.0;
+    for (int r = profile.gridHeight() - 1; r >= 0 && first_black_m < 0.0; --r) {
+      const std::size_t at = static_cast<std::size_t>(r * width + width / 2);
+      if (profile.grid()[at - 1] < 8 && profile.grid()[at] < 8) {
+        first_black_m = distances[static_cast<std::size_t>(r)];
+      }
+    }
+    // THEN the floor ends where the box stands, to within two grid rows (2.5 cm at 2 m)
+    EXPECT_NEAR(first_black_m, 2.0, 0.04) << "pitch " << pitch_deg << "°";
+  }
+}
 
 }  // namespace
 }  // namespace divsnav::sim

@@ -22,6 +22,7 @@ struct GroundParams {
   double camera_height_m = 0.5;   ///< height of the camera's centre above a flat floor
   double camera_pitch_deg = 0.0;  ///< downward tilt of the optical axis, degrees
   double camera_hfov_deg = 60.0;  ///< horizontal field of view, degrees (centred pinhole)
+  double camera_forward_m = 0.0;  ///< optical centre ahead of the robot's turning centre, metres
 };
 
 /// \brief Calls visit(const NumericParamInfo&, int&|double&) for every ground parameter, in
@@ -44,6 +45,9 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
         params.camera_pitch_deg);
   visit(NumericParamInfo{"camera_hfov", "deg", 1.0, 170.0, "camera horizontal field of view"},
         params.camera_hfov_deg);
+  visit(NumericParamInfo{"camera_forward", "m", -2.0, 2.0,
+                         "camera ahead of the robot's turning centre"},
+        params.camera_forward_m);
 }
 
 /// \brief Checks \a params; std::nullopt when valid, otherwise one sentence saying why not.
@@ -52,35 +56,36 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
 /// \brief The Differential Visual Stream of the floor in front of the robot, binned by lateral
 /// position on the floor instead of by image column (beyond the paper).
 ///
-/// Why: a sideways offset y moves distant scenery by y/D radians only — outdoors (D of tens of
-/// metres) a quarter metre is under one change-vector column, the same signature as a fraction
-/// of a degree of heading, so the upper-half vector cannot tell the two apart (the paper's
-/// Fig. 11). The floor is close and at a known geometry: resampled onto a grid of floor
-/// positions (x forward from far_m down to the bottom image row, y lateral ±half_width_m), a
-/// sideways offset becomes a shift of the grid's columns by y metres at every distance.
+/// Grid: floor positions x forward of the robot's turning centre (camera_forward_m plus the
+/// camera's floor distance of every second image row below the horizon, out to far_m; rows
+/// that look at or past the vertical are not used) by y lateral ±half_width_m in 2·bins cells,
+/// left to right as the image columns are; far rows first.
 ///
-/// Each pushed frame is sampled at the grid's floor cells as seen by a camera yawed \a yaw_rad
-/// to the left of the grid's reference heading — each cell the mean of the pixels between its
-/// projected edges on two image rows (point samples alias) — then fed to a DivsStream with
-/// the method's w and Otsu region whose bins span the whole grid: the ground vector g has bins
-/// lateral bins of 2·half_width_m/bins metres, ordered left to right as the image columns are.
-/// Grid rows are every second image row below the horizon out to far_m; grid points outside
-/// the frame are 0 in every frame, so they never change.
+/// Each pushed frame is sampled at the grid's cells as seen by a camera whose robot is yawed
+/// \a yaw_rad to the left of the grid's reference heading about its turning centre — each cell
+/// the mean of the pixels between its projected edges on two image rows — then fed to a
+/// DivsStream with the method's w and Otsu region whose bins span the whole grid: the ground
+/// vector g has bins lateral bins of 2·half_width_m/bins metres.
+/// Grid cells outside the frame are 0 in every frame, so they never change.
 ///
 /// Comparing a replay g with the teach g at the same place (GroundLateralEstimator) gives
-/// L = y + X_g·ψ: the lateral offset of the floor about X_g = effectiveDistance_m() ahead, with
-/// ψ the heading error of the grid's reference heading — the offset of a look-ahead point.
+/// L ≈ y + X_g·ψ: the lateral offset of the floor about X_g = effectiveDistance_m() ahead of the
+/// turning centre, with y the centre's offset and ψ the heading error of the grid's reference
+/// heading. X_g is the mean of the rows' distances.
 ///
-/// configure() allocates; push() and reset() are real-time safe. Not thread-safe.
+/// State machine: unconfigured → (configure) → empty → (push) → filling → ready; reset()
+/// returns to empty. configure() allocates; push() and reset() are real-time safe (no
+/// allocation, no I/O). Not thread-safe.
 class GroundProfile {
  public:
   /// \brief Prepares for \a width × \a height frames. \return std::nullopt or why not.
   [[nodiscard]] std::optional<std::string> configure(const GroundParams& ground,
                                                      const DivsParams& divs, int width, int height);
-  /// \brief Adds the next selected frame, seen yawed \a yaw_rad (+ = left) from the grid's
-  /// reference heading. \return true when a ground vector is available (ready()).
+  /// \brief Adds the next selected frame, seen with the robot yawed \a yaw_rad (+ = left) about
+  /// its turning centre from the grid's reference heading. \return true when a ground vector is
+  /// available (ready()). Real-time safe.
   bool push(const ImageView& frame, double yaw_rad);
-  /// \brief A time zero: every earlier frame is forgotten.
+  /// \brief A time zero: every earlier frame is forgotten. Real-time safe.
   void reset() { stream_.reset(); }
 
   [[nodiscard]] bool enabled() const { return bins_ > 0; }
@@ -90,8 +95,11 @@ class GroundProfile {
   [[nodiscard]] int bins() const { return bins_; }
   /// \brief Lateral width of one bin, metres.
   [[nodiscard]] double binWidth_m() const { return bin_width_m_; }
-  /// \brief Mean floor distance of the grid rows, metres: X_g of L = y + X_g·ψ.
+  /// \brief X_g of L = y + X_g·ψ, metres ahead of the turning centre: the mean of
+  /// rowDistances_m().
   [[nodiscard]] double effectiveDistance_m() const { return effective_distance_m_; }
+  /// \brief Floor distance of each grid row ahead of the turning centre, metres (far first).
+  [[nodiscard]] std::span<const double> rowDistances_m() const { return row_distance_m_; }
   /// \brief The last sampled grid (gridWidth() × gridHeight(), row-major; far rows first).
   [[nodiscard]] std::span<const std::uint8_t> grid() const { return grid_; }
   [[nodiscard]] int gridWidth() const { return grid_width_; }
@@ -109,7 +117,7 @@ class GroundProfile {
   double focal_px_ = 0.0;
   double bin_width_m_ = 0.0;
   double effective_distance_m_ = 0.0;
-  std::vector<double> row_distance_m_;  // floor distance of each grid row
+  std::vector<double> row_distance_m_;  // floor distance of each grid row from the centre
   std::vector<std::uint8_t> grid_;
   struct Footprint {  // of one grid cell in the current frame
     int row = -1;     // its lower image row (it also covers the one above); -1: outside
