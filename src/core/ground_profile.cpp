@@ -81,6 +81,7 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   effective_distance_m_ = sum / static_cast<double>(row_distance_m_.size());
   grid_.assign(static_cast<std::size_t>(grid_width_) * static_cast<std::size_t>(grid_height_), 0);
   footprints_.assign(grid_.size(), Footprint{});
+  outside_.assign(grid_.size(), 0);
   // The farthest grid row's image row, less a margin for yaw, pitch and the two-row footprint.
   // (Only the rows and columns some cell covers are summed, so the margin costs nothing.)
   first_row_ = std::max(0, height - 2 * grid_height_ - 32);
@@ -97,6 +98,11 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   grid_params.bins = bins_;
   grid_params.downscale = 1;
   return stream_.configure(grid_params, grid_width_, grid_height_, false, BinnedRows::kAll);
+}
+
+void GroundProfile::reset() {
+  stream_.reset();
+  std::fill(outside_.begin(), outside_.end(), std::uint8_t{0});
 }
 
 void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
@@ -182,11 +188,20 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
 
   // 3. Each cell is the mean of its footprint. Point samples would alias the floor texture,
   // whose pixels near the robot are ten times finer than a cell: an offset that is not a whole
-  // number of cells would then look like different floor altogether.
+  // number of cells would then look like different floor altogether. A cell outside the frame
+  // keeps the value it had until the next time zero.
   std::uint8_t* out = grid_.data();
+  std::uint8_t* outside = outside_.data();
   for (const Footprint& cell : footprints_) {
+    if (cell.row < 0) {
+      *outside = 1;
+    }
+    if (*outside++ != 0) {
+      ++out;
+      continue;
+    }
     std::uint8_t value = 0;
-    if (cell.row >= 0) {
+    {
       const std::uint32_t* q1 =
           prefix_.data() + static_cast<std::size_t>(cell.row - first_row_) * stride;
       const std::uint32_t* q0 = q1 - stride;

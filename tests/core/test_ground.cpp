@@ -93,6 +93,36 @@ TEST(GroundProfile, DistancesAreFromTheTurningCentre) {
   EXPECT_NEAR(ahead.effectiveDistance_m(), centred.effectiveDistance_m() + 0.15, 1e-12);
 }
 
+TEST(GroundProfile, AYawingCameraCreatesNoChangeAtTheEdgeOfTheVisibleFloor) {
+  // GIVEN a uniform floor, so that only the edge of the visible floor could ever change
+  GroundProfile profile;
+  ASSERT_FALSE(profile.configure(GroundParams{}, DivsParams{}, 640, 480).has_value());
+  std::vector<std::uint8_t> frame(640 * 480, 128);
+  const ImageView view{frame.data(), 640, 480, 640};
+  // WHEN the robot swings ±4° from frame to frame (the edge moves across grid cells, both ways)
+  for (int k = 0; k <= DivsParams{}.window_frames; ++k) {
+    (void)profile.push(view, (k % 2 == 0 ? 4.0 : -4.0) * 3.14159265358979 / 180.0);
+  }
+  // THEN the stream is ready and saw no change at all: cells that left the frame kept a value
+  ASSERT_TRUE(profile.ready());
+  for (const ChangeValue v : profile.vector()) {
+    EXPECT_EQ(v, 0.0F);
+  }
+  // AND after a time zero the edge is where the frame puts it again: a level camera's cells
+  // that were outside only while yawed are sampled again
+  profile.reset();
+  (void)profile.push(view, 0.0);
+  const auto grid = profile.grid();
+  const int width = profile.gridWidth();
+  const int bottom = profile.gridHeight() - 1;
+  int inside = 0;
+  for (int c = 0; c < width; ++c) {
+    inside += grid[static_cast<std::size_t>(bottom * width + c)] == 128 ? 1 : 0;
+  }
+  // the nearest row, 1.16 m ahead, spans ±0.67 m of the grid's ±0.8 m: about 54 of 64 cells
+  EXPECT_GT(inside, 48);
+}
+
 TEST(GroundLateralEstimator, ReadsAFractionalShiftInMetres) {
   // GIVEN a smooth 32-bin profile and its copy moved 2.4 bins to the right (5 cm bins)
   const auto profile = [](double x) {

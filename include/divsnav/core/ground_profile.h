@@ -66,7 +66,10 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
 /// the mean of the pixels between its projected edges on two image rows — then fed to a
 /// DivsStream with the method's w and Otsu region whose bins span the whole grid: the ground
 /// vector g has bins lateral bins of 2·half_width_m/bins metres.
-/// Grid cells outside the frame are 0 in every frame, so they never change.
+///
+/// A cell whose footprint is outside the frame in any frame since the last time zero keeps one
+/// value until the next time zero, so it never changes: a yaw that moves the edge of the
+/// visible floor across cells creates no change there.
 ///
 /// Comparing a replay g with the teach g at the same place (GroundLateralEstimator) gives
 /// L ≈ y + X_g·ψ: the lateral offset of the floor about X_g = effectiveDistance_m() ahead of the
@@ -74,8 +77,8 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
 /// heading. X_g is the mean of the rows' distances.
 ///
 /// State machine: unconfigured → (configure) → empty → (push) → filling → ready; reset()
-/// returns to empty. configure() allocates; push() and reset() are real-time safe (no
-/// allocation, no I/O). Not thread-safe.
+/// returns to empty and clears the outside-the-frame marks. configure() allocates; push() and
+/// reset() are real-time safe (no allocation, no I/O). Not thread-safe.
 class GroundProfile {
  public:
   /// \brief Prepares for \a width × \a height frames. \return std::nullopt or why not.
@@ -86,7 +89,7 @@ class GroundProfile {
   /// available (ready()). Real-time safe.
   bool push(const ImageView& frame, double yaw_rad);
   /// \brief A time zero: every earlier frame is forgotten. Real-time safe.
-  void reset() { stream_.reset(); }
+  void reset();
 
   [[nodiscard]] bool enabled() const { return bins_ > 0; }
   [[nodiscard]] bool ready() const { return enabled() && stream_.ready(); }
@@ -129,7 +132,8 @@ class GroundProfile {
   std::vector<std::uint32_t> prefix_;  // per image row from first_row_: width + 1 prefix sums
   std::vector<int> span_begin_;        // per image row from first_row_: the columns summed
   std::vector<int> span_end_;
-  std::vector<float> reciprocal_;  // 1 / n for the pixel counts of a footprint
+  std::vector<float> reciprocal_;      // 1 / n for the pixel counts of a footprint
+  std::vector<std::uint8_t> outside_;  // per grid cell: outside the frame since the time zero
   DivsStream stream_;
 };
 
