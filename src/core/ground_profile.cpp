@@ -78,10 +78,23 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   for (const double d : row_distance_m_) {
     sum += d;
   }
-  effective_distance_m_ = sum / static_cast<double>(row_distance_m_.size());
+  mean_distance_m_ = sum / static_cast<double>(row_distance_m_.size());
+  effective_distance_m_ = mean_distance_m_;
   grid_.assign(static_cast<std::size_t>(grid_width_) * static_cast<std::size_t>(grid_height_), 0);
   footprints_.assign(grid_.size(), Footprint{});
   outside_.assign(grid_.size(), 0);
+  const double cell_m = 2.0 * ground.half_width_m / grid_width_;
+  row_shift_cells_.resize(row_distance_m_.size());
+  for (std::size_t r = 0; r < row_distance_m_.size(); ++r) {
+    row_shift_cells_[r] = row_distance_m_[r] * std::tan(kCalibrationYaw_rad) / cell_m;
+  }
+  virtual_sums_.assign(static_cast<std::size_t>(bins_), 0.0);
+  virtual_vector_.assign(static_cast<std::size_t>(bins_), 0.0F);
+  frames_since_calibration_ = 0;
+  if (auto error = calibration_estimator_.configure(bins_, divs.correlation_window, bin_width_m_,
+                                                    ground.max_offset_m)) {
+    return error;
+  }
   // The farthest grid row's image row, less a margin for yaw, pitch and the two-row footprint.
   // (Only the rows and columns some cell covers are summed, so the margin costs nothing.)
   first_row_ = std::max(0, height - 2 * grid_height_ - 32);
@@ -97,12 +110,14 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   DivsParams grid_params = divs;
   grid_params.bins = bins_;
   grid_params.downscale = 1;
-  return stream_.configure(grid_params, grid_width_, grid_height_, false, BinnedRows::kAll);
+  // The change image is kept: the calibration of effective_distance_m_ reads it.
+  return stream_.configure(grid_params, grid_width_, grid_height_, true, BinnedRows::kAll);
 }
 
 void GroundProfile::reset() {
   stream_.reset();
   std::fill(outside_.begin(), outside_.end(), std::uint8_t{0});
+  frames_since_calibration_ = 0;
 }
 
 void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
@@ -120,10 +135,10 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
   std::fill(span_begin_.begin(), span_begin_.end(), width_);
   std::fill(span_end_.begin(), span_end_.end(), 0);
 
-  // 1. Each cell's footprint: the image columns between its projected edges on two image rows
-  // (its centre's and the one above). Edges are shared by neighbours; the floor point of an
-  // edge is seen by the camera of a robot yawed left by yaw_rad about its turning centre (the
-  // camera a ahead of it), then pitched down.
+  // 1. Each cell's footprint: two image rows (its centre's and the one above), across the
+  // image columns between its projected edges widened by half the cell on either side. The
+  // floor point of an edge is seen by the camera of a robot yawed left by yaw_rad about its
+  // turning centre (the camera a ahead of it), then pitched down.
   for (int r = 0; r < grid_height_; ++r) {
     const double x = row_distance_m_[static_cast<std::size_t>(r)];
     double previous_u = 0.0;
@@ -143,12 +158,15 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
         Footprint& cell = footprints_[static_cast<std::size_t>(r * grid_width_ + e - 1)];
         cell.row = -1;
         const double v_mid = 0.5 * (previous_v + v);
-        if (valid && previous_valid && previous_u >= 0.0 && u <= width_ &&
+        const double half = 0.5 * std::abs(u - previous_u);
+        const double left_u = std::min(previous_u, u) - half;
+        const double right_u = std::max(previous_u, u) + half;
+        if (valid && previous_valid && left_u >= 0.0 && right_u <= width_ &&
             v_mid >= first_row_ + 1 && v_mid < height_) {
           // Truncation is floor here: every coordinate is ≥ 0 (std::floor is a libm call on
           // baseline x86-64, and this runs 12 000 times a frame).
-          const auto u0 = static_cast<int>(std::min(previous_u, u));
-          const int u1 = std::max(u0 + 1, static_cast<int>(std::max(previous_u, u)));
+          const auto u0 = static_cast<int>(left_u);
+          const int u1 = std::max(u0 + 1, static_cast<int>(right_u));
           if (u1 <= width_) {
             cell.row = static_cast<int>(v_mid);
             cell.begin = u0;
@@ -221,7 +239,67 @@ bool GroundProfile::push(const ImageView& frame, double yaw_rad) {
     return ready();  // contract violation: the frame is ignored, the stream is unchanged
   }
   sampleGrid(frame, yaw_rad);
-  return stream_.push(ImageView{grid_.data(), grid_width_, grid_height_, grid_width_});
+  const bool is_ready =
+      stream_.push(ImageView{grid_.data(), grid_width_, grid_height_, grid_width_});
+  if (is_ready) {
+    // At the first vector after a time zero, then once per w frames.
+    if (frames_since_calibration_ == 0) {
+      calibrate();
+    }
+    frames_since_calibration_ = (frames_since_calibration_ + 1) % stream_.windowFrames();
+  }
+  return is_ready;
+}
+
+GroundLateral GroundProfile::readVirtualYaw(double sign) {
+  // Each grid row's change counts, moved right by its row shift (what a yaw to the left does
+  // to the floor a row sees), summed into bins with linear weights.
+  std::fill(virtual_sums_.begin(), virtual_sums_.end(), 0.0);
+  const std::span<const std::uint8_t> counts = stream_.changeCounts();
+  const int last_bin = bins_ - 1;
+  for (int r = 0; r < grid_height_; ++r) {
+    const std::uint8_t* row =
+        counts.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(grid_width_);
+    // Cell c's centre, c + 0.5 cells, moved by the shift, in bins (2 cells) from bin 0's centre.
+    const double start = 0.5 * (0.5 + sign * row_shift_cells_[static_cast<std::size_t>(r)]) - 0.5;
+    for (int c = 0; c < grid_width_; ++c) {
+      if (row[c] == 0) {
+        continue;
+      }
+      const double position = start + 0.5 * c;
+      const double lower = std::floor(position);
+      const double weight = position - lower;
+      const int bin = static_cast<int>(lower);
+      const int next = bin + 1;
+      const double count = row[c];
+      if (bin >= 0 && bin <= last_bin) {
+        virtual_sums_[static_cast<std::size_t>(bin)] += (1.0 - weight) * count;
+      }
+      if (next >= 0 && next <= last_bin) {
+        virtual_sums_[static_cast<std::size_t>(next)] += weight * count;
+      }
+    }
+  }
+  const double scale = 1.0 / stream_.windowFrames();
+  for (int j = 0; j < bins_; ++j) {
+    virtual_vector_[static_cast<std::size_t>(j)] =
+        static_cast<ChangeValue>(virtual_sums_[static_cast<std::size_t>(j)] * scale);
+  }
+  return calibration_estimator_.estimate(stream_.changeVector(), virtual_vector_);
+}
+
+void GroundProfile::calibrate() {
+  const GroundLateral left = readVirtualYaw(1.0);
+  const GroundLateral right = readVirtualYaw(-1.0);
+  if (!left.valid || !right.valid || !(left.confidence > 0.0) || !(right.confidence > 0.0)) {
+    return;  // a floor without structure: nothing to measure, nothing the floor steers by
+  }
+  const double distance =
+      (left.lateral_m - right.lateral_m) / (2.0 * std::tan(kCalibrationYaw_rad));
+  // Within the grid's rows, or not a reading of this geometry at all.
+  if (distance >= row_distance_m_.back() && distance <= row_distance_m_.front()) {
+    effective_distance_m_ = distance;
+  }
 }
 
 }  // namespace divsnav::core

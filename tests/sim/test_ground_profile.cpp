@@ -1,6 +1,7 @@
 // The ground profile (core::GroundProfile, core::GroundLateralEstimator) on rendered worlds:
-// a sideways offset is read in metres, the yaw compensation undoes a turned camera, and a
-// pitched camera mounted ahead of the turning centre sees the floor where it is.
+// a sideways offset is read in metres, the yaw compensation undoes a turned camera, a turn
+// reads as the offset of the look-ahead point effectiveDistance_m() ahead, and a pitched camera
+// mounted ahead of the turning centre reads the same floor.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -102,12 +103,41 @@ TEST_P(GroundProfileOnWorld, YawCompensationUndoesATurnedCamera) {
   ASSERT_TRUE(compensated.valid);
   EXPECT_NEAR(compensated.lateral_m, 0.0, 0.02);
   EXPECT_GT(compensated.confidence, 0.1);
-  // AND a constant 2° turn, uncompensated, reads as the look-ahead offset X_g·ψ
-  const double psi = 2.0 * kRadPerDeg;
-  const auto turned = [psi](int) { return psi; };
-  const core::GroundLateral look_ahead = compare(teach, drive(0.0, turned, zero));
-  ASSERT_TRUE(look_ahead.valid);
-  EXPECT_NEAR(look_ahead.lateral_m, effective_distance_m_ * psi, 0.03);
+}
+
+TEST_P(GroundProfileOnWorld, ATurnReadsAsTheOffsetOfTheLookAheadPoint) {
+  const auto zero = [](int) { return 0.0; };
+  // GIVEN the teach's ground vector and the look-ahead distance X_g its stream measured
+  const auto teach = drive(0.0, zero, zero);
+  const double look_ahead_m = effective_distance_m_;
+  for (const double psi_deg : {-2.0, 2.0}) {
+    // WHEN a replay on the path is turned by ψ, uncompensated
+    const double psi = psi_deg * kRadPerDeg;
+    const core::GroundLateral turned = compare(teach, drive(
+                                                          0.0, [psi](int) { return psi; }, zero));
+    // THEN it reads as the offset X_g·ψ of that look-ahead point, to within a fifth of a bin (the
+    // mean row distance, 2.35 m, is off by 2 to 3 cm here: the comparison's weight is nearer)
+    ASSERT_TRUE(turned.valid);
+    EXPECT_NEAR(turned.lateral_m, look_ahead_m * psi, 0.01) << "ψ = " << psi_deg << "°";
+  }
+}
+
+TEST_P(GroundProfileOnWorld, APitchedCameraAheadOfTheCentreReadsASidewaysOffset) {
+  // GIVEN a camera pitched 10° down, 0.15 m ahead of the turning centre, and the teach's vector
+  CameraModel camera;
+  camera.pitch_deg = 10.0;
+  camera.forward_offset_m = 0.15;
+  useCamera(camera);
+  const auto zero = [](int) { return 0.0; };
+  const auto teach = drive(0.0, zero, zero);
+  for (const double y : {-0.2, -0.12, 0.07, 0.2}) {
+    // WHEN the replay drives the same stretch y metres to the side (+ = left)
+    const core::GroundLateral lateral = compare(teach, drive(y, zero, zero));
+    // THEN the floor says so to within 2 cm, confidently
+    ASSERT_TRUE(lateral.valid);
+    EXPECT_NEAR(lateral.lateral_m, y, 0.02) << "y = " << y;
+    EXPECT_GT(lateral.confidence, 0.1) << "y = " << y;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, GroundProfileOnWorld,

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "divsnav/core/divs_stream.h"
+#include "divsnav/core/ground_lateral_estimator.h"
 #include "divsnav/core/image_view.h"
 #include "divsnav/core/params.h"
 
@@ -63,9 +64,9 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
 ///
 /// Each pushed frame is sampled at the grid's cells as seen by a camera whose robot is yawed
 /// \a yaw_rad to the left of the grid's reference heading about its turning centre — each cell
-/// the mean of the pixels between its projected edges on two image rows — then fed to a
-/// DivsStream with the method's w and Otsu region whose bins span the whole grid: the ground
-/// vector g has bins lateral bins of 2·half_width_m/bins metres.
+/// the mean of the pixels between two image rows and across two cells' width centred on the
+/// cell — then fed to a DivsStream with the method's w and Otsu region whose bins span the
+/// whole grid: the ground vector g has bins lateral bins of 2·half_width_m/bins metres.
 ///
 /// A cell whose footprint is outside the frame in any frame since the last time zero keeps one
 /// value until the next time zero, so it never changes: a yaw that moves the edge of the
@@ -74,7 +75,11 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
 /// Comparing a replay g with the teach g at the same place (GroundLateralEstimator) gives
 /// L ≈ y + X_g·ψ: the lateral offset of the floor about X_g = effectiveDistance_m() ahead of the
 /// turning centre, with y the centre's offset and ψ the heading error of the grid's reference
-/// heading. X_g is the mean of the rows' distances.
+/// heading. X_g is where the comparison's weight sits: once per w frames of a ready stream the
+/// profile compares its own vector with the vectors its change image gives when every grid row
+/// is moved sideways by its distance times ±kCalibrationYaw_rad, and takes the slope of the
+/// offsets read (before the first such reading, or when it is inconclusive: the mean row
+/// distance).
 ///
 /// State machine: unconfigured → (configure) → empty → (push) → filling → ready; reset()
 /// returns to empty and clears the outside-the-frame marks. configure() allocates; push() and
@@ -84,6 +89,9 @@ class GroundProfile {
   /// \brief Prepares for \a width × \a height frames. \return std::nullopt or why not.
   [[nodiscard]] std::optional<std::string> configure(const GroundParams& ground,
                                                      const DivsParams& divs, int width, int height);
+  /// \brief Yaw of the virtual comparison that measures effectiveDistance_m(), radians.
+  static constexpr double kCalibrationYaw_rad = 0.035;
+
   /// \brief Adds the next selected frame, seen with the robot yawed \a yaw_rad (+ = left) about
   /// its turning centre from the grid's reference heading. \return true when a ground vector is
   /// available (ready()). Real-time safe.
@@ -98,8 +106,8 @@ class GroundProfile {
   [[nodiscard]] int bins() const { return bins_; }
   /// \brief Lateral width of one bin, metres.
   [[nodiscard]] double binWidth_m() const { return bin_width_m_; }
-  /// \brief X_g of L = y + X_g·ψ, metres ahead of the turning centre: the mean of
-  /// rowDistances_m().
+  /// \brief X_g of L = y + X_g·ψ, metres ahead of the turning centre: the last calibration
+  /// (see the class), else the mean of rowDistances_m().
   [[nodiscard]] double effectiveDistance_m() const { return effective_distance_m_; }
   /// \brief Floor distance of each grid row ahead of the turning centre, metres (far first).
   [[nodiscard]] std::span<const double> rowDistances_m() const { return row_distance_m_; }
@@ -110,6 +118,9 @@ class GroundProfile {
 
  private:
   void sampleGrid(const ImageView& frame, double yaw_rad);
+  void calibrate();
+  // The offset read between the vector and the change image moved by row_shift_cells_ · sign.
+  [[nodiscard]] GroundLateral readVirtualYaw(double sign);
 
   GroundParams params_;
   int bins_ = 0;
@@ -120,6 +131,7 @@ class GroundProfile {
   double focal_px_ = 0.0;
   double bin_width_m_ = 0.0;
   double effective_distance_m_ = 0.0;
+  double mean_distance_m_ = 0.0;
   std::vector<double> row_distance_m_;  // floor distance of each grid row from the centre
   std::vector<std::uint8_t> grid_;
   struct Footprint {  // of one grid cell in the current frame
@@ -135,6 +147,12 @@ class GroundProfile {
   std::vector<float> reciprocal_;      // 1 / n for the pixel counts of a footprint
   std::vector<std::uint8_t> outside_;  // per grid cell: outside the frame since the time zero
   DivsStream stream_;
+  // Calibration of effective_distance_m_.
+  GroundLateralEstimator calibration_estimator_;
+  std::vector<double> row_shift_cells_;      // per grid row: cells moved by the calibration yaw
+  std::vector<double> virtual_sums_;         // bins values
+  std::vector<ChangeValue> virtual_vector_;  // bins values
+  int frames_since_calibration_ = 0;
 };
 
 }  // namespace divsnav::core
