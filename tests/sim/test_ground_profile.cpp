@@ -1,5 +1,7 @@
 // The ground profile (core::GroundProfile, core::GroundLateralEstimator) on rendered worlds:
-// a sideways offset is read in metres, and the yaw compensation undoes a turned camera.
+// a sideways offset is read in metres, the yaw compensation undoes a turned camera, a turn
+// reads as the offset of the look-ahead point effectiveDistance_m() ahead, and a pitched camera
+// mounted ahead of the turning centre reads the same floor.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -25,12 +27,22 @@ class GroundProfileOnWorld : public ::testing::TestWithParam<WorldPreset> {
     std::string error;
     world_ = World::generate(wc, &error);
     ASSERT_TRUE(world_) << error;
-    ASSERT_TRUE(renderer_.configure(*world_, {}, {}, &error)) << error;
+    useCamera({});
+  }
+
+  // Renders through \a camera; the ground profile is told its mount, as a robot's config would.
+  void useCamera(const CameraModel& camera) {
+    std::string error;
+    ASSERT_TRUE(renderer_.configure(*world_, camera, {}, &error)) << error;
+    ground_.camera_height_m = camera.mount_height_m;
+    ground_.camera_pitch_deg = camera.pitch_deg;
+    ground_.camera_hfov_deg = camera.hfov_deg;
+    ground_.camera_forward_m = camera.forward_offset_m;
     ASSERT_FALSE(core::validate(ground_).has_value());
   }
 
   // The ground vector after driving 40 frames 1.5 cm apart from x = 2 m at lateral offset
-  // y_m, camera heading heading(k) radians, compensated by yaw(k).
+  // y_m, robot heading heading(k) radians, compensated by yaw(k).
   template <typename Heading, typename Yaw>
   std::vector<core::ChangeValue> drive(double y_m, Heading heading, Yaw yaw) {
     core::GroundProfile profile;
@@ -43,6 +55,7 @@ class GroundProfileOnWorld : public ::testing::TestWithParam<WorldPreset> {
     EXPECT_TRUE(profile.ready());
     effective_distance_m_ = profile.effectiveDistance_m();
     bin_width_m_ = profile.binWidth_m();
+    grid_.assign(profile.grid().begin(), profile.grid().end());
     return {profile.vector().begin(), profile.vector().end()};
   }
 
@@ -57,6 +70,7 @@ class GroundProfileOnWorld : public ::testing::TestWithParam<WorldPreset> {
   }
 
   std::optional<World> world_;
+  std::vector<std::uint8_t> grid_;  // the last grid drive() sampled
   Renderer renderer_;
   core::GroundParams ground_;
   core::DivsParams divs_;
@@ -89,17 +103,96 @@ TEST_P(GroundProfileOnWorld, YawCompensationUndoesATurnedCamera) {
   ASSERT_TRUE(compensated.valid);
   EXPECT_NEAR(compensated.lateral_m, 0.0, 0.02);
   EXPECT_GT(compensated.confidence, 0.1);
-  // AND a constant 2° turn, uncompensated, reads as the look-ahead offset X_g·ψ
-  const double psi = 2.0 * kRadPerDeg;
-  const auto turned = [psi](int) { return psi; };
-  const core::GroundLateral look_ahead = compare(teach, drive(0.0, turned, zero));
-  ASSERT_TRUE(look_ahead.valid);
-  EXPECT_NEAR(look_ahead.lateral_m, effective_distance_m_ * psi, 0.03);
+}
+
+TEST_P(GroundProfileOnWorld, ATurnReadsAsTheOffsetOfTheLookAheadPoint) {
+  const auto zero = [](int) { return 0.0; };
+  // GIVEN the teach's ground vector and the look-ahead distance X_g its stream measured
+  const auto teach = drive(0.0, zero, zero);
+  const double look_ahead_m = effective_distance_m_;
+  for (const double psi_deg : {-2.0, 2.0}) {
+    // WHEN a replay on the path is turned by ψ, uncompensated
+    const double psi = psi_deg * kRadPerDeg;
+    const core::GroundLateral turned = compare(teach, drive(
+                                                          0.0, [psi](int) { return psi; }, zero));
+    // THEN it reads as the offset X_g·ψ of that look-ahead point, to within a fifth of a bin (the
+    // mean row distance, 2.35 m, is off by 2 to 3 cm here: the comparison's weight is nearer)
+    ASSERT_TRUE(turned.valid);
+    EXPECT_NEAR(turned.lateral_m, look_ahead_m * psi, 0.01) << "ψ = " << psi_deg << "°";
+  }
+}
+
+TEST_P(GroundProfileOnWorld, APitchedCameraAheadOfTheCentreReadsASidewaysOffset) {
+  // GIVEN a camera pitched 10° down, 0.15 m ahead of the turning centre, and the teach's vector
+  CameraModel camera;
+  camera.pitch_deg = 10.0;
+  camera.forward_offset_m = 0.15;
+  useCamera(camera);
+  const auto zero = [](int) { return 0.0; };
+  const auto teach = drive(0.0, zero, zero);
+  for (const double y : {-0.2, -0.12, 0.07, 0.2}) {
+    // WHEN the replay drives the same stretch y metres to the side (+ = left)
+    const core::GroundLateral lateral = compare(teach, drive(y, zero, zero));
+    // THEN the floor says so to within 2 cm, confidently
+    ASSERT_TRUE(lateral.valid);
+    EXPECT_NEAR(lateral.lateral_m, y, 0.02) << "y = " << y;
+    EXPECT_GT(lateral.confidence, 0.1) << "y = " << y;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, GroundProfileOnWorld,
                          ::testing::Values(WorldPreset::kCorridor, WorldPreset::kEntrance,
                                            WorldPreset::kParking));
+
+TEST(GroundProfileGeometry, TheGridSeesABoxWhereItStands) {
+  for (const double pitch_deg : {0.0, 10.0, 25.0}) {
+    // GIVEN a black box whose near face stands 2 m ahead of the robot's turning centre, seen by
+    // a camera 0.2 m ahead of that centre, pitched down
+    Environment env;
+    env.floor = Material::kPaving;
+    World world = World::empty(env, TextureSet::procedural(1));
+    std::vector<Surface> faces;
+    const double xs[5] = {2.0, 2.6, 2.6, 2.0, 2.0};
+    const double ys[5] = {0.4, 0.4, -0.4, -0.4, 0.4};
+    for (int k = 0; k < 4; ++k) {
+      Surface face;
+      face.x0_m = xs[k];
+      face.y0_m = ys[k];
+      face.x1_m = xs[k + 1];
+      face.y1_m = ys[k + 1];
+      face.z_top_m = 1.0;
+      face.material = Material::kMarkerBlack;
+      faces.push_back(face);
+    }
+    (void)world.addObject({2.3, 0.0, false}, faces);
+    CameraModel camera;
+    camera.pitch_deg = pitch_deg;
+    camera.forward_offset_m = 0.2;
+    Renderer renderer;
+    std::string error;
+    ASSERT_TRUE(renderer.configure(world, camera, {}, &error)) << error;
+    core::GroundParams ground;
+    ground.camera_pitch_deg = pitch_deg;
+    ground.camera_forward_m = 0.2;
+    core::GroundProfile profile;
+    ASSERT_FALSE(profile.configure(ground, core::DivsParams{}, 640, 480).has_value());
+    std::vector<std::uint8_t> image(640 * 480);
+    ASSERT_TRUE(renderer.render({}, 0.0, image));
+    (void)profile.push(core::ImageView{image.data(), 640, 480, 640}, 0.0);
+    // WHEN the grid's two centre columns are read from near to far
+    const int width = profile.gridWidth();
+    const auto distances = profile.rowDistances_m();
+    double first_black_m = -1.0;
+    for (int r = profile.gridHeight() - 1; r >= 0 && first_black_m < 0.0; --r) {
+      const std::size_t at = static_cast<std::size_t>(r * width + width / 2);
+      if (profile.grid()[at - 1] < 8 && profile.grid()[at] < 8) {
+        first_black_m = distances[static_cast<std::size_t>(r)];
+      }
+    }
+    // THEN the floor ends where the box stands, to within two grid rows (2.5 cm at 2 m)
+    EXPECT_NEAR(first_black_m, 2.0, 0.04) << "pitch " << pitch_deg << "°";
+  }
+}
 
 }  // namespace
 }  // namespace divsnav::sim
