@@ -29,7 +29,7 @@ namespace divsnav::sim {
 /// need more than four image widths of canvas, when they get coarser).
 ///
 /// Cost per 640x480 frame on one core: about 1 ms (corridor, entrance) to 2 ms (parking) level,
-/// 1.3 to 1.5 times that pitched.
+/// 1.3 (parking) to 1.6 (corridor) times that pitched.
 ///
 /// Not modelled: shadows on vertical surfaces (walls only shade by their own orientation),
 /// inter-reflections, lens distortion, blur and vignetting, motion blur, rolling shutter;
