@@ -17,12 +17,15 @@ struct Count {
   int estimates = 0;
 };
 
-Count allocationsDuringReplay(ControlMode mode, int shift_px, int stabilize = 0) {
+Count allocationsDuringReplay(ControlMode mode, int shift_px, int stabilize = 1) {
   core::DivsParams divs;
   divs.window_frames = 8;
   NavParams nav;
   nav.mode = mode;
   nav.stabilize = stabilize;
+  if (stabilize == 0) {
+    nav.correction_turn_rate_radps = 0.1;  // raw frames: below the pause threshold
+  }
   const Route route = test::teachStraight(divs, nav, 400, [](double) { return 0.0; });
   ReplayController controller;
   if (controller.configure(divs, nav, test::SyntheticSequence::kWidth,
@@ -49,9 +52,9 @@ TEST(NavAllocations, ReplayStepAllocatesNothingAfterWarmUp) {
   const Count continuous = allocationsDuringReplay(ControlMode::kContinuous, 4);
   EXPECT_EQ(continuous.allocations, 0);
   EXPECT_GT(continuous.estimates, 20);  // the loop really estimated frames
-  const Count stabilised = allocationsDuringReplay(ControlMode::kContinuous, 4, 1);
-  EXPECT_EQ(stabilised.allocations, 0);
-  EXPECT_GT(stabilised.estimates, 20);
+  const Count raw = allocationsDuringReplay(ControlMode::kContinuous, 4, 0);
+  EXPECT_EQ(raw.allocations, 0);
+  EXPECT_GT(raw.estimates, 20);
   const Count paper = allocationsDuringReplay(ControlMode::kPaper, 4);
   EXPECT_EQ(paper.allocations, 0);
   EXPECT_GE(paper.estimates, 3);  // estimates, each followed by a manoeuvre and a blind refill

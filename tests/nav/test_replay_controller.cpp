@@ -139,17 +139,17 @@ TEST(ReplayController, ContinuousModeSteersAgainstTheShift) {
 
 TEST(ReplayController, ContinuousCorrectionIsCappedAndNeverPausesEstimation) {
   for (const int stabilize : {0, 1}) {
-    // GIVEN continuous mode on raw frames (the default: corrections capped below the pause
-    // threshold) or on stabilised ones (a cap above it), a stiff heading loop and a large
-    // shift (10 bins: Δθ clipped to 10°)
+    // GIVEN continuous mode on raw frames (corrections capped below the pause threshold) or
+    // on stabilised ones (the default, a cap above it), a stiff heading loop and a large shift
+    // (10 bins: Δθ clipped to 10°)
     const core::DivsParams divs = smallWindow();
     NavParams nav;
     nav.mode = ControlMode::kContinuous;
     nav.ground_weight = 0.0;  // the change vectors alone (the floor is tested in tests/sim)
     nav.heading_gain_per_s = 10.0;
     nav.stabilize = stabilize;
-    if (stabilize != 0) {
-      nav.correction_turn_rate_radps = 0.3;
+    if (stabilize == 0) {
+      nav.correction_turn_rate_radps = 0.1;
     }
     const Route route = teachStraight(divs, nav, 300, noTurn);
     ReplayController controller;

@@ -37,7 +37,7 @@ struct NavParams {
   /// Continuous mode: cap of the correction turn rate added to the taught one, rad/s.
   /// Without stabilisation it must stay below pause_turn_rate_radps (corrections would pause
   /// estimation otherwise); with stabilisation corrections never pause it.
-  double correction_turn_rate_radps = 0.1;
+  double correction_turn_rate_radps = 0.3;
   /// Continuous mode: weight of the lateral drift Δy in the heading target, rad per metre.
   double lateral_heading_gain_rad_per_m = 0.5;
   /// Continuous mode: lookahead of the dead-reckoned lateral correction, metres; 0 = off.
@@ -61,10 +61,11 @@ struct NavParams {
   int reacquire_estimates = 10;
   /// Continuous mode: 1 = feed the DiVS stream heading-stabilised frames (each frame's columns
   /// remapped by the odometry heading change since the last time zero, as if the camera had
-  /// kept its heading; columns turned in from outside the view are black); 0 = raw frames, the
-  /// estimate referred to the mean odometry heading of the frames in the change image (the
-  /// default: better over four world layouts, see README "Continuous mode").
-  int stabilize = 0;
+  /// kept its heading; columns turned in from outside the view are black; the default: see
+  /// README "Continuous mode"); 0 = raw frames, the estimate referred to the mean odometry
+  /// heading of the frames in the change image (needs correction_turn_rate below
+  /// pause_turn_rate).
+  int stabilize = 1;
   /// Continuous mode: weight of the floor's look-ahead offset (core::GroundProfile) in the
   /// heading target, 0 … 1; the change vector's shift has the rest. 0 = the floor is not used.
   double ground_weight = 0.7;
