@@ -9,6 +9,7 @@
 #include <fstream>
 #include <string>
 
+#include "closed_loop_fixture.h"
 #include "divsnav/sim/closed_loop.h"
 #include "divsnav/sim/scenario.h"
 
@@ -26,34 +27,15 @@ struct Outcome {
 constexpr const char* kSmallCamera = "[camera]\nwidth = 320\nheight = 240\n";
 
 Outcome run(const std::string& text) {
-  std::string error;
-  const auto scenario = parseScenario(kSmallCamera + text, "test.toml", &error);
-  EXPECT_TRUE(scenario.has_value()) << error;
-  if (!scenario) {
-    return {};
-  }
-  const auto world = ClosedLoop::makeWorld(*scenario, &error);
-  EXPECT_TRUE(world.has_value()) << error;
-  if (!world) {
-    return {};
-  }
-  TraversalOptions options;
-  options.keep_shift_vectors = false;
-  const auto teach = ClosedLoop::teach(*scenario, *world, options, &error);
-  EXPECT_TRUE(teach.has_value()) << error;
-  if (!teach) {
-    return {};
-  }
-  const auto replay = ClosedLoop::replay(*scenario, *world, *teach, options, &error);
-  EXPECT_TRUE(replay.has_value()) << error;
-  if (!replay) {
+  const test::Traversal t = test::teachAndReplay(kSmallCamera + text);
+  if (!t.replay) {
     return {};
   }
   Outcome out;
-  out.metrics = ClosedLoop::metrics(*teach, *replay);
-  out.rows = replay->rows.size();
-  out.end = replay->rows.back().truth;
-  out.estimates = static_cast<int>(replay->estimates.size());
+  out.metrics = t.metrics;
+  out.rows = t.replay->rows.size();
+  out.end = t.replay->rows.back().truth;
+  out.estimates = static_cast<int>(t.replay->estimates.size());
   return out;
 }
 
@@ -146,21 +128,14 @@ struct Pairing {
 };
 
 Pairing pairing(const std::string& text) {
-  std::string error;
-  const auto scenario = parseScenario(kSmallCamera + text, "test.toml", &error);
-  EXPECT_TRUE(scenario.has_value()) << error;
-  const auto world = scenario ? ClosedLoop::makeWorld(*scenario, &error) : std::nullopt;
-  TraversalOptions options;
-  options.keep_shift_vectors = false;
-  const auto teach = world ? ClosedLoop::teach(*scenario, *world, options, &error) : std::nullopt;
-  const auto replay =
-      teach ? ClosedLoop::replay(*scenario, *world, *teach, options, &error) : std::nullopt;
-  EXPECT_TRUE(replay.has_value()) << error;
+  const test::Traversal t = test::teachAndReplay(kSmallCamera + text);
   Pairing out;
-  if (!replay) {
+  if (!t.replay) {
     return out;
   }
-  out.metrics = ClosedLoop::metrics(*teach, *replay);
+  const auto& teach = t.teach;
+  const auto& replay = t.replay;
+  out.metrics = t.metrics;
   const auto distances = teach->route.vectorDistance_m();
   for (const EstimateRow& row : replay->estimates) {
     const double taught = distances[row.teach_index];
@@ -200,22 +175,13 @@ TEST(ClosedLoop, AFrozenOrBlankCameraNeverSteersTheRobot) {
     for (const std::string fault : {"frozen", "blank"}) {
       // GIVEN a corridor replay started on the path whose camera freezes (the last frame again
       // and again) or goes black after 3 m
-      std::string error;
-      const auto scenario =
-          parseScenario(std::string(kSmallCamera) +
-                            "[world]\npreset = \"corridor\"\n[replay]\ncamera_fault = \"" + fault +
-                            "\"\ncamera_fault_after_m = 3\n[control]\nmode = \"" + mode + "\"\n",
-                        "test.toml", &error);
-      ASSERT_TRUE(scenario.has_value()) << error;
-      const auto world = ClosedLoop::makeWorld(*scenario, &error);
-      ASSERT_TRUE(world.has_value()) << error;
-      TraversalOptions options;
-      options.keep_shift_vectors = false;
-      const auto teach = ClosedLoop::teach(*scenario, *world, options, &error);
-      ASSERT_TRUE(teach.has_value()) << error;
-      const auto replay = ClosedLoop::replay(*scenario, *world, *teach, options, &error);
-      ASSERT_TRUE(replay.has_value()) << error;
-      const RunMetrics m = ClosedLoop::metrics(*teach, *replay);
+      const test::Traversal t = test::teachAndReplay(
+          std::string(kSmallCamera) +
+          "[world]\npreset = \"corridor\"\n[replay]\ncamera_fault = \"" + fault +
+          "\"\ncamera_fault_after_m = 3\n[control]\nmode = \"" + mode + "\"\n");
+      ASSERT_TRUE(t.replay.has_value());
+      const auto& replay = t.replay;
+      const RunMetrics& m = t.metrics;
       const std::string what = mode + ", " + fault;
       // THEN no estimate comes after the fault's onset (a stale or flat view is no estimate;
       // the old argmax of an all-zero S was a full-scale s = −49) and the robot keeps the

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <string>
 
+#include "closed_loop_fixture.h"
 #include "divsnav/sim/closed_loop.h"
 #include "divsnav/sim/scenario.h"
 
@@ -17,30 +18,7 @@ constexpr const char* kPitchedCamera =
     "[camera]\nwidth = 320\nheight = 240\npitch_deg = 10\nforward_offset_m = 0.15\n";
 
 RunMetrics run(const std::string& text) {
-  std::string error;
-  const auto scenario = parseScenario(kPitchedCamera + text, "test.toml", &error);
-  EXPECT_TRUE(scenario.has_value()) << error;
-  if (!scenario) {
-    return {};
-  }
-  const auto world = ClosedLoop::makeWorld(*scenario, &error);
-  EXPECT_TRUE(world.has_value()) << error;
-  if (!world) {
-    return {};
-  }
-  TraversalOptions options;
-  options.keep_shift_vectors = false;
-  const auto teach = ClosedLoop::teach(*scenario, *world, options, &error);
-  EXPECT_TRUE(teach.has_value()) << error;
-  if (!teach) {
-    return {};
-  }
-  const auto replay = ClosedLoop::replay(*scenario, *world, *teach, options, &error);
-  EXPECT_TRUE(replay.has_value()) << error;
-  if (!replay) {
-    return {};
-  }
-  return ClosedLoop::metrics(*teach, *replay);
+  return test::teachAndReplay(kPitchedCamera + text).metrics;
 }
 
 TEST(ClosedLoopPitch, TheScenarioCameraIsTheFloorsCamera) {
