@@ -68,7 +68,7 @@ struct NavParams {
   int stabilize = 1;
   /// Continuous mode: weight of the floor's look-ahead offset (core::GroundProfile) in the
   /// heading target, 0 … 1; the change vector's shift has the rest. 0 = the floor is not used.
-  double ground_weight = 0.7;
+  double ground_weight = 0.5;
   /// Continuous mode: ground estimates below this confidence are not used, 0 … 1.
   double ground_confidence = 0.1;
   /// Continuous mode: the floor steers only while the shift's heading target is within this of
