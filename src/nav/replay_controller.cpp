@@ -221,14 +221,7 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
 
   core::StepPosition position;
   position.index = selection_index;
-  // The profile clock ran at its last rate since the last command.
-  position.time_s =
-      profile_time_s_ +
-      (have_last_command_
-           ? profile_time_rate_ *
-                 std::max(0.0,
-                          static_cast<double>(odometry.timestamp_ns - last_command_ns_) / kNsPerS)
-           : 0.0);
+  position.time_s = profileTimeAt_s(odometry.timestamp_ns);
   position.distance_m = distance_m;
   // The floor grid is sampled from the raw frame, yawed exactly (by odometry) to a reference
   // heading that stays fixed while the ground stream fills — a moving one would make successive
@@ -260,11 +253,8 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
   if (result.status == core::DriftStatus::kNoEstimate) {
     info.no_estimate = true;
     // A flat shift vector in continuous mode counts as a lost lock, like a low confidence.
-    if (nav_.mode == ControlMode::kContinuous &&
-        ++low_confidence_run_ >= nav_.reacquire_estimates) {
-      low_confidence_run_ = 0;
-      ++reacquire_count_;
-      timeZero();
+    if (nav_.mode == ControlMode::kContinuous) {
+      countLostLock();
     }
   }
   if (!result.valid()) {
@@ -309,11 +299,7 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
       const double shift_target = reference - result.drift.delta_theta_deg * kRadPerDeg -
                                   nav_.lateral_heading_gain_rad_per_m * result.drift.delta_y_m;
       if (!shift_ok) {
-        if (++low_confidence_run_ >= nav_.reacquire_estimates) {
-          low_confidence_run_ = 0;
-          ++reacquire_count_;
-          timeZero();  // the lock is lost: refill and select from the argmax again
-        }
+        countLostLock();
         break;
       }
       low_confidence_run_ = 0;
@@ -352,6 +338,24 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
   }
   info.state = state_;
   return info;
+}
+
+double ReplayController::profileTimeAt_s(std::int64_t timestamp_ns) const {
+  // The profile clock runs at the rate the last command set, from the last command on.
+  if (!have_last_command_) {
+    return profile_time_s_;
+  }
+  return profile_time_s_ +
+         profile_time_rate_ *
+             std::max(0.0, static_cast<double>(timestamp_ns - last_command_ns_) / kNsPerS);
+}
+
+void ReplayController::countLostLock() {
+  if (++low_confidence_run_ >= nav_.reacquire_estimates) {
+    low_confidence_run_ = 0;
+    ++reacquire_count_;
+    timeZero();  // the lock is lost: refill and select from the argmax again
+  }
 }
 
 void ReplayController::startManeuver(const Pose2& now, double delta_theta_deg, double delta_y_m) {
@@ -398,12 +402,7 @@ VelocityCommand ReplayController::command(const OdometrySample& odometry) {
     profile_time_rate_ = 0.0;
     return {};
   }
-  // The profile clock (time correspondence) advances at the rate the last command set.
-  if (have_last_command_) {
-    profile_time_s_ +=
-        profile_time_rate_ *
-        std::max(0.0, static_cast<double>(odometry.timestamp_ns - last_command_ns_) / kNsPerS);
-  }
+  profile_time_s_ = profileTimeAt_s(odometry.timestamp_ns);
   last_command_ns_ = odometry.timestamp_ns;
   have_last_command_ = true;
   const ProfileCommand profile = profileCommand(odometry);

@@ -170,6 +170,11 @@ class ReplayController {
     double speed_mps = 0.0;  // the forward speed the profile asks for here (0: none)
   };
   [[nodiscard]] ProfileCommand profileCommand(const OdometrySample& odometry);
+  // The time correspondence's profile clock at \a timestamp_ns (not before the last command).
+  [[nodiscard]] double profileTimeAt_s(std::int64_t timestamp_ns) const;
+  // Continuous mode: one more estimate that cannot steer; reacquire_estimates in a row are a
+  // lost lock (a time zero).
+  void countLostLock();
   void timeZero();
   [[nodiscard]] bool turning(double taught_turn_radps) const;
   void startManeuver(const Pose2& now, double delta_theta_deg, double delta_y_m);
