@@ -2,28 +2,23 @@
 
 #include <cstdint>
 
+#include "divsnav/msg/geometry.h"
+#include "divsnav/msg/messages.h"
+
 namespace divsnav::nav {
 
-/// \brief A planar pose in the odometry frame of a step (teach or replay): x forward at the
-/// start of the step, y to the left, θ counter-clockwise. Metres and radians.
-struct Pose2 {
-  double x_m = 0.0;
-  double y_m = 0.0;
-  double theta_rad = 0.0;
-};
+/// \brief A planar pose; in nav, in the odometry frame of a step (teach or replay): x forward
+/// at the start of the step.
+using Pose2 = msg::Pose2;
 
 /// \brief What the wheel encoders say at one instant.
-struct OdometrySample {
-  std::int64_t timestamp_ns = 0;  ///< CLOCK_MONOTONIC (or simulated) time, nanoseconds
-  double distance_m = 0.0;        ///< path length travelled, non-decreasing, metres
-  Pose2 pose;                     ///< dead-reckoned pose, odometry frame
-};
+using OdometrySample = msg::Odometry;
 
-/// \brief A body velocity command of a differential-drive base.
-struct VelocityCommand {
-  double linear_mps = 0.0;     ///< forward speed, m/s
-  double angular_radps = 0.0;  ///< turn rate, rad/s, positive counter-clockwise (left)
-};
+/// \brief A body velocity of a differential-drive base.
+using Twist = msg::Twist;
+/// \brief A body velocity command of a differential-drive base (the value of a
+/// msg::VelocityCommand).
+using VelocityCommand = msg::Twist;
 
 /// \brief Wraps an angle to (−π, π].
 [[nodiscard]] double wrapAngle(double angle_rad);

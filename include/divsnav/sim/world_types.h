@@ -2,17 +2,13 @@
 
 #include <cstdint>
 
+#include "divsnav/msg/geometry.h"
+
 namespace divsnav::sim {
 
-/// \brief A planar pose of the robot (or of any body) in the world frame.
-///
-/// World frame: x forward at the route start, y to the left, z up; theta counter-clockwise
-/// from +x. The frame is right-handed and metric.
-struct Pose2D {
-  double x_m = 0.0;        ///< position along world x, metres
-  double y_m = 0.0;        ///< position along world y, metres
-  double theta_rad = 0.0;  ///< heading, radians, counter-clockwise from +x
-};
+/// \brief A planar pose of the robot (or of any body) in the world frame: x forward at the
+/// route start, y to the left, z up; theta counter-clockwise from +x. Right-handed, metric.
+using Pose2D = msg::Pose2;
 
 /// \brief Surface appearance classes. Each material maps to one texture of a TextureSet
 /// and carries a physical texture scale (see materialTexelsPerMetre()).

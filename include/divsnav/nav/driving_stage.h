@@ -1,0 +1,131 @@
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "divsnav/core/params.h"
+#include "divsnav/msg/messages.h"
+#include "divsnav/nav/nav_params.h"
+#include "divsnav/nav/nav_types.h"
+#include "divsnav/nav/route.h"
+
+namespace divsnav::nav {
+
+/// \brief The clock of time correspondence in \a feedback read at \a timestamp_ns (not before
+/// the command that set it): time along the taught profile, seconds.
+[[nodiscard]] double profileTimeAt_s(const msg::DrivingFeedback& feedback,
+                                     std::int64_t timestamp_ns);
+
+/// \brief Phase of the driving stage.
+enum class DrivingState : std::uint8_t {
+  kIdle,      ///< no replay: the command is zero
+  kDriving,   ///< the taught profile, with continuous steering in continuous mode
+  kManeuver,  ///< paper mode: driving to the manoeuvre's goal pose
+  kFinished,  ///< the taught distance has been driven: the command is zero
+};
+
+/// \brief The replay's driving stage: drift estimates and odometry in, velocity commands out.
+///
+/// Motion follows the taught velocity profile indexed by travelled distance (at least 5 cm/s
+/// until the end). Control modes (NavParams::mode):
+/// - open loop: the profile alone (the baseline);
+/// - paper: an estimate with |s| ≥ NavParams::maneuver_min_shift_columns and a confidence of
+///   at least NavParams::min_confidence starts the manoeuvre to the relative goal pose
+///   (x + L, y − Δy, θ − Δθ) from the frame's pose — towards the goal point, then an in-place
+///   turn to the goal heading; at the goal a new time zero is asked of the estimation stage;
+/// - continuous: each estimate at least NavParams::track_confidence sets a heading target
+///   reference − Δθ − k_y·Δy, blended (NavParams::estimate_blend) into a running target
+///   relative to the taught heading and bounded by NavParams::max_heading_offset_deg; with the
+///   floor steering, the target blends in reference − atan(L / X_g) with NavParams::ground_weight
+///   while the floor's confidence reaches NavParams::ground_confidence and the shift's target
+///   lies within NavParams::ground_gate_deg of the floor's reference; otherwise, with
+///   NavParams::lateral_lookahead_m > 0, the dead-reckoned lateral drift is steered out over the
+///   lookahead. A capped proportional heading loop adds its turn rate to the taught one.
+///   NavParams::reacquire_estimates unusable estimates in a row (low confidence or flat) are a
+///   lost lock: a time zero is asked.
+/// The estimation stage learns what it needs only from feedback() (msg::DrivingFeedback): the
+/// time-zero epoch, whether frames are discarded, the heading target, the correction turn
+/// rate and the profile clock of time correspondence (commanded progress along the profile:
+/// out.linear / taught speed, clamped to [0, 1]).
+///
+/// State machine: idle →start()→ driving →(paper: estimate beyond the threshold)→ manoeuvre
+/// →(goal reached)→ driving; any →(taught length driven)→ finished; stop() → idle.
+///
+/// configure() may allocate; everything else is real-time safe (no allocation, no I/O, no
+/// lock), O(1) per call amortised. Not thread-safe: one thread calls all methods.
+class DrivingStage {
+ public:
+  DrivingStage() = default;
+  DrivingStage(const DrivingStage&) = delete;
+  DrivingStage& operator=(const DrivingStage&) = delete;
+
+  /// \brief Takes the parameters. \return std::nullopt or why they are invalid.
+  [[nodiscard]] std::optional<std::string> configure(const core::DivsParams& divs,
+                                                     const NavParams& nav);
+  /// \brief Begins driving \a route (borrowed, not empty) from \a origin. \a ground_steers:
+  /// the estimation stage's EstimationStage::groundSteers() for the same start.
+  void start(const Route* route, const msg::Odometry& origin, bool ground_steers);
+  /// \brief Ends the replay: the command is zero until the next start().
+  void stop();
+
+  /// \brief Acts on one estimation-stage output (only kPushed frames change anything).
+  /// \return the feedback after it.
+  const msg::DrivingFeedback& step(const msg::DriftEstimate& estimate, std::int64_t now_ns);
+  /// \brief The velocity command for the latest \a odometry at \a now_ns.
+  [[nodiscard]] msg::VelocityCommand step(const msg::Odometry& odometry, std::int64_t now_ns);
+
+  /// \brief What the estimation stage needs of this stage (see the class description).
+  [[nodiscard]] const msg::DrivingFeedback& feedback() const { return feedback_; }
+  [[nodiscard]] DrivingState state() const { return state_; }
+  /// \brief Dead-reckoned lateral drift of continuous mode (+ = left), metres.
+  [[nodiscard]] double lateralEstimate_m() const { return lateral_m_; }
+  /// \brief Heading target of continuous mode relative to the taught heading, radians.
+  [[nodiscard]] double headingOffsetTarget_rad() const { return heading_offset_rad_; }
+  /// \brief Manoeuvres started (paper mode) since start().
+  [[nodiscard]] int maneuverCount() const { return maneuver_count_; }
+  /// \brief Lost locks that asked for a time zero (continuous mode) since start().
+  [[nodiscard]] int reacquireCount() const { return reacquire_count_; }
+  /// \brief The clock of time correspondence at the last command: seconds along the profile.
+  [[nodiscard]] double profileTime_s() const { return feedback_.profile_time_s; }
+
+ private:
+  enum class ManeuverPhase : std::uint8_t { kDrive, kTurn };
+  struct ProfileCommand {
+    Twist out;               // the command
+    double speed_mps = 0.0;  // the forward speed the profile asks for here (0: none)
+  };
+  [[nodiscard]] ProfileCommand profileCommand(const msg::Odometry& odometry);
+  [[nodiscard]] Twist maneuverCommand(const Pose2& now, double speed_mps);
+  // Continuous mode: the turn rate the heading loop adds at \a offset_rad after \a ds_m metres.
+  [[nodiscard]] double steer(double offset_rad, double ds_m);
+  void startManeuver(const Pose2& now, double delta_theta_deg, double delta_y_m);
+  void steerToEstimate(const msg::DriftEstimate& estimate);
+  void countLostLock();
+  void timeZero();
+  void publish(std::int64_t now_ns);
+
+  core::DivsParams divs_;
+  NavParams nav_;
+  const Route* route_ = nullptr;
+  ProfileCursor cursor_;
+  msg::Odometry origin_;
+  DrivingState state_ = DrivingState::kIdle;
+  bool ground_steers_ = false;
+  msg::DrivingFeedback feedback_;
+
+  double heading_offset_rad_ = 0.0;  // target of (θ_odom − θ_taught), continuous mode
+  double correction_turn_radps_ = 0.0;
+  Pose2 maneuver_goal_;
+  ManeuverPhase maneuver_phase_ = ManeuverPhase::kDrive;
+  int maneuver_count_ = 0;
+  int unusable_run_ = 0;  // unusable estimates in a row (continuous mode)
+  int reacquire_count_ = 0;
+  double lateral_sum_m_rad_ = 0.0;   // Σ ds · (θ_odom − θ_taught), since the start
+  double lateral_distance_m_ = 0.0;  // Σ ds since the start
+  double last_distance_m_ = 0.0;
+  bool lateral_locked_ = false;  // the first confident estimate has set lateral_m_
+  double lateral_m_ = 0.0;       // dead-reckoned lateral drift, + = left, metres
+};
+
+}  // namespace divsnav::nav

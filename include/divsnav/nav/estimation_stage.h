@@ -1,0 +1,151 @@
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "divsnav/core/drift_estimator.h"
+#include "divsnav/core/frame_selector.h"
+#include "divsnav/core/ground_lateral_estimator.h"
+#include "divsnav/core/ground_profile.h"
+#include "divsnav/core/image_view.h"
+#include "divsnav/core/params.h"
+#include "divsnav/msg/messages.h"
+#include "divsnav/nav/driving_stage.h"
+#include "divsnav/nav/nav_params.h"
+#include "divsnav/nav/route.h"
+
+namespace divsnav::nav {
+
+/// \brief One camera frame as the estimation stage takes it: the pixels (borrowed for the
+/// call), their metadata and the odometry at the frame's capture time.
+struct FrameInput {
+  core::ImageView image;
+  msg::FrameMeta meta;
+  msg::Odometry odometry;  ///< at meta.timestamp_ns (interpolated from the odometry history)
+};
+
+/// \brief Phase of the estimation stage.
+enum class EstimationState : std::uint8_t {
+  kIdle,      ///< no replay running
+  kFilling,   ///< the stream refills after a time zero (w binary images needed)
+  kTracking,  ///< estimates come out every pushed frame
+  kPaused,    ///< taught or commanded turn rate above the threshold: frames discarded
+};
+
+/// \brief The replay's estimation stage: camera frames in, drift estimates out.
+///
+/// Per frame: frame selection by travelled distance (core::FrameSelector), heading
+/// stabilisation (continuous mode, NavParams::stabilize: every column is remapped by the
+/// odometry heading change since the last time zero), the DiVS stream and drift estimator
+/// (correspondence, WINC, hill climbing, clipped law: core::DriftEstimator), the floor profile
+/// (core::GroundProfile, continuous mode with ground_weight > 0) and its lateral comparison, and
+/// the low-confidence fault: raised when the frames fed to the stream over
+/// NavParams::low_confidence_distance_m brought no usable estimate.
+///
+/// It never steers and never calls into the driving stage; the driving stage talks back only
+/// through msg::DrivingFeedback (step(feedback)): a new time_zero_epoch restarts the stream at
+/// the next frame, discard_frames discards selected frames (the paper manoeuvre), the heading
+/// target is the floor grid's reference, the correction turn rate can pause estimation, and
+/// the profile clock gives time correspondence.
+///
+/// State machine: idle →start()→ filling →(w binary images)→ tracking; filling|tracking
+/// →(turn)→ paused →(turn over: a time zero)→ filling; any →(new epoch)→ filling; any
+/// →(feedback not running, stop())→ idle.
+///
+/// configure() allocates; start(), stop() and both step() overloads are real-time safe (no
+/// allocation, no I/O, no lock), O(1) per call amortised, independent of the route length.
+/// Not thread-safe: one thread calls all methods.
+class EstimationStage {
+ public:
+  EstimationStage() = default;
+  EstimationStage(const EstimationStage&) = delete;
+  EstimationStage& operator=(const EstimationStage&) = delete;
+
+  /// \brief Prepares for \a width × \a height frames. \return std::nullopt or why not.
+  [[nodiscard]] std::optional<std::string> configure(const core::DivsParams& divs,
+                                                     const NavParams& nav, int width, int height);
+
+  /// \brief Begins estimating against \a route (borrowed; must outlive the replay) from
+  /// \a origin. \return false when the route cannot be replayed: startRefusal() says why.
+  [[nodiscard]] bool start(const Route* route, const msg::Odometry& origin);
+  /// \brief Why the last start() refused (a static sentence), or nullptr.
+  [[nodiscard]] const char* startRefusal() const { return start_refusal_; }
+  /// \brief Ends the replay: frames are ignored until the next start().
+  void stop();
+
+  /// \brief Takes the driving stage's latest state (see the class description).
+  void step(const msg::DrivingFeedback& feedback);
+  /// \brief Processes one camera frame at \a now_ns. \return what came of it.
+  [[nodiscard]] msg::DriftEstimate step(const FrameInput& frame, std::int64_t now_ns);
+
+  [[nodiscard]] EstimationState state() const { return state_; }
+  /// \brief The time zero the stream has reached (compare DrivingFeedback::time_zero_epoch).
+  [[nodiscard]] std::uint32_t timeZeroEpoch() const { return applied_epoch_; }
+  /// \brief True when the floor steers this replay (continuous mode, ground_weight > 0, a
+  /// ground profile configured and a route that carries ground vectors). Set by start().
+  [[nodiscard]] bool groundSteers() const { return ground_active_; }
+  [[nodiscard]] bool lowConfidence() const { return low_confidence_; }
+  /// \brief Frames refused (no pixels or not the configured size) since configure().
+  [[nodiscard]] std::uint64_t refusedFrames() const { return refused_frames_; }
+  /// \brief The shift vector behind the last estimate (2d−1 values, index s + d − 1).
+  [[nodiscard]] std::span<const double> shiftVector() const { return estimator_.shiftVector(); }
+  [[nodiscard]] const core::DriftEstimator& estimator() const { return estimator_; }
+  [[nodiscard]] const core::GroundProfile& ground() const { return ground_; }
+
+ private:
+  void timeZero();
+  [[nodiscard]] bool turning(double taught_turn_radps) const;
+  [[nodiscard]] core::ImageView stabilize(const core::ImageView& frame, double delta_rad);
+  // Pushes the frame into the window of heading offsets; returns the estimate's reference.
+  [[nodiscard]] double pushOffset(double offset_rad);
+  // Feeds the floor stream; true when its vector is ready to compare.
+  [[nodiscard]] bool pushGround(const core::ImageView& frame, double offset_rad);
+  // Updates the low-confidence fault with one pushed frame of \a ds_m metres.
+  void judgeConfidence(const core::DriftResult& result, double ds_m);
+  void compareGround(std::size_t teach_index, msg::DriftEstimate& out);
+
+  core::DivsParams divs_;
+  NavParams nav_;
+  bool configured_ = false;
+  int width_ = 0;
+  int height_ = 0;
+  core::DriftEstimator estimator_;
+  core::FrameSelector selector_;
+  core::GroundProfile ground_;
+  core::GroundLateralEstimator ground_estimator_;
+  std::vector<core::ChangeValue> ground_teach_;  // decoded teach ground vector
+  bool ground_active_ = false;
+  bool ground_pending_ = true;         // the ground stream restarts at the next frame
+  double ground_reference_rad_ = 0.0;  // heading offset the floor grid is read in
+
+  const Route* route_ = nullptr;
+  const char* start_refusal_ = nullptr;
+  ProfileCursor cursor_;
+  msg::Odometry origin_;
+  msg::DrivingFeedback feedback_;
+  std::uint32_t applied_epoch_ = 0;
+  EstimationState state_ = EstimationState::kIdle;
+  std::uint64_t refused_frames_ = 0;
+  std::uint64_t selection_index_ = 0;   // selected frames since the start (eq. 11)
+  double last_frame_distance_m_ = 0.0;  // distance of the last selected frame
+  double unusable_distance_m_ = 0.0;    // stream-fed distance since the last usable estimate
+  bool low_confidence_ = false;
+
+  // Odometry heading, relative to the taught heading at the same distance, of the frames
+  // pushed since the last time zero (ring of w + 1 entries).
+  std::vector<double> window_offset_rad_;
+  int window_head_ = 0;
+  int window_count_ = 0;
+
+  // Heading stabilisation: anchor offset, column map and the remapped frame.
+  bool anchor_pending_ = true;
+  double anchor_offset_rad_ = 0.0;
+  double focal_px_ = 0.0;
+  std::vector<int> source_column_;
+  std::vector<std::uint8_t> stabilized_;
+};
+
+}  // namespace divsnav::nav

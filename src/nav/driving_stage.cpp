@@ -1,0 +1,290 @@
+#include "divsnav/nav/driving_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace divsnav::nav {
+
+namespace {
+
+constexpr double kNsPerS = 1e9;
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+// Manoeuvre: heading gain of the drive towards the goal point, 1/s.
+constexpr double kManeuverBearingGain = 3.0;
+// Manoeuvre: the drive phase ends this close to the goal point, metres.
+constexpr double kManeuverReach_m = 0.02;
+// Manoeuvre: gain of the final in-place turn, 1/s, and its smallest turn rate, rad/s.
+constexpr double kManeuverTurnGain = 2.0;
+constexpr double kManeuverMinTurn_radps = 0.03;
+// Continuous mode: largest heading bias the lateral correction may add, radians (10°).
+constexpr double kMaxLateralBias_rad = 10.0 * kRadPerDeg;
+// Never stand still before the end: a profile recorded from rest starts at a crawl, m/s.
+constexpr double kMinProfileSpeed_mps = 0.05;
+
+double clampAbs(double value, double limit) {
+  return std::clamp(value, -limit, limit);
+}
+
+}  // namespace
+
+double profileTimeAt_s(const msg::DrivingFeedback& feedback, std::int64_t timestamp_ns) {
+  // The profile clock runs at the rate the last command set, from the last command on.
+  if (!feedback.profile_clock_running) {
+    return feedback.profile_time_s;
+  }
+  return feedback.profile_time_s +
+         feedback.profile_time_rate *
+             std::max(0.0, static_cast<double>(timestamp_ns - feedback.profile_clock_since_ns) /
+                               kNsPerS);
+}
+
+std::optional<std::string> DrivingStage::configure(const core::DivsParams& divs,
+                                                   const NavParams& nav) {
+  if (auto error = core::validate(divs)) {
+    return error;
+  }
+  if (auto error = validate(nav)) {
+    return error;
+  }
+  divs_ = divs;
+  nav_ = nav;
+  stop();
+  return std::nullopt;
+}
+
+void DrivingStage::start(const Route* route, const msg::Odometry& origin, bool ground_steers) {
+  route_ = route;
+  cursor_.reset(route);
+  origin_ = origin;
+  ground_steers_ = ground_steers;
+  state_ = DrivingState::kDriving;
+  feedback_ = msg::DrivingFeedback{};
+  heading_offset_rad_ = 0.0;
+  correction_turn_radps_ = 0.0;
+  maneuver_count_ = 0;
+  unusable_run_ = 0;
+  reacquire_count_ = 0;
+  lateral_sum_m_rad_ = 0.0;
+  lateral_distance_m_ = 0.0;
+  last_distance_m_ = 0.0;
+  lateral_locked_ = false;
+  lateral_m_ = 0.0;
+  publish(origin.timestamp_ns);
+}
+
+void DrivingStage::stop() {
+  state_ = DrivingState::kIdle;
+  correction_turn_radps_ = 0.0;
+  feedback_.profile_time_rate = 0.0;
+  publish(feedback_.timestamp_ns);
+}
+
+void DrivingStage::publish(std::int64_t now_ns) {
+  feedback_.timestamp_ns = now_ns;
+  ++feedback_.sequence;
+  feedback_.running = state_ == DrivingState::kDriving || state_ == DrivingState::kManeuver;
+  feedback_.discard_frames = state_ == DrivingState::kManeuver;
+  feedback_.heading_offset_target_rad = heading_offset_rad_;
+  feedback_.correction_turn_radps = correction_turn_radps_;
+}
+
+void DrivingStage::timeZero() {
+  ++feedback_.time_zero_epoch;
+}
+
+void DrivingStage::countLostLock() {
+  if (++unusable_run_ >= nav_.reacquire_estimates) {
+    unusable_run_ = 0;
+    ++reacquire_count_;
+    timeZero();  // the lock is lost: refill and select from the argmax again
+  }
+}
+
+const msg::DrivingFeedback& DrivingStage::step(const msg::DriftEstimate& estimate,
+                                               std::int64_t now_ns) {
+  if (!feedback_.running || estimate.use != msg::FrameUse::kPushed) {
+    return feedback_;
+  }
+  if (estimate.status == msg::EstimateStatus::kNoEstimate &&
+      nav_.mode == ControlMode::kContinuous) {
+    countLostLock();  // a flat shift vector counts as a lost lock, like a low confidence
+  }
+  if (estimate.status == msg::EstimateStatus::kEstimate) {
+    switch (nav_.mode) {
+      case ControlMode::kOpenLoop:
+        break;
+      case ControlMode::kPaper:
+        if (estimate.confidence >= nav_.min_confidence &&
+            std::abs(estimate.shift_columns) >= nav_.maneuver_min_shift_columns) {
+          startManeuver(estimate.pose, estimate.delta_theta_deg, estimate.delta_y_m);
+        }
+        break;
+      case ControlMode::kContinuous:
+        steerToEstimate(estimate);
+        break;
+    }
+  }
+  publish(now_ns);
+  return feedback_;
+}
+
+void DrivingStage::steerToEstimate(const msg::DriftEstimate& estimate) {
+  const double usable_confidence = std::max(nav_.min_confidence, nav_.track_confidence);
+  const double shift_target = estimate.reference_offset_rad -
+                              estimate.delta_theta_deg * kRadPerDeg -
+                              nav_.lateral_heading_gain_rad_per_m * estimate.delta_y_m;
+  if (estimate.confidence < usable_confidence) {
+    countLostLock();
+    return;
+  }
+  unusable_run_ = 0;
+  // The floor is read in a reference heading's frame. It never steers alone — a turned grid
+  // can match the teach's at a wrong offset with some confidence — only together with a
+  // confident shift whose target lies within ground_gate of that reference (not during a big
+  // heading correction, when the rotated floor no longer matches the teach's).
+  const bool ground_ok =
+      estimate.ground_valid && estimate.ground_confidence >= nav_.ground_confidence &&
+      std::abs(shift_target - estimate.ground_reference_rad) <= nav_.ground_gate_deg * kRadPerDeg;
+  double target = shift_target;
+  if (ground_ok) {
+    // The heading that points the reference heading's look-ahead floor point, which sits L to
+    // the side, back onto the taught path: L = y + X_g·ψ_ref, so aiming at it makes y decay
+    // over X_g whatever the heading error was.
+    const double ground_target = estimate.ground_reference_rad -
+                                 std::atan2(estimate.ground_lateral_m, estimate.ground_lookahead_m);
+    target = (1.0 - nav_.ground_weight) * shift_target + nav_.ground_weight * ground_target;
+  }
+  heading_offset_rad_ += nav_.estimate_blend * (target - heading_offset_rad_);
+  // A taught route is never replayed further off its heading than this: a runaway of wrong
+  // estimates (a garbage argmax after a lost lock) cannot turn the robot around.
+  heading_offset_rad_ = clampAbs(heading_offset_rad_, nav_.max_heading_offset_deg * kRadPerDeg);
+  // A clipped Δθ (|s| beyond the law's range, typically lateral parallax close to walls) says
+  // nothing reliable about the heading: it does not judge the blind start. The floor, when it
+  // is used, observes the lateral drift itself.
+  if (!lateral_locked_ && !ground_steers_ &&
+      std::abs(estimate.delta_theta_deg) < divs_.heading_limit_deg) {
+    // The drift of the blind start, judged with the first confident heading target.
+    lateral_m_ = lateral_sum_m_rad_ - target * lateral_distance_m_;
+    lateral_locked_ = true;
+  }
+}
+
+void DrivingStage::startManeuver(const Pose2& now, double delta_theta_deg, double delta_y_m) {
+  maneuver_goal_ =
+      compose(now, Pose2{nav_.maneuver_length_m, -delta_y_m, -delta_theta_deg * kRadPerDeg});
+  maneuver_phase_ = ManeuverPhase::kDrive;
+  ++maneuver_count_;
+  state_ = DrivingState::kManeuver;
+}
+
+Twist DrivingStage::maneuverCommand(const Pose2& now, double speed_mps) {
+  Twist out;
+  if (maneuver_phase_ == ManeuverPhase::kDrive) {
+    const Pose2 goal = relative(now, maneuver_goal_);  // goal in the robot's frame
+    const double reach = std::hypot(goal.x_m, goal.y_m);
+    // Progress along the goal heading: ≥ 0 once the robot has passed the goal's line.
+    const Pose2 robot_in_goal = relative(maneuver_goal_, now);
+    if (reach < kManeuverReach_m || robot_in_goal.x_m >= 0.0) {
+      maneuver_phase_ = ManeuverPhase::kTurn;
+    } else {
+      const double bearing = std::atan2(goal.y_m, goal.x_m);
+      const double c = std::max(0.0, std::cos(bearing));
+      out.linear_mps = speed_mps * c * c;
+      out.angular_radps = clampAbs(kManeuverBearingGain * bearing, nav_.max_turn_rate_radps);
+      return out;
+    }
+  }
+  const double error = wrapAngle(maneuver_goal_.theta_rad - now.theta_rad);
+  if (std::abs(error) <= nav_.maneuver_heading_tolerance_deg * kRadPerDeg) {
+    state_ = DrivingState::kDriving;
+    timeZero();  // the goal pose is reached: a new time zero, then drive blind
+    return out;
+  }
+  double turn = clampAbs(kManeuverTurnGain * error, nav_.max_turn_rate_radps);
+  if (std::abs(turn) < kManeuverMinTurn_radps) {
+    turn = std::copysign(kManeuverMinTurn_radps, error);
+  }
+  out.angular_radps = turn;
+  return out;
+}
+
+msg::VelocityCommand DrivingStage::step(const msg::Odometry& odometry, std::int64_t now_ns) {
+  msg::VelocityCommand command;
+  command.timestamp_ns = now_ns;
+  command.source = msg::CommandSource::kSafety;
+  if (state_ == DrivingState::kIdle || state_ == DrivingState::kFinished) {
+    correction_turn_radps_ = 0.0;
+    feedback_.profile_time_rate = 0.0;
+    publish(now_ns);
+    return command;
+  }
+  feedback_.profile_time_s = profileTimeAt_s(feedback_, odometry.timestamp_ns);
+  feedback_.profile_clock_since_ns = odometry.timestamp_ns;
+  feedback_.profile_clock_running = true;
+  const ProfileCommand profile = profileCommand(odometry);
+  // Progress along the taught profile per second of taught time: the forward speed commanded
+  // over the speed the profile asks for here.
+  feedback_.profile_time_rate =
+      profile.speed_mps > 0.0 ? std::clamp(profile.out.linear_mps / profile.speed_mps, 0.0, 1.0)
+                              : 0.0;
+  command.twist = profile.out;
+  if (state_ != DrivingState::kFinished) {
+    command.source = msg::CommandSource::kReplay;
+  }
+  publish(now_ns);
+  return command;
+}
+
+double DrivingStage::steer(double offset_rad, double ds_m) {
+  lateral_sum_m_rad_ += ds_m * offset_rad;
+  lateral_distance_m_ += ds_m;
+  if (lateral_locked_) {
+    lateral_m_ += ds_m * std::sin(offset_rad - heading_offset_rad_);
+  }
+  double target = heading_offset_rad_;
+  if (nav_.lateral_lookahead_m > 0.0 && !ground_steers_) {
+    target -= clampAbs(std::atan2(lateral_m_, nav_.lateral_lookahead_m), kMaxLateralBias_rad);
+  }
+  return clampAbs(nav_.heading_gain_per_s * (target - offset_rad), nav_.correction_turn_rate_radps);
+}
+
+DrivingStage::ProfileCommand DrivingStage::profileCommand(const msg::Odometry& odometry) {
+  ProfileCommand result;
+  Twist& out = result.out;
+  const double distance_m = odometry.distance_m - origin_.distance_m;
+  if (distance_m >= route_->length_m()) {
+    state_ = DrivingState::kFinished;
+    correction_turn_radps_ = 0.0;
+    return result;
+  }
+  const ProfileCursor::Sample taught = cursor_.at(distance_m);
+  const double speed_mps = std::max(taught.command.linear_mps, kMinProfileSpeed_mps);
+  result.speed_mps = speed_mps;
+  const Pose2 pose = relative(origin_.pose, odometry.pose);
+
+  if (state_ == DrivingState::kManeuver) {
+    out = maneuverCommand(pose, speed_mps);
+    correction_turn_radps_ = 0.0;  // the manoeuvre discards frames by itself
+    if (state_ != DrivingState::kManeuver) {
+      out.linear_mps = speed_mps;
+      out.angular_radps = taught.command.angular_radps;
+    }
+    return result;
+  }
+  out.linear_mps = speed_mps;
+  out.angular_radps = taught.command.angular_radps;
+  if (nav_.mode == ControlMode::kContinuous) {
+    const double offset = wrapAngle(pose.theta_rad - taught.pose.theta_rad);
+    const double ds = std::max(0.0, distance_m - last_distance_m_);
+    last_distance_m_ = distance_m;
+    correction_turn_radps_ = steer(offset, ds);
+    out.angular_radps += correction_turn_radps_;
+  } else {
+    correction_turn_radps_ = 0.0;
+  }
+  out.angular_radps = clampAbs(out.angular_radps, nav_.max_turn_rate_radps);
+  return result;
+}
+
+}  // namespace divsnav::nav

@@ -1,0 +1,297 @@
+#include "divsnav/nav/estimation_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace divsnav::nav {
+
+namespace {
+
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+
+msg::EstimateStatus toStatus(core::DriftStatus status) {
+  switch (status) {
+    case core::DriftStatus::kNoEstimate:
+      return msg::EstimateStatus::kNoEstimate;
+    case core::DriftStatus::kEstimate:
+      return msg::EstimateStatus::kEstimate;
+    case core::DriftStatus::kRefused:
+    case core::DriftStatus::kFilling:
+      break;
+  }
+  return msg::EstimateStatus::kFilling;
+}
+
+}  // namespace
+
+std::optional<std::string> EstimationStage::configure(const core::DivsParams& divs,
+                                                      const NavParams& nav, int width, int height) {
+  configured_ = false;
+  state_ = EstimationState::kIdle;
+  if (auto error = core::validate(divs)) {
+    return error;
+  }
+  if (auto error = validate(nav)) {
+    return error;
+  }
+  if (auto error = estimator_.configure(divs, width, height)) {
+    return error;
+  }
+  divs_ = divs;
+  nav_ = nav;
+  width_ = width;
+  height_ = height;
+  selector_ = core::FrameSelector(divs.selection_distance_m);
+  window_offset_rad_.assign(static_cast<std::size_t>(divs.window_frames) + 1, 0.0);
+  if (auto error = ground_.configure(nav.ground, divs, width, height)) {
+    return error;
+  }
+  if (ground_.enabled()) {
+    if (auto error = ground_estimator_.configure(nav.ground.bins, divs.correlation_window,
+                                                 ground_.binWidth_m(), nav.ground.max_offset_m)) {
+      return error;
+    }
+  }
+  ground_teach_.assign(static_cast<std::size_t>(nav.ground.bins), 0.0F);
+  focal_px_ = 0.5 * width / std::tan(0.5 * nav.ground.camera_hfov_deg * kRadPerDeg);
+  source_column_.assign(static_cast<std::size_t>(width), 0);
+  stabilized_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0);
+  configured_ = true;
+  return std::nullopt;
+}
+
+bool EstimationStage::start(const Route* route, const msg::Odometry& origin) {
+  state_ = EstimationState::kIdle;
+  if (!configured_) {
+    start_refusal_ = "the replay is not configured";
+    return false;
+  }
+  if (route == nullptr || route->empty() || route->vectorCount() == 0) {
+    start_refusal_ = "the route is empty (no change vector)";
+    return false;
+  }
+  const RouteParams replay_params{divs_, nav_.ground, width_, height_};
+  if (const char* reason = incompatibility(route->params(), replay_params)) {
+    start_refusal_ = reason;
+    return false;
+  }
+  if (route->bins() != divs_.bins) {
+    start_refusal_ = "d (change-vector bins) differs from the route's";
+    return false;
+  }
+  start_refusal_ = nullptr;
+  route_ = route;
+  cursor_.reset(route);
+  origin_ = origin;
+  feedback_ = msg::DrivingFeedback{};
+  feedback_.running = true;
+  applied_epoch_ = 0;
+  estimator_.restart();
+  ground_pending_ = true;
+  ground_active_ = nav_.mode == ControlMode::kContinuous && nav_.ground_weight > 0.0 &&
+                   ground_.enabled() && route->groundBins() == ground_.bins();
+  selector_.reset();
+  selection_index_ = 0;
+  last_frame_distance_m_ = 0.0;
+  unusable_distance_m_ = 0.0;
+  low_confidence_ = false;
+  window_head_ = 0;
+  window_count_ = 0;
+  anchor_pending_ = true;
+  state_ = EstimationState::kFilling;
+  return true;
+}
+
+void EstimationStage::stop() {
+  state_ = EstimationState::kIdle;
+  route_ = nullptr;
+}
+
+void EstimationStage::step(const msg::DrivingFeedback& feedback) {
+  feedback_ = feedback;
+}
+
+void EstimationStage::timeZero() {
+  estimator_.timeZero();
+  ground_pending_ = true;
+  selector_.reset();
+  window_head_ = 0;
+  window_count_ = 0;
+  anchor_pending_ = true;
+  state_ = EstimationState::kFilling;
+}
+
+bool EstimationStage::turning(double taught_turn_radps) const {
+  // Stabilised frames do not see the correction turns; raw ones do.
+  const bool stabilized = nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0;
+  return std::abs(taught_turn_radps) > nav_.pause_turn_rate_radps ||
+         (!stabilized && std::abs(feedback_.correction_turn_radps) > nav_.pause_turn_rate_radps);
+}
+
+core::ImageView EstimationStage::stabilize(const core::ImageView& frame, double delta_rad) {
+  const double c = 0.5 * width_;
+  for (int u = 0; u < width_; ++u) {
+    const double angle = std::atan((u + 0.5 - c) / focal_px_) + delta_rad;
+    int source = -1;
+    if (std::abs(angle) < 0.5 * std::numbers::pi - 1e-3) {
+      source = static_cast<int>(std::floor(c + focal_px_ * std::tan(angle)));
+    }
+    source_column_[static_cast<std::size_t>(u)] = source >= 0 && source < width_ ? source : -1;
+  }
+  for (int y = 0; y < height_; ++y) {
+    const std::uint8_t* in = frame.row(y);
+    std::uint8_t* out = stabilized_.data() + static_cast<std::ptrdiff_t>(y) * width_;
+    for (int u = 0; u < width_; ++u) {
+      const int source = source_column_[static_cast<std::size_t>(u)];
+      out[u] = source >= 0 ? in[source] : 0;
+    }
+  }
+  return core::ImageView{stabilized_.data(), width_, height_, width_};
+}
+
+double EstimationStage::pushOffset(double offset_rad) {
+  const int ring = static_cast<int>(window_offset_rad_.size());
+  window_offset_rad_[static_cast<std::size_t>(window_head_)] = offset_rad;
+  window_head_ = (window_head_ + 1) % ring;
+  window_count_ = std::min(window_count_ + 1, ring);
+  if (nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0) {
+    return anchor_offset_rad_;
+  }
+  double mean = 0.0;
+  for (int i = 0; i < window_count_; ++i) {
+    mean += window_offset_rad_[static_cast<std::size_t>(i)];
+  }
+  return mean / std::max(window_count_, 1);
+}
+
+bool EstimationStage::pushGround(const core::ImageView& frame, double offset_rad) {
+  if (!ground_active_) {
+    return false;
+  }
+  // The floor grid is sampled from the raw frame, yawed exactly (by odometry) to a reference
+  // heading that stays fixed while the ground stream fills — a moving one would make successive
+  // grids differ by a rotation, all change. The reference is the heading the driving stage
+  // takes for the taught one; when that belief moves by more than ground_rebase, the ground
+  // stream starts again from the new belief, so L = y + X_g·ψ carries only its residual error.
+  const double target_rad = feedback_.heading_offset_target_rad;
+  if (ground_pending_ ||
+      std::abs(target_rad - ground_reference_rad_) > nav_.ground_rebase_deg * kRadPerDeg) {
+    ground_.reset();
+    ground_reference_rad_ = target_rad;
+    ground_pending_ = false;
+  }
+  return ground_.push(frame, wrapAngle(offset_rad - ground_reference_rad_));
+}
+
+void EstimationStage::judgeConfidence(const core::DriftResult& result, double ds_m) {
+  // Usable: an estimate confident enough for this mode to act on.
+  const double usable_confidence = nav_.mode == ControlMode::kContinuous
+                                       ? std::max(nav_.min_confidence, nav_.track_confidence)
+                                       : nav_.min_confidence;
+  if (result.valid() && result.shift.confidence >= usable_confidence) {
+    unusable_distance_m_ = 0.0;
+    low_confidence_ = false;
+  } else {
+    unusable_distance_m_ += ds_m;
+    low_confidence_ = low_confidence_ || unusable_distance_m_ >= nav_.low_confidence_distance_m;
+  }
+}
+
+void EstimationStage::compareGround(std::size_t teach_index, msg::DriftEstimate& out) {
+  if (teach_index >= route_->vectorCount()) {
+    return;
+  }
+  route_->groundVector(teach_index, ground_teach_);
+  const core::GroundLateral ground = ground_estimator_.estimate(ground_teach_, ground_.vector());
+  out.ground_valid = ground.valid;
+  out.ground_lateral_m = ground.lateral_m;
+  out.ground_confidence = ground.confidence;
+}
+
+msg::DriftEstimate EstimationStage::step(const FrameInput& frame, std::int64_t now_ns) {
+  (void)now_ns;
+  msg::DriftEstimate out;
+  out.timestamp_ns = frame.meta.timestamp_ns;
+  if (state_ == EstimationState::kIdle || !feedback_.running) {
+    out.low_confidence = low_confidence_;
+    return out;  // FrameUse::kNotRunning
+  }
+  if (feedback_.time_zero_epoch != applied_epoch_) {
+    applied_epoch_ = feedback_.time_zero_epoch;
+    timeZero();  // the driving stage asked for a new time zero (manoeuvre over, lock lost)
+  }
+  out.time_zero_epoch = applied_epoch_;
+  out.low_confidence = low_confidence_;
+  const core::ImageView& image = frame.image;
+  if (!image.valid() || image.width != width_ || image.height != height_) {
+    ++refused_frames_;  // never selected, never estimated from: as if it had not come
+    out.use = msg::FrameUse::kRefused;
+    return out;
+  }
+  const msg::Odometry& odometry = frame.odometry;
+  const double distance_m = odometry.distance_m - origin_.distance_m;
+  out.distance_m = distance_m;
+  out.pose = relative(origin_.pose, odometry.pose);
+  out.selection_index = selection_index_;
+  if (!selector_.offer(distance_m)) {
+    out.use = msg::FrameUse::kSkipped;
+    return out;
+  }
+  ++selection_index_;
+  const double frame_ds_m = std::max(0.0, distance_m - last_frame_distance_m_);
+  last_frame_distance_m_ = distance_m;
+  if (feedback_.discard_frames) {
+    out.use = msg::FrameUse::kDiscardedManeuver;  // frames taken while manoeuvring (Fig. 6)
+    return out;
+  }
+  const ProfileCursor::Sample taught = cursor_.at(distance_m);
+  if (turning(taught.command.angular_radps)) {
+    state_ = EstimationState::kPaused;
+    out.use = msg::FrameUse::kDiscardedTurn;
+    return out;
+  }
+  if (state_ == EstimationState::kPaused) {
+    timeZero();  // the turn is over: a new time zero, then this frame starts the refill
+  }
+
+  const double offset_rad = wrapAngle(out.pose.theta_rad - taught.pose.theta_rad);
+  const bool stabilizing = nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0;
+  if (anchor_pending_) {
+    anchor_offset_rad_ = offset_rad;
+    anchor_pending_ = false;
+  }
+  const core::ImageView input =
+      stabilizing ? stabilize(image, wrapAngle(offset_rad - anchor_offset_rad_)) : image;
+  out.reference_offset_rad = pushOffset(offset_rad);
+
+  core::StepPosition position;
+  position.index = out.selection_index;
+  position.time_s = profileTimeAt_s(feedback_, odometry.timestamp_ns);
+  position.distance_m = distance_m;
+  const bool ground_ready = pushGround(image, offset_rad);
+  const core::DriftResult result = estimator_.step(input, position, route_->teachRoute());
+  out.use = msg::FrameUse::kPushed;
+  out.status = toStatus(result.status);
+  judgeConfidence(result, frame_ds_m);
+  out.low_confidence = low_confidence_;
+  if (!result.valid()) {
+    return out;
+  }
+  if (state_ == EstimationState::kFilling) {
+    state_ = EstimationState::kTracking;
+  }
+  out.teach_index = result.teach_index;
+  out.shift_columns = result.shift.shift_columns;
+  out.confidence = result.shift.confidence;
+  out.delta_theta_deg = result.drift.delta_theta_deg;
+  out.delta_y_m = result.drift.delta_y_m;
+  out.ground_reference_rad = ground_reference_rad_;
+  out.ground_lookahead_m = ground_.effectiveDistance_m();
+  if (ground_ready) {
+    compareGround(result.teach_index, out);
+  }
+  return out;
+}
+
+}  // namespace divsnav::nav
