@@ -1,0 +1,9 @@
+# Services above the core method that do I/O, shared by the daemon, the simulator and the
+# tools (not the core: it has no I/O and no Linux headers).
+#  divsnav_common           monotonicNowNs() (the one time base) and writeFileAtomically()
+#                           (write, fsync, rename: DESIGN.md §6). libc only.
+add_library(divsnav_common STATIC clock.cpp atomic_file.cpp)
+target_include_directories(divsnav_common PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(divsnav_common PRIVATE divsnav_warnings)
+set_target_properties(divsnav_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
