@@ -9,6 +9,7 @@
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
 
+#include "divsnav/common/sequence_folder.h"
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/frame_selector.h"
 #include "divsnav/hardware/motor_controller_client.h"
@@ -83,52 +84,6 @@ class PathProjector {
  private:
   const std::vector<Pose2D>& path_;
   const std::vector<double>& arc_;
-};
-
-/// Writes selected frames and odometry.csv in the sequence-folder format (DESIGN.md §4).
-class FrameWriter {
- public:
-  bool open(const std::string& dir, std::string* error) {
-    if (dir.empty()) {
-      return true;
-    }
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    csv_.open(dir + "/odometry.csv");
-    if (ec || !csv_) {
-      *error = dir + ": cannot create the frame folder";
-      return false;
-    }
-    dir_ = dir;
-    csv_ << "frame,t,distance,x,y,theta\n";
-    return true;
-  }
-  bool write(const hw::CameraFrame& frame, const nav::OdometrySample& odo, double t_s,
-             double distance_m, const nav::Pose2& pose, std::string* error) {
-    if (dir_.empty()) {
-      return true;
-    }
-    char name[32];
-    std::snprintf(name, sizeof name, "%06zu.png", count_++);
-    const cv::Mat image(frame.image.height, frame.image.width, CV_8UC1,
-                        const_cast<std::uint8_t*>(frame.image.data),
-                        static_cast<std::size_t>(frame.image.stride_bytes));
-    if (!cv::imwrite(dir_ + "/" + name, image)) {
-      *error = dir_ + "/" + name + ": cannot write the frame";
-      return false;
-    }
-    (void)odo;
-    char line[256];
-    std::snprintf(line, sizeof line, "%s,%.6f,%.6f,%.6f,%.6f,%.6f\n", name, t_s, distance_m,
-                  pose.x_m, pose.y_m, pose.theta_rad);
-    csv_ << line;
-    return static_cast<bool>(csv_);
-  }
-
- private:
-  std::string dir_;
-  std::ofstream csv_;
-  std::size_t count_ = 0;
 };
 
 /// Everything one traversal needs: bus, robot with firmware, renderer, camera, and the host
@@ -318,8 +273,8 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
     *error = *e;
     return std::nullopt;
   }
-  FrameWriter writer;
-  if (!writer.open(options.save_frames_dir, error)) {
+  common::SequenceWriter writer;
+  if (!options.save_frames_dir.empty() && !writer.open(options.save_frames_dir, error)) {
     return std::nullopt;
   }
   Operator op(s, Pose2D{});
@@ -343,8 +298,12 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
           ++result.selected_frames;
           const auto& route = recorder.route();
           const std::size_t i = route.profileSize() - 1;
-          if (!writer.write(frame, odo, route.profileTime_s()[i], route.profileDistance_m()[i],
-                            route.pose(i), error)) {
+          const nav::Pose2 pose = route.pose(i);
+          if (writer.isOpen() &&
+              !writer.write(frame.image,
+                            {"", route.profileTime_s()[i], route.profileDistance_m()[i], pose.x_m,
+                             pose.y_m, pose.theta_rad},
+                            error)) {
             return std::nullopt;
           }
         }
@@ -481,8 +440,8 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
     *error = *e;
     return std::nullopt;
   }
-  FrameWriter writer;
-  if (!writer.open(options.save_frames_dir, error)) {
+  common::SequenceWriter writer;
+  if (!options.save_frames_dir.empty() && !writer.open(options.save_frames_dir, error)) {
     return std::nullopt;
   }
   const PathProjector projector(teach.true_path, teach.true_arc_m);
@@ -523,8 +482,11 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
       }
       if (info.selected) {
         const double t = static_cast<double>(odo.timestamp_ns - origin.timestamp_ns) * 1e-9;
-        if (!writer.write(frame, odo, t, odo.distance_m - origin.distance_m,
-                          nav::relative(origin.pose, odo.pose), error)) {
+        const nav::Pose2 pose = nav::relative(origin.pose, odo.pose);
+        if (writer.isOpen() && !writer.write(frame.image,
+                                             {"", t, odo.distance_m - origin.distance_m, pose.x_m,
+                                              pose.y_m, pose.theta_rad},
+                                             error)) {
           return std::nullopt;
         }
       }

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "sequence.h"
+#include "divsnav/common/sequence_folder.h"
 
 namespace {
 
@@ -125,9 +125,9 @@ TEST_F(DivsEval, AFrozenOrBlankReplayHasRowsWithoutAnEstimate) {
             0);
   for (const std::string fault : {"frozen", "blank"}) {
     const fs::path replay = dir_ / fault;
-    divsnav::eval::SequenceWriter writer;
+    divsnav::common::SequenceWriter writer;
     std::string error;
-    ASSERT_TRUE(writer.open(replay, error)) << error;
+    ASSERT_TRUE(writer.open(replay, &error)) << error;
     cv::Mat last;
     for (int k = 0; k < 60; ++k) {
       char name[32];
@@ -138,9 +138,9 @@ TEST_F(DivsEval, AFrozenOrBlankReplayHasRowsWithoutAnEstimate) {
         frame = fault == "frozen" ? last : cv::Mat(frame.size(), CV_8UC1, cv::Scalar(0));
       }
       last = frame;
-      ASSERT_TRUE(writer.append(frame, {"", 0.05 * k, 0.016 * k, 0.016 * k, 0, 0}, error)) << error;
+      ASSERT_TRUE(writer.write(frame, {"", 0.05 * k, 0.016 * k, 0.016 * k, 0, 0}, &error)) << error;
     }
-    ASSERT_TRUE(writer.close(error)) << error;
+    ASSERT_TRUE(writer.close(&error)) << error;
     // WHEN divs-eval shift compares it with the teach
     const fs::path csv = dir_ / (fault + ".csv");
     const auto r = run("shift " + (dir_ / "seq/teach").string() + " " + replay.string() +
@@ -188,15 +188,15 @@ TEST_F(DivsEval, VectorsWritesOneRowPerSelectedFrameWithDValues) {
 TEST_F(DivsEval, FrameSelectionFollowsOdometryDistance) {
   // GIVEN frames every 1.1 cm with q = 2 cm → every other frame selected
   const fs::path seq = dir_ / "seq";
-  divsnav::eval::SequenceWriter writer;
+  divsnav::common::SequenceWriter writer;
   std::string error;
-  ASSERT_TRUE(writer.open(seq, error)) << error;
+  ASSERT_TRUE(writer.open(seq, &error)) << error;
   for (int k = 0; k < 30; ++k) {
     cv::Mat frame(40, 80, CV_8UC1);
     cv::randu(frame, 0, 256);
-    ASSERT_TRUE(writer.append(frame, {"", 0.1 * k, 0.011 * k, 0, 0, 0}, error)) << error;
+    ASSERT_TRUE(writer.write(frame, {"", 0.1 * k, 0.011 * k, 0, 0, 0}, &error)) << error;
   }
-  ASSERT_TRUE(writer.close(error)) << error;
+  ASSERT_TRUE(writer.close(&error)) << error;
   const fs::path csv = dir_ / "v.csv";
   const auto r =
       run("vectors " + seq.string() + " --csv " + csv.string() + " --q 0.02 --w 3 --d 8 --e 2");

@@ -27,7 +27,7 @@ function(divsnav_add_fuzz_target name)
   endif()
 endfunction()
 
-divsnav_add_fuzz_target(odometry_csv SOURCES fuzz_odometry_csv.cpp LIBRARIES divsnav_eval)
+divsnav_add_fuzz_target(odometry_csv SOURCES fuzz_odometry_csv.cpp LIBRARIES divsnav_sequence_folder)
 
 # The coverage-guided mode itself (labels fuzz, libfuzzer): a clang build of the targets against
 # libFuzzer in build/libfuzzer, whose targets must see the library code they call. Not in a

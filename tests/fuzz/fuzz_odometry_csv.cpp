@@ -7,13 +7,13 @@
 #include <string>
 #include <vector>
 
-#include "sequence.h"
+#include "divsnav/common/sequence_folder.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  std::vector<divsnav::eval::OdometryRow> rows;
+  std::vector<divsnav::common::OdometryRow> rows;
   std::string error;
-  if (divsnav::eval::parseOdometryCsv(text, "odometry.csv", rows, error)) {
+  if (divsnav::common::parseOdometryCsv(text, "odometry.csv", rows, &error)) {
     for (std::size_t i = 0; i < rows.size(); ++i) {
       const auto& r = rows[i];
       if (!std::isfinite(r.time_s) || !std::isfinite(r.distance_m) || !std::isfinite(r.x_m) ||

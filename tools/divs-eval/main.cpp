@@ -21,11 +21,11 @@
 #include <string>
 #include <vector>
 
+#include "divsnav/common/sequence_folder.h"
 #include "divsnav/core/divs_stream.h"
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/frame_selector.h"
 #include "divsnav/core/params.h"
-#include "sequence.h"
 #include "synthetic_corridor.h"
 
 namespace {
@@ -122,30 +122,30 @@ struct SelectedFrame {
 /// Walks a sequence and calls \a on_selected for every frame the selector takes (every frame
 /// when the sequence has no odometry). Checks that all frames have one size.
 template <typename OnSelected>
-void forEachSelectedFrame(const divsnav::eval::Sequence& sequence, const DivsParams& params,
+void forEachSelectedFrame(const divsnav::common::SequenceReader& sequence, const DivsParams& params,
                           const std::string& what, OnSelected&& on_selected) {
   divsnav::core::FrameSelector selector(params.selection_distance_m);
-  Progress progress(what, sequence.frames.size());
+  Progress progress(what, sequence.frames().size());
   cv::Size size;
-  for (std::size_t i = 0; i < sequence.frames.size(); ++i) {
+  for (std::size_t i = 0; i < sequence.frames().size(); ++i) {
     progress.update(i + 1);
     std::string error;
-    auto image = divsnav::eval::readGrayFrame(sequence.frames[i], error);
+    auto image = divsnav::common::readGrayFrame(sequence.frames()[i], &error);
     if (!image) {
       fail(error);
     }
     if (i == 0) {
       size = image->size();
     } else if (image->size() != size) {
-      fail(sequence.frames[i].string() + ": size " + std::to_string(image->cols) + "x" +
+      fail(sequence.frames()[i].string() + ": size " + std::to_string(image->cols) + "x" +
            std::to_string(image->rows) + " differs from the sequence's " +
            std::to_string(size.width) + "x" + std::to_string(size.height));
     }
     double time_s = static_cast<double>(i);
     double distance_m = static_cast<double>(i);
     if (sequence.hasOdometry()) {
-      time_s = sequence.odometry[i].time_s - sequence.odometry.front().time_s;
-      distance_m = sequence.odometry[i].distance_m - sequence.odometry.front().distance_m;
+      time_s = sequence.odometry()[i].time_s - sequence.odometry().front().time_s;
+      distance_m = sequence.odometry()[i].distance_m - sequence.odometry().front().distance_m;
       if (!selector.offer(distance_m)) {
         continue;
       }
@@ -154,20 +154,20 @@ void forEachSelectedFrame(const divsnav::eval::Sequence& sequence, const DivsPar
   }
 }
 
-divsnav::eval::Sequence open(const fs::path& folder) {
+divsnav::common::SequenceReader open(const fs::path& folder) {
   std::string error;
-  auto sequence = divsnav::eval::openSequence(folder, error);
-  if (!sequence) {
+  divsnav::common::SequenceReader sequence;
+  if (!sequence.open(folder, &error)) {
     fail(error);
   }
-  return std::move(*sequence);
+  return sequence;
 }
 
-void requireOdometry(const divsnav::eval::Sequence& s, const DivsParams& params) {
+void requireOdometry(const divsnav::common::SequenceReader& s, const DivsParams& params) {
   using divsnav::core::CorrespondenceMode;
   if (!s.hasOdometry() && params.correspondence != CorrespondenceMode::kIndex &&
       params.correspondence != CorrespondenceMode::kVisual) {
-    fail(s.folder.string() + ": no odometry.csv, which correspondence '" +
+    fail(s.folder().string() + ": no odometry.csv, which correspondence '" +
          std::string(toString(params.correspondence)) +
          "' needs (use --correspondence index or visual for folders without odometry)");
   }
@@ -193,11 +193,11 @@ int runVectors(const fs::path& folder, const fs::path& csv_path, const DivsParam
   std::size_t rows = 0;
   forEachSelectedFrame(sequence, params, "vectors", [&](const SelectedFrame& f) {
     if (!configured) {
-      configureOrFail(stream, params, f.image, sequence.frames[f.file_index]);
+      configureOrFail(stream, params, f.image, sequence.frames()[f.file_index]);
       configured = true;
     }
     if (stream.push(viewOf(f.image))) {
-      csv.out() << sequence.frames[f.file_index].filename().string();
+      csv.out() << sequence.frames()[f.file_index].filename().string();
       for (const float v : stream.changeVector()) {
         csv.out() << ',' << v;
       }
@@ -207,7 +207,7 @@ int runVectors(const fs::path& folder, const fs::path& csv_path, const DivsParam
   });
   csv.commit();
   std::printf("divs-eval: %zu change vectors from %zu frames written to %s\n", rows,
-              sequence.frames.size(), csv_path.c_str());
+              sequence.frames().size(), csv_path.c_str());
   return 0;
 }
 
@@ -231,7 +231,7 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
     std::uint32_t selected = 0;
     forEachSelectedFrame(teach, params, "teach", [&](const SelectedFrame& f) {
       if (!configured) {
-        configureOrFail(stream, params, f.image, teach.frames[f.file_index]);
+        configureOrFail(stream, params, f.image, teach.frames()[f.file_index]);
         teach_size = f.image.size();
         configured = true;
       }
@@ -242,7 +242,7 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
         teach_selection.push_back(index);
         teach_vectors.insert(teach_vectors.end(), stream.changeVector().begin(),
                              stream.changeVector().end());
-        teach_names.push_back(teach.frames[f.file_index].filename().string());
+        teach_names.push_back(teach.frames()[f.file_index].filename().string());
       }
     });
   }
@@ -270,7 +270,7 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
   forEachSelectedFrame(replay, params, "replay", [&](const SelectedFrame& f) {
     if (!configured) {
       if (f.image.size() != teach_size) {
-        fail(replay.frames[f.file_index].string() + ": replay frames are " +
+        fail(replay.frames()[f.file_index].string() + ": replay frames are " +
              std::to_string(f.image.cols) + "x" + std::to_string(f.image.rows) +
              " but teach frames are " + std::to_string(teach_size.width) + "x" +
              std::to_string(teach_size.height));
@@ -286,12 +286,12 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
     if (result.status == divsnav::core::DriftStatus::kNoEstimate) {
       // A flat shift vector (a frozen or blank camera): a row without an estimate.
       ++no_estimates;
-      csv.out() << replay.frames[f.file_index].filename().string() << ','
+      csv.out() << replay.frames()[f.file_index].filename().string() << ','
                 << teach_names[result.teach_index] << ",,,,";
     } else if (result.valid()) {
       shifts.push_back(result.shift.shift_columns);
       confidence_sum += result.shift.confidence;
-      csv.out() << replay.frames[f.file_index].filename().string() << ','
+      csv.out() << replay.frames()[f.file_index].filename().string() << ','
                 << teach_names[result.teach_index] << ',' << result.shift.shift_columns << ','
                 << result.shift.confidence << ',' << result.drift.delta_theta_deg << ','
                 << result.drift.delta_y_m;
@@ -340,25 +340,25 @@ int runSynth(const fs::path& out, int shift_columns, int frames, int width, int 
   const double f = 0.5 * width / std::tan(M_PI / 6.0);  // 60° across the output width
   const double wide_hfov_deg = 360.0 / M_PI * std::atan(0.5 * wide / f);
   const divsnav::eval::CorridorScene scene(2024);
-  divsnav::eval::SequenceWriter teach;
-  divsnav::eval::SequenceWriter replay;
+  divsnav::common::SequenceWriter teach;
+  divsnav::common::SequenceWriter replay;
   std::string error;
-  if (!teach.open(out / "teach", error) || !replay.open(out / "replay", error)) {
+  if (!teach.open(out / "teach", &error) || !replay.open(out / "replay", &error)) {
     fail(error);
   }
   const double spacing_m = params.selection_distance_m * 1.05;  // every frame gets selected
   for (int k = 0; k < frames; ++k) {
     const double x = spacing_m * k;
     const cv::Mat view = scene.render(x, 0.0, 0.0, wide, height, wide_hfov_deg);
-    const divsnav::eval::OdometryRow odometry{"", 0.05 * k, x, x, 0.0, 0.0};
+    const divsnav::common::OdometryRow odometry{"", 0.05 * k, x, x, 0.0, 0.0};
     cv::Mat replay_frame;
     view(cv::Rect(margin - shift_px, 0, width, height)).convertTo(replay_frame, CV_8U, gain);
-    if (!teach.append(view(cv::Rect(margin, 0, width, height)).clone(), odometry, error) ||
-        !replay.append(replay_frame, odometry, error)) {
+    if (!teach.write(view(cv::Rect(margin, 0, width, height)).clone(), odometry, &error) ||
+        !replay.write(replay_frame, odometry, &error)) {
       fail(error);
     }
   }
-  if (!teach.close(error) || !replay.close(error)) {
+  if (!teach.close(&error) || !replay.close(&error)) {
     fail(error);
   }
   std::printf(
