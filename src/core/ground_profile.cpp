@@ -4,10 +4,11 @@
 #include <cmath>
 #include <numbers>
 
+#include "divsnav/core/units.h"
+
 namespace divsnav::core {
 namespace {
 
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 // Rays closer than this to the horizon (radians) do not meet the floor within the grid; rays
 // closer than this to the vertical (or past it) do not look at the floor ahead.
 constexpr double kMinDepression_rad = 1e-3;

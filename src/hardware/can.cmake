@@ -14,5 +14,5 @@ add_library(divsnav_hw_can STATIC
 target_include_directories(divsnav_hw_can PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_hw_can
   PUBLIC divsnav_wheel_odometry
-  PRIVATE divsnav_can_protocol divsnav_warnings)
+  PRIVATE divsnav_common divsnav_can_protocol divsnav_warnings)
 set_target_properties(divsnav_hw_can PROPERTIES POSITION_INDEPENDENT_CODE ON)

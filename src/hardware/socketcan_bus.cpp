@@ -17,17 +17,13 @@
 #include <ctime>
 #include <utility>
 
+#include "divsnav/common/clock.h"
+
 namespace divsnav::hw {
 
 namespace {
 
 constexpr std::size_t kErrorCapacity = 256;
-
-std::int64_t nowNs(clockid_t clock) {
-  timespec ts{};
-  clock_gettime(clock, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 /// CLOCK_MONOTONIC − CLOCK_REALTIME, ns. The two clocks cannot be read at once: read
 /// realtime, monotonic, realtime and keep the tightest bracket of three tries, so being
@@ -36,9 +32,9 @@ std::int64_t monotonicMinusRealtimeNs() {
   std::int64_t best_span = INT64_MAX;
   std::int64_t offset = 0;
   for (int i = 0; i < 3; ++i) {
-    const std::int64_t r1 = nowNs(CLOCK_REALTIME);
-    const std::int64_t m = nowNs(CLOCK_MONOTONIC);
-    const std::int64_t r2 = nowNs(CLOCK_REALTIME);
+    const std::int64_t r1 = common::realtimeNowNs();
+    const std::int64_t m = common::monotonicNowNs();
+    const std::int64_t r2 = common::realtimeNowNs();
     if (r2 - r1 < best_span) {
       best_span = r2 - r1;
       offset = m - (r1 + (r2 - r1) / 2);
@@ -85,7 +81,7 @@ Status SocketCanBus::disconnected(const char* what, int err) {
   if (connected_) {
     ++stats_.disconnects;
     connected_ = false;
-    next_reopen_ns_ = nowNs(CLOCK_MONOTONIC);
+    next_reopen_ns_ = common::monotonicNowNs();
     // Kept-back frames are stale by the time the interface returns: a set-point from before
     // the outage must never move the robot after it.
     stats_.tx_dropped += pending_count_;
@@ -250,7 +246,7 @@ Status SocketCanBus::ensureConnected() {
     return Status::kOk;
   if (adopted_)
     return fail(Status::kDisconnected, "adopted socket disconnected", 0);
-  const std::int64_t now = nowNs(CLOCK_MONOTONIC);
+  const std::int64_t now = common::monotonicNowNs();
   if (now < next_reopen_ns_)
     return Status::kDisconnected;
   next_reopen_ns_ = now + static_cast<std::int64_t>(config_.reopen_interval_ms) * 1'000'000;
@@ -268,9 +264,9 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
     // Disconnected: wait out the timeout as a read would (a caller's loop must not spin),
     // looking for the interface every reopen interval, and go on reading once it is back.
     const std::int64_t deadline =
-        nowNs(CLOCK_MONOTONIC) + static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000;
+        common::monotonicNowNs() + static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000;
     for (;;) {
-      const std::int64_t now = nowNs(CLOCK_MONOTONIC);
+      const std::int64_t now = common::monotonicNowNs();
       if (now >= deadline)
         return Status::kDisconnected;
       const std::int64_t wake = std::min(deadline, std::max(next_reopen_ns_, now));
@@ -281,7 +277,7 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
         break;
     }
     timeout_ms = static_cast<int>(
-        std::max<std::int64_t>(0, (deadline - nowNs(CLOCK_MONOTONIC)) / 1'000'000));
+        std::max<std::int64_t>(0, (deadline - common::monotonicNowNs()) / 1'000'000));
   }
   if (pending_count_ > 0 && flushPending() == Status::kDisconnected)
     return Status::kDisconnected;
@@ -332,7 +328,7 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
       stats_.rx_dropped = rx_overflow_base_ + dropped;
     }
   }
-  const std::int64_t mono = nowNs(CLOCK_MONOTONIC);
+  const std::int64_t mono = common::monotonicNowNs();
   if (stamp_ns != 0) {
     stamp_ns = std::min(mono, stamp_ns + monotonicMinusRealtimeNs());
   } else {

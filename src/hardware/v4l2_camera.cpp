@@ -12,8 +12,9 @@
 #include <climits>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <utility>
+
+#include "divsnav/common/clock.h"
 
 namespace divsnav::hw {
 namespace {
@@ -25,12 +26,6 @@ namespace {
     r = ::ioctl(fd, request, arg);
   } while (r < 0 && errno == EINTR);
   return r < 0 ? errno : 0;
-}
-
-[[nodiscard]] std::int64_t monotonicNowNs() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
 [[nodiscard]] bool isGoneErrno(int error_number) {
@@ -342,9 +337,9 @@ Status V4l2Camera::read(CameraFrame& frame, int timeout_ms) {
   }
 
   const std::int64_t deadline_ns =
-      monotonicNowNs() + static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000;
+      common::monotonicNowNs() + static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000;
   for (;;) {
-    const std::int64_t left_ns = deadline_ns - monotonicNowNs();
+    const std::int64_t left_ns = deadline_ns - common::monotonicNowNs();
     const int wait_ms = left_ns <= 0 ? 0 : static_cast<int>((left_ns + 999'999) / 1'000'000);
     pollfd p{fd_, POLLIN, 0};
     const int r = ::poll(&p, 1, wait_ms);
@@ -434,7 +429,7 @@ Status V4l2Camera::read(CameraFrame& frame, int timeout_ms) {
       frame.timestamp_ns = static_cast<std::int64_t>(vb.timestamp.tv_sec) * 1'000'000'000 +
                            static_cast<std::int64_t>(vb.timestamp.tv_usec) * 1'000;
     } else {
-      frame.timestamp_ns = monotonicNowNs();
+      frame.timestamp_ns = common::monotonicNowNs();
     }
     frame.sequence = number;
     ++stats_.frames;
