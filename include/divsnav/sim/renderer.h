@@ -62,14 +62,17 @@ class Renderer {
   /// jumps and noise depend on it) into \a out: width*height gray pixels, row-major, no padding.
   /// \return false (out untouched) when not configured, out.size() != width*height, or the
   /// pose or time is not finite (or the pose is more than 1000 km out).
+  /// Real-time safe: no allocation, lock or I/O.
   [[nodiscard]] bool render(const Pose2D& robot, double time_s, std::span<std::uint8_t> out);
 
-  /// \brief The camera given to configure() (a default CameraModel before that).
+  /// \brief The camera given to configure() (a default CameraModel before that). Real-time safe.
   [[nodiscard]] const CameraModel& camera() const;
-  /// \brief True after a successful configure().
+  /// \brief True after a successful configure(). Real-time safe.
   [[nodiscard]] bool configured() const;
 
  private:
+  /// Everything configure() builds, and configure()'s steps and render()'s phases as its
+  /// member functions (renderer.cpp).
   struct State;
   std::unique_ptr<State> state_;
 };
