@@ -15,6 +15,8 @@
 #include <ctime>
 #include <utility>
 
+#include "scope_exit.h"
+
 namespace divsnav::hw {
 namespace {
 
@@ -35,6 +37,11 @@ namespace {
 
 [[nodiscard]] bool isGoneErrno(int error_number) {
   return error_number == ENODEV || error_number == ENXIO || error_number == ENOENT;
+}
+
+/// kDisconnected when \a error_number says the device went away, kError otherwise.
+[[nodiscard]] Status errorStatus(int error_number) {
+  return isGoneErrno(error_number) ? Status::kDisconnected : Status::kError;
 }
 
 /// "/dev/video<N>" for a bare index, the string itself otherwise.
@@ -82,6 +89,23 @@ Status V4l2Camera::configure() {
 }
 
 Status V4l2Camera::open() {
+  // Any step may fail part-way: the buffers mapped and the fd opened so far go again on the way
+  // out, so that every failure below is a plain return.
+  ScopeExit undo([this] { release(); });
+  if (const Status s = openDevice(); s != Status::kOk)
+    return s;
+  if (const Status s = negotiateFormat(); s != Status::kOk)
+    return s;
+  negotiateFrameInterval();
+  if (const Status s = mapBuffers(); s != Status::kOk)
+    return s;
+  if (const Status s = prepareConversion(); s != Status::kOk)
+    return s;
+  undo.release();
+  return Status::kOk;
+}
+
+Status V4l2Camera::openDevice() {
   const std::string path = devicePathOf(config_.device);
   device_path_ = path;
   // by-id names are symlinks; resolve them at every open so a replugged camera is found again.
@@ -89,117 +113,122 @@ Status V4l2Camera::open() {
     device_path_ = real;
     std::free(real);  // NOLINT: realpath() allocates with malloc
   }
-  fd_ = ::open(device_path_.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
-  if (fd_ < 0) {
+  fd_.reset(::open(device_path_.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC));
+  if (!fd_.valid()) {
     const int e = errno;
-    return fail(isGoneErrno(e) ? Status::kDisconnected : Status::kError, "open", e);
+    return fail(errorStatus(e), "open", e);
   }
 
   v4l2_capability cap{};
-  if (int e = xioctl(fd_, VIDIOC_QUERYCAP, &cap); e != 0) {
-    release();
-    return fail(isGoneErrno(e) ? Status::kDisconnected : Status::kError, "VIDIOC_QUERYCAP", e);
+  if (int e = xioctl(fd_.get(), VIDIOC_QUERYCAP, &cap); e != 0) {
+    return fail(errorStatus(e), "VIDIOC_QUERYCAP", e);
   }
   const std::uint32_t caps =
       (cap.capabilities & V4L2_CAP_DEVICE_CAPS) != 0 ? cap.device_caps : cap.capabilities;
   if ((caps & V4L2_CAP_VIDEO_CAPTURE) == 0 || (caps & V4L2_CAP_STREAMING) == 0) {
-    release();
     return fail(Status::kError, "not a video capture device with streaming I/O", 0);
   }
+  return Status::kOk;
+}
 
+Status V4l2Camera::negotiateFormat() {
   // What the device offers.
   std::array<std::uint32_t, 64> offered{};
   std::size_t offered_count = 0;
   for (v4l2_fmtdesc desc{}; offered_count < offered.size(); ++desc.index) {
     desc.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    if (xioctl(fd_, VIDIOC_ENUM_FMT, &desc) != 0)
+    if (xioctl(fd_.get(), VIDIOC_ENUM_FMT, &desc) != 0)
       break;
     offered[offered_count++] = desc.pixelformat;
   }
 
   // The first preferred format the driver both offers and accepts at S_FMT.
-  bool negotiated = false;
   for (PixelFormat wanted : config_.formats) {
     const PixelFormat one[] = {wanted};
     if (!choosePixelFormat(std::span(offered.data(), offered_count), one))
       continue;
-    v4l2_format fmt{};
-    fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    fmt.fmt.pix.width = static_cast<std::uint32_t>(config_.width);
-    fmt.fmt.pix.height = static_cast<std::uint32_t>(config_.height);
-    fmt.fmt.pix.pixelformat = fourcc(wanted);
-    fmt.fmt.pix.field = V4L2_FIELD_NONE;
-    if (int e = xioctl(fd_, VIDIOC_S_FMT, &fmt); e != 0) {
-      if (isGoneErrno(e) || e == EBUSY) {
-        release();
-        return fail(isGoneErrno(e) ? Status::kDisconnected : Status::kError, "VIDIOC_S_FMT", e);
-      }
-      continue;
-    }
-    if (pixelFormatFromFourcc(fmt.fmt.pix.pixelformat) != wanted || fmt.fmt.pix.width == 0 ||
-        fmt.fmt.pix.height == 0 || fmt.fmt.pix.width > 16384 || fmt.fmt.pix.height > 16384) {
-      continue;
-    }
-    const int w = static_cast<int>(fmt.fmt.pix.width);
-    const int h = static_cast<int>(fmt.fmt.pix.height);
-    const std::uint32_t min_bpl =
-        static_cast<std::uint32_t>(wanted == PixelFormat::kYuyv ? 2 * w : w);
-    if (wanted != PixelFormat::kMjpeg && fmt.fmt.pix.bytesperline < min_bpl)
-      continue;
-    int out_w = w;
-    int out_h = h;
-    int denominator = 1;
-    if (wanted == PixelFormat::kMjpeg) {
-      denominator = mjpegScaleDenominator(w, h, config_.width, config_.height);
-      out_w = (w + denominator - 1) / denominator;
-      out_h = (h + denominator - 1) / denominator;
-    }
-    // A reopen must give the caller the image it had.
-    if (lifecycle_ != Lifecycle::kUnconfigured &&
-        (wanted != format_ || out_w != out_width_ || out_h != out_height_)) {
-      release();
-      return fail(Status::kDisconnected, "came back with a different format", 0);
-    }
-    format_ = wanted;
-    cap_width_ = w;
-    cap_height_ = h;
-    bytes_per_line_ = fmt.fmt.pix.bytesperline;
-    out_width_ = out_w;
-    out_height_ = out_h;
-    scale_denominator_ = denominator;
-    negotiated = true;
-    break;
+    bool chosen = false;
+    if (const Status s = tryFormat(wanted, chosen); s != Status::kOk)
+      return s;
+    if (chosen)
+      return Status::kOk;
   }
-  if (!negotiated) {
-    release();
-    return fail(Status::kError, "offers none of the configured pixel formats", 0);
-  }
+  return fail(Status::kError, "offers none of the configured pixel formats", 0);
+}
 
-  // Frame interval: ask for 1/fps where the driver lets us, then read back what it uses.
+Status V4l2Camera::tryFormat(PixelFormat wanted, bool& chosen) {
+  chosen = false;
+  v4l2_format fmt{};
+  fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  fmt.fmt.pix.width = static_cast<std::uint32_t>(config_.width);
+  fmt.fmt.pix.height = static_cast<std::uint32_t>(config_.height);
+  fmt.fmt.pix.pixelformat = fourcc(wanted);
+  fmt.fmt.pix.field = V4L2_FIELD_NONE;
+  if (int e = xioctl(fd_.get(), VIDIOC_S_FMT, &fmt); e != 0) {
+    if (isGoneErrno(e) || e == EBUSY)
+      return fail(errorStatus(e), "VIDIOC_S_FMT", e);
+    return Status::kOk;  // refused: try the next format
+  }
+  if (pixelFormatFromFourcc(fmt.fmt.pix.pixelformat) != wanted || fmt.fmt.pix.width == 0 ||
+      fmt.fmt.pix.height == 0 || fmt.fmt.pix.width > 16384 || fmt.fmt.pix.height > 16384) {
+    return Status::kOk;
+  }
+  const int w = static_cast<int>(fmt.fmt.pix.width);
+  const int h = static_cast<int>(fmt.fmt.pix.height);
+  const std::uint32_t min_bpl =
+      static_cast<std::uint32_t>(wanted == PixelFormat::kYuyv ? 2 * w : w);
+  if (wanted != PixelFormat::kMjpeg && fmt.fmt.pix.bytesperline < min_bpl)
+    return Status::kOk;
+  int out_w = w;
+  int out_h = h;
+  int denominator = 1;
+  if (wanted == PixelFormat::kMjpeg) {
+    denominator = mjpegScaleDenominator(w, h, config_.width, config_.height);
+    out_w = (w + denominator - 1) / denominator;
+    out_h = (h + denominator - 1) / denominator;
+  }
+  // A reopen must give the caller the image it had.
+  if (lifecycle_ != Lifecycle::kUnconfigured &&
+      (wanted != format_ || out_w != out_width_ || out_h != out_height_)) {
+    return fail(Status::kDisconnected, "came back with a different format", 0);
+  }
+  format_ = wanted;
+  cap_width_ = w;
+  cap_height_ = h;
+  bytes_per_line_ = fmt.fmt.pix.bytesperline;
+  out_width_ = out_w;
+  out_height_ = out_h;
+  scale_denominator_ = denominator;
+  chosen = true;
+  return Status::kOk;
+}
+
+void V4l2Camera::negotiateFrameInterval() {
+  // Ask for 1/fps where the driver lets us, then read back what it uses.
   frame_interval_ns_ = 0;
   v4l2_streamparm parm{};
   parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (xioctl(fd_, VIDIOC_G_PARM, &parm) == 0) {
+  if (xioctl(fd_.get(), VIDIOC_G_PARM, &parm) == 0) {
     if (config_.fps > 0 && (parm.parm.capture.capability & V4L2_CAP_TIMEPERFRAME) != 0) {
       parm.parm.capture.timeperframe = {1, static_cast<std::uint32_t>(config_.fps)};
-      (void)xioctl(fd_, VIDIOC_S_PARM, &parm);  // the driver picks the nearest it supports
+      (void)xioctl(fd_.get(), VIDIOC_S_PARM, &parm);  // the driver picks the nearest it supports
     }
     const v4l2_fract t = parm.parm.capture.timeperframe;
     if (t.denominator != 0) {
       frame_interval_ns_ = static_cast<std::int64_t>(t.numerator) * 1'000'000'000 / t.denominator;
     }
   }
+}
 
+Status V4l2Camera::mapBuffers() {
   v4l2_requestbuffers request{};
   request.count = static_cast<std::uint32_t>(config_.buffer_count);
   request.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   request.memory = V4L2_MEMORY_MMAP;
-  if (int e = xioctl(fd_, VIDIOC_REQBUFS, &request); e != 0) {
-    release();
-    return fail(isGoneErrno(e) ? Status::kDisconnected : Status::kError, "VIDIOC_REQBUFS", e);
+  if (int e = xioctl(fd_.get(), VIDIOC_REQBUFS, &request); e != 0) {
+    return fail(errorStatus(e), "VIDIOC_REQBUFS", e);
   }
   if (request.count < 2 || request.count > kMaxBuffers) {
-    release();
     return fail(Status::kError, "driver gave an unusable number of buffers", 0);
   }
   buffer_count_ = static_cast<int>(request.count);
@@ -208,14 +237,12 @@ Status V4l2Camera::open() {
     vb.index = static_cast<std::uint32_t>(i);
     vb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     vb.memory = V4L2_MEMORY_MMAP;
-    if (int e = xioctl(fd_, VIDIOC_QUERYBUF, &vb); e != 0) {
-      release();
-      return fail(isGoneErrno(e) ? Status::kDisconnected : Status::kError, "VIDIOC_QUERYBUF", e);
+    if (int e = xioctl(fd_.get(), VIDIOC_QUERYBUF, &vb); e != 0) {
+      return fail(errorStatus(e), "VIDIOC_QUERYBUF", e);
     }
-    void* p = ::mmap(nullptr, vb.length, PROT_READ, MAP_SHARED, fd_, vb.m.offset);
+    void* p = ::mmap(nullptr, vb.length, PROT_READ, MAP_SHARED, fd_.get(), vb.m.offset);
     if (p == MAP_FAILED) {
       const int e = errno;
-      release();
       return fail(Status::kError, "mmap", e);
     }
     buffers_[static_cast<std::size_t>(i)] = {static_cast<std::uint8_t*>(p), vb.length};
@@ -224,14 +251,16 @@ Status V4l2Camera::open() {
       buffers_[0].length <
           static_cast<std::size_t>(bytes_per_line_) * static_cast<std::size_t>(cap_height_ - 1) +
               static_cast<std::size_t>(cap_width_)) {
-    release();
     return fail(Status::kError, "driver buffers are smaller than the image", 0);
   }
+  return Status::kOk;
+}
+
+Status V4l2Camera::prepareConversion() {
   if (format_ != PixelFormat::kGrey) {
     gray_.resize(static_cast<std::size_t>(out_width_) * static_cast<std::size_t>(out_height_));
   }
   if (format_ == PixelFormat::kMjpeg && !decoder_.init()) {
-    release();
     return fail(Status::kError, decoder_.lastError().c_str(), 0);
   }
   return Status::kOk;
@@ -246,9 +275,7 @@ void V4l2Camera::release() {
   }
   buffer_count_ = 0;
   held_index_ = -1;
-  if (fd_ >= 0)
-    ::close(fd_);
-  fd_ = -1;
+  fd_.reset();
 }
 
 Status V4l2Camera::startStreaming() {
@@ -257,12 +284,12 @@ Status V4l2Camera::startStreaming() {
     vb.index = static_cast<std::uint32_t>(i);
     vb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     vb.memory = V4L2_MEMORY_MMAP;
-    if (int e = xioctl(fd_, VIDIOC_QBUF, &vb); e != 0) {
+    if (int e = xioctl(fd_.get(), VIDIOC_QBUF, &vb); e != 0) {
       return isGoneErrno(e) ? deviceGone(e) : fail(Status::kError, "VIDIOC_QBUF", e);
     }
   }
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (int e = xioctl(fd_, VIDIOC_STREAMON, &type); e != 0) {
+  if (int e = xioctl(fd_.get(), VIDIOC_STREAMON, &type); e != 0) {
     return isGoneErrno(e) ? deviceGone(e) : fail(Status::kError, "VIDIOC_STREAMON", e);
   }
   held_index_ = -1;
@@ -276,7 +303,7 @@ Status V4l2Camera::activate() {
   if (lifecycle_ != Lifecycle::kInactive) {
     return fail(Status::kError, "activate() before configure()", 0);
   }
-  if (fd_ < 0) {  // went away while inactive
+  if (!fd_.valid()) {  // went away while inactive
     if (const Status s = open(); s != Status::kOk)
       return s;
   }
@@ -327,7 +354,7 @@ int V4l2Camera::requeueHeld() {
   vb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   vb.memory = V4L2_MEMORY_MMAP;
   held_index_ = -1;
-  return xioctl(fd_, VIDIOC_QBUF, &vb);
+  return xioctl(fd_.get(), VIDIOC_QBUF, &vb);
 }
 
 Status V4l2Camera::read(CameraFrame& frame, int timeout_ms) {
@@ -346,7 +373,7 @@ Status V4l2Camera::read(CameraFrame& frame, int timeout_ms) {
   for (;;) {
     const std::int64_t left_ns = deadline_ns - monotonicNowNs();
     const int wait_ms = left_ns <= 0 ? 0 : static_cast<int>((left_ns + 999'999) / 1'000'000);
-    pollfd p{fd_, POLLIN, 0};
+    pollfd p{fd_.get(), POLLIN, 0};
     const int r = ::poll(&p, 1, wait_ms);
     if (r < 0) {
       if (errno == EINTR)
@@ -360,7 +387,7 @@ Status V4l2Camera::read(CameraFrame& frame, int timeout_ms) {
     v4l2_buffer vb{};
     vb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     vb.memory = V4L2_MEMORY_MMAP;
-    if (int e = xioctl(fd_, VIDIOC_DQBUF, &vb); e != 0) {
+    if (int e = xioctl(fd_.get(), VIDIOC_DQBUF, &vb); e != 0) {
       if (isGoneErrno(e))
         return deviceGone(e);
       if (e == EAGAIN && (p.revents & (POLLERR | POLLHUP)) == 0)
@@ -447,12 +474,12 @@ Status V4l2Camera::deactivate() {
     return Status::kOk;
   lifecycle_ = Lifecycle::kInactive;
   held_index_ = -1;
-  if (disconnected_ || fd_ < 0) {
+  if (disconnected_ || !fd_.valid()) {
     disconnected_ = false;
     return Status::kOk;
   }
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (int e = xioctl(fd_, VIDIOC_STREAMOFF, &type); e != 0) {
+  if (int e = xioctl(fd_.get(), VIDIOC_STREAMOFF, &type); e != 0) {
     if (isGoneErrno(e)) {
       (void)deviceGone(e);
       disconnected_ = false;

@@ -8,6 +8,7 @@
 #include "divsnav/hardware/camera.h"
 #include "divsnav/hardware/mjpeg_decoder.h"
 #include "divsnav/hardware/pixel_format.h"
+#include "divsnav/hardware/unique_fd.h"
 
 namespace divsnav::hw {
 
@@ -63,12 +64,19 @@ class V4l2Camera final : public Camera {
   V4l2Camera(const V4l2Camera&) = delete;
   V4l2Camera& operator=(const V4l2Camera&) = delete;
 
+  /// \brief Opens the device, negotiates format, size and frame interval, maps the buffers.
+  /// kDisconnected when the node is missing or went away, kError otherwise (lastError() says
+  /// why); nothing stays open on failure. Not real-time safe (allocates, may take ms).
   [[nodiscard]] Status configure() override;
+  /// \brief Queues the buffers and starts streaming (reopening a device that went away while
+  /// inactive). Not real-time safe.
   [[nodiscard]] Status activate() override;
   /// \brief Waits up to \a timeout_ms for the next frame; the frame stays valid until the next
   /// read(), deactivate() or cleanup(). Real-time safe (see class comment).
   [[nodiscard]] Status read(CameraFrame& frame, int timeout_ms) override;
+  /// \brief Stops streaming; the buffers stay mapped. Not real-time safe (an ioctl).
   [[nodiscard]] Status deactivate() override;
+  /// \brief Deactivates if needed, unmaps, closes. Not real-time safe.
   void cleanup() override;
   [[nodiscard]] int width() const override { return out_width_; }
   [[nodiscard]] int height() const override { return out_height_; }
@@ -89,8 +97,20 @@ class V4l2Camera final : public Camera {
     std::size_t length = 0;
   };
 
+  // open() runs the steps below in order (up to startStreaming(), which activate() runs); on
+  // any failure it release()s what they got.
   [[nodiscard]] Status open();  ///< open + negotiate + map (configure's work)
-  [[nodiscard]] Status startStreaming();
+  /// Resolves the device path, opens fd_, rejects a device without capture and streaming.
+  [[nodiscard]] Status openDevice();
+  /// Sets the first of config_.formats that the device offers and accepts (S_FMT).
+  [[nodiscard]] Status negotiateFormat();
+  /// S_FMT with \a wanted; \a chosen when the driver took it as usable. Not kOk only when
+  /// the device went away, is busy, or came back with another format at a reopen.
+  [[nodiscard]] Status tryFormat(PixelFormat wanted, bool& chosen);
+  void negotiateFrameInterval();      ///< asks for 1/fps, keeps the driver's frame_interval_ns_
+  [[nodiscard]] Status mapBuffers();  ///< REQBUFS + QUERYBUF + mmap of every buffer
+  [[nodiscard]] Status prepareConversion();  ///< sizes gray_, starts the MJPEG decoder
+  [[nodiscard]] Status startStreaming();     ///< QBUF every buffer, STREAMON
   void release();  ///< unmap, free the buffers, close; no ioctl on failure
   [[nodiscard]] Status fail(Status status, const char* what, int error_number);
   [[nodiscard]] Status deviceGone(int error_number);
@@ -100,7 +120,7 @@ class V4l2Camera final : public Camera {
   V4l2CameraConfig config_;
   Lifecycle lifecycle_ = Lifecycle::kUnconfigured;
   bool disconnected_ = false;  ///< active, but the device is gone
-  int fd_ = -1;
+  UniqueFd fd_;
   std::string device_path_;
   std::string error_;
   PixelFormat format_ = PixelFormat::kGrey;
