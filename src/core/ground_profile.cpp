@@ -17,7 +17,7 @@ constexpr double kMaxDepression_rad = 0.5 * std::numbers::pi - 1e-3;
 
 std::optional<std::string> validate(const GroundParams& params) {
   std::optional<std::string> error;
-  forEachGroundParam(params, [&](const NumericParamInfo& info, const auto& value) {
+  forEachGroundParam(params, [&](const ParamInfo& info, const auto& value) {
     const auto v = static_cast<double>(value);
     if (!error && !(v >= info.min && v <= info.max)) {  // NaN fails too
       error = std::string(info.name) + " must be within [" + std::to_string(info.min) + ", " +

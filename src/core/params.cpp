@@ -1,49 +1,28 @@
 #include "divsnav/core/params.h"
 
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <sstream>
 #include <type_traits>
 
 namespace divsnav::core {
 namespace {
 
-template <typename Enum>
-struct EnumNames;
-
-template <>
-struct EnumNames<OtsuRegion> {
-  static constexpr std::pair<OtsuRegion, std::string_view> kNames[] = {
-      {OtsuRegion::kFull, "full"}, {OtsuRegion::kUpper, "upper"}};
-};
-template <>
-struct EnumNames<ShiftSelection> {
-  static constexpr std::pair<ShiftSelection, std::string_view> kNames[] = {
-      {ShiftSelection::kHillClimb, "hill_climb"}, {ShiftSelection::kArgmax, "argmax"}};
-};
-template <>
-struct EnumNames<CorrespondenceMode> {
-  static constexpr std::pair<CorrespondenceMode, std::string_view> kNames[] = {
-      {CorrespondenceMode::kDistance, "distance"},
-      {CorrespondenceMode::kTime, "time"},
-      {CorrespondenceMode::kIndex, "index"},
-      {CorrespondenceMode::kVisual, "visual"}};
-};
-
-template <typename Enum>
-std::string_view enumToString(Enum value) {
-  for (const auto& [v, name] : EnumNames<Enum>::kNames) {
-    if (v == value) {
-      return name;
-    }
-  }
-  return "?";
+// The spellings are arrays indexed by the enumerator's value (params.h), so the enumerations
+// keep their implicit values 0, 1, 2, … in declaration order.
+template <typename Enum, std::size_t N>
+std::string_view enumToString(Enum value, const std::array<std::string_view, N>& names) {
+  const auto index = static_cast<std::size_t>(value);
+  return index < N ? names[index] : "?";
 }
 
-template <typename Enum>
-bool enumFromString(std::string_view text, Enum& value) {
-  for (const auto& [v, name] : EnumNames<Enum>::kNames) {
-    if (name == text) {
-      value = v;
+template <typename Enum, std::size_t N>
+bool enumFromString(std::string_view text, Enum& value,
+                    const std::array<std::string_view, N>& names) {
+  for (std::size_t i = 0; i < N; ++i) {
+    if (names[i] == text) {
+      value = static_cast<Enum>(i);
       return true;
     }
   }
@@ -53,42 +32,42 @@ bool enumFromString(std::string_view text, Enum& value) {
 }  // namespace
 
 std::string_view toString(OtsuRegion value) {
-  return enumToString(value);
+  return enumToString(value, kOtsuRegionNames);
 }
 std::string_view toString(ShiftSelection value) {
-  return enumToString(value);
+  return enumToString(value, kShiftSelectionNames);
 }
 std::string_view toString(CorrespondenceMode value) {
-  return enumToString(value);
+  return enumToString(value, kCorrespondenceModeNames);
 }
 bool fromString(std::string_view text, OtsuRegion& value) {
-  return enumFromString(text, value);
+  return enumFromString(text, value, kOtsuRegionNames);
 }
 bool fromString(std::string_view text, ShiftSelection& value) {
-  return enumFromString(text, value);
+  return enumFromString(text, value, kShiftSelectionNames);
 }
 bool fromString(std::string_view text, CorrespondenceMode& value) {
-  return enumFromString(text, value);
+  return enumFromString(text, value, kCorrespondenceModeNames);
 }
 
 std::optional<std::string> validate(const DivsParams& params) {
   std::optional<std::string> error;
-  forEachParam(params, [&error](const auto& info, const auto& value) {
-    using Info = std::decay_t<decltype(info)>;
+  forEachParam(params, [&error](const ParamInfo& info, const auto& value) {
+    using Value = std::decay_t<decltype(value)>;
     if (error) {
       return;
     }
-    if constexpr (std::is_same_v<Info, NumericParamInfo>) {
+    if constexpr (std::is_enum_v<Value>) {
+      if (toString(value) == "?") {
+        error = "divs." + std::string(info.name) + " has an unknown value";
+      }
+    } else {
       const auto v = static_cast<double>(value);
       if (!std::isfinite(v) || v < info.min || v > info.max) {
         std::ostringstream out;
         out << "divs." << info.name << " = " << v << " is out of range [" << info.min << ", "
             << info.max << "] " << info.unit << " (" << info.description << ")";
         error = out.str();
-      }
-    } else {
-      if (toString(value) == "?") {
-        error = "divs." + std::string(info.name) + " has an unknown value";
       }
     }
   });

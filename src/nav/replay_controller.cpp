@@ -166,7 +166,7 @@ core::ImageView ReplayController::stabilize(const core::ImageView& frame, double
 
 bool ReplayController::turning(double taught_turn_radps) const {
   // Stabilised frames do not see the correction turns; raw ones do.
-  const bool stabilized = nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0;
+  const bool stabilized = nav_.mode == ControlMode::kContinuous && nav_.stabilize;
   return std::abs(taught_turn_radps) > nav_.pause_turn_rate_radps ||
          (!stabilized && std::abs(last_command_turn_radps_) > nav_.pause_turn_rate_radps);
 }
@@ -207,7 +207,7 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
 
   const Pose2 pose = relative(origin_.pose, odometry.pose);
   const double offset_rad = wrapAngle(pose.theta_rad - taught.pose.theta_rad);
-  const bool stabilizing = nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0;
+  const bool stabilizing = nav_.mode == ControlMode::kContinuous && nav_.stabilize;
   if (anchor_pending_) {
     anchor_offset_rad_ = offset_rad;
     anchor_pending_ = false;

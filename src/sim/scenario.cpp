@@ -189,28 +189,31 @@ void readEnum(TableReader& r, const char* key, Enum& value) {
     return;
   }
   auto text = node->value_exact<std::string>();
-  if (!text || !core::fromString(*text, value)) {
+  if (!text || !fromString(*text, value)) {
     r.fail(*node, std::string(key) + " has an unknown value");
+  }
+}
+
+/// Reads one parameter a descriptor visitor lists.
+template <typename Value>
+void readParam(TableReader& r, const core::ParamInfo& info, Value& value) {
+  const std::string key(info.name);
+  if constexpr (std::is_same_v<Value, int>) {
+    r.integer(key.c_str(), value, static_cast<std::int64_t>(info.min),
+              static_cast<std::int64_t>(info.max));
+  } else if constexpr (std::is_same_v<Value, double>) {
+    r.number(key.c_str(), value, info.min, info.max);
+  } else if constexpr (std::is_same_v<Value, bool>) {
+    r.boolean(key.c_str(), value);
+  } else {
+    readEnum(r, key.c_str(), value);
   }
 }
 
 void parseDivs(const toml::table& table, core::DivsParams& p) {
   TableReader r(table, "divs");
-  core::forEachParam(p, [&](const auto& info, auto& value) {
-    using Info = std::decay_t<decltype(info)>;
-    using Value = std::decay_t<decltype(value)>;
-    const std::string key(info.name);
-    if constexpr (std::is_same_v<Info, core::NumericParamInfo>) {
-      if constexpr (std::is_same_v<Value, int>) {
-        r.integer(key.c_str(), value, static_cast<std::int64_t>(info.min),
-                  static_cast<std::int64_t>(info.max));
-      } else {
-        r.number(key.c_str(), value, info.min, info.max);
-      }
-    } else {
-      readEnum(r, key.c_str(), value);
-    }
-  });
+  core::forEachParam(p,
+                     [&](const core::ParamInfo& info, auto& value) { readParam(r, info, value); });
   r.finish();
   if (auto error = core::validate(p)) {
     throw ScenarioError{r.line(), "divs: " + *error};
@@ -230,13 +233,9 @@ void parseControl(const toml::table& table, nav::NavParams& p) {
       r.fail(*node, std::string(camera_key) + " comes from the [camera] table in a scenario");
     }
   }
-  nav::forEachNavParam(p, [&](const nav::NavParamInfo& info, auto& value) {
-    const std::string key(info.name);
-    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, int>) {
-      r.integer(key.c_str(), value, static_cast<std::int64_t>(info.min),
-                static_cast<std::int64_t>(info.max));
-    } else {
-      r.number(key.c_str(), value, info.min, info.max);
+  nav::forEachNavParam(p, [&](const core::ParamInfo& info, auto& value) {
+    if (info.name != "mode") {  // read above, with its own message
+      readParam(r, info, value);
     }
   });
   r.finish();

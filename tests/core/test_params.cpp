@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstddef>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -113,17 +114,31 @@ TEST(DivsParams, EveryParameterIsListedOnceWithUnitAndRange) {
   int numeric = 0;
   int enums = 0;
   std::set<std::string> names;
-  forEachParam(p, [&](const auto& info, auto& /*value*/) {
+  forEachParam(p, [&](const ParamInfo& info, auto& value) {
+    using Value = std::decay_t<decltype(value)>;
     names.insert(std::string(info.name));
-    if constexpr (std::is_same_v<std::decay_t<decltype(info)>, NumericParamInfo>) {
+    // THEN each descriptor's kind is its field's type
+    EXPECT_EQ(info.kind, paramKindOf<Value>()) << info.name;
+    EXPECT_FALSE(info.description.empty()) << info.name;
+    if constexpr (std::is_enum_v<Value>) {
+      ++enums;
+      // AND an enumeration's spellings are its toString()/fromString() ones, by value
+      ASSERT_FALSE(info.spellings.empty()) << info.name;
+      for (std::size_t i = 0; i < info.spellings.size(); ++i) {
+        const auto v = static_cast<Value>(i);
+        EXPECT_EQ(toString(v), info.spellings[i]) << info.name;
+        Value back{};
+        EXPECT_TRUE(fromString(info.spellings[i], back)) << info.name;
+        EXPECT_EQ(back, v) << info.name;
+      }
+    } else {
       ++numeric;
       EXPECT_FALSE(info.unit.empty()) << info.name;
       EXPECT_LT(info.min, info.max) << info.name;
-    } else {
-      ++enums;
+      EXPECT_TRUE(info.spellings.empty()) << info.name;
     }
   });
-  // THEN 10 numeric and 3 enumerated parameters are listed, each name once
+  // AND 10 numeric and 3 enumerated parameters are listed, each name once
   EXPECT_EQ(numeric, 10);
   EXPECT_EQ(enums, 3);
   EXPECT_EQ(names.size(), 13U);

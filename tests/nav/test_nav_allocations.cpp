@@ -17,13 +17,13 @@ struct Count {
   int estimates = 0;
 };
 
-Count allocationsDuringReplay(ControlMode mode, int shift_px, int stabilize = 1) {
+Count allocationsDuringReplay(ControlMode mode, int shift_px, bool stabilize = true) {
   core::DivsParams divs;
   divs.window_frames = 8;
   NavParams nav;
   nav.mode = mode;
   nav.stabilize = stabilize;
-  if (stabilize == 0) {
+  if (!stabilize) {
     nav.correction_turn_rate_radps = 0.1;  // raw frames: below the pause threshold
   }
   const Route route = test::teachStraight(divs, nav, 400, [](double) { return 0.0; });
@@ -52,7 +52,7 @@ TEST(NavAllocations, ReplayStepAllocatesNothingAfterWarmUp) {
   const Count continuous = allocationsDuringReplay(ControlMode::kContinuous, 4);
   EXPECT_EQ(continuous.allocations, 0);
   EXPECT_GT(continuous.estimates, 20);  // the loop really estimated frames
-  const Count raw = allocationsDuringReplay(ControlMode::kContinuous, 4, 0);
+  const Count raw = allocationsDuringReplay(ControlMode::kContinuous, 4, false);
   EXPECT_EQ(raw.allocations, 0);
   EXPECT_GT(raw.estimates, 20);
   const Count paper = allocationsDuringReplay(ControlMode::kPaper, 4);

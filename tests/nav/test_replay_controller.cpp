@@ -138,7 +138,7 @@ TEST(ReplayController, ContinuousModeSteersAgainstTheShift) {
 }
 
 TEST(ReplayController, ContinuousCorrectionIsCappedAndNeverPausesEstimation) {
-  for (const int stabilize : {0, 1}) {
+  for (const bool stabilize : {false, true}) {
     // GIVEN continuous mode on raw frames (corrections capped below the pause threshold) or
     // on stabilised ones (the default, a cap above it), a stiff heading loop and a large shift
     // (10 bins: Δθ clipped to 10°)
@@ -148,7 +148,7 @@ TEST(ReplayController, ContinuousCorrectionIsCappedAndNeverPausesEstimation) {
     nav.ground_weight = 0.0;  // the change vectors alone (the floor is tested in tests/sim)
     nav.heading_gain_per_s = 10.0;
     nav.stabilize = stabilize;
-    if (stabilize == 0) {
+    if (!stabilize) {
       nav.correction_turn_rate_radps = 0.1;
     }
     const Route route = teachStraight(divs, nav, 300, noTurn);
@@ -167,7 +167,7 @@ TEST(ReplayController, ContinuousCorrectionIsCappedAndNeverPausesEstimation) {
     EXPECT_GT(estimates, 50) << stabilize;
     // AND the correction saturates at its cap, never beyond
     EXPECT_NEAR(strongest, nav.correction_turn_rate_radps, 1e-9) << stabilize;
-    EXPECT_EQ(nav.correction_turn_rate_radps > nav.pause_turn_rate_radps, stabilize != 0);
+    EXPECT_EQ(nav.correction_turn_rate_radps > nav.pause_turn_rate_radps, stabilize);
   }
 }
 
@@ -175,7 +175,7 @@ TEST(ReplayController, UnstabilisedCorrectionsBeyondThePauseThresholdAreRejected
   // GIVEN continuous mode without stabilisation and a correction cap above the pause threshold
   NavParams nav;
   nav.mode = ControlMode::kContinuous;
-  nav.stabilize = 0;
+  nav.stabilize = false;
   nav.correction_turn_rate_radps = 0.2;
   nav.pause_turn_rate_radps = 0.12;
   // THEN the parameters are refused: every correction would pause estimation

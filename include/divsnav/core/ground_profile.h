@@ -8,6 +8,7 @@
 #include "divsnav/core/divs_stream.h"
 #include "divsnav/core/ground_lateral_estimator.h"
 #include "divsnav/core/image_view.h"
+#include "divsnav/core/param_info.h"
 #include "divsnav/core/params.h"
 
 namespace divsnav::core {
@@ -27,28 +28,28 @@ struct GroundParams {
   friend bool operator==(const GroundParams&, const GroundParams&) = default;
 };
 
-/// \brief Calls visit(const NumericParamInfo&, int&|double&) for every ground parameter, in
+/// \brief Calls visit(const ParamInfo&, int&|double&) for every ground parameter, in
 /// declaration order. The single list of the ground profile's parameters.
 template <typename Params, typename Visitor>
 void forEachGroundParam(Params& params, Visitor&& visit) {
-  visit(NumericParamInfo{"ground_bins", "bins", 0, 1024,
-                         "lateral bins of the ground change vector (0: off)"},
+  visit(ParamInfo::integer("ground_bins", "bins", 0, 1024,
+                           "lateral bins of the ground change vector (0: off)"),
         params.bins);
-  visit(NumericParamInfo{"ground_half_width", "m", 0.05, 20.0, "lateral half-width of the grid"},
+  visit(ParamInfo::real("ground_half_width", "m", 0.05, 20.0, "lateral half-width of the grid"),
         params.half_width_m);
-  visit(NumericParamInfo{"ground_far", "m", 0.2, 100.0, "farthest ground distance in the grid"},
+  visit(ParamInfo::real("ground_far", "m", 0.2, 100.0, "farthest ground distance in the grid"),
         params.far_m);
-  visit(NumericParamInfo{"ground_max_offset", "m", 0.01, 20.0,
-                         "largest lateral offset the ground comparison searches"},
+  visit(ParamInfo::real("ground_max_offset", "m", 0.01, 20.0,
+                        "largest lateral offset the ground comparison searches"),
         params.max_offset_m);
-  visit(NumericParamInfo{"camera_height", "m", 0.01, 10.0, "camera height above the floor"},
+  visit(ParamInfo::real("camera_height", "m", 0.01, 10.0, "camera height above the floor"),
         params.camera_height_m);
-  visit(NumericParamInfo{"camera_pitch", "deg", -45.0, 60.0, "downward tilt of the camera"},
+  visit(ParamInfo::real("camera_pitch", "deg", -45.0, 60.0, "downward tilt of the camera"),
         params.camera_pitch_deg);
-  visit(NumericParamInfo{"camera_hfov", "deg", 1.0, 170.0, "camera horizontal field of view"},
+  visit(ParamInfo::real("camera_hfov", "deg", 1.0, 170.0, "camera horizontal field of view"),
         params.camera_hfov_deg);
-  visit(NumericParamInfo{"camera_forward", "m", -2.0, 2.0,
-                         "camera ahead of the robot's turning centre"},
+  visit(ParamInfo::real("camera_forward", "m", -2.0, 2.0,
+                        "camera ahead of the robot's turning centre"),
         params.camera_forward_m);
 }
 

@@ -1,8 +1,11 @@
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <string_view>
+
+#include "divsnav/core/param_info.h"
 
 namespace divsnav::core {
 
@@ -47,55 +50,49 @@ struct DivsParams {
   double lateral_limit_m = 0.5;              ///< clip of eq. 16
 };
 
-/// \brief Description of one numeric parameter: name, unit, inclusive range, meaning.
-struct NumericParamInfo {
-  std::string_view name;
-  std::string_view unit;
-  double min;
-  double max;
-  std::string_view description;
-};
-
-/// \brief Description of one enumerated parameter: name, meaning, accepted spellings.
-struct EnumParamInfo {
-  std::string_view name;
-  std::string_view description;
-};
+/// \brief Spellings of the enumerations in configuration files and tools, indexed by the
+/// enumerator's value (toString()/fromString() and the descriptors use these).
+inline constexpr std::array<std::string_view, 2> kOtsuRegionNames = {"full", "upper"};
+inline constexpr std::array<std::string_view, 2> kShiftSelectionNames = {"hill_climb", "argmax"};
+inline constexpr std::array<std::string_view, 4> kCorrespondenceModeNames = {"distance", "time",
+                                                                             "index", "visual"};
 
 /// \brief Calls \a visit once per parameter of \a params, in declaration order.
 ///
-/// \a visit is called as visit(const NumericParamInfo&, int&|double&) for numbers and as
-/// visit(const EnumParamInfo&, Enum&) for the enumerations. Works on const and non-const
-/// parameter sets. This is the single list of the method's parameters.
+/// \a visit is called as visit(const ParamInfo&, int&|double&|Enum&), the reference const when
+/// \a params is. This is the single list of the method's parameters.
 template <typename Params, typename Visitor>
 void forEachParam(Params& params, Visitor&& visit) {
-  visit(
-      NumericParamInfo{"w", "frames", 1, 255, "binary images averaged into a change image (eq. 6)"},
-      params.window_frames);
-  visit(NumericParamInfo{"d", "bins", 2, 4096, "column bins of the change vector (eq. 8)"},
+  visit(ParamInfo::integer("w", "frames", 1, 255,
+                           "binary images averaged into a change image (eq. 6)"),
+        params.window_frames);
+  visit(ParamInfo::integer("d", "bins", 2, 4096, "column bins of the change vector (eq. 8)"),
         params.bins);
-  visit(NumericParamInfo{"e", "bins", 2, 4095, "WINC correlation window length (eq. 9), e < d"},
+  visit(ParamInfo::integer("e", "bins", 2, 4095, "WINC correlation window length (eq. 9), e < d"),
         params.correlation_window);
   visit(
-      NumericParamInfo{"q", "m", 1e-4, 10.0, "travelled distance between selected frames (eq. 14)"},
+      ParamInfo::real("q", "m", 1e-4, 10.0, "travelled distance between selected frames (eq. 14)"),
       params.selection_distance_m);
-  visit(NumericParamInfo{"downscale", "factor", 1, 16, "integer box downscale before differencing"},
-        params.downscale);
-  visit(EnumParamInfo{"otsu_region", "difference histogram region for Otsu: full | upper"},
+  visit(
+      ParamInfo::integer("downscale", "factor", 1, 16, "integer box downscale before differencing"),
+      params.downscale);
+  visit(ParamInfo::enumeration("otsu_region", kOtsuRegionNames,
+                               "difference histogram region for Otsu"),
         params.otsu_region);
-  visit(EnumParamInfo{"selection", "shift selection: hill_climb | argmax"}, params.selection);
-  visit(EnumParamInfo{"correspondence", "teach/replay pairing: distance | time | index | visual"},
+  visit(ParamInfo::enumeration("selection", kShiftSelectionNames, "shift selection"),
+        params.selection);
+  visit(ParamInfo::enumeration("correspondence", kCorrespondenceModeNames, "teach/replay pairing"),
         params.correspondence);
-  visit(NumericParamInfo{"visual_window", "vectors", 1, 1000,
-                         "teach vectors searched each side of the expected position (visual)"},
+  visit(ParamInfo::integer("visual_window", "vectors", 1, 1000,
+                           "teach vectors searched each side of the expected position (visual)"),
         params.visual_window_vectors);
-  visit(NumericParamInfo{"heading_gain", "deg/column", 1e-6, 90.0, "g_theta of eq. 15"},
+  visit(ParamInfo::real("heading_gain", "deg/column", 1e-6, 90.0, "g_theta of eq. 15"),
         params.heading_gain_deg_per_column);
-  visit(NumericParamInfo{"heading_limit", "deg", 1e-6, 90.0, "heading drift clip of eq. 15"},
+  visit(ParamInfo::real("heading_limit", "deg", 1e-6, 90.0, "heading drift clip of eq. 15"),
         params.heading_limit_deg);
-  visit(NumericParamInfo{"lateral_gain", "m/column", 1e-6, 10.0, "g_y of eq. 16"},
+  visit(ParamInfo::real("lateral_gain", "m/column", 1e-6, 10.0, "g_y of eq. 16"),
         params.lateral_gain_m_per_column);
-  visit(NumericParamInfo{"lateral_limit", "m", 1e-6, 10.0, "lateral drift clip of eq. 16"},
+  visit(ParamInfo::real("lateral_limit", "m", 1e-6, 10.0, "lateral drift clip of eq. 16"),
         params.lateral_limit_m);
 }
 

@@ -1,10 +1,12 @@
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <string_view>
 
 #include "divsnav/core/ground_profile.h"
+#include "divsnav/core/param_info.h"
 
 namespace divsnav::nav {
 
@@ -59,13 +61,13 @@ struct NavParams {
   /// Continuous mode: after this many low-confidence estimates in a row the lock is taken as
   /// lost: a time zero, so the stream refills and selection restarts from the argmax.
   int reacquire_estimates = 10;
-  /// Continuous mode: 1 = feed the DiVS stream heading-stabilised frames (each frame's columns
-  /// remapped by the odometry heading change since the last time zero, as if the camera had
-  /// kept its heading; columns turned in from outside the view are black; the default: see
-  /// README "Continuous mode"); 0 = raw frames, the estimate referred to the mean odometry
+  /// Continuous mode: true = feed the DiVS stream heading-stabilised frames (each frame's
+  /// columns remapped by the odometry heading change since the last time zero, as if the camera
+  /// had kept its heading; columns turned in from outside the view are black; the default: see
+  /// README "Continuous mode"); false = raw frames, the estimate referred to the mean odometry
   /// heading of the frames in the change image (needs correction_turn_rate below
   /// pause_turn_rate).
-  int stabilize = 1;
+  bool stabilize = true;
   /// Continuous mode: weight of the floor's look-ahead offset (core::GroundProfile) in the
   /// heading target, 0 … 1; the change vector's shift has the rest. 0 = the floor is not used.
   double ground_weight = 0.5;
@@ -84,77 +86,78 @@ struct NavParams {
   core::GroundParams ground;
 };
 
-/// \brief Description of one numeric navigation parameter.
-struct NavParamInfo {
-  std::string_view name;
-  std::string_view unit;
-  double min;
-  double max;
-  std::string_view description;
-};
+/// \brief Spellings of ControlMode, indexed by the enumerator's value.
+inline constexpr std::array<std::string_view, 3> kControlModeNames = {"open_loop", "paper",
+                                                                      "continuous"};
 
-/// \brief Calls visit(const NavParamInfo&, int&|double&) for every numeric parameter of
-/// \a params, in declaration order; the enumeration `mode` is handled by the caller (see
-/// toString()/fromString()). The single list of the navigation parameters.
+/// \brief Calls visit(const core::ParamInfo&, ControlMode&|int&|double&|bool&) for every
+/// parameter of \a params, the ground profile's included, in declaration order; the references
+/// are const when \a params is. The single list of the navigation parameters.
 template <typename Params, typename Visitor>
 void forEachNavParam(Params& params, Visitor&& visit) {
-  visit(NavParamInfo{"maneuver_length", "m", 0.01, 5.0, "L of the paper's manoeuvre"},
+  visit(core::ParamInfo::enumeration("mode", kControlModeNames,
+                                     "how the replay turns drift estimates into motion"),
+        params.mode);
+  visit(core::ParamInfo::real("maneuver_length", "m", 0.01, 5.0, "L of the paper's manoeuvre"),
         params.maneuver_length_m);
-  visit(NavParamInfo{"maneuver_min_shift", "columns", 1, 100, "|s| that triggers a manoeuvre"},
+  visit(core::ParamInfo::integer("maneuver_min_shift", "columns", 1, 100,
+                                 "|s| that triggers a manoeuvre"),
         params.maneuver_min_shift_columns);
-  visit(NavParamInfo{"maneuver_heading_tolerance", "deg", 0.01, 10.0,
-                     "heading tolerance ending a manoeuvre"},
+  visit(core::ParamInfo::real("maneuver_heading_tolerance", "deg", 0.01, 10.0,
+                              "heading tolerance ending a manoeuvre"),
         params.maneuver_heading_tolerance_deg);
-  visit(NavParamInfo{"max_turn_rate", "rad/s", 0.01, 5.0, "in-place turn rate and steering cap"},
+  visit(core::ParamInfo::real("max_turn_rate", "rad/s", 0.01, 5.0,
+                              "in-place turn rate and steering cap"),
         params.max_turn_rate_radps);
-  visit(NavParamInfo{"pause_turn_rate", "rad/s", 0.001, 5.0,
-                     "estimation pauses above this taught or commanded turn rate"},
+  visit(core::ParamInfo::real("pause_turn_rate", "rad/s", 0.001, 5.0,
+                              "estimation pauses above this taught or commanded turn rate"),
         params.pause_turn_rate_radps);
-  visit(NavParamInfo{"heading_gain", "1/s", 0.0, 20.0, "continuous heading-loop gain"},
+  visit(core::ParamInfo::real("heading_gain", "1/s", 0.0, 20.0, "continuous heading-loop gain"),
         params.heading_gain_per_s);
-  visit(NavParamInfo{"correction_turn_rate", "rad/s", 0.0, 5.0,
-                     "continuous correction turn-rate cap"},
+  visit(core::ParamInfo::real("correction_turn_rate", "rad/s", 0.0, 5.0,
+                              "continuous correction turn-rate cap"),
         params.correction_turn_rate_radps);
-  visit(NavParamInfo{"lateral_heading_gain", "rad/m", 0.0, 10.0,
-                     "continuous: weight of the lateral drift in the heading target"},
+  visit(core::ParamInfo::real("lateral_heading_gain", "rad/m", 0.0, 10.0,
+                              "continuous: weight of the lateral drift in the heading target"),
         params.lateral_heading_gain_rad_per_m);
-  visit(NavParamInfo{"lateral_lookahead", "m", 0.0, 100.0,
-                     "continuous: lookahead of the dead-reckoned lateral correction (0: off)"},
+  visit(core::ParamInfo::real(
+            "lateral_lookahead", "m", 0.0, 100.0,
+            "continuous: lookahead of the dead-reckoned lateral correction (0: off)"),
         params.lateral_lookahead_m);
-  visit(NavParamInfo{"estimate_blend", "", 0.0, 1.0, "continuous: low-pass weight of estimates"},
+  visit(core::ParamInfo::real("estimate_blend", "", 0.0, 1.0,
+                              "continuous: low-pass weight of estimates"),
         params.estimate_blend);
-  visit(NavParamInfo{"min_confidence", "", 0.0, 1.0, "estimates below this are ignored"},
+  visit(core::ParamInfo::real("min_confidence", "", 0.0, 1.0, "estimates below this are ignored"),
         params.min_confidence);
-  visit(NavParamInfo{"low_confidence_distance", "m", 0.05, 1000.0,
-                     "distance without a usable estimate that raises low_confidence"},
+  visit(core::ParamInfo::real("low_confidence_distance", "m", 0.05, 1000.0,
+                              "distance without a usable estimate that raises low_confidence"),
         params.low_confidence_distance_m);
-  visit(NavParamInfo{"track_confidence", "", 0.0, 1.0,
-                     "continuous: estimates below this do not steer"},
+  visit(core::ParamInfo::real("track_confidence", "", 0.0, 1.0,
+                              "continuous: estimates below this do not steer"),
         params.track_confidence);
-  visit(NavParamInfo{"reacquire_estimates", "estimates", 1, 100000,
-                     "continuous: low-confidence estimates in a row before a time zero"},
-        params.reacquire_estimates);
-  visit(NavParamInfo{"stabilize", "0|1", 0, 1,
-                     "continuous: heading-stabilise frames by odometry before DiVS"},
+  visit(
+      core::ParamInfo::integer("reacquire_estimates", "estimates", 1, 100000,
+                               "continuous: low-confidence estimates in a row before a time zero"),
+      params.reacquire_estimates);
+  visit(core::ParamInfo::boolean("stabilize",
+                                 "continuous: heading-stabilise frames by odometry before DiVS"),
         params.stabilize);
-  visit(NavParamInfo{"ground_weight", "", 0.0, 1.0,
-                     "continuous: weight of the floor's look-ahead offset (0: off)"},
+  visit(core::ParamInfo::real("ground_weight", "", 0.0, 1.0,
+                              "continuous: weight of the floor's look-ahead offset (0: off)"),
         params.ground_weight);
-  visit(NavParamInfo{"ground_confidence", "", 0.0, 1.0,
-                     "continuous: ground estimates below this are not used"},
+  visit(core::ParamInfo::real("ground_confidence", "", 0.0, 1.0,
+                              "continuous: ground estimates below this are not used"),
         params.ground_confidence);
-  visit(NavParamInfo{"ground_gate", "deg", 0.0, 90.0,
-                     "continuous: the floor steers while the shift agrees within this"},
+  visit(core::ParamInfo::real("ground_gate", "deg", 0.0, 90.0,
+                              "continuous: the floor steers while the shift agrees within this"),
         params.ground_gate_deg);
-  visit(NavParamInfo{"ground_rebase", "deg", 0.0, 90.0,
-                     "continuous: the floor grid's heading is re-based beyond this"},
+  visit(core::ParamInfo::real("ground_rebase", "deg", 0.0, 90.0,
+                              "continuous: the floor grid's heading is re-based beyond this"),
         params.ground_rebase_deg);
-  visit(NavParamInfo{"max_heading_offset", "deg", 0.1, 90.0,
-                     "continuous: bound of the heading target around the taught heading"},
+  visit(core::ParamInfo::real("max_heading_offset", "deg", 0.1, 90.0,
+                              "continuous: bound of the heading target around the taught heading"),
         params.max_heading_offset_deg);
-  core::forEachGroundParam(params.ground, [&](const core::NumericParamInfo& info, auto& value) {
-    visit(NavParamInfo{info.name, info.unit, info.min, info.max, info.description}, value);
-  });
+  core::forEachGroundParam(params.ground, visit);
 }
 
 /// \brief Checks \a params; std::nullopt when valid, otherwise one sentence saying why not.
