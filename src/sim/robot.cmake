@@ -1,7 +1,6 @@
 # The virtual Yamabico and the closed loop (issue 3): physics, sim CAN bus, sim camera, host
 # odometry, scenarios and the teach/replay runner behind divs-sim.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
-find_package(tomlplusplus QUIET)
 find_package(nlohmann_json REQUIRED)
 add_library(divsnav_sim_robot STATIC
   ${CMAKE_CURRENT_LIST_DIR}/sim_can_bus.cpp
@@ -13,8 +12,5 @@ add_library(divsnav_sim_robot STATIC
 target_include_directories(divsnav_sim_robot PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_sim_robot
   PUBLIC divsnav_nav divsnav_sim_world divsnav_firmware_model divsnav_hw_can divsnav_core
-  PRIVATE divsnav_warnings opencv_core opencv_imgproc opencv_imgcodecs)
-if(TARGET tomlplusplus::tomlplusplus)
-  target_link_libraries(divsnav_sim_robot PRIVATE tomlplusplus::tomlplusplus)
-endif()
+  PRIVATE divsnav_config divsnav_warnings opencv_core opencv_imgproc opencv_imgcodecs)
 target_link_libraries(divsnav_sim_robot PRIVATE nlohmann_json::nlohmann_json)

@@ -9,123 +9,17 @@
 #include <numbers>
 #include <sstream>
 
+#include "divsnav/config/table_reader.h"
+
 namespace divsnav::sim {
 
 namespace {
 
-/// Thrown inside the parser only; turned into "source:line: message" at its edge.
-struct ScenarioError {
-  int line;
-  std::string message;
-};
+using config::TableReader;
 
 int lineOf(const toml::node& node) {
   return static_cast<int>(node.source().begin.line);
 }
-
-/// Reads the keys of one table, remembering which were used, so that every key the scenario
-/// does not know is reported with its line.
-class TableReader {
- public:
-  TableReader(const toml::table& table, std::string name) : table_(table), name_(std::move(name)) {}
-
-  void number(const char* key, double& out, double min, double max) {
-    const toml::node* node = take(key);
-    if (node == nullptr) {
-      return;
-    }
-    std::optional<double> v;
-    if (auto i = node->value_exact<std::int64_t>()) {
-      v = static_cast<double>(*i);
-    } else if (auto f = node->value_exact<double>()) {
-      v = *f;
-    }
-    if (!v) {
-      fail(*node, std::string(key) + " must be a number");
-    }
-    if (!(*v >= min && *v <= max)) {
-      std::ostringstream m;
-      m << key << " = " << *v << " is outside [" << min << ", " << max << "]";
-      fail(*node, m.str());
-    }
-    out = *v;
-  }
-  void integer(const char* key, int& out, std::int64_t min, std::int64_t max) {
-    const toml::node* node = take(key);
-    if (node == nullptr) {
-      return;
-    }
-    auto i = node->value_exact<std::int64_t>();
-    if (!i) {
-      fail(*node, std::string(key) + " must be an integer");
-    }
-    if (*i < min || *i > max) {
-      std::ostringstream m;
-      m << key << " = " << *i << " is outside [" << min << ", " << max << "]";
-      fail(*node, m.str());
-    }
-    out = static_cast<int>(*i);
-  }
-  void seed(const char* key, std::uint64_t& out) {
-    const toml::node* node = take(key);
-    if (node == nullptr) {
-      return;
-    }
-    auto i = node->value_exact<std::int64_t>();
-    if (!i || *i < 0) {
-      fail(*node, std::string(key) + " must be a non-negative integer");
-    }
-    out = static_cast<std::uint64_t>(*i);
-  }
-  void boolean(const char* key, bool& out) {
-    const toml::node* node = take(key);
-    if (node == nullptr) {
-      return;
-    }
-    auto b = node->value_exact<bool>();
-    if (!b) {
-      fail(*node, std::string(key) + " must be true or false");
-    }
-    out = *b;
-  }
-  /// \return the string, or nullopt when the key is absent.
-  std::optional<std::string> text(const char* key) {
-    const toml::node* node = take(key);
-    if (node == nullptr) {
-      return std::nullopt;
-    }
-    auto s = node->value_exact<std::string>();
-    if (!s) {
-      fail(*node, std::string(key) + " must be a string");
-    }
-    return s;
-  }
-  const toml::node* take(const char* key) {
-    const toml::node* node = table_.get(key);
-    if (node != nullptr) {
-      used_[key] = true;
-    }
-    return node;
-  }
-  /// Reports the first key that nobody read.
-  void finish() const {
-    for (auto&& [key, node] : table_) {
-      if (used_.find(std::string(key.str())) == used_.end()) {
-        throw ScenarioError{static_cast<int>(key.source().begin.line),
-                            "unknown key " + name_ + "." + std::string(key.str())};
-      }
-    }
-  }
-  [[noreturn]] void fail(const toml::node& node, const std::string& message) const {
-    throw ScenarioError{lineOf(node), name_ + "." + message};
-  }
-  [[nodiscard]] int line() const { return lineOf(table_); }
-
- private:
-  const toml::table& table_;
-  std::string name_;
-  std::map<std::string, bool> used_;
-};
 
 void readConditions(TableReader& r, Conditions& c) {
   r.number("lighting_gain", c.illumination_gain, 0.01, 100.0);
@@ -136,17 +30,23 @@ void readConditions(TableReader& r, Conditions& c) {
   r.integer("moving_objects", c.moving_objects, 0, 64);
   r.number("removed_objects_fraction", c.removed_objects_fraction, 0.0, 1.0);
   r.boolean("doors_open", c.doors_open);
-  r.seed("seed", c.seed);
+  r.nonNegative("seed", c.seed);
 }
 
-void parseRoute(const toml::table& table, Scenario& s) {
-  TableReader r(table, "route");
+// Every reader of one scenario shares its Diagnostics: after the first error the readers do
+// nothing, and each step below returns early instead of working on a half-read table.
+void parseRoute(const toml::table& table, Scenario& s, config::Diagnostics& diagnostics) {
+  TableReader r(table, "route", diagnostics);
   double length_m = -1.0;
   r.number("length_m", length_m, 0.1, 10000.0);
   const toml::node* segments = r.take("segments");
   r.finish();
+  if (!r.ok()) {
+    return;
+  }
   if (length_m > 0.0 && segments != nullptr) {
-    throw ScenarioError{r.line(), "route: give either length_m or segments, not both"};
+    r.failAtTable("route: give either length_m or segments, not both");
+    return;
   }
   if (segments == nullptr) {
     s.route = {RouteSegment{length_m > 0.0 ? length_m : 10.0, 0.0, 0.0}};
@@ -154,110 +54,87 @@ void parseRoute(const toml::table& table, Scenario& s) {
   }
   const toml::array* list = segments->as_array();
   if (list == nullptr || list->empty()) {
-    throw ScenarioError{lineOf(*segments), "route.segments must be a non-empty array of tables"};
+    diagnostics.fail(lineOf(*segments), "route.segments must be a non-empty array of tables");
+    return;
   }
   s.route.clear();
   for (const toml::node& item : *list) {
     const toml::table* t = item.as_table();
     if (t == nullptr) {
-      throw ScenarioError{lineOf(item), "route.segments entries must be tables"};
+      diagnostics.fail(lineOf(item), "route.segments entries must be tables");
+      return;
     }
-    TableReader sr(*t, "route.segments[]");
+    TableReader sr(*t, "route.segments[]", diagnostics);
     RouteSegment seg;
     double straight = -1.0;
     sr.number("length_m", straight, 0.01, 10000.0);
     sr.number("turn_deg", seg.turn_deg, -720.0, 720.0);
     sr.number("radius_m", seg.radius_m, 0.05, 1000.0);
     sr.finish();
+    if (!sr.ok()) {
+      return;
+    }
     const bool is_arc = seg.turn_deg != 0.0;
     if (is_arc == (straight > 0.0)) {
-      throw ScenarioError{lineOf(item),
-                          "route.segments[]: give length_m (straight) or turn_deg with radius_m"};
+      diagnostics.fail(lineOf(item),
+                       "route.segments[]: give length_m (straight) or turn_deg with radius_m");
+      return;
     }
     if (is_arc && seg.radius_m <= 0.0) {
-      throw ScenarioError{lineOf(item), "route.segments[]: an arc needs radius_m > 0"};
+      diagnostics.fail(lineOf(item), "route.segments[]: an arc needs radius_m > 0");
+      return;
     }
     seg.length_m = is_arc ? 0.0 : straight;
     s.route.push_back(seg);
   }
 }
 
-template <typename Enum>
-void readEnum(TableReader& r, const char* key, Enum& value) {
-  const toml::node* node = r.take(key);
-  if (node == nullptr) {
+void parseDivs(const toml::table& table, core::DivsParams& p, config::Diagnostics& diagnostics) {
+  TableReader r(table, "divs", diagnostics);
+  config::readParams(r, [&p](auto&& visit) { core::forEachParam(p, visit); });
+  r.finish();
+  if (!r.ok()) {
     return;
   }
-  auto text = node->value_exact<std::string>();
-  if (!text || !fromString(*text, value)) {
-    r.fail(*node, std::string(key) + " has an unknown value");
-  }
-}
-
-/// Reads one parameter a descriptor visitor lists.
-template <typename Value>
-void readParam(TableReader& r, const core::ParamInfo& info, Value& value) {
-  const std::string key(info.name);
-  if constexpr (std::is_same_v<Value, int>) {
-    r.integer(key.c_str(), value, static_cast<std::int64_t>(info.min),
-              static_cast<std::int64_t>(info.max));
-  } else if constexpr (std::is_same_v<Value, double>) {
-    r.number(key.c_str(), value, info.min, info.max);
-  } else if constexpr (std::is_same_v<Value, bool>) {
-    r.boolean(key.c_str(), value);
-  } else {
-    readEnum(r, key.c_str(), value);
-  }
-}
-
-void parseDivs(const toml::table& table, core::DivsParams& p) {
-  TableReader r(table, "divs");
-  core::forEachParam(p,
-                     [&](const core::ParamInfo& info, auto& value) { readParam(r, info, value); });
-  r.finish();
   if (auto error = core::validate(p)) {
-    throw ScenarioError{r.line(), "divs: " + *error};
+    r.failAtTable("divs: " + *error);
   }
 }
 
-void parseControl(const toml::table& table, nav::NavParams& p) {
-  TableReader r(table, "control");
-  if (auto mode = r.text("mode")) {
-    if (!nav::fromString(*mode, p.mode)) {
-      r.fail(*r.take("mode"), "mode must be open_loop, paper or continuous");
-    }
-  }
+void parseControl(const toml::table& table, nav::NavParams& p, config::Diagnostics& diagnostics) {
+  TableReader r(table, "control", diagnostics);
+  // The camera keys of nav::NavParams::ground are the simulated camera's ([camera]) here.
   for (const char* camera_key :
        {"camera_height", "camera_pitch", "camera_hfov", "camera_forward"}) {
     if (const toml::node* node = r.take(camera_key)) {
       r.fail(*node, std::string(camera_key) + " comes from the [camera] table in a scenario");
+      return;
     }
   }
-  nav::forEachNavParam(p, [&](const core::ParamInfo& info, auto& value) {
-    if (info.name != "mode") {  // read above, with its own message
-      readParam(r, info, value);
-    }
-  });
+  config::readParams(r, [&p](auto&& visit) { nav::forEachNavParam(p, visit); });
   r.finish();
+  if (!r.ok()) {
+    return;
+  }
   if (auto error = nav::validate(p)) {
-    throw ScenarioError{r.line(), *error};
+    r.failAtTable(*error);
   }
 }
 
-void parseTables(const toml::table& root, Scenario& s) {
+void parseTables(const toml::table& root, Scenario& s, config::Diagnostics& diagnostics) {
   using Section = std::function<void(const toml::table&)>;
   const std::map<std::string, Section> sections = {
       {"world",
        [&](const toml::table& t) {
-         TableReader r(t, "world");
+         TableReader r(t, "world", diagnostics);
          if (auto preset = r.text("preset")) {
-           auto p = parseWorldPreset(*preset);
-           if (!p) {
+           if (auto p = parseWorldPreset(*preset)) {
+             s.world.preset = *p;
+           } else {
              r.fail(*r.take("preset"), "preset must be corridor, entrance or parking");
            }
-           s.world.preset = *p;
          }
-         r.seed("seed", s.world.seed);
+         r.nonNegative("seed", s.world.seed);
          if (auto dir = r.text("texture_dir")) {
            s.world.texture_dir = *dir;
          }
@@ -265,7 +142,7 @@ void parseTables(const toml::table& root, Scenario& s) {
        }},
       {"camera",
        [&](const toml::table& t) {
-         TableReader r(t, "camera");
+         TableReader r(t, "camera", diagnostics);
          r.integer("width", s.camera.width, 16, 4096);
          r.integer("height", s.camera.height, 16, 4096);
          r.number("hfov_deg", s.camera.hfov_deg, 1.0, 170.0);
@@ -274,14 +151,17 @@ void parseTables(const toml::table& root, Scenario& s) {
          r.number("forward_offset_m", s.camera.forward_offset_m, -2.0, 2.0);
          r.number("fps", s.camera_fps, 1.0, 1000.0);
          r.finish();
+         if (!r.ok()) {
+           return;
+         }
          if (auto error = s.camera.validate()) {
-           throw ScenarioError{r.line(), "camera: " + *error};
+           r.failAtTable("camera: " + *error);
          }
        }},
-      {"route", [&](const toml::table& t) { parseRoute(t, s); }},
+      {"route", [&](const toml::table& t) { parseRoute(t, s, diagnostics); }},
       {"robot",
        [&](const toml::table& t) {
-         TableReader r(t, "robot");
+         TableReader r(t, "robot", diagnostics);
          r.number("wheel_radius_m", s.robot.wheel_radius_m, 0.01, 1.0);
          r.number("track_width_m", s.robot.track_width_m, 0.05, 3.0);
          r.number("left_radius_error", s.robot.left_radius_error, -0.2, 0.2);
@@ -291,23 +171,26 @@ void parseTables(const toml::table& root, Scenario& s) {
          r.number("slip_correlation_s", s.robot.slip_correlation_s, 0.001, 100.0);
          r.integer("encoder_counts_per_rev", s.robot.encoder_counts_per_rev, 4, 1 << 24);
          r.number("physics_rate_hz", s.robot.physics_rate_hz, 100.0, 20000.0);
-         r.seed("seed", s.robot.seed);
+         r.nonNegative("seed", s.robot.seed);
          r.finish();
        }},
       {"teach",
        [&](const toml::table& t) {
-         TableReader r(t, "teach");
+         TableReader r(t, "teach", diagnostics);
          r.number("speed_mps", s.teach_speed_mps, 0.05, 2.0);
          r.number("initial_turn_deg", s.teach_initial_turn_deg, -90.0, 90.0);
          readConditions(r, s.teach_conditions);
          r.finish();
+         if (!r.ok()) {
+           return;
+         }
          if (auto error = s.teach_conditions.validate()) {
-           throw ScenarioError{r.line(), "teach: " + *error};
+           r.failAtTable("teach: " + *error);
          }
        }},
       {"replay",
        [&](const toml::table& t) {
-         TableReader r(t, "replay");
+         TableReader r(t, "replay", diagnostics);
          r.number("initial_heading_offset_deg", s.replay_heading_offset_deg, -90.0, 90.0);
          r.number("initial_lateral_offset_m", s.replay_lateral_offset_m, -5.0, 5.0);
          r.number("wheel_radius_error", s.replay_wheel_radius_error, -0.2, 0.2);
@@ -317,39 +200,48 @@ void parseTables(const toml::table& root, Scenario& s) {
            const auto fault = node->value_exact<std::string>();
            if (!fault || (*fault != "none" && *fault != "frozen" && *fault != "blank")) {
              r.fail(*node, "camera_fault must be \"none\", \"frozen\" or \"blank\"");
+           } else {
+             s.replay_camera_fault = *fault;
            }
-           s.replay_camera_fault = *fault;
          }
          r.number("camera_fault_after_m", s.replay_camera_fault_after_m, 0.0, 1000.0);
          readConditions(r, s.replay_conditions);
          r.finish();
+         if (!r.ok()) {
+           return;
+         }
          if (auto error = s.replay_conditions.validate()) {
-           throw ScenarioError{r.line(), "replay: " + *error};
+           r.failAtTable("replay: " + *error);
          }
        }},
-      {"control", [&](const toml::table& t) { parseControl(t, s.nav); }},
-      {"divs", [&](const toml::table& t) { parseDivs(t, s.divs); }},
+      {"control", [&](const toml::table& t) { parseControl(t, s.nav, diagnostics); }},
+      {"divs", [&](const toml::table& t) { parseDivs(t, s.divs, diagnostics); }},
   };
   for (auto&& [key, node] : root) {
     const std::string name(key.str());
     if (name == "name") {
       auto text = node.value_exact<std::string>();
       if (!text) {
-        throw ScenarioError{lineOf(node), "name must be a string"};
+        diagnostics.fail(lineOf(node), "name must be a string");
+        return;
       }
       s.name = *text;
       continue;
     }
     auto it = sections.find(name);
     if (it == sections.end()) {
-      throw ScenarioError{static_cast<int>(key.source().begin.line),
-                          "unknown table [" + name + "]"};
+      diagnostics.fail(static_cast<int>(key.source().begin.line), "unknown table [" + name + "]");
+      return;
     }
     const toml::table* table = node.as_table();
     if (table == nullptr) {
-      throw ScenarioError{lineOf(node), "[" + name + "] must be a table"};
+      diagnostics.fail(lineOf(node), "[" + name + "] must be a table");
+      return;
     }
     it->second(*table);
+    if (!diagnostics.ok()) {
+      return;
+    }
   }
 }
 
@@ -361,19 +253,13 @@ std::optional<Scenario> parseScenario(const std::string& text, const std::string
   s.route = {RouteSegment{10.0, 0.0, 0.0}};
   s.replay_conditions.seed = 2;
   s.teach_conditions.seed = 1;
-  try {
-    const toml::table root = toml::parse(text, source);
-    parseTables(root, s);
-  } catch (const toml::parse_error& e) {
+  config::Diagnostics diagnostics(source);
+  if (const std::optional<toml::table> root = config::parse(text, diagnostics)) {
+    parseTables(*root, s, diagnostics);
+  }
+  if (const auto& e = diagnostics.error()) {
     if (error != nullptr) {
-      std::ostringstream m;
-      m << source << ":" << e.source().begin.line << ": " << e.description();
-      *error = m.str();
-    }
-    return std::nullopt;
-  } catch (const ScenarioError& e) {
-    if (error != nullptr) {
-      *error = source + ":" + std::to_string(e.line) + ": " + e.message;
+      *error = e->message;
     }
     return std::nullopt;
   }

@@ -116,7 +116,7 @@ TEST(Scenario, BadValuesNameTheirLine) {
   EXPECT_EQ(parseError("[control]\nmode = \"magic\"\n"),
             "s.toml:2: control.mode must be open_loop, paper or continuous");
   EXPECT_EQ(parseError("[divs]\nselection = \"best\"\n"),
-            "s.toml:2: divs.selection has an unknown value");
+            "s.toml:2: divs.selection must be hill_climb or argmax");
   EXPECT_EQ(parseError("[replay]\nmoving_objects = 65\n"),
             "s.toml:2: replay.moving_objects = 65 is outside [0, 64]");
   EXPECT_EQ(parseError("[replay]\n\ncamera_fault = \"dusty\"\n"),
