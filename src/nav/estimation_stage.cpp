@@ -124,7 +124,7 @@ void EstimationStage::timeZero() {
 
 bool EstimationStage::turning(double taught_turn_radps) const {
   // Stabilised frames do not see the correction turns; raw ones do.
-  const bool stabilized = nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0;
+  const bool stabilized = nav_.mode == ControlMode::kContinuous && nav_.stabilize;
   return std::abs(taught_turn_radps) > nav_.pause_turn_rate_radps ||
          (!stabilized && std::abs(feedback_.correction_turn_radps) > nav_.pause_turn_rate_radps);
 }
@@ -155,7 +155,7 @@ double EstimationStage::pushOffset(double offset_rad) {
   window_offset_rad_[static_cast<std::size_t>(window_head_)] = offset_rad;
   window_head_ = (window_head_ + 1) % ring;
   window_count_ = std::min(window_count_ + 1, ring);
-  if (nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0) {
+  if (nav_.mode == ControlMode::kContinuous && nav_.stabilize) {
     return anchor_offset_rad_;
   }
   double mean = 0.0;
@@ -256,7 +256,7 @@ msg::DriftEstimate EstimationStage::step(const FrameInput& frame, std::int64_t n
   }
 
   const double offset_rad = wrapAngle(out.pose.theta_rad - taught.pose.theta_rad);
-  const bool stabilizing = nav_.mode == ControlMode::kContinuous && nav_.stabilize != 0;
+  const bool stabilizing = nav_.mode == ControlMode::kContinuous && nav_.stabilize;
   if (anchor_pending_) {
     anchor_offset_rad_ = offset_rad;
     anchor_pending_ = false;
