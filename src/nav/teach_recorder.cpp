@@ -52,6 +52,11 @@ void TeachRecorder::start(const OdometrySample& origin) {
   recording_ = true;
 }
 
+TeachFrameResult TeachRecorder::step(const FrameInput& frame, std::int64_t now_ns) {
+  (void)now_ns;
+  return offer(frame.image, frame.odometry, operator_command_.twist);
+}
+
 TeachFrameResult TeachRecorder::offer(const core::ImageView& frame, const OdometrySample& odometry,
                                       const VelocityCommand& command) {
   if (!recording_) {

@@ -9,3 +9,10 @@ add_executable(test_nav_allocations test_nav_allocations.cpp)
 target_link_libraries(test_nav_allocations PRIVATE divsnav_nav divsnav_warnings
                       divsnav_test_allocation_counter GTest::gtest_main)
 gtest_discover_tests(test_nav_allocations PROPERTIES LABELS nav DISCOVERY_TIMEOUT 60)
+
+# The estimation and driving stages on two threads through the daemon's lock-free handoffs.
+find_package(Threads REQUIRED)
+add_executable(test_nav_stages test_stages_threaded.cpp)
+target_link_libraries(test_nav_stages PRIVATE divsnav_nav divsnav_pipeline divsnav_warnings
+                      GTest::gtest_main Threads::Threads)
+gtest_discover_tests(test_nav_stages PROPERTIES LABELS nav DISCOVERY_TIMEOUT 60)

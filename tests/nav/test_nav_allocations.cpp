@@ -8,6 +8,7 @@
 #include "divsnav/nav/replay_controller.h"
 #include "divsnav/nav/teach_recorder.h"
 #include "replay_fixture.h"
+#include "stage_stream.h"
 
 namespace divsnav::nav {
 namespace {
@@ -58,6 +59,65 @@ TEST(NavAllocations, ReplayStepAllocatesNothingAfterWarmUp) {
   const Count paper = allocationsDuringReplay(ControlMode::kPaper, 4);
   EXPECT_EQ(paper.allocations, 0);
   EXPECT_GE(paper.estimates, 3);  // estimates, each followed by a manoeuvre and a blind refill
+}
+
+TEST(NavAllocations, EveryStageStepAllocatesNothingAfterWarmUp) {
+  // GIVEN the estimation and driving stages wired by hand (as the daemon's threads run them)
+  for (const ControlMode mode : {ControlMode::kPaper, ControlMode::kContinuous}) {
+    core::DivsParams divs;
+    divs.window_frames = 8;
+    NavParams nav;
+    nav.mode = mode;
+    const Route route = test::teachStraight(divs, nav, 400, [](double d) {
+      return d > 3.0 && d < 3.4 ? 0.5 : 0.0;  // a turn: estimation pauses and resumes
+    });
+    test::Stages stages;
+    ASSERT_TRUE(stages.start(divs, nav, route));
+    test::SyntheticSequence sequence;
+    (void)test::runLockstep(stages, sequence, 4, 200, nullptr, nullptr);  // warm-up
+    // WHEN every step of both stages runs to the route's end
+    const auto before = divsnav::test::allocations();
+    const int estimates = test::runLockstep(stages, sequence, 4, 8000, nullptr, nullptr);
+    const auto after = divsnav::test::allocations();
+    // THEN none of them allocates, and they really estimated and finished
+    EXPECT_EQ(after - before, 0U) << toString(mode);
+    EXPECT_GT(estimates, 3) << toString(mode);
+    EXPECT_EQ(stages.driving.state(), DrivingState::kFinished) << toString(mode);
+  }
+}
+
+TEST(NavAllocations, TeachStageStepAllocatesNothing) {
+  // GIVEN a configured recorder WHEN a teach runs through its stage steps (operator commands
+  // and frames) THEN neither start() nor step() allocates after the first round
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  TeachRecorder recorder;
+  ASSERT_FALSE(recorder.configure(divs, NavParams{}, test::SyntheticSequence::kWidth,
+                                  test::SyntheticSequence::kHeight, 500));
+  test::SyntheticSequence sequence;
+  for (int round = 0; round < 2; ++round) {
+    const auto before = divsnav::test::allocations();
+    recorder.start(msg::Odometry{});
+    int vectors = 0;
+    for (int k = 0; k < 100; ++k) {
+      const double d = test::kFrameSpacing_m * k;
+      const auto t_ns = static_cast<std::int64_t>(d / 0.3 * 1e9);
+      recorder.step(
+          msg::VelocityCommand{t_ns, msg::Twist{0.3, 0.0}, msg::CommandSource::kOperator});
+      FrameInput frame;
+      frame.image = sequence.frame(k, 0);
+      frame.meta.timestamp_ns = t_ns;
+      frame.odometry = msg::Odometry{t_ns, d, msg::Pose2{d, 0.0, 0.0}};
+      vectors += recorder.step(frame, t_ns) == TeachFrameResult::kVector ? 1 : 0;
+    }
+    if (round > 0) {
+      EXPECT_EQ(divsnav::test::allocations() - before, 0U);
+    }
+    EXPECT_GT(vectors, 80);
+    const Route route = recorder.takeRoute();
+    ASSERT_EQ(route.profileSize(), 100U);
+    EXPECT_NEAR(route.command(99).linear_mps, 0.3, 1e-3);  // the operator's command went in
+  }
 }
 
 TEST(NavAllocations, TeachStartAfterTakingTheRouteAllocatesNothing) {

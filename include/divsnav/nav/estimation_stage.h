@@ -14,18 +14,11 @@
 #include "divsnav/core/params.h"
 #include "divsnav/msg/messages.h"
 #include "divsnav/nav/driving_stage.h"
+#include "divsnav/nav/frame_input.h"
 #include "divsnav/nav/nav_params.h"
 #include "divsnav/nav/route.h"
 
 namespace divsnav::nav {
-
-/// \brief One camera frame as the estimation stage takes it: the pixels (borrowed for the
-/// call), their metadata and the odometry at the frame's capture time.
-struct FrameInput {
-  core::ImageView image;
-  msg::FrameMeta meta;
-  msg::Odometry odometry;  ///< at meta.timestamp_ns (interpolated from the odometry history)
-};
 
 /// \brief Phase of the estimation stage.
 enum class EstimationState : std::uint8_t {

@@ -10,6 +10,8 @@
 #include "divsnav/core/ground_profile.h"
 #include "divsnav/core/image_view.h"
 #include "divsnav/core/params.h"
+#include "divsnav/msg/messages.h"
+#include "divsnav/nav/frame_input.h"
 #include "divsnav/nav/nav_params.h"
 #include "divsnav/nav/nav_types.h"
 #include "divsnav/nav/route.h"
@@ -43,8 +45,12 @@ enum class TeachFrameResult {
 /// parameters and frame size it was taught with (RouteParams). A frame of another size than
 /// the configured one is refused and counted (refusedFrames()), never recorded.
 ///
+/// As a pipeline stage it takes frame messages (step(FrameInput)) and the operator's command
+/// messages (step(msg::VelocityCommand)), the latest of which goes with each frame.
+///
 /// State machine: unconfigured →configure()→ idle →start()→ recording →start()→ recording a
-/// new route. configure() and takeRoute() allocate; start() and offer() are real-time safe.
+/// new route. configure() and takeRoute() allocate; start(), offer() and step() are real-time
+/// safe.
 /// Not thread-safe.
 class TeachRecorder {
  public:
@@ -65,6 +71,13 @@ class TeachRecorder {
   /// \param[in] command the operator's velocity command at that time.
   TeachFrameResult offer(const core::ImageView& frame, const OdometrySample& odometry,
                          const VelocityCommand& command);
+
+  /// \brief Stage form of offer(): takes the operator's latest velocity command (another
+  /// commander on the bus), used with the frames that follow. Real-time safe.
+  void step(const msg::VelocityCommand& operator_command) { operator_command_ = operator_command; }
+  /// \brief Stage form of offer(): offers \a frame with the operator's latest command.
+  /// Real-time safe.
+  TeachFrameResult step(const FrameInput& frame, std::int64_t now_ns);
 
   [[nodiscard]] const Route& route() const { return route_; }
   /// \brief Hands the recorded route over and allocates its successor, so the next start()
@@ -89,6 +102,7 @@ class TeachRecorder {
   core::FrameSelector selector_;
   Route route_;
   OdometrySample origin_;
+  msg::VelocityCommand operator_command_;
   bool have_last_selected_ = false;
   OdometrySample last_selected_;
 };
