@@ -4,12 +4,13 @@
 #include <cmath>
 #include <numbers>
 
+#include "divsnav/core/units.h"
+
 namespace divsnav::nav {
 
 namespace {
 
-constexpr double kNsPerS = 1e9;
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+using core::kRadPerDeg;
 // Manoeuvre: heading gain of the drive towards the goal point, 1/s.
 constexpr double kManeuverBearingGain = 3.0;
 // Manoeuvre: the drive phase ends this close to the goal point, metres.
@@ -35,8 +36,7 @@ double profileTimeAt_s(const msg::DrivingFeedback& feedback, std::int64_t timest
   }
   return feedback.profile_time_s +
          feedback.profile_time_rate *
-             std::max(0.0, static_cast<double>(timestamp_ns - feedback.profile_clock_since_ns) /
-                               kNsPerS);
+             std::max(0.0, core::nsToS(timestamp_ns - feedback.profile_clock_since_ns));
 }
 
 std::optional<std::string> DrivingStage::configure(const core::DivsParams& divs,

@@ -4,11 +4,13 @@
 #include <cmath>
 #include <numbers>
 
+#include "divsnav/core/units.h"
+
 namespace divsnav::nav {
 
 namespace {
 
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+using core::kRadPerDeg;
 
 msg::EstimateStatus toStatus(core::DriftStatus status) {
   switch (status) {

@@ -2,11 +2,9 @@
 
 #include <cmath>
 
-namespace divsnav::nav {
+#include "divsnav/core/units.h"
 
-namespace {
-constexpr double kNsPerS = 1e9;
-}  // namespace
+namespace divsnav::nav {
 
 std::optional<std::string> TeachRecorder::configure(const core::DivsParams& divs,
                                                     const NavParams& nav, int width, int height,
@@ -73,14 +71,13 @@ TeachFrameResult TeachRecorder::offer(const core::ImageView& frame, const Odomet
   if (route_.profileSize() >= route_.capacity()) {
     return TeachFrameResult::kRouteFull;
   }
-  const double time_s = static_cast<double>(odometry.timestamp_ns - origin_.timestamp_ns) / kNsPerS;
+  const double time_s = core::nsToS(odometry.timestamp_ns - origin_.timestamp_ns);
   const Pose2 pose = relative(origin_.pose, odometry.pose);
 
   // Turn rate actually driven since the last selected frame, as the encoders saw it.
   double measured_turn_radps = 0.0;
   if (have_last_selected_) {
-    const double dt_s =
-        static_cast<double>(odometry.timestamp_ns - last_selected_.timestamp_ns) / kNsPerS;
+    const double dt_s = core::nsToS(odometry.timestamp_ns - last_selected_.timestamp_ns);
     if (dt_s > 0.0) {
       measured_turn_radps =
           wrapAngle(odometry.pose.theta_rad - last_selected_.pose.theta_rad) / dt_s;
