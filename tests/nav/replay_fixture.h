@@ -60,6 +60,17 @@ enum class CameraFault {
   kBlank,   ///< a uniform frame (lens cap, darkness, saturation)
 };
 
+/// Integrates a unicycle at \a c for 10 ms (midpoint heading), the ticks of the replay tests.
+inline void integrateUnicycle(msg::Odometry& odometry, const msg::Twist& c) {
+  const double dt = 0.01;
+  const double mid = odometry.pose.theta_rad + 0.5 * c.angular_radps * dt;
+  odometry.pose.x_m += c.linear_mps * dt * std::cos(mid);
+  odometry.pose.y_m += c.linear_mps * dt * std::sin(mid);
+  odometry.pose.theta_rad += c.angular_radps * dt;
+  odometry.distance_m += std::abs(c.linear_mps) * dt;
+  odometry.timestamp_ns += 10'000'000;
+}
+
 /// A unicycle integrating the controller's commands; frames are offered every 2 cm of travel
 /// as frame index = distance / 2 cm of the taught sequence, moved by \a shift_px.
 class ReplayDriver {
@@ -72,13 +83,7 @@ class ReplayDriver {
   ReplayFrameInfo tick() {
     const VelocityCommand c = controller_.command(odometry_);
     last_command_ = c;
-    const double dt = 0.01;
-    const double mid = odometry_.pose.theta_rad + 0.5 * c.angular_radps * dt;
-    odometry_.pose.x_m += c.linear_mps * dt * std::cos(mid);
-    odometry_.pose.y_m += c.linear_mps * dt * std::sin(mid);
-    odometry_.pose.theta_rad += c.angular_radps * dt;
-    odometry_.distance_m += std::abs(c.linear_mps) * dt;
-    odometry_.timestamp_ns += 10'000'000;
+    integrateUnicycle(odometry_, c);
     ReplayFrameInfo info;
     if (odometry_.distance_m >= next_frame_m_) {
       next_frame_m_ += kFrameSpacing_m;

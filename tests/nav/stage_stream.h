@@ -79,14 +79,7 @@ inline int runLockstep(Stages& stages, SyntheticSequence& sequence, int shift_px
     if (commands != nullptr) {
       commands->push_back(command);
     }
-    const double dt = 0.01;
-    const msg::Twist& c = command.twist;
-    const double mid = odometry.pose.theta_rad + 0.5 * c.angular_radps * dt;
-    odometry.pose.x_m += c.linear_mps * dt * std::cos(mid);
-    odometry.pose.y_m += c.linear_mps * dt * std::sin(mid);
-    odometry.pose.theta_rad += c.angular_radps * dt;
-    odometry.distance_m += std::abs(c.linear_mps) * dt;
-    odometry.timestamp_ns += 10'000'000;
+    integrateUnicycle(odometry, command.twist);
     if (odometry.distance_m < next_frame_m) {
       continue;
     }

@@ -86,9 +86,11 @@ TEST(NavAllocations, EveryStageStepAllocatesNothingAfterWarmUp) {
   }
 }
 
-TEST(NavAllocations, TeachStageStepAllocatesNothing) {
-  // GIVEN a configured recorder WHEN a teach runs through its stage steps (operator commands
-  // and frames) THEN neither start() nor step() allocates after the first round
+TEST(NavAllocations, TeachStartAndStepAllocateNothingAfterTakingTheRoute) {
+  // GIVEN a recorder that recorded a route and handed it over WHEN a new teach starts (the
+  // button, on the real-time path) and runs through its stage steps (operator commands and
+  // frames) THEN neither start() nor step() allocates (the synthetic frames are sized in
+  // round 0)
   core::DivsParams divs;
   divs.window_frames = 8;
   TeachRecorder recorder;
@@ -117,37 +119,6 @@ TEST(NavAllocations, TeachStageStepAllocatesNothing) {
     const Route route = recorder.takeRoute();
     ASSERT_EQ(route.profileSize(), 100U);
     EXPECT_NEAR(route.command(99).linear_mps, 0.3, 1e-3);  // the operator's command went in
-  }
-}
-
-TEST(NavAllocations, TeachStartAfterTakingTheRouteAllocatesNothing) {
-  // GIVEN a recorder that recorded a route and handed it over
-  core::DivsParams divs;
-  divs.window_frames = 8;
-  TeachRecorder recorder;
-  ASSERT_FALSE(recorder.configure(divs, NavParams{}, test::SyntheticSequence::kWidth,
-                                  test::SyntheticSequence::kHeight, 500));
-  test::SyntheticSequence sequence;
-  for (int round = 0; round < 2; ++round) {
-    // WHEN a new teach starts (the button, on the real-time path) and records frames
-    const auto before = divsnav::test::allocations();
-    recorder.start(OdometrySample{});
-    int vectors = 0;
-    for (int k = 0; k < 100; ++k) {
-      const double d = test::kFrameSpacing_m * k;
-      const OdometrySample odo{static_cast<std::int64_t>(d / 0.3 * 1e9), d, Pose2{d, 0.0, 0.0}};
-      vectors += recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, 0.0}) ==
-                         TeachFrameResult::kVector
-                     ? 1
-                     : 0;
-    }
-    // THEN neither start() nor offer() allocates (the synthetic frames are sized in round 0)
-    if (round > 0) {
-      EXPECT_EQ(divsnav::test::allocations() - before, 0U);
-    }
-    EXPECT_GT(vectors, 80);
-    const Route route = recorder.takeRoute();  // allocates the successor, off the RT path
-    EXPECT_EQ(route.vectorCount(), static_cast<std::size_t>(vectors));
   }
 }
 
