@@ -71,6 +71,17 @@ int lineCount(const std::string& text) {
   return n;
 }
 
+/// The temporary files (".NAME.tmp.PID.N") an atomic write left under \a dir.
+std::vector<std::string> leftoverTemporaries(const fs::path& dir) {
+  std::vector<std::string> found;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    if (entry.path().filename().string().find(".tmp.") != std::string::npos) {
+      found.push_back(entry.path().string());
+    }
+  }
+  return found;
+}
+
 class DivsEval : public testing::Test {
  protected:
   void SetUp() override {
@@ -250,6 +261,44 @@ TEST_P(DivsEvalBadInput, OneClearLineAndExit2) {
   std::string content;
   std::getline(in, content);
   EXPECT_EQ(content, "precious");
+  EXPECT_EQ(leftoverTemporaries(dir_), std::vector<std::string>{});
+}
+
+TEST_F(DivsEval, AnUnwritableOutputIsOneLineWithPathAndReasonAndNoTemporaryFileIsLeft) {
+  // GIVEN a good sequence, a regular file and a directory (as root, permissions would not stop
+  // the write: a path through a regular file and a directory as target do)
+  ASSERT_EQ(
+      run("synth " + (dir_ / "good").string() + " --frames 30 --width 200 --height 60").status, 0);
+  std::ofstream(dir_ / "file") << "precious\n";
+  fs::create_directories(dir_ / "taken");
+  struct Case {
+    std::string command;
+    fs::path csv;
+    std::string reason;
+  };
+  for (const Case& c : {
+           // fails creating the temporary file, before any frame is read
+           Case{"vectors", dir_ / "file/out.csv", "Not a directory"},
+           // fails at the rename, after the whole CSV went to the temporary file
+           Case{"vectors", dir_ / "taken", "Is a directory"},
+           Case{"shift " + (dir_ / "good/teach").string(), dir_ / "taken", "Is a directory"},
+       }) {
+    // WHEN divs-eval is asked to write its CSV there
+    const auto r =
+        run(c.command + " " + (dir_ / "good/teach").string() + " --csv " + c.csv.string());
+    // THEN exit 2, one line naming the path and the system's reason, nothing else changed
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_EQ(lineCount(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(c.csv.string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.reason), std::string::npos) << r.err;
+    EXPECT_EQ(leftoverTemporaries(dir_), std::vector<std::string>{}) << c.csv;
+    EXPECT_TRUE(fs::is_directory(dir_ / "taken"));
+    EXPECT_TRUE(fs::is_empty(dir_ / "taken"));
+    std::ifstream in(dir_ / "file");
+    std::string content;
+    std::getline(in, content);
+    EXPECT_EQ(content, "precious");
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -9,5 +9,5 @@ target_link_libraries(divsnav_eval INTERFACE divsnav_core divsnav_sequence_folde
                       opencv_imgproc opencv_imgcodecs)
 
 add_executable(divs-eval main.cpp)
-target_link_libraries(divs-eval PRIVATE divsnav_eval divsnav_warnings CLI11::CLI11)
+target_link_libraries(divs-eval PRIVATE divsnav_eval divsnav_common divsnav_warnings CLI11::CLI11)
 install(TARGETS divs-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -5,22 +5,26 @@
 //   divs-eval synth OUT --shift-columns K      a synthetic corridor teach/replay pair
 //
 // Bad input (missing folder, unreadable image, mismatched sizes, bad odometry, bad option) is
-// one line on stderr and exit status 2. Outputs are written to a temporary file and renamed
-// into place, so a failed run never leaves a half-written or clobbered CSV.
-
-#include <unistd.h>
+// one line on stderr and exit status 2. Outputs are written to a temporary file, fsynced and
+// renamed into place (common::AtomicFileWriter), so a failed run or a crash never leaves a
+// half-written or clobbered CSV.
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <optional>
+#include <ostream>
+#include <streambuf>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
+#include "divsnav/common/atomic_file.h"
 #include "divsnav/common/sequence_folder.h"
 #include "divsnav/core/divs_stream.h"
 #include "divsnav/core/drift_estimator.h"
@@ -44,46 +48,78 @@ struct Failure {
   throw Failure{message};
 }
 
-/// An output file that appears only when complete (write, flush, rename).
+/// An output file that appears only when complete (DESIGN.md §6: write, fsync, rename, fsync
+/// the directory, by common::AtomicFileWriter). Written through out(), a std::ostream whose
+/// buffer goes to the writer's temporary file 64 KiB at a time; a run that fails before
+/// commit() removes the temporary file and leaves the target as it was.
 class AtomicCsv {
  public:
-  explicit AtomicCsv(fs::path path) : path_(std::move(path)) {
-    temp_ = path_;
-    temp_ += ".tmp." + std::to_string(::getpid());
-    out_.open(temp_);
-    if (!out_) {
-      fail(path_.string() + ": cannot write the output file");
+  explicit AtomicCsv(const fs::path& path) : buffer_(writer_), out_(&buffer_) {
+    if (auto error = writer_.open(path)) {
+      fail(*error);
     }
     out_.precision(9);
   }
   AtomicCsv(const AtomicCsv&) = delete;
   AtomicCsv& operator=(const AtomicCsv&) = delete;
-  ~AtomicCsv() {
-    if (!committed_) {
-      std::error_code ec;
-      fs::remove(temp_, ec);
-    }
-  }
-  std::ofstream& out() { return out_; }
+  std::ostream& out() { return out_; }
   void commit() {
     out_.flush();
-    out_.close();
+    if (buffer_.error()) {
+      fail(*buffer_.error());
+    }
     if (!out_) {
-      fail(path_.string() + ": writing the output failed");
+      fail(writer_.target().string() + ": writing the output failed");
     }
-    std::error_code ec;
-    fs::rename(temp_, path_, ec);
-    if (ec) {
-      fail(path_.string() + ": cannot move the output into place: " + ec.message());
+    if (auto error = writer_.commit()) {
+      fail(*error);
     }
-    committed_ = true;
   }
 
  private:
-  fs::path path_;
-  fs::path temp_;
-  std::ofstream out_;
-  bool committed_ = false;
+  /// A stream buffer that appends to an AtomicFileWriter; the first failure is kept.
+  class WriterBuffer : public std::streambuf {
+   public:
+    explicit WriterBuffer(divsnav::common::AtomicFileWriter& writer) : writer_(writer) {
+      setp(chars_.data(), chars_.data() + chars_.size());
+    }
+    const std::optional<std::string>& error() const { return error_; }
+
+   protected:
+    int_type overflow(int_type ch) override {
+      if (!drain()) {
+        return traits_type::eof();
+      }
+      if (!traits_type::eq_int_type(ch, traits_type::eof())) {
+        *pptr() = traits_type::to_char_type(ch);
+        pbump(1);
+      }
+      return traits_type::not_eof(ch);
+    }
+    int sync() override { return drain() ? 0 : -1; }
+
+   private:
+    bool drain() {
+      if (error_) {
+        return false;
+      }
+      if (auto error = writer_.append(
+              std::string_view(pbase(), static_cast<std::size_t>(pptr() - pbase())))) {
+        error_ = std::move(error);
+        return false;
+      }
+      setp(chars_.data(), chars_.data() + chars_.size());
+      return true;
+    }
+
+    divsnav::common::AtomicFileWriter& writer_;
+    std::array<char, 64 * 1024> chars_{};
+    std::optional<std::string> error_;
+  };
+
+  divsnav::common::AtomicFileWriter writer_;
+  WriterBuffer buffer_;
+  std::ostream out_;
 };
 
 divsnav::core::ImageView viewOf(const cv::Mat& image) {
