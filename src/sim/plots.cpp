@@ -3,15 +3,30 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <span>
+#include <string_view>
+#include <utility>
+
+#include "divsnav/common/atomic_file.h"
 
 namespace divsnav::sim {
 
 namespace {
+
+/// Replaces \a path with \a text, wholly or not at all (DESIGN.md §6).
+/// \param[out] error the helper's line (path and reason) on failure.
+bool writeAtomically(const std::string& path, std::string_view text, std::string* error) {
+  if (auto e = common::writeFileAtomically(path, text)) {
+    *error = std::move(*e);
+    return false;
+  }
+  return true;
+}
 
 /// A plot area with linear axes, ticks and labels, drawn with OpenCV.
 class Axes {
@@ -67,9 +82,16 @@ class Axes {
   cv::Rect area() const {
     return cv::Rect(left_ + 1, top_ + 1, right_ - left_ - 1, bottom_ - top_ - 1);
   }
+  /// Encodes the image in memory (the format from the extension, as cv::imwrite() would) and
+  /// replaces \a path with it atomically: a crash never leaves a truncated PNG.
   bool save(const std::string& path, std::string* error) {
-    if (!cv::imwrite(path, image_)) {
-      *error = path + ": cannot write the plot";
+    std::vector<std::uint8_t> encoded;
+    if (!cv::imencode(std::filesystem::path(path).extension().string(), image_, encoded)) {
+      *error = path + ": cannot encode the plot";
+      return false;
+    }
+    if (auto e = common::writeFileAtomically(path, std::as_bytes(std::span(encoded)))) {
+      *error = std::move(*e);
       return false;
     }
     return true;
@@ -136,20 +158,14 @@ bool writeMetricsJson(const std::string& path, const RunMetrics& m, const std::s
   j["initial_lateral_error_m"] = m.initial_lateral_error_m;
   j["maneuvers"] = m.maneuvers;
   j["estimates"] = m.estimates;
-  std::ofstream out(path);
-  out << j.dump(2) << "\n";
-  if (!out) {
-    *error = path + ": cannot write the metrics";
-    return false;
-  }
-  return true;
+  return writeAtomically(path, j.dump(2) + "\n", error);
 }
 
 bool writePathCsv(const std::string& path, const ReplayResult& replay, std::string* error) {
-  std::ofstream out(path);
-  out << "t,teach_x,teach_y,teach_theta,true_x,true_y,true_theta,odom_x,odom_y,odom_theta,"
-         "distance,shift,delta_theta_deg,delta_y_m,confidence,cmd_v,cmd_w,state,"
-         "lateral_error_m,heading_error_deg\n";
+  std::string out =
+      "t,teach_x,teach_y,teach_theta,true_x,true_y,true_theta,odom_x,odom_y,odom_theta,"
+      "distance,shift,delta_theta_deg,delta_y_m,confidence,cmd_v,cmd_w,state,"
+      "lateral_error_m,heading_error_deg\n";
   char line[512];
   for (const PathRow& r : replay.rows) {
     std::snprintf(line, sizeof line,
@@ -160,20 +176,16 @@ bool writePathCsv(const std::string& path, const ReplayResult& replay, std::stri
                   r.distance_m, r.shift_columns, r.delta_theta_deg, r.delta_y_m, r.confidence,
                   r.command.linear_mps, r.command.angular_radps, nav::toString(r.state),
                   r.lateral_error_m, r.heading_error_deg);
-    out << line;
+    out += line;
   }
-  if (!out) {
-    *error = path + ": cannot write the path";
-    return false;
-  }
-  return true;
+  return writeAtomically(path, out, error);
 }
 
 bool writeEstimatesCsv(const std::string& path, const std::vector<EstimateRow>& estimates,
                        std::string* error) {
-  std::ofstream out(path);
-  out << "pairing,t,distance,teach_index,shift,confidence,delta_theta_deg,delta_y_m,maneuver,"
-         "ground_lateral_m,ground_confidence,heading_target_deg\n";
+  std::string out =
+      "pairing,t,distance,teach_index,shift,confidence,delta_theta_deg,delta_y_m,maneuver,"
+      "ground_lateral_m,ground_confidence,heading_target_deg\n";
   char line[256];
   for (std::size_t i = 0; i < estimates.size(); ++i) {
     const EstimateRow& e = estimates[i];
@@ -182,13 +194,9 @@ bool writeEstimatesCsv(const std::string& path, const std::vector<EstimateRow>& 
                   e.delta_theta_deg, e.delta_y_m, e.maneuver ? 1 : 0,
                   e.ground_valid ? std::to_string(e.ground_lateral_m).c_str() : "",
                   e.ground_confidence, e.heading_target_deg);
-    out << line;
+    out += line;
   }
-  if (!out) {
-    *error = path + ": cannot write the estimates";
-    return false;
-  }
-  return true;
+  return writeAtomically(path, out, error);
 }
 
 bool plotPaths(const std::string& path, const TeachResult& teach,
