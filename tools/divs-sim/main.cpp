@@ -12,16 +12,18 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <iostream>
 #include <mutex>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <thread>
+#include <utility>
 #include <vector>
 
+#include "divsnav/common/atomic_file.h"
 #include "divsnav/sim/closed_loop.h"
 #include "divsnav/sim/plots.h"
 #include "divsnav/sim/scenario.h"
@@ -45,6 +47,16 @@ constexpr int kExitFailure = 1;
 int fail(const std::string& message, int status = kExitBadInput) {
   std::cerr << "divs-sim: " << message << "\n";
   return status;
+}
+
+/// Replaces \a path with \a text, wholly or not at all (DESIGN.md §6).
+/// \param[out] error the helper's line (path and reason) on failure.
+bool writeFile(const std::string& path, std::string_view text, std::string* error) {
+  if (auto e = divsnav::common::writeFileAtomically(path, text)) {
+    *error = std::move(*e);
+    return false;
+  }
+  return true;
 }
 
 bool makeDir(const std::string& dir, std::string* error) {
@@ -241,11 +253,12 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs,
     }
   }
 
-  std::ofstream csv(out + "/sweep.csv");
+  // Both tables are built in memory and each replaces its file whole once complete.
+  std::ostringstream csv;
   csv << "preset,mode,offset_kind,offset,completed,final_lateral_error_m,final_heading_error_deg,"
          "max_lateral_error_m,mean_abs_lateral_error_m,final_along_track_error_m,"
          "final_position_error_m,maneuvers,target_met\n";
-  std::ofstream md(out + "/sweep.md");
+  std::ostringstream md;
   md << "| preset | mode | offset | completed | final lateral [m] | final heading [deg] | "
         "max lateral [m] | along-track [m] | manoeuvres | target |\n"
         "|---|---|---|---|---|---|---|---|---|---|\n";
@@ -300,6 +313,10 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs,
   md << "\nTargets (closed-loop rows): heading cases |lateral| <= 0.10 m and |heading| <= 2 deg; "
         "lateral cases at least halve the offset. Met: "
      << met << " of " << closed << ".\n";
+  if (!writeFile(out + "/sweep.csv", csv.str(), &error) ||
+      !writeFile(out + "/sweep.md", md.str(), &error)) {
+    return fail(error);
+  }
 
   // Fig. 12-style plots per preset and mode: the heading-offset replays over the teach.
   for (std::size_t p = 0; p < presets.size(); ++p) {
@@ -403,10 +420,8 @@ int sweep(const std::string& out, const std::string& base_file, int jobs,
     all.continuous_not_worse += totals.continuous_not_worse;
   }
   md << "| all | " << summaryCells(all) << " |\n";
-  std::ofstream file(out + "/summary.md");
-  file << md.str();
-  if (!file) {
-    return fail(out + "/summary.md: cannot write the summary");
+  if (!writeFile(out + "/summary.md", md.str(), &error)) {
+    return fail(error);
   }
   std::printf("wrote %s/summary.md over %zu world seeds\n", out.c_str(), seeds.size());
   return 0;
@@ -466,7 +481,7 @@ int fig8(const std::string& file, const std::string& out, bool save_frames) {
       return fail(e, kExitFailure);
     }
   }
-  std::ofstream csv(out + "/fig8.csv");
+  std::ostringstream csv;  // replaces fig8.csv whole once complete
   csv << "initial_turn_deg,pairing,distance,teach_index,shift,confidence\n";
   std::vector<EstimateSeries> series;
   std::vector<std::string> labels(turns.size());
@@ -484,6 +499,9 @@ int fig8(const std::string& file, const std::string& out, bool save_frames) {
     mean /= std::max<std::size_t>(results[i].size(), 1);
     std::printf("initial turn %+5.1f deg: %zu pairings, mean shift %+.2f columns\n", turns[i],
                 results[i].size(), mean);
+  }
+  if (!writeFile(out + "/fig8.csv", csv.str(), &error)) {
+    return fail(error);
   }
   for (std::size_t i = 0; i < turns.size(); ++i) {
     series.push_back(EstimateSeries{labels[i], &results[i]});
