@@ -301,14 +301,20 @@ bool SequenceWriter::write(const cv::Mat& gray, const OdometryRow& odometry, std
     setError(error, path.string() + ": not written: the frame is not 8-bit gray");
     return false;
   }
-  bool written = false;
+  // Encoded in memory, then replaced atomically: a crash never leaves half a frame.
+  std::vector<std::uint8_t> encoded;
+  bool encoded_ok = false;
   try {
-    written = cv::imwrite(path.string(), gray);
+    encoded_ok = cv::imencode(".png", gray, encoded);
   } catch (const cv::Exception&) {
-    written = false;
+    encoded_ok = false;
   }
-  if (!written) {
-    setError(error, path.string() + ": cannot write the frame");
+  if (!encoded_ok) {
+    setError(error, path.string() + ": cannot encode the frame");
+    return false;
+  }
+  if (auto failure = writeFileAtomically(path, std::as_bytes(std::span(encoded)))) {
+    setError(error, *failure);
     return false;
   }
   OdometryRow row = odometry;
