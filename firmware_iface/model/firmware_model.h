@@ -5,15 +5,13 @@
 #include <cstdint>
 
 #include "divsnav/hardware/can_bus.h"
+#include "divsnav/msg/geometry.h"
 #include "divsnav_can.h"
 
 namespace divsnav::firmware {
 
-/// \brief A value per wheel (units given where it is used).
-struct WheelPair {
-  double left = 0.0;
-  double right = 0.0;
-};
+/// \brief The tree's one wheel-pair type (units given by the name that holds it).
+using WheelPair = msg::WheelPair;
 
 /// \brief Parameters of the modelled motor controller. Units in the names; the defaults are
 /// what the robot's firmware ships with.

@@ -1,18 +1,20 @@
-# SocketCAN backend, the motor-controller protocol client, and wheel odometry.
-#  divsnav_wheel_odometry  pure dead reckoning from encoder counts (no Linux headers, no I/O):
-#                          shared by the daemon and the simulator.
-#  divsnav_hw_can          SocketCanBus (hw::CanBus on a raw CAN socket) and
-#                          MotorControllerClient (the firmware_iface protocol on any CanBus).
-add_library(divsnav_wheel_odometry STATIC ${CMAKE_CURRENT_LIST_DIR}/wheel_odometry.cpp)
-target_include_directories(divsnav_wheel_odometry PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(divsnav_wheel_odometry PRIVATE divsnav_warnings)
-set_target_properties(divsnav_wheel_odometry PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# CAN: the motor-controller protocol client and the SocketCAN backend, as separate libraries so
+# that the simulator links the protocol without the SocketCAN backend.
+#  divsnav_hw_motor_controller  MotorControllerReceiver / MotorControllerTransmitter: the
+#                               firmware_iface protocol on any hw::CanBus (no socket code).
+#  divsnav_hw_socketcan         SocketCanBus: hw::CanBus on a Linux CAN_RAW socket.
+#  divsnav_hw_can               both (the daemon, divs-fwsim, the CAN tests).
+add_library(divsnav_hw_motor_controller STATIC
+  ${CMAKE_CURRENT_LIST_DIR}/motor_controller_receiver.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/motor_controller_transmitter.cpp)
+target_include_directories(divsnav_hw_motor_controller PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(divsnav_hw_motor_controller PRIVATE divsnav_can_protocol divsnav_warnings)
+set_target_properties(divsnav_hw_motor_controller PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(divsnav_hw_can STATIC
-  ${CMAKE_CURRENT_LIST_DIR}/socketcan_bus.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/motor_controller_client.cpp)
-target_include_directories(divsnav_hw_can PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(divsnav_hw_can
-  PUBLIC divsnav_wheel_odometry
-  PRIVATE divsnav_common divsnav_can_protocol divsnav_warnings)
-set_target_properties(divsnav_hw_can PROPERTIES POSITION_INDEPENDENT_CODE ON)
+add_library(divsnav_hw_socketcan STATIC ${CMAKE_CURRENT_LIST_DIR}/socketcan_bus.cpp)
+target_include_directories(divsnav_hw_socketcan PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(divsnav_hw_socketcan PRIVATE divsnav_common divsnav_warnings)
+set_target_properties(divsnav_hw_socketcan PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_library(divsnav_hw_can INTERFACE)
+target_link_libraries(divsnav_hw_can INTERFACE divsnav_hw_motor_controller divsnav_hw_socketcan)

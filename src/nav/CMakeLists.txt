@@ -3,6 +3,8 @@
 add_library(divsnav_nav STATIC
   nav_types.cpp
   nav_params.cpp
+  wheel_odometry.cpp
+  odometry_history.cpp
   route.cpp
   teach_recorder.cpp
   estimation_stage.cpp

@@ -12,9 +12,8 @@
 #include "divsnav/common/sequence_folder.h"
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/frame_selector.h"
-#include "divsnav/hardware/motor_controller_client.h"
-#include "divsnav/hardware/wheel_odometry.h"
-#include "divsnav/nav/diff_drive.h"
+#include "divsnav/hardware/odometry_receiver.h"
+#include "divsnav/hardware/wheel_command_sender.h"
 #include "divsnav/nav/teach_recorder.h"
 #include "divsnav/sim/renderer.h"
 #include "divsnav/sim/robot_model.h"
@@ -86,26 +85,23 @@ class PathProjector {
   const std::vector<double>& arc_;
 };
 
-/// Everything one traversal needs: bus, robot with firmware, renderer, camera, and the host
-/// side exactly as the daemon runs it (hw::MotorControllerClient, hw::WheelOdometry).
+/// Everything one traversal needs: the simulated parts (bus, robot with firmware, renderer,
+/// camera) and the host side exactly as the daemon runs it (hw::OdometryReceiver,
+/// hw::WheelCommandSender, with the nominal geometry).
 struct Rig {
   SimCanBus bus;
   VirtualRobot robot;
   Renderer renderer;
   SimCamera camera;
-  nav::DiffDriveGeometry geometry;
-  hw::MotorControllerClient client;
-  hw::WheelOdometry wheel_odometry;
+  hw::OdometryReceiver receiver;
+  hw::WheelCommandSender sender;
   nav::OdometrySample odometry;
-  int samples = 0;
 
   Rig(const Scenario& s, const RobotConfig& robot_config)
       : robot(robot_config, firmware::FirmwareModelConfig{}, &bus),
         camera(&renderer, &robot, s.camera_fps),
-        geometry{s.robot.wheel_radius_m, s.robot.track_width_m},
-        client(bus, hw::MotorControllerConfig{}),
-        wheel_odometry(hw::WheelOdometryConfig{s.robot.wheel_radius_m, s.robot.wheel_radius_m,
-                                               s.robot.track_width_m}) {}
+        receiver(bus, hw::MotorControllerConfig{}, nav::WheelOdometryConfig{s.robot.geometry}),
+        sender(bus, hw::MotorControllerConfig{}, s.robot.geometry) {}
 
   bool setUp(const Scenario& s, const World& world, const Conditions& conditions,
              const Pose2D& start, std::string* error) {
@@ -127,23 +123,14 @@ struct Rig {
   /// One control period: physics, then the host reads what the firmware sent.
   void advance() {
     robot.step(kControlPeriod_s);
-    while (client.poll(0) == hw::Status::kOk) {
-    }
-    hw::EncoderSample sample;
-    while (client.popEncoderSample(sample)) {
-      (void)wheel_odometry.update(sample.left_counts, sample.right_counts);
-      odometry.timestamp_ns = sample.timestamp_ns;
-      odometry.distance_m = wheel_odometry.distance();
-      odometry.pose = nav::Pose2{wheel_odometry.pose().x_m, wheel_odometry.pose().y_m,
-                                 nav::wrapAngle(wheel_odometry.pose().theta_rad)};
-      ++samples;
-    }
+    (void)receiver.poll(0);
+    odometry = receiver.latest();
   }
-  [[nodiscard]] bool odometryValid() const { return samples >= 2; }
+  [[nodiscard]] bool odometryValid() const { return receiver.samples() >= 2; }
 
   void send(const nav::VelocityCommand& command) {
-    const nav::WheelSpeeds wheels = nav::toWheelSpeeds(command, geometry);
-    (void)client.sendWheelVelocity(wheels.left_radps, wheels.right_radps);
+    (void)sender.send(msg::VelocityCommand{robot.timeNs(), command, msg::CommandSource::kReplay},
+                      robot.timeNs());
   }
 
   double timeS() const { return static_cast<double>(robot.timeNs()) * 1e-9; }

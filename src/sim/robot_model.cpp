@@ -6,10 +6,12 @@
 namespace divsnav::sim {
 
 std::optional<std::string> RobotConfig::validate() const {
-  if (!(wheel_radius_m > 0.0 && wheel_radius_m < 2.0)) {
-    return "robot.wheel_radius_m must be in (0, 2) m";
+  for (double r : {geometry.left_wheel_radius_m, geometry.right_wheel_radius_m}) {
+    if (!(r > 0.0 && r < 2.0)) {
+      return "robot.wheel_radius_m must be in (0, 2) m";
+    }
   }
-  if (!(track_width_m > 0.0 && track_width_m < 5.0)) {
+  if (!(geometry.track_width_m > 0.0 && geometry.track_width_m < 5.0)) {
     return "robot.track_width_m must be in (0, 5) m";
   }
   for (double e : {left_radius_error, right_radius_error, track_width_error}) {
@@ -71,9 +73,9 @@ void VirtualRobot::physicsTick() {
   wheel_angle_left_rad_ += wheel.left * dt_s;
   wheel_angle_right_rad_ += wheel.right * dt_s;
 
-  const double r_left = config_.wheel_radius_m * (1.0 + config_.left_radius_error);
-  const double r_right = config_.wheel_radius_m * (1.0 + config_.right_radius_error);
-  const double track = config_.track_width_m * (1.0 + config_.track_width_error);
+  const double r_left = config_.geometry.left_wheel_radius_m * (1.0 + config_.left_radius_error);
+  const double r_right = config_.geometry.right_wheel_radius_m * (1.0 + config_.right_radius_error);
+  const double track = config_.geometry.track_width_m * (1.0 + config_.track_width_error);
   const double v_left = wheel.left * r_left * (1.0 - std::abs(slip_left_));
   const double v_right = wheel.right * r_right * (1.0 - std::abs(slip_right_));
   const double v = 0.5 * (v_left + v_right);

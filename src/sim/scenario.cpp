@@ -162,8 +162,11 @@ void parseTables(const toml::table& root, Scenario& s, config::Diagnostics& diag
       {"robot",
        [&](const toml::table& t) {
          TableReader r(t, "robot", diagnostics);
-         r.number("wheel_radius_m", s.robot.wheel_radius_m, 0.01, 1.0);
-         r.number("track_width_m", s.robot.track_width_m, 0.05, 3.0);
+         double wheel_radius_m = s.robot.geometry.left_wheel_radius_m;
+         r.number("wheel_radius_m", wheel_radius_m, 0.01, 1.0);
+         s.robot.geometry.left_wheel_radius_m = wheel_radius_m;
+         s.robot.geometry.right_wheel_radius_m = wheel_radius_m;
+         r.number("track_width_m", s.robot.geometry.track_width_m, 0.05, 3.0);
          r.number("left_radius_error", s.robot.left_radius_error, -0.2, 0.2);
          r.number("right_radius_error", s.robot.right_radius_error, -0.2, 0.2);
          r.number("track_width_error", s.robot.track_width_error, -0.2, 0.2);

@@ -1,26 +1,21 @@
-# CAN tests: host-only (odometry, protocol client against the firmware model, SocketCanBus
+# CAN tests: host-only (protocol client against the firmware model, SocketCanBus
 # logic on a socketpair) and, in the qemu guest against the real vcan driver, label "kernel".
 add_executable(test_can_host
-  ${CMAKE_CURRENT_LIST_DIR}/test_can_odometry.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_can_motor_controller_client.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_can_socketcan_bus.cpp)
-target_link_libraries(test_can_host PRIVATE divsnav_hw_can divsnav_wheel_odometry
+target_link_libraries(test_can_host PRIVATE divsnav_hw_can divsnav_nav
   divsnav_firmware_model divsnav_can_protocol divsnav_warnings GTest::gtest_main)
-if(TARGET divsnav_core)
-  target_link_libraries(test_can_host PRIVATE divsnav_core)
-  target_compile_definitions(test_can_host PRIVATE DIVSNAV_HAVE_CORE)
-endif()
 gtest_discover_tests(test_can_host PROPERTIES LABELS hardware DISCOVERY_TIMEOUT 60)
 
 # Its own binary: it replaces the global operator new to count allocations.
 add_executable(test_can_allocations ${CMAKE_CURRENT_LIST_DIR}/test_can_allocations.cpp)
-target_link_libraries(test_can_allocations PRIVATE divsnav_hw_can divsnav_wheel_odometry
+target_link_libraries(test_can_allocations PRIVATE divsnav_hw_can divsnav_nav
                       divsnav_test_allocation_counter
   divsnav_firmware_model divsnav_can_protocol divsnav_warnings GTest::gtest_main)
 gtest_discover_tests(test_can_allocations PROPERTIES LABELS hardware DISCOVERY_TIMEOUT 60)
 
 add_executable(test_can_vcan ${CMAKE_CURRENT_LIST_DIR}/test_can_vcan.cpp)
-target_link_libraries(test_can_vcan PRIVATE divsnav_hw_can divsnav_wheel_odometry
+target_link_libraries(test_can_vcan PRIVATE divsnav_hw_can divsnav_nav
   divsnav_firmware_model divsnav_can_protocol divsnav_test_dbc divsnav_warnings GTest::gtest_main)
 target_compile_definitions(test_can_vcan PRIVATE DIVSNAV_CAN_DBC_PATH="${DIVSNAV_CAN_DBC}"
   DIVS_FWSIM_PATH="$<TARGET_FILE:divs-fwsim>")

@@ -65,16 +65,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         isHostCommand(cmd) && divsnav_can_dlc_of(cmd) == f.dlc) {
       ++legitimate;
     }
-    client.handle(f);
+    client.rx.handle(f);
     model.receive(f);
     model.step(0.001 * (flags >> 6));
     divsnav::hw::CanFrame out;
     while (model.popTransmit(out)) {
-      client.handle(out);
+      client.rx.handle(out);
       ++frames;
     }
     divsnav::hw::EncoderSample s;
-    while (client.popEncoderSample(s)) {
+    while (client.rx.popEncoderSample(s)) {
     }
     const auto v = model.wheelVelocity();
     if (!std::isfinite(v.left) || !std::isfinite(v.right) || std::abs(v.left) > 65.536 ||
@@ -82,7 +82,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       std::abort();
     }
   }
-  const auto& st = client.stats();
+  const auto& st = client.rx.stats();
   const std::uint64_t counted = st.heartbeats + st.encoder_positions + st.encoder_velocities +
                                 st.observed_setpoints + st.wrong_dlc + st.unknown_id +
                                 st.other_nodes + st.error_frames + legitimate;

@@ -12,7 +12,7 @@
 #include "allocation_counter.h"
 #include "divsnav/hardware/motor_controller_client.h"
 #include "divsnav/hardware/socketcan_bus.h"
-#include "divsnav/hardware/wheel_odometry.h"
+#include "divsnav/nav/wheel_odometry.h"
 #include "divsnav_can.h"
 #include "firmware_iface/model/firmware_model.h"
 
@@ -29,7 +29,7 @@ TEST(CanAllocations, SteadyStateCanPathAllocatesNothing) {
   ASSERT_EQ(bus.configureWithSocket(fds[0]), Status::kOk);
   ASSERT_EQ(bus.activate(), Status::kOk);
   divsnav::hw::MotorControllerClient client(bus, divsnav::hw::MotorControllerConfig{});
-  divsnav::hw::WheelOdometry odo;
+  divsnav::nav::WheelOdometry odo;
   divsnav::firmware::FirmwareModel model;
 
   // A heartbeat as the kernel would deliver it, sent by the peer for bus.read() to take.
@@ -51,21 +51,21 @@ TEST(CanAllocations, SteadyStateCanPathAllocatesNothing) {
     model.step(0.001);
     CanFrame f;
     while (model.popTransmit(f))
-      client.handle(f);
+      client.rx.handle(f);
     divsnav::hw::EncoderSample s;
-    while (client.popEncoderSample(s))
+    while (client.rx.popEncoderSample(s))
       (void)odo.update(s.left_counts, s.right_counts);
     if (i % 10 == 0) {
       ASSERT_EQ(::send(fds[1], &hb, sizeof hb, MSG_DONTWAIT), static_cast<ssize_t>(sizeof hb));
     }
-    (void)client.poll(0);
-    (void)client.sendWheelVelocity(1.0, 1.0);
+    (void)client.rx.poll(0);
+    (void)client.tx.sendWheelVelocity({1.0, 1.0});
     CanFrame sp;
     sp.id = divsnav_can_id(DIVSNAV_CAN_DEFAULT_NODE_ID, DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY);
     const divsnav_can_set_wheel_velocity v{1.0f, 1.0f};
     sp.dlc = divsnav_can_pack_set_wheel_velocity(&v, sp.data.data());
     model.receive(sp);
-    (void)client.health(i);
+    (void)client.rx.health(i);
   }
   // AND the peer goes away (error text is written on this path)
   ::close(fds[1]);
@@ -79,9 +79,9 @@ TEST(CanAllocations, SteadyStateCanPathAllocatesNothing) {
   const std::uint64_t after = divsnav::test::allocations();
   // THEN nothing was allocated
   EXPECT_EQ(after - before, 0u);
-  EXPECT_GT(bus.stats().tx_replaced, 0u);            // the full-queue path did run
-  EXPECT_EQ(client.stats().heartbeats, 200u + 21u);  // the peer's + the model's (10 Hz, 2 s)
-  EXPECT_GT(client.stats().encoder_positions, 100u);
+  EXPECT_GT(bus.stats().tx_replaced, 0u);               // the full-queue path did run
+  EXPECT_EQ(client.rx.stats().heartbeats, 200u + 21u);  // the peer's + the model's (10 Hz, 2 s)
+  EXPECT_GT(client.rx.stats().encoder_positions, 100u);
   EXPECT_GT(odo.distance(), 0.0);
   EXPECT_GE(bus.stats().disconnects, 1u);
 }

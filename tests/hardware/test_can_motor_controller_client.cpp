@@ -8,7 +8,7 @@
 #include <random>
 
 #include "divsnav/hardware/motor_controller_client.h"
-#include "divsnav/hardware/wheel_odometry.h"
+#include "divsnav/nav/wheel_odometry.h"
 #include "divsnav_can.h"
 #include "firmware_iface/model/firmware_model.h"
 
@@ -56,18 +56,18 @@ class ModelBus final : public divsnav::hw::CanBus {
 
 /// Runs \a seconds: set-point every 20 ms, firmware stepped 1 ms, client polled every 1 ms,
 /// every encoder sample fed to \a odo.
-void run(FirmwareModel& model, MotorControllerClient& client, divsnav::hw::WheelOdometry& odo,
+void run(FirmwareModel& model, MotorControllerClient& client, divsnav::nav::WheelOdometry& odo,
          double left, double right, double seconds) {
   const int steps = static_cast<int>(std::lround(seconds * 1000));
   for (int i = 0; i < steps; ++i) {
     if (i % 20 == 0) {
-      ASSERT_EQ(client.sendWheelVelocity(left, right), Status::kOk);
+      ASSERT_EQ(client.tx.sendWheelVelocity({left, right}), Status::kOk);
     }
     model.step(0.001);
-    while (client.poll(0) == Status::kOk) {
+    while (client.rx.poll(0) == Status::kOk) {
     }
     divsnav::hw::EncoderSample s;
-    while (client.popEncoderSample(s))
+    while (client.rx.popEncoderSample(s))
       (void)odo.update(s.left_counts, s.right_counts);
   }
 }
@@ -88,7 +88,7 @@ TEST(MotorControllerClient, EncoderReportsBecomeTheRightOdometry) {
   FirmwareModel model(fw);
   ModelBus bus(model);
   MotorControllerClient client(bus, MotorControllerConfig{});
-  divsnav::hw::WheelOdometry odo;
+  divsnav::nav::WheelOdometry odo;
   // WHEN both wheels are commanded 3 rad/s; the first encoder sample (10 ms) is the
   // odometry's reference, so note the firmware's true angle there
   run(model, client, odo, 3.0, 3.0, 0.010);
@@ -101,12 +101,12 @@ TEST(MotorControllerClient, EncoderReportsBecomeTheRightOdometry) {
   EXPECT_NEAR(model_m, 0.6, 1e-6);
   EXPECT_NEAR(odo.distance(), model_m, 2e-5);
   EXPECT_NEAR(odo.pose().y_m, 0.0, 1e-9);
-  EXPECT_NEAR(client.velocities().left_rad_s, 3.0, 0.002);
-  EXPECT_EQ(client.health(model.timeNs()), MotorControllerHealth::kOk);
-  EXPECT_EQ(client.stats().encoder_positions, 201u);  // 10 ms … 2010 ms
-  EXPECT_EQ(client.stats().sample_gaps, 0u);
-  EXPECT_EQ(client.stats().wrong_dlc + client.stats().unknown_id, 0u);
-  EXPECT_EQ(client.status().state, DIVSNAV_CAN_STATE_RUNNING);
+  EXPECT_NEAR(client.rx.velocities().wheel_speed_radps.left, 3.0, 0.002);
+  EXPECT_EQ(client.rx.health(model.timeNs()), MotorControllerHealth::kOk);
+  EXPECT_EQ(client.rx.stats().encoder_positions, 201u);  // 10 ms … 2010 ms
+  EXPECT_EQ(client.rx.stats().sample_gaps, 0u);
+  EXPECT_EQ(client.rx.stats().wrong_dlc + client.rx.stats().unknown_id, 0u);
+  EXPECT_EQ(client.rx.status().state, DIVSNAV_CAN_STATE_RUNNING);
 }
 
 TEST(MotorControllerClient, SetpointsAreEncodedAsTheProtocolSays) {
@@ -114,9 +114,9 @@ TEST(MotorControllerClient, SetpointsAreEncodedAsTheProtocolSays) {
   ModelBus bus(model);
   MotorControllerClient client(bus, MotorControllerConfig{});
   // WHEN 1.5 rad/s left and −0.25 rad/s right are sent
-  ASSERT_EQ(client.sendWheelVelocity(1.5, -0.25), Status::kOk);
-  ASSERT_EQ(client.sendEstop(), Status::kOk);
-  ASSERT_EQ(client.sendCommandTimeout(300), Status::kOk);
+  ASSERT_EQ(client.tx.sendWheelVelocity({1.5, -0.25}), Status::kOk);
+  ASSERT_EQ(client.tx.sendEstop(), Status::kOk);
+  ASSERT_EQ(client.tx.sendCommandTimeout(300), Status::kOk);
   // THEN id 0x2D, DLC 4, bytes DC 05 06 FF; estop 0x22 DLC 0; timeout 0x2E 2C 01
   ASSERT_EQ(bus.written_.size(), 3u);
   EXPECT_EQ(bus.written_[0].id, 0x2Du);
@@ -152,16 +152,16 @@ TEST(MotorControllerClient, MalformedFramesAreCountedNeverDecoded) {
   bus.inject(other);
   bus.inject(frame(DIVSNAV_CAN_CMD_ESTOP, 3));  // another commander, wrong length
   // WHEN the client polls them
-  ASSERT_EQ(client.poll(0), Status::kOk);
+  ASSERT_EQ(client.rx.poll(0), Status::kOk);
   // THEN each is counted in its class and none was taken as data
-  EXPECT_EQ(client.stats().wrong_dlc, 3u);
-  EXPECT_EQ(client.stats().unknown_id, 2u);
-  EXPECT_EQ(client.stats().other_nodes, 1u);
-  EXPECT_EQ(client.stats().heartbeats, 0u);
-  EXPECT_EQ(client.stats().encoder_positions, 0u);
-  EXPECT_EQ(client.health(1), MotorControllerHealth::kNeverHeard);
+  EXPECT_EQ(client.rx.stats().wrong_dlc, 3u);
+  EXPECT_EQ(client.rx.stats().unknown_id, 2u);
+  EXPECT_EQ(client.rx.stats().other_nodes, 1u);
+  EXPECT_EQ(client.rx.stats().heartbeats, 0u);
+  EXPECT_EQ(client.rx.stats().encoder_positions, 0u);
+  EXPECT_EQ(client.rx.health(1), MotorControllerHealth::kNeverHeard);
   divsnav::hw::EncoderSample s;
-  EXPECT_FALSE(client.popEncoderSample(s));
+  EXPECT_FALSE(client.rx.popEncoderSample(s));
 }
 
 TEST(MotorControllerClient, SilenceIsDetectedWithinItsTimeout) {
@@ -170,23 +170,23 @@ TEST(MotorControllerClient, SilenceIsDetectedWithinItsTimeout) {
   ModelBus bus(model);
   MotorControllerConfig config;
   MotorControllerClient client(bus, config);
-  divsnav::hw::WheelOdometry odo;
+  divsnav::nav::WheelOdometry odo;
   run(model, client, odo, 1.0, 1.0, 0.5);
-  ASSERT_EQ(client.health(model.timeNs()), MotorControllerHealth::kOk);
+  ASSERT_EQ(client.rx.health(model.timeNs()), MotorControllerHealth::kOk);
   // WHEN the encoders fail (heartbeats continue)
   model.setEncoderFault(true);
-  const std::int64_t last_encoder = client.lastEncoderNs();
+  const std::int64_t last_encoder = client.rx.lastEncoderNs();
   run(model, client, odo, 1.0, 1.0, 0.2);
   // THEN encoder silence is reported exactly when it exceeds 50 ms
-  EXPECT_EQ(client.health(last_encoder + config.encoder_timeout_ns),
+  EXPECT_EQ(client.rx.health(last_encoder + config.encoder_timeout_ns),
             MotorControllerHealth::kFirmwareStopped);  // not yet stale, but firmware in FAULT
-  EXPECT_EQ(client.health(last_encoder + config.encoder_timeout_ns + 1),
+  EXPECT_EQ(client.rx.health(last_encoder + config.encoder_timeout_ns + 1),
             MotorControllerHealth::kEncoderLost);
   // AND when everything stops, heartbeat loss is reported after 300 ms
-  const std::int64_t last_hb = client.status().timestamp_ns;
-  EXPECT_NE(client.health(last_hb + config.heartbeat_timeout_ns),
+  const std::int64_t last_hb = client.rx.status().timestamp_ns;
+  EXPECT_NE(client.rx.health(last_hb + config.heartbeat_timeout_ns),
             MotorControllerHealth::kHeartbeatLost);
-  EXPECT_EQ(client.health(last_hb + config.heartbeat_timeout_ns + 1),
+  EXPECT_EQ(client.rx.health(last_hb + config.heartbeat_timeout_ns + 1),
             MotorControllerHealth::kHeartbeatLost);
 }
 
@@ -194,7 +194,7 @@ TEST(MotorControllerClient, BusOffIsReportedUntilTrafficReturns) {
   FirmwareModel model;
   ModelBus bus(model);
   MotorControllerClient client(bus, MotorControllerConfig{});
-  divsnav::hw::WheelOdometry odo;
+  divsnav::nav::WheelOdometry odo;
   run(model, client, odo, 0.0, 0.0, 0.3);
   // GIVEN a bus-off error frame
   CanFrame err;
@@ -202,13 +202,13 @@ TEST(MotorControllerClient, BusOffIsReportedUntilTrafficReturns) {
   err.id = CAN_ERR_BUSOFF;
   err.timestamp_ns = model.timeNs();
   bus.inject(err);
-  ASSERT_EQ(client.poll(0), Status::kOk);
+  ASSERT_EQ(client.rx.poll(0), Status::kOk);
   // THEN bus-off is the health, whatever else is fresh
-  EXPECT_EQ(client.health(model.timeNs()), MotorControllerHealth::kBusOff);
-  EXPECT_EQ(client.stats().error_frames, 1u);
+  EXPECT_EQ(client.rx.health(model.timeNs()), MotorControllerHealth::kBusOff);
+  EXPECT_EQ(client.rx.stats().error_frames, 1u);
   // WHEN the firmware is heard again  THEN the bus-off is over
   run(model, client, odo, 0.0, 0.0, 0.2);
-  EXPECT_EQ(client.health(model.timeNs()), MotorControllerHealth::kOk);
+  EXPECT_EQ(client.rx.health(model.timeNs()), MotorControllerHealth::kOk);
 }
 
 TEST(MotorControllerClient, LostAndUndrainedSamplesAreCounted) {
@@ -218,16 +218,16 @@ TEST(MotorControllerClient, LostAndUndrainedSamplesAreCounted) {
   // GIVEN 0.5 s of reports (50 samples) polled without draining the 32-sample ring
   for (int i = 0; i < 500; ++i) {
     model.step(0.001);
-    while (client.poll(0) == Status::kOk) {
+    while (client.rx.poll(0) == Status::kOk) {
     }
   }
-  EXPECT_EQ(client.stats().samples_dropped, 50u - 32u);
+  EXPECT_EQ(client.rx.stats().samples_dropped, 50u - 32u);
   // AND a velocity report whose sample counter skips 3 values counts 3 lost samples
   CanFrame v = frame(DIVSNAV_CAN_CMD_ENCODER_VELOCITIES, 8, model.timeNs());
-  v.data[4] = static_cast<std::uint8_t>(client.velocities().sample_counter + 4);
+  v.data[4] = static_cast<std::uint8_t>(client.rx.velocities().sample_counter + 4);
   bus.inject(v);
-  ASSERT_EQ(client.poll(0), Status::kOk);
-  EXPECT_EQ(client.stats().sample_gaps, 3u);
+  ASSERT_EQ(client.rx.poll(0), Status::kOk);
+  EXPECT_EQ(client.rx.stats().sample_gaps, 3u);
 }
 
 TEST(MotorControllerClient, AnotherCommandersSetpointIsObserved) {
@@ -239,12 +239,12 @@ TEST(MotorControllerClient, AnotherCommandersSetpointIsObserved) {
   CanFrame f = frame(DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY, 0, 42);
   f.dlc = divsnav_can_pack_set_wheel_velocity(&m, f.data.data());
   bus.inject(f);
-  ASSERT_EQ(client.poll(0), Status::kOk);
+  ASSERT_EQ(client.rx.poll(0), Status::kOk);
   // THEN the client reports it for the teach recording
-  EXPECT_DOUBLE_EQ(client.observedSetpoint().left_rad_s, 0.75);
-  EXPECT_DOUBLE_EQ(client.observedSetpoint().right_rad_s, -0.5);
-  EXPECT_EQ(client.observedSetpoint().timestamp_ns, 42);
-  EXPECT_EQ(client.stats().observed_setpoints, 1u);
+  EXPECT_DOUBLE_EQ(client.rx.observedSetpoint().wheel_speed_radps.left, 0.75);
+  EXPECT_DOUBLE_EQ(client.rx.observedSetpoint().wheel_speed_radps.right, -0.5);
+  EXPECT_EQ(client.rx.observedSetpoint().timestamp_ns, 42);
+  EXPECT_EQ(client.rx.stats().observed_setpoints, 1u);
 }
 
 TEST(MotorControllerClient, RandomFramesAreAllAccountedFor) {
@@ -273,13 +273,13 @@ TEST(MotorControllerClient, RandomFramesAreAllAccountedFor) {
       ++valid_host_commands;  // other commanders' traffic: legitimate, nothing to count
     }
     // WHEN the client handles each
-    client.handle(f);
+    client.rx.handle(f);
     divsnav::hw::EncoderSample s;
-    while (client.popEncoderSample(s)) {
+    while (client.rx.popEncoderSample(s)) {
     }
   }
   // THEN every frame landed in exactly one counter, and nothing crashed
-  const auto& st = client.stats();
+  const auto& st = client.rx.stats();
   EXPECT_EQ(st.heartbeats + st.encoder_positions + st.encoder_velocities + st.observed_setpoints +
                 st.wrong_dlc + st.unknown_id + st.other_nodes + st.error_frames +
                 valid_host_commands,

@@ -25,7 +25,7 @@
 #include "dbc_reader.h"
 #include "divsnav/hardware/motor_controller_client.h"
 #include "divsnav/hardware/socketcan_bus.h"
-#include "divsnav/hardware/wheel_odometry.h"
+#include "divsnav/nav/wheel_odometry.h"
 #include "divsnav_can.h"
 #include "firmware_iface/model/firmware_model.h"
 
@@ -203,14 +203,14 @@ class Vcan : public ::testing::Test {
     std::int64_t next_send = 0;
     while (monoNs() < end) {
       if (drive && monoNs() >= next_send) {
-        (void)client_.sendWheelVelocity(left, right);
+        (void)client_.tx.sendWheelVelocity({left, right});
         next_send = monoNs() + 20'000'000;
       }
-      (void)client_.poll(5);
-      if (client_.status().state == DIVSNAV_CAN_STATE_RUNNING)
+      (void)client_.rx.poll(5);
+      if (client_.rx.status().state == DIVSNAV_CAN_STATE_RUNNING)
         saw_running_ = true;
       divsnav::hw::EncoderSample s;
-      while (client_.popEncoderSample(s)) {
+      while (client_.rx.popEncoderSample(s)) {
         EXPECT_GE(s.timestamp_ns, last_sample_ns_);
         last_sample_ns_ = s.timestamp_ns;
         (void)odo_.update(s.left_counts, s.right_counts);
@@ -220,7 +220,7 @@ class Vcan : public ::testing::Test {
   RawSocket raw_;
   SocketCanBus bus_{hostConfig()};
   MotorControllerClient client_{bus_, MotorControllerConfig{}};
-  divsnav::hw::WheelOdometry odo_;
+  divsnav::nav::WheelOdometry odo_;
   std::int64_t last_sample_ns_ = 0;
   bool saw_running_ = false;  ///< a heartbeat said RUNNING during pump()
 };
@@ -245,8 +245,8 @@ TEST_F(Vcan, EncoderFramesBecomeTheRightOdometry) {
   // AND the receive timestamps are on CLOCK_MONOTONIC, within the run
   EXPECT_GT(last_sample_ns_, start);
   EXPECT_LE(last_sample_ns_, monoNs());
-  EXPECT_GT(client_.stats().encoder_positions, 50u);  // 100 Hz nominal; TCG is slow
-  EXPECT_EQ(client_.stats().wrong_dlc + client_.stats().unknown_id, 0u);
+  EXPECT_GT(client_.rx.stats().encoder_positions, 50u);  // 100 Hz nominal; TCG is slow
+  EXPECT_EQ(client_.rx.stats().wrong_dlc + client_.rx.stats().unknown_id, 0u);
 }
 
 TEST_F(Vcan, SetpointsOnTheWireAreWhatTheDbcSays) {
@@ -259,7 +259,7 @@ TEST_F(Vcan, SetpointsOnTheWireAreWhatTheDbcSays) {
   ASSERT_TRUE(sp != nullptr && lim != nullptr && tmo != nullptr);
 
   // WHEN the client sends a set-point, limits and a timeout
-  ASSERT_EQ(client_.sendWheelVelocity(1.234, -0.5), Status::kOk);
+  ASSERT_EQ(client_.tx.sendWheelVelocity({1.234, -0.5}), Status::kOk);
   // THEN an independent socket receives them with the DBC's id and DLC, and the DBC decodes
   // the values sent
   can_frame cf{};
@@ -270,14 +270,14 @@ TEST_F(Vcan, SetpointsOnTheWireAreWhatTheDbcSays) {
   EXPECT_NEAR(sp->signal("left_velocity_setpoint")->decode(bytes), 1.234, 1e-9);
   EXPECT_NEAR(sp->signal("right_velocity_setpoint")->decode(bytes), -0.5, 1e-9);
 
-  ASSERT_EQ(client_.sendLimits(12.5, 40.0), Status::kOk);
+  ASSERT_EQ(client_.tx.sendLimits(12.5, 40.0), Status::kOk);
   ASSERT_TRUE(raw_.receive(lim->id, cf, 1000));
   EXPECT_EQ(cf.len, lim->dlc);
   std::memcpy(bytes.data(), cf.data, 8);
   EXPECT_NEAR(lim->signal("max_velocity")->decode(bytes), 12.5, 1e-9);
   EXPECT_NEAR(lim->signal("max_accel")->decode(bytes), 40.0, 1e-9);
 
-  ASSERT_EQ(client_.sendCommandTimeout(250), Status::kOk);
+  ASSERT_EQ(client_.tx.sendCommandTimeout(250), Status::kOk);
   ASSERT_TRUE(raw_.receive(tmo->id, cf, 1000));
   EXPECT_EQ(cf.len, tmo->dlc);
   std::memcpy(bytes.data(), cf.data, 8);
@@ -292,7 +292,7 @@ TEST_F(Vcan, SilenceIsDetectedWithinItsTimeout) {
   bool healthy = false;
   for (int i = 0; i < 100 && !healthy; ++i) {
     pump(20, true, 1.0, 1.0);
-    healthy = client_.health(monoNs()) == MotorControllerHealth::kOk;
+    healthy = client_.rx.health(monoNs()) == MotorControllerHealth::kOk;
   }
   ASSERT_TRUE(healthy);
   // WHEN the firmware goes silent
@@ -301,8 +301,8 @@ TEST_F(Vcan, SilenceIsDetectedWithinItsTimeout) {
   std::int64_t encoder_lost_at = 0;
   std::int64_t heartbeat_lost_at = 0;
   while (monoNs() - stopped < 2'000'000'000 && heartbeat_lost_at == 0) {
-    (void)client_.poll(5);
-    const auto h = client_.health(monoNs());
+    (void)client_.rx.poll(5);
+    const auto h = client_.rx.health(monoNs());
     if (encoder_lost_at == 0 && h != MotorControllerHealth::kOk)
       encoder_lost_at = monoNs();
     if (h == MotorControllerHealth::kHeartbeatLost)
@@ -314,8 +314,8 @@ TEST_F(Vcan, SilenceIsDetectedWithinItsTimeout) {
   const MotorControllerConfig c;
   ASSERT_NE(encoder_lost_at, 0);
   ASSERT_NE(heartbeat_lost_at, 0);
-  const std::int64_t since_encoder = encoder_lost_at - client_.lastEncoderNs();
-  const std::int64_t since_heartbeat = heartbeat_lost_at - client_.status().timestamp_ns;
+  const std::int64_t since_encoder = encoder_lost_at - client_.rx.lastEncoderNs();
+  const std::int64_t since_heartbeat = heartbeat_lost_at - client_.rx.status().timestamp_ns;
   std::printf("silence: encoder loss seen %.1f ms, heartbeat loss %.1f ms after the last frame\n",
               static_cast<double>(since_encoder) * 1e-6,
               static_cast<double>(since_heartbeat) * 1e-6);
@@ -339,11 +339,11 @@ TEST_F(Vcan, MalformedAndForeignFramesAreCountedNeverCrash) {
   pump(300, false);
   // THEN the kernel filter kept out the extended and the node-9 frame, and the rest is
   // counted: 3 wrong DLCs, 2 unknown ids, nothing decoded
-  EXPECT_EQ(client_.stats().wrong_dlc, 3u);
-  EXPECT_EQ(client_.stats().unknown_id, 2u);
-  EXPECT_EQ(client_.stats().other_nodes, 0u);
-  EXPECT_EQ(client_.stats().heartbeats, 0u);
-  EXPECT_EQ(client_.stats().encoder_positions, 0u);
+  EXPECT_EQ(client_.rx.stats().wrong_dlc, 3u);
+  EXPECT_EQ(client_.rx.stats().unknown_id, 2u);
+  EXPECT_EQ(client_.rx.stats().other_nodes, 0u);
+  EXPECT_EQ(client_.rx.stats().heartbeats, 0u);
+  EXPECT_EQ(client_.rx.stats().encoder_positions, 0u);
   EXPECT_EQ(bus_.stats().rx_frames, 5u);
 
   // AND 2000 random frames of this node (any command, any DLC 0 … 8, random bytes) are all
@@ -373,7 +373,7 @@ TEST_F(Vcan, MalformedAndForeignFramesAreCountedNeverCrash) {
   pump(300, false);
   EXPECT_EQ(bus_.stats().rx_dropped, 0u);
   EXPECT_EQ(bus_.stats().rx_frames, 5u + sent);
-  const auto& s = client_.stats();
+  const auto& s = client_.rx.stats();
   EXPECT_EQ(s.wrong_dlc + s.unknown_id, 5u + expected_bad);
 }
 
@@ -428,8 +428,8 @@ TEST_F(Vcan, FirmwareDeadmanStopsTheWheelsWhenTheDaemonStopsSending) {
   pump(1000, false);
   // THEN the firmware reports IDLE with COMMAND_TIMEOUT and its wheels stand still
   EXPECT_EQ(fw.state(), DIVSNAV_CAN_STATE_IDLE);
-  EXPECT_EQ(client_.status().state, DIVSNAV_CAN_STATE_IDLE);
-  EXPECT_TRUE(client_.status().error_bits & DIVSNAV_CAN_ERROR_COMMAND_TIMEOUT);
+  EXPECT_EQ(client_.rx.status().state, DIVSNAV_CAN_STATE_IDLE);
+  EXPECT_TRUE(client_.rx.status().error_bits & DIVSNAV_CAN_ERROR_COMMAND_TIMEOUT);
   const double a = fw.wheelAngle().left;
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_NEAR(fw.wheelAngle().left, a, 1e-3);
@@ -445,13 +445,13 @@ TEST_F(Vcan, FwsimToolSpeaksTheProtocol) {
     ::_exit(127);
   }
   // WHEN it has had time to start (the binary loads over 9p under TCG: allow 10 s)
-  for (int i = 0; i < 100 && client_.stats().heartbeats < 2; ++i)
+  for (int i = 0; i < 100 && client_.rx.stats().heartbeats < 2; ++i)
     pump(100, false);
-  ASSERT_GE(client_.stats().heartbeats, 2u) << "no heartbeat from divs-fwsim";
+  ASSERT_GE(client_.rx.stats().heartbeats, 2u) << "no heartbeat from divs-fwsim";
   // AND the daemon side turns the robot on the spot, left wheel forward, right backward
   pump(1000, true, 2.0, -2.0);
   // THEN the firmware runs, and the odometry turned clockwise without travelling
-  EXPECT_EQ(client_.status().state, DIVSNAV_CAN_STATE_RUNNING);
+  EXPECT_EQ(client_.rx.status().state, DIVSNAV_CAN_STATE_RUNNING);
   EXPECT_LT(odo_.pose().theta_rad, -0.2);
   EXPECT_NEAR(odo_.distance(), 0.0, 1e-3);
   // AND SIGTERM ends it cleanly

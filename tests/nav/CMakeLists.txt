@@ -1,6 +1,7 @@
 # Tests of the navigation library: route storage, teach recording, the replay state machine
 # (paper manoeuvre, continuous law, curve pauses) and its allocation count.
-add_executable(test_nav test_route.cpp test_replay_controller.cpp)
+add_executable(test_nav test_route.cpp test_replay_controller.cpp test_wheel_odometry.cpp
+  test_odometry_history.cpp)
 target_link_libraries(test_nav PRIVATE divsnav_nav divsnav_warnings GTest::gtest_main)
 gtest_discover_tests(test_nav PROPERTIES LABELS nav DISCOVERY_TIMEOUT 60)
 

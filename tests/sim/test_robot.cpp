@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "divsnav/hardware/motor_controller_client.h"
-#include "divsnav/hardware/wheel_odometry.h"
 #include "divsnav/nav/diff_drive.h"
+#include "divsnav/nav/wheel_odometry.h"
 #include "divsnav/sim/robot_model.h"
 #include "divsnav/sim/sim_can_bus.h"
 #include "divsnav_can.h"
@@ -53,17 +53,16 @@ TEST(SimCanBus, FollowsTheLifecycle) {
 }
 
 /// Drives a robot with constant wheel set-points, the host side reading the encoder frames
-/// into odometry with the daemon's own classes (hw::MotorControllerClient, hw::WheelOdometry).
+/// into odometry with the daemon's own classes (hw::MotorControllerClient, nav::WheelOdometry).
 struct Drive {
   SimCanBus bus;
   VirtualRobot robot;
   hw::MotorControllerClient client;
-  hw::WheelOdometry odometry;
+  nav::WheelOdometry odometry;
   explicit Drive(const RobotConfig& config)
       : robot(config, firmware::FirmwareModelConfig{}, &bus),
         client(bus, hw::MotorControllerConfig{}),
-        odometry(hw::WheelOdometryConfig{config.wheel_radius_m, config.wheel_radius_m,
-                                         config.track_width_m}) {
+        odometry(nav::WheelOdometryConfig{config.geometry}) {
     EXPECT_EQ(bus.configure(), hw::Status::kOk);
     EXPECT_EQ(bus.activate(), hw::Status::kOk);
   }
@@ -71,13 +70,13 @@ struct Drive {
     const int ticks = static_cast<int>(std::lround(seconds / 0.01));
     for (int i = 0; i < ticks; ++i) {
       if (send) {
-        EXPECT_EQ(client.sendWheelVelocity(left_radps, right_radps), hw::Status::kOk);
+        EXPECT_EQ(client.tx.sendWheelVelocity({left_radps, right_radps}), hw::Status::kOk);
       }
       robot.step(0.01);
-      while (client.poll(0) == hw::Status::kOk) {
+      while (client.rx.poll(0) == hw::Status::kOk) {
       }
       hw::EncoderSample sample;
-      while (client.popEncoderSample(sample)) {
+      while (client.rx.popEncoderSample(sample)) {
         (void)odometry.update(sample.left_counts, sample.right_counts);
       }
     }
@@ -95,8 +94,8 @@ TEST(VirtualRobot, DrivesStraightAndOdometryAgreesWhenNothingIsWrong) {
   EXPECT_NEAR(pose.y_m, 0.0, 1e-9);
   EXPECT_NEAR(pose.theta_rad, 0.0, 1e-9);
   // AND the odometry agrees to the encoder resolution (and the last 10 ms report period)
-  EXPECT_GT(drive.client.stats().encoder_positions, 400u);
-  EXPECT_GT(drive.client.stats().heartbeats, 40u);
+  EXPECT_GT(drive.client.rx.stats().encoder_positions, 400u);
+  EXPECT_GT(drive.client.rx.stats().heartbeats, 40u);
   EXPECT_NEAR(drive.odometry.distance(), drive.robot.groundDistance_m(), 0.004);
   EXPECT_NEAR(drive.odometry.pose().theta_rad, 0.0, 1e-3);
 }
@@ -161,7 +160,7 @@ TEST(VirtualRobot, DeadmanStopsTheWheelsWhenCommandsStop) {
 TEST(RobotConfig, RejectsImpossibleValues) {
   RobotConfig config;
   EXPECT_FALSE(config.validate());
-  config.wheel_radius_m = 0.0;
+  config.geometry.left_wheel_radius_m = 0.0;
   EXPECT_TRUE(config.validate());
   config = RobotConfig{};
   config.encoder_counts_per_rev = 1;

@@ -1,35 +1,25 @@
 #pragma once
 
+#include "divsnav/msg/geometry.h"
 #include "divsnav/nav/nav_types.h"
 
 namespace divsnav::nav {
 
-/// \brief Nominal geometry of a differential-drive base: what the host believes (the
-/// firmware only knows wheel rotation).
-struct DiffDriveGeometry {
-  double wheel_radius_m = 0.1;  ///< nominal wheel radius, metres (> 0)
-  double track_width_m = 0.4;   ///< nominal distance between the wheel contact points, metres
-};
-
-/// \brief Wheel angular velocities, rad/s, positive driving forward.
-struct WheelSpeeds {
-  double left_radps = 0.0;
-  double right_radps = 0.0;
-};
-
-/// \brief Inverse kinematics: the wheel speeds that realise \a command. Pure, real-time safe.
-[[nodiscard]] inline WheelSpeeds toWheelSpeeds(const VelocityCommand& command,
-                                               const DiffDriveGeometry& geometry) {
+/// \brief Inverse kinematics: the wheel angular velocities, rad/s (positive driving forward),
+/// that realise \a command on a base of \a geometry (per-wheel radii). Pure, real-time safe.
+[[nodiscard]] inline msg::WheelPair toWheelSpeeds(const VelocityCommand& command,
+                                                  const msg::RobotGeometry& geometry) {
   const double half = 0.5 * geometry.track_width_m * command.angular_radps;
-  return WheelSpeeds{(command.linear_mps - half) / geometry.wheel_radius_m,
-                     (command.linear_mps + half) / geometry.wheel_radius_m};
+  return msg::WheelPair{(command.linear_mps - half) / geometry.left_wheel_radius_m,
+                        (command.linear_mps + half) / geometry.right_wheel_radius_m};
 }
 
-/// \brief Forward kinematics: the body velocity of wheel speeds \a wheels. Pure.
-[[nodiscard]] inline VelocityCommand toBodyVelocity(const WheelSpeeds& wheels,
-                                                    const DiffDriveGeometry& geometry) {
-  const double left = wheels.left_radps * geometry.wheel_radius_m;
-  const double right = wheels.right_radps * geometry.wheel_radius_m;
+/// \brief Forward kinematics: the body velocity of wheel angular velocities
+/// \a wheel_speed_radps (rad/s) on a base of \a geometry. Pure, real-time safe.
+[[nodiscard]] inline VelocityCommand toBodyVelocity(const msg::WheelPair& wheel_speed_radps,
+                                                    const msg::RobotGeometry& geometry) {
+  const double left = wheel_speed_radps.left * geometry.left_wheel_radius_m;
+  const double right = wheel_speed_radps.right * geometry.right_wheel_radius_m;
   return VelocityCommand{0.5 * (left + right), (right - left) / geometry.track_width_m};
 }
 

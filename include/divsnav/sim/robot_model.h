@@ -5,6 +5,7 @@
 #include <random>
 #include <string>
 
+#include "divsnav/msg/geometry.h"
 #include "divsnav/sim/sim_can_bus.h"
 #include "divsnav/sim/world_types.h"
 #include "firmware_iface/model/firmware_model.h"
@@ -13,11 +14,11 @@ namespace divsnav::sim {
 
 /// \brief Physical truth of the virtual Yamabico: how it differs from what the host believes.
 ///
-/// The host's odometry uses the nominal wheel radius and track width (nav::DiffDriveGeometry);
-/// the physics uses the true ones below, plus wheel slip, so odometry drifts like a real base.
+/// The host's odometry uses the nominal geometry; the physics uses the true one (nominal
+/// scaled by the errors below), plus wheel slip, so odometry drifts like a real base.
 struct RobotConfig {
-  double wheel_radius_m = 0.1;      ///< nominal wheel radius, metres
-  double track_width_m = 0.4;       ///< nominal track width, metres
+  /// Nominal geometry: what the host believes (the scenario's `wheel_radius_m` sets both radii).
+  msg::RobotGeometry geometry;
   double left_radius_error = 0.0;   ///< true left radius = nominal · (1 + this)
   double right_radius_error = 0.0;  ///< true right radius = nominal · (1 + this)
   double track_width_error = 0.0;   ///< true track width = nominal · (1 + this)

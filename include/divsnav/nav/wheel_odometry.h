@@ -2,25 +2,18 @@
 
 #include <cstdint>
 
-namespace divsnav::hw {
+#include "divsnav/msg/geometry.h"
+
+namespace divsnav::nav {
 
 /// \brief Geometry and encoder scale of a differential-drive base for odometry.
 struct WheelOdometryConfig {
-  double left_wheel_radius_m = 0.1;   ///< calibrated left wheel radius, metres (> 0)
-  double right_wheel_radius_m = 0.1;  ///< calibrated right wheel radius, metres (> 0)
-  double track_width_m = 0.4;         ///< distance between the wheel contact points, metres (> 0)
-  double rad_per_count = 1e-4;        ///< encoder resolution (divsnav_can.h: 1e-4 rad)
+  msg::RobotGeometry geometry;  ///< calibrated radii and track
+  double rad_per_count = 1e-4;  ///< encoder resolution (divsnav_can.h: 1e-4 rad)
   /// A jump larger than this between two samples, per wheel, rad, is not motion but a
   /// firmware restart (counts back at 0) or garbage: the sample re-references the odometry
   /// without moving it. 50 rad in one 10 ms sample would be 500 m/s on a 0.1 m wheel.
   double max_step_rad = 50.0;
-};
-
-/// \brief Odometry pose in the frame of the first sample (x forward at start, y left), m/rad.
-struct OdometryPose {
-  double x_m = 0.0;
-  double y_m = 0.0;
-  double theta_rad = 0.0;  ///< heading, counter-clockwise positive, unwrapped (not limited to ±π)
 };
 
 /// \brief Differential-drive dead reckoning from per-wheel encoder counts.
@@ -29,6 +22,9 @@ struct OdometryPose {
 /// (the protocol's ENCODER_POSITIONS): the per-wheel step is the difference modulo 2^32, so the
 /// counter's wrap never shows; a step larger than max_step_rad is taken as a counter reset and
 /// only re-references. The step is integrated exactly along a circular arc.
+///
+/// pose() is in the frame of the first sample (x forward at start, y left), its heading
+/// unwrapped (not limited to ±π).
 ///
 /// distance() is the path length of the base's centre, Σ|Δs|: non-decreasing, so it can be
 /// given straight to core::FrameSelector::offer() (driving backwards also counts as travel;
@@ -51,7 +47,7 @@ class WheelOdometry {
   /// when the firmware is known to have restarted).
   void rereference() { referenced_ = false; }
 
-  [[nodiscard]] const OdometryPose& pose() const { return pose_; }
+  [[nodiscard]] const msg::Pose2& pose() const { return pose_; }
   /// \brief Path length travelled by the centre of the base, metres (non-decreasing).
   [[nodiscard]] double distance() const { return distance_m_; }
   /// \brief Forward minus backward travel, metres.
@@ -65,10 +61,10 @@ class WheelOdometry {
   bool referenced_ = false;
   std::int32_t left_ref_ = 0;
   std::int32_t right_ref_ = 0;
-  OdometryPose pose_;
+  msg::Pose2 pose_;
   double distance_m_ = 0.0;
   double signed_distance_m_ = 0.0;
   std::uint64_t resets_ = 0;
 };
 
-}  // namespace divsnav::hw
+}  // namespace divsnav::nav

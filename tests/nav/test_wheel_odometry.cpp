@@ -6,15 +6,13 @@
 #include <limits>
 #include <numbers>
 
-#include "divsnav/hardware/wheel_odometry.h"
-#ifdef DIVSNAV_HAVE_CORE
 #include "divsnav/core/frame_selector.h"
-#endif
+#include "divsnav/nav/wheel_odometry.h"
 
 namespace {
 
-using divsnav::hw::WheelOdometry;
-using divsnav::hw::WheelOdometryConfig;
+using divsnav::nav::WheelOdometry;
+using divsnav::nav::WheelOdometryConfig;
 
 constexpr double kRadPerCount = 1e-4;
 
@@ -126,7 +124,7 @@ TEST(WheelOdometry, ReversingAddsPathLengthButSubtractsSignedDistance) {
 TEST(WheelOdometry, UnequalCalibratedRadiiCurveTheTrack) {
   // GIVEN a right wheel 1 % larger than the left WHEN both turn the same angle
   WheelOdometryConfig config;
-  config.right_wheel_radius_m = 0.101;
+  config.geometry.right_wheel_radius_m = 0.101;
   WheelOdometry odo(config);
   (void)odo.update(0, 0);
   (void)odo.update(counts(10.0), counts(10.0));
@@ -135,7 +133,6 @@ TEST(WheelOdometry, UnequalCalibratedRadiiCurveTheTrack) {
   EXPECT_NEAR(odo.distance(), 1.005, 1e-9);
 }
 
-#ifdef DIVSNAV_HAVE_CORE
 TEST(WheelOdometry, DistanceDrivesTheFrameSelectorEvery15mm) {
   // GIVEN odometry at 0.4 m/s sampled at 100 Hz (4 mm per sample) and q = 0.015 m
   WheelOdometry odo;
@@ -153,6 +150,5 @@ TEST(WheelOdometry, DistanceDrivesTheFrameSelectorEvery15mm) {
   // every 4th sample reaches 15 mm (at 24, 40, … 392 mm: 24 more) — 25 in all
   EXPECT_EQ(selected, 25);
 }
-#endif
 
 }  // namespace

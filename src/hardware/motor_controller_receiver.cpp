@@ -1,4 +1,4 @@
-#include "divsnav/hardware/motor_controller_client.h"
+#include "divsnav/hardware/motor_controller_receiver.h"
 
 #include <linux/can/error.h>
 
@@ -26,12 +26,12 @@ const char* toString(MotorControllerHealth health) {
   return "unknown";
 }
 
-MotorControllerClient::MotorControllerClient(CanBus& bus, const MotorControllerConfig& config)
+MotorControllerReceiver::MotorControllerReceiver(CanBus& bus, const MotorControllerConfig& config)
     : bus_(bus), config_(config) {
   config_.node_id &= DIVSNAV_CAN_NODE_MASK;
 }
 
-Status MotorControllerClient::poll(int timeout_ms, int max_frames) {
+Status MotorControllerReceiver::poll(int timeout_ms, int max_frames) {
   Status result = Status::kTimeout;
   for (int i = 0; i < max_frames; ++i) {
     CanFrame frame;
@@ -45,7 +45,7 @@ Status MotorControllerClient::poll(int timeout_ms, int max_frames) {
   return result;
 }
 
-void MotorControllerClient::handle(const CanFrame& frame) {
+void MotorControllerReceiver::handle(const CanFrame& frame) {
   if (frame.error) {
     ++stats_.error_frames;
     if ((frame.id & CAN_ERR_BUSOFF) != 0) {
@@ -104,8 +104,9 @@ void MotorControllerClient::handle(const CanFrame& frame) {
         stats_.sample_gaps += static_cast<std::uint8_t>(m.sample_counter - expected);
       }
       have_velocity_counter_ = true;
-      velocities_ = {static_cast<double>(m.left_rad_s), static_cast<double>(m.right_rad_s),
-                     m.sample_counter, frame.timestamp_ns};
+      velocities_ = {{static_cast<double>(m.left_rad_s), static_cast<double>(m.right_rad_s)},
+                     m.sample_counter,
+                     frame.timestamp_ns};
       return;
     }
     case DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY: {
@@ -113,8 +114,9 @@ void MotorControllerClient::handle(const CanFrame& frame) {
       if (!divsnav_can_unpack_set_wheel_velocity(&m, d, frame.dlc))
         break;
       ++stats_.observed_setpoints;
-      observed_setpoint_ = {static_cast<double>(m.left_rad_s), static_cast<double>(m.right_rad_s),
-                            0, frame.timestamp_ns};
+      observed_setpoint_.timestamp_ns = frame.timestamp_ns;
+      observed_setpoint_.wheel_speed_radps = {static_cast<double>(m.left_rad_s),
+                                              static_cast<double>(m.right_rad_s)};
       return;
     }
     default:
@@ -130,7 +132,7 @@ void MotorControllerClient::handle(const CanFrame& frame) {
   ++stats_.wrong_dlc;  // a known message whose unpack refused the length
 }
 
-bool MotorControllerClient::popEncoderSample(EncoderSample& sample) {
+bool MotorControllerReceiver::popEncoderSample(EncoderSample& sample) {
   if (sample_count_ == 0)
     return false;
   sample = samples_[sample_head_];
@@ -139,49 +141,7 @@ bool MotorControllerClient::popEncoderSample(EncoderSample& sample) {
   return true;
 }
 
-Status MotorControllerClient::send(std::uint32_t command, const std::uint8_t* data,
-                                   std::uint8_t dlc) {
-  CanFrame frame;
-  frame.id = divsnav_can_id(config_.node_id, command);
-  frame.dlc = dlc;
-  std::copy(data, data + dlc, frame.data.begin());
-  const Status s = bus_.write(frame);
-  if (s != Status::kOk)
-    ++stats_.tx_failures;
-  return s;
-}
-
-Status MotorControllerClient::sendWheelVelocity(double left_rad_s, double right_rad_s) {
-  divsnav_can_set_wheel_velocity m{static_cast<float>(left_rad_s), static_cast<float>(right_rad_s)};
-  std::uint8_t d[8] = {};
-  const std::uint8_t dlc = divsnav_can_pack_set_wheel_velocity(&m, d);
-  return send(DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY, d, dlc);
-}
-
-Status MotorControllerClient::sendEstop() {
-  return send(DIVSNAV_CAN_CMD_ESTOP, nullptr, DIVSNAV_CAN_DLC_ESTOP);
-}
-
-Status MotorControllerClient::sendClearErrors() {
-  return send(DIVSNAV_CAN_CMD_CLEAR_ERRORS, nullptr, DIVSNAV_CAN_DLC_CLEAR_ERRORS);
-}
-
-Status MotorControllerClient::sendCommandTimeout(std::uint16_t timeout_ms) {
-  divsnav_can_set_command_timeout m{timeout_ms};
-  std::uint8_t d[8] = {};
-  const std::uint8_t dlc = divsnav_can_pack_set_command_timeout(&m, d);
-  return send(DIVSNAV_CAN_CMD_SET_COMMAND_TIMEOUT, d, dlc);
-}
-
-Status MotorControllerClient::sendLimits(double max_velocity_rad_s, double max_accel_rad_s2) {
-  divsnav_can_set_limits m{static_cast<float>(max_velocity_rad_s),
-                           static_cast<float>(max_accel_rad_s2)};
-  std::uint8_t d[8] = {};
-  const std::uint8_t dlc = divsnav_can_pack_set_limits(&m, d);
-  return send(DIVSNAV_CAN_CMD_SET_LIMITS, d, dlc);
-}
-
-MotorControllerHealth MotorControllerClient::health(std::int64_t now_ns) const {
+MotorControllerHealth MotorControllerReceiver::health(std::int64_t now_ns) const {
   if (bus_off_)
     return MotorControllerHealth::kBusOff;
   if (status_.timestamp_ns == 0)

@@ -1,8 +1,8 @@
-#include "divsnav/hardware/wheel_odometry.h"
+#include "divsnav/nav/wheel_odometry.h"
 
 #include <cmath>
 
-namespace divsnav::hw {
+namespace divsnav::nav {
 
 namespace {
 
@@ -39,10 +39,10 @@ bool WheelOdometry::update(std::int32_t left_counts, std::int32_t right_counts) 
     ++resets_;
     return false;
   }
-  const double sl = dl_rad * config_.left_wheel_radius_m;
-  const double sr = dr_rad * config_.right_wheel_radius_m;
+  const double sl = dl_rad * config_.geometry.left_wheel_radius_m;
+  const double sr = dr_rad * config_.geometry.right_wheel_radius_m;
   const double ds = 0.5 * (sl + sr);
-  const double dtheta = (sr - sl) / config_.track_width_m;
+  const double dtheta = (sr - sl) / config_.geometry.track_width_m;
   // Exact arc: chord length ds·sinc(dθ/2) along the mean heading θ + dθ/2.
   const double half = 0.5 * dtheta;
   const double sinc = std::abs(half) < 1e-9 ? 1.0 - half * half / 6.0 : std::sin(half) / half;
@@ -55,4 +55,4 @@ bool WheelOdometry::update(std::int32_t left_counts, std::int32_t right_counts) 
   return true;
 }
 
-}  // namespace divsnav::hw
+}  // namespace divsnav::nav
