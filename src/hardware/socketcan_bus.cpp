@@ -53,8 +53,9 @@ bool isDisconnect(int err) {
 }  // namespace
 
 SocketCanBus::SocketCanBus(SocketCanConfig config) : config_(std::move(config)) {
-  // lastError() is written on the real-time path: reserve its storage now.
+  // lastError() and lastWriteError() are written on the real-time path: reserve them now.
   error_.reserve(kErrorCapacity);
+  write_error_.reserve(kErrorCapacity);
 }
 
 SocketCanBus::~SocketCanBus() {
@@ -62,6 +63,14 @@ SocketCanBus::~SocketCanBus() {
 }
 
 Status SocketCanBus::fail(Status status, const char* what, int err) {
+  return failInto(error_, status, what, err);
+}
+
+Status SocketCanBus::failWrite(Status status, const char* what, int err) {
+  return failInto(write_error_, status, what, err);
+}
+
+Status SocketCanBus::failInto(std::string& into, Status status, const char* what, int err) {
   char text[kErrorCapacity];
   char reason[96] = "";
   if (err != 0) {
@@ -73,7 +82,7 @@ Status SocketCanBus::fail(Status status, const char* what, int err) {
     std::snprintf(text, sizeof text, "socketcan %.*s: %s", IFNAMSIZ, config_.interface.c_str(),
                   what);
   }
-  error_.assign(text);
+  into.assign(text);
   return status;
 }
 
@@ -82,12 +91,23 @@ Status SocketCanBus::disconnected(const char* what, int err) {
     ++stats_.disconnects;
     connected_ = false;
     next_reopen_ns_ = common::monotonicNowNs();
-    // Kept-back frames are stale by the time the interface returns: a set-point from before
-    // the outage must never move the robot after it.
-    stats_.tx_dropped += pending_count_;
-    pending_count_ = 0;
   }
   return fail(Status::kDisconnected, what, err);
+}
+
+Status SocketCanBus::writeDisconnected(const char* what, int err) {
+  // Kept-back frames are stale by the time the interface returns: a set-point from before
+  // the outage must never move the robot after it.
+  dropPending();
+  // The receiving side reopens the socket; tell it, in case it has not noticed yet (the
+  // socket's pending error may have been taken by this send).
+  write_saw_disconnect_.store(true, std::memory_order_relaxed);
+  return failWrite(Status::kDisconnected, what, err);
+}
+
+void SocketCanBus::dropPending() {
+  stats_.tx_dropped += pending_count_;
+  pending_count_ = 0;
 }
 
 void SocketCanBus::closeSocket() {
@@ -107,13 +127,19 @@ Status SocketCanBus::openSocket() {
   const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC | SOCK_NONBLOCK, CAN_RAW);
   if (fd < 0)
     return fail(Status::kError, "socket(PF_CAN)", errno);
-  fd_ = fd;
+  // Closes the new socket on every failure below (the installed one is left alone).
+  struct Closer {
+    int fd;
+    ~Closer() {
+      if (fd >= 0)
+        ::close(fd);
+    }
+  } guard{fd};
 
   ifreq ifr{};
   std::memcpy(ifr.ifr_name, config_.interface.c_str(), config_.interface.size());
-  if (::ioctl(fd_, SIOCGIFINDEX, &ifr) < 0) {
+  if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) {
     const int err = errno;
-    closeSocket();
     return fail(err == ENODEV ? Status::kDisconnected : Status::kError, "no such interface", err);
   }
   const int ifindex = ifr.ifr_ifindex;
@@ -131,58 +157,62 @@ Status SocketCanBus::openSocket() {
       }
     }
     const auto size = static_cast<socklen_t>(sizeof(can_filter) * config_.filters.size());
-    if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(), size) < 0) {
+    if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(), size) < 0) {
       const int err = errno;
-      closeSocket();
       return fail(Status::kError, "setsockopt(CAN_RAW_FILTER)", err);
     }
   }
   const can_err_mask_t err_mask = config_.error_frames ? CAN_ERR_MASK : 0;
-  if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) {
+  if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) {
     const int err = errno;
-    closeSocket();
     return fail(Status::kError, "setsockopt(CAN_RAW_ERR_FILTER)", err);
   }
   const int on = 1;
-  if (::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) < 0) {
+  if (::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) < 0) {
     const int err = errno;
-    closeSocket();
     return fail(Status::kError, "setsockopt(SO_TIMESTAMPNS)", err);
   }
   // Frames the kernel dropped because the receive queue was full come with every frame as a
   // running count (best effort: only the statistic depends on it).
-  (void)::setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
+  (void)::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
   if (config_.receive_buffer_bytes > 0 &&
-      ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &config_.receive_buffer_bytes,
+      ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &config_.receive_buffer_bytes,
                    sizeof config_.receive_buffer_bytes) < 0) {
     const int err = errno;
-    closeSocket();
     return fail(Status::kError, "setsockopt(SO_RCVBUF)", err);
   }
   rx_overflow_base_ = stats_.rx_dropped;
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
   addr.can_ifindex = ifindex;
-  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) < 0) {
+  if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) < 0) {
     const int err = errno;
-    closeSocket();
     return fail(isDisconnect(err) ? Status::kDisconnected : Status::kError, "bind", err);
   }
   // A socket bound to a down interface works once it is up, but nothing tells it so: treat
   // "down" as disconnected and let the reopen path pick it up.
-  if (!interfaceUp()) {
-    closeSocket();
+  if (!interfaceUp(fd)) {
     return fail(Status::kDisconnected, "interface is down", 0);
   }
+  // Install: the first socket becomes fd_; a reopened one replaces the socket behind the
+  // same descriptor number (dup2 is atomic), so the transmitting side, which only ever uses
+  // fd_, needs no synchronisation: a send in flight uses the old socket or the new one.
+  if (fd_ < 0) {
+    fd_ = fd;
+    guard.fd = -1;
+  } else if (::dup2(fd, fd_) < 0) {
+    return fail(Status::kError, "dup2", errno);
+  }
+  socket_generation_.fetch_add(1, std::memory_order_release);
   connected_ = true;
   return Status::kOk;
 }
 
-bool SocketCanBus::interfaceUp() const {
+bool SocketCanBus::interfaceUp(int fd) const {
   ifreq ifr{};
   std::memcpy(ifr.ifr_name, config_.interface.c_str(),
               std::min(config_.interface.size(), std::size_t{IFNAMSIZ - 1}));
-  if (::ioctl(fd_, SIOCGIFFLAGS, &ifr) < 0)
+  if (::ioctl(fd, SIOCGIFFLAGS, &ifr) < 0)
     return false;
   return (ifr.ifr_flags & IFF_UP) != 0;
 }
@@ -193,6 +223,7 @@ Status SocketCanBus::configure() {
   closeSocket();
   adopted_ = false;
   pending_count_ = 0;
+  write_saw_disconnect_.store(false, std::memory_order_relaxed);
   const Status s = openSocket();
   if (s != Status::kOk) {
     lifecycle_ = Lifecycle::kUnconfigured;
@@ -211,6 +242,8 @@ Status SocketCanBus::configureWithSocket(int fd) {
   fd_ = fd;
   adopted_ = true;
   pending_count_ = 0;
+  write_saw_disconnect_.store(false, std::memory_order_relaxed);
+  socket_generation_.fetch_add(1, std::memory_order_release);
   const int on = 1;
   (void)::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);  // best effort
   connected_ = true;
@@ -250,7 +283,6 @@ Status SocketCanBus::ensureConnected() {
   if (now < next_reopen_ns_)
     return Status::kDisconnected;
   next_reopen_ns_ = now + static_cast<std::int64_t>(config_.reopen_interval_ms) * 1'000'000;
-  closeSocket();
   if (openSocket() != Status::kOk)
     return Status::kDisconnected;
   ++stats_.reopens;
@@ -260,6 +292,9 @@ Status SocketCanBus::ensureConnected() {
 Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
   if (lifecycle_ != Lifecycle::kActive)
     return fail(Status::kError, "read while not active", 0);
+  if (write_saw_disconnect_.exchange(false, std::memory_order_relaxed) && connected_) {
+    (void)disconnected("send failed: interface down or gone", 0);
+  }
   if (ensureConnected() != Status::kOk) {
     // Disconnected: wait out the timeout as a read would (a caller's loop must not spin),
     // looking for the interface every reopen interval, and go on reading once it is back.
@@ -279,9 +314,6 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
     timeout_ms = static_cast<int>(
         std::max<std::int64_t>(0, (deadline - common::monotonicNowNs()) / 1'000'000));
   }
-  if (pending_count_ > 0 && flushPending() == Status::kDisconnected)
-    return Status::kDisconnected;
-
   pollfd pfd{fd_, POLLIN, 0};
   const int ready = ::poll(&pfd, 1, std::max(timeout_ms, 0));
   if (ready < 0) {
@@ -371,8 +403,8 @@ Status SocketCanBus::sendNow(const CanFrame& frame) {
   if (err == ENOBUFS || err == EAGAIN || err == EWOULDBLOCK)
     return Status::kTimeout;
   if (isDisconnect(err))
-    return disconnected("send", err);
-  return fail(Status::kError, "send", err);
+    return writeDisconnected("send", err);
+  return failWrite(Status::kError, "send", err);
 }
 
 Status SocketCanBus::flushPending() {
@@ -411,12 +443,17 @@ bool SocketCanBus::keep(const CanFrame& frame) {
 
 Status SocketCanBus::write(const CanFrame& frame) {
   if (lifecycle_ != Lifecycle::kActive)
-    return fail(Status::kError, "write while not active", 0);
+    return failWrite(Status::kError, "write while not active", 0);
   if (frame.error || frame.dlc > 8 || frame.id > (frame.extended ? CAN_EFF_MASK : CAN_SFF_MASK)) {
-    return fail(Status::kError, "write: invalid frame (error flag, DLC > 8 or id too large)", 0);
+    return failWrite(Status::kError, "write: invalid frame (error flag, DLC > 8 or id too large)",
+                     0);
   }
-  if (ensureConnected() != Status::kOk)
-    return Status::kDisconnected;
+  // A socket reopened since the frames were kept back: they are from before an outage.
+  const std::uint32_t generation = socket_generation_.load(std::memory_order_acquire);
+  if (generation != write_generation_) {
+    write_generation_ = generation;
+    dropPending();
+  }
   if (pending_count_ > 0) {
     const Status s = flushPending();
     if (s == Status::kDisconnected)
@@ -427,7 +464,7 @@ Status SocketCanBus::write(const CanFrame& frame) {
     if (keep(frame))
       return Status::kOk;
     ++stats_.tx_dropped;
-    return fail(Status::kError, "transmit queue full, frame dropped", 0);
+    return failWrite(Status::kError, "transmit queue full, frame dropped", 0);
   }
   const Status s = sendNow(frame);
   if (s != Status::kTimeout)
@@ -435,7 +472,7 @@ Status SocketCanBus::write(const CanFrame& frame) {
   if (keep(frame))
     return Status::kOk;
   ++stats_.tx_dropped;
-  return fail(Status::kError, "transmit queue full, frame dropped", 0);
+  return failWrite(Status::kError, "transmit queue full, frame dropped", 0);
 }
 
 }  // namespace divsnav::hw

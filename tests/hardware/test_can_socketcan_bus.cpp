@@ -145,17 +145,25 @@ TEST_F(SocketPairBus, FullQueueKeepsOnlyTheLatestFramePerId) {
   // THEN only one set-point and the estop are kept
   EXPECT_EQ(bus_.pendingCount(), 2u);
   EXPECT_EQ(bus_.stats().tx_replaced, 10u);
-  // WHEN the peer drains its queue and the bus is next used (a read)
+  // WHEN the peer drains its queue and a read comes (the receiving role)
   auto got = drainPeer();
   EXPECT_EQ(got.size(), sent_before_full);
   CanFrame dummy;
   EXPECT_EQ(bus_.read(dummy, 0), Status::kTimeout);
-  // THEN exactly the latest set-point (209), then the estop, went out
+  // THEN nothing is sent: the kept frames belong to the transmitting role
+  EXPECT_TRUE(drainPeer().empty());
+  EXPECT_EQ(bus_.pendingCount(), 2u);
+  // WHEN the next write comes (a clear-errors)
+  CanFrame clear;
+  clear.id = 0x23;
+  ASSERT_EQ(bus_.write(clear), Status::kOk);
+  // THEN exactly the latest set-point (209), then the estop, then the new frame went out
   got = drainPeer();
-  ASSERT_EQ(got.size(), 2u);
+  ASSERT_EQ(got.size(), 3u);
   EXPECT_EQ(got[0].can_id, 0x2Du);
   EXPECT_EQ(got[0].data[0], 209);
   EXPECT_EQ(got[1].can_id, 0x22u);
+  EXPECT_EQ(got[2].can_id, 0x23u);
   EXPECT_EQ(bus_.pendingCount(), 0u);
 }
 
@@ -199,7 +207,7 @@ TEST_F(SocketPairBus, LosingThePeerIsADisconnect) {
   f.dlc = 4;
   // WHEN the other end is gone THEN write and read report kDisconnected, with a reason
   EXPECT_EQ(bus_.write(f), Status::kDisconnected);
-  EXPECT_NE(bus_.lastError().find("socketcan"), std::string::npos);
+  EXPECT_NE(bus_.lastWriteError().find("socketcan"), std::string::npos);
   EXPECT_EQ(bus_.read(f, 0), Status::kDisconnected);
   EXPECT_EQ(bus_.stats().disconnects, 1u);
 }

@@ -24,6 +24,8 @@
 
 #include "dbc_reader.h"
 #include "divsnav/hardware/motor_controller_client.h"
+#include "divsnav/hardware/motor_controller_receiver.h"
+#include "divsnav/hardware/motor_controller_transmitter.h"
 #include "divsnav/hardware/socketcan_bus.h"
 #include "divsnav/nav/wheel_odometry.h"
 #include "divsnav_can.h"
@@ -398,14 +400,16 @@ TEST_F(Vcan, InterfaceDownAndUpIsADisconnectAndARecovery) {
   EXPECT_GE(bus_.stats().disconnects, 1u);
   // WHEN it comes back up
   ASSERT_TRUE(raw_.setLink(true));
-  // THEN the bus reopens by itself and frames flow both ways again
+  // THEN the bus reopens by itself (the receiving role does it: the daemon's receive thread
+  // reads all the time) and frames flow both ways again
   Status w = Status::kDisconnected;
-  for (int i = 0; i < 50 && w != Status::kOk; ++i) {
+  for (int i = 0; i < 50 && (w != Status::kOk || bus_.stats().reopens == 0); ++i) {
+    (void)bus_.read(in, 0);
     w = bus_.write(f);
-    if (w != Status::kOk)
+    if (w != Status::kOk || bus_.stats().reopens == 0)
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  ASSERT_EQ(w, Status::kOk) << bus_.lastError();
+  ASSERT_EQ(w, Status::kOk) << bus_.lastWriteError();
   EXPECT_GE(bus_.stats().reopens, 1u);
   can_frame cf{};
   EXPECT_TRUE(raw_.receive(f.id, cf, 1000));
@@ -485,6 +489,148 @@ TEST_F(Vcan, InterfaceRemovedAndRecreatedIsFoundAgain) {
   ASSERT_EQ(got, Status::kOk) << bus_.lastError();
   EXPECT_EQ(in.id, divsnav_can_id(kNode, DIVSNAV_CAN_CMD_HEARTBEAT));
   EXPECT_GE(bus_.stats().reopens, 1u);
+}
+
+/// The receiving role on its own thread, as in the daemon: polls until stopped.
+class ReceiveThread {
+ public:
+  explicit ReceiveThread(divsnav::hw::MotorControllerReceiver& rx) : rx_(rx) {
+    thread_ = std::thread([this] {
+      while (!stop_.load()) {
+        (void)rx_.poll(5);
+        divsnav::hw::EncoderSample sample;
+        while (rx_.popEncoderSample(sample)) {
+        }
+        observed_.store(rx_.stats().observed_setpoints);
+        last_left_.store(rx_.observedSetpoint().wheel_speed_radps.left);
+      }
+    });
+  }
+  ~ReceiveThread() { join(); }
+  ReceiveThread(const ReceiveThread&) = delete;
+  ReceiveThread& operator=(const ReceiveThread&) = delete;
+  void join() {
+    stop_.store(true);
+    if (thread_.joinable())
+      thread_.join();
+  }
+  /// Polls up to \a timeout_ms for at least \a n observed set-points.
+  std::uint64_t waitObserved(std::uint64_t n, int timeout_ms) const {
+    const std::int64_t deadline = monoNs() + std::int64_t{timeout_ms} * 1'000'000;
+    while (observed_.load() < n && monoNs() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return observed_.load();
+  }
+  std::atomic<std::uint64_t> observed_{0};
+  std::atomic<double> last_left_{0.0};
+
+ private:
+  divsnav::hw::MotorControllerReceiver& rx_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+TEST_F(Vcan, OwnSetpointsAreNotAnotherCommanderButOtherSocketsAre) {
+  // GIVEN the daemon's two roles on one SocketCanBus: the receiver on its own thread, the
+  // transmitter on this one (the command loop), and an independent socket watching the wire
+  divsnav::hw::MotorControllerReceiver rx(bus_, MotorControllerConfig{});
+  divsnav::hw::MotorControllerTransmitter tx(bus_, MotorControllerConfig{});
+  ReceiveThread receiving(rx);
+  // WHEN the transmitter sends 200 set-points while the receiver reads, concurrently
+  const std::uint32_t sp_id = divsnav_can_id(kNode, DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY);
+  int on_wire = 0;
+  for (int i = 0; i < 200; ++i) {
+    ASSERT_EQ(tx.sendWheelVelocity({1.0, 1.0}), Status::kOk) << bus_.lastWriteError();
+    can_frame cf{};
+    if (raw_.receive(sp_id, cf, 100))
+      ++on_wire;
+  }
+  // THEN every one was on the bus (other sockets on the host see them: loopback is on) …
+  EXPECT_EQ(on_wire, 200);
+  EXPECT_EQ(tx.stats().frames_sent, 200u);
+  // … but the daemon's own receiver never took one for another commander
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(receiving.observed_.load(), 0u);
+
+  // WHEN another process (a joystick node on the same host) sends 50 set-points
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    SocketCanBus other(hostConfig());
+    if (other.configure() != Status::kOk || other.activate() != Status::kOk)
+      ::_exit(2);
+    divsnav::hw::MotorControllerTransmitter joystick(other, MotorControllerConfig{});
+    for (int i = 0; i < 50; ++i) {
+      if (joystick.sendWheelVelocity({0.75, -0.5}) != Status::kOk)
+        ::_exit(3);
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    ::_exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0);
+  // AND another socket of this process sends 10 more
+  SocketCanBus second(hostConfig());
+  ASSERT_EQ(second.configure(), Status::kOk) << second.lastError();
+  ASSERT_EQ(second.activate(), Status::kOk);
+  divsnav::hw::MotorControllerTransmitter other_tx(second, MotorControllerConfig{});
+  for (int i = 0; i < 10; ++i)
+    ASSERT_EQ(other_tx.sendWheelVelocity({0.25, 0.25}), Status::kOk);
+  // THEN the receiver saw all 60 as another commander's, with their values, and still none of
+  // the daemon's own (which keeps sending meanwhile)
+  for (int i = 0; i < 20; ++i)
+    ASSERT_EQ(tx.sendWheelVelocity({1.0, 1.0}), Status::kOk);
+  EXPECT_EQ(receiving.waitObserved(60, 3000), 60u);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  receiving.join();
+  EXPECT_EQ(rx.stats().observed_setpoints, 60u);
+  EXPECT_DOUBLE_EQ(rx.observedSetpoint().wheel_speed_radps.left, 0.25);
+  EXPECT_EQ(rx.stats().wrong_dlc + rx.stats().unknown_id, 0u);
+}
+
+TEST_F(Vcan, ReceivingAndTransmittingThreadsSurviveAnInterfaceOutage) {
+  // GIVEN the firmware model, the receiver on its own thread and the transmitter here
+  FirmwareNode fw;
+  ASSERT_TRUE(fw.start());
+  divsnav::hw::MotorControllerReceiver rx(bus_, MotorControllerConfig{});
+  divsnav::hw::MotorControllerTransmitter tx(bus_, MotorControllerConfig{});
+  std::atomic<std::uint64_t> heartbeats{0};
+  std::atomic<bool> stop{false};
+  std::thread receiving([&] {
+    while (!stop.load()) {
+      (void)rx.poll(5);
+      divsnav::hw::EncoderSample sample;
+      while (rx.popEncoderSample(sample)) {
+      }
+      heartbeats.store(rx.stats().heartbeats);
+    }
+  });
+  auto sendFor = [&](int ms) {
+    int ok = 0;
+    const std::int64_t end = monoNs() + std::int64_t{ms} * 1'000'000;
+    while (monoNs() < end) {
+      if (tx.sendWheelVelocity({0.5, 0.5}) == Status::kOk)
+        ++ok;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return ok;
+  };
+  EXPECT_GT(sendFor(300), 0);
+  // WHEN the interface goes down for a while, with both threads running
+  ASSERT_TRUE(raw_.setLink(false));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const int while_down = sendFor(300);
+  ASSERT_TRUE(raw_.setLink(true));
+  // THEN nothing went out while it was down, and afterwards both directions work again
+  EXPECT_EQ(while_down, 0);
+  const std::uint64_t before = heartbeats.load();
+  EXPECT_GT(sendFor(1000), 0);
+  EXPECT_GT(heartbeats.load(), before);
+  stop.store(true);
+  receiving.join();
+  EXPECT_GE(bus_.stats().disconnects, 1u);
 }
 
 TEST_F(Vcan, FramesTheKernelDropsAreCounted) {

@@ -20,6 +20,10 @@ struct CanFrame {
 
 /// \brief A CAN bus: SocketCAN on the robot, an in-process bus to the firmware model in the
 /// simulator. Lifecycle as Lifecycle; read() and write() are real-time safe.
+///
+/// Thread safety is per implementation: SocketCanBus lets one thread read() while another
+/// write()s (the daemon's CAN receive thread and command loop); SimCanBus is used by one
+/// thread (the lockstep simulator). Lifecycle calls never run concurrently with anything.
 class CanBus {
  public:
   virtual ~CanBus() = default;
@@ -31,7 +35,10 @@ class CanBus {
   [[nodiscard]] virtual Status write(const CanFrame& frame) = 0;
   [[nodiscard]] virtual Status deactivate() = 0;
   virtual void cleanup() = 0;
+  /// \brief Why the last failing call failed (for a bus with two roles: the receiving one's).
   [[nodiscard]] virtual const std::string& lastError() const = 0;
+  /// \brief Why the last failing write() failed (default: lastError()).
+  [[nodiscard]] virtual const std::string& lastWriteError() const { return lastError(); }
 };
 
 }  // namespace divsnav::hw
