@@ -3,3 +3,4 @@
 include(${CMAKE_CURRENT_SOURCE_DIR}/camera.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/button.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/can.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/clock.cmake OPTIONAL)

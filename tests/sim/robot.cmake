@@ -49,3 +49,9 @@ set_tests_properties(divs_sim.bad_scenario_exits_2 divs_sim.missing_scenario_exi
                      divs_sim.bad_option_exits_2 divs_sim.bad_seeds_exit_2 divs_sim.bad_modes_exit_2
                      divs_sim.camera_key_in_control_exits_2 divs_sim.unwritable_output_exits_2
                      PROPERTIES LABELS sim)
+
+# Simulated clock and teach button (no renderer, no OpenCV).
+add_executable(test_sim_devices ${CMAKE_CURRENT_LIST_DIR}/test_sim_devices.cpp)
+target_link_libraries(test_sim_devices PRIVATE divsnav_sim_devices divsnav_hw_clock
+                      divsnav_warnings GTest::gtest_main)
+gtest_discover_tests(test_sim_devices PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)

@@ -5,7 +5,10 @@
 #include <cmath>
 
 #include "divsnav/hardware/motor_controller_client.h"
+#include "divsnav/hardware/odometry_receiver.h"
+#include "divsnav/hardware/wheel_command_sender.h"
 #include "divsnav/nav/diff_drive.h"
+#include "divsnav/nav/odometry_history.h"
 #include "divsnav/nav/wheel_odometry.h"
 #include "divsnav/sim/robot_model.h"
 #include "divsnav/sim/sim_can_bus.h"
@@ -98,6 +101,47 @@ TEST(VirtualRobot, DrivesStraightAndOdometryAgreesWhenNothingIsWrong) {
   EXPECT_GT(drive.client.rx.stats().heartbeats, 40u);
   EXPECT_NEAR(drive.odometry.distance(), drive.robot.groundDistance_m(), 0.004);
   EXPECT_NEAR(drive.odometry.pose().theta_rad, 0.0, 1e-3);
+}
+
+TEST(DriveBaseLink, CommandsBecomeSetpointsAndEncodersBecomeOdometryInTheHistory) {
+  // GIVEN the host's two roles on the simulated robot's bus, as the daemon holds them
+  SimCanBus bus;
+  VirtualRobot robot(RobotConfig{}, firmware::FirmwareModelConfig{}, &bus);
+  ASSERT_EQ(bus.configure(), hw::Status::kOk);
+  ASSERT_EQ(bus.activate(), hw::Status::kOk);
+  const msg::RobotGeometry geometry;  // 0.1 m wheels, 0.4 m track
+  hw::OdometryReceiver receiver(bus, hw::MotorControllerConfig{},
+                                nav::WheelOdometryConfig{geometry});
+  hw::WheelCommandSender sender(bus, hw::MotorControllerConfig{}, geometry);
+  nav::OdometryHistory history;
+  ASSERT_FALSE(history.configure(256, 20'000'000).has_value());
+  // WHEN 0.3 m/s with a 0.1 rad/s left turn is commanded at 100 Hz for 3 s
+  std::size_t produced = 0;
+  for (int i = 0; i < 300; ++i) {
+    const msg::VelocityCommand command{robot.timeNs(), msg::Twist{0.3, 0.1},
+                                       msg::CommandSource::kReplay};
+    ASSERT_EQ(sender.send(command, robot.timeNs()), hw::Status::kOk);
+    robot.step(0.01);
+    produced += receiver.poll(0, &history);
+  }
+  // THEN the set-point is the inverse kinematics: (0.3 ∓ 0.2·0.1) / 0.1 rad/s
+  EXPECT_DOUBLE_EQ(sender.lastSetpoint().wheel_speed_radps.left, (0.3 - 0.02) / 0.1);
+  EXPECT_DOUBLE_EQ(sender.lastSetpoint().wheel_speed_radps.right, (0.3 + 0.02) / 0.1);
+  EXPECT_EQ(sender.lastSetpoint().timestamp_ns, robot.timeNs() - 10'000'000);
+  // AND every encoder report became one odometry sample, in the history, agreeing with the
+  // true travel and turn (an ideal robot)
+  EXPECT_EQ(receiver.samples(), produced);
+  EXPECT_GT(produced, 290u);
+  EXPECT_EQ(history.newest().timestamp_ns, receiver.latest().timestamp_ns);
+  EXPECT_NEAR(receiver.latest().distance_m, robot.groundDistance_m(), 0.004);
+  EXPECT_NEAR(receiver.latest().pose.theta_rad, robot.pose().theta_rad, 2e-3);
+  EXPECT_EQ(receiver.health(robot.timeNs()), hw::MotorControllerHealth::kOk);
+  // AND the history answers between two samples with a value between theirs
+  const std::int64_t t = history.newest().timestamp_ns - 15'000'000;
+  const nav::OdometryLookup at = history.at(t);
+  ASSERT_TRUE(at.valid());
+  EXPECT_LT(at.odometry.distance_m, history.newest().distance_m);
+  EXPECT_GT(at.odometry.distance_m, history.at(t - 10'000'000).odometry.distance_m);
 }
 
 TEST(VirtualRobot, LargerWheelsTravelFurtherThanOdometryBelieves) {

@@ -1,0 +1,30 @@
+#pragma once
+
+#include <cstdint>
+
+namespace divsnav::hw {
+
+/// \brief The time base a loop runs on: CLOCK_MONOTONIC on the robot (MonotonicClock),
+/// simulated time in the lockstep simulator (sim::SimClock). Nanoseconds; the same time base
+/// as every message's timestamp_ns.
+class Clock {
+ public:
+  virtual ~Clock() = default;
+  /// \brief Now, nanoseconds. Never goes backwards. Real-time safe.
+  [[nodiscard]] virtual std::int64_t nowNs() const = 0;
+  /// \brief Returns once nowNs() ≥ \a deadline_ns (at once when it already is). Each
+  /// implementation says how it waits; none returns before the deadline.
+  virtual void sleepUntil(std::int64_t deadline_ns) = 0;
+};
+
+/// \brief Clock on CLOCK_MONOTONIC: nowNs() is common::monotonicNowNs(), sleepUntil() is
+/// clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) resumed after signals (EINTR), so a
+/// fixed-rate loop's period does not drift. Real-time safe (a syscall, no allocation, lock or
+/// log); thread-safe (no state).
+class MonotonicClock final : public Clock {
+ public:
+  [[nodiscard]] std::int64_t nowNs() const override;
+  void sleepUntil(std::int64_t deadline_ns) override;
+};
+
+}  // namespace divsnav::hw
