@@ -9,7 +9,7 @@ gtest_discover_tests(test_can_host PROPERTIES LABELS hardware DISCOVERY_TIMEOUT 
 
 # Its own binary: it replaces the global operator new to count allocations.
 add_executable(test_can_allocations ${CMAKE_CURRENT_LIST_DIR}/test_can_allocations.cpp)
-target_link_libraries(test_can_allocations PRIVATE divsnav_hw_can divsnav_nav
+target_link_libraries(test_can_allocations PRIVATE divsnav_hw_can divsnav_hw_drive_base divsnav_nav
                       divsnav_test_allocation_counter
   divsnav_firmware_model divsnav_can_protocol divsnav_warnings GTest::gtest_main)
 gtest_discover_tests(test_can_allocations PROPERTIES LABELS hardware DISCOVERY_TIMEOUT 60)

@@ -1,7 +1,7 @@
 // The CAN real-time path allocates nothing after start-up: SocketCanBus read/write (also when
 // the queue is full and when the peer is gone), MotorControllerClient poll/handle/send,
-// WheelOdometry and the firmware model's receive/step/popTransmit. Every operator new in this
-// binary is counted.
+// WheelOdometry, OdometryReceiver, WheelCommandSender, OdometryHistory and the firmware model's
+// receive/step/popTransmit. Every operator new in this binary is counted.
 #include <gtest/gtest.h>
 #include <linux/can.h>
 #include <sys/socket.h>
@@ -11,7 +11,10 @@
 
 #include "allocation_counter.h"
 #include "divsnav/hardware/motor_controller_client.h"
+#include "divsnav/hardware/odometry_receiver.h"
 #include "divsnav/hardware/socketcan_bus.h"
+#include "divsnav/hardware/wheel_command_sender.h"
+#include "divsnav/nav/odometry_history.h"
 #include "divsnav/nav/wheel_odometry.h"
 #include "divsnav_can.h"
 #include "firmware_iface/model/firmware_model.h"
@@ -31,6 +34,13 @@ TEST(CanAllocations, SteadyStateCanPathAllocatesNothing) {
   divsnav::hw::MotorControllerClient client(bus, divsnav::hw::MotorControllerConfig{});
   divsnav::nav::WheelOdometry odo;
   divsnav::firmware::FirmwareModel model;
+  // The drive-base link's two roles and the odometry history, as the daemon holds them.
+  divsnav::hw::OdometryReceiver receiver(bus, divsnav::hw::MotorControllerConfig{},
+                                         divsnav::nav::WheelOdometryConfig{});
+  divsnav::hw::WheelCommandSender sender(bus, divsnav::hw::MotorControllerConfig{},
+                                         divsnav::msg::RobotGeometry{});
+  divsnav::nav::OdometryHistory history;
+  ASSERT_FALSE(history.configure(64, 20'000'000).has_value());
 
   // A heartbeat as the kernel would deliver it, sent by the peer for bus.read() to take.
   can_frame hb{};
@@ -66,6 +76,14 @@ TEST(CanAllocations, SteadyStateCanPathAllocatesNothing) {
     sp.dlc = divsnav_can_pack_set_wheel_velocity(&v, sp.data.data());
     model.receive(sp);
     (void)client.rx.health(i);
+    (void)sender.send(divsnav::msg::VelocityCommand{i, {0.3, 0.1}, {}}, i);
+    (void)receiver.poll(0, &history);
+    // Odometry samples into the history (the bus here carries no encoder frames).
+    divsnav::msg::Odometry o;
+    o.timestamp_ns = i * 1'000'000;
+    o.distance_m = 1e-3 * i;
+    (void)history.push(o);
+    (void)history.at(o.timestamp_ns - 1'500'000);
   }
   // AND the peer goes away (error text is written on this path)
   ::close(fds[1]);
