@@ -1,15 +1,17 @@
 // SocketCanBus logic that needs no CAN driver, on an AF_UNIX datagram socketpair carrying
 // struct can_frame records: framing, timestamps, error frames, the full-queue policy (only the
-// latest frame per id is kept), peer loss, lifecycle refusals. The real driver is covered by
-// test_can_vcan (label kernel).
+// latest frame per id is kept), peer loss, lifecycle refusals, a reader and a writer thread. The
+// real driver is covered by test_can_vcan (label kernel).
 #include <gtest/gtest.h>
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <ctime>
+#include <thread>
 #include <vector>
 
 #include "divsnav/hardware/socketcan_bus.h"
@@ -210,6 +212,66 @@ TEST_F(SocketPairBus, LosingThePeerIsADisconnect) {
   EXPECT_NE(bus_.lastWriteError().find("socketcan"), std::string::npos);
   EXPECT_EQ(bus_.read(f, 0), Status::kDisconnected);
   EXPECT_EQ(bus_.stats().disconnects, 1u);
+}
+
+TEST_F(SocketPairBus, OneThreadReadsWhileAnotherWrites) {
+  // GIVEN a peer echoing nothing but sending 5000 frames, and the bus's two roles on two
+  // threads (run it under ThreadSanitizer to check they share nothing unsynchronised)
+  constexpr int kFrames = 5000;
+  std::atomic<bool> reading{true};
+  int received = 0;
+  std::thread reader([&] {
+    CanFrame f;
+    while (reading.load() || received < kFrames) {
+      const Status st = bus_.read(f, 5);
+      if (st == Status::kOk) {
+        ++received;
+      } else if (st != Status::kTimeout) {
+        break;
+      }
+      if (!reading.load() && st == Status::kTimeout)
+        break;
+    }
+  });
+  int written = 0;
+  std::thread writer([&] {
+    CanFrame f;
+    f.id = 0x2D;
+    f.dlc = 4;
+    for (int i = 0; i < kFrames; ++i) {
+      f.data[0] = static_cast<std::uint8_t>(i);
+      if (bus_.write(f) == Status::kOk)
+        ++written;
+    }
+  });
+  // WHEN the peer sends while the writer writes and drains what it receives
+  can_frame cf{};
+  cf.can_id = 0x21;
+  cf.len = 8;
+  std::size_t drained = 0;
+  for (int i = 0; i < kFrames; ++i) {
+    while (::send(peer_, &cf, sizeof cf, MSG_DONTWAIT) != static_cast<ssize_t>(sizeof cf))
+      drained += drainPeer().size();
+    if (i % 64 == 0)
+      drained += drainPeer().size();
+  }
+  writer.join();
+  const std::int64_t deadline = monoNs() + 5'000'000'000;
+  // (the writer has finished: its counters may be read here)
+  while (drained + bus_.pendingCount() + bus_.stats().tx_replaced <
+             static_cast<std::size_t>(kFrames) &&
+         monoNs() < deadline)
+    drained += drainPeer().size();
+  reading.store(false);
+  reader.join();
+  // THEN every frame arrived each way (kept-back frames go out on a later write, so the
+  // writer's last few may still be kept; none is lost: the ids are all equal, so a kept
+  // frame is replaced by a newer one and counted)
+  EXPECT_EQ(received, kFrames);
+  EXPECT_EQ(written, kFrames);
+  EXPECT_EQ(drained + bus_.pendingCount() + bus_.stats().tx_replaced,
+            static_cast<std::size_t>(kFrames));
+  EXPECT_EQ(bus_.stats().rx_frames, static_cast<std::uint64_t>(kFrames));
 }
 
 TEST_F(SocketPairBus, InvalidFramesAreRefused) {
