@@ -27,6 +27,18 @@ msg::EstimateStatus toStatus(core::DriftStatus status) {
 
 }  // namespace
 
+void fillEstimate(const core::DriftResult& result, msg::DriftEstimate& out) {
+  out.status = toStatus(result.status);
+  if (!result.valid()) {
+    return;
+  }
+  out.teach_index = result.teach_index;
+  out.shift_columns = result.shift.shift_columns;
+  out.confidence = result.shift.confidence;
+  out.delta_theta_deg = result.drift.delta_theta_deg;
+  out.delta_y_m = result.drift.delta_y_m;
+}
+
 std::optional<std::string> EstimationStage::configure(const core::DivsParams& divs,
                                                       const NavParams& nav, int width, int height) {
   configured_ = false;
@@ -274,7 +286,7 @@ msg::DriftEstimate EstimationStage::step(const FrameInput& frame, std::int64_t n
   const bool ground_ready = pushGround(image, offset_rad);
   const core::DriftResult result = estimator_.step(input, position, route_->teachRoute());
   out.use = msg::FrameUse::kPushed;
-  out.status = toStatus(result.status);
+  fillEstimate(result, out);
   judgeConfidence(result, frame_ds_m);
   out.low_confidence = low_confidence_;
   if (!result.valid()) {
@@ -283,11 +295,6 @@ msg::DriftEstimate EstimationStage::step(const FrameInput& frame, std::int64_t n
   if (state_ == EstimationState::kFilling) {
     state_ = EstimationState::kTracking;
   }
-  out.teach_index = result.teach_index;
-  out.shift_columns = result.shift.shift_columns;
-  out.confidence = result.shift.confidence;
-  out.delta_theta_deg = result.drift.delta_theta_deg;
-  out.delta_y_m = result.drift.delta_y_m;
   out.ground_reference_rad = ground_reference_rad_;
   out.ground_lookahead_m = ground_.effectiveDistance_m();
   if (ground_ready) {

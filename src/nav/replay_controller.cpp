@@ -95,24 +95,31 @@ ReplayState ReplayController::state() const {
   return ReplayState::kIdle;
 }
 
+ReplayFrameInfo ReplayController::onFrame(const FrameInput& frame) {
+  if (!started_) {
+    last_estimate_ = msg::DriftEstimate{};
+    last_estimate_.timestamp_ns = frame.meta.timestamp_ns;
+    return toFrameInfo(last_estimate_, ReplayState::kIdle);
+  }
+  const std::int64_t now_ns = frame.meta.timestamp_ns;
+  estimation_.step(driving_.feedback());
+  last_estimate_ = estimation_.step(frame, now_ns);
+  const int maneuvers = driving_.maneuverCount();
+  (void)driving_.step(last_estimate_, now_ns);
+  ReplayFrameInfo info = toFrameInfo(last_estimate_, state());
+  info.maneuver_started = driving_.maneuverCount() != maneuvers;
+  return info;
+}
+
 ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
                                           const OdometrySample& odometry) {
-  if (!started_) {
-    return toFrameInfo(msg::DriftEstimate{}, ReplayState::kIdle);
-  }
-  estimation_.step(driving_.feedback());
   FrameInput input;
   input.image = frame;
   input.meta.timestamp_ns = odometry.timestamp_ns;
   input.meta.width_px = frame.width;
   input.meta.height_px = frame.height;
   input.odometry = odometry;
-  const msg::DriftEstimate estimate = estimation_.step(input, odometry.timestamp_ns);
-  const int maneuvers = driving_.maneuverCount();
-  (void)driving_.step(estimate, odometry.timestamp_ns);
-  ReplayFrameInfo info = toFrameInfo(estimate, state());
-  info.maneuver_started = driving_.maneuverCount() != maneuvers;
-  return info;
+  return onFrame(input);
 }
 
 VelocityCommand ReplayController::command(const OdometrySample& odometry) {

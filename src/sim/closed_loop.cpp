@@ -12,8 +12,10 @@
 #include "divsnav/common/sequence_folder.h"
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/frame_selector.h"
+#include "divsnav/core/units.h"
 #include "divsnav/hardware/odometry_receiver.h"
 #include "divsnav/hardware/wheel_command_sender.h"
+#include "divsnav/nav/odometry_history.h"
 #include "divsnav/nav/teach_recorder.h"
 #include "divsnav/sim/renderer.h"
 #include "divsnav/sim/robot_model.h"
@@ -24,16 +26,15 @@ namespace divsnav::sim {
 
 namespace {
 
-constexpr double kControlPeriod_s = 0.01;  // host command loop, 100 Hz
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
-constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+using core::kDegPerRad;
+using core::kRadPerDeg;
 
-nav::Pose2 toNav(const Pose2D& p) {
-  return nav::Pose2{p.x_m, p.y_m, p.theta_rad};
-}
-Pose2D toSim(const nav::Pose2& p) {
-  return Pose2D{p.x_m, p.y_m, p.theta_rad};
-}
+constexpr double kControlPeriod_s = 0.01;  // host command loop, 100 Hz
+// Odometry kept for looking up a frame's capture time: 64 samples of 10 ms.
+constexpr std::size_t kOdometryHistorySamples = 64;
+// A frame may be this much newer than the newest encoder sample (one encoder period and a
+// margin); later than that, its odometry is stale and the frame is not used.
+constexpr std::int64_t kOdometryMaxHold_ns = 25'000'000;
 
 /// Projects poses onto a polyline with arc lengths: signed lateral distance (+ left), arc
 /// position and the polyline heading there.
@@ -95,6 +96,7 @@ struct Rig {
   SimCamera camera;
   hw::OdometryReceiver receiver;
   hw::WheelCommandSender sender;
+  nav::OdometryHistory history;
   nav::OdometrySample odometry;
 
   Rig(const Scenario& s, const RobotConfig& robot_config)
@@ -116,6 +118,10 @@ struct Rig {
       *error = "sim camera: " + camera.lastError();
       return false;
     }
+    if (auto e = history.configure(kOdometryHistorySamples, kOdometryMaxHold_ns)) {
+      *error = "odometry history: " + *e;
+      return false;
+    }
     robot.place(start);
     return true;
   }
@@ -123,8 +129,24 @@ struct Rig {
   /// One control period: physics, then the host reads what the firmware sent.
   void advance() {
     robot.step(kControlPeriod_s);
-    (void)receiver.poll(0);
+    (void)receiver.poll(0, &history);
     odometry = receiver.latest();
+  }
+  /// A camera frame with the odometry at its capture time (from the history, as the daemon
+  /// does); std::nullopt when the odometry there is unknown or stale.
+  [[nodiscard]] std::optional<nav::FrameInput> frameInput(const hw::CameraFrame& frame) const {
+    const nav::OdometryLookup lookup = history.at(frame.timestamp_ns);
+    if (!lookup.valid()) {
+      return std::nullopt;
+    }
+    nav::FrameInput input;
+    input.image = frame.image;
+    input.meta.timestamp_ns = frame.timestamp_ns;
+    input.meta.sequence = frame.sequence;
+    input.meta.width_px = frame.image.width;
+    input.meta.height_px = frame.image.height;
+    input.odometry = lookup.odometry;
+    return input;
   }
   [[nodiscard]] bool odometryValid() const { return receiver.samples() >= 2; }
 
@@ -144,9 +166,9 @@ class Operator {
       : speed_mps_(s.teach_speed_mps), turn_rad_(s.teach_initial_turn_deg * kRadPerDeg) {
     const std::vector<Pose2D> local = routePolyline(s.route, 0.02);
     path_.reserve(local.size());
-    const nav::Pose2 base = toNav(start);
+    const nav::Pose2 base = (start);
     for (const Pose2D& p : local) {
-      path_.push_back(toSim(nav::compose(base, toNav(p))));
+      path_.push_back((nav::compose(base, (p))));
     }
     arc_.assign(path_.size(), 0.0);
     for (std::size_t i = 1; i < path_.size(); ++i) {
@@ -195,7 +217,7 @@ class Operator {
       }
       target = path_[j];
     }
-    const nav::Pose2 local = nav::relative(toNav(pose), toNav(target));
+    const nav::Pose2 local = nav::relative((pose), (target));
     const double l2 = local.x_m * local.x_m + local.y_m * local.y_m;
     const double curvature = l2 > 1e-9 ? 2.0 * local.y_m / l2 : 0.0;
     // Slow down over the last 10 cm so the stop lands on the end.
@@ -211,9 +233,9 @@ class Operator {
     return (a.x_m - b.x_m) * (a.x_m - b.x_m) + (a.y_m - b.y_m) * (a.y_m - b.y_m);
   }
   void rotate(const Pose2D& pose) {
-    const nav::Pose2 start = toNav(path_.front());
+    const nav::Pose2 start = (path_.front());
     for (Pose2D& p : path_) {
-      p = toSim(nav::compose(toNav(pose), nav::relative(start, toNav(p))));
+      p = (nav::compose((pose), nav::relative(start, (p))));
     }
   }
 
@@ -279,8 +301,9 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
     hw::CameraFrame frame{};
     if (rig.camera.read(frame, 0) == hw::Status::kOk) {
       ++result.frames;
-      if (started) {
-        const nav::TeachFrameResult r = recorder.offer(frame.image, odo, command);
+      const std::optional<nav::FrameInput> input = rig.frameInput(frame);
+      if (started && input) {
+        const nav::TeachFrameResult r = recorder.step(*input, frame.timestamp_ns);
         if (r == nav::TeachFrameResult::kProfile || r == nav::TeachFrameResult::kVector) {
           ++result.selected_frames;
           const auto& route = recorder.route();
@@ -294,10 +317,11 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
             return std::nullopt;
           }
         }
-        observer(frame, odo);
+        observer(*input);
       }
     }
     command = op.command(truth);
+    recorder.step(msg::VelocityCommand{rig.robot.timeNs(), command, msg::CommandSource::kOperator});
     if (!started && command.linear_mps > 0.0) {
       // The recording starts when the robot sets off along the route (after any turn).
       recorder.start(odo);
@@ -309,7 +333,7 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
       PathRow row;
       row.t_s = rig.timeS();
       row.truth = truth;
-      row.odometry = toSim(odo.pose);
+      row.odometry = (odo.pose);
       row.distance_m = odo.distance_m;
       row.command = command;
       result.rows.push_back(row);
@@ -354,7 +378,7 @@ std::optional<World> ClosedLoop::makeWorld(const Scenario& scenario, std::string
 std::optional<TeachResult> ClosedLoop::teach(const Scenario& scenario, const World& world,
                                              const TraversalOptions& options, std::string* error) {
   return driveTeach(
-      scenario, world, options, [](const hw::CameraFrame&, const nav::OdometrySample&) {}, error);
+      scenario, world, options, [](const nav::FrameInput&) {}, error);
 }
 
 std::optional<std::vector<EstimateRow>> ClosedLoop::compare(const Scenario& other,
@@ -374,7 +398,8 @@ std::optional<std::vector<EstimateRow>> ClosedLoop::compare(const Scenario& othe
   nav::OdometrySample origin;
   const core::TeachRoute teach = reference.route.teachRoute();
   std::size_t selected = 0;
-  auto observe = [&](const hw::CameraFrame& frame, const nav::OdometrySample& odo) {
+  auto observe = [&](const nav::FrameInput& frame) {
+    const nav::OdometrySample& odo = frame.odometry;
     if (!have_origin) {
       origin = odo;
       have_origin = true;
@@ -393,12 +418,12 @@ std::optional<std::vector<EstimateRow>> ClosedLoop::compare(const Scenario& othe
     }
     EstimateRow row;
     row.t_s = position.time_s;
-    row.distance_m = distance;
-    row.teach_index = r.teach_index;
-    row.shift_columns = r.shift.shift_columns;
-    row.confidence = r.shift.confidence;
-    row.delta_theta_deg = r.drift.delta_theta_deg;
-    row.delta_y_m = r.drift.delta_y_m;
+    row.estimate.timestamp_ns = frame.meta.timestamp_ns;
+    row.estimate.use = msg::FrameUse::kPushed;
+    row.estimate.selection_index = position.index;
+    row.estimate.distance_m = distance;
+    row.estimate.pose = nav::relative(origin.pose, odo.pose);
+    nav::fillEstimate(r, row.estimate);
     if (options.keep_shift_vectors) {
       row.shift_vector.assign(estimator.shiftVector().begin(), estimator.shiftVector().end());
     }
@@ -416,9 +441,9 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
                                                std::string* error) {
   ReplayResult result;
   Rig rig(s, replayRobot(s));
-  const Pose2D start = toSim(nav::compose(
-      toNav(teach.start_pose),
-      nav::Pose2{0.0, s.replay_lateral_offset_m, s.replay_heading_offset_deg * kRadPerDeg}));
+  const Pose2D start =
+      (nav::compose((teach.start_pose), nav::Pose2{0.0, s.replay_lateral_offset_m,
+                                                   s.replay_heading_offset_deg * kRadPerDeg}));
   if (!rig.setUp(s, world, s.replay_conditions, start, error)) {
     return std::nullopt;
   }
@@ -432,7 +457,7 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
     return std::nullopt;
   }
   const PathProjector projector(teach.true_path, teach.true_arc_m);
-  const nav::Pose2 believed_start = toNav(teach.start_pose);
+  const nav::Pose2 believed_start = (teach.start_pose);
   const SimCamera::Fault fault = s.replay_camera_fault == "frozen"  ? SimCamera::Fault::kFrozen
                                  : s.replay_camera_fault == "blank" ? SimCamera::Fault::kBlank
                                                                     : SimCamera::Fault::kNone;
@@ -463,16 +488,18 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
     hw::CameraFrame frame{};
     if (rig.camera.read(frame, 0) == hw::Status::kOk) {
       ++result.frames;
-      const nav::ReplayFrameInfo info = controller.onFrame(frame.image, odo);
+      const std::optional<nav::FrameInput> input = rig.frameInput(frame);
+      const nav::ReplayFrameInfo info = input ? controller.onFrame(*input) : nav::ReplayFrameInfo{};
+      const msg::DriftEstimate& estimate = controller.lastEstimate();
       if (info.low_confidence && result.low_confidence_at_m < 0.0) {
-        result.low_confidence_at_m = odo.distance_m - origin.distance_m;
+        result.low_confidence_at_m = estimate.distance_m;
       }
       if (info.selected) {
-        const double t = static_cast<double>(odo.timestamp_ns - origin.timestamp_ns) * 1e-9;
-        const nav::Pose2 pose = nav::relative(origin.pose, odo.pose);
+        const double t =
+            static_cast<double>(input->odometry.timestamp_ns - origin.timestamp_ns) * 1e-9;
         if (writer.isOpen() && !writer.write(frame.image,
-                                             {"", t, odo.distance_m - origin.distance_m, pose.x_m,
-                                              pose.y_m, pose.theta_rad},
+                                             {"", t, estimate.distance_m, estimate.pose.x_m,
+                                              estimate.pose.y_m, estimate.pose.theta_rad},
                                              error)) {
           return std::nullopt;
         }
@@ -480,17 +507,9 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
       if (info.estimate) {
         EstimateRow row;
         row.t_s = rig.timeS();
-        row.distance_m = odo.distance_m - origin.distance_m;
-        row.teach_index = info.teach_index;
-        row.shift_columns = info.shift_columns;
-        row.confidence = info.confidence;
-        row.delta_theta_deg = info.delta_theta_deg;
-        row.delta_y_m = info.delta_y_m;
+        row.estimate = estimate;
         row.maneuver = info.maneuver_started;
-        row.ground_valid = info.ground_valid;
-        row.ground_lateral_m = info.ground_lateral_m;
-        row.ground_confidence = info.ground_confidence;
-        row.heading_target_deg = controller.headingOffsetTarget_rad() * 180.0 / std::numbers::pi;
+        row.heading_target_deg = controller.headingOffsetTarget_rad() * kDegPerRad;
         if (options.keep_shift_vectors) {
           row.shift_vector.assign(controller.shiftVector().begin(), controller.shiftVector().end());
         }
@@ -507,7 +526,7 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
     PathRow row = last;
     row.t_s = rig.timeS();
     row.truth = rig.robot.pose();
-    row.odometry = toSim(nav::compose(believed_start, nav::relative(origin.pose, odo.pose)));
+    row.odometry = (nav::compose(believed_start, nav::relative(origin.pose, odo.pose)));
     row.distance_m = odo.distance_m - origin.distance_m;
     row.command = command;
     row.state = controller.state();

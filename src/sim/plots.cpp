@@ -189,11 +189,12 @@ bool writeEstimatesCsv(const std::string& path, const std::vector<EstimateRow>& 
   char line[256];
   for (std::size_t i = 0; i < estimates.size(); ++i) {
     const EstimateRow& e = estimates[i];
-    std::snprintf(line, sizeof line, "%zu,%.3f,%.4f,%zu,%d,%.4f,%.3f,%.4f,%d,%s,%.4f,%.3f\n", i,
-                  e.t_s, e.distance_m, e.teach_index, e.shift_columns, e.confidence,
-                  e.delta_theta_deg, e.delta_y_m, e.maneuver ? 1 : 0,
-                  e.ground_valid ? std::to_string(e.ground_lateral_m).c_str() : "",
-                  e.ground_confidence, e.heading_target_deg);
+    std::snprintf(
+        line, sizeof line, "%zu,%.3f,%.4f,%zu,%d,%.4f,%.3f,%.4f,%d,%s,%.4f,%.3f\n", i, e.t_s,
+        e.estimate.distance_m, e.estimate.teach_index, e.estimate.shift_columns,
+        e.estimate.confidence, e.estimate.delta_theta_deg, e.estimate.delta_y_m, e.maneuver ? 1 : 0,
+        e.estimate.ground_valid ? std::to_string(e.estimate.ground_lateral_m).c_str() : "",
+        e.estimate.ground_confidence, e.heading_target_deg);
     out += line;
   }
   return writeAtomically(path, out, error);
@@ -248,8 +249,8 @@ bool plotShifts(const std::string& path, const std::vector<EstimateSeries>& seri
   for (const EstimateSeries& s : series) {
     n = std::max(n, s.rows->size());
     for (const EstimateRow& r : *s.rows) {
-      smin = std::min(smin, r.shift_columns);
-      smax = std::max(smax, r.shift_columns);
+      smin = std::min(smin, r.estimate.shift_columns);
+      smax = std::max(smax, r.estimate.shift_columns);
     }
   }
   Axes axes(1100, 600, 0.0, static_cast<double>(n), smin - 1.0, smax + 1.0,
@@ -258,12 +259,12 @@ bool plotShifts(const std::string& path, const std::vector<EstimateSeries>& seri
   for (std::size_t i = 0; i < series.size(); ++i) {
     std::vector<cv::Point2d> points;
     for (std::size_t k = 0; k < series[i].rows->size(); ++k) {
-      points.emplace_back(static_cast<double>(k), (*series[i].rows)[k].shift_columns);
+      points.emplace_back(static_cast<double>(k), (*series[i].rows)[k].estimate.shift_columns);
     }
     axes.line(points, color(i), 2);
     for (std::size_t k = 0; k < series[i].rows->size(); ++k) {
       if ((*series[i].rows)[k].maneuver) {
-        axes.dot(static_cast<double>(k), (*series[i].rows)[k].shift_columns, color(i), 4);
+        axes.dot(static_cast<double>(k), (*series[i].rows)[k].estimate.shift_columns, color(i), 4);
       }
     }
     axes.legend(static_cast<int>(i), series[i].label, color(i));
@@ -304,7 +305,7 @@ bool plotLikelihood(const std::string& path, const std::vector<EstimateRow>& row
     cv::cvtColor(scaled, coloured, cv::COLOR_GRAY2BGR);
     coloured.copyTo(axes.image()(area));
     for (std::size_t c = 0; c < rows.size(); ++c) {
-      axes.dot(static_cast<double>(c) + 0.5, rows[c].shift_columns, cv::Scalar(0, 0, 255), 2);
+      axes.dot(static_cast<double>(c) + 0.5, rows[c].estimate.shift_columns, cv::Scalar(0, 0, 255), 2);
     }
   }
   return axes.save(path, error);

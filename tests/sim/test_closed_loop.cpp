@@ -138,8 +138,9 @@ Pairing pairing(const std::string& text) {
   out.metrics = t.metrics;
   const auto distances = teach->route.vectorDistance_m();
   for (const EstimateRow& row : replay->estimates) {
-    const double taught = distances[row.teach_index];
-    out.max_pairing_gap_m = std::max(out.max_pairing_gap_m, std::abs(taught - row.distance_m));
+    const double taught = distances[row.estimate.teach_index];
+    out.max_pairing_gap_m =
+        std::max(out.max_pairing_gap_m, std::abs(taught - row.estimate.distance_m));
     out.last_teach_distance_m = taught;
     ++out.estimates;
   }
@@ -188,7 +189,7 @@ TEST(ClosedLoop, AFrozenOrBlankCameraNeverSteersTheRobot) {
       // path: it is never steered by what it no longer sees
       int after = 0;
       for (const EstimateRow& row : replay->estimates) {
-        after += row.distance_m > 3.02 ? 1 : 0;
+        after += row.estimate.distance_m > 3.02 ? 1 : 0;
       }
       EXPECT_EQ(after, 0) << what;
       EXPECT_TRUE(m.completed) << what;

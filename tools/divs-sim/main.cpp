@@ -492,9 +492,9 @@ int fig8(const std::string& file, const std::string& out, bool save_frames) {
     double mean = 0.0;
     for (std::size_t k = 0; k < results[i].size(); ++k) {
       const EstimateRow& r = results[i][k];
-      csv << turns[i] << "," << k << "," << r.distance_m << "," << r.teach_index << ","
-          << r.shift_columns << "," << r.confidence << "\n";
-      mean += r.shift_columns;
+      csv << turns[i] << "," << k << "," << r.estimate.distance_m << "," << r.estimate.teach_index
+          << "," << r.estimate.shift_columns << "," << r.estimate.confidence << "\n";
+      mean += r.estimate.shift_columns;
     }
     mean /= std::max<std::size_t>(results[i].size(), 1);
     std::printf("initial turn %+5.1f deg: %zu pairings, mean shift %+.2f columns\n", turns[i],

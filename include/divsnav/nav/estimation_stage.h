@@ -20,6 +20,10 @@
 
 namespace divsnav::nav {
 
+/// \brief The drift-estimate message fields of \a result (status, teach index, shift,
+/// confidence, Δθ, Δy; the rest left as they are in \a out).
+void fillEstimate(const core::DriftResult& result, msg::DriftEstimate& out);
+
 /// \brief Phase of the estimation stage.
 enum class EstimationState : std::uint8_t {
   kIdle,      ///< no replay running

@@ -89,8 +89,12 @@ class ReplayController {
   /// \brief Why the last start() refused (a static sentence), or nullptr after a start.
   [[nodiscard]] const char* startRefusal() const { return estimation_.startRefusal(); }
 
-  /// \brief Processes one camera frame captured at \a odometry.
+  /// \brief Processes one camera frame (with the odometry at its capture time).
+  ReplayFrameInfo onFrame(const FrameInput& frame);
+  /// \brief Processes one camera frame captured at \a odometry (stamped with its time).
   ReplayFrameInfo onFrame(const core::ImageView& frame, const OdometrySample& odometry);
+  /// \brief The estimation stage's message for the last frame given to onFrame().
+  [[nodiscard]] const msg::DriftEstimate& lastEstimate() const { return last_estimate_; }
 
   /// \brief The velocity command for the latest \a odometry.
   [[nodiscard]] VelocityCommand command(const OdometrySample& odometry);
@@ -126,6 +130,7 @@ class ReplayController {
  private:
   EstimationStage estimation_;
   DrivingStage driving_;
+  msg::DriftEstimate last_estimate_;
   bool started_ = false;
 };
 

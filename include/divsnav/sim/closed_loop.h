@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "divsnav/msg/messages.h"
 #include "divsnav/nav/nav_types.h"
 #include "divsnav/nav/replay_controller.h"
 #include "divsnav/nav/route.h"
@@ -32,17 +33,9 @@ struct PathRow {
 
 /// \brief One drift estimate of a replay (or of an offline comparison): the Fig. 5/8 data.
 struct EstimateRow {
-  double t_s = 0.0;
-  double distance_m = 0.0;
-  std::size_t teach_index = 0;
-  int shift_columns = 0;
-  double confidence = 0.0;
-  double delta_theta_deg = 0.0;
-  double delta_y_m = 0.0;
-  bool maneuver = false;
-  bool ground_valid = false;         ///< a floor comparison came with the estimate
-  double ground_lateral_m = 0.0;     ///< its look-ahead lateral offset (+ = left)
-  double ground_confidence = 0.0;    ///< its confidence
+  double t_s = 0.0;                  ///< simulated time of the frame, seconds
+  msg::DriftEstimate estimate;       ///< the estimation stage's message for the frame
+  bool maneuver = false;             ///< paper mode: the estimate started a manoeuvre
   double heading_target_deg = 0.0;   ///< continuous mode's heading target after the estimate
   std::vector<double> shift_vector;  ///< S, 2d−1 values, index s + d − 1
 };
