@@ -12,5 +12,5 @@ add_library(divsnav_hw_button STATIC ${CMAKE_CURRENT_LIST_DIR}/gpio_button.cpp)
 target_include_directories(divsnav_hw_button PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_hw_button
   PUBLIC divsnav_hw_debouncer
-  PRIVATE divsnav_warnings PkgConfig::GPIODCXX)
+  PRIVATE divsnav_common divsnav_warnings PkgConfig::GPIODCXX)
 set_target_properties(divsnav_hw_button PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -13,14 +13,10 @@
 #include <system_error>
 #include <utility>
 
+#include "divsnav/common/clock.h"
+
 namespace divsnav::hw {
 namespace {
-
-[[nodiscard]] std::int64_t monotonicNowNs() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 [[nodiscard]] bool isGone(const std::system_error& e) {
   return e.code().value() == ENODEV || e.code().value() == ENXIO;
@@ -80,7 +76,7 @@ Status GpioButton::activate() {
     line_->fd = line_->line.event_get_fd();
     const bool high = line_->line.get_value() != 0;
     debouncer_ = Debouncer(config_.debounce);
-    debouncer_.reset(high != config_.active_low, monotonicNowNs());
+    debouncer_.reset(high != config_.active_low, common::monotonicNowNs());
   } catch (const std::system_error& e) {
     return fail(isGone(e) ? Status::kDisconnected : Status::kError, e.what());
   } catch (const std::exception& e) {
@@ -108,12 +104,12 @@ Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
   if (lifecycle_ != Lifecycle::kActive)
     return fail(Status::kError, "read() while not active");
   const std::int64_t deadline_ns =
-      monotonicNowNs() + static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000;
+      common::monotonicNowNs() + static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000;
   try {
     for (;;) {
       // The clock first, then the edges already queued: those happened before now_ns, so
       // the debouncer must see them before it may settle a level at now_ns.
-      const std::int64_t now_ns = monotonicNowNs();
+      const std::int64_t now_ns = common::monotonicNowNs();
       int pending;
       while ((pending = edgePending(0)) > 0) {
         const gpiod::line_event edge = line_->line.event_read();

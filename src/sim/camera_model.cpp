@@ -3,15 +3,17 @@
 #include <cmath>
 #include <numbers>
 
+#include "divsnav/core/units.h"
+
 namespace divsnav::sim {
 
 namespace {
-constexpr double kDegToRad = std::numbers::pi / 180.0;
+using core::kRadPerDeg;
 constexpr double kMinDepth_m = 1e-3;
 }  // namespace
 
 double CameraModel::focalLength_px() const {
-  return 0.5 * width / std::tan(0.5 * hfov_deg * kDegToRad);
+  return 0.5 * width / std::tan(0.5 * hfov_deg * kRadPerDeg);
 }
 
 double CameraModel::principalU_px() const {
@@ -37,7 +39,7 @@ bool CameraModel::project(const Pose2D& robot, double x, double y, double z, dou
   const double forward = dx * c + dy * s;
   const double left = -dx * s + dy * c;
   const double down = mount_height_m - z;
-  const double pitch = pitch_deg * kDegToRad;
+  const double pitch = pitch_deg * kRadPerDeg;
   const double cos_p = std::cos(pitch);
   const double sin_p = std::sin(pitch);
   const double depth = forward * cos_p + down * sin_p;  // along the optical axis

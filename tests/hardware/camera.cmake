@@ -13,7 +13,7 @@ add_executable(test_v4l2_camera_vivid
   ${CMAKE_CURRENT_LIST_DIR}/test_v4l2_camera_vivid.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_v4l2_camera_loopback.cpp
   ${CMAKE_CURRENT_LIST_DIR}/vivid_loopback.cpp)
-target_link_libraries(test_v4l2_camera_vivid PRIVATE divsnav_hw_camera divsnav_warnings
+target_link_libraries(test_v4l2_camera_vivid PRIVATE divsnav_hw_camera divsnav_common divsnav_warnings
                       divsnav_test_allocation_counter
                       PkgConfig::TURBOJPEG GTest::gtest_main)
 if(COMMAND divsnav_add_kernel_test)

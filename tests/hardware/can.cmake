@@ -3,7 +3,7 @@
 add_executable(test_can_host
   ${CMAKE_CURRENT_LIST_DIR}/test_can_motor_controller_client.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_can_socketcan_bus.cpp)
-target_link_libraries(test_can_host PRIVATE divsnav_hw_can divsnav_nav
+target_link_libraries(test_can_host PRIVATE divsnav_hw_can divsnav_nav divsnav_common
   divsnav_firmware_model divsnav_can_protocol divsnav_warnings GTest::gtest_main)
 gtest_discover_tests(test_can_host PROPERTIES LABELS hardware DISCOVERY_TIMEOUT 60)
 
@@ -15,7 +15,7 @@ target_link_libraries(test_can_allocations PRIVATE divsnav_hw_can divsnav_hw_dri
 gtest_discover_tests(test_can_allocations PROPERTIES LABELS hardware DISCOVERY_TIMEOUT 60)
 
 add_executable(test_can_vcan ${CMAKE_CURRENT_LIST_DIR}/test_can_vcan.cpp)
-target_link_libraries(test_can_vcan PRIVATE divsnav_hw_can divsnav_nav
+target_link_libraries(test_can_vcan PRIVATE divsnav_hw_can divsnav_nav divsnav_common
   divsnav_firmware_model divsnav_can_protocol divsnav_test_dbc divsnav_warnings GTest::gtest_main)
 target_compile_definitions(test_can_vcan PRIVATE DIVSNAV_CAN_DBC_PATH="${DIVSNAV_CAN_DBC}"
   DIVS_FWSIM_PATH="$<TARGET_FILE:divs-fwsim>")

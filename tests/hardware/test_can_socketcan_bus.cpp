@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "divsnav/common/clock.h"
 #include "divsnav/hardware/socketcan_bus.h"
 
 namespace {
@@ -22,12 +23,6 @@ using divsnav::hw::CanFrame;
 using divsnav::hw::SocketCanBus;
 using divsnav::hw::SocketCanConfig;
 using divsnav::hw::Status;
-
-std::int64_t monoNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 class SocketPairBus : public ::testing::Test {
  protected:
@@ -86,9 +81,9 @@ TEST_F(SocketPairBus, ReceivedFramesCarryMonotonicTimestamps) {
   cf.can_id = 0x21;
   cf.len = 8;
   cf.data[7] = 0xAA;
-  const std::int64_t before = monoNs();
+  const std::int64_t before = divsnav::common::monotonicNowNs();
   ASSERT_EQ(::send(peer_, &cf, sizeof cf, 0), static_cast<ssize_t>(sizeof cf));
-  const std::int64_t after = monoNs();
+  const std::int64_t after = divsnav::common::monotonicNowNs();
   // WHEN read
   CanFrame f;
   ASSERT_EQ(bus_.read(f, 100), Status::kOk);
@@ -256,11 +251,11 @@ TEST_F(SocketPairBus, OneThreadReadsWhileAnotherWrites) {
       drained += drainPeer().size();
   }
   writer.join();
-  const std::int64_t deadline = monoNs() + 5'000'000'000;
+  const std::int64_t deadline = divsnav::common::monotonicNowNs() + 5'000'000'000;
   // (the writer has finished: its counters may be read here)
   while (drained + bus_.pendingCount() + bus_.stats().tx_replaced <
              static_cast<std::size_t>(kFrames) &&
-         monoNs() < deadline)
+         divsnav::common::monotonicNowNs() < deadline)
     drained += drainPeer().size();
   reading.store(false);
   reader.join();

@@ -23,6 +23,7 @@
 #include <thread>
 
 #include "dbc_reader.h"
+#include "divsnav/common/clock.h"
 #include "divsnav/hardware/motor_controller_client.h"
 #include "divsnav/hardware/motor_controller_receiver.h"
 #include "divsnav/hardware/motor_controller_transmitter.h"
@@ -43,12 +44,6 @@ using divsnav::hw::Status;
 
 constexpr const char* kIf = "vcan0";
 constexpr std::uint32_t kNode = DIVSNAV_CAN_DEFAULT_NODE_ID;
-
-std::int64_t monoNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 /// A plain raw CAN socket on vcan0, independent of the code under test.
 class RawSocket {
@@ -81,8 +76,9 @@ class RawSocket {
   }
   /// Waits up to \a timeout_ms for a frame with id \a can_id.
   bool receive(std::uint32_t can_id, can_frame& out, int timeout_ms) {
-    const std::int64_t deadline = monoNs() + std::int64_t{timeout_ms} * 1'000'000;
-    while (monoNs() < deadline) {
+    const std::int64_t deadline =
+        divsnav::common::monotonicNowNs() + std::int64_t{timeout_ms} * 1'000'000;
+    while (divsnav::common::monotonicNowNs() < deadline) {
       pollfd p{fd_, POLLIN, 0};
       if (::poll(&p, 1, 10) <= 0)
         continue;
@@ -152,7 +148,7 @@ class FirmwareNode {
     return c;
   }
   void loop() {
-    std::int64_t model_ns = monoNs();
+    std::int64_t model_ns = divsnav::common::monotonicNowNs();
     // Each frame acts at its receive time (a descheduled thread replays the set-points with
     // their real spacing instead of tripping the deadman), then time runs on to now.
     auto advanceTo = [&](std::int64_t t_ns) {
@@ -172,7 +168,7 @@ class FirmwareNode {
         advanceTo(frame.timestamp_ns);
         model_.receive(frame);
       }
-      advanceTo(monoNs());
+      advanceTo(divsnav::common::monotonicNowNs());
     }
   }
   SocketCanBus bus_;
@@ -201,12 +197,12 @@ class Vcan : public ::testing::Test {
   /// Polls the client for \a ms milliseconds, sending \a left/\a right every 20 ms when
   /// \a drive, feeding the odometry.
   void pump(int ms, bool drive, double left = 0, double right = 0) {
-    const std::int64_t end = monoNs() + std::int64_t{ms} * 1'000'000;
+    const std::int64_t end = divsnav::common::monotonicNowNs() + std::int64_t{ms} * 1'000'000;
     std::int64_t next_send = 0;
-    while (monoNs() < end) {
-      if (drive && monoNs() >= next_send) {
+    while (divsnav::common::monotonicNowNs() < end) {
+      if (drive && divsnav::common::monotonicNowNs() >= next_send) {
         (void)client_.tx.sendWheelVelocity({left, right});
-        next_send = monoNs() + 20'000'000;
+        next_send = divsnav::common::monotonicNowNs() + 20'000'000;
       }
       (void)client_.rx.poll(5);
       if (client_.rx.status().state == DIVSNAV_CAN_STATE_RUNNING)
@@ -231,7 +227,7 @@ TEST_F(Vcan, EncoderFramesBecomeTheRightOdometry) {
   // GIVEN the firmware model on its own socket
   FirmwareNode fw;
   ASSERT_TRUE(fw.start());
-  const std::int64_t start = monoNs();
+  const std::int64_t start = divsnav::common::monotonicNowNs();
   // WHEN the daemon side drives both wheels at 2 rad/s for 1.5 s, then stops commanding and
   // lets the firmware's deadman bring the wheels to rest (so the last report is final)
   pump(1500, true, 2.0, 2.0);
@@ -246,7 +242,7 @@ TEST_F(Vcan, EncoderFramesBecomeTheRightOdometry) {
   EXPECT_NEAR(odo_.pose().theta_rad, 0.0, 1e-6);
   // AND the receive timestamps are on CLOCK_MONOTONIC, within the run
   EXPECT_GT(last_sample_ns_, start);
-  EXPECT_LE(last_sample_ns_, monoNs());
+  EXPECT_LE(last_sample_ns_, divsnav::common::monotonicNowNs());
   EXPECT_GT(client_.rx.stats().encoder_positions, 50u);  // 100 Hz nominal; TCG is slow
   EXPECT_EQ(client_.rx.stats().wrong_dlc + client_.rx.stats().unknown_id, 0u);
 }
@@ -294,21 +290,21 @@ TEST_F(Vcan, SilenceIsDetectedWithinItsTimeout) {
   bool healthy = false;
   for (int i = 0; i < 100 && !healthy; ++i) {
     pump(20, true, 1.0, 1.0);
-    healthy = client_.rx.health(monoNs()) == MotorControllerHealth::kOk;
+    healthy = client_.rx.health(divsnav::common::monotonicNowNs()) == MotorControllerHealth::kOk;
   }
   ASSERT_TRUE(healthy);
   // WHEN the firmware goes silent
   fw.stop();
-  const std::int64_t stopped = monoNs();
+  const std::int64_t stopped = divsnav::common::monotonicNowNs();
   std::int64_t encoder_lost_at = 0;
   std::int64_t heartbeat_lost_at = 0;
-  while (monoNs() - stopped < 2'000'000'000 && heartbeat_lost_at == 0) {
+  while (divsnav::common::monotonicNowNs() - stopped < 2'000'000'000 && heartbeat_lost_at == 0) {
     (void)client_.rx.poll(5);
-    const auto h = client_.rx.health(monoNs());
+    const auto h = client_.rx.health(divsnav::common::monotonicNowNs());
     if (encoder_lost_at == 0 && h != MotorControllerHealth::kOk)
-      encoder_lost_at = monoNs();
+      encoder_lost_at = divsnav::common::monotonicNowNs();
     if (h == MotorControllerHealth::kHeartbeatLost)
-      heartbeat_lost_at = monoNs();
+      heartbeat_lost_at = divsnav::common::monotonicNowNs();
   }
   // THEN encoder silence shows after its 50 ms and heartbeat loss after its 300 ms, each
   // measured from the last frame received, within a 5 ms poll period plus slack for a TCG
@@ -367,8 +363,8 @@ TEST_F(Vcan, MalformedAndForeignFramesAreCountedNeverCrash) {
     if (i % 32 == 31) {
       // Let the reader catch up so the socket's receive queue never overflows, however slow
       // the guest is (a drop would show in rx_dropped and break the count below).
-      const std::int64_t deadline = monoNs() + 2'000'000'000;
-      while (bus_.stats().rx_frames < 5 + sent && monoNs() < deadline)
+      const std::int64_t deadline = divsnav::common::monotonicNowNs() + 2'000'000'000;
+      while (bus_.stats().rx_frames < 5 + sent && divsnav::common::monotonicNowNs() < deadline)
         pump(2, false);
     }
   }
@@ -394,9 +390,10 @@ TEST_F(Vcan, InterfaceDownAndUpIsADisconnectAndARecovery) {
     r = bus_.read(in, 20);
   EXPECT_EQ(r, Status::kDisconnected) << bus_.lastError();
   EXPECT_EQ(bus_.write(f), Status::kDisconnected);
-  const std::int64_t t0 = monoNs();
+  const std::int64_t t0 = divsnav::common::monotonicNowNs();
   EXPECT_EQ(bus_.read(in, 50), Status::kDisconnected);
-  EXPECT_GE(monoNs() - t0, 49'000'000);  // waited its whole timeout: no spinning caller
+  EXPECT_GE(divsnav::common::monotonicNowNs() - t0,
+            49'000'000);  // waited its whole timeout: no spinning caller
   EXPECT_GE(bus_.stats().disconnects, 1u);
   // WHEN it comes back up
   ASSERT_TRUE(raw_.setLink(true));
@@ -516,8 +513,9 @@ class ReceiveThread {
   }
   /// Polls up to \a timeout_ms for at least \a n observed set-points.
   std::uint64_t waitObserved(std::uint64_t n, int timeout_ms) const {
-    const std::int64_t deadline = monoNs() + std::int64_t{timeout_ms} * 1'000'000;
-    while (observed_.load() < n && monoNs() < deadline)
+    const std::int64_t deadline =
+        divsnav::common::monotonicNowNs() + std::int64_t{timeout_ms} * 1'000'000;
+    while (observed_.load() < n && divsnav::common::monotonicNowNs() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     return observed_.load();
   }
@@ -609,8 +607,8 @@ TEST_F(Vcan, ReceivingAndTransmittingThreadsSurviveAnInterfaceOutage) {
   });
   auto sendFor = [&](int ms) {
     int ok = 0;
-    const std::int64_t end = monoNs() + std::int64_t{ms} * 1'000'000;
-    while (monoNs() < end) {
+    const std::int64_t end = divsnav::common::monotonicNowNs() + std::int64_t{ms} * 1'000'000;
+    while (divsnav::common::monotonicNowNs() < end) {
       if (tx.sendWheelVelocity({0.5, 0.5}) == Status::kOk)
         ++ok;
       std::this_thread::sleep_for(std::chrono::milliseconds(10));

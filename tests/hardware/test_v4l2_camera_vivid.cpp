@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "allocation_counter.h"
+#include "divsnav/common/clock.h"
 #include "divsnav/hardware/v4l2_camera.h"
 #include "vivid_loopback.h"
 
@@ -22,12 +23,6 @@ namespace {
 using test::VividLoopback;
 constexpr int kW = VividLoopback::kWidth;
 constexpr int kH = VividLoopback::kHeight;
-
-std::int64_t nowNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return ts.tv_sec * 1'000'000'000LL + ts.tv_nsec;
-}
 
 // Gray pattern k: distinct for every k, texture in both directions.
 std::vector<std::uint8_t> grayPattern(int k) {
@@ -99,14 +94,14 @@ class VividCamera : public ::testing::Test {
   void expectPatternsArrive(std::uint32_t code, int n) {
     std::vector<std::int64_t> stamps;
     std::vector<std::uint64_t> seqs;
-    const std::int64_t t0 = nowNs();
+    const std::int64_t t0 = divsnav::common::monotonicNowNs();
     for (int k = 1; k <= n; ++k) {
       const auto gray = grayPattern(k);
       ASSERT_TRUE(loop_.show(code == V4L2_PIX_FMT_YUYV ? yuyvOf(gray) : gray)) << loop_.error();
       EXPECT_TRUE(readUntil(*camera_, gray, 60, stamps, seqs))
           << "pattern " << k << " never arrived";
     }
-    const std::int64_t t1 = nowNs();
+    const std::int64_t t1 = divsnav::common::monotonicNowNs();
     ASSERT_GE(stamps.size(), static_cast<std::size_t>(n));
     for (std::size_t i = 1; i < stamps.size(); ++i) {
       EXPECT_GT(stamps[i], stamps[i - 1]) << "timestamp " << i << " not increasing";
@@ -228,9 +223,9 @@ TEST_F(VividCamera, UnplugGivesDisconnectedAndTheCameraIsReopenedWhenItReturns) 
   EXPECT_EQ(camera_->stats().disconnects, 1u);
   // AND keeps doing so, pacing the caller by its timeout, while the device is gone
   CameraFrame f{};
-  const std::int64_t t0 = nowNs();
+  const std::int64_t t0 = divsnav::common::monotonicNowNs();
   EXPECT_EQ(camera_->read(f, 100), Status::kDisconnected);
-  EXPECT_GE(nowNs() - t0, 90'000'000);
+  EXPECT_GE(divsnav::common::monotonicNowNs() - t0, 90'000'000);
   // WHEN the device comes back (module reloaded: a new device, same node name)
   loop_.close();
   std::string error;

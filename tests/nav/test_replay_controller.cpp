@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "divsnav/core/units.h"
 #include "divsnav/nav/replay_controller.h"
 #include "replay_fixture.h"
 
@@ -17,7 +18,7 @@ using test::kColumnsPerBin;
 using test::ReplayDriver;
 using test::teachStraight;
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kDeg = core::kRadPerDeg;
 
 core::DivsParams smallWindow() {
   core::DivsParams divs;

@@ -10,13 +10,14 @@
 
 #include "divsnav/core/ground_lateral_estimator.h"
 #include "divsnav/core/ground_profile.h"
+#include "divsnav/core/units.h"
 #include "divsnav/sim/renderer.h"
 #include "divsnav/sim/world.h"
 
 namespace divsnav::sim {
 namespace {
 
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+using core::kRadPerDeg;
 
 class GroundProfileOnWorld : public ::testing::TestWithParam<WorldPreset> {
  protected:

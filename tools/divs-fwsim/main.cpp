@@ -27,6 +27,7 @@
 #include <cstdio>
 #include <ctime>
 
+#include "divsnav/common/clock.h"
 #include "divsnav/hardware/socketcan_bus.h"
 #include "divsnav_can.h"
 #include "firmware_iface/model/firmware_model.h"
@@ -37,12 +38,6 @@ std::atomic<bool> g_stop{false};
 
 void onSignal(int) {
   g_stop = true;
-}
-
-std::int64_t monoNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
 const char* stateName(std::uint8_t state) {
@@ -113,7 +108,7 @@ int main(int argc, char** argv) {
 
   divsnav::firmware::FirmwareModel model(fw);
   const std::int64_t tick_ns = 1'000'000;
-  const std::int64_t start = monoNs();
+  const std::int64_t start = divsnav::common::monotonicNowNs();
   const auto end = duration_s > 0 ? start + static_cast<std::int64_t>(duration_s * 1e9) : INT64_MAX;
   std::int64_t next_tick = start + tick_ns;
   std::int64_t model_ns = start;
@@ -137,12 +132,12 @@ int main(int argc, char** argv) {
     }
   };
 
-  while (!g_stop && monoNs() < end) {
+  while (!g_stop && divsnav::common::monotonicNowNs() < end) {
     // Take every frame that arrives until the next tick is due; each acts at its receive
     // time, so a stalled process (or a slow guest) replays them with their real spacing
     // instead of tripping the deadman.
     for (;;) {
-      const std::int64_t now = monoNs();
+      const std::int64_t now = divsnav::common::monotonicNowNs();
       const int wait_ms =
           static_cast<int>(std::max<std::int64_t>(0, (next_tick - now) / 1'000'000));
       divsnav::hw::CanFrame frame;
@@ -159,7 +154,7 @@ int main(int argc, char** argv) {
     const timespec ts{static_cast<time_t>(next_tick / 1'000'000'000),
                       static_cast<long>(next_tick % 1'000'000'000)};
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-    const std::int64_t now = monoNs();
+    const std::int64_t now = divsnav::common::monotonicNowNs();
     advanceTo(now);
     next_tick = std::max(next_tick + tick_ns, now);
     if (bus_failures > 1000) {
