@@ -54,6 +54,7 @@ std::optional<std::string> EstimationStage::configure(const core::DivsParams& di
   }
   divs_ = divs;
   nav_ = nav;
+  stabilizing_ = nav.mode == ControlMode::kContinuous && nav.stabilize;
   width_ = width;
   height_ = height;
   selector_ = core::FrameSelector(divs.selection_distance_m);
@@ -138,9 +139,8 @@ void EstimationStage::timeZero() {
 
 bool EstimationStage::turning(double taught_turn_radps) const {
   // Stabilised frames do not see the correction turns; raw ones do.
-  const bool stabilized = nav_.mode == ControlMode::kContinuous && nav_.stabilize;
   return std::abs(taught_turn_radps) > nav_.pause_turn_rate_radps ||
-         (!stabilized && std::abs(feedback_.correction_turn_radps) > nav_.pause_turn_rate_radps);
+         (!stabilizing_ && std::abs(feedback_.correction_turn_radps) > nav_.pause_turn_rate_radps);
 }
 
 core::ImageView EstimationStage::stabilize(const core::ImageView& frame, double delta_rad) {
@@ -169,7 +169,7 @@ double EstimationStage::pushOffset(double offset_rad) {
   window_offset_rad_[static_cast<std::size_t>(window_head_)] = offset_rad;
   window_head_ = (window_head_ + 1) % ring;
   window_count_ = std::min(window_count_ + 1, ring);
-  if (nav_.mode == ControlMode::kContinuous && nav_.stabilize) {
+  if (stabilizing_) {
     return anchor_offset_rad_;
   }
   double mean = 0.0;
@@ -227,9 +227,19 @@ msg::DriftEstimate EstimationStage::step(const FrameInput& frame, std::int64_t n
   (void)now_ns;
   msg::DriftEstimate out;
   out.timestamp_ns = frame.meta.timestamp_ns;
+  ProfileCursor::Sample taught;
+  double ds_m = 0.0;
+  if (admit(frame, out, taught, ds_m)) {
+    push(frame, taught, ds_m, out);
+  }
+  return out;
+}
+
+bool EstimationStage::admit(const FrameInput& frame, msg::DriftEstimate& out,
+                            ProfileCursor::Sample& taught, double& ds_m) {
   if (state_ == EstimationState::kIdle || !feedback_.running) {
     out.low_confidence = low_confidence_;
-    return out;  // FrameUse::kNotRunning
+    return false;  // FrameUse::kNotRunning
   }
   if (feedback_.time_zero_epoch != applied_epoch_) {
     applied_epoch_ = feedback_.time_zero_epoch;
@@ -241,56 +251,59 @@ msg::DriftEstimate EstimationStage::step(const FrameInput& frame, std::int64_t n
   if (!image.valid() || image.width != width_ || image.height != height_) {
     ++refused_frames_;  // never selected, never estimated from: as if it had not come
     out.use = msg::FrameUse::kRefused;
-    return out;
+    return false;
   }
-  const msg::Odometry& odometry = frame.odometry;
-  const double distance_m = odometry.distance_m - origin_.distance_m;
+  const double distance_m = frame.odometry.distance_m - origin_.distance_m;
   out.distance_m = distance_m;
-  out.pose = relative(origin_.pose, odometry.pose);
+  out.pose = relative(origin_.pose, frame.odometry.pose);
   out.selection_index = selection_index_;
   if (!selector_.offer(distance_m)) {
     out.use = msg::FrameUse::kSkipped;
-    return out;
+    return false;
   }
   ++selection_index_;
-  const double frame_ds_m = std::max(0.0, distance_m - last_frame_distance_m_);
+  ds_m = std::max(0.0, distance_m - last_frame_distance_m_);
   last_frame_distance_m_ = distance_m;
   if (feedback_.discard_frames) {
     out.use = msg::FrameUse::kDiscardedManeuver;  // frames taken while manoeuvring (Fig. 6)
-    return out;
+    return false;
   }
-  const ProfileCursor::Sample taught = cursor_.at(distance_m);
+  taught = cursor_.at(distance_m);
   if (turning(taught.command.angular_radps)) {
     state_ = EstimationState::kPaused;
     out.use = msg::FrameUse::kDiscardedTurn;
-    return out;
+    return false;
   }
   if (state_ == EstimationState::kPaused) {
     timeZero();  // the turn is over: a new time zero, then this frame starts the refill
   }
+  return true;
+}
 
+void EstimationStage::push(const FrameInput& frame, const ProfileCursor::Sample& taught,
+                           double ds_m, msg::DriftEstimate& out) {
   const double offset_rad = wrapAngle(out.pose.theta_rad - taught.pose.theta_rad);
-  const bool stabilizing = nav_.mode == ControlMode::kContinuous && nav_.stabilize;
   if (anchor_pending_) {
     anchor_offset_rad_ = offset_rad;
     anchor_pending_ = false;
   }
   const core::ImageView input =
-      stabilizing ? stabilize(image, wrapAngle(offset_rad - anchor_offset_rad_)) : image;
+      stabilizing_ ? stabilize(frame.image, wrapAngle(offset_rad - anchor_offset_rad_))
+                   : frame.image;
   out.reference_offset_rad = pushOffset(offset_rad);
 
   core::StepPosition position;
   position.index = out.selection_index;
-  position.time_s = profileTimeAt_s(feedback_, odometry.timestamp_ns);
-  position.distance_m = distance_m;
-  const bool ground_ready = pushGround(image, offset_rad);
+  position.time_s = profileTimeAt_s(feedback_, frame.odometry.timestamp_ns);
+  position.distance_m = out.distance_m;
+  const bool ground_ready = pushGround(frame.image, offset_rad);
   const core::DriftResult result = estimator_.step(input, position, route_->teachRoute());
   out.use = msg::FrameUse::kPushed;
   fillEstimate(result, out);
-  judgeConfidence(result, frame_ds_m);
+  judgeConfidence(result, ds_m);
   out.low_confidence = low_confidence_;
   if (!result.valid()) {
-    return out;
+    return;
   }
   if (state_ == EstimationState::kFilling) {
     state_ = EstimationState::kTracking;
@@ -300,7 +313,6 @@ msg::DriftEstimate EstimationStage::step(const FrameInput& frame, std::int64_t n
   if (ground_ready) {
     compareGround(result.teach_index, out);
   }
-  return out;
 }
 
 }  // namespace divsnav::nav

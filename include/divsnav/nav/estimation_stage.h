@@ -93,6 +93,13 @@ class EstimationStage {
   [[nodiscard]] const core::GroundProfile& ground() const { return ground_; }
 
  private:
+  // Selection and the reasons not to estimate from a frame; true when it goes to the stream,
+  // with its taught sample and the distance since the last selected frame.
+  [[nodiscard]] bool admit(const FrameInput& frame, msg::DriftEstimate& out,
+                           ProfileCursor::Sample& taught, double& ds_m);
+  // Stabilisation, the DiVS stream, the drift estimator and the floor for an admitted frame.
+  void push(const FrameInput& frame, const ProfileCursor::Sample& taught, double ds_m,
+            msg::DriftEstimate& out);
   void timeZero();
   [[nodiscard]] bool turning(double taught_turn_radps) const;
   [[nodiscard]] core::ImageView stabilize(const core::ImageView& frame, double delta_rad);
@@ -137,7 +144,9 @@ class EstimationStage {
   int window_head_ = 0;
   int window_count_ = 0;
 
-  // Heading stabilisation: anchor offset, column map and the remapped frame.
+  // Heading stabilisation (continuous mode with NavParams::stabilize): anchor offset, column
+  // map and the remapped frame.
+  bool stabilizing_ = false;
   bool anchor_pending_ = true;
   double anchor_offset_rad_ = 0.0;
   double focal_px_ = 0.0;
