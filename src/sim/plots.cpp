@@ -305,7 +305,8 @@ bool plotLikelihood(const std::string& path, const std::vector<EstimateRow>& row
     cv::cvtColor(scaled, coloured, cv::COLOR_GRAY2BGR);
     coloured.copyTo(axes.image()(area));
     for (std::size_t c = 0; c < rows.size(); ++c) {
-      axes.dot(static_cast<double>(c) + 0.5, rows[c].estimate.shift_columns, cv::Scalar(0, 0, 255), 2);
+      axes.dot(static_cast<double>(c) + 0.5, rows[c].estimate.shift_columns, cv::Scalar(0, 0, 255),
+               2);
     }
   }
   return axes.save(path, error);
