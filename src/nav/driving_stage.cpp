@@ -170,21 +170,21 @@ void DrivingStage::steerToEstimate(const msg::DriftEstimate& estimate) {
   }
 }
 
-void DrivingStage::startManeuver(const Pose2& now, double delta_theta_deg, double delta_y_m) {
+void DrivingStage::startManeuver(const msg::Pose2& now, double delta_theta_deg, double delta_y_m) {
   maneuver_goal_ =
-      compose(now, Pose2{nav_.maneuver_length_m, -delta_y_m, -delta_theta_deg * kRadPerDeg});
+      compose(now, msg::Pose2{nav_.maneuver_length_m, -delta_y_m, -delta_theta_deg * kRadPerDeg});
   maneuver_phase_ = ManeuverPhase::kDrive;
   ++maneuver_count_;
   state_ = DrivingState::kManeuver;
 }
 
-Twist DrivingStage::maneuverCommand(const Pose2& now, double speed_mps) {
-  Twist out;
+msg::Twist DrivingStage::maneuverCommand(const msg::Pose2& now, double speed_mps) {
+  msg::Twist out;
   if (maneuver_phase_ == ManeuverPhase::kDrive) {
-    const Pose2 goal = relative(now, maneuver_goal_);  // goal in the robot's frame
+    const msg::Pose2 goal = relative(now, maneuver_goal_);  // goal in the robot's frame
     const double reach = std::hypot(goal.x_m, goal.y_m);
     // Progress along the goal heading: ≥ 0 once the robot has passed the goal's line.
-    const Pose2 robot_in_goal = relative(maneuver_goal_, now);
+    const msg::Pose2 robot_in_goal = relative(maneuver_goal_, now);
     if (reach < kManeuverReach_m || robot_in_goal.x_m >= 0.0) {
       maneuver_phase_ = ManeuverPhase::kTurn;
     } else {
@@ -251,7 +251,7 @@ double DrivingStage::steer(double offset_rad, double ds_m) {
 
 DrivingStage::ProfileCommand DrivingStage::profileCommand(const msg::Odometry& odometry) {
   ProfileCommand result;
-  Twist& out = result.out;
+  msg::Twist& out = result.out;
   const double distance_m = odometry.distance_m - origin_.distance_m;
   if (distance_m >= route_->length_m()) {
     state_ = DrivingState::kFinished;
@@ -261,7 +261,7 @@ DrivingStage::ProfileCommand DrivingStage::profileCommand(const msg::Odometry& o
   const ProfileCursor::Sample taught = cursor_.at(distance_m);
   const double speed_mps = std::max(taught.command.linear_mps, kMinProfileSpeed_mps);
   result.speed_mps = speed_mps;
-  const Pose2 pose = relative(origin_.pose, odometry.pose);
+  const msg::Pose2 pose = relative(origin_.pose, odometry.pose);
 
   if (state_ == DrivingState::kManeuver) {
     out = maneuverCommand(pose, speed_mps);

@@ -14,19 +14,20 @@ double wrapAngle(double angle_rad) {
   return wrapped - std::numbers::pi;
 }
 
-Pose2 compose(const Pose2& base, const Pose2& delta) {
+msg::Pose2 compose(const msg::Pose2& base, const msg::Pose2& delta) {
   const double c = std::cos(base.theta_rad);
   const double s = std::sin(base.theta_rad);
-  return Pose2{base.x_m + c * delta.x_m - s * delta.y_m, base.y_m + s * delta.x_m + c * delta.y_m,
-               wrapAngle(base.theta_rad + delta.theta_rad)};
+  return msg::Pose2{base.x_m + c * delta.x_m - s * delta.y_m,
+                    base.y_m + s * delta.x_m + c * delta.y_m,
+                    wrapAngle(base.theta_rad + delta.theta_rad)};
 }
 
-Pose2 relative(const Pose2& base, const Pose2& pose) {
+msg::Pose2 relative(const msg::Pose2& base, const msg::Pose2& pose) {
   const double c = std::cos(base.theta_rad);
   const double s = std::sin(base.theta_rad);
   const double dx = pose.x_m - base.x_m;
   const double dy = pose.y_m - base.y_m;
-  return Pose2{c * dx + s * dy, -s * dx + c * dy, wrapAngle(pose.theta_rad - base.theta_rad)};
+  return msg::Pose2{c * dx + s * dy, -s * dx + c * dy, wrapAngle(pose.theta_rad - base.theta_rad)};
 }
 
 }  // namespace divsnav::nav

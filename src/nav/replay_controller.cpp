@@ -54,7 +54,7 @@ std::optional<std::string> ReplayController::configure(const core::DivsParams& d
   return driving_.configure(divs, nav);
 }
 
-bool ReplayController::start(const Route* route, const OdometrySample& origin) {
+bool ReplayController::start(const Route* route, const msg::Odometry& origin) {
   started_ = false;
   driving_.stop();
   if (!estimation_.start(route, origin)) {
@@ -112,7 +112,7 @@ ReplayFrameInfo ReplayController::onFrame(const FrameInput& frame) {
 }
 
 ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
-                                          const OdometrySample& odometry) {
+                                          const msg::Odometry& odometry) {
   FrameInput input;
   input.image = frame;
   input.meta.timestamp_ns = odometry.timestamp_ns;
@@ -122,7 +122,7 @@ ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
   return onFrame(input);
 }
 
-VelocityCommand ReplayController::command(const OdometrySample& odometry) {
+msg::Twist ReplayController::command(const msg::Odometry& odometry) {
   if (!started_) {
     return {};
   }

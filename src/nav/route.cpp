@@ -66,8 +66,8 @@ void Route::clear() {
   ground_scales_.clear();
 }
 
-bool Route::appendProfile(double time_s, double distance_m, const Pose2& pose,
-                          const VelocityCommand& command) {
+bool Route::appendProfile(double time_s, double distance_m, const msg::Pose2& pose,
+                          const msg::Twist& command) {
   if (profile_distance_m_.size() >= capacity_) {
     return false;
   }
@@ -114,14 +114,14 @@ std::size_t Route::bytesPerFrame() const {
          coded(bins_) + coded(ground_bins_);
 }
 
-Pose2 Route::pose(std::size_t i) const {
+msg::Pose2 Route::pose(std::size_t i) const {
   const PoseCommand& e = profile_pose_command_[i];
-  return Pose2{e.x_m, e.y_m, e.theta_rad};
+  return msg::Pose2{e.x_m, e.y_m, e.theta_rad};
 }
 
-VelocityCommand Route::command(std::size_t i) const {
+msg::Twist Route::command(std::size_t i) const {
   const PoseCommand& e = profile_pose_command_[i];
-  return VelocityCommand{e.linear_mps, e.angular_radps};
+  return msg::Twist{e.linear_mps, e.angular_radps};
 }
 
 core::TeachRoute Route::teachRoute() const {
@@ -164,10 +164,10 @@ ProfileCursor::Sample ProfileCursor::at(double distance_m) {
   }
   const double span = distances[i + 1] - distances[i];
   const double a = span > 0.0 ? (distance_m - distances[i]) / span : 0.0;
-  const VelocityCommand c0 = route_->command(i);
-  const VelocityCommand c1 = route_->command(i + 1);
-  const Pose2 p0 = route_->pose(i);
-  const Pose2 p1 = route_->pose(i + 1);
+  const msg::Twist c0 = route_->command(i);
+  const msg::Twist c1 = route_->command(i + 1);
+  const msg::Pose2 p0 = route_->pose(i);
+  const msg::Pose2 p1 = route_->pose(i + 1);
   Sample out;
   out.command.linear_mps = c0.linear_mps + a * (c1.linear_mps - c0.linear_mps);
   out.command.angular_radps = c0.angular_radps + a * (c1.angular_radps - c0.angular_radps);

@@ -36,7 +36,7 @@ std::optional<std::string> TeachRecorder::configure(const core::DivsParams& divs
   return std::nullopt;
 }
 
-void TeachRecorder::start(const OdometrySample& origin) {
+void TeachRecorder::start(const msg::Odometry& origin) {
   if (!configured_) {
     return;
   }
@@ -55,8 +55,8 @@ TeachFrameResult TeachRecorder::step(const FrameInput& frame, std::int64_t now_n
   return offer(frame.image, frame.odometry, operator_command_.twist);
 }
 
-TeachFrameResult TeachRecorder::offer(const core::ImageView& frame, const OdometrySample& odometry,
-                                      const VelocityCommand& command) {
+TeachFrameResult TeachRecorder::offer(const core::ImageView& frame, const msg::Odometry& odometry,
+                                      const msg::Twist& command) {
   if (!recording_) {
     return TeachFrameResult::kNotStarted;
   }
@@ -72,7 +72,7 @@ TeachFrameResult TeachRecorder::offer(const core::ImageView& frame, const Odomet
     return TeachFrameResult::kRouteFull;
   }
   const double time_s = core::nsToS(odometry.timestamp_ns - origin_.timestamp_ns);
-  const Pose2 pose = relative(origin_.pose, odometry.pose);
+  const msg::Pose2 pose = relative(origin_.pose, odometry.pose);
 
   // Turn rate actually driven since the last selected frame, as the encoders saw it.
   double measured_turn_radps = 0.0;

@@ -24,14 +24,14 @@ double CameraModel::principalV_px() const {
   return 0.5 * height;
 }
 
-Pose2D CameraModel::cameraPose(const Pose2D& robot) const {
+msg::Pose2 CameraModel::cameraPose(const msg::Pose2& robot) const {
   return {robot.x_m + forward_offset_m * std::cos(robot.theta_rad),
           robot.y_m + forward_offset_m * std::sin(robot.theta_rad), robot.theta_rad};
 }
 
-bool CameraModel::project(const Pose2D& robot, double x, double y, double z, double& u,
+bool CameraModel::project(const msg::Pose2& robot, double x, double y, double z, double& u,
                           double& v) const {
-  const Pose2D cam = cameraPose(robot);
+  const msg::Pose2 cam = cameraPose(robot);
   const double c = std::cos(cam.theta_rad);
   const double s = std::sin(cam.theta_rad);
   const double dx = x - cam.x_m;

@@ -40,16 +40,16 @@ constexpr std::int64_t kOdometryMaxHold_ns = 25'000'000;
 /// position and the polyline heading there.
 class PathProjector {
  public:
-  PathProjector(const std::vector<Pose2D>& path, const std::vector<double>& arc)
+  PathProjector(const std::vector<msg::Pose2>& path, const std::vector<double>& arc)
       : path_(path), arc_(arc) {}
 
   struct Projection {
     double along_m = 0.0;
     double lateral_m = 0.0;
-    Pose2D on_path;
+    msg::Pose2 on_path;
   };
 
-  Projection project(const Pose2D& p) const {
+  Projection project(const msg::Pose2& p) const {
     Projection best;
     double best_d2 = std::numeric_limits<double>::infinity();
     const std::size_t n = path_.size();
@@ -75,14 +75,14 @@ class PathProjector {
         const double len = std::sqrt(len2);
         best.along_m = arc_[i] + u * len;
         best.lateral_m = (dx * (p.y_m - ay) - dy * (p.x_m - ax)) / len;
-        best.on_path = Pose2D{qx, qy, std::atan2(dy, dx)};
+        best.on_path = msg::Pose2{qx, qy, std::atan2(dy, dx)};
       }
     }
     return best;
   }
 
  private:
-  const std::vector<Pose2D>& path_;
+  const std::vector<msg::Pose2>& path_;
   const std::vector<double>& arc_;
 };
 
@@ -97,7 +97,7 @@ struct Rig {
   hw::OdometryReceiver receiver;
   hw::WheelCommandSender sender;
   nav::OdometryHistory history;
-  nav::OdometrySample odometry;
+  msg::Odometry odometry;
 
   Rig(const Scenario& s, const RobotConfig& robot_config)
       : robot(robot_config, firmware::FirmwareModelConfig{}, &bus),
@@ -106,7 +106,7 @@ struct Rig {
         sender(bus, hw::MotorControllerConfig{}, s.robot.geometry) {}
 
   bool setUp(const Scenario& s, const World& world, const Conditions& conditions,
-             const Pose2D& start, std::string* error) {
+             const msg::Pose2& start, std::string* error) {
     if (!renderer.configure(world, s.camera, conditions, error)) {
       return false;
     }
@@ -150,7 +150,7 @@ struct Rig {
   }
   [[nodiscard]] bool odometryValid() const { return receiver.samples() >= 2; }
 
-  void send(const nav::VelocityCommand& command) {
+  void send(const msg::Twist& command) {
     (void)sender.send(msg::VelocityCommand{robot.timeNs(), command, msg::CommandSource::kReplay},
                       robot.timeNs());
   }
@@ -162,12 +162,12 @@ struct Rig {
 /// (expressed relative to the robot's start pose) at the teach speed, then a stop.
 class Operator {
  public:
-  Operator(const Scenario& s, const Pose2D& start)
+  Operator(const Scenario& s, const msg::Pose2& start)
       : speed_mps_(s.teach_speed_mps), turn_rad_(s.teach_initial_turn_deg * kRadPerDeg) {
-    const std::vector<Pose2D> local = routePolyline(s.route, 0.02);
+    const std::vector<msg::Pose2> local = routePolyline(s.route, 0.02);
     path_.reserve(local.size());
-    const nav::Pose2 base = (start);
-    for (const Pose2D& p : local) {
+    const msg::Pose2 base = (start);
+    for (const msg::Pose2& p : local) {
       path_.push_back((nav::compose(base, (p))));
     }
     arc_.assign(path_.size(), 0.0);
@@ -181,14 +181,14 @@ class Operator {
   }
 
   /// Rotates the route about the start by the initial turn once the turn is done.
-  nav::VelocityCommand command(const Pose2D& pose) {
+  msg::Twist command(const msg::Pose2& pose) {
     if (turning_) {
       const double error = nav::wrapAngle(turn_target_rad_ - pose.theta_rad);
       if (std::abs(error) < 0.05 * kRadPerDeg) {
         turning_ = false;
         rotate(pose);
       } else {
-        return nav::VelocityCommand{0.0, std::clamp(2.0 * error, -0.4, 0.4)};
+        return msg::Twist{0.0, std::clamp(2.0 * error, -0.4, 0.4)};
       }
     }
     // Nearest point, searched forward from the last one.
@@ -204,12 +204,12 @@ class Operator {
     const double remaining = length_m_ - along;
     // Target point one lookahead ahead (beyond the end: along the last heading).
     const double target_arc = along + kLookahead_m;
-    Pose2D target;
+    msg::Pose2 target;
     if (target_arc >= length_m_) {
-      const Pose2D& last = path_.back();
+      const msg::Pose2& last = path_.back();
       const double extra = target_arc - length_m_;
-      target = Pose2D{last.x_m + extra * std::cos(last.theta_rad),
-                      last.y_m + extra * std::sin(last.theta_rad), 0.0};
+      target = msg::Pose2{last.x_m + extra * std::cos(last.theta_rad),
+                          last.y_m + extra * std::sin(last.theta_rad), 0.0};
     } else {
       std::size_t j = index_;
       while (j + 1 < path_.size() && arc_[j] < target_arc) {
@@ -217,24 +217,24 @@ class Operator {
       }
       target = path_[j];
     }
-    const nav::Pose2 local = nav::relative((pose), (target));
+    const msg::Pose2 local = nav::relative((pose), (target));
     const double l2 = local.x_m * local.x_m + local.y_m * local.y_m;
     const double curvature = l2 > 1e-9 ? 2.0 * local.y_m / l2 : 0.0;
     // Slow down over the last 10 cm so the stop lands on the end.
     const double v = std::min(speed_mps_, std::max(0.05, remaining * 3.0));
-    return nav::VelocityCommand{v, v * curvature};
+    return msg::Twist{v, v * curvature};
   }
   bool done() const { return done_; }
   double length_m() const { return length_m_; }
 
  private:
   static constexpr double kLookahead_m = 0.4;
-  static double dist2(const Pose2D& a, const Pose2D& b) {
+  static double dist2(const msg::Pose2& a, const msg::Pose2& b) {
     return (a.x_m - b.x_m) * (a.x_m - b.x_m) + (a.y_m - b.y_m) * (a.y_m - b.y_m);
   }
-  void rotate(const Pose2D& pose) {
-    const nav::Pose2 start = (path_.front());
-    for (Pose2D& p : path_) {
+  void rotate(const msg::Pose2& pose) {
+    const msg::Pose2 start = (path_.front());
+    for (msg::Pose2& p : path_) {
       p = (nav::compose((pose), nav::relative(start, (p))));
     }
   }
@@ -244,7 +244,7 @@ class Operator {
   double turn_target_rad_ = 0.0;
   bool turning_ = false;
   bool done_ = false;
-  std::vector<Pose2D> path_;
+  std::vector<msg::Pose2> path_;
   std::vector<double> arc_;
   double length_m_ = 0.0;
   std::size_t index_ = 0;
@@ -270,7 +270,7 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
                                       std::string* error) {
   TeachResult result;
   Rig rig(s, s.robot);
-  if (!rig.setUp(s, world, s.teach_conditions, Pose2D{}, error)) {
+  if (!rig.setUp(s, world, s.teach_conditions, msg::Pose2{}, error)) {
     return std::nullopt;
   }
   nav::TeachRecorder recorder;
@@ -286,18 +286,18 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
   if (!options.save_frames_dir.empty() && !writer.open(options.save_frames_dir, error)) {
     return std::nullopt;
   }
-  Operator op(s, Pose2D{});
+  Operator op(s, msg::Pose2{});
   bool started = false;
-  nav::VelocityCommand command;
+  msg::Twist command;
   const double timeout_s = 5.0 + 4.0 * length / s.teach_speed_mps;
   while (rig.timeS() < timeout_s) {
     rig.advance();
-    const Pose2D truth = rig.robot.pose();
+    const msg::Pose2 truth = rig.robot.pose();
     if (!rig.odometryValid()) {
       rig.send({});
       continue;
     }
-    const nav::OdometrySample odo = rig.odometry;
+    const msg::Odometry odo = rig.odometry;
     hw::CameraFrame frame{};
     if (rig.camera.read(frame, 0) == hw::Status::kOk) {
       ++result.frames;
@@ -308,7 +308,7 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
           ++result.selected_frames;
           const auto& route = recorder.route();
           const std::size_t i = route.profileSize() - 1;
-          const nav::Pose2 pose = route.pose(i);
+          const msg::Pose2 pose = route.pose(i);
           if (writer.isOpen() &&
               !writer.write(frame.image,
                             {"", route.profileTime_s()[i], route.profileDistance_m()[i], pose.x_m,
@@ -395,11 +395,11 @@ std::optional<std::vector<EstimateRow>> ClosedLoop::compare(const Scenario& othe
   estimator.restart();
   core::FrameSelector selector(other.divs.selection_distance_m);
   bool have_origin = false;
-  nav::OdometrySample origin;
+  msg::Odometry origin;
   const core::TeachRoute teach = reference.route.teachRoute();
   std::size_t selected = 0;
   auto observe = [&](const nav::FrameInput& frame) {
-    const nav::OdometrySample& odo = frame.odometry;
+    const msg::Odometry& odo = frame.odometry;
     if (!have_origin) {
       origin = odo;
       have_origin = true;
@@ -441,8 +441,8 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
                                                std::string* error) {
   ReplayResult result;
   Rig rig(s, replayRobot(s));
-  const Pose2D start =
-      (nav::compose((teach.start_pose), nav::Pose2{0.0, s.replay_lateral_offset_m,
+  const msg::Pose2 start =
+      (nav::compose((teach.start_pose), msg::Pose2{0.0, s.replay_lateral_offset_m,
                                                    s.replay_heading_offset_deg * kRadPerDeg}));
   if (!rig.setUp(s, world, s.replay_conditions, start, error)) {
     return std::nullopt;
@@ -457,12 +457,12 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
     return std::nullopt;
   }
   const PathProjector projector(teach.true_path, teach.true_arc_m);
-  const nav::Pose2 believed_start = (teach.start_pose);
+  const msg::Pose2 believed_start = (teach.start_pose);
   const SimCamera::Fault fault = s.replay_camera_fault == "frozen"  ? SimCamera::Fault::kFrozen
                                  : s.replay_camera_fault == "blank" ? SimCamera::Fault::kBlank
                                                                     : SimCamera::Fault::kNone;
   bool started = false;
-  nav::OdometrySample origin;
+  msg::Odometry origin;
   PathRow last;
   const double timeout_s = 2.0 + s.timeout_factor * std::max(teach.duration_s, 1.0);
   while (rig.timeS() < timeout_s) {
@@ -471,7 +471,7 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
       rig.send({});
       continue;
     }
-    const nav::OdometrySample odo = rig.odometry;
+    const msg::Odometry odo = rig.odometry;
     if (!started) {
       if (!controller.start(&teach.route, odo)) {
         *error = std::string("replay: the taught route cannot be replayed: ") +
@@ -520,7 +520,7 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
         last.confidence = info.confidence;
       }
     }
-    const nav::VelocityCommand command = controller.command(odo);
+    const msg::Twist command = controller.command(odo);
     rig.send(command);
 
     PathRow row = last;
@@ -568,7 +568,7 @@ RunMetrics ClosedLoop::metrics(const TeachResult& teach, const ReplayResult& rep
   m.final_heading_error_deg =
       nav::wrapAngle(end.truth.theta_rad - p.on_path.theta_rad) * kDegPerRad;
   m.final_along_track_error_m = p.along_m - m.route_length_m;
-  const Pose2D& teach_end = teach.true_path.back();
+  const msg::Pose2& teach_end = teach.true_path.back();
   m.final_position_error_m =
       std::hypot(end.truth.x_m - teach_end.x_m, end.truth.y_m - teach_end.y_m);
   return m;

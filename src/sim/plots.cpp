@@ -203,13 +203,13 @@ bool writeEstimatesCsv(const std::string& path, const std::vector<EstimateRow>& 
 bool plotPaths(const std::string& path, const TeachResult& teach,
                const std::vector<PathSeries>& replays, std::string* error) {
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
-  auto extend = [&](const Pose2D& p) {
+  auto extend = [&](const msg::Pose2& p) {
     x0 = std::min(x0, p.x_m);
     x1 = std::max(x1, p.x_m);
     y0 = std::min(y0, p.y_m);
     y1 = std::max(y1, p.y_m);
   };
-  for (const Pose2D& p : teach.true_path) {
+  for (const msg::Pose2& p : teach.true_path) {
     extend(p);
   }
   for (const PathSeries& s : replays) {
@@ -222,7 +222,7 @@ bool plotPaths(const std::string& path, const TeachResult& teach,
             "Paths from above (Fig. 12): teach dashed, replays solid, odometry thin", "x [m]",
             "y [m]");
   std::vector<cv::Point2d> points;
-  for (const Pose2D& p : teach.true_path) {
+  for (const msg::Pose2& p : teach.true_path) {
     points.emplace_back(p.x_m, p.y_m);
   }
   axes.line(points, cv::Scalar(0, 0, 0), 2, true);

@@ -81,7 +81,7 @@ double shadeFor(double nx, double ny, double lx, double ly) {
 /// One frame's camera pose and how many of the shadow casters it sees (the first nshadow of
 /// State::frame_shadows, the first nquad of State::frame_quads).
 struct FrameView {
-  Pose2D cam;            // camera pose, world frame
+  msg::Pose2 cam;        // camera pose, world frame
   double c = 1, sn = 0;  // cos and sin of cam.theta_rad
   std::size_t nshadow = 0;
   std::size_t nquad = 0;
@@ -185,7 +185,7 @@ struct Renderer::State {
 
   /// The camera pose of \a robot; moves the movers to \a time_s and lists the shadow casters
   /// in front of the camera.
-  FrameView placeFrame(const Pose2D& robot, double time_s);
+  FrameView placeFrame(const msg::Pose2& robot, double time_s);
   /// 1. Every row of \a out: floor (with shadows), ceiling, sky or haze.
   void drawPlanes(const FrameView& v, std::span<std::uint8_t> out);
   /// 2. Collects each canvas column's nearest kMaxHitsPerColumn surface hits.
@@ -644,7 +644,7 @@ void Renderer::State::collectShadows(FrameView& v) {
   }
 }
 
-FrameView Renderer::State::placeFrame(const Pose2D& robot, double time_s) {
+FrameView Renderer::State::placeFrame(const msg::Pose2& robot, double time_s) {
   FrameView v;
   v.cam = camera.cameraPose(robot);
   v.c = std::cos(v.cam.theta_rad);
@@ -843,7 +843,7 @@ void Renderer::State::addHit(int col, double depth, double u_m, double shade,
 }
 
 void Renderer::State::castSegment(const CastSurface& cs, const FrameView& v) {
-  const Pose2D& cam = v.cam;
+  const msg::Pose2& cam = v.cam;
   if (cs.one_sided && (cam.x_m - cs.x0) * cs.nx + (cam.y_m - cs.y0) * cs.ny >= 0) {
     return;  // a back face: the camera is on the inner (left) side of the outline
   }
@@ -1142,7 +1142,7 @@ void Renderer::State::applySensor(double time_s, std::span<std::uint8_t> out) {
   }
 }
 
-bool Renderer::render(const Pose2D& robot, double time_s, std::span<std::uint8_t> out) {
+bool Renderer::render(const msg::Pose2& robot, double time_s, std::span<std::uint8_t> out) {
   if (!state_) {
     return false;
   }

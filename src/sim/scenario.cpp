@@ -301,9 +301,9 @@ std::optional<Scenario> loadScenario(const std::string& path, std::string* error
   return scenario;
 }
 
-std::vector<Pose2D> routePolyline(const std::vector<RouteSegment>& route, double step_m) {
-  std::vector<Pose2D> points;
-  Pose2D p;
+std::vector<msg::Pose2> routePolyline(const std::vector<RouteSegment>& route, double step_m) {
+  std::vector<msg::Pose2> points;
+  msg::Pose2 p;
   points.push_back(p);
   for (const RouteSegment& seg : route) {
     if (seg.turn_deg == 0.0) {

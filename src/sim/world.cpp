@@ -585,7 +585,7 @@ std::optional<World> World::generate(const WorldConfig& config, std::string* err
     return std::nullopt;
   };
   std::vector<Vec2> pts;
-  for (const Pose2D& p : config.route) {
+  for (const msg::Pose2& p : config.route) {
     if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) {
       return fail("world route has a non-finite point");
     }

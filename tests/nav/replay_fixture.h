@@ -30,11 +30,11 @@ Route teachStraight(const core::DivsParams& divs, const NavParams& nav, int fram
     return {};
   }
   SyntheticSequence sequence;
-  recorder.start(OdometrySample{});
+  recorder.start(msg::Odometry{});
   for (int k = 0; k < frames; ++k) {
     const double d = kFrameSpacing_m * k;
-    OdometrySample odo{static_cast<std::int64_t>(d / 0.3 * 1e9), d, Pose2{d, 0.0, 0.0}};
-    (void)recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, turn(d)});
+    msg::Odometry odo{static_cast<std::int64_t>(d / 0.3 * 1e9), d, msg::Pose2{d, 0.0, 0.0}};
+    (void)recorder.offer(sequence.frame(k, 0), odo, msg::Twist{0.3, turn(d)});
   }
   return recorder.takeRoute();
 }
@@ -81,7 +81,7 @@ class ReplayDriver {
   /// Advances 10 ms: command, integrate, maybe a frame. \return the frame info (selected false
   /// when no frame was due).
   ReplayFrameInfo tick() {
-    const VelocityCommand c = controller_.command(odometry_);
+    const msg::Twist c = controller_.command(odometry_);
     last_command_ = c;
     integrateUnicycle(odometry_, c);
     ReplayFrameInfo info;
@@ -106,16 +106,16 @@ class ReplayDriver {
   }
   void setShift(int shift_px) { shift_px_ = shift_px; }
   void setFault(CameraFault fault) { fault_ = fault; }
-  const OdometrySample& odometry() const { return odometry_; }
-  const VelocityCommand& lastCommand() const { return last_command_; }
+  const msg::Odometry& odometry() const { return odometry_; }
+  const msg::Twist& lastCommand() const { return last_command_; }
 
  private:
   ReplayController& controller_;
   int shift_px_;
   SyntheticSequence sequence_;
-  OdometrySample odometry_{};
+  msg::Odometry odometry_{};
   double next_frame_m_ = 0.0;
-  VelocityCommand last_command_{};
+  msg::Twist last_command_{};
   CameraFault fault_ = CameraFault::kNone;
   int frozen_k_ = 0;
   std::vector<std::uint8_t> blank_;

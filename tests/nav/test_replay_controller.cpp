@@ -70,7 +70,7 @@ TEST(ReplayController, PaperModeManoeuvresToTheRelativeGoalThenRefillsBlind) {
   EXPECT_NEAR(info.delta_y_m, 0.03, 1e-9);
   EXPECT_TRUE(info.maneuver_started);
   EXPECT_EQ(controller.state(), ReplayState::kManeuver);
-  const Pose2 start = driver.odometry().pose;
+  const msg::Pose2 start = driver.odometry().pose;
 
   // AND while manoeuvring it turns right and discards every frame
   driver.setShift(0);
@@ -85,7 +85,7 @@ TEST(ReplayController, PaperModeManoeuvresToTheRelativeGoalThenRefillsBlind) {
   EXPECT_TRUE(turned_right);
   // AND it ends at the goal (x + L, y − Δy, θ − Δθ) with a new time zero
   ASSERT_EQ(controller.state(), ReplayState::kFilling);
-  const Pose2 end = relative(start, driver.odometry().pose);
+  const msg::Pose2 end = relative(start, driver.odometry().pose);
   EXPECT_NEAR(end.theta_rad, -3.0 * kDeg, nav.maneuver_heading_tolerance_deg * kDeg + 1e-3);
   EXPECT_NEAR(end.x_m, nav.maneuver_length_m, 0.03);
   EXPECT_NEAR(end.y_m, -0.03, 0.02);
@@ -390,7 +390,7 @@ TEST(ReplayController, AFrameOfAnotherSizeIsRefusedNotEstimated) {
   ASSERT_EQ(controller.state(), ReplayState::kTracking);
   // WHEN a frame of another size comes, well past the selection distance
   std::vector<std::uint8_t> small(50 * 20, 9);
-  OdometrySample odo = driver.odometry();
+  msg::Odometry odo = driver.odometry();
   odo.distance_m += 0.05;
   const ReplayFrameInfo info = controller.onFrame(core::ImageView{small.data(), 50, 20, 50}, odo);
   // THEN it is refused and counted: not selected, no estimate from the stale stream

@@ -72,8 +72,8 @@ TEST(ProfileCursor, InterpolatesCommandAndPoseByDistance) {
   // GIVEN a profile at 0 m (0.2 m/s, 0 rad/s, x 0) and 1 m (0.4 m/s, 0.1 rad/s, x 1, θ 0.2)
   Route route;
   route.reserve(4, 2);
-  ASSERT_TRUE(route.appendProfile(0.0, 0.0, Pose2{0.0, 0.0, 0.0}, VelocityCommand{0.2, 0.0}));
-  ASSERT_TRUE(route.appendProfile(5.0, 1.0, Pose2{1.0, 0.0, 0.2}, VelocityCommand{0.4, 0.1}));
+  ASSERT_TRUE(route.appendProfile(0.0, 0.0, msg::Pose2{0.0, 0.0, 0.0}, msg::Twist{0.2, 0.0}));
+  ASSERT_TRUE(route.appendProfile(5.0, 1.0, msg::Pose2{1.0, 0.0, 0.2}, msg::Twist{0.4, 0.1}));
   ProfileCursor cursor(&route);
   // WHEN read at 0.25 m THEN values are a quarter of the way
   const ProfileCursor::Sample s = cursor.at(0.25);
@@ -95,12 +95,12 @@ TEST(TeachRecorder, RecordsVectorsOnceTheStreamHoldsWBinaryImages) {
   ASSERT_FALSE(recorder.configure(divs, NavParams{}, test::SyntheticSequence::kWidth,
                                   test::SyntheticSequence::kHeight, 100));
   test::SyntheticSequence sequence;
-  recorder.start(OdometrySample{1'000'000'000, 3.0, Pose2{1.0, 2.0, 0.5}});
+  recorder.start(msg::Odometry{1'000'000'000, 3.0, msg::Pose2{1.0, 2.0, 0.5}});
   std::vector<TeachFrameResult> results;
   for (int k = 0; k < 12; ++k) {
-    OdometrySample odo{1'000'000'000 + k * 66'000'000LL, 3.0 + 0.02 * k,
-                       Pose2{1.0 + 0.02 * k * 0.8776, 2.0 + 0.02 * k * 0.4794, 0.5}};
-    results.push_back(recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, 0.0}));
+    msg::Odometry odo{1'000'000'000 + k * 66'000'000LL, 3.0 + 0.02 * k,
+                      msg::Pose2{1.0 + 0.02 * k * 0.8776, 2.0 + 0.02 * k * 0.4794, 0.5}};
+    results.push_back(recorder.offer(sequence.frame(k, 0), odo, msg::Twist{0.3, 0.0}));
   }
   // THEN the first frame is selected (eq. 1) and it and the next w − 1 frames only add
   // profile entries (w binary images need w + 1 frames)
@@ -139,26 +139,26 @@ TEST(TeachRecorder, RefusesFramesOfAnotherSize) {
   ASSERT_FALSE(recorder.configure(divs, NavParams{}, test::SyntheticSequence::kWidth,
                                   test::SyntheticSequence::kHeight, 100));
   test::SyntheticSequence sequence;
-  recorder.start(OdometrySample{});
+  recorder.start(msg::Odometry{});
   int k = 0;
   for (; k < 6; ++k) {
-    OdometrySample odo{k * 66'000'000LL, 0.02 * k, Pose2{0.02 * k, 0.0, 0.0}};
-    (void)recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, 0.0});
+    msg::Odometry odo{k * 66'000'000LL, 0.02 * k, msg::Pose2{0.02 * k, 0.0, 0.0}};
+    (void)recorder.offer(sequence.frame(k, 0), odo, msg::Twist{0.3, 0.0});
   }
   ASSERT_EQ(recorder.route().vectorCount(), 3u);
   // WHEN a frame of another size arrives (a camera that changed its format), selected by
   // distance
   std::vector<std::uint8_t> small(50 * 20, 7);
-  const OdometrySample odo{k * 66'000'000LL, 0.02 * k, Pose2{0.02 * k, 0.0, 0.0}};
+  const msg::Odometry odo{k * 66'000'000LL, 0.02 * k, msg::Pose2{0.02 * k, 0.0, 0.0}};
   const TeachFrameResult result =
-      recorder.offer(core::ImageView{small.data(), 50, 20, 50}, odo, VelocityCommand{0.3, 0.0});
+      recorder.offer(core::ImageView{small.data(), 50, 20, 50}, odo, msg::Twist{0.3, 0.0});
   // THEN it is refused and counted: no profile entry, and above all no stale vector
   EXPECT_EQ(result, TeachFrameResult::kRefused);
   EXPECT_EQ(recorder.refusedFrames(), 1u);
   EXPECT_EQ(recorder.route().profileSize(), 6u);
   EXPECT_EQ(recorder.route().vectorCount(), 3u);
   // AND the next good frame is recorded as usual
-  EXPECT_EQ(recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, 0.0}),
+  EXPECT_EQ(recorder.offer(sequence.frame(k, 0), odo, msg::Twist{0.3, 0.0}),
             TeachFrameResult::kVector);
 }
 
@@ -207,13 +207,13 @@ TEST(TeachRecorder, TurnsResetTheStreamSoNoVectorMixesATurnIn) {
   ASSERT_FALSE(recorder.configure(divs, NavParams{}, test::SyntheticSequence::kWidth,
                                   test::SyntheticSequence::kHeight, 100));
   test::SyntheticSequence sequence;
-  recorder.start(OdometrySample{});
+  recorder.start(msg::Odometry{});
   std::vector<TeachFrameResult> results;
   for (int k = 0; k < 30; ++k) {
     const bool turning = k >= 10 && k < 14;
-    OdometrySample odo{k * 66'000'000LL, 0.02 * k, Pose2{0.02 * k, 0.0, 0.0}};
+    msg::Odometry odo{k * 66'000'000LL, 0.02 * k, msg::Pose2{0.02 * k, 0.0, 0.0}};
     results.push_back(
-        recorder.offer(sequence.frame(k, 0), odo, VelocityCommand{0.3, turning ? 0.3 : 0.0}));
+        recorder.offer(sequence.frame(k, 0), odo, msg::Twist{0.3, turning ? 0.3 : 0.0}));
   }
   // THEN frames in the turn, and the w frames after it, carry no vector
   for (int k = 10; k < 19; ++k) {

@@ -182,7 +182,7 @@ TEST(StagesLockstep, TheControllerIsTheLockstepRun) {
   std::size_t differing = 0;
   for (const msg::VelocityCommand& e : expected) {
     (void)driver.tick();
-    const VelocityCommand& c = driver.lastCommand();
+    const msg::Twist& c = driver.lastCommand();
     differing += std::memcmp(&c, &e.twist, sizeof c) == 0 ? 0 : 1;
   }
   EXPECT_EQ(differing, 0U);

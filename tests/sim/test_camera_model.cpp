@@ -23,7 +23,7 @@ TEST(CameraModel, FocalLengthOfTheDefaultCamera) {
 TEST(CameraModel, ProjectsKnownPointsToHandComputedPixels) {
   // GIVEN the robot at the origin looking along +x, camera 0.5 m up
   const CameraModel cam;
-  const Pose2D robot{0.0, 0.0, 0.0};
+  const msg::Pose2 robot{0.0, 0.0, 0.0};
   double u = 0, v = 0;
   // WHEN a point straight ahead at camera height THEN it lands on the principal point
   ASSERT_TRUE(cam.project(robot, 10.0, 0.0, 0.5, u, v));
@@ -45,7 +45,7 @@ TEST(CameraModel, ProjectsKnownPointsToHandComputedPixels) {
 TEST(CameraModel, FollowsTheRobotPose) {
   // GIVEN the robot at (1, 2) heading +y (90 deg)
   const CameraModel cam;
-  const Pose2D robot{1.0, 2.0, 0.5 * std::numbers::pi};
+  const msg::Pose2 robot{1.0, 2.0, 0.5 * std::numbers::pi};
   double u = 0, v = 0;
   // WHEN a point 10 m further along +y THEN it is dead ahead
   ASSERT_TRUE(cam.project(robot, 1.0, 12.0, 0.5, u, v));
@@ -108,7 +108,7 @@ TEST(CameraModel, ForwardOffsetMovesTheOpticalCentre) {
   // WHEN a point 10 m ahead of the camera and 1 m left THEN f/10 pixels left
   ASSERT_TRUE(cam.project({}, 10.2, 1.0, 0.5, u, v));
   EXPECT_NEAR(u, 320.0 - kF / 10.0, 1e-9);
-  const Pose2D c = cam.cameraPose({1.0, 1.0, std::numbers::pi});
+  const msg::Pose2 c = cam.cameraPose({1.0, 1.0, std::numbers::pi});
   EXPECT_NEAR(c.x_m, 0.8, 1e-12);
   EXPECT_NEAR(c.y_m, 1.0, 1e-12);
 }

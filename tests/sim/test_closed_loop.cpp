@@ -19,7 +19,7 @@ namespace {
 struct Outcome {
   RunMetrics metrics;
   std::size_t rows = 0;
-  Pose2D end;
+  msg::Pose2 end;
   int estimates = 0;
 };
 

@@ -134,8 +134,8 @@ TEST(Renderer, ExtremeCamerasAndPosesStillRender) {
   for (auto preset : {WorldPreset::kCorridor, WorldPreset::kParking}) {
     const World w = generated(preset, 3);
     for (const CameraModel& cam : {wide, narrow, low}) {
-      for (const Pose2D& pose :
-           {Pose2D{0.0, 1.2, 1.0}, Pose2D{5.0, -1.0, -2.0}, Pose2D{9e5, -9e5, 0.3}}) {
+      for (const msg::Pose2& pose :
+           {msg::Pose2{0.0, 1.2, 1.0}, msg::Pose2{5.0, -1.0, -2.0}, msg::Pose2{9e5, -9e5, 0.3}}) {
         // THEN every frame renders (the sanitizer build checks that nothing overflows)
         const auto img = renderOnce(w, cam, {}, pose, 0.0);
         EXPECT_EQ(img.size(),
@@ -179,7 +179,7 @@ TEST(Renderer, DrawsAKnownObjectWhereProjectSaysItIs) {
   cam.pitch_deg = 4.0;
   cam.forward_offset_m = 0.1;
   cam.mount_height_m = 0.6;
-  const Pose2D pose{0.3, -0.2, 0.1};
+  const msg::Pose2 pose{0.3, -0.2, 0.1};
   const auto img = renderOnce(w, cam, {}, pose, 0.0);
   ASSERT_EQ(img.size(), 640u * 480u);
   // WHEN the box's corners are projected
@@ -413,7 +413,7 @@ TEST(Renderer, EveryPresetIsTexturedInEveryImageRegion) {
 
 TEST(Conditions, GainScalesAndGammaDarkensTheImage) {
   const World w = generated(WorldPreset::kCorridor, 3);
-  const Pose2D pose{1.0, 0.0, 0.0};
+  const msg::Pose2 pose{1.0, 0.0, 0.0};
   const auto base = renderOnce(w, {}, {}, pose, 0.0);
   // GIVEN half the illumination THEN the mean halves (up to rounding)
   Conditions dim;

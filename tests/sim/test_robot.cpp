@@ -91,7 +91,7 @@ TEST(VirtualRobot, DrivesStraightAndOdometryAgreesWhenNothingIsWrong) {
   Drive drive(RobotConfig{});
   drive.run(5.0, 3.0, 3.0);
   // THEN it went straight ahead about 1.5 m, less the ramp-up (20 rad/s², 50 ms lag)
-  const Pose2D& pose = drive.robot.pose();
+  const msg::Pose2& pose = drive.robot.pose();
   EXPECT_GT(pose.x_m, 1.44);
   EXPECT_LT(pose.x_m, 1.49);
   EXPECT_NEAR(pose.y_m, 0.0, 1e-9);

@@ -150,7 +150,7 @@ TEST(Route, SegmentsBuildTheRightPolyline) {
   const std::vector<RouteSegment> route = {{5.0, 0.0, 0.0}, {0.0, 90.0, 1.0}, {2.0, 0.0, 0.0}};
   // THEN the length is 5 + π/2 + 2 and the end is at (6, 3) heading +y
   EXPECT_NEAR(routeLength_m(route), 7.0 + std::numbers::pi / 2.0, 1e-12);
-  const std::vector<Pose2D> points = routePolyline(route, 0.05);
+  const std::vector<msg::Pose2> points = routePolyline(route, 0.05);
   EXPECT_NEAR(points.back().x_m, 6.0, 1e-9);
   EXPECT_NEAR(points.back().y_m, 3.0, 1e-9);
   EXPECT_NEAR(points.back().theta_rad, std::numbers::pi / 2.0, 1e-9);

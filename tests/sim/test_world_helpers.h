@@ -47,7 +47,7 @@ inline WorldConfig straightRoute(WorldPreset preset, std::uint64_t seed, double 
 
 /// Renders one frame; empty vector on failure.
 inline std::vector<std::uint8_t> renderOnce(const World& world, const CameraModel& cam,
-                                            const Conditions& cond, const Pose2D& pose,
+                                            const Conditions& cond, const msg::Pose2& pose,
                                             double t_s) {
   Renderer r;
   std::string error;

@@ -260,12 +260,12 @@ void replayStep(benchmark::State& state, int width, int height, bool with_floor)
 constexpr double kSpeed_mps = 0.3;
 constexpr double kFrameSpacing_m = 1.01 * divsnav::core::DivsParams{}.selection_distance_m;
 
-divsnav::nav::OdometrySample driveOdometry(std::size_t k, double theta_rad) {
+divsnav::msg::Odometry driveOdometry(std::size_t k, double theta_rad) {
   const double distance_m = kFrameSpacing_m * static_cast<double>(k);
-  divsnav::nav::OdometrySample odometry;
+  divsnav::msg::Odometry odometry;
   odometry.timestamp_ns = static_cast<std::int64_t>(distance_m / kSpeed_mps * 1e9);
   odometry.distance_m = distance_m;
-  odometry.pose = divsnav::nav::Pose2{distance_m, 0.0, theta_rad};
+  odometry.pose = divsnav::msg::Pose2{distance_m, 0.0, theta_rad};
   return odometry;
 }
 
@@ -285,10 +285,10 @@ const divsnav::nav::Route& taughtRoute(int width, int height) {
       std::fprintf(stderr, "divs-bench: teach: %s\n", error->c_str());
       return *slot;
     }
-    recorder.start(divsnav::nav::OdometrySample{});
+    recorder.start(divsnav::msg::Odometry{});
     for (std::size_t k = 0; k < frames.size(); ++k) {
       (void)recorder.offer(frames.view(k), driveOdometry(k, 0.0),
-                           divsnav::nav::VelocityCommand{kSpeed_mps, 0.0});
+                           divsnav::msg::Twist{kSpeed_mps, 0.0});
     }
     *slot = recorder.takeRoute();
   }
@@ -330,7 +330,7 @@ void replayMode(benchmark::State& state, int width, int height, ReplayMode mode)
     state.SkipWithError(error->c_str());
     return;
   }
-  if (!controller.start(&route, divsnav::nav::OdometrySample{})) {
+  if (!controller.start(&route, divsnav::msg::Odometry{})) {
     state.SkipWithError("the taught route cannot be replayed");
     return;
   }
@@ -339,17 +339,16 @@ void replayMode(benchmark::State& state, int width, int height, ReplayMode mode)
   std::int64_t estimates = 0;
   std::int64_t floor_comparisons = 0;
   for (auto _ : state) {
-    const divsnav::nav::OdometrySample odometry =
-        driveOdometry(k, 0.001 * static_cast<double>(k % 7));
+    const divsnav::msg::Odometry odometry = driveOdometry(k, 0.001 * static_cast<double>(k % 7));
     const auto info = controller.onFrame(frames.view(k), odometry);
-    const divsnav::nav::VelocityCommand command = controller.command(odometry);
+    const divsnav::msg::Twist command = controller.command(odometry);
     estimates += info.estimate ? 1 : 0;
     floor_comparisons += info.ground_valid ? 1 : 0;
     benchmark::DoNotOptimize(info);
     benchmark::DoNotOptimize(command);
     if (++k == lap) {  // end of the route: start a new replay
       k = 0;
-      if (!controller.start(&route, divsnav::nav::OdometrySample{})) {
+      if (!controller.start(&route, divsnav::msg::Odometry{})) {
         state.SkipWithError("the taught route cannot be replayed again");
         return;
       }
@@ -373,7 +372,7 @@ void replayCommand(benchmark::State& state, int width, int height) {
     state.SkipWithError(error->c_str());
     return;
   }
-  if (!controller.start(&route, divsnav::nav::OdometrySample{})) {
+  if (!controller.start(&route, divsnav::msg::Odometry{})) {
     state.SkipWithError("the taught route cannot be replayed");
     return;
   }
@@ -382,15 +381,15 @@ void replayCommand(benchmark::State& state, int width, int height) {
       kFrameSpacing_m * static_cast<double>(pool(width, height).size() - 1) / step_m);
   std::size_t n = 0;
   for (auto _ : state) {
-    divsnav::nav::OdometrySample odometry;
+    divsnav::msg::Odometry odometry;
     odometry.distance_m = step_m * static_cast<double>(n);
     odometry.timestamp_ns = static_cast<std::int64_t>(n) * 10'000'000;
     odometry.pose =
-        divsnav::nav::Pose2{odometry.distance_m, 0.0, 0.001 * static_cast<double>(n % 7)};
+        divsnav::msg::Pose2{odometry.distance_m, 0.0, 0.001 * static_cast<double>(n % 7)};
     benchmark::DoNotOptimize(controller.command(odometry));
     if (++n == calls_per_lap) {
       n = 0;
-      if (!controller.start(&route, divsnav::nav::OdometrySample{})) {
+      if (!controller.start(&route, divsnav::msg::Odometry{})) {
         state.SkipWithError("the taught route cannot be replayed again");
         return;
       }

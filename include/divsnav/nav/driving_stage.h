@@ -92,14 +92,14 @@ class DrivingStage {
  private:
   enum class ManeuverPhase : std::uint8_t { kDrive, kTurn };
   struct ProfileCommand {
-    Twist out;               // the command
+    msg::Twist out;          // the command
     double speed_mps = 0.0;  // the forward speed the profile asks for here (0: none)
   };
   [[nodiscard]] ProfileCommand profileCommand(const msg::Odometry& odometry);
-  [[nodiscard]] Twist maneuverCommand(const Pose2& now, double speed_mps);
+  [[nodiscard]] msg::Twist maneuverCommand(const msg::Pose2& now, double speed_mps);
   // Continuous mode: the turn rate the heading loop adds at \a offset_rad after \a ds_m metres.
   [[nodiscard]] double steer(double offset_rad, double ds_m);
-  void startManeuver(const Pose2& now, double delta_theta_deg, double delta_y_m);
+  void startManeuver(const msg::Pose2& now, double delta_theta_deg, double delta_y_m);
   void steerToEstimate(const msg::DriftEstimate& estimate);
   void countLostLock();
   void timeZero();
@@ -116,7 +116,7 @@ class DrivingStage {
 
   double heading_offset_rad_ = 0.0;  // target of (θ_odom − θ_taught), continuous mode
   double correction_turn_radps_ = 0.0;
-  Pose2 maneuver_goal_;
+  msg::Pose2 maneuver_goal_;
   ManeuverPhase maneuver_phase_ = ManeuverPhase::kDrive;
   int maneuver_count_ = 0;
   int unusable_run_ = 0;  // unusable estimates in a row (continuous mode)

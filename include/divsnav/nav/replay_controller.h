@@ -85,19 +85,19 @@ class ReplayController {
   /// \brief Begins replaying \a route (borrowed; must outlive the replay and not be empty,
   /// taught with compatible parameters: nav::incompatibility()) from \a origin.
   /// \return false when the route cannot be replayed; startRefusal() says why.
-  [[nodiscard]] bool start(const Route* route, const OdometrySample& origin);
+  [[nodiscard]] bool start(const Route* route, const msg::Odometry& origin);
   /// \brief Why the last start() refused (a static sentence), or nullptr after a start.
   [[nodiscard]] const char* startRefusal() const { return estimation_.startRefusal(); }
 
   /// \brief Processes one camera frame (with the odometry at its capture time).
   ReplayFrameInfo onFrame(const FrameInput& frame);
   /// \brief Processes one camera frame captured at \a odometry (stamped with its time).
-  ReplayFrameInfo onFrame(const core::ImageView& frame, const OdometrySample& odometry);
+  ReplayFrameInfo onFrame(const core::ImageView& frame, const msg::Odometry& odometry);
   /// \brief The estimation stage's message for the last frame given to onFrame().
   [[nodiscard]] const msg::DriftEstimate& lastEstimate() const { return last_estimate_; }
 
   /// \brief The velocity command for the latest \a odometry.
-  [[nodiscard]] VelocityCommand command(const OdometrySample& odometry);
+  [[nodiscard]] msg::Twist command(const msg::Odometry& odometry);
 
   [[nodiscard]] ReplayState state() const;
   [[nodiscard]] bool finished() const { return state() == ReplayState::kFinished; }

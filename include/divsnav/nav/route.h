@@ -64,8 +64,8 @@ class Route {
   void clear();
 
   /// \brief Appends a profile entry. \return false when the capacity is used up.
-  [[nodiscard]] bool appendProfile(double time_s, double distance_m, const Pose2& pose,
-                                   const VelocityCommand& command);
+  [[nodiscard]] bool appendProfile(double time_s, double distance_m, const msg::Pose2& pose,
+                                   const msg::Twist& command);
   /// \brief Appends a change vector of bins() values and, when groundBins() > 0, the ground
   /// vector of groundBins() values, for the frame of the last profile entry (its selection
   /// index). \return false when full, mis-sized or without a profile entry.
@@ -87,9 +87,9 @@ class Route {
   [[nodiscard]] std::span<const double> profileTime_s() const { return profile_time_s_; }
   [[nodiscard]] std::span<const double> profileDistance_m() const { return profile_distance_m_; }
   /// \brief Odometry pose of profile entry \a i.
-  [[nodiscard]] Pose2 pose(std::size_t i) const;
+  [[nodiscard]] msg::Pose2 pose(std::size_t i) const;
   /// \brief Operator command of profile entry \a i.
-  [[nodiscard]] VelocityCommand command(std::size_t i) const;
+  [[nodiscard]] msg::Twist command(std::size_t i) const;
 
   /// \brief The vector table as the core estimator reads it (borrows this route's storage).
   [[nodiscard]] core::TeachRoute teachRoute() const;
@@ -137,8 +137,8 @@ class Route {
 class ProfileCursor {
  public:
   struct Sample {
-    VelocityCommand command;  ///< taught command at the distance
-    Pose2 pose;               ///< taught odometry pose at the distance
+    msg::Twist command;  ///< taught command at the distance
+    msg::Pose2 pose;     ///< taught odometry pose at the distance
   };
   explicit ProfileCursor(const Route* route = nullptr) : route_(route) {}
   void reset(const Route* route) {

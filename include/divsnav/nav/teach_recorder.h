@@ -65,12 +65,12 @@ class TeachRecorder {
                                                      std::size_t max_frames);
 
   /// \brief Begins a new route at \a origin (its pose becomes the route's origin).
-  void start(const OdometrySample& origin);
+  void start(const msg::Odometry& origin);
 
   /// \brief Offers one camera frame. \param[in] odometry at the frame's capture time.
   /// \param[in] command the operator's velocity command at that time.
-  TeachFrameResult offer(const core::ImageView& frame, const OdometrySample& odometry,
-                         const VelocityCommand& command);
+  TeachFrameResult offer(const core::ImageView& frame, const msg::Odometry& odometry,
+                         const msg::Twist& command);
 
   /// \brief Stage form of offer(): takes the operator's latest velocity command (another
   /// commander on the bus), used with the frames that follow. Real-time safe.
@@ -101,10 +101,10 @@ class TeachRecorder {
   core::GroundProfile ground_;
   core::FrameSelector selector_;
   Route route_;
-  OdometrySample origin_;
+  msg::Odometry origin_;
   msg::VelocityCommand operator_command_;
   bool have_last_selected_ = false;
-  OdometrySample last_selected_;
+  msg::Odometry last_selected_;
 };
 
 }  // namespace divsnav::nav

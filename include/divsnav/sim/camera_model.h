@@ -39,11 +39,11 @@ struct CameraModel {
   /// \brief Projects the world point (x, y, z up), metres, seen from \a robot, to pixel (u, v).
   /// \return false (u, v untouched) when the point is not in front of the camera (depth along
   /// the optical axis below 1 mm). A true result does not mean the pixel is inside the image.
-  [[nodiscard]] bool project(const Pose2D& robot, double x, double y, double z, double& u,
+  [[nodiscard]] bool project(const msg::Pose2& robot, double x, double y, double z, double& u,
                              double& v) const;
 
   /// \brief Position of the optical centre in the world for \a robot, metres.
-  [[nodiscard]] Pose2D cameraPose(const Pose2D& robot) const;
+  [[nodiscard]] msg::Pose2 cameraPose(const msg::Pose2& robot) const;
 
   /// \brief Checks the fields; returns a one-line reason when one is out of range.
   [[nodiscard]] std::optional<std::string> validate() const;

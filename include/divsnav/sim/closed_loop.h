@@ -17,15 +17,15 @@ namespace divsnav::sim {
 /// \brief One control tick of a traversal, as written to path.csv.
 struct PathRow {
   double t_s = 0.0;              ///< time since the traversal start, seconds
-  Pose2D teach;                  ///< teach true pose nearest to the robot (replay only)
-  Pose2D truth;                  ///< true pose, world frame
-  Pose2D odometry;               ///< odometry pose mapped into the world at the teach start
+  msg::Pose2 teach;              ///< teach true pose nearest to the robot (replay only)
+  msg::Pose2 truth;              ///< true pose, world frame
+  msg::Pose2 odometry;           ///< odometry pose mapped into the world at the teach start
   double distance_m = 0.0;       ///< odometry distance since the start
   int shift_columns = 0;         ///< last selected shift (replay)
   double delta_theta_deg = 0.0;  ///< last Δθ estimate (replay)
   double delta_y_m = 0.0;        ///< last Δy estimate (replay)
   double confidence = 0.0;       ///< confidence of the last estimate (replay)
-  nav::VelocityCommand command;  ///< command sent this tick
+  msg::Twist command;            ///< command sent this tick
   nav::ReplayState state = nav::ReplayState::kIdle;
   double lateral_error_m = 0.0;    ///< signed distance to the teach path, + = left (replay)
   double heading_error_deg = 0.0;  ///< heading minus the teach heading there (replay)
@@ -49,10 +49,10 @@ struct TraversalOptions {
 /// \brief What a teach leaves behind.
 struct TeachResult {
   nav::Route route;
-  std::vector<PathRow> rows;       ///< per control tick
-  std::vector<Pose2D> true_path;   ///< true poses, per control tick, while moving
-  std::vector<double> true_arc_m;  ///< arc length of true_path
-  Pose2D start_pose;               ///< true start pose (after the initial turn, if any)
+  std::vector<PathRow> rows;          ///< per control tick
+  std::vector<msg::Pose2> true_path;  ///< true poses, per control tick, while moving
+  std::vector<double> true_arc_m;     ///< arc length of true_path
+  msg::Pose2 start_pose;              ///< true start pose (after the initial turn, if any)
   double duration_s = 0.0;
   std::size_t frames = 0;  ///< camera frames rendered
   std::size_t selected_frames = 0;

@@ -63,7 +63,7 @@ class Renderer {
   /// \return false (out untouched) when not configured, out.size() != width*height, or the
   /// pose or time is not finite (or the pose is more than 1000 km out).
   /// Real-time safe: no allocation, lock or I/O.
-  [[nodiscard]] bool render(const Pose2D& robot, double time_s, std::span<std::uint8_t> out);
+  [[nodiscard]] bool render(const msg::Pose2& robot, double time_s, std::span<std::uint8_t> out);
 
   /// \brief The camera given to configure() (a default CameraModel before that). Real-time safe.
   [[nodiscard]] const CameraModel& camera() const;

@@ -55,14 +55,14 @@ class VirtualRobot {
   VirtualRobot& operator=(const VirtualRobot&) = delete;
 
   /// \brief Puts the robot at \a pose (the wheels keep their state).
-  void place(const Pose2D& pose) { pose_ = pose; }
+  void place(const msg::Pose2& pose) { pose_ = pose; }
 
   /// \brief Advances the simulation by \a dt_s seconds: bus → firmware, physics, firmware →
   /// bus, in physics periods.
   void step(double dt_s);
 
   /// \brief True pose in the world frame.
-  [[nodiscard]] const Pose2D& pose() const { return pose_; }
+  [[nodiscard]] const msg::Pose2& pose() const { return pose_; }
   /// \brief True ground path length travelled (centre of the axle), metres.
   [[nodiscard]] double groundDistance_m() const { return ground_distance_m_; }
   /// \brief Simulation time, nanoseconds since construction.
@@ -79,7 +79,7 @@ class VirtualRobot {
   std::int64_t period_ns_;
   std::int64_t pending_ns_ = 0;
   std::int64_t time_ns_ = 0;
-  Pose2D pose_;
+  msg::Pose2 pose_;
   double ground_distance_m_ = 0.0;
   double wheel_angle_left_rad_ = 0.0;
   double wheel_angle_right_rad_ = 0.0;

@@ -60,8 +60,8 @@ struct Scenario {
 
 /// \brief The route as a dense polyline (one point every \a step_m), starting at the origin
 /// heading +x, in the world frame.
-[[nodiscard]] std::vector<Pose2D> routePolyline(const std::vector<RouteSegment>& route,
-                                                double step_m = 0.05);
+[[nodiscard]] std::vector<msg::Pose2> routePolyline(const std::vector<RouteSegment>& route,
+                                                    double step_m = 0.05);
 /// \brief Total length of the route, metres.
 [[nodiscard]] double routeLength_m(const std::vector<RouteSegment>& route);
 

@@ -43,7 +43,7 @@ struct WorldConfig {
   std::string texture_dir;  ///< empty: procedural textures; else a folder of photographs
   /// \brief Polyline (x, y; theta ignored) the world is laid out around, >= 2 points, metres.
   /// The world follows it, turns included, and extends far beyond both ends.
-  std::vector<Pose2D> route;
+  std::vector<msg::Pose2> route;
 };
 
 /// \brief Floor, ceiling, sky and haze of a world.
@@ -84,7 +84,7 @@ class World {
   [[nodiscard]] const Environment& environment() const { return environment_; }
   [[nodiscard]] const std::shared_ptr<const TextureSet>& textures() const { return textures_; }
   /// \brief The route the world was laid out around (empty for World::empty()).
-  [[nodiscard]] const std::vector<Pose2D>& route() const { return route_; }
+  [[nodiscard]] const std::vector<msg::Pose2>& route() const { return route_; }
 
  private:
   World() = default;
@@ -93,7 +93,7 @@ class World {
   std::vector<WorldObject> objects_;
   Environment environment_;
   std::shared_ptr<const TextureSet> textures_;
-  std::vector<Pose2D> route_;
+  std::vector<msg::Pose2> route_;
 };
 
 }  // namespace divsnav::sim

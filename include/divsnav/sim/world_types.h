@@ -6,10 +6,6 @@
 
 namespace divsnav::sim {
 
-/// \brief A planar pose of the robot (or of any body) in the world frame: x forward at the
-/// route start, y to the left, z up; theta counter-clockwise from +x. Right-handed, metric.
-using Pose2D = msg::Pose2;
-
 /// \brief Surface appearance classes. Each material maps to one texture of a TextureSet
 /// and carries a physical texture scale (see materialTexelsPerMetre()).
 enum class Material : std::uint8_t {
