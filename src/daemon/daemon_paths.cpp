@@ -27,7 +27,7 @@ std::filesystem::path pick(const std::string& option, const char* variable, cons
 
 bool allowed(char c) {
   return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
-         c == '_' || c == '.';
+         c == '_';
 }
 
 }  // namespace
@@ -54,15 +54,12 @@ std::optional<std::string> routeNameError(std::string_view name) {
   if (name.size() > kMaxRouteNameLength) {
     return "a route name has at most 64 characters";
   }
-  if (name.front() == '.') {
-    return "a route name cannot start with '.'";
-  }
   if (name == "latest") {
     return "\"latest\" is not a route name: it means the newest route";
   }
   for (const char c : name) {
     if (!allowed(c)) {
-      return "a route name has only letters, digits, '-', '_' and '.'";
+      return "a route name has only letters, digits, '-' and '_'";
     }
   }
   return std::nullopt;

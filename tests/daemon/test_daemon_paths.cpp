@@ -49,9 +49,10 @@ TEST(DaemonPaths, OptionsWinOverTheEnvironment) {
 }
 
 TEST(DaemonPaths, RouteNamesNeverLeaveTheRoutesDirectory) {
-  EXPECT_FALSE(routeNameError("corridor-2_b.v1"));
+  EXPECT_FALSE(routeNameError("corridor-2_B"));
   EXPECT_FALSE(routeNameError(std::string(64, 'a')));
-  for (const char* bad : {"", "../etc/passwd", "a/b", ".hidden", "latest", "with space", "é"}) {
+  for (const char* bad :
+       {"", "../etc/passwd", "a/b", ".hidden", "a.b", "latest", "with space", "é"}) {
     EXPECT_TRUE(routeNameError(bad)) << bad;
   }
   EXPECT_TRUE(routeNameError(std::string(65, 'a')));

@@ -39,9 +39,9 @@ using EnvironmentLookup = const char* (*)(const char* name);
 [[nodiscard]] DaemonPaths resolvePaths(const PathOptions& options,
                                        EnvironmentLookup environment = nullptr);
 
-/// \brief Why \a name cannot name a route (one sentence), or std::nullopt when it can: 1 to 64
-/// characters of letters, digits, '-', '_' and '.', not starting with '.', and not "latest"
-/// (which `replay start latest` means). A valid name never leaves the routes directory.
+/// \brief Why \a name cannot name a route (one sentence), or std::nullopt when it can:
+/// `[A-Za-z0-9_-]{1,64}` and not "latest" (which `replay start latest` means). A valid name
+/// never leaves the routes directory.
 [[nodiscard]] std::optional<std::string> routeNameError(std::string_view name);
 
 }  // namespace divsnav::daemon
