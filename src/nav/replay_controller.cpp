@@ -113,13 +113,7 @@ ReplayFrameInfo ReplayController::onFrame(const FrameInput& frame) {
 
 ReplayFrameInfo ReplayController::onFrame(const core::ImageView& frame,
                                           const msg::Odometry& odometry) {
-  FrameInput input;
-  input.image = frame;
-  input.meta.timestamp_ns = odometry.timestamp_ns;
-  input.meta.width_px = frame.width;
-  input.meta.height_px = frame.height;
-  input.odometry = odometry;
-  return onFrame(input);
+  return onFrame(makeFrameInput(frame, odometry.timestamp_ns, odometry));
 }
 
 msg::Twist ReplayController::command(const msg::Odometry& odometry) {

@@ -2,12 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <limits>
-#include <numbers>
-#include <opencv2/imgcodecs.hpp>
+#include <optional>
 
 #include "divsnav/common/sequence_folder.h"
 #include "divsnav/core/drift_estimator.h"
@@ -139,14 +135,7 @@ struct Rig {
     if (!lookup.valid()) {
       return std::nullopt;
     }
-    nav::FrameInput input;
-    input.image = frame.image;
-    input.meta.timestamp_ns = frame.timestamp_ns;
-    input.meta.sequence = frame.sequence;
-    input.meta.width_px = frame.image.width;
-    input.meta.height_px = frame.image.height;
-    input.odometry = lookup.odometry;
-    return input;
+    return nav::makeFrameInput(frame.image, frame.timestamp_ns, lookup.odometry, frame.sequence);
   }
   [[nodiscard]] bool odometryValid() const { return receiver.samples() >= 2; }
 
@@ -166,9 +155,8 @@ class Operator {
       : speed_mps_(s.teach_speed_mps), turn_rad_(s.teach_initial_turn_deg * kRadPerDeg) {
     const std::vector<msg::Pose2> local = routePolyline(s.route, 0.02);
     path_.reserve(local.size());
-    const msg::Pose2 base = (start);
     for (const msg::Pose2& p : local) {
-      path_.push_back((nav::compose(base, (p))));
+      path_.push_back(nav::compose(start, p));
     }
     arc_.assign(path_.size(), 0.0);
     for (std::size_t i = 1; i < path_.size(); ++i) {
@@ -217,7 +205,7 @@ class Operator {
       }
       target = path_[j];
     }
-    const msg::Pose2 local = nav::relative((pose), (target));
+    const msg::Pose2 local = nav::relative(pose, target);
     const double l2 = local.x_m * local.x_m + local.y_m * local.y_m;
     const double curvature = l2 > 1e-9 ? 2.0 * local.y_m / l2 : 0.0;
     // Slow down over the last 10 cm so the stop lands on the end.
@@ -233,9 +221,9 @@ class Operator {
     return (a.x_m - b.x_m) * (a.x_m - b.x_m) + (a.y_m - b.y_m) * (a.y_m - b.y_m);
   }
   void rotate(const msg::Pose2& pose) {
-    const msg::Pose2 start = (path_.front());
+    const msg::Pose2 start = path_.front();
     for (msg::Pose2& p : path_) {
-      p = (nav::compose((pose), nav::relative(start, (p))));
+      p = nav::compose(pose, nav::relative(start, p));
     }
   }
 
@@ -333,7 +321,7 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
       PathRow row;
       row.t_s = rig.timeS();
       row.truth = truth;
-      row.odometry = (odo.pose);
+      row.odometry = odo.pose;
       row.distance_m = odo.distance_m;
       row.command = command;
       result.rows.push_back(row);
@@ -441,9 +429,9 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
                                                std::string* error) {
   ReplayResult result;
   Rig rig(s, replayRobot(s));
-  const msg::Pose2 start =
-      (nav::compose((teach.start_pose), msg::Pose2{0.0, s.replay_lateral_offset_m,
-                                                   s.replay_heading_offset_deg * kRadPerDeg}));
+  const msg::Pose2 start = nav::compose(
+      teach.start_pose,
+      msg::Pose2{0.0, s.replay_lateral_offset_m, s.replay_heading_offset_deg * kRadPerDeg});
   if (!rig.setUp(s, world, s.replay_conditions, start, error)) {
     return std::nullopt;
   }
@@ -457,7 +445,6 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
     return std::nullopt;
   }
   const PathProjector projector(teach.true_path, teach.true_arc_m);
-  const msg::Pose2 believed_start = (teach.start_pose);
   const SimCamera::Fault fault = s.replay_camera_fault == "frozen"  ? SimCamera::Fault::kFrozen
                                  : s.replay_camera_fault == "blank" ? SimCamera::Fault::kBlank
                                                                     : SimCamera::Fault::kNone;
@@ -526,7 +513,7 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
     PathRow row = last;
     row.t_s = rig.timeS();
     row.truth = rig.robot.pose();
-    row.odometry = (nav::compose(believed_start, nav::relative(origin.pose, odo.pose)));
+    row.odometry = nav::compose(teach.start_pose, nav::relative(origin.pose, odo.pose));
     row.distance_m = odo.distance_m - origin.distance_m;
     row.command = command;
     row.state = controller.state();

@@ -28,14 +28,10 @@ struct StageStream {
   std::vector<std::uint8_t> pixels;
 
   [[nodiscard]] FrameInput frameInput(const StageEvent& event) const {
-    FrameInput input;
-    input.image = core::ImageView{pixels.data() + event.pixel_offset, SyntheticSequence::kWidth,
-                                  SyntheticSequence::kHeight, SyntheticSequence::kWidth};
-    input.meta.timestamp_ns = event.odometry.timestamp_ns;
-    input.meta.width_px = SyntheticSequence::kWidth;
-    input.meta.height_px = SyntheticSequence::kHeight;
-    input.odometry = event.odometry;
-    return input;
+    return makeFrameInput(
+        core::ImageView{pixels.data() + event.pixel_offset, SyntheticSequence::kWidth,
+                        SyntheticSequence::kHeight, SyntheticSequence::kWidth},
+        event.odometry.timestamp_ns, event.odometry);
   }
 };
 
@@ -85,12 +81,8 @@ inline int runLockstep(Stages& stages, SyntheticSequence& sequence, int shift_px
     }
     next_frame_m += kFrameSpacing_m;
     const int k = static_cast<int>(std::lround(odometry.distance_m / kFrameSpacing_m));
-    FrameInput input;
-    input.image = sequence.frame(k, shift_px);
-    input.meta.timestamp_ns = odometry.timestamp_ns;
-    input.meta.width_px = input.image.width;
-    input.meta.height_px = input.image.height;
-    input.odometry = odometry;
+    const FrameInput input =
+        makeFrameInput(sequence.frame(k, shift_px), odometry.timestamp_ns, odometry);
     if (stream != nullptr) {
       StageEvent event{true, stream->pixels.size(), odometry};
       stream->pixels.insert(

@@ -106,10 +106,8 @@ TEST(NavAllocations, TeachStartAndStepAllocateNothingAfterTakingTheRoute) {
       const auto t_ns = static_cast<std::int64_t>(d / 0.3 * 1e9);
       recorder.step(
           msg::VelocityCommand{t_ns, msg::Twist{0.3, 0.0}, msg::CommandSource::kOperator});
-      FrameInput frame;
-      frame.image = sequence.frame(k, 0);
-      frame.meta.timestamp_ns = t_ns;
-      frame.odometry = msg::Odometry{t_ns, d, msg::Pose2{d, 0.0, 0.0}};
+      const FrameInput frame = makeFrameInput(sequence.frame(k, 0), t_ns,
+                                              msg::Odometry{t_ns, d, msg::Pose2{d, 0.0, 0.0}});
       vectors += recorder.step(frame, t_ns) == TeachFrameResult::kVector ? 1 : 0;
     }
     if (round > 0) {
