@@ -5,11 +5,12 @@
 #include <utility>
 
 namespace divsnav::config {
-namespace {
 
 int lineOf(const toml::node& node) {
   return static_cast<int>(node.source().begin.line);
 }
+
+namespace {
 
 // "a", "a or b", "a, b or c"
 std::string listOf(std::span<const std::string_view> spellings) {

@@ -15,11 +15,8 @@ namespace divsnav::sim {
 
 namespace {
 
+using config::lineOf;
 using config::TableReader;
-
-int lineOf(const toml::node& node) {
-  return static_cast<int>(node.source().begin.line);
-}
 
 void readConditions(TableReader& r, Conditions& c) {
   r.number("lighting_gain", c.illumination_gain, 0.01, 100.0);

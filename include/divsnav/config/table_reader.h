@@ -26,6 +26,9 @@ namespace divsnav::config {
 /// recorded in \a diagnostics. Never throws.
 [[nodiscard]] std::optional<toml::table> parseFile(Diagnostics& diagnostics);
 
+/// \brief The source line where \a node starts (for "FILE:LINE: message" errors).
+[[nodiscard]] int lineOf(const toml::node& node);
+
 /// \brief Reads the keys of one TOML table, checking types and ranges, and remembers which
 /// keys were read so that finish() reports every key nobody knows, with its line.
 ///
