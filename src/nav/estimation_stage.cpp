@@ -102,19 +102,14 @@ bool EstimationStage::start(const Route* route, const msg::Odometry& origin) {
   feedback_ = msg::DrivingFeedback{};
   feedback_.running = true;
   applied_epoch_ = 0;
-  estimator_.restart();
-  ground_pending_ = true;
   ground_active_ = nav_.mode == ControlMode::kContinuous && nav_.ground_weight > 0.0 &&
                    ground_.enabled() && route->groundBins() == ground_.bins();
-  selector_.reset();
   selection_index_ = 0;
   last_frame_distance_m_ = 0.0;
   unusable_distance_m_ = 0.0;
   low_confidence_ = false;
-  window_head_ = 0;
-  window_count_ = 0;
-  anchor_pending_ = true;
-  state_ = EstimationState::kFilling;
+  estimator_.restart();  // a time zero, and correspondence from the route's start
+  restartStream();
   return true;
 }
 
@@ -129,6 +124,10 @@ void EstimationStage::step(const msg::DrivingFeedback& feedback) {
 
 void EstimationStage::timeZero() {
   estimator_.timeZero();
+  restartStream();
+}
+
+void EstimationStage::restartStream() {
   ground_pending_ = true;
   selector_.reset();
   window_head_ = 0;

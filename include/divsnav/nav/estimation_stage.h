@@ -101,6 +101,8 @@ class EstimationStage {
   void push(const FrameInput& frame, const ProfileCursor::Sample& taught, double ds_m,
             msg::DriftEstimate& out);
   void timeZero();
+  // What a time zero restarts besides the estimator: selection, floor, heading window, anchor.
+  void restartStream();
   [[nodiscard]] bool turning(double taught_turn_radps) const;
   [[nodiscard]] core::ImageView stabilize(const core::ImageView& frame, double delta_rad);
   // Pushes the frame into the window of heading offsets; returns the estimate's reference.
