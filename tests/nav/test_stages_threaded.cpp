@@ -190,5 +190,34 @@ TEST(StagesLockstep, TheControllerIsTheLockstepRun) {
   EXPECT_EQ(controller.maneuverCount(), stages.driving.maneuverCount());
 }
 
+TEST(StagesLockstep, StoppedStagesIgnoreFramesAndCommandZero) {
+  // GIVEN stages that have replayed part of a route
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  NavParams nav;
+  nav.mode = ControlMode::kContinuous;
+  const Route route = test::teachStraight(divs, nav, 300, [](double) { return 0.0; });
+  test::Stages stages;
+  ASSERT_TRUE(stages.start(divs, nav, route));
+  test::SyntheticSequence sequence;
+  ASSERT_GT(test::runLockstep(stages, sequence, 4, 500, nullptr, nullptr), 0);
+  // WHEN both are stopped
+  stages.estimation.stop();
+  stages.driving.stop();
+  // THEN a frame is not used, the command is a zero stop, and the feedback says not running
+  const msg::Odometry odometry{6'000'000'000, 1.8, msg::Pose2{1.8, 0.0, 0.0}};
+  stages.estimation.step(stages.driving.feedback());
+  const msg::DriftEstimate e =
+      stages.estimation.step(makeFrameInput(sequence.frame(90, 4), odometry.timestamp_ns, odometry),
+                             odometry.timestamp_ns);
+  EXPECT_EQ(e.use, msg::FrameUse::kNotRunning);
+  EXPECT_EQ(stages.estimation.state(), EstimationState::kIdle);
+  const msg::VelocityCommand c = stages.driving.step(odometry, odometry.timestamp_ns);
+  EXPECT_EQ(c.twist.linear_mps, 0.0);
+  EXPECT_EQ(c.twist.angular_radps, 0.0);
+  EXPECT_EQ(c.source, msg::CommandSource::kSafety);
+  EXPECT_FALSE(stages.driving.feedback().running);
+}
+
 }  // namespace
 }  // namespace divsnav::nav
