@@ -2,3 +2,20 @@
 add_library(divsnav_daemon_paths STATIC daemon_paths.cpp)
 target_include_directories(divsnav_daemon_paths PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_daemon_paths PRIVATE divsnav_warnings)
+
+# The daemon's real-time core: the threads' loops (capture, CAN receive, estimation, command),
+# the safety stage and the handoffs between them. No configuration file, no socket, no disk.
+find_package(Threads REQUIRED)
+add_library(divsnav_daemon_core STATIC
+  command_loop.cpp
+  device_threads.cpp
+  doorbell.cpp
+  estimation_worker.cpp
+  fault_monitor.cpp
+  latency_histogram.cpp
+  realtime.cpp)
+target_include_directories(divsnav_daemon_core PUBLIC ${PROJECT_SOURCE_DIR}/include
+                                               PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(divsnav_daemon_core
+  PUBLIC divsnav_nav divsnav_pipeline divsnav_hw_drive_base divsnav_hw_clock
+  PRIVATE divsnav_warnings Threads::Threads)

@@ -15,6 +15,13 @@ class Clock {
   /// \brief Returns once nowNs() ≥ \a deadline_ns (at once when it already is). Each
   /// implementation says how it waits; none returns before the deadline.
   virtual void sleepUntil(std::int64_t deadline_ns) = 0;
+  /// \brief The CLOCK_MONOTONIC time, ns, at which this clock reaches \a deadline_ns: the same
+  /// value on CLOCK_MONOTONIC itself (the default), the wall time of a simulated deadline on a
+  /// clock that runs faster than wall time. For threads that wait on something else than this
+  /// clock (a futex, poll()) with one of its deadlines.
+  [[nodiscard]] virtual std::int64_t monotonicDeadlineNs(std::int64_t deadline_ns) const {
+    return deadline_ns;
+  }
 };
 
 /// \brief Clock on CLOCK_MONOTONIC: nowNs() is common::monotonicNowNs(), sleepUntil() is

@@ -119,6 +119,9 @@ class MotorControllerReceiver {
   [[nodiscard]] const msg::WheelSetpoint& observedSetpoint() const { return observed_setpoint_; }
   /// \brief Receive time of the last encoder sample, ns (0: never).
   [[nodiscard]] std::int64_t lastEncoderNs() const { return last_encoder_ns_; }
+  /// \brief Receive time of the bus-off error frame while the bus is off and nothing has been
+  /// heard since, ns; 0 when it is not off.
+  [[nodiscard]] std::int64_t busOffSinceNs() const { return bus_off_ ? bus_off_ns_ : 0; }
   [[nodiscard]] const MotorControllerRxStats& stats() const { return stats_; }
 
  private:

@@ -35,6 +35,20 @@ class OdometryReceiver {
   /// into \a history when it is not null. Real-time safe.
   /// \return the number of odometry samples produced.
   std::size_t poll(int timeout_ms, nav::OdometryHistory* history = nullptr);
+  /// \brief As poll(), handing every odometry sample to \a on_sample(const msg::Odometry&)
+  /// instead (the daemon's CAN receive thread passes each to the estimation thread). Real-time
+  /// safe when \a on_sample is.
+  template <typename OnSample>
+  std::size_t pollEach(int timeout_ms, OnSample&& on_sample) {
+    readFrames(timeout_ms);
+    std::size_t produced = 0;
+    EncoderSample sample;
+    while (receiver_.popEncoderSample(sample)) {
+      on_sample(integrate(sample));
+      ++produced;
+    }
+    return produced;
+  }
 
   /// \brief The newest odometry sample (zeros before the first).
   [[nodiscard]] const msg::Odometry& latest() const { return latest_; }
@@ -48,6 +62,11 @@ class OdometryReceiver {
   [[nodiscard]] const nav::WheelOdometry& wheelOdometry() const { return odometry_; }
 
  private:
+  // Handles the frames the bus holds, waiting up to timeout_ms for the first.
+  void readFrames(int timeout_ms);
+  // Dead-reckons one encoder sample into latest_.
+  const msg::Odometry& integrate(const EncoderSample& sample);
+
   MotorControllerReceiver receiver_;
   nav::WheelOdometry odometry_;
   msg::Odometry latest_;

@@ -1,0 +1,168 @@
+#include "device_threads.h"
+
+#include <cstring>
+
+#include "divsnav/hardware/odometry_receiver.h"
+#include "divsnav/nav/diff_drive.h"
+
+namespace divsnav::daemon {
+
+namespace {
+
+constexpr std::int64_t kReopenInterval_ns = 1'000'000'000;
+
+/// Opens a lifecycle device (configure + activate); on failure cleans up.
+template <typename Device>
+bool open(Device& device) {
+  if (device.configure() != hw::Status::kOk) {
+    device.cleanup();
+    return false;
+  }
+  if (device.activate() != hw::Status::kOk) {
+    device.cleanup();
+    return false;
+  }
+  return true;
+}
+
+template <typename Device>
+void close(Device& device) {
+  (void)device.deactivate();
+  device.cleanup();
+}
+
+/// Keeps a device open: reopens it at most once per kReopenInterval_ns after a failure.
+/// \return true when the device is up.
+template <typename Device>
+bool ensureOpen(Device& device, DeviceHealth& health, hw::Clock& clock, std::int64_t& next_try_ns,
+                const std::atomic<bool>& stop) {
+  if (health.up.load(std::memory_order_relaxed)) {
+    return true;
+  }
+  const std::int64_t now = clock.nowNs();
+  if (now < next_try_ns) {
+    // Sleep a little (in slices, so a stop is seen) before the next try.
+    const std::int64_t until = std::min(next_try_ns, now + 100'000'000);
+    clock.sleepUntil(until);
+    return false;
+  }
+  next_try_ns = now + kReopenInterval_ns;
+  if (stop.load(std::memory_order_acquire) || !open(device)) {
+    health.failures.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  health.up.store(true, std::memory_order_release);
+  return true;
+}
+
+template <typename Device>
+void markDown(Device& device, DeviceHealth& health) {
+  close(device);
+  health.up.store(false, std::memory_order_release);
+  health.failures.fetch_add(1, std::memory_order_relaxed);
+}
+
+void copyInto(const core::ImageView& image, std::uint8_t* out) {
+  const auto width = static_cast<std::size_t>(image.width);
+  for (int y = 0; y < image.height; ++y) {
+    std::memcpy(out + static_cast<std::size_t>(y) * width, image.row(y), width);
+  }
+}
+
+}  // namespace
+
+void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FramePool& pool,
+                DeviceHealth& health, int timeout_ms) {
+  std::int64_t next_try_ns = 0;
+  while (!channels.stop.load(std::memory_order_acquire)) {
+    if (!ensureOpen(camera, health, clock, next_try_ns, channels.stop)) {
+      continue;
+    }
+    hw::CameraFrame frame{};
+    const hw::Status s = camera.read(frame, timeout_ms);
+    if (s == hw::Status::kTimeout) {
+      continue;
+    }
+    if (s != hw::Status::kOk) {
+      markDown(camera, health);
+      next_try_ns = clock.nowNs() + kReopenInterval_ns;
+      continue;
+    }
+    const std::int64_t received_ns = clock.nowNs();
+    channels.last_frame_ns.store(received_ns, std::memory_order_release);
+    std::uint8_t slot = 0;
+    if (frame.image.width != pool.width || frame.image.height != pool.height ||
+        !channels.free_frames.tryPop(slot)) {
+      channels.frames_dropped.fetch_add(1, std::memory_order_relaxed);
+      continue;
+    }
+    copyInto(frame.image, pool.pixels[slot].data());
+    (void)channels.frames.tryPush(
+        PooledFrame{slot, frame.timestamp_ns, received_ns, frame.sequence});
+    channels.estimation_bell.ring();
+  }
+  if (health.up.load()) {
+    close(camera);
+    health.up.store(false);
+  }
+}
+
+void runCanReceive(Channels& channels, hw::CanBus& bus, hw::Clock& /*clock*/,
+                   const hw::MotorControllerConfig& link, const nav::WheelOdometryConfig& odometry,
+                   DeviceHealth& health) {
+  // The bus is opened before the threads start and closed after they end: its two roles share
+  // it with the command loop, so this thread never runs its lifecycle. A bus that goes away
+  // is reconnected by the bus itself (SocketCanBus's receiving role); meanwhile reads time out.
+  // The receiver keeps its odometry across outages (the robot did not move back).
+  hw::OdometryReceiver receiver(bus, link, odometry);
+  std::int64_t last_observed_ns = 0;
+  LinkState state;
+  health.up.store(true, std::memory_order_release);
+  while (!channels.stop.load(std::memory_order_acquire)) {
+    const std::size_t produced =
+        receiver.pollEach(20, [&](const msg::Odometry& o) { (void)channels.odometry.tryPush(o); });
+    if (produced > 0) {
+      channels.estimation_bell.ring();
+    }
+    const hw::MotorControllerReceiver& rx = receiver.receiver();
+    state.odometry = receiver.latest();
+    state.odometry_samples = receiver.samples();
+    state.last_heartbeat_ns = rx.status().timestamp_ns;
+    state.last_encoder_ns = rx.lastEncoderNs();
+    state.bus_off_since_ns = rx.busOffSinceNs();
+    state.firmware_state = rx.status().state;
+    state.firmware_error_bits = rx.status().error_bits;
+    channels.link.write(state);
+    const msg::WheelSetpoint& observed = rx.observedSetpoint();
+    if (observed.timestamp_ns != 0 && observed.timestamp_ns != last_observed_ns) {
+      last_observed_ns = observed.timestamp_ns;
+      channels.operator_command.write(msg::VelocityCommand{
+          observed.timestamp_ns, nav::toBodyVelocity(observed.wheel_speed_radps, odometry.geometry),
+          msg::CommandSource::kOperator});
+    }
+  }
+  health.up.store(false, std::memory_order_release);
+}
+
+void runButton(Channels& channels, hw::Button& button, DeviceHealth& health) {
+  hw::MonotonicClock wall;
+  std::int64_t next_try_ns = 0;
+  while (!channels.stop.load(std::memory_order_acquire)) {
+    if (!ensureOpen(button, health, wall, next_try_ns, channels.stop)) {
+      continue;
+    }
+    hw::ButtonEvent event;
+    const hw::Status s = button.read(event, 100);
+    if (s == hw::Status::kOk) {
+      (void)channels.buttons.tryPush(event);
+    } else if (s != hw::Status::kTimeout) {
+      markDown(button, health);
+    }
+  }
+  if (health.up.load()) {
+    close(button);
+    health.up.store(false);
+  }
+}
+
+}  // namespace divsnav::daemon

@@ -1,0 +1,45 @@
+#pragma once
+// The daemon's device threads: each owns one device (the camera, the CAN bus's receiving role,
+// the button), blocks on it with a timeout, and hands what it read over through Channels.
+// A device that fails or goes away is reopened once a second; the faults it causes are the
+// command loop's to see (stale inputs), and the control thread reads DeviceHealth to log.
+
+#include <atomic>
+#include <cstdint>
+
+#include "daemon_channels.h"
+#include "divsnav/hardware/button.h"
+#include "divsnav/hardware/camera.h"
+#include "divsnav/hardware/can_bus.h"
+#include "divsnav/hardware/clock.h"
+#include "divsnav/hardware/motor_controller_receiver.h"
+#include "divsnav/msg/geometry.h"
+#include "divsnav/nav/wheel_odometry.h"
+#include "estimation_worker.h"
+
+namespace divsnav::daemon {
+
+/// \brief What a device thread reports about its device (written by it, read by the control
+/// thread for logs and status). Static sentences only.
+struct DeviceHealth {
+  std::atomic<bool> up{false};             ///< configured and active
+  std::atomic<std::uint64_t> failures{0};  ///< open/read failures since the start
+  std::atomic<std::uint64_t> reopens{0};   ///< successful reopen after a failure
+};
+
+/// \brief Capture: camera frames → frame pool → estimation; the frame time for staleness.
+/// Frames of another size than the pool's are dropped (counted in channels.frames_dropped).
+/// Real-time safe after the device is up (the copy into the pool is the one copy per frame).
+void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FramePool& pool,
+                DeviceHealth& health, int timeout_ms);
+
+/// \brief CAN receive: encoder samples → odometry (estimation ring, link slot); heartbeats and
+/// bus-off → link slot; another commander's set-points → the operator command (teach).
+void runCanReceive(Channels& channels, hw::CanBus& bus, hw::Clock& clock,
+                   const hw::MotorControllerConfig& link, const nav::WheelOdometryConfig& odometry,
+                   DeviceHealth& health);
+
+/// \brief Button: debounced presses → control thread.
+void runButton(Channels& channels, hw::Button& button, DeviceHealth& health);
+
+}  // namespace divsnav::daemon
