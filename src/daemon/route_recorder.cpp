@@ -1,0 +1,127 @@
+#include "route_recorder.h"
+
+#include "divsnav/common/clock.h"
+
+namespace divsnav::daemon {
+
+RouteRecorder::RouteRecorder(RouteStore& store, const RouteMeta& meta_template,
+                             double checkpoint_m, std::size_t max_frames, int bins,
+                             int ground_bins)
+    : store_(store),
+      meta_template_(meta_template),
+      writer_(store, checkpoint_m, max_frames, bins, ground_bins) {}
+
+void RouteRecorder::push(const RecorderItem& item) {
+  if (ring_.tryPush(item)) {
+    bell_.ring();
+  } else {
+    lost_.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+void RouteRecorder::begin(const RouteName& name, std::int64_t now_ns) {
+  RecorderItem item;
+  item.kind = RecorderItem::Kind::kBegin;
+  item.name = name;
+  item.time_ns = now_ns;
+  push(item);
+}
+
+void RouteRecorder::frame(const nav::Route& route, std::size_t profile_index) {
+  RecorderItem item;
+  item.kind = RecorderItem::Kind::kFrame;
+  item.record = route.record(profile_index);
+  push(item);
+}
+
+void RouteRecorder::end(bool complete, std::int64_t now_ns) {
+  RecorderItem item;
+  item.kind = RecorderItem::Kind::kEnd;
+  item.complete = complete;
+  item.time_ns = now_ns;
+  push(item);
+}
+
+void RouteRecorder::handle(const RecorderItem& item) {
+  switch (item.kind) {
+    case RecorderItem::Kind::kBegin: {
+      if (writing_) {
+        writer_.abandon();
+      }
+      name_ = item.name.data();
+      RouteMeta meta = meta_template_;
+      meta.created_unix_ns = common::realtimeNowNs();
+      meta.complete = false;
+      lost_at_begin_ = lost();
+      if (auto e = writer_.begin(name_, meta)) {
+        std::lock_guard lock(outcome_mutex_);
+        ++outcome_.sequence;
+        outcome_.name = name_;
+        outcome_.saved = false;
+        outcome_.error = *e;
+        writing_ = false;
+        return;
+      }
+      writing_ = true;
+      return;
+    }
+    case RecorderItem::Kind::kFrame:
+      if (!writing_) {
+        return;
+      }
+      writer_.add(item.record);
+      if (writer_.checkpointDue(item.record.distance_m)) {
+        (void)writer_.checkpoint();  // a failed checkpoint is retried at the next one
+      }
+      return;
+    case RecorderItem::Kind::kEnd: {
+      if (!writing_) {
+        return;
+      }
+      writing_ = false;
+      const bool complete = item.complete && lost() == lost_at_begin_;
+      std::optional<std::string> error = complete ? writer_.finish() : writer_.checkpoint();
+      TeachOutcome o;
+      o.name = name_;
+      o.saved = !error;
+      o.complete = complete;
+      o.length_m = writer_.route().length_m();
+      o.frames = writer_.route().profileSize();
+      o.error = error.value_or("");
+      std::lock_guard lock(outcome_mutex_);
+      o.sequence = outcome_.sequence + 1;
+      outcome_ = o;
+      return;
+    }
+  }
+}
+
+void RouteRecorder::run(const std::atomic<bool>& stop) {
+  for (;;) {
+    const std::uint32_t seen = bell_.seen();
+    RecorderItem item;
+    bool any = false;
+    while (ring_.tryPop(item)) {
+      handle(item);
+      any = true;
+    }
+    if (!any && stop.load(std::memory_order_acquire)) {
+      break;
+    }
+    if (!any) {
+      (void)bell_.waitFor(seen, 100'000'000);
+    }
+  }
+  if (writing_) {
+    // Stopped mid-teach without an end (should not happen: shutdown ends the teach first).
+    (void)writer_.checkpoint();
+    writing_ = false;
+  }
+}
+
+TeachOutcome RouteRecorder::outcome() const {
+  std::lock_guard lock(outcome_mutex_);
+  return outcome_;
+}
+
+}  // namespace divsnav::daemon

@@ -1,0 +1,81 @@
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "daemon_messages.h"
+#include "doorbell.h"
+#include "estimation_worker.h"
+#include "divsnav/daemon/route_store.h"
+#include "divsnav/nav/route.h"
+#include "divsnav/pipeline/spsc_ring.h"
+
+namespace divsnav::daemon {
+
+/// \brief One item from the estimation thread to the recorder thread.
+struct RecorderItem {
+  enum class Kind : std::uint8_t { kBegin, kFrame, kEnd };
+  Kind kind = Kind::kFrame;
+  RouteName name{};           ///< kBegin
+  bool complete = true;       ///< kEnd: false when interrupted
+  std::int64_t time_ns = 0;   ///< kBegin, kEnd: the daemon clock
+  nav::RouteFrameRecord record{};  ///< kFrame
+};
+
+/// \brief The outcome of the last teach, as the control thread reports it.
+struct TeachOutcome {
+  std::uint64_t sequence = 0;  ///< teaches ended since the start
+  std::string name;
+  bool saved = false;
+  bool complete = false;
+  double length_m = 0.0;
+  std::size_t frames = 0;
+  std::string error;  ///< why it could not be saved
+};
+
+/// \brief The recorder thread's route side (all its disk I/O): takes a teach's selected frames
+/// from the estimation thread through a lock-free ring and writes the route with checkpoints
+/// every \a checkpoint_m metres (RouteCheckpointWriter: temp file, fsync, rename, fsync the
+/// directory), so an interrupted teach is kept up to its last checkpoint.
+///
+/// The TeachSink side (begin/frame/end) runs on the estimation thread: real-time safe (a ring
+/// push each). run() runs on the recorder thread; outcome() on any thread.
+class RouteRecorder final : public TeachSink {
+ public:
+  RouteRecorder(RouteStore& store, const RouteMeta& meta_template, double checkpoint_m,
+                std::size_t max_frames, int bins, int ground_bins);
+
+  // TeachSink (estimation thread).
+  void begin(const RouteName& name, std::int64_t now_ns) override;
+  void frame(const nav::Route& route, std::size_t profile_index) override;
+  void end(bool complete, std::int64_t now_ns) override;
+
+  /// \brief Writes until \a stop (and the ring is drained). Recorder thread.
+  void run(const std::atomic<bool>& stop);
+  /// \brief The last teach's outcome (copy). Thread-safe.
+  [[nodiscard]] TeachOutcome outcome() const;
+  /// \brief Items the ring could not take (the recorder fell behind): a teach with lost frames
+  /// is saved as incomplete.
+  [[nodiscard]] std::uint64_t lost() const { return lost_.load(std::memory_order_relaxed); }
+
+ private:
+  void push(const RecorderItem& item);
+  void handle(const RecorderItem& item);
+
+  RouteStore& store_;
+  RouteMeta meta_template_;
+  RouteCheckpointWriter writer_;
+  pipeline::SpscRing<RecorderItem, 2048> ring_;
+  Doorbell bell_;
+  std::atomic<std::uint64_t> lost_{0};
+  std::uint64_t lost_at_begin_ = 0;
+  bool writing_ = false;
+  std::string name_;
+  mutable std::mutex outcome_mutex_;  // recorder ↔ control thread only, never real-time
+  TeachOutcome outcome_;
+};
+
+}  // namespace divsnav::daemon

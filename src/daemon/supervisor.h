@@ -1,0 +1,89 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "daemon_channels.h"
+#include "device_threads.h"
+#include "route_recorder.h"
+#include "divsnav/daemon/control_protocol.h"
+#include "divsnav/daemon/control_server.h"
+#include "divsnav/daemon/daemon.h"
+#include "divsnav/daemon/route_store.h"
+#include "divsnav/nav/route.h"
+
+namespace divsnav::daemon {
+
+/// \brief Health of the daemon's devices, for logs.
+struct DeviceHealthSet {
+  DeviceHealth camera;
+  DeviceHealth can;
+  DeviceHealth button;
+};
+
+/// \brief The control thread's logic: answers divsctl (ControlHandler), turns button presses
+/// and the autostart into mode requests, loads routes for the command loop, logs the command
+/// loop's events and tells the simulation when a teach begins and ends. Not real-time: it may
+/// allocate, log and do I/O (route files). One thread (the control thread) calls everything.
+class Supervisor final : public ControlHandler {
+ public:
+  Supervisor(const DaemonSettings& settings, Channels& channels, hw::Clock& clock,
+             RouteStore& store, RouteRecorder& recorder, std::array<nav::Route, 2>& slots,
+             DeviceHealthSet& devices, SimControl* sim);
+
+  /// \brief Starts the autostart timer (when configured).
+  void begin();
+  ControlReply handle(const ControlRequest& request) override;
+  /// \brief Events, button presses, autostart. Call often (every control-loop turn).
+  void poll();
+  /// \brief SIGTERM: stops the robot and ends a teach as interrupted, waiting for its file.
+  void shutdown();
+
+  /// \brief The status object of `divsctl status --json`.
+  [[nodiscard]] nlohmann::json status() const;
+
+ private:
+  // Sends a mode request and waits for the command loop's answer.
+  ModeReply ask(ModeRequest::Kind kind, int route_slot = -1, const std::string& name = "");
+  ControlReply teachStart(std::string name);
+  ControlReply teachStop();
+  ControlReply replayStart(const std::string& route);
+  ControlReply simple(ModeRequest::Kind kind);
+  ControlReply routesList() const;
+  ControlReply routesShow(const std::string& name) const;
+  ControlReply routesDelete(const std::string& name);
+  ControlReply sim(const ControlRequest& request);
+  void onButton(const hw::ButtonEvent& event);
+  void onEvent(const DaemonEvent& event);
+  void pollAutostart();
+  void logDevices();
+  [[nodiscard]] StatusSnapshot snapshot() const;
+  [[nodiscard]] double seconds(std::int64_t ns) const;
+
+  DaemonSettings settings_;
+  Channels& channels_;
+  hw::Clock& clock_;
+  RouteStore& store_;
+  RouteRecorder& recorder_;
+  std::array<nav::Route, 2>& slots_;
+  std::array<std::string, 2> slot_names_;
+  int next_slot_ = 0;
+  std::string teach_name_;
+  DeviceHealthSet& devices_;
+  SimControl* sim_;
+  std::uint64_t next_id_ = 0;
+  std::int64_t start_ns_ = 0;
+  msg::Mode mode_ = msg::Mode::kIdle;  // as the last event said
+  enum class Autostart : std::uint8_t { kOff, kDelay, kWaitButton, kRetry, kDone };
+  Autostart autostart_ = Autostart::kOff;
+  std::int64_t autostart_at_ns_ = 0;
+  std::int64_t autostart_give_up_ns_ = 0;
+  std::array<bool, 3> device_up_{};
+  std::uint64_t frames_dropped_logged_ = 0;
+};
+
+}  // namespace divsnav::daemon
