@@ -2,3 +2,11 @@
 add_executable(test_daemon test_daemon_paths.cpp)
 target_link_libraries(test_daemon PRIVATE divsnav_daemon_paths divsnav_warnings GTest::gtest_main)
 gtest_discover_tests(test_daemon PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+# divsd's configuration file: config/divsd.toml, the parser's errors (configs/), the printer.
+add_executable(test_daemon_config test_daemon_config.cpp)
+target_link_libraries(test_daemon_config PRIVATE divsnav_daemon_config divsnav_warnings
+  GTest::gtest_main)
+target_compile_definitions(test_daemon_config PRIVATE
+  DIVSNAV_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/divsd.toml"
+  DIVSNAV_BAD_CONFIGS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/configs")
+gtest_discover_tests(test_daemon_config PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
