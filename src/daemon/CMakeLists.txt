@@ -19,3 +19,10 @@ target_include_directories(divsnav_daemon_core PUBLIC ${PROJECT_SOURCE_DIR}/incl
 target_link_libraries(divsnav_daemon_core
   PUBLIC divsnav_nav divsnav_pipeline divsnav_hw_drive_base divsnav_hw_clock
   PRIVATE divsnav_warnings Threads::Threads)
+
+# Its configuration file (config/divsd.toml): parse, validate, print. Pure; no devices.
+add_library(divsnav_daemon_config STATIC daemon_config.cpp)
+target_include_directories(divsnav_daemon_config PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(divsnav_daemon_config
+  PUBLIC divsnav_config divsnav_core divsnav_nav
+  PRIVATE divsnav_daemon_paths divsnav_warnings)

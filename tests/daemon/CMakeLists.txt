@@ -8,3 +8,12 @@ target_include_directories(test_daemon_core PRIVATE ${PROJECT_SOURCE_DIR}/src/da
 target_link_libraries(test_daemon_core PRIVATE divsnav_daemon_core divsnav_can_protocol
                                                divsnav_warnings GTest::gtest_main)
 gtest_discover_tests(test_daemon_core PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+
+# divsd's configuration file: config/divsd.toml, the parser's errors (configs/), the printer.
+add_executable(test_daemon_config test_daemon_config.cpp)
+target_link_libraries(test_daemon_config PRIVATE divsnav_daemon_config divsnav_warnings
+  GTest::gtest_main)
+target_compile_definitions(test_daemon_config PRIVATE
+  DIVSNAV_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/divsd.toml"
+  DIVSNAV_BAD_CONFIGS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/configs")
+gtest_discover_tests(test_daemon_config PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
