@@ -784,6 +784,19 @@ hw::DebounceConfig debounceConfig(const ButtonConfig& button) {
                             std::int64_t{button.long_press_ms} * 1'000'000};
 }
 
+hw::GpioButtonConfig gpioButtonConfig(const ButtonConfig& button) {
+  hw::GpioButtonConfig c;
+  c.active_low = button.active_low;
+  c.debounce = debounceConfig(button);
+  if (button.line.name.empty()) {
+    c.chip = button.chip;
+    c.line_offset = static_cast<unsigned>(button.line.offset);
+  } else {
+    c.line_name = button.line.name;
+  }
+  return c;
+}
+
 std::string_view toString(CameraFormat value) {
   return spelling(value, kCameraFormatNames);
 }

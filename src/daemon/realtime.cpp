@@ -36,3 +36,19 @@ std::string makeRealtime(const char* name, int priority) {
 }
 
 }  // namespace divsnav::daemon
+
+namespace divsnav::daemon {
+
+namespace {
+thread_local bool t_realtime_thread = false;
+}  // namespace
+
+void markRealtimeThread() {
+  t_realtime_thread = true;
+}
+
+bool isRealtimeThread() {
+  return t_realtime_thread;
+}
+
+}  // namespace divsnav::daemon

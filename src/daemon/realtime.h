@@ -18,3 +18,14 @@ namespace divsnav::daemon {
 void nameThread(const char* name);
 
 }  // namespace divsnav::daemon
+
+namespace divsnav::daemon {
+
+/// \brief Marks the calling thread as one of the daemon's real-time threads (capture, CAN
+/// receive, estimation, command), from the start of its loop on; the allocation-counting test
+/// counts what such threads allocate.
+void markRealtimeThread();
+/// \brief Whether the calling thread was marked (real-time safe: reads a thread_local).
+[[nodiscard]] bool isRealtimeThread();
+
+}  // namespace divsnav::daemon

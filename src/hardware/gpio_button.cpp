@@ -37,7 +37,10 @@ GpioButton::~GpioButton() {
 }
 
 Status GpioButton::fail(Status status, const std::string& what) {
-  error_ = "gpio line '" + config_.line_name + "': " + what;
+  error_ = config_.chip.empty()
+               ? "gpio line '" + config_.line_name + "': " + what
+               : "gpio line " + std::to_string(config_.line_offset) + " of " + config_.chip + ": " +
+                     what;
   return status;
 }
 
@@ -49,9 +52,18 @@ Status GpioButton::configure() {
     return fail(Status::kError, "settle time must be >= 0 and long-press duration > 0");
   }
   try {
-    gpiod::line line = gpiod::find_line(config_.line_name);
-    if (!line)
-      return fail(Status::kError, "no GPIO chip has a line of that name");
+    gpiod::line line;
+    if (config_.chip.empty()) {
+      line = gpiod::find_line(config_.line_name);
+      if (!line)
+        return fail(Status::kError, "no GPIO chip has a line of that name");
+    } else {
+      gpiod::chip chip(config_.chip, gpiod::chip::OPEN_LOOKUP);
+      if (config_.line_offset >= chip.num_lines())
+        return fail(Status::kError, "the chip has only " + std::to_string(chip.num_lines()) +
+                                        " lines");
+      line = chip.get_line(config_.line_offset);
+    }
     chip_name_ = line.get_chip().name();
     offset_ = line.offset();
     line_ = std::make_unique<Line>(Line{std::move(line)});

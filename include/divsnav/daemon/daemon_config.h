@@ -10,6 +10,7 @@
 #include "divsnav/config/diagnostics.h"
 #include "divsnav/core/params.h"
 #include "divsnav/hardware/debouncer.h"
+#include "divsnav/hardware/gpio_button.h"
 #include "divsnav/hardware/motor_controller_receiver.h"
 #include "divsnav/hardware/v4l2_camera.h"
 #include "divsnav/msg/geometry.h"
@@ -216,6 +217,9 @@ inline constexpr std::size_t kMaxRouteFrames = 1'000'000;
 [[nodiscard]] hw::MotorControllerConfig motorControllerConfig(const CanConfig& can);
 /// \brief The debouncer's timing for [button].
 [[nodiscard]] hw::DebounceConfig debounceConfig(const ButtonConfig& button);
+/// \brief The GPIO button backend's settings for \a button: the line by name (searched on
+/// every chip) or chip + offset.
+[[nodiscard]] hw::GpioButtonConfig gpioButtonConfig(const ButtonConfig& button);
 
 [[nodiscard]] std::string_view toString(CameraFormat value);
 [[nodiscard]] std::string_view toString(RecoveryMode value);

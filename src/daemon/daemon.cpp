@@ -1,0 +1,226 @@
+#include "divsnav/daemon/daemon.h"
+
+#include <spdlog/spdlog.h>
+
+#include <array>
+#include <atomic>
+#include <thread>
+#include <vector>
+
+#include "command_loop.h"
+#include "daemon_channels.h"
+#include "device_threads.h"
+#include "estimation_worker.h"
+#include "realtime.h"
+#include "route_recorder.h"
+#include "supervisor.h"
+#include "divsnav/daemon/control_server.h"
+#include "divsnav/daemon/route_store.h"
+#include "divsnav/hardware/wheel_command_sender.h"
+
+namespace divsnav::daemon {
+
+namespace {
+
+RouteMeta routeMetaTemplate(const DaemonSettings& s) {
+  RouteMeta meta;
+  meta.camera_width = s.frame_width;
+  meta.camera_height = s.frame_height;
+  meta.camera_hfov_deg = s.camera_hfov_deg;
+  return meta;
+}
+
+}  // namespace
+
+/// Everything divsd owns, in the order it is built; threads last, so they stop first.
+class DaemonImpl {
+ public:
+  DaemonImpl(DaemonSettings settings, DaemonPaths paths, DaemonDevices devices)
+      : settings_(std::move(settings)),
+        paths_(std::move(paths)),
+        devices_(devices),
+        store_(paths_.routesDir()),
+        recorder_(store_, routeMetaTemplate(settings_), settings_.checkpoint_m,
+                  settings_.max_route_frames, settings_.divs.bins, settings_.nav.ground.bins),
+        sender_(*devices.bus, settings_.link, settings_.geometry),
+        routes_{&slots_[0], &slots_[1]},
+        command_(channels_, *devices.clock, sender_, routes_),
+        estimation_(channels_, *devices.clock, pool_, routes_, recorder_),
+        supervisor_(settings_, channels_, *devices.clock, store_, recorder_, slots_, health_,
+                    devices.sim),
+        server_(supervisor_) {}
+
+  std::optional<std::string> start();
+  int run();
+  ~DaemonImpl() { stopThreads(); }
+  void requestStop() {
+    stop_requested_.store(true, std::memory_order_release);
+    server_.requestStop();
+  }
+
+ private:
+  template <typename F>
+  void spawn(const char* name, int priority, F&& body);
+  void stopThreads();
+
+  DaemonSettings settings_;
+  DaemonPaths paths_;
+  DaemonDevices devices_;
+  Channels channels_;
+  FramePool pool_;
+  DeviceHealthSet health_;
+  RouteStore store_;
+  RouteRecorder recorder_;
+  hw::WheelCommandSender sender_;
+  std::array<nav::Route, 2> slots_;
+  std::array<const nav::Route*, 2> routes_;
+  CommandLoop command_;
+  EstimationWorker estimation_;
+  Supervisor supervisor_;
+  ControlServer server_;
+  std::atomic<bool> stop_requested_{false};
+  std::atomic<bool> recorder_stop_{false};
+  std::vector<std::thread> threads_;
+  std::thread recorder_thread_;
+  bool bus_open_ = false;
+};
+
+template <typename F>
+void DaemonImpl::spawn(const char* name, int priority, F&& body) {
+  const bool realtime = settings_.realtime.enabled && priority > 0;
+  threads_.emplace_back([name, priority, realtime, body = std::forward<F>(body)]() mutable {
+    if (realtime) {
+      const std::string warning = makeRealtime(name, priority);
+      if (!warning.empty()) {
+        // Before the loop starts: a log call here is not on the real-time path.
+        spdlog::warn("{}", warning);
+      }
+    } else {
+      nameThread(name);
+    }
+    markRealtimeThread();
+    body();
+  });
+}
+
+std::optional<std::string> DaemonImpl::start() {
+  if (devices_.camera == nullptr || devices_.bus == nullptr || devices_.clock == nullptr) {
+    return "divsd needs a camera, a CAN bus and a clock";
+  }
+  if (auto e = store_.open()) {
+    return *e;
+  }
+  if (auto e = server_.listen(paths_.socket())) {
+    return *e;
+  }
+  if (devices_.bus->configure() != hw::Status::kOk || devices_.bus->activate() != hw::Status::kOk) {
+    return "CAN bus: " + devices_.bus->lastError();
+  }
+  bus_open_ = true;
+  // Everything the real-time threads use is allocated here, before they start.
+  pool_.allocate(settings_.frame_width, settings_.frame_height);
+  for (std::uint8_t i = 0; i < kFramePoolSize; ++i) {
+    (void)channels_.free_frames.tryPush(i);
+  }
+  CommandLoopConfig loop;
+  loop.period_ns = settings_.period_ns;
+  loop.limits = settings_.limits;
+  loop.auto_recover = settings_.auto_recover;
+  loop.divs = settings_.divs;
+  loop.nav = settings_.nav;
+  if (auto e = command_.configure(loop)) {
+    return *e;
+  }
+  if (auto e = estimation_.configure(settings_.divs, settings_.nav, settings_.max_route_frames,
+                                     25'000'000)) {
+    return *e;
+  }
+  for (nav::Route& slot : slots_) {
+    slot.reserve(settings_.max_route_frames, settings_.divs.bins, settings_.nav.ground.bins);
+  }
+  if (settings_.realtime.enabled) {
+    const std::string warning = lockMemory();
+    if (!warning.empty()) {
+      spdlog::warn("{}", warning);
+    }
+  }
+  // The firmware's deadman: it stops the wheels when our set-points stop for this long.
+  if (sender_.transmitter().sendCommandTimeout(settings_.command_timeout_ms) != hw::Status::kOk) {
+    spdlog::warn("could not set the firmware's command timeout: {}",
+                 devices_.bus->lastWriteError());
+  }
+  recorder_thread_ = std::thread([this] {
+    nameThread("divsd-recorder");
+    recorder_.run(recorder_stop_);
+  });
+  const RealtimeSettings& rt = settings_.realtime;
+  spawn("divsd-command", rt.command, [this] { command_.run(); });
+  spawn("divsd-can-rx", rt.can_receive, [this] {
+    runCanReceive(channels_, *devices_.bus, *devices_.clock, settings_.link,
+                  nav::WheelOdometryConfig{settings_.geometry}, health_.can);
+  });
+  spawn("divsd-estimate", rt.estimation, [this] { estimation_.run(); });
+  spawn("divsd-capture", rt.capture, [this] {
+    runCapture(channels_, *devices_.camera, *devices_.clock, pool_, health_.camera, 100);
+  });
+  if (devices_.button != nullptr) {
+    spawn("divsd-button", rt.button,
+          [this] { runButton(channels_, *devices_.button, health_.button); });
+  }
+  supervisor_.begin();
+  spdlog::info("divsd running: socket {}, routes in {}", paths_.socket(), paths_.routesDir());
+  return std::nullopt;
+}
+
+void DaemonImpl::stopThreads() {
+  channels_.stop.store(true, std::memory_order_release);
+  channels_.command_bell.ring();
+  channels_.estimation_bell.ring();
+  for (std::thread& t : threads_) {
+    if (t.joinable()) {
+      t.join();
+    }
+  }
+  threads_.clear();
+  recorder_stop_.store(true, std::memory_order_release);
+  if (recorder_thread_.joinable()) {
+    recorder_thread_.join();
+  }
+  if (bus_open_) {
+    (void)devices_.bus->deactivate();
+    devices_.bus->cleanup();
+    bus_open_ = false;
+  }
+}
+
+int DaemonImpl::run() {
+  while (!stop_requested_.load(std::memory_order_acquire)) {
+    (void)server_.runOnce(20);
+    supervisor_.poll();
+  }
+  spdlog::info("stopping: the robot stops, a teach in progress is kept as interrupted");
+  supervisor_.shutdown();
+  stopThreads();
+  server_.close();
+  spdlog::info("divsd stopped");
+  return 0;
+}
+
+Daemon::Daemon(DaemonSettings settings, DaemonPaths paths, DaemonDevices devices)
+    : impl_(std::make_unique<DaemonImpl>(std::move(settings), std::move(paths), devices)) {}
+
+Daemon::~Daemon() = default;
+
+std::optional<std::string> Daemon::start() {
+  return impl_->start();
+}
+
+int Daemon::run() {
+  return impl_->run();
+}
+
+void Daemon::requestStop() {
+  impl_->requestStop();
+}
+
+}  // namespace divsnav::daemon

@@ -1,0 +1,254 @@
+// divsd --sim end to end, through divsctl: teach with the simulated button, replay from an
+// offset, the faults, a crash during a teach, and divsctl's refusals.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "divsd_process.h"
+
+namespace divsnav::test {
+namespace {
+
+using namespace std::chrono_literals;
+using nlohmann::json;
+
+std::filesystem::path scratch(const std::string& name) {
+  const std::filesystem::path p =
+      std::filesystem::temp_directory_path() / ("divsd-test-" + name + "-" + std::to_string(getpid()));
+  std::filesystem::remove_all(p);
+  return p;
+}
+
+std::string scenario(const char* name) {
+  return std::string(DIVSNAV_SOURCE_DIR) + "/" + name;
+}
+
+constexpr const char* kSpeed = "4";
+
+/// Teaches the scenario's route with the simulated button and stops it with divsctl once the
+/// simulated operator is done. \return the route's name.
+std::string teach(DivsdProcess& d) {
+  EXPECT_EQ(d.ctl({"sim", "button", "short"}).exit_code, 0);
+  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "teaching"; }, 10s))
+      << d.log();
+  const auto done = d.waitFor(
+      [](const json& s) { return s.contains("sim") && s["sim"]["operator_done"] == true; }, 120s);
+  EXPECT_TRUE(done) << d.log();
+  const CommandResult stop = d.ctl({"teach", "stop"});
+  EXPECT_EQ(stop.exit_code, 0) << stop.err;
+  const CommandResult list = d.ctl({"routes", "list", "--json"});
+  EXPECT_EQ(list.exit_code, 0) << list.err;
+  const json routes = json::parse(list.out, nullptr, false);
+  EXPECT_TRUE(routes.is_array() && routes.size() == 1) << list.out;
+  if (!routes.is_array() || routes.empty()) {
+    return "";
+  }
+  EXPECT_EQ(routes[0]["complete"], true);
+  EXPECT_GT(routes[0]["length_m"].get<double>(), 5.0);
+  return routes[0]["name"].get<std::string>();
+}
+
+/// Replays the latest route from \a heading_deg / \a lateral_m off its start; \return the
+/// final status.
+json replay(DivsdProcess& d, double heading_deg, double lateral_m) {
+  const CommandResult place =
+      d.ctl({"sim", "place", "--heading-deg", std::to_string(heading_deg), "--lateral-m",
+             std::to_string(lateral_m)});
+  EXPECT_EQ(place.exit_code, 0) << place.err;
+  const CommandResult start = d.ctl({"replay", "start", "latest"});
+  EXPECT_EQ(start.exit_code, 0) << start.err;
+  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "replaying"; }, 10s));
+  const auto end = d.waitFor(
+      [](const json& s) { return s["mode"] == "idle" || s["mode"] == "fault"; }, 150s);
+  EXPECT_TRUE(end) << d.log();
+  return end.value_or(json::object());
+}
+
+TEST(DivsdSim, TeachesWithTheButtonAndReplaysAHeadingOffsetToTheEnd) {
+  DivsdProcess d(scratch("heading"));
+  ASSERT_TRUE(d.start({"--sim", scenario("config/scenarios/corridor_demo.toml"), "--sim-speed", kSpeed}))
+      << d.log();
+  const json idle = d.status();
+  EXPECT_EQ(idle["mode"], "idle");
+  EXPECT_TRUE(idle["route"].is_null());
+  const std::string name = teach(d);
+  ASSERT_FALSE(name.empty());
+  const json s = replay(d, 5.0, 0.0);
+  EXPECT_EQ(s["mode"], "idle") << s.dump();
+  EXPECT_DOUBLE_EQ(s["progress_m"].get<double>(), s["route_length_m"].get<double>());
+  // divs-sim reaches 0.0004 m and −0.07° on this scenario; the daemon's threads must too.
+  EXPECT_LT(std::abs(s["sim"]["lateral_error_m"].get<double>()), 0.05) << s.dump();
+  EXPECT_LT(std::abs(s["sim"]["heading_error_deg"].get<double>()), 1.5) << s.dump();
+  EXPECT_LT(std::abs(s["sim"]["along_track_error_m"].get<double>()), 0.25) << s.dump();
+  EXPECT_LT(s["loop"]["capture_to_command_p99_us"].get<double>(), 5000.0) << s.dump();
+  EXPECT_GT(s["loop"]["capture_to_command_count"].get<int>(), 100);
+  d.kill(SIGTERM);
+  EXPECT_EQ(d.wait(), 0) << d.log();
+}
+
+TEST(DivsdSim, ReplaysALateralOffset) {
+  DivsdProcess d(scratch("lateral"));
+  ASSERT_TRUE(d.start({"--sim", scenario("config/scenarios/parking_lateral.toml"), "--sim-speed",
+                       kSpeed}))
+      << d.log();
+  ASSERT_FALSE(teach(d).empty());
+  const json s = replay(d, 0.0, 0.25);
+  EXPECT_EQ(s["mode"], "idle") << s.dump();
+  EXPECT_LT(std::abs(s["sim"]["lateral_error_m"].get<double>()), 0.10) << s.dump();
+  EXPECT_LT(std::abs(s["sim"]["heading_error_deg"].get<double>()), 2.0) << s.dump();
+}
+
+/// Each fault injected mid-replay: zero within 100 ms of its onset, `fault` with the kind,
+/// then (auto recovery) `paused` once the device is back, and `resume` finishes the route.
+TEST(DivsdSim, EveryFaultMidReplayStopsWithin100msAndRecovers) {
+  DivsdProcess d(scratch("faults"));
+  ASSERT_TRUE(d.start({"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"),
+                       "--sim-speed", kSpeed}))
+      << d.log();
+  ASSERT_FALSE(teach(d).empty());
+  const std::array<std::pair<const char*, const char*>, 5> faults = {{
+      {"camera_stale", "camera_stale"},
+      {"odometry_stale", "odometry_stale"},
+      {"heartbeat_lost", "heartbeat_lost"},
+      {"bus_off", "bus_off"},
+      {"camera_blank", "low_confidence"},
+  }};
+  for (const auto& [inject, kind] : faults) {
+    SCOPED_TRACE(inject);
+    ASSERT_EQ(d.ctl({"sim", "place", "--heading-deg", "0", "--lateral-m", "0"}).exit_code, 0);
+    const CommandResult start = d.ctl({"replay", "start", "latest"});
+    ASSERT_EQ(start.exit_code, 0) << start.err;
+    ASSERT_TRUE(d.waitFor(
+        [](const json& s) { return s["mode"] == "replaying" && s["progress_m"] > 0.3; }, 30s));
+    // camera_blank: the frames go black for longer than the low-confidence limit.
+    const char* duration = std::string(inject) == "camera_blank" ? "5" : "1.5";
+    ASSERT_EQ(d.ctl({"sim", "fault", inject, "--for", duration}).exit_code, 0);
+    const auto fault = d.waitFor([](const json& s) { return s["mode"] == "fault"; }, 30s);
+    ASSERT_TRUE(fault) << d.log();
+    ASSERT_FALSE((*fault)["last_fault"].is_null());
+    EXPECT_EQ((*fault)["last_fault"]["kind"], kind);
+    const auto zeroed = d.waitFor(
+        [](const json& s) { return !s["last_fault"]["zero_command_after_ms"].is_null(); }, 5s);
+    ASSERT_TRUE(zeroed);
+    EXPECT_LE((*zeroed)["last_fault"]["zero_command_after_ms"].get<double>(), 100.0);
+    EXPECT_GE((*zeroed)["last_fault"]["zero_command_after_ms"].get<double>(), 0.0);
+    if (std::string(kind) == "low_confidence") {
+      // Latched: recover on command once the frames are back, then resume.
+      std::this_thread::sleep_for(2s);  // 8 s of simulated time: the frames are back
+      const CommandResult recover = d.ctl({"recover"});
+      ASSERT_EQ(recover.exit_code, 0) << recover.err;
+    }
+    const auto paused = d.waitFor([](const json& s) { return s["mode"] == "paused"; }, 30s);
+    ASSERT_TRUE(paused) << "an interrupted replay waits in paused: " << d.log();
+    EXPECT_EQ(d.ctl({"resume"}).exit_code, 0);
+    ASSERT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "idle"; }, 120s)) << d.log();
+  }
+}
+
+TEST(DivsdSim, SigkillDuringATeachKeepsEarlierRoutesAndTheInterruptedOneIncomplete) {
+  const std::filesystem::path dir = scratch("sigkill");
+  {
+    DivsdProcess d(dir);
+    ASSERT_TRUE(d.start({"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"),
+                         "--sim-speed", kSpeed}))
+        << d.log();
+    ASSERT_FALSE(teach(d).empty());
+    ASSERT_EQ(d.ctl({"teach", "start", "second"}).exit_code, 0);
+    ASSERT_TRUE(
+        d.waitFor([](const json& s) { return s["progress_m"].get<double>() > 2.5; }, 60s));
+    d.kill(SIGKILL);
+    d.wait();
+  }
+  // The first route's bytes, before the restart.
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "routes")) {
+    files.push_back(e.path());
+  }
+  DivsdProcess d(dir);
+  ASSERT_TRUE(d.start({"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"),
+                       "--sim-speed", kSpeed}))
+      << d.log();
+  const CommandResult list = d.ctl({"routes", "list", "--json"});
+  ASSERT_EQ(list.exit_code, 0);
+  const json routes = json::parse(list.out);
+  ASSERT_EQ(routes.size(), 2U) << list.out;
+  int complete = 0;
+  for (const json& r : routes) {
+    if (r["name"] == "second") {
+      EXPECT_EQ(r["complete"], false);
+      EXPECT_GE(r["length_m"].get<double>(), 1.0);  // checkpoints every metre
+      EXPECT_GT(r["frames"].get<int>(), 0);
+    } else {
+      EXPECT_EQ(r["complete"], true);
+      ++complete;
+    }
+  }
+  EXPECT_EQ(complete, 1);
+  // The incomplete route replays up to its last checkpoint.
+  ASSERT_EQ(d.ctl({"sim", "place", "--heading-deg", "0", "--lateral-m", "0"}).exit_code, 0);
+  EXPECT_EQ(d.ctl({"replay", "start", "second"}).exit_code, 0);
+  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "idle" && s["progress_m"] > 0.5; },
+                        60s));
+}
+
+TEST(DivsdSim, RefusalsExitTwoWithOneLine) {
+  DivsdProcess d(scratch("refusals"));
+  ASSERT_TRUE(d.start({"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"),
+                       "--sim-speed", kSpeed}))
+      << d.log();
+  for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
+           {"teach", "stop"},
+           {"replay", "start", "latest"},
+           {"replay", "start", "nope"},
+           {"routes", "show", "nope"},
+           {"routes", "delete", "nope"},
+           {"teach", "start", "../escape"},
+           {"pause"},
+           {"resume"},
+           {"recover"}}) {
+    const CommandResult r = d.ctl(args);
+    EXPECT_EQ(r.exit_code, 2) << args[0] << " " << r.out;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_EQ(d.status()["mode"], "idle");
+  d.kill(SIGTERM);
+  EXPECT_EQ(d.wait(), 0);
+}
+
+TEST(Divsd, CheckConfigAcceptsTheShippedFileAndRefusesABadOneWithFileAndLine) {
+  const std::filesystem::path dir = scratch("config");
+  std::filesystem::create_directories(dir);
+  const CommandResult good = runCommand(
+      {DivsdProcess::divsd(), "--check-config", scenario("config/divsd.toml")}, dir);
+  EXPECT_EQ(good.exit_code, 0) << good.err;
+  const std::filesystem::path bad = dir / "bad.toml";
+  std::ofstream(bad) << "[loop]\nrate_hz = 50\nrate_hzz = 3\n";
+  const CommandResult r = runCommand({DivsdProcess::divsd(), "--check-config", bad.string()}, dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err.rfind(bad.string() + ":3:", 0), 0U) << r.err;
+  // --print-config gives a file --check-config accepts.
+  const CommandResult printed =
+      runCommand({DivsdProcess::divsd(), "--print-config", "--config", scenario("config/divsd.toml")}, dir);
+  ASSERT_EQ(printed.exit_code, 0);
+  std::ofstream(dir / "printed.toml") << printed.out;
+  EXPECT_EQ(runCommand({DivsdProcess::divsd(), "--check-config", (dir / "printed.toml").string()},
+                       dir)
+                .exit_code,
+            0);
+}
+
+TEST(Divsctl, NoDaemonAnsweringExitsThree) {
+  const std::filesystem::path dir = scratch("nodaemon");
+  std::filesystem::create_directories(dir);
+  const CommandResult r = runCommand(
+      {DivsdProcess::divsctl(), "--socket", (dir / "none.sock").string(), "status"}, dir);
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("none.sock"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace divsnav::test
