@@ -44,6 +44,7 @@ void Route::reserve(std::size_t max_frames, int bins, int ground_bins) {
   profile_time_s_.reserve(max_frames);
   profile_distance_m_.reserve(max_frames);
   profile_pose_command_.reserve(max_frames);
+  profile_vector_.reserve(max_frames);
   vector_time_s_.reserve(max_frames);
   vector_distance_m_.reserve(max_frames);
   vector_selection_.reserve(max_frames);
@@ -57,6 +58,7 @@ void Route::clear() {
   profile_time_s_.clear();
   profile_distance_m_.clear();
   profile_pose_command_.clear();
+  profile_vector_.clear();
   vector_time_s_.clear();
   vector_distance_m_.clear();
   vector_selection_.clear();
@@ -77,6 +79,7 @@ bool Route::appendProfile(double time_s, double distance_m, const msg::Pose2& po
       PoseCommand{static_cast<float>(pose.x_m), static_cast<float>(pose.y_m),
                   static_cast<float>(pose.theta_rad), static_cast<float>(command.linear_mps),
                   static_cast<float>(command.angular_radps)});
+  profile_vector_.push_back(kNoVector);
   return true;
 }
 
@@ -85,9 +88,10 @@ bool Route::appendVector(double time_s, double distance_m,
                          std::span<const core::ChangeValue> ground_vector) {
   if (vector_distance_m_.size() >= capacity_ || vector.size() != static_cast<std::size_t>(bins_) ||
       ground_vector.size() != static_cast<std::size_t>(ground_bins_) ||
-      profile_distance_m_.empty()) {
+      profile_distance_m_.empty() || profile_vector_.back() != kNoVector) {
     return false;
   }
+  profile_vector_.back() = static_cast<std::uint32_t>(vector_distance_m_.size());
   vector_time_s_.push_back(time_s);
   vector_distance_m_.push_back(distance_m);
   vector_selection_.push_back(static_cast<std::uint32_t>(profile_distance_m_.size() - 1));
@@ -102,6 +106,72 @@ bool Route::appendVector(double time_s, double distance_m,
   return true;
 }
 
+RouteFrameRecord Route::record(std::size_t profile_index) const {
+  RouteFrameRecord r;
+  r.time_s = profile_time_s_[profile_index];
+  r.distance_m = profile_distance_m_[profile_index];
+  const PoseCommand& e = profile_pose_command_[profile_index];
+  r.x_m = e.x_m;
+  r.y_m = e.y_m;
+  r.theta_rad = e.theta_rad;
+  r.linear_mps = e.linear_mps;
+  r.angular_radps = e.angular_radps;
+  r.bins = static_cast<std::uint16_t>(bins_);
+  r.ground_bins = static_cast<std::uint16_t>(ground_bins_);
+  r.selection_index = static_cast<std::uint32_t>(profile_index);
+  const std::uint32_t v = profile_vector_[profile_index];
+  if (v == kNoVector || !recordable()) {
+    return r;
+  }
+  r.has_vector = true;
+  r.vector_time_s = vector_time_s_[v];
+  r.vector_distance_m = vector_distance_m_[v];
+  const auto d = static_cast<std::size_t>(bins_);
+  const auto g = static_cast<std::size_t>(ground_bins_);
+  std::copy_n(codes_.begin() + static_cast<std::ptrdiff_t>(v * d), d, r.codes.begin());
+  r.scale = scales_[v];
+  if (g > 0) {
+    std::copy_n(ground_codes_.begin() + static_cast<std::ptrdiff_t>(v * g), g,
+                r.ground_codes.begin());
+    r.ground_scale = ground_scales_[v];
+  }
+  return r;
+}
+
+bool Route::append(const RouteFrameRecord& frame) {
+  if (profile_distance_m_.size() >= capacity_ || !recordable() ||
+      frame.bins != static_cast<std::uint16_t>(bins_) ||
+      frame.ground_bins != static_cast<std::uint16_t>(ground_bins_)) {
+    return false;
+  }
+  if (frame.has_vector && (frame.selection_index != profile_distance_m_.size() ||
+                           vector_distance_m_.size() >= capacity_)) {
+    return false;
+  }
+  profile_time_s_.push_back(frame.time_s);
+  profile_distance_m_.push_back(frame.distance_m);
+  profile_pose_command_.push_back(
+      PoseCommand{frame.x_m, frame.y_m, frame.theta_rad, frame.linear_mps, frame.angular_radps});
+  profile_vector_.push_back(kNoVector);
+  if (!frame.has_vector) {
+    return true;
+  }
+  profile_vector_.back() = static_cast<std::uint32_t>(vector_distance_m_.size());
+  vector_time_s_.push_back(frame.vector_time_s);
+  vector_distance_m_.push_back(frame.vector_distance_m);
+  vector_selection_.push_back(frame.selection_index);
+  const auto d = static_cast<std::ptrdiff_t>(bins_);
+  codes_.insert(codes_.end(), frame.codes.begin(), frame.codes.begin() + d);  // reserved
+  scales_.push_back(frame.scale);
+  if (ground_bins_ > 0) {
+    const auto g = static_cast<std::ptrdiff_t>(ground_bins_);
+    ground_codes_.insert(ground_codes_.end(), frame.ground_codes.begin(),
+                         frame.ground_codes.begin() + g);
+    ground_scales_.push_back(frame.ground_scale);
+  }
+  return true;
+}
+
 double Route::length_m() const {
   return profile_distance_m_.empty() ? 0.0 : profile_distance_m_.back();
 }
@@ -110,8 +180,8 @@ std::size_t Route::bytesPerFrame() const {
   const auto coded = [](int bins) {
     return bins > 0 ? static_cast<std::size_t>(bins) * sizeof(std::uint16_t) + sizeof(float) : 0;
   };
-  return 2 * sizeof(double) + sizeof(PoseCommand) + 2 * sizeof(double) + sizeof(std::uint32_t) +
-         coded(bins_) + coded(ground_bins_);
+  return 2 * sizeof(double) + sizeof(PoseCommand) + sizeof(std::uint32_t) + 2 * sizeof(double) +
+         sizeof(std::uint32_t) + coded(bins_) + coded(ground_bins_);
 }
 
 msg::Pose2 Route::pose(std::size_t i) const {

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -66,6 +68,116 @@ TEST(Route, AppendsRefuseBeyondCapacityAndWrongSizes) {
   route.vector(0, out);
   EXPECT_NEAR(out[2], 3.0f, 1e-4);
   EXPECT_DOUBLE_EQ(route.length_m(), 0.015);
+}
+
+/// A route of \a frames frames of d-bin vectors and g-bin ground vectors with random content;
+/// every fifth frame (and the first three) has no vector, like a teach paused in a turn.
+void fillRandomRoute(Route& route, std::size_t frames, int d, int g, unsigned seed) {
+  route.reserve(frames, d, g);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> change(0.0f, 500.0f);
+  std::uniform_real_distribution<double> value(0.0, 500.0);
+  std::vector<core::ChangeValue> v(static_cast<std::size_t>(d)), gv(static_cast<std::size_t>(g));
+  double distance_m = 0.0;
+  for (std::size_t i = 0; i < frames; ++i) {
+    distance_m += 0.015 + 0.001 * value(rng) / 500.0;
+    const double time_s = 0.05 * static_cast<double>(i);
+    ASSERT_TRUE(route.appendProfile(time_s, distance_m,
+                                    msg::Pose2{0.01 * value(rng), -0.002 * value(rng), 0.1},
+                                    msg::Twist{0.3, 0.001 * value(rng)}));
+    if (i < 3 || i % 5 == 0) {
+      continue;
+    }
+    for (auto& x : v) {
+      x = change(rng);
+    }
+    for (auto& x : gv) {
+      x = change(rng);
+    }
+    ASSERT_TRUE(route.appendVector(time_s, distance_m, v, gv));
+  }
+}
+
+TEST(Route, RecordsRebuildTheRouteBitForBit) {
+  // GIVEN a route of 200 frames with d = 50, g = 32, some frames without vectors
+  Route a;
+  fillRandomRoute(a, 200, 50, 32, 7);
+  ASSERT_EQ(a.vectorCount(), 200u - 3u - 40u + 1u);  // i < 3 or i % 5 == 0: 3 + 40 - 1 (i = 0)
+  // WHEN another route is rebuilt from its records, one at a time
+  Route b;
+  b.reserve(200, 50, 32);
+  for (std::size_t i = 0; i < a.profileSize(); ++i) {
+    const RouteFrameRecord r = a.record(i);
+    EXPECT_EQ(r.has_vector, a.vectorIndexOf(i) >= 0) << i;
+    ASSERT_TRUE(b.append(r)) << i;
+  }
+  // THEN both tables are identical: profile, vector entries, codes and scales
+  ASSERT_EQ(b.profileSize(), a.profileSize());
+  ASSERT_EQ(b.vectorCount(), a.vectorCount());
+  for (std::size_t i = 0; i < a.profileSize(); ++i) {
+    EXPECT_EQ(b.profileTime_s()[i], a.profileTime_s()[i]);
+    EXPECT_EQ(b.profileDistance_m()[i], a.profileDistance_m()[i]);
+    EXPECT_EQ(b.pose(i).x_m, a.pose(i).x_m);
+    EXPECT_EQ(b.pose(i).y_m, a.pose(i).y_m);
+    EXPECT_EQ(b.command(i).angular_radps, a.command(i).angular_radps);
+    EXPECT_EQ(b.vectorIndexOf(i), a.vectorIndexOf(i));
+    const RouteFrameRecord ra = a.record(i);
+    const RouteFrameRecord rb = b.record(i);
+    EXPECT_EQ(std::memcmp(&ra.codes, &rb.codes, sizeof ra.codes), 0);
+    EXPECT_EQ(std::memcmp(&ra.ground_codes, &rb.ground_codes, sizeof ra.ground_codes), 0);
+    EXPECT_EQ(ra.scale, rb.scale);
+    EXPECT_EQ(ra.ground_scale, rb.ground_scale);
+  }
+  std::vector<core::ChangeValue> va(50), vb(50), ga(32), gb(32);
+  for (std::size_t i = 0; i < a.vectorCount(); ++i) {
+    EXPECT_EQ(b.vectorSelectionIndex()[i], a.vectorSelectionIndex()[i]);
+    EXPECT_EQ(b.vectorDistance_m()[i], a.vectorDistance_m()[i]);
+    EXPECT_EQ(b.teachRoute().track.time_s[i], a.teachRoute().track.time_s[i]);
+    a.vector(i, va);
+    b.vector(i, vb);
+    a.groundVector(i, ga);
+    b.groundVector(i, gb);
+    EXPECT_EQ(va, vb) << i;
+    EXPECT_EQ(ga, gb) << i;
+  }
+}
+
+TEST(Route, AppendRefusesMisSizedOutOfOrderAndBeyondCapacity) {
+  // GIVEN a route of 10 frames with d = 8, g = 4, and an empty one with room for 2 frames
+  Route a;
+  fillRandomRoute(a, 10, 8, 4, 3);
+  Route b;
+  b.reserve(2, 8, 4);
+  // WHEN a record with a vector is appended out of order THEN it is refused
+  ASSERT_TRUE(a.record(4).has_vector);
+  EXPECT_FALSE(b.append(a.record(4)));
+  EXPECT_TRUE(b.empty());
+  // AND records of other sizes are refused
+  Route other;
+  fillRandomRoute(other, 5, 6, 4, 1);
+  EXPECT_FALSE(b.append(other.record(0)));
+  // AND the capacity is respected
+  EXPECT_TRUE(b.append(a.record(0)));
+  EXPECT_TRUE(b.append(a.record(1)));
+  EXPECT_FALSE(b.append(a.record(2)));
+  EXPECT_EQ(b.profileSize(), 2u);
+  // AND a route whose d does not fit a record refuses records
+  Route wide;
+  wide.reserve(2, kMaxRecordBins + 1, 0);
+  EXPECT_FALSE(wide.recordable());
+  RouteFrameRecord r;
+  r.bins = kMaxRecordBins + 1;
+  EXPECT_FALSE(wide.append(r));
+}
+
+TEST(Route, SecondVectorForOneFrameIsRefused) {
+  Route route;
+  route.reserve(2, 2);
+  const std::vector<core::ChangeValue> v = {1.0f, 2.0f};
+  ASSERT_TRUE(route.appendProfile(0.0, 0.0, {}, {}));
+  EXPECT_TRUE(route.appendVector(0.0, 0.0, v));
+  EXPECT_FALSE(route.appendVector(0.0, 0.0, v));
+  EXPECT_EQ(route.vectorCount(), 1u);
 }
 
 TEST(ProfileCursor, InterpolatesCommandAndPoseByDistance) {
