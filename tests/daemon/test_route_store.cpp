@@ -1,0 +1,1 @@
+#include "divsnav/daemon/route_store.h"
