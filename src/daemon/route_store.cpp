@@ -157,7 +157,7 @@ std::optional<std::string> RouteStore::open() {
       }
       break;
     }
-    if (errno != ENOENT) {
+    if (errno != ENOENT && errno != ENOTDIR) {  // ENOTDIR: a parent is a file, found next
       return "cannot use the routes directory " + dir_.string() + ": " + p.string() + ": " +
              reason(errno);
     }
