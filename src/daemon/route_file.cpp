@@ -31,6 +31,8 @@ constexpr std::size_t kMaxParams = 256;
 constexpr std::size_t kBlockOverheadBytes = 12;  // index, frame count, CRC
 constexpr std::size_t kProfileRecordBytes = 37;  // 2 doubles, 5 floats, flags
 constexpr std::uint32_t kMaxFramesPerBlock = 65536;
+constexpr double kMinHfov_deg = 1.0;    // as core::GroundParams' camera_hfov descriptor, and
+constexpr double kMaxHfov_deg = 179.0;  // short of a pinhole's 180 degrees
 
 enum class WireKind : std::uint8_t { kInteger = 0, kReal = 1, kEnum = 2, kBool = 3 };
 
@@ -145,6 +147,25 @@ std::string number(double v) {
   return out.str();
 }
 
+/// \a text as it may appear in an error sentence: printable ASCII, anything else as '?'.
+std::string printable(std::string_view text) {
+  std::string out(text.substr(0, 64));
+  for (char& c : out) {
+    if (c < 0x20 || c > 0x7e) {
+      c = '?';
+    }
+  }
+  return out;
+}
+
+/// True for a parameter name as the encoder writes them: [a-z0-9_.], 1 to 64 bytes.
+bool plausibleName(std::string_view name) {
+  return !name.empty() && name.size() <= 64 && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '.';
+  });
+}
+
 // ---- the parameters, by their descriptors ---------------------------------------------------
 
 /// Calls visit(prefix, info, field) for every parameter a route file stores.
@@ -226,7 +247,7 @@ std::optional<std::string> assignParam(const WireParam& p, const core::ParamInfo
         return std::nullopt;
       }
     }
-    return "parameter " + name + " has the unknown value '" + std::string(p.spelling) + "'";
+    return "parameter " + name + " has the unknown value '" + printable(p.spelling) + "'";
   }
   return std::nullopt;
 }
@@ -268,7 +289,8 @@ std::uint64_t blocksFor(std::uint64_t frames, std::uint64_t per_block) {
 
 /// Relative agreement of two intrinsics.
 bool agrees(double stored, double expected) {
-  return std::abs(stored - expected) <= 1e-6 * std::max(1.0, std::abs(expected));
+  return std::isfinite(stored) && std::isfinite(expected) &&
+         std::abs(stored - expected) <= 1e-6 * std::max(1.0, std::abs(expected));
 }
 
 std::optional<std::string> parseHeader(std::span<const std::uint8_t> image, Header& h) {
@@ -373,8 +395,9 @@ std::optional<std::string> parseHeader(std::span<const std::uint8_t> image, Head
     return "the camera size " + std::to_string(h.width_px) + "x" + std::to_string(h.height_px) +
            " is impossible";
   }
-  if (!(h.hfov_deg > 0.0 && h.hfov_deg < 180.0)) {
-    return "the camera field of view " + number(h.hfov_deg) + " deg is outside (0, 180)";
+  if (!(h.hfov_deg >= kMinHfov_deg && h.hfov_deg <= kMaxHfov_deg)) {
+    return "the camera field of view " + number(h.hfov_deg) + " deg is outside [" +
+           number(kMinHfov_deg) + ", " + number(kMaxHfov_deg) + "]";
   }
   RouteMeta intrinsics;
   intrinsics.camera_width_px = static_cast<int>(h.width_px);
@@ -413,6 +436,10 @@ std::optional<std::string> parseHeader(std::span<const std::uint8_t> image, Head
     }
     if (!r.ok()) {
       return "the header's parameter list is truncated";
+    }
+    if (!plausibleName(p.name)) {
+      return "parameter " + std::to_string(i + 1) + " has an invalid name '" + printable(p.name) +
+             "'";
     }
     if (std::find(seen.begin(), seen.end(), p.name) != seen.end()) {
       return "parameter " + std::string(p.name) + " is stored twice";

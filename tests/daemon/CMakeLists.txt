@@ -8,3 +8,5 @@ add_executable(test_route_store test_route_file.cpp test_route_store.cpp)
 target_link_libraries(test_route_store PRIVATE divsnav_route_store divsnav_warnings
                       GTest::gtest_main)
 gtest_discover_tests(test_route_store PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+target_compile_definitions(test_route_store PRIVATE
+  DIVSNAV_ROUTE_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/route_file")

@@ -359,5 +359,21 @@ TEST(RouteFile, UnwritableRoutesAreRefusedBeforeEncoding) {
   EXPECT_NE(routeEncodeError(bad, makeMeta())->find("not a finite number"), std::string::npos);
 }
 
+TEST(RouteFile, FuzzCorpusFilesAreValidAndRoundTrip) {
+  // The fuzz target's seeds (tests/fuzz/corpus/route_file) are valid files of a few frames:
+  // each decodes, and encoding what was decoded gives the very same bytes.
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(DIVSNAV_ROUTE_CORPUS_DIR)) {
+    const std::vector<std::uint8_t> image = test::readBytes(entry.path());
+    std::string error;
+    const auto loaded = decodeRoute(image, &error);
+    ASSERT_TRUE(loaded) << entry.path() << ": " << error;
+    EXPECT_EQ(encodeRoute(loaded->route, loaded->meta), image) << entry.path();
+    EXPECT_LE(image.size(), 8192u) << entry.path() << " is not a small seed";
+    ++files;
+  }
+  EXPECT_GE(files, 4);
+}
+
 }  // namespace
 }  // namespace divsnav::daemon

@@ -38,3 +38,5 @@ if(NOT DIVSNAV_LIBFUZZER)
             ${CMAKE_BINARY_DIR}/libfuzzer)
   set_tests_properties(fuzz_libfuzzer_coverage PROPERTIES LABELS "fuzz;libfuzzer" TIMEOUT 1200)
 endif()
+divsnav_add_fuzz_target(route_file SOURCES fuzz_route_file.cpp LIBRARIES divsnav_route_store
+                        ITERATIONS 100000)

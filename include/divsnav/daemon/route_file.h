@@ -21,7 +21,7 @@ struct RouteMeta {
   bool complete = false;             ///< false: a teach interrupted after this checkpoint
   int camera_width_px = 0;           ///< must equal the route's params().width
   int camera_height_px = 0;          ///< must equal the route's params().height
-  double camera_hfov_deg = 0.0;      ///< horizontal field of view, (0, 180) degrees
+  double camera_hfov_deg = 0.0;      ///< horizontal field of view, [1, 179] degrees
 
   /// \brief Focal length of the centred pinhole, pixels: (width / 2) / tan(hfov / 2).
   [[nodiscard]] double focal_px() const;
@@ -52,7 +52,7 @@ inline constexpr std::size_t kMaxRouteFileBytes = 512u << 20;
 /// \brief Why \a route with \a meta cannot be written (one sentence), or std::nullopt: an empty
 /// route, d or g beyond nav::kMaxRecordBins / kMaxRecordGroundBins or not the route's
 /// parameters, parameters out of range, a camera size other than the route's, a field of view
-/// outside (0, 180) degrees, or a value decodeRoute() would refuse (NaN, decreasing distance):
+/// outside [1, 179] degrees, or a value decodeRoute() would refuse (NaN, decreasing distance):
 /// it encodes the route and decodes the image once.
 /// \param[out] image when given and the route can be written: its encodeRoute() image.
 [[nodiscard]] std::optional<std::string> routeEncodeError(
