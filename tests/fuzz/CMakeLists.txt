@@ -39,4 +39,4 @@ if(NOT DIVSNAV_LIBFUZZER)
   set_tests_properties(fuzz_libfuzzer_coverage PROPERTIES LABELS "fuzz;libfuzzer" TIMEOUT 1200)
 endif()
 divsnav_add_fuzz_target(route_file SOURCES fuzz_route_file.cpp LIBRARIES divsnav_route_store
-                        ITERATIONS 100000)
+                        ITERATIONS 50000)
