@@ -26,3 +26,10 @@ target_include_directories(divsnav_daemon_config PUBLIC ${PROJECT_SOURCE_DIR}/in
 target_link_libraries(divsnav_daemon_config
   PUBLIC divsnav_config divsnav_core divsnav_nav
   PRIVATE divsnav_daemon_paths divsnav_warnings)
+
+# The route store: route files (versioned binary, CRC-32C per block) and the routes directory
+# with its atomic saves and the teach's checkpoint writer (issue 10, "Route store").
+add_library(divsnav_route_store STATIC crc32c.cpp route_file.cpp route_store.cpp)
+target_include_directories(divsnav_route_store PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(divsnav_route_store PUBLIC divsnav_nav PRIVATE divsnav_daemon_paths
+                      divsnav_warnings)

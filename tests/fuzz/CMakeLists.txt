@@ -40,3 +40,6 @@ if(NOT DIVSNAV_LIBFUZZER)
 endif()
 divsnav_add_fuzz_target(daemon_config SOURCES fuzz_daemon_config.cpp
   LIBRARIES divsnav_daemon_config)
+
+divsnav_add_fuzz_target(route_file SOURCES fuzz_route_file.cpp LIBRARIES divsnav_route_store
+                        ITERATIONS 50000)
