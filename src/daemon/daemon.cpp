@@ -22,12 +22,13 @@ namespace divsnav::daemon {
 
 namespace {
 
-RouteMeta routeMetaTemplate(const DaemonSettings& s) {
-  RouteMeta meta;
-  meta.camera_width = s.frame_width;
-  meta.camera_height = s.frame_height;
-  meta.camera_hfov_deg = s.camera_hfov_deg;
-  return meta;
+nav::RouteParams routeParams(const DaemonSettings& s) {
+  nav::RouteParams p;
+  p.divs = s.divs;
+  p.ground = s.nav.ground;
+  p.width = s.frame_width;
+  p.height = s.frame_height;
+  return p;
 }
 
 }  // namespace
@@ -40,8 +41,8 @@ class DaemonImpl {
         paths_(std::move(paths)),
         devices_(devices),
         store_(paths_.routesDir()),
-        recorder_(store_, routeMetaTemplate(settings_), settings_.checkpoint_m,
-                  settings_.max_route_frames, settings_.divs.bins, settings_.nav.ground.bins),
+        recorder_(store_, routeParams(settings_), settings_.camera_hfov_deg, settings_.checkpoint_m,
+                  settings_.max_route_frames),
         sender_(*devices.bus, settings_.link, settings_.geometry),
         routes_{&slots_[0], &slots_[1]},
         command_(channels_, *devices.clock, sender_, routes_),
@@ -109,6 +110,10 @@ std::optional<std::string> DaemonImpl::start() {
   }
   if (auto e = store_.open()) {
     return *e;
+  }
+  // What a save killed halfway left behind (before any save of ours can be in progress).
+  if (const std::size_t n = store_.removeLeftovers(); n > 0) {
+    spdlog::info("route store: removed {} temporary file(s) of an interrupted save", n);
   }
   if (auto e = server_.listen(paths_.socket())) {
     return *e;

@@ -4,12 +4,13 @@
 
 namespace divsnav::daemon {
 
-RouteRecorder::RouteRecorder(RouteStore& store, const RouteMeta& meta_template,
-                             double checkpoint_m, std::size_t max_frames, int bins,
-                             int ground_bins)
-    : store_(store),
-      meta_template_(meta_template),
-      writer_(store, checkpoint_m, max_frames, bins, ground_bins) {}
+RouteRecorder::RouteRecorder(RouteStore& store, const nav::RouteParams& params,
+                             double camera_hfov_deg, double checkpoint_m, std::size_t max_frames)
+    : params_(params),
+      meta_template_(makeRouteMeta(params, 0)),
+      writer_(store, max_frames, checkpoint_m) {
+  meta_template_.camera_hfov_deg = camera_hfov_deg;
+}
 
 void RouteRecorder::push(const RecorderItem& item) {
   if (ring_.tryPush(item)) {
@@ -53,7 +54,7 @@ void RouteRecorder::handle(const RecorderItem& item) {
       meta.created_unix_ns = common::realtimeNowNs();
       meta.complete = false;
       lost_at_begin_ = lost();
-      if (auto e = writer_.begin(name_, meta)) {
+      if (auto e = writer_.begin(name_, params_, meta)) {
         std::lock_guard lock(outcome_mutex_);
         ++outcome_.sequence;
         outcome_.name = name_;
@@ -69,8 +70,11 @@ void RouteRecorder::handle(const RecorderItem& item) {
       if (!writing_) {
         return;
       }
-      writer_.add(item.record);
-      if (writer_.checkpointDue(item.record.distance_m)) {
+      if (!writer_.add(item.record)) {
+        lost_.fetch_add(1, std::memory_order_relaxed);  // the route is full: saved incomplete
+        return;
+      }
+      if (writer_.checkpointDue()) {
         (void)writer_.checkpoint();  // a failed checkpoint is retried at the next one
       }
       return;

@@ -45,8 +45,9 @@ struct TeachOutcome {
 /// push each). run() runs on the recorder thread; outcome() on any thread.
 class RouteRecorder final : public TeachSink {
  public:
-  RouteRecorder(RouteStore& store, const RouteMeta& meta_template, double checkpoint_m,
-                std::size_t max_frames, int bins, int ground_bins);
+  /// \param[in] params what the daemon's teaches are recorded with (camera size included)
+  RouteRecorder(RouteStore& store, const nav::RouteParams& params, double camera_hfov_deg,
+                double checkpoint_m, std::size_t max_frames);
 
   // TeachSink (estimation thread).
   void begin(const RouteName& name, std::int64_t now_ns) override;
@@ -65,7 +66,7 @@ class RouteRecorder final : public TeachSink {
   void push(const RecorderItem& item);
   void handle(const RecorderItem& item);
 
-  RouteStore& store_;
+  nav::RouteParams params_;
   RouteMeta meta_template_;
   RouteCheckpointWriter writer_;
   pipeline::SpscRing<RecorderItem, 2048> ring_;

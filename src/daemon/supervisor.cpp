@@ -118,11 +118,8 @@ ControlReply Supervisor::teachStart(std::string name) {
   if (const char* e = routeNameError(name)) {
     return refused(std::string("bad route name '") + name + "': " + e);
   }
-  std::string error;
-  for (const RouteInfo& r : store_.list()) {
-    if (r.name == name) {
-      return refused("a route named '" + name + "' exists; delete it first or choose another name");
-    }
+  if (store_.exists(name)) {
+    return refused("a route named '" + name + "' exists; delete it first or choose another name");
   }
   const ModeReply reply = ask(ModeRequest::Kind::kStartTeach, -1, name);
   if (!reply.ok) {
@@ -166,8 +163,22 @@ ControlReply Supervisor::replayStart(const std::string& route) {
   if (s.mode != Mode::kIdle) {
     return refused(std::string("cannot replay: the daemon is ") + toStr(msg::toString(s.mode)));
   }
+  std::string name = route.empty() ? "latest" : route;
+  if (name == "latest") {
+    // The newest loadable route, complete or not (as RouteStore::load("latest") picks it).
+    std::int64_t newest = -1;
+    for (const RouteInfo& r : store_.list()) {
+      if (r.created_unix_ns > newest) {
+        newest = r.created_unix_ns;
+        name = r.name;
+      }
+    }
+    if (newest < 0) {
+      return refused("cannot replay: no route has been taught yet");
+    }
+  }
   std::string error;
-  std::optional<LoadedRoute> loaded = store_.load(route.empty() ? "latest" : route, &error);
+  std::optional<LoadedRoute> loaded = store_.load(name, &error);
   if (!loaded) {
     return refused("cannot replay: " + error);
   }
@@ -177,21 +188,21 @@ ControlReply Supervisor::replayStart(const std::string& route) {
   current.width = settings_.frame_width;
   current.height = settings_.frame_height;
   if (const char* why = nav::incompatibility(loaded->route.params(), current)) {
-    return refused("cannot replay '" + loaded->name + "': " + why);
+    return refused("cannot replay '" + name + "': " + why);
   }
   // Alternate the two slots: the one the last replay used may still be read by the
   // estimation thread until it has taken the stop; the other is free.
   const int slot = next_slot_;
   next_slot_ = 1 - next_slot_;
   slots_[static_cast<std::size_t>(slot)] = std::move(loaded->route);
-  slot_names_[static_cast<std::size_t>(slot)] = loaded->name;
+  slot_names_[static_cast<std::size_t>(slot)] = name;
   const ModeReply reply = ask(ModeRequest::Kind::kStartReplay, slot);
   if (!reply.ok) {
-    return refused(std::string("cannot replay '") + loaded->name + "': " + reply.reason);
+    return refused(std::string("cannot replay '") + name + "': " + reply.reason);
   }
-  spdlog::info("replaying route '{}' ({:.2f} m)", loaded->name,
+  spdlog::info("replaying route '{}' ({:.2f} m)", name,
                slots_[static_cast<std::size_t>(slot)].length_m());
-  return okReplyWith(json{{"route", loaded->name},
+  return okReplyWith(json{{"route", name},
                           {"route_length_m", slots_[static_cast<std::size_t>(slot)].length_m()}});
 }
 
@@ -217,12 +228,13 @@ ControlReply Supervisor::routesList() const {
 
 ControlReply Supervisor::routesShow(const std::string& name) const {
   std::string error;
-  std::optional<LoadedRoute> loaded = store_.load(name, &error);
+  std::optional<RouteInfo> info = store_.info(name, &error);
+  std::optional<LoadedRoute> loaded = info ? store_.load(name, &error) : std::nullopt;
   if (!loaded) {
     return refused(error);
   }
   const nav::Route& route = loaded->route;
-  json j = routeJson(loaded->info);
+  json j = routeJson(*info);
   j["vectors"] = route.vectorCount();
   j["bytes_per_frame"] = route.bytesPerFrame();
   j["camera"] = json{{"width", route.params().width},
