@@ -2,3 +2,9 @@
 add_executable(test_daemon test_daemon_paths.cpp)
 target_link_libraries(test_daemon PRIVATE divsnav_daemon_paths divsnav_warnings GTest::gtest_main)
 gtest_discover_tests(test_daemon PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+
+# The control socket: protocol, server, and divsctl against a server in the test process.
+add_executable(test_control_protocol test_control_protocol.cpp)
+target_link_libraries(test_control_protocol PRIVATE divsnav_daemon_control divsnav_warnings
+                      GTest::gtest_main)
+gtest_discover_tests(test_control_protocol PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
