@@ -8,3 +8,9 @@ add_executable(test_control_protocol test_control_protocol.cpp)
 target_link_libraries(test_control_protocol PRIVATE divsnav_daemon_control divsnav_warnings
                       GTest::gtest_main)
 gtest_discover_tests(test_control_protocol PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+
+find_package(Threads REQUIRED)
+add_executable(test_control_server test_control_server.cpp)
+target_link_libraries(test_control_server PRIVATE divsnav_daemon_control divsnav_warnings
+                      GTest::gtest_main Threads::Threads)
+gtest_discover_tests(test_control_server PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
