@@ -99,7 +99,7 @@ std::optional<std::string> routeName(const json& value) {
     return "must be a string";
   }
   if (auto error = routeNameError(value.get_ref<const std::string&>())) {
-    return *error;
+    return "is invalid: " + *error;
   }
   return std::nullopt;
 }

@@ -14,3 +14,10 @@ add_executable(test_control_server test_control_server.cpp)
 target_link_libraries(test_control_server PRIVATE divsnav_daemon_control divsnav_warnings
                       GTest::gtest_main Threads::Threads)
 gtest_discover_tests(test_control_server PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+
+add_executable(test_divsctl test_divsctl.cpp)
+target_link_libraries(test_divsctl PRIVATE divsnav_daemon_control divsnav_warnings
+                      GTest::gtest_main Threads::Threads)
+target_compile_definitions(test_divsctl PRIVATE DIVSCTL="$<TARGET_FILE:divsctl>")
+add_dependencies(test_divsctl divsctl)
+gtest_discover_tests(test_divsctl PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
