@@ -38,3 +38,5 @@ if(NOT DIVSNAV_LIBFUZZER)
             ${CMAKE_BINARY_DIR}/libfuzzer)
   set_tests_properties(fuzz_libfuzzer_coverage PROPERTIES LABELS "fuzz;libfuzzer" TIMEOUT 1200)
 endif()
+divsnav_add_fuzz_target(control_request SOURCES fuzz_control_request.cpp
+                        LIBRARIES divsnav_daemon_control)
