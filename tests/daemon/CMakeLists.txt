@@ -25,3 +25,22 @@ target_link_libraries(test_route_store PRIVATE divsnav_route_store divsnav_warni
 gtest_discover_tests(test_route_store PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
 target_compile_definitions(test_route_store PRIVATE
   DIVSNAV_ROUTE_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/route_file")
+
+# The control socket: protocol, server, and divsctl against a server in the test process.
+add_executable(test_control_protocol test_control_protocol.cpp)
+target_link_libraries(test_control_protocol PRIVATE divsnav_daemon_control divsnav_warnings
+                      GTest::gtest_main)
+gtest_discover_tests(test_control_protocol PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+
+find_package(Threads REQUIRED)
+add_executable(test_control_server test_control_server.cpp)
+target_link_libraries(test_control_server PRIVATE divsnav_daemon_control divsnav_warnings
+                      GTest::gtest_main Threads::Threads)
+gtest_discover_tests(test_control_server PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+
+add_executable(test_divsctl test_divsctl.cpp)
+target_link_libraries(test_divsctl PRIVATE divsnav_daemon_control divsnav_warnings
+                      GTest::gtest_main Threads::Threads)
+target_compile_definitions(test_divsctl PRIVATE DIVSCTL="$<TARGET_FILE:divsctl>")
+add_dependencies(test_divsctl divsctl)
+gtest_discover_tests(test_divsctl PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)

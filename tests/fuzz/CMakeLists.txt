@@ -43,3 +43,6 @@ divsnav_add_fuzz_target(daemon_config SOURCES fuzz_daemon_config.cpp
 
 divsnav_add_fuzz_target(route_file SOURCES fuzz_route_file.cpp LIBRARIES divsnav_route_store
                         ITERATIONS 50000)
+
+divsnav_add_fuzz_target(control_request SOURCES fuzz_control_request.cpp
+                        LIBRARIES divsnav_daemon_control)
