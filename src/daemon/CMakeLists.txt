@@ -41,3 +41,30 @@ add_library(divsnav_daemon_control STATIC control_protocol.cpp control_server.cp
 target_include_directories(divsnav_daemon_control PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_daemon_control PUBLIC nlohmann_json::nlohmann_json
                       PRIVATE divsnav_daemon_paths divsnav_warnings)
+
+# divsd itself: the control thread (supervisor), the recorder, the threads' assembly, the main.
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+add_library(divsnav_daemon STATIC daemon.cpp route_recorder.cpp supervisor.cpp)
+target_include_directories(divsnav_daemon PUBLIC ${PROJECT_SOURCE_DIR}/include
+                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(divsnav_daemon
+  PUBLIC divsnav_daemon_core divsnav_daemon_paths divsnav_daemon_control divsnav_route_store
+  PRIVATE divsnav_common divsnav_warnings spdlog::spdlog Threads::Threads)
+
+if(TARGET divsnav_sim_live)
+# divsd --sim: the live simulated robot as the daemon's devices.
+add_library(divsnav_daemon_sim STATIC sim_robot_devices.cpp)
+target_include_directories(divsnav_daemon_sim PUBLIC ${PROJECT_SOURCE_DIR}/include
+                                              ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(divsnav_daemon_sim PUBLIC divsnav_daemon divsnav_sim_live
+                                         PRIVATE divsnav_warnings)
+
+add_executable(divsd divsd_main.cpp)
+target_link_libraries(divsd PRIVATE divsnav_daemon divsnav_daemon_sim divsnav_daemon_config
+  divsnav_hw_camera divsnav_hw_socketcan divsnav_hw_button divsnav_warnings CLI11::CLI11
+  spdlog::spdlog PkgConfig::LIBSYSTEMD Threads::Threads)
+install(TARGETS divsd RUNTIME DESTINATION sbin)
+endif()

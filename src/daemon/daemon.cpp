@@ -173,7 +173,8 @@ std::optional<std::string> DaemonImpl::start() {
           [this] { runButton(channels_, *devices_.button, health_.button); });
   }
   supervisor_.begin();
-  spdlog::info("divsd running: socket {}, routes in {}", paths_.socket(), paths_.routesDir());
+  spdlog::info("divsd running: socket {}, routes in {}", paths_.socket().string(),
+               paths_.routesDir().string());
   return std::nullopt;
 }
 

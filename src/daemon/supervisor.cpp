@@ -22,11 +22,16 @@ constexpr std::array<msg::FaultKind, 5> kAllFaults = {
     msg::FaultKind::kBusOff, msg::FaultKind::kLowConfidence};
 
 ControlReply okReplyWith(json result) {
-  return ControlReply::success(std::move(result));
+  return ControlReply(std::move(result));
 }
 
-ControlReply refused(std::string message) {
-  return ControlReply::failure(ControlError{ErrorCode::kRefused, std::move(message)});
+bool succeeded(const ControlReply& reply) {
+  return std::holds_alternative<json>(reply);
+}
+
+std::string failure(const ControlReply& reply) {
+  const ControlError* e = std::get_if<ControlError>(&reply);
+  return e != nullptr ? e->message : std::string();
 }
 
 std::string toStr(std::string_view s) {
@@ -115,8 +120,8 @@ ControlReply Supervisor::teachStart(std::string name) {
   if (name.empty()) {
     name = defaultRouteName();
   }
-  if (const char* e = routeNameError(name)) {
-    return refused(std::string("bad route name '") + name + "': " + e);
+  if (const std::optional<std::string> e = routeNameError(name)) {
+    return refused(*e);
   }
   if (store_.exists(name)) {
     return refused("a route named '" + name + "' exists; delete it first or choose another name");
@@ -434,11 +439,11 @@ void Supervisor::onButton(const hw::ButtonEvent& event) {
         break;
     }
   }
-  if (reply.ok()) {
+  if (succeeded(reply)) {
     spdlog::info("button ({} press): {}", long_press ? "long" : "short", action);
   } else {
     spdlog::warn("button ({} press): {}: {}", long_press ? "long" : "short", action,
-                 reply.error().message);
+                 failure(reply));
   }
 }
 
@@ -498,13 +503,13 @@ void Supervisor::pollAutostart() {
         autostart_give_up_ns_ = now + 120'000'000'000;
       }
       const ControlReply reply = replayStart(settings_.autostart.route);
-      if (reply.ok()) {
+      if (succeeded(reply)) {
         autostart_ = Autostart::kDone;
         return;
       }
       // Devices may still be coming up at boot: retry while a fault or missing odometry is the
       // reason, for two minutes; anything else (no such route) ends the autostart.
-      const std::string& why = reply.error().message;
+      const std::string why = failure(reply);
       const bool transient = why.find("fault") != std::string::npos ||
                              why.find("odometry") != std::string::npos;
       if (!transient || now > autostart_give_up_ns_) {

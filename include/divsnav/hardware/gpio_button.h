@@ -14,7 +14,7 @@ struct GpioButtonConfig {
   std::string line_name = "teach_button";  ///< GPIO line name, searched on every chip
   /// When not empty: the line is offset \a line_offset on this chip (a name such as
   /// "gpiochip0" or a /dev/gpiochipN path) and line_name is not searched.
-  std::string chip;
+  std::string chip{};
   unsigned line_offset = 0;
   bool active_low = false;                 ///< pressed reads 0 (button to ground with a pull-up)
   DebounceConfig debounce{};               ///< settle time and long-press duration
