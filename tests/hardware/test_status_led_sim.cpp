@@ -117,8 +117,9 @@ TEST_F(SimLed, ByNameDrivesTheLineOnAndOff) {
   // WHEN lit and darkened THEN the line follows, and write() allocates nothing
   const std::uint64_t before = test::threadAllocations();
   const Status on = by_name_.write(true);
-  const int level_on = value();
   const std::uint64_t during = test::threadAllocations();
+  const int level_on = value();
+  const std::uint64_t read_back = test::threadAllocations();
   const Status off = by_name_.write(false);
   const std::uint64_t after = test::threadAllocations();
   EXPECT_EQ(on, Status::kOk) << by_name_.lastError();
@@ -126,12 +127,13 @@ TEST_F(SimLed, ByNameDrivesTheLineOnAndOff) {
   EXPECT_EQ(off, Status::kOk) << by_name_.lastError();
   EXPECT_EQ(value(), 0);
   EXPECT_EQ(during - before, 0u) << "write(true) allocated";
-  // (value() allocates: count only the second write)
-  EXPECT_EQ(after - during, 0u) << "write(false) allocated";
-  // WHEN lit and then deactivated THEN it was driven off before the release
+  EXPECT_EQ(after - read_back, 0u) << "write(false) allocated";
+  // WHEN lit and then deactivated THEN dark and released. (deactivate() drives the line off
+  // before releasing it, for real chips that keep a released output's level; gpio-sim shows a
+  // released line's pull instead, so that step is not visible here.)
   ASSERT_EQ(by_name_.write(true), Status::kOk);
   EXPECT_TRUE(by_name_.lit());
-  setPull(kLedOffset, false);  // released, gpio-sim shows the pull: make that "off" too
+  setPull(kLedOffset, false);
   EXPECT_EQ(by_name_.deactivate(), Status::kOk) << by_name_.lastError();
   EXPECT_FALSE(by_name_.lit());
   EXPECT_EQ(value(), 0);
@@ -141,9 +143,10 @@ TEST_F(SimLed, ByNameDrivesTheLineOnAndOff) {
 }
 
 TEST_F(SimLed, ActiveLowLightsAtZeroByChipPathAndOffset) {
-  // GIVEN an active-low LED on line 5 given as /dev/gpiochipN + offset
+  // GIVEN an active-low LED on line 5 given as /dev/gpiochipN + offset (the chip as it is
+  // now: an earlier test may have recreated it, leaving DIVSNAV_GPIOSIM_CHIP stale)
   StatusLed led({.line_name = "",
-                 .chip = std::getenv("DIVSNAV_GPIOSIM_CHIP"),
+                 .chip = "/dev/" + chip_name_,
                  .line_offset = kLedOffset,
                  .active_low = true});
   ASSERT_EQ(led.configure(), Status::kOk) << led.lastError();
@@ -157,7 +160,7 @@ TEST_F(SimLed, ActiveLowLightsAtZeroByChipPathAndOffset) {
   EXPECT_EQ(value(), 0);
   ASSERT_EQ(led.write(false), Status::kOk) << led.lastError();
   EXPECT_EQ(value(), 1);
-  // WHEN lit and deactivated THEN driven off (high) before the release: the pull-up keeps it
+  // WHEN lit and deactivated THEN released: the line reads its pull-up (dark) again
   setPull(kLedOffset, true);
   ASSERT_EQ(led.write(true), Status::kOk);
   EXPECT_EQ(led.deactivate(), Status::kOk) << led.lastError();
@@ -310,7 +313,7 @@ TEST_F(SimLed, ButtonFoundByChipAndOffsetReadsAPress) {
   // GIVEN the teach button given as /dev/gpiochipN + offset 3 (no name), active high
   setPull(kButtonOffset, false);
   GpioButton button({.line_name = "",
-                     .chip = std::getenv("DIVSNAV_GPIOSIM_CHIP"),
+                     .chip = "/dev/" + chip_name_,
                      .line_offset = kButtonOffset,
                      .debounce = {.settle_ns = 80 * kMs, .long_press_ns = 800 * kMs}});
   ASSERT_EQ(button.configure(), Status::kOk) << button.lastError();
