@@ -17,7 +17,7 @@ add_library(divsnav_daemon_core STATIC
 target_include_directories(divsnav_daemon_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                                                PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(divsnav_daemon_core
-  PUBLIC divsnav_nav divsnav_pipeline divsnav_hw_drive_base divsnav_hw_clock
+  PUBLIC divsnav_nav divsnav_pipeline divsnav_hw_drive_base divsnav_hw_clock divsnav_hw_status_led
   PRIVATE divsnav_warnings Threads::Threads)
 
 # Its configuration file (config/divsd.toml): parse, validate, print. Pure; no devices.

@@ -53,6 +53,7 @@ void CommandLoop::setMode(Mode mode, std::int64_t now_ns, const char* reason) {
   e.to = mode;
   e.reason = reason;
   mode_ = mode;
+  channels_.mode.store(mode, std::memory_order_release);
   postEvent(e);
 }
 

@@ -83,6 +83,9 @@ class DaemonImpl {
   std::atomic<bool> recorder_stop_{false};
   std::vector<std::thread> threads_;
   std::thread recorder_thread_;
+  std::thread led_thread_;
+  hw::LedPattern led_pattern_{settings_.led_slow_blink_hz, settings_.led_fast_blink_hz};
+  DeviceHealth led_health_;
   bool bus_open_ = false;
 };
 
@@ -172,6 +175,12 @@ std::optional<std::string> DaemonImpl::start() {
     spawn("divsd-button", rt.button,
           [this] { runButton(channels_, *devices_.button, health_.button); });
   }
+  if (devices_.led != nullptr) {
+    led_thread_ = std::thread([this] {
+      nameThread("divsd-led");
+      runStatusLed(channels_, *devices_.led, led_pattern_, led_health_);
+    });
+  }
   supervisor_.begin();
   spdlog::info("divsd running: socket {}, routes in {}", paths_.socket().string(),
                paths_.routesDir().string());
@@ -188,6 +197,9 @@ void DaemonImpl::stopThreads() {
     }
   }
   threads_.clear();
+  if (led_thread_.joinable()) {
+    led_thread_.join();
+  }
   recorder_stop_.store(true, std::memory_order_release);
   if (recorder_thread_.joinable()) {
     recorder_thread_.join();

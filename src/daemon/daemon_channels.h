@@ -58,6 +58,9 @@ struct Channels {
   // button → control.
   pipeline::SpscRing<hw::ButtonEvent, 16> buttons;
 
+  /// command loop → the LED thread (and anyone else who only needs the mode).
+  std::atomic<msg::Mode> mode{msg::Mode::kIdle};
+
   /// Set by the control thread to end every loop.
   std::atomic<bool> stop{false};
 };

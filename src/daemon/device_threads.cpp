@@ -144,6 +144,29 @@ void runCanReceive(Channels& channels, hw::CanBus& bus, hw::Clock& /*clock*/,
   health.up.store(false, std::memory_order_release);
 }
 
+void runStatusLed(Channels& channels, hw::StatusLed& led, hw::LedPattern& pattern,
+                  DeviceHealth& health) {
+  hw::MonotonicClock wall;
+  std::int64_t next_try_ns = 0;
+  while (!channels.stop.load(std::memory_order_acquire)) {
+    if (!ensureOpen(led, health, wall, next_try_ns, channels.stop)) {
+      continue;
+    }
+    const std::int64_t now = wall.nowNs();
+    pattern.set(hw::ledModeFor(channels.mode.load(std::memory_order_acquire)), now);
+    if (led.write(pattern.level(now)) != hw::Status::kOk) {
+      markDown(led, health);
+      continue;
+    }
+    // Until the pattern changes, but look at the mode at least every 50 ms.
+    wall.sleepUntil(std::min(pattern.nextChangeNs(now), now + 50'000'000));
+  }
+  if (health.up.load()) {
+    close(led);
+    health.up.store(false);
+  }
+}
+
 void runButton(Channels& channels, hw::Button& button, DeviceHealth& health) {
   hw::MonotonicClock wall;
   std::int64_t next_try_ns = 0;

@@ -12,7 +12,9 @@
 #include "divsnav/hardware/camera.h"
 #include "divsnav/hardware/can_bus.h"
 #include "divsnav/hardware/clock.h"
+#include "divsnav/hardware/led_pattern.h"
 #include "divsnav/hardware/motor_controller_receiver.h"
+#include "divsnav/hardware/status_led.h"
 #include "divsnav/msg/geometry.h"
 #include "divsnav/nav/wheel_odometry.h"
 #include "estimation_worker.h"
@@ -38,6 +40,12 @@ void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FrameP
 void runCanReceive(Channels& channels, hw::CanBus& bus, hw::Clock& clock,
                    const hw::MotorControllerConfig& link, const nav::WheelOdometryConfig& odometry,
                    DeviceHealth& health);
+
+/// \brief Status LED: shows the command loop's mode (hw::ledModeFor: off idle, slow blink
+/// teaching, on replaying, short flash paused, fast blink fault), sleeping until the pattern's
+/// next change. Not on the real-time path (it only reads the mode).
+void runStatusLed(Channels& channels, hw::StatusLed& led, hw::LedPattern& pattern,
+                  DeviceHealth& health);
 
 /// \brief Button: debounced presses → control thread.
 void runButton(Channels& channels, hw::Button& button, DeviceHealth& health);

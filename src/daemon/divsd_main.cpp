@@ -28,6 +28,7 @@
 #include "divsnav/hardware/clock.h"
 #include "divsnav/hardware/gpio_button.h"
 #include "divsnav/hardware/socketcan_bus.h"
+#include "divsnav/hardware/status_led.h"
 #include "divsnav/hardware/v4l2_camera.h"
 #include "sim_robot_devices.h"
 
@@ -118,6 +119,8 @@ daemon::DaemonSettings settingsFrom(const daemon::DaemonConfig& c) {
   s.max_route_frames = daemon::routeCapacityFrames(c);
   s.checkpoint_m = c.routes.checkpoint_m;
   s.long_press_ns = static_cast<std::int64_t>(c.button.long_press_ms) * 1'000'000;
+  s.led_slow_blink_hz = c.led.slow_blink_hz;
+  s.led_fast_blink_hz = c.led.fast_blink_hz;
   s.autostart.enabled = c.autostart.enabled;
   s.autostart.route = c.autostart.route;
   s.autostart.delay_s = c.autostart.delay_s;
@@ -213,6 +216,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<hw::V4l2Camera> camera;
   std::unique_ptr<hw::SocketCanBus> bus;
   std::unique_ptr<hw::GpioButton> button;
+  std::unique_ptr<hw::StatusLed> led;
   hw::MonotonicClock monotonic;
   if (!scenario_file.empty()) {
     std::string error;
@@ -231,7 +235,19 @@ int main(int argc, char** argv) {
     if (config->button.enabled) {
       button = std::make_unique<hw::GpioButton>(daemon::gpioButtonConfig(config->button));
     }
-    devices = {camera.get(), bus.get(), button.get(), &monotonic, nullptr};
+    devices = {camera.get(), bus.get(), button.get(), &monotonic, nullptr, nullptr};
+  }
+  if (config->led.enabled) {
+    hw::StatusLedConfig c;
+    c.active_low = config->led.active_low;
+    if (config->led.line.name.empty()) {
+      c.chip = config->led.chip;
+      c.line_offset = static_cast<unsigned>(config->led.line.offset);
+    } else {
+      c.line_name = config->led.line.name;
+    }
+    led = std::make_unique<hw::StatusLed>(c);
+    devices.led = led.get();
   }
 
   daemon::Daemon d(settings, dirs, devices);

@@ -15,6 +15,7 @@
 #include "divsnav/hardware/can_bus.h"
 #include "divsnav/hardware/clock.h"
 #include "divsnav/hardware/motor_controller_receiver.h"
+#include "divsnav/hardware/status_led.h"
 #include "divsnav/msg/geometry.h"
 #include "divsnav/nav/nav_params.h"
 
@@ -28,7 +29,8 @@ struct DaemonDevices {
   hw::CanBus* bus = nullptr;
   hw::Button* button = nullptr;  ///< may be null: no teach button
   hw::Clock* clock = nullptr;
-  SimControl* sim = nullptr;  ///< non-null only with --sim
+  SimControl* sim = nullptr;     ///< non-null only with --sim
+  hw::StatusLed* led = nullptr;  ///< may be null: no status LED
 };
 
 /// \brief Thread priorities (SCHED_FIFO, 1 … 99) and whether to ask for them.
@@ -59,6 +61,8 @@ struct DaemonSettings {
   std::size_t max_route_frames = 40'000;  ///< selected frames a teach can hold
   double checkpoint_m = 1.0;              ///< teach checkpoint interval, metres
   std::int64_t long_press_ns = 2'000'000'000;
+  double led_slow_blink_hz = 1.0;
+  double led_fast_blink_hz = 5.0;
   struct Autostart {
     bool enabled = false;
     std::string route = "latest";
