@@ -17,6 +17,8 @@
 #include "divsnav/sim/robot_model.h"
 #include "divsnav/sim/sim_camera.h"
 #include "divsnav/sim/sim_can_bus.h"
+#include "operator.h"
+#include "path_projector.h"
 
 namespace divsnav::sim {
 
@@ -31,56 +33,6 @@ constexpr std::size_t kOdometryHistorySamples = 64;
 // A frame may be this much newer than the newest encoder sample (one encoder period and a
 // margin); later than that, its odometry is stale and the frame is not used.
 constexpr std::int64_t kOdometryMaxHold_ns = 25'000'000;
-
-/// Projects poses onto a polyline with arc lengths: signed lateral distance (+ left), arc
-/// position and the polyline heading there.
-class PathProjector {
- public:
-  PathProjector(const std::vector<msg::Pose2>& path, const std::vector<double>& arc)
-      : path_(path), arc_(arc) {}
-
-  struct Projection {
-    double along_m = 0.0;
-    double lateral_m = 0.0;
-    msg::Pose2 on_path;
-  };
-
-  Projection project(const msg::Pose2& p) const {
-    Projection best;
-    double best_d2 = std::numeric_limits<double>::infinity();
-    const std::size_t n = path_.size();
-    for (std::size_t i = 0; i + 1 < n; ++i) {
-      const double ax = path_[i].x_m, ay = path_[i].y_m;
-      const double dx = path_[i + 1].x_m - ax, dy = path_[i + 1].y_m - ay;
-      const double len2 = dx * dx + dy * dy;
-      if (len2 <= 1e-12) {
-        continue;
-      }
-      double u = ((p.x_m - ax) * dx + (p.y_m - ay) * dy) / len2;
-      // The first and last segments extend beyond the ends.
-      if (i > 0) {
-        u = std::max(u, 0.0);
-      }
-      if (i + 2 < n) {
-        u = std::min(u, 1.0);
-      }
-      const double qx = ax + u * dx, qy = ay + u * dy;
-      const double d2 = (p.x_m - qx) * (p.x_m - qx) + (p.y_m - qy) * (p.y_m - qy);
-      if (d2 < best_d2) {
-        best_d2 = d2;
-        const double len = std::sqrt(len2);
-        best.along_m = arc_[i] + u * len;
-        best.lateral_m = (dx * (p.y_m - ay) - dy * (p.x_m - ax)) / len;
-        best.on_path = msg::Pose2{qx, qy, std::atan2(dy, dx)};
-      }
-    }
-    return best;
-  }
-
- private:
-  const std::vector<msg::Pose2>& path_;
-  const std::vector<double>& arc_;
-};
 
 /// Everything one traversal needs: the simulated parts (bus, robot with firmware, renderer,
 /// camera) and the host side exactly as the daemon runs it (hw::OdometryReceiver,
@@ -145,97 +97,6 @@ struct Rig {
   }
 
   double timeS() const { return static_cast<double>(robot.timeNs()) * 1e-9; }
-};
-
-/// The teach operator: an in-place turn (optional), then pure pursuit along the route
-/// (expressed relative to the robot's start pose) at the teach speed, then a stop.
-class Operator {
- public:
-  Operator(const Scenario& s, const msg::Pose2& start)
-      : speed_mps_(s.teach_speed_mps), turn_rad_(s.teach_initial_turn_deg * kRadPerDeg) {
-    const std::vector<msg::Pose2> local = routePolyline(s.route, 0.02);
-    path_.reserve(local.size());
-    for (const msg::Pose2& p : local) {
-      path_.push_back(nav::compose(start, p));
-    }
-    arc_.assign(path_.size(), 0.0);
-    for (std::size_t i = 1; i < path_.size(); ++i) {
-      arc_[i] = arc_[i - 1] +
-                std::hypot(path_[i].x_m - path_[i - 1].x_m, path_[i].y_m - path_[i - 1].y_m);
-    }
-    length_m_ = arc_.back();
-    turn_target_rad_ = nav::wrapAngle(start.theta_rad + turn_rad_);
-    turning_ = turn_rad_ != 0.0;
-  }
-
-  /// Rotates the route about the start by the initial turn once the turn is done.
-  msg::Twist command(const msg::Pose2& pose) {
-    if (turning_) {
-      const double error = nav::wrapAngle(turn_target_rad_ - pose.theta_rad);
-      if (std::abs(error) < 0.05 * kRadPerDeg) {
-        turning_ = false;
-        rotate(pose);
-      } else {
-        return msg::Twist{0.0, std::clamp(2.0 * error, -0.4, 0.4)};
-      }
-    }
-    // Nearest point, searched forward from the last one.
-    while (index_ + 1 < path_.size() &&
-           dist2(path_[index_ + 1], pose) <= dist2(path_[index_], pose)) {
-      ++index_;
-    }
-    const double along = arc_[index_];
-    if (along >= length_m_ - 1e-3 || done_) {
-      done_ = true;
-      return {};
-    }
-    const double remaining = length_m_ - along;
-    // Target point one lookahead ahead (beyond the end: along the last heading).
-    const double target_arc = along + kLookahead_m;
-    msg::Pose2 target;
-    if (target_arc >= length_m_) {
-      const msg::Pose2& last = path_.back();
-      const double extra = target_arc - length_m_;
-      target = msg::Pose2{last.x_m + extra * std::cos(last.theta_rad),
-                          last.y_m + extra * std::sin(last.theta_rad), 0.0};
-    } else {
-      std::size_t j = index_;
-      while (j + 1 < path_.size() && arc_[j] < target_arc) {
-        ++j;
-      }
-      target = path_[j];
-    }
-    const msg::Pose2 local = nav::relative(pose, target);
-    const double l2 = local.x_m * local.x_m + local.y_m * local.y_m;
-    const double curvature = l2 > 1e-9 ? 2.0 * local.y_m / l2 : 0.0;
-    // Slow down over the last 10 cm so the stop lands on the end.
-    const double v = std::min(speed_mps_, std::max(0.05, remaining * 3.0));
-    return msg::Twist{v, v * curvature};
-  }
-  bool done() const { return done_; }
-  double length_m() const { return length_m_; }
-
- private:
-  static constexpr double kLookahead_m = 0.4;
-  static double dist2(const msg::Pose2& a, const msg::Pose2& b) {
-    return (a.x_m - b.x_m) * (a.x_m - b.x_m) + (a.y_m - b.y_m) * (a.y_m - b.y_m);
-  }
-  void rotate(const msg::Pose2& pose) {
-    const msg::Pose2 start = path_.front();
-    for (msg::Pose2& p : path_) {
-      p = nav::compose(pose, nav::relative(start, p));
-    }
-  }
-
-  double speed_mps_;
-  double turn_rad_;
-  double turn_target_rad_ = 0.0;
-  bool turning_ = false;
-  bool done_ = false;
-  std::vector<msg::Pose2> path_;
-  std::vector<double> arc_;
-  double length_m_ = 0.0;
-  std::size_t index_ = 0;
 };
 
 RobotConfig replayRobot(const Scenario& s) {
