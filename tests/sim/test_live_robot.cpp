@@ -125,6 +125,42 @@ TEST(LiveRobot, SimulatedTimeRunsAtKWithTheWorld) {
   EXPECT_GT(robot->stats().ticks, 2000u);
 }
 
+TEST(LiveRobot, WhenTheWorldCannotKeepUpTheClockSlowsWithIt) {
+  // GIVEN K = 100 with full-size frames: 3000 renders per wall second, more than a core does
+  Scenario s = smallScenario(3.0);
+  s.camera.width = 640;
+  s.camera.height = 480;
+  std::unique_ptr<LiveRobot> robot = startRobot(s, 100.0);
+  ASSERT_TRUE(robot);
+  Host host(*robot, s.robot.geometry);
+  Capture capture(*robot);
+  host.start();
+  capture.start();
+  ASSERT_TRUE(simWaitFor(*robot, 1.0, [&] { return host.samples.load() > 5; }));
+  // WHEN the daemon's threads drive 0.25 m/s for 1 s of simulated time
+  const std::int64_t sim0 = robot->clock().nowNs();
+  const double wall0 = wallS();
+  const double x0 = robot->truth().pose.x_m;
+  host.command(0.25);
+  simSleep(*robot, 1.0);
+  host.command(0.0);
+  const double ratio =
+      static_cast<double>(robot->clock().nowNs() - sim0) * 1e-9 / (wallS() - wall0);
+  ASSERT_TRUE(simWaitFor(*robot, 2.0, [&] { return !robot->truth().moving; }));
+  host.stop();
+  capture.stop();
+  // THEN simulated time ran slower than K (the clock held back to the world, counted) ...
+  EXPECT_LT(ratio, 80.0) << "ratio " << ratio;
+  EXPECT_GT(robot->holdBackNs(), 0);
+  // ... but the physics, the odometry and the timestamps all still agree in simulated time
+  EXPECT_NEAR(robot->truth().pose.x_m - x0, 0.25, 0.03);
+  EXPECT_EQ(host.future_stamps.load(), 0u);
+  EXPECT_EQ(host.backwards_stamps.load(), 0u);
+  EXPECT_EQ(capture.future_stamps.load(), 0u);
+  EXPECT_EQ(capture.out_of_order.load(), 0u);
+  EXPECT_GT(capture.frames.load(), 10u);
+}
+
 TEST(LiveRobot, ReaderAndWriterThreadsDriveTheCommandedDistance) {
   // GIVEN the daemon's CAN receive thread and 50 Hz command loop on the robot's bus
   const Scenario s = smallScenario();
