@@ -36,7 +36,8 @@ namespace {
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 constexpr std::int64_t kOperatorPeriodNs = 10'000'000;
 constexpr std::int64_t kMinWakeWallNs = 1'000'000;  // the world wakes at most every 1 ms wall
-constexpr std::int64_t kMinLeadNs = 20'000'000;     // the clock's lead over the world, at least
+constexpr std::int64_t kMaxWakeNs = 10'000'000;  // … and at least every 10 ms of simulated time
+constexpr std::int64_t kMinLeadNs = 20'000'000;  // the clock's lead over the world, at least
 constexpr std::int64_t kShortPressNs = 200'000'000;
 constexpr std::int64_t kLongPressNs = 2'500'000'000;
 constexpr double kPathSpacing_m = 0.005;  // a taught-path point every 5 mm, as divs-sim
@@ -288,11 +289,14 @@ void LiveRobot::State::handleRequest(const Request& r, std::int64_t t_ns) {
   switch (r.kind) {
     case Request::Kind::kPress:
       if (!press_pending) {
-        (void)debouncer.poll(r.at_ns);
-        (void)debouncer.edge(true, r.at_ns);
+        // Never before the time the debouncer has already seen (the world may be a step
+        // ahead of the caller's clock reading).
+        const std::int64_t at = std::max(r.at_ns, t_ns);
+        (void)debouncer.poll(at);
+        (void)debouncer.edge(true, at);
         press_pending = true;
         press_released = false;
-        release_at_ns = r.at_ns + r.duration_ns;
+        release_at_ns = at + r.duration_ns;
       }
       break;
     case Request::Kind::kFault: {
@@ -601,9 +605,13 @@ std::unique_ptr<LiveRobot> LiveRobot::create(const Scenario& scenario, double sp
   const std::int64_t physics_ns =
       static_cast<std::int64_t>(std::llround(1e9 / scenario.robot.physics_rate_hz));
   s.tick_ns = physics_ns * std::max<std::int64_t>(1, (1'000'000 + physics_ns - 1) / physics_ns);
-  const auto wake_ticks = std::max<std::int64_t>(
-      1, static_cast<std::int64_t>(std::llround(speed * static_cast<double>(kMinWakeWallNs) /
-                                                static_cast<double>(s.tick_ns))));
+  // Wake every 1 ms of wall time, but never let more than 10 ms of simulated time pile up
+  // between wakes (data the daemon sees would be that old: its staleness checks are in
+  // simulated time).
+  const std::int64_t max_wake_ticks = std::max<std::int64_t>(1, kMaxWakeNs / s.tick_ns);
+  const auto wake_ticks = std::clamp<std::int64_t>(
+      std::llround(speed * static_cast<double>(kMinWakeWallNs) / static_cast<double>(s.tick_ns)), 1,
+      max_wake_ticks);
   s.wake_ns = wake_ticks * s.tick_ns;
   s.lead_ns = std::max(kMinLeadNs, 2 * s.wake_ns);
   s.frame_period_ns = static_cast<std::int64_t>(std::llround(1e9 / scenario.camera_fps));

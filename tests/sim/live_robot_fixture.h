@@ -106,7 +106,8 @@ class Host {
   std::atomic<double> distance_m{0.0};
   std::atomic<std::uint64_t> writes_ok{0};
   std::atomic<std::uint64_t> writes_failed{0};
-  std::atomic<std::uint64_t> future_stamps{0};     ///< frames stamped after the clock's now
+  std::atomic<std::uint64_t> stale_polls{0};    ///< polls that found the encoders or heartbeat lost
+  std::atomic<std::uint64_t> future_stamps{0};  ///< frames stamped after the clock's now
   std::atomic<std::uint64_t> backwards_stamps{0};  ///< odometry stamps that went backwards
 
  private:
@@ -133,7 +134,12 @@ class Host {
       observed_setpoints.store(rx.stats().observed_setpoints);
       observed_left_radps.store(rx.observedSetpoint().wheel_speed_radps.left);
       error_frames.store(rx.stats().error_frames);
-      health.store(static_cast<int>(receiver_.health(now)));
+      const hw::MotorControllerHealth h = receiver_.health(now);
+      if (h == hw::MotorControllerHealth::kEncoderLost ||
+          h == hw::MotorControllerHealth::kHeartbeatLost) {
+        stale_polls.fetch_add(1);
+      }
+      health.store(static_cast<int>(h));
     }
   }
   void writeLoop() {

@@ -125,6 +125,26 @@ TEST(LiveRobot, SimulatedTimeRunsAtKWithTheWorld) {
   EXPECT_GT(robot->stats().ticks, 2000u);
 }
 
+TEST(LiveRobot, AtHighSpeedTheDataStaysFreshInSimulatedTime) {
+  // GIVEN K = 50 (the world wakes every 0.2 ms of wall time to keep its 10 ms bound)
+  const Scenario s = smallScenario(3.0);
+  std::unique_ptr<LiveRobot> robot = startRobot(s, 50.0);
+  ASSERT_TRUE(robot);
+  Host host(*robot, s.robot.geometry);
+  host.start();
+  ASSERT_TRUE(simWaitFor(*robot, 1.0, [&] { return host.heartbeats.load() > 0; }));
+  const std::uint64_t stale = host.stale_polls.load();
+  // WHEN it drives for 3 s of simulated time
+  host.command(0.25);
+  simSleep(*robot, 3.0);
+  host.command(0.0);
+  host.stop();
+  // THEN the receiver never found the encoders or the heartbeat stale (50 ms, 300 ms)
+  EXPECT_EQ(host.stale_polls.load(), stale);
+  EXPECT_GT(host.samples.load(), 250u);
+  EXPECT_EQ(host.future_stamps.load(), 0u);
+}
+
 TEST(LiveRobot, WhenTheWorldCannotKeepUpTheClockSlowsWithIt) {
   // GIVEN K = 100 with full-size frames: 3000 renders per wall second, more than a core does
   Scenario s = smallScenario(3.0);

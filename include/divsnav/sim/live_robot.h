@@ -83,12 +83,14 @@ struct LiveRobotStats {
 /// runs the physics and the firmware, delivers the firmware's frames (stamped with their
 /// simulated send time), runs the teach operator every 10 ms while teaching, records the
 /// taught true path, debounces the button and renders a camera frame at the true pose when a
-/// frame time (the scenario's fps) has come. It wakes every max(1 ms wall, one step), runs the
-/// steps whose end time has come, and sleeps until the next wake on absolute deadlines (no
-/// drift). Simulated time is the LiveClock's; see there what happens when the world cannot
-/// keep up. Rendering uses the scenario's teach conditions while teaching and before the first
-/// teach, its replay conditions otherwise. The physics is the teach robot's throughout
-/// (scenario [robot]; the replay wheel errors of [replay] are not applied: one robot).
+/// frame time (the scenario's fps) has come. It wakes every 1 ms of wall time (at least every
+/// world step, at most every 10 ms of simulated time, so that no data is more than that old
+/// for the daemon's staleness checks), runs the steps whose end time has come, and sleeps
+/// until the next wake on absolute deadlines (no drift). Simulated time is the LiveClock's; see
+/// there what happens when the world cannot keep up. Rendering uses the scenario's teach conditions
+/// while teaching and before the first teach, its replay conditions otherwise. The physics is the
+/// teach robot's throughout (scenario [robot]; the replay wheel errors of [replay] are not applied:
+/// one robot).
 ///
 /// The backends (clock(), camera(), bus(), button()), real-time safe after configure():
 /// - Camera: one reader thread. configure() allocates a fixed pool of kCameraBuffers frame
