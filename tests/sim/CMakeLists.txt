@@ -37,8 +37,15 @@ if(NOT DIVSNAV_SANITIZE AND NOT DIVSNAV_LIBFUZZER)
                         GTest::gtest_main Threads::Threads)
   target_compile_options(test_sim_live_robot_tsan PRIVATE -fsanitize=thread -O1 -g)
   target_link_options(test_sim_live_robot_tsan PRIVATE -fsanitize=thread)
-  gtest_discover_tests(test_sim_live_robot_tsan TEST_PREFIX tsan.
-    PROPERTIES LABELS "sim;tsan" TIMEOUT 120
-               ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1"
-    DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(test_sim_live_robot_tsan TEST_PREFIX tsan. DISCOVERY_TIMEOUT 60)
+  # gtest_discover_tests (CMake 3.25) flattens a list-valued property ("sim;tsan" becomes
+  # LABELS sim, then "tsan" is taken for a property name and the rest shifts), so the
+  # properties are set by an include file that ctest reads after the discovered tests.
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/test_sim_live_robot_tsan_properties.cmake
+    "if(DEFINED test_sim_live_robot_tsan_TESTS)\n"
+    "  set_tests_properties(\${test_sim_live_robot_tsan_TESTS} PROPERTIES LABELS \"sim;tsan\"\n"
+    "    TIMEOUT 120 ENVIRONMENT \"TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1\")\n"
+    "endif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+               ${CMAKE_CURRENT_BINARY_DIR}/test_sim_live_robot_tsan_properties.cmake)
 endif()
