@@ -684,6 +684,9 @@ void LiveRobot::run() {
   }
 }
 
+const Scenario& LiveRobot::scenario() const {
+  return state_->scenario;
+}
 LiveClock& LiveRobot::clock() {
   return state_->clock;
 }

@@ -109,7 +109,10 @@ struct LiveRobotStats {
 /// - Lifecycle as hw::Lifecycle; frames and presses are delivered only while active (earlier
 ///   ones are lost, as on a bus with no listener); lifecycle calls never run concurrently with
 ///   read()/write() of the same backend.
-/// Blocked readers are woken by a futex within tens of µs of the world's hand-over.
+/// Blocked readers sleep on a futex that the world wakes right after its hand-over (a
+/// wake-up: tens of µs on an idle machine); a reader is never polled. Use finite timeouts: a
+/// read with no limit (< 0) on a stopped robot never returns. Stop the threads using the
+/// backends before destroying the robot.
 ///
 /// Teaching. setTeaching(true) (the daemon entered `teaching`) makes the simulated operator
 /// start from the current true pose at the next 10 ms operator tick: it turns in place when the
@@ -119,13 +122,15 @@ struct LiveRobotStats {
 /// remote has priority at the motor controller: the daemon's SET_WHEEL_VELOCITY frames are
 /// received (and counted) but not obeyed; its other commands (ESTOP, …) are. setTeaching(false)
 /// makes the operator let go (one zero set-point) and the daemon's set-points count again.
+/// The route is laid out from where the robot stands: the first teach starts at the route
+/// start; to teach the scenario's route again later, place(0, 0) first.
 ///
 /// Faults (injectFault) act from the world step at the call's time for the given simulated
 /// duration, then end: camera_stale — no frames; camera_blank — black frames; odometry_stale —
 /// ENCODER_POSITIONS/ENCODER_VELOCITIES are lost (the firmware's sample counter runs on, so
 /// the receiver sees a gap), heartbeats go on; heartbeat_lost — every frame of the firmware is
 /// lost (it still receives; its deadman stops the wheels if set-points stop); bus_off — an
-/// error frame with CAN_ERR_BUSOFF, then write() fails (kError, lastWriteError() "bus-off")
+/// error frame with CAN_ERR_BUSOFF, then write() fails (kError, lastWriteError() ends "bus-off")
 /// and nothing is delivered either way (the firmware no longer hears the daemon, so its
 /// deadman stops the wheels; the operator, on the motor controller, still drives it), then an
 /// error frame with CAN_ERR_RESTARTED and traffic resumes. Injecting a fault in force again
@@ -163,6 +168,8 @@ class LiveRobot {
   void stop();
   [[nodiscard]] bool running() const;
 
+  /// \brief The scenario the robot was created from.
+  [[nodiscard]] const Scenario& scenario() const;
   [[nodiscard]] LiveClock& clock();
   [[nodiscard]] hw::Camera& camera();
   [[nodiscard]] hw::CanBus& bus();
