@@ -10,6 +10,7 @@
 #include "divsnav/common/clock.h"
 #include "divsnav/core/units.h"
 #include "divsnav/nav/nav_types.h"
+#include "divsnav/sim/closed_loop.h"
 #include "divsnav/sim/live_robot.h"
 #include "live_robot_fixture.h"
 
@@ -254,6 +255,28 @@ TEST(LiveRobot, TheOperatorDrivesTheRouteWhileTeaching) {
   EXPECT_LE(host.observed_setpoints.load(), observed + 1);  // at most the operator's release
   EXPECT_TRUE(robot->truth().operator_done);
   host.stop();
+}
+
+TEST(LiveRobot, TheLiveTeachMatchesDivsSimsTeach) {
+  // GIVEN the same scenario taught by divs-sim's lockstep closed loop and by the live robot
+  const Scenario s = smallScenario(2.0);
+  std::string error;
+  const std::optional<World> world = ClosedLoop::makeWorld(s, &error);
+  ASSERT_TRUE(world) << error;
+  const std::optional<TeachResult> lockstep = ClosedLoop::teach(s, *world, {}, &error);
+  ASSERT_TRUE(lockstep) << error;
+  std::unique_ptr<LiveRobot> robot = startRobot(s, 10.0);
+  ASSERT_TRUE(robot);
+  ASSERT_FALSE(robot->setTeaching(true));
+  ASSERT_TRUE(simWaitFor(*robot, 30.0, [&] { return robot->truth().operator_done; }));
+  // THEN the same operator and physics drove the same path: start, length and end agree
+  const LiveTruth t = robot->truth();
+  EXPECT_NEAR(t.taught_start.x_m, lockstep->start_pose.x_m, 1e-3);
+  EXPECT_NEAR(t.taught_start.y_m, lockstep->start_pose.y_m, 1e-3);
+  EXPECT_NEAR(t.taught_length_m, lockstep->true_arc_m.back(), 0.01);
+  EXPECT_NEAR(t.pose.x_m, lockstep->true_path.back().x_m, 0.01);
+  EXPECT_NEAR(t.pose.y_m, lockstep->true_path.back().y_m, 1e-3);
+  EXPECT_NEAR(t.pose.theta_rad, lockstep->true_path.back().theta_rad, 1e-3);
 }
 
 TEST(LiveRobot, CameraFramesArriveAtTheFrameRate) {
