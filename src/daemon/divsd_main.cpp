@@ -64,7 +64,7 @@ std::optional<daemon::DaemonConfig> readConfig(const std::string& path) {
   config::Diagnostics diagnostics(path);
   std::optional<daemon::DaemonConfig> c = daemon::loadDaemonConfig(diagnostics);
   if (!c) {
-    std::cerr << diagnostics.message() << "\n";
+    std::cerr << (diagnostics.error() ? diagnostics.error()->message : path + ": invalid") << "\n";
     return std::nullopt;
   }
   if (auto e = daemon::validate(*c)) {

@@ -20,25 +20,16 @@ class LiveSimControl final : public SimControl {
     return std::nullopt;
   }
   std::optional<std::string> injectFault(std::string_view kind, double duration_s) override {
-    static constexpr std::array<std::pair<std::string_view, sim::LiveFault>, 5> kKinds = {{
-        {"camera_stale", sim::LiveFault::kCameraStale},
-        {"camera_blank", sim::LiveFault::kCameraBlank},
-        {"odometry_stale", sim::LiveFault::kOdometryStale},
-        {"heartbeat_lost", sim::LiveFault::kHeartbeatLost},
-        {"bus_off", sim::LiveFault::kBusOff},
-    }};
-    for (const auto& [name, fault] : kKinds) {
-      if (name == kind) {
-        robot_.injectFault(fault, duration_s);
-        return std::nullopt;
-      }
+    const std::optional<sim::LiveFault> fault = sim::parseLiveFault(kind);
+    if (!fault) {
+      return "unknown fault kind '" + std::string(kind) + "'";
     }
-    return "unknown fault kind '" + std::string(kind) + "'";
+    return robot_.injectFault(*fault, duration_s);
   }
   std::optional<std::string> place(double heading_deg, double lateral_m) override {
     return robot_.place(heading_deg, lateral_m);
   }
-  void setTeaching(bool teaching) override { robot_.setTeaching(teaching); }
+  void setTeaching(bool teaching) override { (void)robot_.setTeaching(teaching); }
   [[nodiscard]] Truth truth() const override {
     const sim::LiveTruth t = robot_.truth();
     Truth out;

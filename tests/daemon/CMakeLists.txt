@@ -44,3 +44,28 @@ target_link_libraries(test_divsctl PRIVATE divsnav_daemon_control divsnav_warnin
 target_compile_definitions(test_divsctl PRIVATE DIVSCTL="$<TARGET_FILE:divsctl>")
 add_dependencies(test_divsctl divsctl)
 gtest_discover_tests(test_divsctl PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+
+find_package(nlohmann_json 3 REQUIRED)
+
+# divsd end to end, as a process, through divsctl (--sim; a few minutes of simulated robot).
+add_executable(test_divsd_sim test_divsd_sim.cpp)
+target_compile_definitions(test_divsd_sim PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(test_divsd_sim PRIVATE divsnav_warnings nlohmann_json::nlohmann_json
+                                             GTest::gtest_main)
+gtest_discover_tests(test_divsd_sim
+  PROPERTIES LABELS "daemon;divsd" TIMEOUT 600
+             ENVIRONMENT "DIVSD=$<TARGET_FILE:divsd>;DIVSCTL=$<TARGET_FILE:divsctl>"
+  DISCOVERY_TIMEOUT 60)
+
+# The threaded daemon in-process over a whole simulated teach and replay: no allocation on its
+# real-time threads (its own counting operator new).
+add_executable(test_daemon_allocations test_daemon_allocations.cpp)
+target_compile_definitions(test_daemon_allocations PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(test_daemon_allocations PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon)
+target_link_libraries(test_daemon_allocations PRIVATE divsnav_daemon_sim divsnav_warnings
+                                                      divsnav_test_allocation_counter
+                                                      nlohmann_json::nlohmann_json GTest::gtest_main)
+gtest_discover_tests(test_daemon_allocations
+  PROPERTIES LABELS "daemon;divsd" TIMEOUT 600
+             ENVIRONMENT "DIVSCTL=$<TARGET_FILE:divsctl>"
+  DISCOVERY_TIMEOUT 60)

@@ -1,6 +1,7 @@
 // The whole daemon, threaded, on the simulated robot: a teach and a replay driven through
-// divsctl, while a counting operator new counts what the real-time threads (capture, CAN
-// receive, estimation, command loop, button) allocate after start-up. It must be nothing.
+// divsctl, while the counting operator new (tests/support) counts what the real-time threads
+// (capture, CAN receive, estimation, command loop, button) allocate after start-up. It must be
+// nothing.
 
 #include <gtest/gtest.h>
 
@@ -8,81 +9,13 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
-#include <new>
 #include <thread>
 
+#include "allocation_counter.h"
 #include "divsd_process.h"
 #include "divsnav/daemon/daemon.h"
 #include "realtime.h"
 #include "sim_robot_devices.h"
-
-namespace {
-
-std::atomic<bool> g_armed{false};
-std::atomic<std::uint64_t> g_realtime_allocations{0};
-
-void count() {
-  if (g_armed.load(std::memory_order_relaxed) && divsnav::daemon::isRealtimeThread()) {
-    g_realtime_allocations.fetch_add(1, std::memory_order_relaxed);
-  }
-}
-
-}  // namespace
-
-// Replaces the global allocation functions of this executable (the daemon's code included).
-void* operator new(std::size_t size) {
-  count();
-  if (void* p = std::malloc(size == 0 ? 1 : size)) {
-    return p;
-  }
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  return operator new(size);
-}
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  count();
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  count();
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new(std::size_t size, std::align_val_t align) {
-  count();
-  void* p = nullptr;
-  if (posix_memalign(&p, static_cast<std::size_t>(align), size == 0 ? 1 : size) != 0) {
-    throw std::bad_alloc();
-  }
-  return p;
-}
-void* operator new[](std::size_t size, std::align_val_t align) {
-  return operator new(size, align);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
 
 namespace divsnav::daemon {
 namespace {
@@ -91,16 +24,19 @@ using namespace std::chrono_literals;
 using nlohmann::json;
 
 TEST(DaemonAllocations, TheCounterSeesRealtimeThreadAllocations) {
-  g_armed = true;
-  const std::uint64_t before = g_realtime_allocations.load();
+  test::setAllocationFilter(&isRealtimeThread);
+  const std::uint64_t before = test::filteredAllocations();
+  auto* here = new std::vector<int>(100);  // not a real-time thread: not counted
+  delete here;
+  EXPECT_EQ(test::filteredAllocations(), before);
   std::thread t([] {
     markRealtimeThread();
     auto* v = new std::vector<int>(100);
     delete v;
   });
   t.join();
-  g_armed = false;
-  EXPECT_GE(g_realtime_allocations.load() - before, 1U);
+  test::setAllocationFilter(nullptr);
+  EXPECT_GE(test::filteredAllocations() - before, 1U);
 }
 
 TEST(DaemonAllocations, AWholeTeachAndReplayAllocateNothingOnTheRealtimeThreads) {
@@ -127,8 +63,8 @@ TEST(DaemonAllocations, AWholeTeachAndReplayAllocateNothingOnTheRealtimeThreads)
   test::DivsdProcess client(dir);  // divsctl only: no divsd process is started
   ASSERT_TRUE(client.waitFor([](const json& s) { return s["mode"] == "idle"; }, 20s));
   std::this_thread::sleep_for(1s);  // the devices are up, every loop has turned
-  const std::uint64_t base = g_realtime_allocations.load();
-  g_armed = true;
+  test::setAllocationFilter(&isRealtimeThread);
+  const std::uint64_t base = test::filteredAllocations();
 
   ASSERT_EQ(client.ctl({"sim", "button", "short"}).exit_code, 0);
   ASSERT_TRUE(client.waitFor([](const json& s) { return s["mode"] == "teaching"; }, 10s));
@@ -142,10 +78,11 @@ TEST(DaemonAllocations, AWholeTeachAndReplayAllocateNothingOnTheRealtimeThreads)
   ASSERT_TRUE(done);
   EXPECT_GT((*done)["loop"]["capture_to_command_count"].get<int>(), 50);
 
-  g_armed = false;
+  const std::uint64_t during = test::filteredAllocations() - base;
+  test::setAllocationFilter(nullptr);
   daemon.requestStop();
   control.join();
-  EXPECT_EQ(g_realtime_allocations.load() - base, 0U);
+  EXPECT_EQ(during, 0U) << "allocations on the real-time threads during the teach and replay";
   std::filesystem::remove_all(dir);
 }
 

@@ -11,12 +11,17 @@ namespace {
 
 std::atomic<std::uint64_t> g_allocations{0};
 thread_local std::uint64_t t_allocations = 0;
+std::atomic<bool (*)()> g_filter{nullptr};
+std::atomic<std::uint64_t> g_filtered{0};
 
 // Out of line, so that GCC does not pair an inlined new with free() and warn about a
 // mismatched allocation (-Wmismatched-new-delete).
 [[gnu::noinline]] void* acquire(std::size_t size, std::size_t alignment) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   ++t_allocations;
+  if (bool (*filter)() = g_filter.load(std::memory_order_relaxed); filter != nullptr && filter()) {
+    g_filtered.fetch_add(1, std::memory_order_relaxed);
+  }
   if (size == 0) {
     size = 1;
   }
@@ -47,6 +52,12 @@ std::uint64_t allocations() {
 }
 std::uint64_t threadAllocations() {
   return t_allocations;
+}
+void setAllocationFilter(bool (*filter)()) {
+  g_filter.store(filter, std::memory_order_relaxed);
+}
+std::uint64_t filteredAllocations() {
+  return g_filtered.load(std::memory_order_relaxed);
 }
 }  // namespace divsnav::test
 

@@ -13,5 +13,10 @@ namespace divsnav::test {
 
 /// \brief Heap allocations made so far by the calling thread only.
 [[nodiscard]] std::uint64_t threadAllocations();
+/// \brief From now on, also counts the allocations for which \a filter() (called in the
+/// allocating thread; must not allocate) is true, e.g. "this is a real-time thread" (null: none).
+void setAllocationFilter(bool (*filter)());
+/// \brief Allocations counted through the filter so far.
+[[nodiscard]] std::uint64_t filteredAllocations();
 
 }  // namespace divsnav::test

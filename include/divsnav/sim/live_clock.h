@@ -55,6 +55,10 @@ class LiveClock final : public hw::Clock {
   /// and wait again from a fresh wallDeadlineNs() when it has not reached the deadline yet
   /// (it is in the past while the world holds the clock back: wait kStallPollNs then).
   [[nodiscard]] std::int64_t wallDeadlineNs(std::int64_t sim_ns) const;
+  /// \brief hw::Clock's name for wallDeadlineNs() (what a futex or poll() wait needs).
+  [[nodiscard]] std::int64_t monotonicDeadlineNs(std::int64_t deadline_ns) const override {
+    return wallDeadlineNs(deadline_ns);
+  }
   /// \brief K, simulated seconds per wall second.
   [[nodiscard]] double speed() const { return speed_; }
   /// \brief Simulated time the clock lost to a world that could not keep up, ns.
