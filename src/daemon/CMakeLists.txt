@@ -18,7 +18,7 @@ target_include_directories(divsnav_daemon_core PUBLIC ${PROJECT_SOURCE_DIR}/incl
                                                PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(divsnav_daemon_core
   PUBLIC divsnav_nav divsnav_pipeline divsnav_hw_drive_base divsnav_hw_clock divsnav_hw_status_led
-  PRIVATE divsnav_warnings Threads::Threads)
+  PRIVATE divsnav_common divsnav_warnings Threads::Threads)
 
 # Its configuration file (config/divsd.toml): parse, validate, print. Pure; no devices.
 add_library(divsnav_daemon_config STATIC daemon_config.cpp)

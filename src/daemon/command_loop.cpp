@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "divsnav/common/clock.h"
 #include "divsnav/core/units.h"
 
 namespace divsnav::daemon {
@@ -237,8 +238,8 @@ void CommandLoop::handleEstimation(const EstimationOutput& out, std::int64_t now
     low_confidence_distance_ = true;
   }
   if (e.use == msg::FrameUse::kPushed) {
-    if (latency_from_ns_ == 0 || out.received_ns < latency_from_ns_) {
-      latency_from_ns_ = out.received_ns;
+    if (latency_from_ns_ == 0 || out.received_wall_ns < latency_from_ns_) {
+      latency_from_ns_ = out.received_wall_ns;
     }
     if (e.status == msg::EstimateStatus::kEstimate) {
       have_estimate_ = true;
@@ -342,7 +343,7 @@ void CommandLoop::sendCommand(std::int64_t now_ns) {
     postEvent(e);
   }
   if (latency_from_ns_ != 0) {
-    capture_to_command_.add(sent_ns - latency_from_ns_);
+    capture_to_command_.add(common::monotonicNowNs() - latency_from_ns_);
     latency_from_ns_ = 0;
   }
 }
@@ -375,6 +376,7 @@ void CommandLoop::publishStatus(std::int64_t now_ns) {
   s.last_fault_zero_after_ms = last_fault_zero_after_ms_;
   s.rate_hz = static_cast<double>(core::kNsPerS) / static_cast<double>(config_.period_ns);
   if (ticks_ % 25 == 0) {  // the percentiles scan the histograms: twice a second at 50 Hz
+    s.period_jitter_p50_us = jitter_.percentile_us(50.0);
     s.period_jitter_p99_us = jitter_.percentile_us(99.0);
     s.period_jitter_max_us = jitter_.max_us();
     s.capture_to_command_p50_us = capture_to_command_.percentile_us(50.0);
@@ -405,8 +407,9 @@ void CommandLoop::run() {
       handleEstimation(output, now_ns);
     }
     if (now_ns >= deadline_ns) {
-      // A period: the fixed-rate tick.
-      jitter_.add(now_ns - deadline_ns);
+      // A period: the fixed-rate tick. Its lateness on the wall clock (on a simulated clock the
+      // deadline's wall time): what the scheduler adds.
+      jitter_.add(common::monotonicNowNs() - clock_.monotonicDeadlineNs(deadline_ns));
       deadline_ns += config_.period_ns;
       if (deadline_ns <= now_ns) {
         // Missed at least one whole period: count it, and keep the phase.

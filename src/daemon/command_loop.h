@@ -95,7 +95,8 @@ class CommandLoop {
   msg::DriftEstimate last_estimate_;
   bool low_confidence_distance_ = false;
   std::int64_t last_usable_estimate_ns_ = 0;
-  // Set when an estimate changed the command since the last send: its frame's receive time.
+  // Set when an estimate changed the command since the last send: its frame's receive time,
+  // CLOCK_MONOTONIC.
   std::int64_t latency_from_ns_ = 0;
 
   bool have_last_fault_ = false;

@@ -10,13 +10,13 @@
 #include "command_loop.h"
 #include "daemon_channels.h"
 #include "device_threads.h"
+#include "divsnav/daemon/control_server.h"
+#include "divsnav/daemon/route_store.h"
+#include "divsnav/hardware/wheel_command_sender.h"
 #include "estimation_worker.h"
 #include "realtime.h"
 #include "route_recorder.h"
 #include "supervisor.h"
-#include "divsnav/daemon/control_server.h"
-#include "divsnav/daemon/route_store.h"
-#include "divsnav/hardware/wheel_command_sender.h"
 
 namespace divsnav::daemon {
 

@@ -19,6 +19,8 @@ struct PooledFrame {
   std::uint8_t slot = 0;          ///< index in the frame pool
   std::int64_t timestamp_ns = 0;  ///< capture time (driver)
   std::int64_t received_ns = 0;   ///< when the capture thread got it from the driver
+  /// The same moment on CLOCK_MONOTONIC (the latency is wall time also on a simulated clock).
+  std::int64_t received_wall_ns = 0;
   std::uint64_t sequence = 0;
 };
 

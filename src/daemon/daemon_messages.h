@@ -71,7 +71,9 @@ struct EstimationOutput {
   };
   Kind kind = Kind::kEstimate;
   msg::DriftEstimate estimate;
-  std::int64_t received_ns = 0;  ///< kEstimate: when the capture thread received the frame
+  /// kEstimate: when the capture thread received the frame, CLOCK_MONOTONIC (wall time, also
+  /// with a simulated clock: the capture-to-command latency is the daemon's own work).
+  std::int64_t received_wall_ns = 0;
   bool ground_steers = false;    ///< kReplayStarted
   const char* reason = nullptr;  ///< kReplayRefused
 };
@@ -131,6 +133,7 @@ struct StatusSnapshot {
   const char* last_fault_reason = nullptr;
   double last_fault_zero_after_ms = -1.0;  ///< −1: no zero set-point out yet
   double rate_hz = 0.0;
+  double period_jitter_p50_us = 0.0;
   double period_jitter_p99_us = 0.0;
   double period_jitter_max_us = 0.0;
   std::uint64_t overruns = 0;

@@ -2,6 +2,7 @@
 
 #include <cstring>
 
+#include "divsnav/common/clock.h"
 #include "divsnav/hardware/odometry_receiver.h"
 #include "divsnav/nav/diff_drive.h"
 
@@ -89,6 +90,7 @@ void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FrameP
       continue;
     }
     const std::int64_t received_ns = clock.nowNs();
+    const std::int64_t received_wall_ns = common::monotonicNowNs();
     channels.last_frame_ns.store(received_ns, std::memory_order_release);
     std::uint8_t slot = 0;
     if (frame.image.width != pool.width || frame.image.height != pool.height ||
@@ -98,7 +100,7 @@ void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FrameP
     }
     copyInto(frame.image, pool.pixels[slot].data());
     (void)channels.frames.tryPush(
-        PooledFrame{slot, frame.timestamp_ns, received_ns, frame.sequence});
+        PooledFrame{slot, frame.timestamp_ns, received_ns, received_wall_ns, frame.sequence});
     channels.estimation_bell.ring();
   }
   if (health.up.load()) {

@@ -5,11 +5,12 @@
 //   divsd --check-config FILE
 //   divsd --print-config [--config FILE]
 
-#include <CLI/CLI.hpp>
+#include <pthread.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/sinks/systemd_sink.h>
 #include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -17,7 +18,6 @@
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <pthread.h>
 #include <string>
 #include <thread>
 
@@ -103,8 +103,7 @@ daemon::DaemonSettings settingsFrom(const daemon::DaemonConfig& c) {
   s.period_ns = c.loop.period_ns();
   s.limits.camera_stale_ns = static_cast<std::int64_t>(c.safety.camera_stale_ms) * 1'000'000;
   s.limits.odometry_stale_ns = static_cast<std::int64_t>(c.safety.odometry_stale_ms) * 1'000'000;
-  s.limits.heartbeat_timeout_ns =
-      static_cast<std::int64_t>(c.can.heartbeat_timeout_ms) * 1'000'000;
+  s.limits.heartbeat_timeout_ns = static_cast<std::int64_t>(c.can.heartbeat_timeout_ms) * 1'000'000;
   s.limits.low_confidence_ns = static_cast<std::int64_t>(c.safety.low_confidence_time_s * 1e9);
   s.auto_recover = c.safety.recovery == daemon::RecoveryMode::kAuto;
   s.link = daemon::motorControllerConfig(c.can);
@@ -171,10 +170,12 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_file, "configuration file (default /etc/divsd/divsd.toml)");
   app.add_option("--check-config", check_file, "check FILE and exit (0 valid, 2 invalid)");
   app.add_flag("--print-config", print_config, "print the effective configuration as TOML");
-  app.add_option("--state-dir", paths.state_dir, "routes (default $STATE_DIRECTORY, /var/lib/divsd)");
+  app.add_option("--state-dir", paths.state_dir,
+                 "routes (default $STATE_DIRECTORY, /var/lib/divsd)");
   app.add_option("--runtime-dir", paths.runtime_dir,
                  "control socket (default $RUNTIME_DIRECTORY, /run/divsd)");
-  app.add_option("--logs-dir", paths.logs_dir, "flight recorder (default $LOGS_DIRECTORY, /var/log/divsd)");
+  app.add_option("--logs-dir", paths.logs_dir,
+                 "flight recorder (default $LOGS_DIRECTORY, /var/log/divsd)");
   auto* sim_option =
       app.add_option("--sim", scenario_file, "run on the simulated robot of SCENARIO.toml");
   app.add_option("--sim-speed", sim_speed, "simulated time runs K times faster than wall time")
@@ -207,9 +208,8 @@ int main(int argc, char** argv) {
   setUpLogging(*config);
   spdlog::info("configuration: {}", path.empty() ? "the defaults" : path);
   daemon::DaemonSettings settings = settingsFrom(*config);
-  const daemon::DaemonPaths dirs = daemon::resolvePaths(paths, [](const char* name) -> const char* {
-    return std::getenv(name);
-  });
+  const daemon::DaemonPaths dirs = daemon::resolvePaths(
+      paths, [](const char* name) -> const char* { return std::getenv(name); });
 
   daemon::DaemonDevices devices;
   std::optional<daemon::SimRobotDevices> sim_robot;

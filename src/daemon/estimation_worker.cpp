@@ -91,7 +91,7 @@ void EstimationWorker::process(const PooledFrame& frame, std::int64_t now_ns) {
     EstimationOutput out;
     out.kind = EstimationOutput::Kind::kEstimate;
     out.estimate = estimation_.step(input, now_ns);
-    out.received_ns = frame.received_ns;
+    out.received_wall_ns = frame.received_wall_ns;
     if (channels_.estimates.tryPush(out)) {
       channels_.command_bell.ring();
     }

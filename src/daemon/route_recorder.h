@@ -7,11 +7,11 @@
 #include <string>
 
 #include "daemon_messages.h"
-#include "doorbell.h"
-#include "estimation_worker.h"
 #include "divsnav/daemon/route_store.h"
 #include "divsnav/nav/route.h"
 #include "divsnav/pipeline/spsc_ring.h"
+#include "doorbell.h"
+#include "estimation_worker.h"
 
 namespace divsnav::daemon {
 
@@ -19,9 +19,9 @@ namespace divsnav::daemon {
 struct RecorderItem {
   enum class Kind : std::uint8_t { kBegin, kFrame, kEnd };
   Kind kind = Kind::kFrame;
-  RouteName name{};           ///< kBegin
-  bool complete = true;       ///< kEnd: false when interrupted
-  std::int64_t time_ns = 0;   ///< kBegin, kEnd: the daemon clock
+  RouteName name{};                ///< kBegin
+  bool complete = true;            ///< kEnd: false when interrupted
+  std::int64_t time_ns = 0;        ///< kBegin, kEnd: the daemon clock
   nav::RouteFrameRecord record{};  ///< kFrame
 };
 

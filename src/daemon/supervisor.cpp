@@ -49,16 +49,18 @@ std::string defaultRouteName() {
 }
 
 json routeJson(const RouteInfo& r) {
-  return json{{"name", r.name},         {"length_m", r.length_m}, {"frames", r.frames},
-              {"created", r.created_iso}, {"complete", r.complete}};
+  return json{{"name", r.name},
+              {"length_m", r.length_m},
+              {"frames", r.frames},
+              {"created", r.created_iso},
+              {"complete", r.complete}};
 }
 
 }  // namespace
 
 Supervisor::Supervisor(const DaemonSettings& settings, Channels& channels, hw::Clock& clock,
-                       RouteStore& store, RouteRecorder& recorder,
-                       std::array<nav::Route, 2>& slots, DeviceHealthSet& devices,
-                       SimControl* sim)
+                       RouteStore& store, RouteRecorder& recorder, std::array<nav::Route, 2>& slots,
+                       DeviceHealthSet& devices, SimControl* sim)
     : settings_(settings),
       channels_(channels),
       clock_(clock),
@@ -76,8 +78,7 @@ void Supervisor::begin() {
   start_ns_ = clock_.nowNs();
   if (settings_.autostart.enabled) {
     autostart_ = Autostart::kDelay;
-    autostart_at_ns_ =
-        start_ns_ + static_cast<std::int64_t>(settings_.autostart.delay_s * 1e9);
+    autostart_at_ns_ = start_ns_ + static_cast<std::int64_t>(settings_.autostart.delay_s * 1e9);
     spdlog::info("autostart: replaying route '{}' in {:.1f} s{}", settings_.autostart.route,
                  settings_.autostart.delay_s,
                  settings_.autostart.wait_for_button ? ", after a button press" : "");
@@ -157,10 +158,8 @@ ControlReply Supervisor::teachStop() {
     return refused("the route '" + o.name + "' could not be saved: " + o.error);
   }
   spdlog::info("route '{}' saved: {:.2f} m, {} frames", o.name, o.length_m, o.frames);
-  return okReplyWith(json{{"route", o.name},
-                          {"length_m", o.length_m},
-                          {"frames", o.frames},
-                          {"complete", o.complete}});
+  return okReplyWith(json{
+      {"route", o.name}, {"length_m", o.length_m}, {"frames", o.frames}, {"complete", o.complete}});
 }
 
 ControlReply Supervisor::replayStart(const std::string& route) {
@@ -207,8 +206,8 @@ ControlReply Supervisor::replayStart(const std::string& route) {
   }
   spdlog::info("replaying route '{}' ({:.2f} m)", name,
                slots_[static_cast<std::size_t>(slot)].length_m());
-  return okReplyWith(json{{"route", name},
-                          {"route_length_m", slots_[static_cast<std::size_t>(slot)].length_m()}});
+  return okReplyWith(
+      json{{"route", name}, {"route_length_m", slots_[static_cast<std::size_t>(slot)].length_m()}});
 }
 
 ControlReply Supervisor::simple(ModeRequest::Kind kind) {
@@ -380,6 +379,7 @@ json Supervisor::status() const {
     j["last_fault"] = nullptr;
   }
   j["loop"] = json{{"rate_hz", s.rate_hz},
+                   {"period_jitter_p50_us", s.period_jitter_p50_us},
                    {"period_jitter_p99_us", s.period_jitter_p99_us},
                    {"period_jitter_max_us", s.period_jitter_max_us},
                    {"overruns", s.overruns},
@@ -510,8 +510,8 @@ void Supervisor::pollAutostart() {
       // Devices may still be coming up at boot: retry while a fault or missing odometry is the
       // reason, for two minutes; anything else (no such route) ends the autostart.
       const std::string why = failure(reply);
-      const bool transient = why.find("fault") != std::string::npos ||
-                             why.find("odometry") != std::string::npos;
+      const bool transient =
+          why.find("fault") != std::string::npos || why.find("odometry") != std::string::npos;
       if (!transient || now > autostart_give_up_ns_) {
         spdlog::error("autostart: {}", why);
         autostart_ = Autostart::kDone;
@@ -567,8 +567,8 @@ void Supervisor::shutdown() {
     }
     const TeachOutcome o = recorder_.outcome();
     if (o.sequence != before && o.saved) {
-      spdlog::info("teach of '{}' interrupted: kept up to {:.2f} m ({} frames), incomplete",
-                   o.name, o.length_m, o.frames);
+      spdlog::info("teach of '{}' interrupted: kept up to {:.2f} m ({} frames), incomplete", o.name,
+                   o.length_m, o.frames);
     }
   }
   poll();

@@ -2,19 +2,18 @@
 
 #include <array>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
 #include "daemon_channels.h"
 #include "device_threads.h"
-#include "route_recorder.h"
 #include "divsnav/daemon/control_protocol.h"
 #include "divsnav/daemon/control_server.h"
 #include "divsnav/daemon/daemon.h"
 #include "divsnav/daemon/route_store.h"
 #include "divsnav/nav/route.h"
+#include "route_recorder.h"
 
 namespace divsnav::daemon {
 

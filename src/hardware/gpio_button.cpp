@@ -37,10 +37,9 @@ GpioButton::~GpioButton() {
 }
 
 Status GpioButton::fail(Status status, const std::string& what) {
-  error_ = config_.chip.empty()
-               ? "gpio line '" + config_.line_name + "': " + what
-               : "gpio line " + std::to_string(config_.line_offset) + " of " + config_.chip + ": " +
-                     what;
+  error_ = config_.chip.empty() ? "gpio line '" + config_.line_name + "': " + what
+                                : "gpio line " + std::to_string(config_.line_offset) + " of " +
+                                      config_.chip + ": " + what;
   return status;
 }
 
@@ -60,8 +59,8 @@ Status GpioButton::configure() {
     } else {
       gpiod::chip chip(config_.chip, gpiod::chip::OPEN_LOOKUP);
       if (config_.line_offset >= chip.num_lines())
-        return fail(Status::kError, "the chip has only " + std::to_string(chip.num_lines()) +
-                                        " lines");
+        return fail(Status::kError,
+                    "the chip has only " + std::to_string(chip.num_lines()) + " lines");
       line = chip.get_line(config_.line_offset);
     }
     chip_name_ = line.get_chip().name();

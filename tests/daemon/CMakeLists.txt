@@ -49,23 +49,26 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # divsd end to end, as a process, through divsctl (--sim; a few minutes of simulated robot).
 add_executable(test_divsd_sim test_divsd_sim.cpp)
-target_compile_definitions(test_divsd_sim PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(test_divsd_sim PRIVATE divsnav_warnings nlohmann_json::nlohmann_json
-                                             GTest::gtest_main)
-gtest_discover_tests(test_divsd_sim
-  PROPERTIES LABELS "daemon;divsd" TIMEOUT 600
-             ENVIRONMENT "DIVSD=$<TARGET_FILE:divsd>;DIVSCTL=$<TARGET_FILE:divsctl>"
-  DISCOVERY_TIMEOUT 60)
+# (The binaries' paths are compiled in: gtest_discover_tests flattens list-valued properties
+# such as ENVIRONMENT.)
+target_compile_definitions(test_divsd_sim PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           DIVSD_PATH="$<TARGET_FILE:divsd>" DIVSCTL_PATH="$<TARGET_FILE:divsctl>")
+target_link_libraries(test_divsd_sim PRIVATE divsnav_daemon_control divsnav_warnings
+                                             nlohmann_json::nlohmann_json GTest::gtest_main)
+add_dependencies(test_divsd_sim divsd divsctl)
+# Alone (RUN_SERIAL): their 100 ms safety deadlines are timed on a loaded machine otherwise.
+gtest_discover_tests(test_divsd_sim PROPERTIES LABELS daemon TIMEOUT 600 RUN_SERIAL TRUE
+                     DISCOVERY_TIMEOUT 60)
 
 # The threaded daemon in-process over a whole simulated teach and replay: no allocation on its
 # real-time threads (its own counting operator new).
 add_executable(test_daemon_allocations test_daemon_allocations.cpp)
-target_compile_definitions(test_daemon_allocations PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(test_daemon_allocations PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           DIVSD_PATH="" DIVSCTL_PATH="$<TARGET_FILE:divsctl>")
 target_include_directories(test_daemon_allocations PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon)
 target_link_libraries(test_daemon_allocations PRIVATE divsnav_daemon_sim divsnav_warnings
                                                       divsnav_test_allocation_counter
                                                       nlohmann_json::nlohmann_json GTest::gtest_main)
-gtest_discover_tests(test_daemon_allocations
-  PROPERTIES LABELS "daemon;divsd" TIMEOUT 600
-             ENVIRONMENT "DIVSCTL=$<TARGET_FILE:divsctl>"
-  DISCOVERY_TIMEOUT 60)
+add_dependencies(test_daemon_allocations divsctl)
+gtest_discover_tests(test_daemon_allocations PROPERTIES LABELS daemon TIMEOUT 600 RUN_SERIAL TRUE
+                     DISCOVERY_TIMEOUT 60)

@@ -1,8 +1,8 @@
 #pragma once
 // Runs divsd as a child process for end-to-end tests, and divsctl against it.
 
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -69,7 +69,7 @@ inline CommandResult runCommand(const std::vector<std::string>& argv,
 }
 
 /// divsd in a temporary directory (state, runtime and logs all in it), with divsctl to talk to
-/// it. The binaries' paths come from the environment (DIVSD, DIVSCTL: set by CMake).
+/// it. The binaries' paths are compiled in (DIVSD_PATH, DIVSCTL_PATH: set by CMake).
 class DivsdProcess {
  public:
   explicit DivsdProcess(std::filesystem::path dir) : dir_(std::move(dir)) {
@@ -79,14 +79,15 @@ class DivsdProcess {
   DivsdProcess(const DivsdProcess&) = delete;
   DivsdProcess& operator=(const DivsdProcess&) = delete;
 
-  static std::string divsd() { return env("DIVSD"); }
-  static std::string divsctl() { return env("DIVSCTL"); }
+  static std::string divsd() { return DIVSD_PATH; }
+  static std::string divsctl() { return DIVSCTL_PATH; }
 
   /// Starts divsd with \a extra arguments (e.g. --sim FILE --sim-speed K); waits until its
   /// socket answers `status`. \return false (with the log in the failure) when it does not.
-  bool start(const std::vector<std::string>& extra, std::chrono::seconds timeout = std::chrono::seconds(30)) {
-    std::vector<std::string> argv = {divsd(), "--state-dir", dir_.string(), "--runtime-dir",
-                                     dir_.string(), "--logs-dir", dir_.string()};
+  bool start(const std::vector<std::string>& extra,
+             std::chrono::seconds timeout = std::chrono::seconds(30)) {
+    std::vector<std::string> argv = {divsd(),       "--state-dir", dir_.string(), "--runtime-dir",
+                                     dir_.string(), "--logs-dir",  dir_.string()};
     argv.insert(argv.end(), extra.begin(), extra.end());
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
@@ -187,10 +188,6 @@ class DivsdProcess {
   const std::filesystem::path& dir() const { return dir_; }
 
  private:
-  static std::string env(const char* name) {
-    const char* v = std::getenv(name);
-    return v != nullptr ? v : "";
-  }
   std::filesystem::path dir_;
   mutable pid_t pid_ = -1;
   mutable int exit_status_ = -1;

@@ -55,10 +55,19 @@ TEST(DaemonAllocations, AWholeTeachAndReplayAllocateNothingOnTheRealtimeThreads)
   options.state_dir = dir.string();
   options.runtime_dir = dir.string();
   options.logs_dir = dir.string();
-  const DaemonPaths paths = resolvePaths(options, [](const char*) -> const char* { return nullptr; });
+  const DaemonPaths paths =
+      resolvePaths(options, [](const char*) -> const char* { return nullptr; });
   Daemon daemon(settings, paths, robot->devices());
   ASSERT_EQ(daemon.start(), std::nullopt);
   std::thread control([&daemon] { (void)daemon.run(); });
+  struct Join {  // on every exit from the test, a failed assertion included
+    Daemon& daemon;
+    std::thread& thread;
+    ~Join() {
+      daemon.requestStop();
+      thread.join();
+    }
+  } join{daemon, control};
 
   test::DivsdProcess client(dir);  // divsctl only: no divsd process is started
   ASSERT_TRUE(client.waitFor([](const json& s) { return s["mode"] == "idle"; }, 20s));
@@ -68,8 +77,8 @@ TEST(DaemonAllocations, AWholeTeachAndReplayAllocateNothingOnTheRealtimeThreads)
 
   ASSERT_EQ(client.ctl({"sim", "button", "short"}).exit_code, 0);
   ASSERT_TRUE(client.waitFor([](const json& s) { return s["mode"] == "teaching"; }, 10s));
-  ASSERT_TRUE(client.waitFor(
-      [](const json& s) { return s["sim"]["operator_done"] == true; }, 120s));
+  ASSERT_TRUE(
+      client.waitFor([](const json& s) { return s["sim"]["operator_done"] == true; }, 120s));
   ASSERT_EQ(client.ctl({"teach", "stop"}).exit_code, 0);
   ASSERT_EQ(client.ctl({"sim", "place", "--heading-deg", "3", "--lateral-m", "0"}).exit_code, 0);
   ASSERT_EQ(client.ctl({"replay", "start", "latest"}).exit_code, 0);
@@ -80,10 +89,7 @@ TEST(DaemonAllocations, AWholeTeachAndReplayAllocateNothingOnTheRealtimeThreads)
 
   const std::uint64_t during = test::filteredAllocations() - base;
   test::setAllocationFilter(nullptr);
-  daemon.requestStop();
-  control.join();
   EXPECT_EQ(during, 0U) << "allocations on the real-time threads during the teach and replay";
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

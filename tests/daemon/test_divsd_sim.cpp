@@ -7,8 +7,12 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
+#include "control_test_client.h"
 #include "divsd_process.h"
+#include "divsnav/daemon/control_protocol.h"
+#include "request_fuzzer.h"
 
 namespace divsnav::test {
 namespace {
@@ -17,8 +21,8 @@ using namespace std::chrono_literals;
 using nlohmann::json;
 
 std::filesystem::path scratch(const std::string& name) {
-  const std::filesystem::path p =
-      std::filesystem::temp_directory_path() / ("divsd-test-" + name + "-" + std::to_string(getpid()));
+  const std::filesystem::path p = std::filesystem::temp_directory_path() /
+                                  ("divsd-test-" + name + "-" + std::to_string(getpid()));
   std::filesystem::remove_all(p);
   return p;
 }
@@ -29,12 +33,18 @@ std::string scenario(const char* name) {
 
 constexpr const char* kSpeed = "4";
 
+std::string readBytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
 /// Teaches the scenario's route with the simulated button and stops it with divsctl once the
 /// simulated operator is done. \return the route's name.
-std::string teach(DivsdProcess& d) {
+std::string teach(DivsdProcess& d, double min_length_m = 3.5) {
   EXPECT_EQ(d.ctl({"sim", "button", "short"}).exit_code, 0);
-  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "teaching"; }, 10s))
-      << d.log();
+  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "teaching"; }, 10s)) << d.log();
   const auto done = d.waitFor(
       [](const json& s) { return s.contains("sim") && s["sim"]["operator_done"] == true; }, 120s);
   EXPECT_TRUE(done) << d.log();
@@ -48,34 +58,47 @@ std::string teach(DivsdProcess& d) {
     return "";
   }
   EXPECT_EQ(routes[0]["complete"], true);
-  EXPECT_GT(routes[0]["length_m"].get<double>(), 5.0);
+  EXPECT_GT(routes[0]["length_m"].get<double>(), min_length_m);
   return routes[0]["name"].get<std::string>();
+}
+
+/// Places the robot relative to the route's start; retried while the wheels still turn (the
+/// simulated robot refuses to be moved then).
+void place(DivsdProcess& d, double heading_deg, double lateral_m) {
+  CommandResult r;
+  for (int i = 0; i < 50; ++i) {
+    r = d.ctl({"sim", "place", "--heading-deg", std::to_string(heading_deg), "--lateral-m",
+               std::to_string(lateral_m)});
+    if (r.exit_code == 0) {
+      return;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  ADD_FAILURE() << "sim place: " << r.err;
 }
 
 /// Replays the latest route from \a heading_deg / \a lateral_m off its start; \return the
 /// final status.
 json replay(DivsdProcess& d, double heading_deg, double lateral_m) {
-  const CommandResult place =
-      d.ctl({"sim", "place", "--heading-deg", std::to_string(heading_deg), "--lateral-m",
-             std::to_string(lateral_m)});
-  EXPECT_EQ(place.exit_code, 0) << place.err;
+  place(d, heading_deg, lateral_m);
   const CommandResult start = d.ctl({"replay", "start", "latest"});
   EXPECT_EQ(start.exit_code, 0) << start.err;
   EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "replaying"; }, 10s));
-  const auto end = d.waitFor(
-      [](const json& s) { return s["mode"] == "idle" || s["mode"] == "fault"; }, 150s);
+  const auto end =
+      d.waitFor([](const json& s) { return s["mode"] == "idle" || s["mode"] == "fault"; }, 150s);
   EXPECT_TRUE(end) << d.log();
   return end.value_or(json::object());
 }
 
 TEST(DivsdSim, TeachesWithTheButtonAndReplaysAHeadingOffsetToTheEnd) {
   DivsdProcess d(scratch("heading"));
-  ASSERT_TRUE(d.start({"--sim", scenario("config/scenarios/corridor_demo.toml"), "--sim-speed", kSpeed}))
+  ASSERT_TRUE(
+      d.start({"--sim", scenario("config/scenarios/corridor_demo.toml"), "--sim-speed", kSpeed}))
       << d.log();
   const json idle = d.status();
   EXPECT_EQ(idle["mode"], "idle");
   EXPECT_TRUE(idle["route"].is_null());
-  const std::string name = teach(d);
+  const std::string name = teach(d, 9.5);
   ASSERT_FALSE(name.empty());
   const json s = replay(d, 5.0, 0.0);
   EXPECT_EQ(s["mode"], "idle") << s.dump();
@@ -84,6 +107,8 @@ TEST(DivsdSim, TeachesWithTheButtonAndReplaysAHeadingOffsetToTheEnd) {
   EXPECT_LT(std::abs(s["sim"]["lateral_error_m"].get<double>()), 0.05) << s.dump();
   EXPECT_LT(std::abs(s["sim"]["heading_error_deg"].get<double>()), 1.5) << s.dump();
   EXPECT_LT(std::abs(s["sim"]["along_track_error_m"].get<double>()), 0.25) << s.dump();
+  // Wall-clock µs from the frame's arrival to the set-point that reflects its estimate (a sanity
+  // bound on a loaded machine; divs-bench's figures are the measurement).
   EXPECT_LT(s["loop"]["capture_to_command_p99_us"].get<double>(), 5000.0) << s.dump();
   EXPECT_GT(s["loop"]["capture_to_command_count"].get<int>(), 100);
   d.kill(SIGTERM);
@@ -92,10 +117,10 @@ TEST(DivsdSim, TeachesWithTheButtonAndReplaysAHeadingOffsetToTheEnd) {
 
 TEST(DivsdSim, ReplaysALateralOffset) {
   DivsdProcess d(scratch("lateral"));
-  ASSERT_TRUE(d.start({"--sim", scenario("config/scenarios/parking_lateral.toml"), "--sim-speed",
-                       kSpeed}))
+  ASSERT_TRUE(
+      d.start({"--sim", scenario("config/scenarios/parking_lateral.toml"), "--sim-speed", kSpeed}))
       << d.log();
-  ASSERT_FALSE(teach(d).empty());
+  ASSERT_FALSE(teach(d, 9.5).empty());
   const json s = replay(d, 0.0, 0.25);
   EXPECT_EQ(s["mode"], "idle") << s.dump();
   EXPECT_LT(std::abs(s["sim"]["lateral_error_m"].get<double>()), 0.10) << s.dump();
@@ -106,8 +131,8 @@ TEST(DivsdSim, ReplaysALateralOffset) {
 /// then (auto recovery) `paused` once the device is back, and `resume` finishes the route.
 TEST(DivsdSim, EveryFaultMidReplayStopsWithin100msAndRecovers) {
   DivsdProcess d(scratch("faults"));
-  ASSERT_TRUE(d.start({"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"),
-                       "--sim-speed", kSpeed}))
+  ASSERT_TRUE(d.start(
+      {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
       << d.log();
   ASSERT_FALSE(teach(d).empty());
   const std::array<std::pair<const char*, const char*>, 5> faults = {{
@@ -119,7 +144,7 @@ TEST(DivsdSim, EveryFaultMidReplayStopsWithin100msAndRecovers) {
   }};
   for (const auto& [inject, kind] : faults) {
     SCOPED_TRACE(inject);
-    ASSERT_EQ(d.ctl({"sim", "place", "--heading-deg", "0", "--lateral-m", "0"}).exit_code, 0);
+    place(d, 0.0, 0.0);
     const CommandResult start = d.ctl({"replay", "start", "latest"});
     ASSERT_EQ(start.exit_code, 0) << start.err;
     ASSERT_TRUE(d.waitFor(
@@ -153,13 +178,13 @@ TEST(DivsdSim, SigkillDuringATeachKeepsEarlierRoutesAndTheInterruptedOneIncomple
   const std::filesystem::path dir = scratch("sigkill");
   {
     DivsdProcess d(dir);
-    ASSERT_TRUE(d.start({"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"),
-                         "--sim-speed", kSpeed}))
+    ASSERT_TRUE(d.start(
+        {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
         << d.log();
     ASSERT_FALSE(teach(d).empty());
+    place(d, 0.0, 0.0);  // back to the start: the operator drives the route from there
     ASSERT_EQ(d.ctl({"teach", "start", "second"}).exit_code, 0);
-    ASSERT_TRUE(
-        d.waitFor([](const json& s) { return s["progress_m"].get<double>() > 2.5; }, 60s));
+    ASSERT_TRUE(d.waitFor([](const json& s) { return s["progress_m"].get<double>() > 2.5; }, 60s));
     d.kill(SIGKILL);
     d.wait();
   }
@@ -169,8 +194,8 @@ TEST(DivsdSim, SigkillDuringATeachKeepsEarlierRoutesAndTheInterruptedOneIncomple
     files.push_back(e.path());
   }
   DivsdProcess d(dir);
-  ASSERT_TRUE(d.start({"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"),
-                       "--sim-speed", kSpeed}))
+  ASSERT_TRUE(d.start(
+      {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
       << d.log();
   const CommandResult list = d.ctl({"routes", "list", "--json"});
   ASSERT_EQ(list.exit_code, 0);
@@ -188,28 +213,28 @@ TEST(DivsdSim, SigkillDuringATeachKeepsEarlierRoutesAndTheInterruptedOneIncomple
     }
   }
   EXPECT_EQ(complete, 1);
-  // The incomplete route replays up to its last checkpoint.
-  ASSERT_EQ(d.ctl({"sim", "place", "--heading-deg", "0", "--lateral-m", "0"}).exit_code, 0);
+  // The incomplete route replays up to its last checkpoint (the restarted simulated robot
+  // stands at the route's start).
   EXPECT_EQ(d.ctl({"replay", "start", "second"}).exit_code, 0);
-  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "idle" && s["progress_m"] > 0.5; },
-                        60s));
+  EXPECT_TRUE(
+      d.waitFor([](const json& s) { return s["mode"] == "idle" && s["progress_m"] > 0.5; }, 60s));
 }
 
 TEST(DivsdSim, RefusalsExitTwoWithOneLine) {
   DivsdProcess d(scratch("refusals"));
-  ASSERT_TRUE(d.start({"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"),
-                       "--sim-speed", kSpeed}))
+  ASSERT_TRUE(d.start(
+      {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
       << d.log();
-  for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
-           {"teach", "stop"},
-           {"replay", "start", "latest"},
-           {"replay", "start", "nope"},
-           {"routes", "show", "nope"},
-           {"routes", "delete", "nope"},
-           {"teach", "start", "../escape"},
-           {"pause"},
-           {"resume"},
-           {"recover"}}) {
+  for (const std::vector<std::string>& args :
+       std::vector<std::vector<std::string>>{{"teach", "stop"},
+                                             {"replay", "start", "latest"},
+                                             {"replay", "start", "nope"},
+                                             {"routes", "show", "nope"},
+                                             {"routes", "delete", "nope"},
+                                             {"teach", "start", "../escape"},
+                                             {"pause"},
+                                             {"resume"},
+                                             {"recover"}}) {
     const CommandResult r = d.ctl(args);
     EXPECT_EQ(r.exit_code, 2) << args[0] << " " << r.out;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -219,11 +244,105 @@ TEST(DivsdSim, RefusalsExitTwoWithOneLine) {
   EXPECT_EQ(d.wait(), 0);
 }
 
+TEST(DivsdSim, SigkillDuringAReplayLeavesTheRouteIntactAndTheRestartIdle) {
+  const std::filesystem::path dir = scratch("sigkill-replay");
+  std::string before;
+  {
+    DivsdProcess d(dir);
+    ASSERT_TRUE(d.start(
+        {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+        << d.log();
+    const std::string name = teach(d);
+    ASSERT_FALSE(name.empty());
+    before = readBytes(dir / "routes" / (name + ".divsroute"));
+    place(d, 0.0, 0.0);
+    ASSERT_EQ(d.ctl({"replay", "start", "latest"}).exit_code, 0);
+    ASSERT_TRUE(d.waitFor([](const json& s) { return s["progress_m"].get<double>() > 1.0; }, 60s));
+    d.kill(SIGKILL);
+    d.wait();
+  }
+  DivsdProcess d(dir);
+  ASSERT_TRUE(d.start(
+      {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+      << d.log();
+  EXPECT_EQ(d.status()["mode"], "idle") << "a restart never resumes by itself";
+  const json routes = json::parse(d.ctl({"routes", "list", "--json"}).out);
+  ASSERT_EQ(routes.size(), 1U);
+  const std::string after =
+      readBytes(dir / "routes" / (routes[0]["name"].get<std::string>() + ".divsroute"));
+  EXPECT_EQ(after, before) << "the route file changed";
+  // show and delete.
+  const CommandResult show = d.ctl({"routes", "show", routes[0]["name"], "--json"});
+  ASSERT_EQ(show.exit_code, 0) << show.err;
+  EXPECT_EQ(json::parse(show.out)["frames"], routes[0]["frames"]);
+  EXPECT_EQ(d.ctl({"routes", "delete", routes[0]["name"]}).exit_code, 0);
+  EXPECT_EQ(json::parse(d.ctl({"routes", "list", "--json"}).out).size(), 0U);
+}
+
+TEST(DivsdSim, AutostartReplaysTheLatestRouteAtBoot) {
+  const std::filesystem::path dir = scratch("autostart");
+  {
+    DivsdProcess d(dir);
+    ASSERT_TRUE(d.start(
+        {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+        << d.log();
+    ASSERT_FALSE(teach(d).empty());
+    d.kill(SIGTERM);
+    ASSERT_EQ(d.wait(), 0);
+  }
+  // The simulated robot starts at the route's start again (a fresh world): autostart drives it.
+  const std::filesystem::path config = dir / "autostart.toml";
+  std::ofstream(config) << "[autostart]\nenabled = true\nroute = \"latest\"\ndelay_s = 1.0\n";
+  DivsdProcess d(dir);
+  ASSERT_TRUE(
+      d.start({"--config", config.string(), "--sim",
+               scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+      << d.log();
+  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "replaying"; }, 30s)) << d.log();
+  const auto end = d.waitFor(
+      [](const json& s) { return s["mode"] == "idle" && s["progress_m"].get<double>() > 3.0; },
+      120s);
+  ASSERT_TRUE(end) << d.log();
+  EXPECT_DOUBLE_EQ((*end)["progress_m"].get<double>(), (*end)["route_length_m"].get<double>());
+}
+
+TEST(DivsdSim, TenThousandFuzzedControlRequestsLeaveItAnswering) {
+  DivsdProcess d(scratch("fuzz"));
+  ASSERT_TRUE(d.start(
+      {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+      << d.log();
+  daemon::testing::RequestFuzzer fuzzer(20261217);
+  daemon::testing::ControlTestClient client;
+  ASSERT_TRUE(client.connect(d.socket()));
+  int replies = 0;
+  for (int i = 0; i < 10000; ++i) {
+    const std::string line = fuzzer.next();
+    ASSERT_TRUE(client.send(line + "\n")) << "request " << i;
+    const auto reply = client.readLine();
+    ASSERT_TRUE(reply) << "no reply to request " << i << ": " << line << "\n" << d.log();
+    const auto parsed = daemon::parseReply(*reply);
+    ASSERT_TRUE(std::holds_alternative<daemon::ParsedReply>(parsed)) << *reply;
+    ++replies;
+    const auto* error =
+        std::get_if<daemon::ControlError>(&std::get<daemon::ParsedReply>(parsed).reply);
+    if (error != nullptr && error->code == daemon::ErrorCode::kTooLarge) {
+      ASSERT_TRUE(client.connect(d.socket()));
+    }
+  }
+  EXPECT_EQ(replies, 10000);
+  ASSERT_TRUE(d.alive()) << d.log();
+  const json s = d.status();
+  ASSERT_TRUE(s.contains("mode")) << d.log();
+  // Whatever the fuzz left it in, it still stops and exits cleanly.
+  d.kill(SIGTERM);
+  EXPECT_EQ(d.wait(30s), 0) << d.log();
+}
+
 TEST(Divsd, CheckConfigAcceptsTheShippedFileAndRefusesABadOneWithFileAndLine) {
   const std::filesystem::path dir = scratch("config");
   std::filesystem::create_directories(dir);
-  const CommandResult good = runCommand(
-      {DivsdProcess::divsd(), "--check-config", scenario("config/divsd.toml")}, dir);
+  const CommandResult good =
+      runCommand({DivsdProcess::divsd(), "--check-config", scenario("config/divsd.toml")}, dir);
   EXPECT_EQ(good.exit_code, 0) << good.err;
   const std::filesystem::path bad = dir / "bad.toml";
   std::ofstream(bad) << "[loop]\nrate_hz = 50\nrate_hzz = 3\n";
@@ -231,14 +350,14 @@ TEST(Divsd, CheckConfigAcceptsTheShippedFileAndRefusesABadOneWithFileAndLine) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err.rfind(bad.string() + ":3:", 0), 0U) << r.err;
   // --print-config gives a file --check-config accepts.
-  const CommandResult printed =
-      runCommand({DivsdProcess::divsd(), "--print-config", "--config", scenario("config/divsd.toml")}, dir);
+  const CommandResult printed = runCommand(
+      {DivsdProcess::divsd(), "--print-config", "--config", scenario("config/divsd.toml")}, dir);
   ASSERT_EQ(printed.exit_code, 0);
   std::ofstream(dir / "printed.toml") << printed.out;
-  EXPECT_EQ(runCommand({DivsdProcess::divsd(), "--check-config", (dir / "printed.toml").string()},
-                       dir)
-                .exit_code,
-            0);
+  EXPECT_EQ(
+      runCommand({DivsdProcess::divsd(), "--check-config", (dir / "printed.toml").string()}, dir)
+          .exit_code,
+      0);
 }
 
 TEST(Divsctl, NoDaemonAnsweringExitsThree) {

@@ -16,9 +16,9 @@ struct GpioButtonConfig {
   /// "gpiochip0" or a /dev/gpiochipN path) and line_name is not searched.
   std::string chip{};
   unsigned line_offset = 0;
-  bool active_low = false;                 ///< pressed reads 0 (button to ground with a pull-up)
-  DebounceConfig debounce{};               ///< settle time and long-press duration
-  std::string consumer = "divsd";          ///< shown by gpioinfo while the line is held
+  bool active_low = false;         ///< pressed reads 0 (button to ground with a pull-up)
+  DebounceConfig debounce{};       ///< settle time and long-press duration
+  std::string consumer = "divsd";  ///< shown by gpioinfo while the line is held
 };
 
 /// \brief The teach button on a GPIO line, through libgpiod 1.6's C++ bindings: both edges with
