@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "divsnav/common/clock.h"
+#include "gpio_line_lookup.h"
 
 namespace divsnav::hw {
 namespace {
@@ -51,18 +52,10 @@ Status GpioButton::configure() {
     return fail(Status::kError, "settle time must be >= 0 and long-press duration > 0");
   }
   try {
-    gpiod::line line;
-    if (config_.chip.empty()) {
-      line = gpiod::find_line(config_.line_name);
-      if (!line)
-        return fail(Status::kError, "no GPIO chip has a line of that name");
-    } else {
-      gpiod::chip chip(config_.chip, gpiod::chip::OPEN_LOOKUP);
-      if (config_.line_offset >= chip.num_lines())
-        return fail(Status::kError,
-                    "the chip has only " + std::to_string(chip.num_lines()) + " lines");
-      line = chip.get_line(config_.line_offset);
-    }
+    auto found = findGpioLine(config_.line_name, config_.chip, config_.line_offset);
+    if (auto* why = std::get_if<std::string>(&found))
+      return fail(Status::kError, *why);
+    gpiod::line line = std::get<gpiod::line>(std::move(found));
     chip_name_ = line.get_chip().name();
     offset_ = line.offset();
     line_ = std::make_unique<Line>(Line{std::move(line)});

@@ -11,6 +11,8 @@
 #include <system_error>
 #include <utility>
 
+#include "gpio_line_lookup.h"
+
 namespace divsnav::hw {
 namespace {
 
@@ -37,20 +39,10 @@ Status StatusLed::configure() {
   if (lifecycle_ != Lifecycle::kUnconfigured)
     return fail(Status::kError, "configure() called twice (cleanup() first)");
   try {
-    gpiod::line line;
-    if (config_.chip.empty()) {
-      if (config_.line_name.empty())
-        return fail(Status::kError, "neither a line name nor a chip is given");
-      line = gpiod::find_line(config_.line_name);
-      if (!line)
-        return fail(Status::kError, "no GPIO chip has a line of that name");
-    } else {
-      gpiod::chip chip(config_.chip, gpiod::chip::OPEN_LOOKUP);
-      if (config_.line_offset >= chip.num_lines())
-        return fail(Status::kError,
-                    "the chip has only " + std::to_string(chip.num_lines()) + " lines");
-      line = chip.get_line(config_.line_offset);
-    }
+    auto found = findGpioLine(config_.line_name, config_.chip, config_.line_offset);
+    if (auto* why = std::get_if<std::string>(&found))
+      return fail(Status::kError, *why);
+    gpiod::line line = std::get<gpiod::line>(std::move(found));
     chip_name_ = line.get_chip().name();
     offset_ = line.offset();
   } catch (const std::system_error& e) {

@@ -155,7 +155,20 @@ TEST(DivsdSim, EveryFaultMidReplayStopsWithin100msAndRecovers) {
     const auto fault = d.waitFor([](const json& s) { return s["mode"] == "fault"; }, 30s);
     ASSERT_TRUE(fault) << d.log();
     ASSERT_FALSE((*fault)["last_fault"].is_null());
-    EXPECT_EQ((*fault)["last_fault"]["kind"], kind);
+    // The injected kind becomes active (a silent firmware also stops the encoder reports, whose
+    // odometry_stale comes first: its limit is shorter).
+    const std::string expected = kind;
+    const auto active = d.waitFor(
+        [&expected](const json& s) {
+          for (const json& f : s["faults"]) {
+            if (f["kind"] == expected) {
+              return true;
+            }
+          }
+          return false;
+        },
+        10s);
+    ASSERT_TRUE(active) << d.status().dump();
     const auto zeroed = d.waitFor(
         [](const json& s) { return !s["last_fault"]["zero_command_after_ms"].is_null(); }, 5s);
     ASSERT_TRUE(zeroed);
