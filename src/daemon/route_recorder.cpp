@@ -54,12 +54,9 @@ void RouteRecorder::handle(const RecorderItem& item) {
       meta.created_unix_ns = common::realtimeNowNs();
       meta.complete = false;
       lost_at_begin_ = lost();
+      begin_error_.clear();
       if (auto e = writer_.begin(name_, params_, meta)) {
-        std::lock_guard lock(outcome_mutex_);
-        ++outcome_.sequence;
-        outcome_.name = name_;
-        outcome_.saved = false;
-        outcome_.error = *e;
+        begin_error_ = *e;  // reported with the teach's end, like every outcome
         writing_ = false;
         return;
       }
@@ -79,12 +76,15 @@ void RouteRecorder::handle(const RecorderItem& item) {
       }
       return;
     case RecorderItem::Kind::kEnd: {
-      if (!writing_) {
-        return;
+      // Every end gives an outcome (the control thread waits for it), written or not.
+      std::optional<std::string> error;
+      const bool complete = item.complete && lost() == lost_at_begin_;
+      if (writing_) {
+        error = complete ? writer_.finish() : writer_.checkpoint();
+      } else {
+        error = begin_error_.empty() ? std::string("the teach had not begun") : begin_error_;
       }
       writing_ = false;
-      const bool complete = item.complete && lost() == lost_at_begin_;
-      std::optional<std::string> error = complete ? writer_.finish() : writer_.checkpoint();
       TeachOutcome o;
       o.name = name_;
       o.saved = !error;

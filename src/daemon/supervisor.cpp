@@ -142,9 +142,10 @@ ControlReply Supervisor::teachStop() {
   if (!reply.ok) {
     return refused(std::string("cannot stop teaching: ") + reply.reason);
   }
-  // Wait until the recorder has written the route (its last checkpoint is the whole route).
+  // Wait until the recorder has written the route (its last checkpoint is the whole route):
+  // every teach's end gives an outcome, and a save takes milliseconds (250 ms at 1 km).
   TeachOutcome o;
-  for (int i = 0; i < 10'000; ++i) {
+  for (int i = 0; i < 3'000; ++i) {
     o = recorder_.outcome();
     if (o.sequence != before) {
       break;

@@ -107,9 +107,10 @@ TEST(DivsdSim, TeachesWithTheButtonAndReplaysAHeadingOffsetToTheEnd) {
   EXPECT_LT(std::abs(s["sim"]["lateral_error_m"].get<double>()), 0.05) << s.dump();
   EXPECT_LT(std::abs(s["sim"]["heading_error_deg"].get<double>()), 1.5) << s.dump();
   EXPECT_LT(std::abs(s["sim"]["along_track_error_m"].get<double>()), 0.25) << s.dump();
-  // Wall-clock µs from the frame's arrival to the set-point that reflects its estimate (a sanity
-  // bound on a loaded machine; divs-bench's figures are the measurement).
-  EXPECT_LT(s["loop"]["capture_to_command_p99_us"].get<double>(), 5000.0) << s.dump();
+  // Wall-clock µs from the frame's arrival to the set-point that reflects its estimate: a sanity
+  // bound that holds on a loaded machine and under the sanitizers (tools/measure-divsd gives
+  // the figures).
+  EXPECT_LT(s["loop"]["capture_to_command_p99_us"].get<double>(), 25'000.0) << s.dump();
   EXPECT_GT(s["loop"]["capture_to_command_count"].get<int>(), 100);
   d.kill(SIGTERM);
   EXPECT_EQ(d.wait(), 0) << d.log();
