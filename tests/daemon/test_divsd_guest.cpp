@@ -1,0 +1,809 @@
+// Kernel test (run in the qemu guest, label "kernel"): divsd on the real drivers. Its camera reads
+// vivid's capture node, its CAN link talks to the firmware model (divs-fwsim) on vcan0, its teach
+// button is gpio-sim's line "teach_button". The test closes the loop: it reads the firmware's
+// encoder reports from vcan0 like any other node, integrates the robot's pose from them and
+// writes the synthetic corridor seen from that pose into vivid's output node (→ the capture
+// node). It is the operator, too: while teaching it sends the wheel set-points.
+// Steps: teach a short straight route with the button, replay it to the end, then the camera
+// unplug (vivid's Disconnect, module reload) and the CAN silence (divs-fwsim killed) mid-replay.
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <linux/v4l2-dv-timings.h>
+#include <linux/videodev2.h>
+#include <net/if.h>
+#include <poll.h>
+#include <sys/ioctl.h>
+#include <sys/mman.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "divsd_process.h"
+#include "divsnav_can.h"
+#include "synthetic_corridor.h"
+#include "vivid_loopback.h"
+
+namespace divsnav::test {
+namespace {
+
+using namespace std::chrono_literals;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr std::uint32_t kNode = 1;
+constexpr double kWheelRadiusM = 0.1;  // [can] left/right_wheel_radius_m (the defaults)
+constexpr double kTrackWidthM = 0.4;   // [can] track_width_m
+constexpr int kRenderW = 160;          // rendered size; upscaled ×4 to vivid's 640×480, and
+constexpr int kRenderH = 120;          // divsd's [divs] downscale = 4 brings it back
+constexpr int kScale = VividLoopback::kWidth / kRenderW;
+constexpr double kTeachWheelRadS = 2.0;  // 0.2 m/s
+constexpr double kTeachLengthM = 1.5;
+// Generous for TCG, same meaning as the defaults (see config/divsd.toml).
+constexpr int kCameraStaleMs = 1500;
+constexpr int kOdometryStaleMs = 1000;
+constexpr int kHeartbeatTimeoutMs = 1000;
+
+std::int64_t nowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+      .count();
+}
+
+/// A SET_WHEEL_VELOCITY frame of the node that another sender (divsd) put on the bus.
+struct ObservedSetpoint {
+  std::int64_t t_ns = 0;  ///< steady_clock when the test read it
+  double left_rad_s = 0.0;
+  double right_rad_s = 0.0;
+  [[nodiscard]] bool zero() const { return left_rad_s == 0.0 && right_rad_s == 0.0; }
+};
+
+/// The robot as the test sees it: a CAN_RAW socket on vcan0 (the node's frames), the pose
+/// integrated from ENCODER_POSITIONS, the operator's set-points, every set-point divsd sends.
+/// One thread; the members it shares are behind mutex_.
+class CanSide {
+ public:
+  ~CanSide() { stop(); }
+  bool start(const std::string& interface, std::string& error) {
+    fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
+    if (fd_ < 0) {
+      error = std::string("socket: ") + std::strerror(errno);
+      return false;
+    }
+    ifreq ifr{};
+    std::strncpy(ifr.ifr_name, interface.c_str(), IFNAMSIZ - 1);
+    if (::ioctl(fd_, SIOCGIFINDEX, &ifr) < 0) {
+      error = "SIOCGIFINDEX " + interface + ": " + std::strerror(errno);
+      return false;
+    }
+    can_filter filter{divsnav_can_id(kNode, 0), 0x7E0};
+    ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, &filter, sizeof filter);
+    sockaddr_can addr{};
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = ifr.ifr_ifindex;
+    if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) < 0) {
+      error = std::string("bind: ") + std::strerror(errno);
+      return false;
+    }
+    thread_ = std::thread([this] { run(); });
+    return true;
+  }
+  void stop() {
+    stop_ = true;
+    if (thread_.joinable())
+      thread_.join();
+    if (fd_ >= 0)
+      ::close(fd_);
+    fd_ = -1;
+  }
+  struct Pose {
+    double x_m = 0, y_m = 0, yaw_rad = 0;
+    bool valid = false;
+  };
+  Pose pose() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return pose_;
+  }
+  /// The robot is put back at the route's start (the test's frame origin).
+  void resetPose() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pose_.x_m = pose_.y_m = pose_.yaw_rad = 0.0;
+  }
+  /// Operator set-points at 50 Hz while \a on (this socket does not read its own frames back).
+  void setOperator(bool on, double left_rad_s, double right_rad_s) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    operator_on_ = on;
+    op_left_ = left_rad_s;
+    op_right_ = right_rad_s;
+  }
+  std::vector<ObservedSetpoint> setpointsSince(std::int64_t t_ns) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<ObservedSetpoint> out;
+    for (const ObservedSetpoint& s : setpoints_)
+      if (s.t_ns >= t_ns)
+        out.push_back(s);
+    return out;
+  }
+  std::int64_t lastEncoderNs() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_encoder_ns_;
+  }
+
+ private:
+  void run() {
+    std::int64_t next_send = nowNs();
+    while (!stop_) {
+      pollfd p{fd_, POLLIN, 0};
+      ::poll(&p, 1, 5);
+      can_frame f{};
+      while (::recv(fd_, &f, sizeof f, MSG_DONTWAIT) == static_cast<ssize_t>(sizeof f))
+        handle(f);
+      const std::int64_t now = nowNs();
+      if (now >= next_send) {
+        next_send = now + 20'000'000;
+        bool on;
+        divsnav_can_set_wheel_velocity m{};
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          on = operator_on_;
+          m.left_rad_s = static_cast<float>(op_left_);
+          m.right_rad_s = static_cast<float>(op_right_);
+        }
+        if (on) {
+          can_frame out{};
+          out.can_id = divsnav_can_id(kNode, DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY);
+          out.len = divsnav_can_pack_set_wheel_velocity(&m, out.data);
+          (void)::write(fd_, &out, sizeof out);
+        }
+      }
+    }
+  }
+  void handle(const can_frame& f) {
+    if ((f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0)
+      return;
+    const std::uint32_t cmd = divsnav_can_command_of(f.can_id);
+    const std::int64_t now = nowNs();
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (cmd == DIVSNAV_CAN_CMD_ENCODER_POSITIONS) {
+      divsnav_can_encoder_positions m{};
+      if (!divsnav_can_unpack_encoder_positions(&m, f.data, f.len))
+        return;
+      last_encoder_ns_ = now;
+      if (have_counts_) {
+        // int32 difference: the counts wrap.
+        const auto dl = static_cast<std::int32_t>(static_cast<std::uint32_t>(m.left_counts) -
+                                                  static_cast<std::uint32_t>(left_counts_));
+        const auto dr = static_cast<std::int32_t>(static_cast<std::uint32_t>(m.right_counts) -
+                                                  static_cast<std::uint32_t>(right_counts_));
+        const double sl = kWheelRadiusM * divsnav_can_counts_to_rad(dl);
+        const double sr = kWheelRadiusM * divsnav_can_counts_to_rad(dr);
+        const double ds = 0.5 * (sl + sr);
+        const double dyaw = (sr - sl) / kTrackWidthM;
+        pose_.x_m += ds * std::cos(pose_.yaw_rad + 0.5 * dyaw);
+        pose_.y_m += ds * std::sin(pose_.yaw_rad + 0.5 * dyaw);
+        pose_.yaw_rad += dyaw;
+      } else {
+        // A fresh firmware counts from its own zero: the pose continues from here.
+        have_counts_ = true;
+      }
+      pose_.valid = true;
+      left_counts_ = m.left_counts;
+      right_counts_ = m.right_counts;
+    } else if (cmd == DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY) {
+      divsnav_can_set_wheel_velocity m{};
+      if (!divsnav_can_unpack_set_wheel_velocity(&m, f.data, f.len))
+        return;
+      setpoints_.push_back({now, m.left_rad_s, m.right_rad_s});
+    }
+  }
+
+ public:
+  /// A restarted firmware counts from zero again: forget the last counts.
+  void forgetCounts() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    have_counts_ = false;
+  }
+
+ private:
+  int fd_ = -1;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  mutable std::mutex mutex_;
+  Pose pose_;
+  bool have_counts_ = false;
+  std::int32_t left_counts_ = 0, right_counts_ = 0;
+  std::int64_t last_encoder_ns_ = 0;
+  bool operator_on_ = false;
+  double op_left_ = 0, op_right_ = 0;
+  std::vector<ObservedSetpoint> setpoints_;
+};
+
+/// vivid's output node alone (the capture node is divsd's): the timings, format and buffers
+/// VividLoopback::open() sets on it, show() as there. Opened again after an unplug while divsd
+/// may already stream from the capture node again (which refuses new timings then).
+class VividOutput {
+ public:
+  ~VividOutput() { close(); }
+  bool open() {
+    close();
+    for (int i = 0; i < 16 && fd_ < 0; ++i) {
+      const std::string path = "/dev/video" + std::to_string(i);
+      const int fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+      if (fd < 0)
+        continue;
+      v4l2_capability cap{};
+      if (xioctl(fd, VIDIOC_QUERYCAP, &cap) == 0 &&
+          std::strcmp(reinterpret_cast<const char*>(cap.driver), "vivid") == 0 &&
+          (cap.device_caps & V4L2_CAP_VIDEO_OUTPUT) != 0) {
+        fd_ = fd;
+        break;
+      }
+      ::close(fd);
+    }
+    if (fd_ < 0)
+      return fail("no vivid output node");
+    int output = 0;
+    if (xioctl(fd_, VIDIOC_S_OUTPUT, &output) < 0)
+      return fail("S_OUTPUT");
+    v4l2_dv_timings timings = V4L2_DV_BT_DMT_640X480P60;
+    if (xioctl(fd_, VIDIOC_S_DV_TIMINGS, &timings) < 0)
+      return fail("S_DV_TIMINGS");
+    v4l2_format f{};
+    f.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
+    f.fmt.pix.width = VividLoopback::kWidth;
+    f.fmt.pix.height = VividLoopback::kHeight;
+    f.fmt.pix.pixelformat = V4L2_PIX_FMT_GREY;
+    f.fmt.pix.field = V4L2_FIELD_NONE;
+    if (xioctl(fd_, VIDIOC_S_FMT, &f) < 0)
+      return fail("S_FMT");
+    bytes_per_line_ = f.fmt.pix.bytesperline;
+    size_image_ = f.fmt.pix.sizeimage;
+    v4l2_requestbuffers request{};
+    request.count = 3;
+    request.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
+    request.memory = V4L2_MEMORY_MMAP;
+    if (xioctl(fd_, VIDIOC_REQBUFS, &request) < 0)
+      return fail("REQBUFS");
+    for (std::uint32_t i = 0; i < request.count; ++i) {
+      v4l2_buffer vb{};
+      vb.index = i;
+      vb.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
+      vb.memory = V4L2_MEMORY_MMAP;
+      if (xioctl(fd_, VIDIOC_QUERYBUF, &vb) < 0)
+        return fail("QUERYBUF");
+      void* p = ::mmap(nullptr, vb.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_, vb.m.offset);
+      if (p == MAP_FAILED)
+        return fail("mmap");
+      maps_.push_back(static_cast<std::uint8_t*>(p));
+      lengths_.push_back(vb.length);
+      free_.push_back(true);
+    }
+    return true;
+  }
+  /// \brief One 640×480 GREY image on the "cable".
+  bool show(const std::vector<std::uint8_t>& image) {
+    if (fd_ < 0) {
+      errno = EBADF;
+      return fail("show() before open()");
+    }
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      v4l2_buffer vb{};
+      vb.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
+      vb.memory = V4L2_MEMORY_MMAP;
+      while (xioctl(fd_, VIDIOC_DQBUF, &vb) == 0)
+        free_[vb.index] = true;
+      bool any = false;
+      for (bool f : free_)
+        any = any || f;
+      if (any)
+        break;
+      pollfd p{fd_, POLLOUT, 0};
+      ::poll(&p, 1, 20);
+    }
+    for (std::size_t i = 0; i < maps_.size(); ++i) {
+      if (!free_[i])
+        continue;
+      for (int y = 0; y < VividLoopback::kHeight; ++y)
+        std::memcpy(maps_[i] + static_cast<std::size_t>(y) * bytes_per_line_,
+                    image.data() + static_cast<std::size_t>(y * VividLoopback::kWidth),
+                    VividLoopback::kWidth);
+      v4l2_buffer vb{};
+      vb.index = static_cast<std::uint32_t>(i);
+      vb.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
+      vb.memory = V4L2_MEMORY_MMAP;
+      vb.bytesused = size_image_;
+      vb.field = V4L2_FIELD_NONE;
+      if (xioctl(fd_, VIDIOC_QBUF, &vb) < 0)
+        return fail("QBUF");
+      free_[i] = false;
+      if (!streaming_) {
+        int type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
+        if (xioctl(fd_, VIDIOC_STREAMON, &type) < 0)
+          return fail("STREAMON");
+        streaming_ = true;
+      }
+      return true;
+    }
+    errno = EBUSY;
+    return fail("no free output buffer");
+  }
+  /// \brief Sets vivid's control named \a name through the output node (e.g. "Disconnect":
+  /// every vivid node then answers ENODEV until its last user has closed it).
+  bool setControl(const char* name, int value) {
+    v4l2_query_ext_ctrl q{};
+    q.id = V4L2_CTRL_FLAG_NEXT_CTRL | V4L2_CTRL_FLAG_NEXT_COMPOUND;
+    while (xioctl(fd_, VIDIOC_QUERY_EXT_CTRL, &q) == 0) {
+      if (std::strcmp(q.name, name) == 0) {
+        v4l2_control c{};
+        c.id = q.id;
+        c.value = value;
+        if (xioctl(fd_, VIDIOC_S_CTRL, &c) < 0)
+          return fail(std::string("S_CTRL ") + name);
+        return true;
+      }
+      q.id |= V4L2_CTRL_FLAG_NEXT_CTRL | V4L2_CTRL_FLAG_NEXT_COMPOUND;
+    }
+    errno = ENOENT;
+    return fail(std::string("no control named ") + name);
+  }
+  void close() {
+    for (std::size_t i = 0; i < maps_.size(); ++i)
+      ::munmap(maps_[i], lengths_[i]);
+    maps_.clear();
+    lengths_.clear();
+    free_.clear();
+    streaming_ = false;
+    if (fd_ >= 0)
+      ::close(fd_);
+    fd_ = -1;
+  }
+  [[nodiscard]] const std::string& error() const { return error_; }
+
+ private:
+  static int xioctl(int fd, unsigned long request, void* arg) {
+    int r;
+    do {
+      r = ::ioctl(fd, request, arg);
+    } while (r < 0 && errno == EINTR);
+    return r;
+  }
+  bool fail(const std::string& what) {
+    error_ = what + ": " + std::strerror(errno);
+    return false;
+  }
+  int fd_ = -1;
+  std::string error_;
+  std::uint32_t bytes_per_line_ = 0;
+  std::uint32_t size_image_ = 0;
+  std::vector<std::uint8_t*> maps_;
+  std::vector<std::size_t> lengths_;
+  std::vector<bool> free_;
+  bool streaming_ = false;
+};
+
+/// Renders the corridor at the robot's pose into vivid's output, ~25 frames/s, while enabled.
+class FrameFeeder {
+ public:
+  FrameFeeder(VividOutput& loop, const CanSide& can) : loop_(loop), can_(can) {}
+  ~FrameFeeder() { stop(); }
+  void start() {
+    thread_ = std::thread([this] { run(); });
+  }
+  void stop() {
+    stop_ = true;
+    if (thread_.joinable())
+      thread_.join();
+  }
+  /// Stops writing frames; returns once the feeder no longer touches the loopback.
+  void pause() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    enabled_ = false;
+  }
+  void resume() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    enabled_ = true;
+  }
+  std::string error() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return error_;
+  }
+  std::uint64_t frames() const { return frames_; }
+
+ private:
+  void run() {
+    const eval::CorridorScene scene(7);
+    std::vector<std::uint8_t> image(
+        static_cast<std::size_t>(VividLoopback::kWidth * VividLoopback::kHeight));
+    while (!stop_) {
+      const auto t0 = Clock::now();
+      const CanSide::Pose p = can_.pose();
+      const cv::Mat small = scene.render(p.x_m, p.y_m, p.yaw_rad, kRenderW, kRenderH);
+      for (int y = 0; y < VividLoopback::kHeight; ++y) {
+        const std::uint8_t* src = small.ptr<std::uint8_t>(y / kScale);
+        std::uint8_t* dst = &image[static_cast<std::size_t>(y * VividLoopback::kWidth)];
+        for (int x = 0; x < VividLoopback::kWidth; ++x)
+          dst[x] = src[x / kScale];
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (enabled_) {
+          if (!loop_.show(image))
+            error_ = loop_.error();
+          else
+            ++frames_;
+        }
+      }
+      std::this_thread::sleep_until(t0 + 40ms);
+    }
+  }
+
+  VividOutput& loop_;
+  const CanSide& can_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  mutable std::mutex mutex_;
+  bool enabled_ = true;
+  std::string error_;
+  std::atomic<std::uint64_t> frames_{0};
+};
+
+/// divs-fwsim on vcan0 as a child process.
+class Firmware {
+ public:
+  explicit Firmware(std::filesystem::path log) : log_(std::move(log)) {}
+  ~Firmware() { kill(SIGKILL); }
+  bool start() {
+    const std::vector<std::string> argv = {DIVS_FWSIM_PATH, "--interface",         "vcan0",
+                                           "--node",        std::to_string(kNode), "--verbose"};
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, log_.c_str(), O_WRONLY | O_CREAT | O_APPEND,
+                                     0644);
+    posix_spawn_file_actions_addopen(&actions, 2, log_.c_str(), O_WRONLY | O_CREAT | O_APPEND,
+                                     0644);
+    std::vector<char*> args;
+    for (const std::string& a : argv)
+      args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    const int r = posix_spawn(&pid_, args[0], &actions, nullptr, args.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    return r == 0;
+  }
+  void kill(int signal) {
+    if (pid_ > 0) {
+      ::kill(pid_, signal);
+      if (signal == SIGKILL) {
+        int status = 0;
+        waitpid(pid_, &status, 0);
+        pid_ = -1;
+      }
+    }
+  }
+  std::string log() const {
+    std::ifstream in(log_);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+
+ private:
+  std::filesystem::path log_;
+  pid_t pid_ = -1;
+};
+
+std::string configText(const std::string& camera) {
+  return "[divs]\n"
+         "downscale = " +
+         std::to_string(kScale) +
+         "\n"
+         "[control]\n"
+         "mode = \"continuous\"\n"
+         "[camera]\n"
+         "device = \"" +
+         camera +
+         "\"\n"
+         "width = 640\n"
+         "height = 480\n"
+         "fps = 30\n"
+         "pixel_format = \"GREY\"\n"
+         "[can]\n"
+         "interface = \"vcan0\"\n"
+         "node_id = 1\n"
+         "heartbeat_timeout_ms = " +
+         std::to_string(kHeartbeatTimeoutMs) +
+         "\n"
+         "encoder_timeout_ms = 500\n"
+         "command_timeout_ms = 500\n"
+         "[button]\n"
+         "enabled = true\n"
+         "line = \"teach_button\"\n"
+         "active_low = true\n"
+         "debounce_ms = 20\n"
+         "long_press_ms = 3000\n"
+         "[loop]\n"
+         "realtime = false\n"
+         "[safety]\n"
+         "camera_stale_ms = " +
+         std::to_string(kCameraStaleMs) +
+         "\n"
+         "odometry_stale_ms = " +
+         std::to_string(kOdometryStaleMs) +
+         "\n"
+         "low_confidence_time_s = 10.0\n"
+         "recovery = \"auto\"\n";
+}
+
+/// gpio-sim's pull file of line 3 ("teach_button"): pull-up = released (active low).
+class Button {
+ public:
+  bool open(std::string& error) {
+    const char* sysfs = std::getenv("DIVSNAV_GPIOSIM_SYSFS");
+    if (sysfs == nullptr) {
+      error = "DIVSNAV_GPIOSIM_SYSFS not set: not in the kernel-test guest?";
+      return false;
+    }
+    path_ = std::string(sysfs) + "/sim_gpio3/pull";
+    return set(true);
+  }
+  bool set(bool high) const {
+    const int fd = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd < 0)
+      return false;
+    const char* v = high ? "pull-up" : "pull-down";
+    const bool ok = ::write(fd, v, std::strlen(v)) > 0;
+    ::close(fd);
+    return ok;
+  }
+  /// A short press: 300 ms down (debounce 20 ms, long press 3 s).
+  bool shortPress() const {
+    if (!set(false))
+      return false;
+    std::this_thread::sleep_for(300ms);
+    return set(true);
+  }
+
+ private:
+  std::string path_;
+};
+
+bool hasFault(const json& s, const std::string& kind) {
+  if (!s.contains("faults"))
+    return false;
+  for (const json& f : s["faults"])
+    if (f["kind"] == kind)
+      return true;
+  return false;
+}
+
+class DivsdGuest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("divsd-guest-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    std::string error;
+    ASSERT_TRUE(button_.open(error)) << error;
+    // The loopback's capture side (timings, format, loop video, no OSD) stays set for divsd;
+    // the test keeps only the output node.
+    ASSERT_TRUE(loop_.open(V4L2_PIX_FMT_GREY)) << loop_.error();
+    camera_path_ = loop_.capturePath();
+    loop_.close();
+    ASSERT_TRUE(out_.open()) << out_.error();
+    ASSERT_TRUE(can_.start("vcan0", error)) << error;
+    firmware_ = std::make_unique<Firmware>(dir_ / "fwsim.log");
+    ASSERT_TRUE(firmware_->start());
+    // The firmware reports before divsd starts (divsd sends its deadman once, at start).
+    const auto end = Clock::now() + 20s;
+    while (!can_.pose().valid && Clock::now() < end)
+      std::this_thread::sleep_for(20ms);
+    ASSERT_TRUE(can_.pose().valid) << "no encoder report from divs-fwsim: " << firmware_->log();
+    feeder_ = std::make_unique<FrameFeeder>(out_, can_);
+    feeder_->start();
+    const auto config = dir_ / "divsd.toml";
+    std::ofstream(config) << configText(camera_path_);
+    divsd_ = std::make_unique<DivsdProcess>(dir_ / "divsd");
+    ASSERT_TRUE(divsd_->start({"--config", config.string()}, 60s)) << divsd_->log();
+  }
+  void TearDown() override {
+    if (HasFailure() && divsd_ != nullptr) {
+      std::printf("---- divsd log ----\n%s\n---- divs-fwsim log (tail) ----\n%s\n",
+                  divsd_->log().c_str(), tail(firmware_->log()).c_str());
+      std::printf("feeder: %llu frames, error '%s'\n",
+                  static_cast<unsigned long long>(feeder_ ? feeder_->frames() : 0),
+                  feeder_ ? feeder_->error().c_str() : "");
+    }
+    if (divsd_ != nullptr) {
+      divsd_->kill(SIGTERM);
+      divsd_->wait();
+    }
+    divsd_.reset();
+    feeder_.reset();
+    can_.stop();
+    firmware_.reset();
+    out_.close();
+  }
+  static std::string tail(const std::string& s) {
+    return s.size() > 3000 ? s.substr(s.size() - 3000) : s;
+  }
+  DivsdProcess& d() { return *divsd_; }
+  std::optional<json> waitMode(const std::string& mode, std::chrono::seconds timeout) {
+    return d().waitFor([&mode](const json& s) { return s["mode"] == mode; }, timeout);
+  }
+  /// Back to the route's start (the wheels stopped first), replay started, moving.
+  void startReplayFromTheStart() {
+    std::this_thread::sleep_for(500ms);  // divsd's zero set-points have stopped the wheels
+    can_.resetPose();
+    const CommandResult start = d().ctl({"replay", "start", "latest"});
+    ASSERT_EQ(start.exit_code, 0) << start.err;
+    ASSERT_TRUE(d().waitFor(
+        [](const json& s) { return s["mode"] == "replaying" && s["progress_m"] > 0.3; }, 60s))
+        << d().status().dump();
+  }
+  /// After \a onset_ns (the cause's start) divsd's set-points turn zero within \a within_ms
+  /// and stay zero; they were moving the robot just before.
+  void expectZeroSetpointsAfter(std::int64_t onset_ns, std::int64_t before_ns, int within_ms) {
+    std::this_thread::sleep_for(1s);  // a second of zero set-points to look at
+    const std::vector<ObservedSetpoint> sps = can_.setpointsSince(before_ns);
+    bool moving_before = false;
+    std::int64_t first_zero = -1;
+    int after_zero = 0;
+    for (const ObservedSetpoint& s : sps) {
+      if (s.t_ns < onset_ns) {
+        moving_before = moving_before || !s.zero();
+        continue;
+      }
+      if (first_zero < 0) {
+        if (s.zero())
+          first_zero = s.t_ns;
+        continue;
+      }
+      ++after_zero;
+      EXPECT_TRUE(s.zero()) << "a non-zero set-point " << (s.t_ns - first_zero) / 1'000'000
+                            << " ms after the first zero: " << s.left_rad_s << " / "
+                            << s.right_rad_s;
+    }
+    EXPECT_TRUE(moving_before) << "divsd was not driving before the fault";
+    ASSERT_GE(first_zero, 0) << "no zero set-point after the fault's onset";
+    EXPECT_LE((first_zero - onset_ns) / 1'000'000, within_ms);
+    EXPECT_GT(after_zero, 10) << "divsd keeps sending zero set-points in fault";
+  }
+
+  std::filesystem::path dir_;
+  Button button_;
+  VividLoopback loop_;
+  VividOutput out_;
+  std::string camera_path_;
+  CanSide can_;
+  std::unique_ptr<Firmware> firmware_;
+  std::unique_ptr<FrameFeeder> feeder_;
+  std::unique_ptr<DivsdProcess> divsd_;
+};
+
+TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilence) {
+  const auto t_start = Clock::now();
+  auto elapsed = [&t_start] {
+    return std::chrono::duration<double>(Clock::now() - t_start).count();
+  };
+  // GIVEN divsd idle on the real devices
+  const json idle = d().status();
+  ASSERT_EQ(idle["mode"], "idle") << idle.dump();
+  ASSERT_TRUE(idle["faults"].empty()) << idle.dump();
+
+  // WHEN the button is pressed THEN divsd teaches; the operator drives ~1.5 m straight
+  ASSERT_TRUE(button_.shortPress());
+  ASSERT_TRUE(waitMode("teaching", 20s)) << d().log();
+  can_.resetPose();
+  can_.setOperator(true, kTeachWheelRadS, kTeachWheelRadS);
+  const auto drive_end = Clock::now() + 60s;
+  while (can_.pose().x_m < kTeachLengthM && Clock::now() < drive_end)
+    std::this_thread::sleep_for(20ms);
+  can_.setOperator(false, 0, 0);
+  ASSERT_GE(can_.pose().x_m, kTeachLengthM) << "the firmware model did not drive";
+  std::this_thread::sleep_for(1500ms);  // the deadman stops the wheels
+  const double driven_m = can_.pose().x_m;
+  EXPECT_EQ(d().status()["mode"], "teaching") << d().log();
+  // AND pressed again THEN the route is saved, complete, as long as the drive
+  ASSERT_TRUE(button_.shortPress());
+  ASSERT_TRUE(waitMode("idle", 20s)) << d().log();
+  const CommandResult list = d().ctl({"routes", "list", "--json"});
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  const json routes = json::parse(list.out, nullptr, false);
+  ASSERT_TRUE(routes.is_array() && routes.size() == 1) << list.out;
+  EXPECT_EQ(routes[0]["complete"], true) << list.out;
+  const double length_m = routes[0]["length_m"].get<double>();
+  EXPECT_NEAR(length_m, driven_m, 0.1) << list.out;
+  std::printf("[%.1f s] taught %.3f m (driven %.3f m), %llu frames fed\n", elapsed(), length_m,
+              driven_m, static_cast<unsigned long long>(feeder_->frames()));
+
+  // WHEN the route is replayed from its start THEN divsd drives it to the end, straight
+  startReplayFromTheStart();
+  const auto done =
+      d().waitFor([](const json& s) { return s["mode"] == "idle" || s["mode"] == "fault"; }, 120s);
+  ASSERT_TRUE(done) << d().log();
+  EXPECT_EQ((*done)["mode"], "idle") << done->dump() << d().log();
+  EXPECT_DOUBLE_EQ((*done)["progress_m"].get<double>(), (*done)["route_length_m"].get<double>());
+  std::this_thread::sleep_for(500ms);
+  const CanSide::Pose end = can_.pose();
+  EXPECT_NEAR(end.x_m, length_m, 0.15) << "replay ended away from the route's end";
+  EXPECT_LT(std::abs(end.y_m), 0.1);
+  EXPECT_LT(std::abs(end.yaw_rad) * 180.0 / M_PI, 5.0);
+  std::printf("[%.1f s] replayed: end at x %.3f m, y %.3f m, yaw %.2f deg; status %s\n", elapsed(),
+              end.x_m, end.y_m, end.yaw_rad * 180.0 / M_PI, done->dump().c_str());
+
+  // WHEN the camera is unplugged mid-replay (vivid's Disconnect: every node answers ENODEV)
+  // THEN camera_stale, zero set-points
+  startReplayFromTheStart();
+  feeder_->pause();
+  const std::int64_t before = nowNs() - 500'000'000;
+  const std::int64_t unplug = nowNs();
+  ASSERT_TRUE(out_.setControl("Disconnect", 0)) << out_.error();
+  const auto fault = d().waitFor(
+      [](const json& s) { return s["mode"] == "fault" && hasFault(s, "camera_stale"); }, 30s);
+  ASSERT_TRUE(fault) << d().status().dump() << d().log();
+  expectZeroSetpointsAfter(unplug + std::int64_t{kCameraStaleMs} * 1'000'000, before, 600);
+  const auto zeroed = d().waitFor(
+      [](const json& s) { return !s["last_fault"]["zero_command_after_ms"].is_null(); }, 10s);
+  ASSERT_TRUE(zeroed);
+  // 100 ms is the target ([safety] zero_command_deadline_ms); 150 ms more for TCG stalls.
+  EXPECT_LE((*zeroed)["last_fault"]["zero_command_after_ms"].get<double>(), 250.0)
+      << zeroed->dump();
+  EXPECT_EQ(d().status()["mode"], "fault") << "the camera came back by itself";
+  // AND plugged back (vivid registers its nodes again once their last user, divsd having
+  // released the dead one, has closed them) THEN divsd reopens it: the replay waits paused
+  out_.close();
+  bool reopened = false;
+  for (int i = 0; i < 100 && !reopened; ++i) {
+    reopened = out_.open();
+    if (!reopened)
+      std::this_thread::sleep_for(100ms);
+  }
+  ASSERT_TRUE(reopened) << out_.error();
+  feeder_->resume();
+  ASSERT_TRUE(waitMode("paused", 60s)) << d().status().dump() << d().log();
+  std::printf("[%.1f s] camera unplug: %s\n", elapsed(), fault->dump().c_str());
+  const CommandResult stop = d().ctl({"replay", "stop"});
+  ASSERT_EQ(stop.exit_code, 0) << stop.err;
+  ASSERT_TRUE(waitMode("idle", 10s));
+
+  // WHEN the CAN goes silent mid-replay (the firmware model killed) THEN heartbeat_lost or
+  // odometry_stale, and every set-point divsd puts on the bus from then on is zero
+  startReplayFromTheStart();
+  const std::int64_t before_kill = nowNs() - 500'000'000;
+  const std::int64_t kill = nowNs();
+  firmware_->kill(SIGKILL);
+  const auto silent = d().waitFor(
+      [](const json& s) {
+        return s["mode"] == "fault" &&
+               (hasFault(s, "odometry_stale") || hasFault(s, "heartbeat_lost"));
+      },
+      30s);
+  ASSERT_TRUE(silent) << d().status().dump() << d().log();
+  expectZeroSetpointsAfter(
+      kill + std::int64_t{std::min(kOdometryStaleMs, kHeartbeatTimeoutMs)} * 1'000'000, before_kill,
+      600);
+  const json s = d().status();
+  EXPECT_LE(s["last_fault"]["zero_command_after_ms"].get<double>(), 250.0) << s.dump();
+  EXPECT_TRUE(hasFault(s, "heartbeat_lost")) << s.dump();
+  // AND when the firmware is back THEN divsd recovers to paused
+  can_.forgetCounts();
+  ASSERT_TRUE(firmware_->start());
+  ASSERT_TRUE(waitMode("paused", 60s)) << d().status().dump() << d().log();
+  std::printf("[%.1f s] CAN silence: %s\n", elapsed(), silent->dump().c_str());
+  EXPECT_EQ(feeder_->error(), "");
+}
+
+}  // namespace
+}  // namespace divsnav::test
