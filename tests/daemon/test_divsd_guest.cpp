@@ -23,7 +23,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -53,10 +55,18 @@ constexpr int kRenderH = 120;          // divsd's [divs] downscale = 4 brings it
 constexpr int kScale = VividLoopback::kWidth / kRenderW;
 constexpr double kTeachWheelRadS = 2.0;  // 0.2 m/s
 constexpr double kTeachLengthM = 1.5;
+constexpr double kReplayHeadingOffsetRad = 4.0 * M_PI / 180.0;
 // Generous for TCG, same meaning as the defaults (see config/divsd.toml).
 constexpr int kCameraStaleMs = 1500;
 constexpr int kOdometryStaleMs = 1000;
 constexpr int kHeartbeatTimeoutMs = 1000;
+
+// The guest pipes the job's output: unbuffered, so a VM killed at its timeout still shows how
+// far the test got.
+[[maybe_unused]] const int kUnbuffered = [] {
+  std::setvbuf(stdout, nullptr, _IONBF, 0);
+  return 0;
+}();
 
 std::int64_t nowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
@@ -117,10 +127,12 @@ class CanSide {
     std::lock_guard<std::mutex> lock(mutex_);
     return pose_;
   }
-  /// The robot is put back at the route's start (the test's frame origin).
-  void resetPose() {
+  /// The robot is put back at the route's start (the test's frame origin), turned by
+  /// \a yaw_rad (positive: to the left).
+  void resetPose(double yaw_rad = 0.0) {
     std::lock_guard<std::mutex> lock(mutex_);
-    pose_.x_m = pose_.y_m = pose_.yaw_rad = 0.0;
+    pose_.x_m = pose_.y_m = 0.0;
+    pose_.yaw_rad = yaw_rad;
   }
   /// Operator set-points at 50 Hz while \a on (this socket does not read its own frames back).
   void setOperator(bool on, double left_rad_s, double right_rad_s) {
@@ -590,11 +602,27 @@ bool hasFault(const json& s, const std::string& kind) {
 
 class DivsdGuest : public ::testing::Test {
  protected:
+  /// Prints a step with the test's elapsed time.
+  void step(const char* what) const {
+    std::printf("[%6.1f s] %s\n", std::chrono::duration<double>(Clock::now() - t0_).count(), what);
+  }
   void SetUp() override {
+    // Ends a test stuck past the VM's budget (300 s) with the logs, instead of a silent kill.
+    watchdog_ = std::thread([this] {
+      std::unique_lock<std::mutex> lock(watchdog_mutex_);
+      if (watchdog_cv_.wait_for(lock, 240s, [this] { return watchdog_done_; }))
+        return;
+      std::printf("WATCHDOG: the test is stuck after 240 s\n");
+      if (divsd_ != nullptr)
+        std::printf("---- divsd log ----\n%s\n", divsd_->log().c_str());
+      std::fflush(stdout);
+      std::_Exit(1);
+    });
     dir_ = std::filesystem::temp_directory_path() / ("divsd-guest-" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     std::string error;
+    step("setup: gpio-sim button, vivid loopback, vcan0, divs-fwsim");
     ASSERT_TRUE(button_.open(error)) << error;
     // The loopback's capture side (timings, format, loop video, no OSD) stays set for divsd;
     // the test keeps only the output node.
@@ -614,10 +642,18 @@ class DivsdGuest : public ::testing::Test {
     feeder_->start();
     const auto config = dir_ / "divsd.toml";
     std::ofstream(config) << configText(camera_path_);
+    step("setup: divsd");
     divsd_ = std::make_unique<DivsdProcess>(dir_ / "divsd");
     ASSERT_TRUE(divsd_->start({"--config", config.string()}, 60s)) << divsd_->log();
   }
   void TearDown() override {
+    {
+      std::lock_guard<std::mutex> lock(watchdog_mutex_);
+      watchdog_done_ = true;
+    }
+    watchdog_cv_.notify_all();
+    if (watchdog_.joinable())
+      watchdog_.join();
     if (HasFailure() && divsd_ != nullptr) {
       std::printf("---- divsd log ----\n%s\n---- divs-fwsim log (tail) ----\n%s\n",
                   divsd_->log().c_str(), tail(firmware_->log()).c_str());
@@ -643,9 +679,9 @@ class DivsdGuest : public ::testing::Test {
     return d().waitFor([&mode](const json& s) { return s["mode"] == mode; }, timeout);
   }
   /// Back to the route's start (the wheels stopped first), replay started, moving.
-  void startReplayFromTheStart() {
+  void startReplayFromTheStart(double yaw_rad = 0.0) {
     std::this_thread::sleep_for(500ms);  // divsd's zero set-points have stopped the wheels
-    can_.resetPose();
+    can_.resetPose(yaw_rad);
     const CommandResult start = d().ctl({"replay", "start", "latest"});
     ASSERT_EQ(start.exit_code, 0) << start.err;
     ASSERT_TRUE(d().waitFor(
@@ -681,6 +717,11 @@ class DivsdGuest : public ::testing::Test {
     EXPECT_GT(after_zero, 10) << "divsd keeps sending zero set-points in fault";
   }
 
+  const Clock::time_point t0_ = Clock::now();
+  std::thread watchdog_;
+  std::mutex watchdog_mutex_;
+  std::condition_variable watchdog_cv_;
+  bool watchdog_done_ = false;
   std::filesystem::path dir_;
   Button button_;
   VividLoopback loop_;
@@ -702,6 +743,7 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   ASSERT_EQ(idle["mode"], "idle") << idle.dump();
   ASSERT_TRUE(idle["faults"].empty()) << idle.dump();
 
+  step("teach");
   // WHEN the button is pressed THEN divsd teaches; the operator drives ~1.5 m straight
   ASSERT_TRUE(button_.shortPress());
   ASSERT_TRUE(waitMode("teaching", 20s)) << d().log();
@@ -728,8 +770,9 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   std::printf("[%.1f s] taught %.3f m (driven %.3f m), %llu frames fed\n", elapsed(), length_m,
               driven_m, static_cast<unsigned long long>(feeder_->frames()));
 
-  // WHEN the route is replayed from its start THEN divsd drives it to the end, straight
-  startReplayFromTheStart();
+  step("replay");
+  // WHEN the route is replayed from its start, the robot turned 4° to the left of it
+  startReplayFromTheStart(kReplayHeadingOffsetRad);
   const auto done =
       d().waitFor([](const json& s) { return s["mode"] == "idle" || s["mode"] == "fault"; }, 120s);
   ASSERT_TRUE(done) << d().log();
@@ -738,11 +781,20 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   std::this_thread::sleep_for(500ms);
   const CanSide::Pose end = can_.pose();
   EXPECT_NEAR(end.x_m, length_m, 0.15) << "replay ended away from the route's end";
-  EXPECT_LT(std::abs(end.y_m), 0.1);
-  EXPECT_LT(std::abs(end.yaw_rad) * 180.0 / M_PI, 5.0);
+  // THEN it drives the route to its end and turns back toward it: only the camera sees the
+  // offset (the encoders do not), so without the vision loop the robot would end still turned
+  // exactly +4° (the firmware model's wheels are identical) and 0.11 m to the left. Continuous
+  // control aims at a heading of -lateral_heading_gain * lateral drift; how far it gets in
+  // 1.6 m depends on how many frames TCG delivers: ends observed from +1.1° / 0.098 m to
+  // -2.4° / 0.074 m.
+  const double end_yaw_deg = end.yaw_rad * 180.0 / M_PI;
+  EXPECT_LT(end_yaw_deg, 2.5) << "divsd did not turn back toward the taught route";
+  EXPECT_GT(end_yaw_deg, -6.0) << "divsd overcorrected";
+  EXPECT_LT(std::abs(end.y_m), 0.15);
   std::printf("[%.1f s] replayed: end at x %.3f m, y %.3f m, yaw %.2f deg; status %s\n", elapsed(),
               end.x_m, end.y_m, end.yaw_rad * 180.0 / M_PI, done->dump().c_str());
 
+  step("camera unplug");
   // WHEN the camera is unplugged mid-replay (vivid's Disconnect: every node answers ENODEV)
   // THEN camera_stale, zero set-points
   startReplayFromTheStart();
@@ -761,6 +813,7 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   EXPECT_LE((*zeroed)["last_fault"]["zero_command_after_ms"].get<double>(), 250.0)
       << zeroed->dump();
   EXPECT_EQ(d().status()["mode"], "fault") << "the camera came back by itself";
+  step("camera plugged back");
   // AND plugged back (vivid registers its nodes again once their last user, divsd having
   // released the dead one, has closed them) THEN divsd reopens it: the replay waits paused
   out_.close();
@@ -778,6 +831,7 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   ASSERT_EQ(stop.exit_code, 0) << stop.err;
   ASSERT_TRUE(waitMode("idle", 10s));
 
+  step("CAN silence");
   // WHEN the CAN goes silent mid-replay (the firmware model killed) THEN heartbeat_lost or
   // odometry_stale, and every set-point divsd puts on the bus from then on is zero
   startReplayFromTheStart();
@@ -797,6 +851,7 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   const json s = d().status();
   EXPECT_LE(s["last_fault"]["zero_command_after_ms"].get<double>(), 250.0) << s.dump();
   EXPECT_TRUE(hasFault(s, "heartbeat_lost")) << s.dump();
+  step("firmware back");
   // AND when the firmware is back THEN divsd recovers to paused
   can_.forgetCounts();
   ASSERT_TRUE(firmware_->start());
