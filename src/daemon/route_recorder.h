@@ -75,7 +75,7 @@ class RouteRecorder final : public TeachSink {
   std::uint64_t lost_at_begin_ = 0;
   bool writing_ = false;
   std::string name_;
-  std::string begin_error_;  // why the current teach's file could not be begun
+  std::string begin_error_;           // why the current teach's file could not be begun
   mutable std::mutex outcome_mutex_;  // recorder ↔ control thread only, never real-time
   TeachOutcome outcome_;
 };

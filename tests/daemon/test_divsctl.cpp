@@ -392,6 +392,11 @@ TEST_F(DivsctlTest, GarbageReplyExits1) {
   std::thread fake([fd] {
     const int client = ::accept(fd, nullptr, nullptr);
     if (client >= 0) {
+      // Take the whole request first: closing before divsctl has sent it would be a broken
+      // pipe (a vanished daemon, exit 3), not a garbled reply.
+      char c = 0;
+      while (::read(client, &c, 1) == 1 && c != '\n') {
+      }
       const char reply[] = "HTTP/1.0 200 OK\n";
       [[maybe_unused]] const auto n = ::write(client, reply, sizeof(reply) - 1);
       ::close(client);
