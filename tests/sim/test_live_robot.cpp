@@ -173,8 +173,10 @@ TEST(LiveRobot, WhenTheWorldCannotKeepUpTheClockSlowsWithIt) {
   // THEN simulated time ran slower than K (the clock held back to the world, counted) ...
   EXPECT_LT(ratio, 80.0) << "ratio " << ratio;
   EXPECT_GT(robot->holdBackNs(), 0);
-  // ... but the physics, the odometry and the timestamps all still agree in simulated time
-  EXPECT_NEAR(robot->truth().pose.x_m - x0, 0.25, 0.03);
+  // ... but the physics, the odometry and the timestamps all still agree in simulated time.
+  // (The distance depends on when the host thread's commands start and stop in wall time: at
+  // K = 100 a millisecond of scheduling delay is 2.5 cm, more under ThreadSanitizer.)
+  EXPECT_NEAR(robot->truth().pose.x_m - x0, 0.25, 0.08);
   EXPECT_EQ(host.future_stamps.load(), 0u);
   EXPECT_EQ(host.backwards_stamps.load(), 0u);
   EXPECT_EQ(capture.future_stamps.load(), 0u);
