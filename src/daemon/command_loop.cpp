@@ -291,9 +291,8 @@ void CommandLoop::evaluateFaults(std::int64_t now_ns) {
     if (mode_ == Mode::kTeaching) {
       stopTeach(false);  // kept up to here, marked interrupted
     }
-    if (pending_start_) {
-      // The estimation stage may still take the route: stop it when it answers.
-    }
+    // A replay start still pending is refused when the estimation stage answers (kReplayStarted
+    // sees the fault).
     setMode(Mode::kFault, now_ns, last_fault_reason_);
   }
   if (mode_ == Mode::kFault && !faults_.any() && config_.auto_recover) {

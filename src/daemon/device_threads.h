@@ -26,7 +26,6 @@ namespace divsnav::daemon {
 struct DeviceHealth {
   std::atomic<bool> up{false};             ///< configured and active
   std::atomic<std::uint64_t> failures{0};  ///< open/read failures since the start
-  std::atomic<std::uint64_t> reopens{0};   ///< successful reopen after a failure
 };
 
 /// \brief Capture: camera frames → frame pool → estimation; the frame time for staleness.

@@ -117,7 +117,6 @@ daemon::DaemonSettings settingsFrom(const daemon::DaemonConfig& c) {
   s.realtime.button = c.loop.button_priority;
   s.max_route_frames = daemon::routeCapacityFrames(c);
   s.checkpoint_m = c.routes.checkpoint_m;
-  s.long_press_ns = static_cast<std::int64_t>(c.button.long_press_ms) * 1'000'000;
   s.led_slow_blink_hz = c.led.slow_blink_hz;
   s.led_fast_blink_hz = c.led.fast_blink_hz;
   s.autostart.enabled = c.autostart.enabled;

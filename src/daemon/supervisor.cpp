@@ -456,7 +456,6 @@ void Supervisor::onEvent(const DaemonEvent& e) {
       if (sim_ != nullptr && (e.from == Mode::kTeaching || e.to == Mode::kTeaching)) {
         sim_->setTeaching(e.to == Mode::kTeaching);
       }
-      mode_ = e.to;
       return;
     case DaemonEvent::Kind::kFaultRaised:
       spdlog::error("fault {}: {}", msg::toString(e.fault), e.reason != nullptr ? e.reason : "");

@@ -76,13 +76,11 @@ class Supervisor final : public ControlHandler {
   SimControl* sim_;
   std::uint64_t next_id_ = 0;
   std::int64_t start_ns_ = 0;
-  msg::Mode mode_ = msg::Mode::kIdle;  // as the last event said
   enum class Autostart : std::uint8_t { kOff, kDelay, kWaitButton, kRetry, kDone };
   Autostart autostart_ = Autostart::kOff;
   std::int64_t autostart_at_ns_ = 0;
   std::int64_t autostart_give_up_ns_ = 0;
   std::array<bool, 3> device_up_{};
-  std::uint64_t frames_dropped_logged_ = 0;
 };
 
 }  // namespace divsnav::daemon

@@ -60,7 +60,6 @@ struct DaemonSettings {
   RealtimeSettings realtime;
   std::size_t max_route_frames = 40'000;  ///< selected frames a teach can hold
   double checkpoint_m = 1.0;              ///< teach checkpoint interval, metres
-  std::int64_t long_press_ns = 2'000'000'000;
   double led_slow_blink_hz = 1.0;
   double led_fast_blink_hz = 5.0;
   struct Autostart {
