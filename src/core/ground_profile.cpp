@@ -97,12 +97,10 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
     return error;
   }
   // The farthest grid row's image row, less a margin for yaw, pitch and the two-row footprint.
-  // (Only the rows and columns some cell covers are summed, so the margin costs nothing.)
   first_row_ = std::max(0, height - 2 * grid_height_ - 32);
-  prefix_.assign(
-      static_cast<std::size_t>(height - first_row_) * (static_cast<std::size_t>(width) + 1), 0);
-  span_begin_.assign(static_cast<std::size_t>(height - first_row_), 0);
-  span_end_.assign(static_cast<std::size_t>(height - first_row_), 0);
+  edge_u_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
+  edge_v_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
+  edge_keep_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
   reciprocal_.assign(2 * (static_cast<std::size_t>(width) + 1), 0.0F);
   for (std::size_t n = 1; n < reciprocal_.size(); ++n) {
     reciprocal_[n] = 1.0F / static_cast<float>(n);
@@ -131,10 +129,13 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
   const double a = params_.camera_forward_m;
   const double cx = 0.5 * width_;
   const double cy = 0.5 * height_;
-  const double cell_m = 2.0 * params_.half_width_m / grid_width_;
-  const auto rows = static_cast<std::size_t>(height_ - first_row_);
-  std::fill(span_begin_.begin(), span_begin_.end(), width_);
-  std::fill(span_end_.begin(), span_end_.end(), 0);
+  const double half_width_m = params_.half_width_m;  // a local: the stores below may alias
+  const double focal_px = focal_px_;
+  const double cell_m = 2.0 * half_width_m / grid_width_;
+  const int edges = grid_width_ + 1;
+  double* edge_u = edge_u_.data();
+  double* edge_v = edge_v_.data();
+  double* edge_keep = edge_keep_.data();
 
   // 1. Each cell's footprint: two image rows (its centre's and the one above), across the
   // image columns between its projected edges widened by half the cell on either side. The
@@ -142,73 +143,56 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
   // turning centre (the camera a ahead of it), then pitched down.
   for (int r = 0; r < grid_height_; ++r) {
     const double x = row_distance_m_[static_cast<std::size_t>(r)];
-    double previous_u = 0.0;
-    double previous_v = 0.0;
-    bool previous_valid = false;
-    for (int e = 0; e <= grid_width_; ++e) {
-      const double y = params_.half_width_m - e * cell_m;
+    // 1a. The row's edges, projected: no branch and no dependency between edges, so the
+    // compiler vectorises it (a division per edge, 12 000 a frame).
+    for (int e = 0; e < edges; ++e) {
+      const double y = half_width_m - e * cell_m;
       const double forward = x * cos_yaw + y * sin_yaw - a;
       const double left = -x * sin_yaw + y * cos_yaw;
       const double z = forward * cos_pitch + h * sin_pitch;
       const double down = h * cos_pitch - forward * sin_pitch;
+      // Every operation done for every edge, the invalid ones' results multiplied away: a
+      // conditional floating-point operation would keep the loop scalar (and this file is
+      // built with -fno-trapping-math: see src/core/CMakeLists.txt).
       const bool valid = z > 1e-6;
-      const double inverse = valid ? focal_px_ / z : 0.0;
-      const double u = cx - left * inverse;
-      const double v = cy + down * inverse;
-      if (e > 0) {
-        Footprint& cell = footprints_[static_cast<std::size_t>(r * grid_width_ + e - 1)];
-        cell.row = -1;
-        const double v_mid = 0.5 * (previous_v + v);
-        const double half = 0.5 * std::abs(u - previous_u);
-        const double left_u = std::min(previous_u, u) - half;
-        const double right_u = std::max(previous_u, u) + half;
-        if (valid && previous_valid && left_u >= 0.0 && right_u <= width_ &&
-            v_mid >= first_row_ + 1 && v_mid < height_) {
-          // Truncation is floor here: every coordinate is ≥ 0 (std::floor is a libm call on
-          // baseline x86-64, and this runs 12 000 times a frame).
-          const auto u0 = static_cast<int>(left_u);
-          const int u1 = std::max(u0 + 1, static_cast<int>(right_u));
-          if (u1 <= width_) {
-            cell.row = static_cast<int>(v_mid);
-            cell.begin = u0;
-            cell.end = u1;
-            for (const int image_row : {cell.row - 1, cell.row}) {
-              const auto i = static_cast<std::size_t>(image_row - first_row_);
-              span_begin_[i] = std::min(span_begin_[i], u0);
-              span_end_[i] = std::max(span_end_[i], u1);
-            }
-          }
+      const double keep = valid ? 1.0 : 0.0;
+      const double inverse = focal_px / (valid ? z : 1.0);
+      edge_u[e] = cx - left * inverse * keep;
+      edge_v[e] = cy + down * inverse * keep;
+      edge_keep[e] = keep;
+    }
+    // 1b. The cells between consecutive edges.
+    Footprint* cells = footprints_.data() + static_cast<std::ptrdiff_t>(r) * grid_width_;
+    for (int e = 1; e < edges; ++e) {
+      Footprint& cell = cells[e - 1];
+      cell.row = -1;
+      const double previous_u = edge_u[e - 1];
+      const double u = edge_u[e];
+      const double v_mid = 0.5 * (edge_v[e - 1] + edge_v[e]);
+      const double half = 0.5 * std::abs(u - previous_u);
+      const double left_u = std::min(previous_u, u) - half;
+      const double right_u = std::max(previous_u, u) + half;
+      if (edge_keep[e] != 0.0 && edge_keep[e - 1] != 0.0 && left_u >= 0.0 && right_u <= width_ &&
+          v_mid >= first_row_ + 1 && v_mid < height_) {
+        // Truncation is floor here: every coordinate is ≥ 0 (std::floor is a libm call on
+        // baseline x86-64, and this runs 12 000 times a frame).
+        const auto u0 = static_cast<int>(left_u);
+        const int u1 = std::max(u0 + 1, static_cast<int>(right_u));
+        if (u1 <= width_) {
+          cell.row = static_cast<int>(v_mid);
+          cell.begin = u0;
+          cell.end = u1;
         }
       }
-      previous_u = u;
-      previous_v = v;
-      previous_valid = valid;
     }
   }
 
-  // 2. Prefix sums of each image row over the columns its cells cover — no more: the far rows
-  // need a few hundred pixels, not the whole row.
-  const auto stride = static_cast<std::size_t>(width_) + 1;
-  for (std::size_t i = 0; i < rows; ++i) {
-    const int begin = span_begin_[i];
-    const int end = span_end_[i];
-    if (begin >= end) {
-      continue;
-    }
-    std::uint32_t* prefix = prefix_.data() + i * stride;
-    const std::uint8_t* in = frame.row(first_row_ + static_cast<int>(i));
-    std::uint32_t sum = 0;
-    prefix[begin] = 0;
-    for (int u = begin; u < end; ++u) {
-      sum += in[u];
-      prefix[u + 1] = sum;
-    }
-  }
-
-  // 3. Each cell is the mean of its footprint. Point samples would alias the floor texture,
+  // 2. Each cell is the mean of its footprint. Point samples would alias the floor texture,
   // whose pixels near the robot are ten times finer than a cell: an offset that is not a whole
   // number of cells would then look like different floor altogether. A cell outside the frame
-  // keeps the value it had until the next time zero.
+  // keeps the value it had until the next time zero. The footprint is summed directly: a
+  // footprint is two rows of a few to a few dozen pixels, which the compiler sums with vector
+  // adds, where prefix sums of the rows were a serial add and a 4-byte store per pixel.
   std::uint8_t* out = grid_.data();
   std::uint8_t* outside = outside_.data();
   for (const Footprint& cell : footprints_) {
@@ -219,19 +203,17 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
       ++out;
       continue;
     }
-    std::uint8_t value = 0;
-    {
-      const std::uint32_t* q1 =
-          prefix_.data() + static_cast<std::size_t>(cell.row - first_row_) * stride;
-      const std::uint32_t* q0 = q1 - stride;
-      const std::uint32_t sum = q1[cell.end] - q1[cell.begin] + q0[cell.end] - q0[cell.begin];
-      // The mean as a multiplication: an integer division per cell would cost more than the
-      // rest of this pass.
-      const int count = 2 * (cell.end - cell.begin);
-      const float mean = static_cast<float>(sum) * reciprocal_[static_cast<std::size_t>(count)];
-      value = static_cast<std::uint8_t>(std::min(255.0F, mean + 0.5F));
+    const std::uint8_t* above = frame.row(cell.row - 1);
+    const std::uint8_t* below = frame.row(cell.row);
+    std::uint32_t sum = 0;
+    for (int u = cell.begin; u < cell.end; ++u) {
+      sum += static_cast<std::uint32_t>(above[u]) + below[u];
     }
-    *out++ = value;
+    // The mean as a multiplication: an integer division per cell would cost more than the
+    // rest of this pass.
+    const int count = 2 * (cell.end - cell.begin);
+    const float mean = static_cast<float>(sum) * reciprocal_[static_cast<std::size_t>(count)];
+    *out++ = static_cast<std::uint8_t>(std::min(255.0F, mean + 0.5F));
   }
 }
 

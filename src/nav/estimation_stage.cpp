@@ -71,7 +71,7 @@ std::optional<std::string> EstimationStage::configure(const core::DivsParams& di
   ground_teach_.assign(static_cast<std::size_t>(nav.ground.bins), 0.0F);
   focal_px_ = 0.5 * width / std::tan(0.5 * nav.ground.camera_hfov_deg * kRadPerDeg);
   source_column_.assign(static_cast<std::size_t>(width), 0);
-  stabilized_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0);
+  remap_.configure(width, height);
   configured_ = true;
   return std::nullopt;
 }
@@ -152,15 +152,8 @@ core::ImageView EstimationStage::stabilize(const core::ImageView& frame, double 
     }
     source_column_[static_cast<std::size_t>(u)] = source >= 0 && source < width_ ? source : -1;
   }
-  for (int y = 0; y < height_; ++y) {
-    const std::uint8_t* in = frame.row(y);
-    std::uint8_t* out = stabilized_.data() + static_cast<std::ptrdiff_t>(y) * width_;
-    for (int u = 0; u < width_; ++u) {
-      const int source = source_column_[static_cast<std::size_t>(u)];
-      out[u] = source >= 0 ? in[source] : 0;
-    }
-  }
-  return core::ImageView{stabilized_.data(), width_, height_, width_};
+  (void)remap_.setMap(source_column_);  // sized at configure(): never refused
+  return remap_.apply(frame);
 }
 
 double EstimationStage::pushOffset(double offset_rad) {

@@ -143,10 +143,10 @@ class GroundProfile {
     int end = 0;      // one past its last image column
   };
   std::vector<Footprint> footprints_;  // per grid cell, recomputed every frame
-  int first_row_ = 0;                  // first image row with prefix sums
-  std::vector<std::uint32_t> prefix_;  // per image row from first_row_: width + 1 prefix sums
-  std::vector<int> span_begin_;        // per image row from first_row_: the columns summed
-  std::vector<int> span_end_;
+  int first_row_ = 0;                  // first image row a footprint may cover
+  std::vector<double> edge_u_;         // per cell edge of the grid row being projected
+  std::vector<double> edge_v_;
+  std::vector<double> edge_keep_;      // 1: the edge is in front of the camera, 0: not
   std::vector<float> reciprocal_;      // 1 / n for the pixel counts of a footprint
   std::vector<std::uint8_t> outside_;  // per grid cell: outside the frame since the time zero
   DivsStream stream_;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "divsnav/core/column_remap.h"
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/frame_selector.h"
 #include "divsnav/core/ground_lateral_estimator.h"
@@ -147,13 +148,13 @@ class EstimationStage {
   int window_count_ = 0;
 
   // Heading stabilisation (continuous mode with NavParams::stabilize): anchor offset, column
-  // map and the remapped frame.
+  // map and the remapper that holds the remapped frame.
   bool stabilizing_ = false;
   bool anchor_pending_ = true;
   double anchor_offset_rad_ = 0.0;
   double focal_px_ = 0.0;
   std::vector<int> source_column_;
-  std::vector<std::uint8_t> stabilized_;
+  core::ColumnRemap remap_;
 };
 
 }  // namespace divsnav::nav

@@ -1,0 +1,61 @@
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "divsnav/core/image_view.h"
+
+namespace divsnav::core {
+
+/// \brief Moves whole columns of a frame: output column u is input column source[u], or black.
+///
+/// Heading stabilisation turns a frame about the camera's vertical axis; in a pinhole image
+/// that is a remapping of columns, the same for every row. A per-pixel gather through the map
+/// costs a dependent load per pixel (0.2 ms at 640×480); but the map is monotonic and almost
+/// everywhere a shift — neighbouring output columns come from neighbouring input columns —,
+/// so setMap() splits it once per frame into runs that apply() copies with memcpy, and only
+/// the columns between runs (where the turn stretches or squeezes the image) are gathered one
+/// by one. The output is exactly the per-pixel gather's.
+///
+/// Real-time safe after configure(): setMap() and apply() do not allocate.
+class ColumnRemap {
+ public:
+  /// \brief Sizes the buffers for frames of \a width × \a height pixels (allocates).
+  void configure(int width, int height);
+
+  /// \brief Takes the map for the next frames: \a source[u] is the input column of output
+  /// column u, or any negative value (or ≥ width) for a black column. \a source.size() must
+  /// be the configured width; otherwise the map is refused and false returned.
+  bool setMap(std::span<const int> source);
+
+  /// \brief Writes the remapped \a frame (configured size) into this object's buffer.
+  /// \return a view of it, valid until the next apply() or configure(); an invalid view when
+  /// \a frame is not of the configured size.
+  [[nodiscard]] ImageView apply(const ImageView& frame);
+
+  /// \brief The runs of the current map, for tests and benchmarks: copied runs (at least
+  /// kMinCopyRun columns), black runs and gathered runs.
+  [[nodiscard]] int runCount() const { return run_count_; }
+
+  /// Runs shorter than this are gathered: a memcpy call costs more than a few loads.
+  static constexpr int kMinCopyRun = 16;
+
+ private:
+  enum class RunKind : std::uint8_t { kCopy, kBlack, kGather };
+  struct Run {
+    RunKind kind = RunKind::kCopy;
+    int begin = 0;   // first output column
+    int length = 0;  // columns
+    int source = 0;  // kCopy: the input column of `begin`
+  };
+
+  int width_ = 0;
+  int height_ = 0;
+  std::vector<int> source_;  // the map, negative for black
+  std::vector<Run> runs_;    // capacity width_: never more runs than columns
+  int run_count_ = 0;
+  std::vector<std::uint8_t> output_;
+};
+
+}  // namespace divsnav::core

@@ -1,0 +1,137 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "divsnav/core/column_remap.h"
+
+namespace divsnav::core {
+namespace {
+
+constexpr int kWidth = 640;
+constexpr int kHeight = 48;
+constexpr std::ptrdiff_t kStride = kWidth + 13;  // rows not packed: the view's stride is used
+
+std::vector<std::uint8_t> noiseFrame(std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> pixel(0, 255);
+  std::vector<std::uint8_t> frame(static_cast<std::size_t>(kStride) * kHeight);
+  for (auto& p : frame) {
+    p = static_cast<std::uint8_t>(pixel(rng));
+  }
+  return frame;
+}
+
+// What the remap must equal: the per-pixel gather, black outside the frame.
+std::vector<std::uint8_t> gathered(const std::vector<std::uint8_t>& frame,
+                                   const std::vector<int>& source) {
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(kWidth) * kHeight);
+  for (int y = 0; y < kHeight; ++y) {
+    for (int u = 0; u < kWidth; ++u) {
+      const int s = source[static_cast<std::size_t>(u)];
+      out[static_cast<std::size_t>(y * kWidth + u)] =
+          s >= 0 && s < kWidth ? frame[static_cast<std::size_t>(y * kStride + s)] : 0;
+    }
+  }
+  return out;
+}
+
+// A pinhole camera (60° field of view) turned by delta_rad: the stabilisation's map.
+std::vector<int> yawMap(double delta_rad) {
+  const double c = 0.5 * kWidth;
+  const double focal = c / std::tan(std::numbers::pi / 6.0);
+  std::vector<int> source(kWidth);
+  for (int u = 0; u < kWidth; ++u) {
+    const double angle = std::atan((u + 0.5 - c) / focal) + delta_rad;
+    source[static_cast<std::size_t>(u)] = static_cast<int>(std::floor(c + focal * std::tan(angle)));
+  }
+  return source;
+}
+
+void expectRemapIsTheGather(const std::vector<int>& source, std::uint32_t seed) {
+  ColumnRemap remap;
+  remap.configure(kWidth, kHeight);
+  ASSERT_TRUE(remap.setMap(source));
+  const std::vector<std::uint8_t> frame = noiseFrame(seed);
+  const ImageView out = remap.apply(ImageView{frame.data(), kWidth, kHeight, kStride});
+  ASSERT_TRUE(out.valid());
+  ASSERT_EQ(out.stride_bytes, kWidth);
+  const std::vector<std::uint8_t> expected = gathered(frame, source);
+  const std::vector<std::uint8_t> got(out.data, out.data + expected.size());
+  EXPECT_EQ(got, expected);
+}
+
+TEST(ColumnRemap, TheIdentityIsOneCopiedRun) {
+  std::vector<int> source(kWidth);
+  for (int u = 0; u < kWidth; ++u) {
+    source[static_cast<std::size_t>(u)] = u;
+  }
+  expectRemapIsTheGather(source, 1);
+  ColumnRemap remap;
+  remap.configure(kWidth, kHeight);
+  ASSERT_TRUE(remap.setMap(source));
+  EXPECT_EQ(remap.runCount(), 1);
+}
+
+TEST(ColumnRemap, ShiftsBlackenTheColumnsThatLeaveTheFrame) {
+  for (const int shift : {-700, -37, -1, 1, 15, 16, 17, 333, 640}) {
+    std::vector<int> source(kWidth);
+    for (int u = 0; u < kWidth; ++u) {
+      source[static_cast<std::size_t>(u)] = u + shift;
+    }
+    SCOPED_TRACE(shift);
+    expectRemapIsTheGather(source, static_cast<std::uint32_t>(shift + 1000));
+  }
+}
+
+TEST(ColumnRemap, YawMapsOfEveryTurnEqualThePixelGather) {
+  for (const double deg : {0.0, 0.05, -0.3, 1.0, -2.5, 5.0, -12.0, 29.0, -45.0, 80.0}) {
+    SCOPED_TRACE(deg);
+    expectRemapIsTheGather(yawMap(deg * std::numbers::pi / 180.0),
+                           static_cast<std::uint32_t>(deg * 100 + 5000));
+  }
+}
+
+TEST(ColumnRemap, SmallTurnsAreMostlyCopied) {
+  // The point of the runs: at a 1° turn a few dozen runs cover the row, not 640 columns.
+  ColumnRemap remap;
+  remap.configure(kWidth, kHeight);
+  ASSERT_TRUE(remap.setMap(yawMap(std::numbers::pi / 180.0)));
+  EXPECT_LT(remap.runCount(), 40);
+}
+
+TEST(ColumnRemap, ArbitraryMapsEqualThePixelGather) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> column(-50, kWidth + 50);
+  std::uniform_int_distribution<int> run(1, 40);
+  for (int trial = 0; trial < 50; ++trial) {
+    // Pieces of shifts, repeats and random columns, some out of the frame.
+    std::vector<int> source(kWidth);
+    int u = 0;
+    while (u < kWidth) {
+      const int start = column(rng);
+      const int length = run(rng);
+      const bool repeat = trial % 3 == 0;
+      for (int i = 0; i < length && u < kWidth; ++i, ++u) {
+        source[static_cast<std::size_t>(u)] = repeat ? start : start + i;
+      }
+    }
+    SCOPED_TRACE(trial);
+    expectRemapIsTheGather(source, static_cast<std::uint32_t>(trial));
+  }
+}
+
+TEST(ColumnRemap, AMapOrFrameOfAnotherSizeIsRefused) {
+  ColumnRemap remap;
+  remap.configure(kWidth, kHeight);
+  EXPECT_FALSE(remap.setMap(std::vector<int>(kWidth - 1, 0)));
+  const std::vector<std::uint8_t> frame = noiseFrame(3);
+  EXPECT_FALSE(remap.apply(ImageView{frame.data(), kWidth - 2, kHeight, kStride}).valid());
+  EXPECT_FALSE(remap.apply(ImageView{}).valid());
+}
+
+}  // namespace
+}  // namespace divsnav::core
