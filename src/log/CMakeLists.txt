@@ -1,0 +1,11 @@
+# The flight recorder's file format: the project's own MCAP writer and reader, written from the
+# MCAP specification (Debian 12 packages no MCAP library).
+#  divsnav_log  McapWriter (chunked, zstd, indexed), McapReader, mergeMcapFiles().
+#               libzstd for the chunks, zlib for CRC-32.
+find_package(zstd REQUIRED CONFIG)
+find_package(ZLIB REQUIRED)
+
+add_library(divsnav_log STATIC mcap_format.cpp mcap_writer.cpp mcap_reader.cpp mcap_merge.cpp)
+target_include_directories(divsnav_log PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(divsnav_log PRIVATE zstd::libzstd_shared ZLIB::ZLIB divsnav_warnings)
+set_target_properties(divsnav_log PROPERTIES POSITION_INDEPENDENT_CODE ON)
