@@ -5,7 +5,8 @@
 find_package(zstd REQUIRED CONFIG)
 find_package(ZLIB REQUIRED)
 
-add_library(divsnav_log STATIC mcap_format.cpp mcap_writer.cpp mcap_reader.cpp mcap_merge.cpp)
+add_library(divsnav_log STATIC mcap_format.cpp mcap_writer.cpp mcap_reader.cpp
+  mcap_message_iterator.cpp mcap_merge.cpp)
 target_include_directories(divsnav_log PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_log PRIVATE zstd::libzstd_shared ZLIB::ZLIB divsnav_warnings)
 set_target_properties(divsnav_log PROPERTIES POSITION_INDEPENDENT_CODE ON)

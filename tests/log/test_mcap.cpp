@@ -256,6 +256,89 @@ TEST_F(McapTest, AFileWithoutMessagesIsValid) {
   EXPECT_EQ(reader.channels().begin()->second.topic, "/quiet");
 }
 
+/// Little-endian record bytes, built here by hand from the specification (not by the writer).
+struct Bytes {
+  std::string b;
+  Bytes& u8(unsigned v) {
+    b.push_back(static_cast<char>(v));
+    return *this;
+  }
+  Bytes& le(std::uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) {
+      b.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
+    }
+    return *this;
+  }
+  Bytes& str(const std::string& s) {
+    le(s.size(), 4);
+    b += s;
+    return *this;
+  }
+  Bytes& record(unsigned opcode, const Bytes& content) {
+    u8(opcode);
+    le(content.b.size(), 8);
+    b += content.b;
+    return *this;
+  }
+};
+
+Bytes message(std::uint16_t channel, std::uint32_t sequence, std::uint64_t log_time,
+              const std::string& data) {
+  Bytes m;
+  m.le(channel, 2).le(sequence, 4).le(log_time, 8).le(log_time, 8);
+  m.b += data;
+  return m;
+}
+
+TEST_F(McapTest, AnUnindexedFileWithLooseMessagesAndAChunkIsRead) {
+  // GIVEN a conforming file without summary (Footer all zero, DataEnd without CRC): a schema,
+  // a channel and messages outside chunks, metadata, then an uncompressed chunk without CRC
+  // that declares a second channel, then one more loose message
+  Bytes f;
+  f.b.assign("\x89MCAP0\r\n", 8);
+  f.record(0x01, Bytes().str("").str("hand"));
+  f.record(0x03, Bytes().le(1, 2).str("S").str("jsonschema").str("{}"));
+  f.record(0x04, Bytes().le(1, 2).le(1, 2).str("/loose").str("json").le(0, 4));
+  f.record(0x05, message(1, 0, 300, "m0"));
+  f.record(0x05, message(1, 1, 100, "m1"));
+  f.record(0x0C, Bytes().str("note").le(12, 4).str("k").str("vvv"));
+  Bytes records;
+  records.record(0x04, Bytes().le(2, 2).le(0, 2).str("/chunked").str("raw").le(0, 4));
+  records.record(0x05, message(2, 0, 200, "c0"));
+  records.record(0x05, message(2, 1, 50, "c1"));
+  Bytes chunk;
+  chunk.le(50, 8).le(200, 8).le(records.b.size(), 8).le(0, 4).str("");
+  chunk.le(records.b.size(), 8);
+  chunk.b += records.b;
+  f.record(0x06, chunk);
+  f.record(0x05, message(1, 2, 250, "m2"));
+  f.record(0x0F, Bytes().le(0, 4));
+  f.record(0x02, Bytes().le(0, 8).le(0, 8).le(0, 4));
+  f.b.append("\x89MCAP0\r\n", 8);
+  const fs::path path = dir_ / "hand.mcap";
+  writeBytes(path, f.b);
+
+  // WHEN it is read
+  McapReader reader;
+  auto error = reader.open(path);
+  ASSERT_FALSE(error) << *error;
+
+  // THEN the loose declarations, the metadata and every message come back, in both orders
+  EXPECT_EQ(reader.library(), "hand");
+  EXPECT_FALSE(reader.statistics());
+  EXPECT_EQ(reader.chunkCount(), 1U);
+  ASSERT_EQ(reader.channels().size(), 1U);  // the chunk's channel is known once it is read
+  ASSERT_EQ(reader.metadata().size(), 1U);
+  EXPECT_EQ(reader.metadata()[0].metadata, (McapStringMap{{"k", "vvv"}}));
+  const std::vector<Written> file_order = {{"/loose", 0, 300, 300, "m0"},
+                                           {"/loose", 1, 100, 100, "m1"},
+                                           {"/chunked", 0, 200, 200, "c0"},
+                                           {"/chunked", 1, 50, 50, "c1"},
+                                           {"/loose", 2, 250, 250, "m2"}};
+  EXPECT_EQ(readAll(reader, McapReadOrder::kFile), file_order);
+  EXPECT_EQ(readAll(reader, McapReadOrder::kLogTime), sortedByLogTime(file_order));
+}
+
 TEST_F(McapTest, ATruncatedOrUnfinalizedFileIsRefused) {
   const fs::path path = dir_ / "whole.mcap";
   McapWriterOptions options;
@@ -365,6 +448,42 @@ TEST_F(McapTest, DamageInACompressedChunkIsDetected) {
   (void)readAll(reader, McapReadOrder::kLogTime, &read_error);
   ASSERT_TRUE(read_error);
   EXPECT_NE(read_error->find("damaged Chunk"), std::string::npos) << *read_error;
+}
+
+TEST_F(McapTest, AnyFlippedByteIsReadSafely) {
+  // GIVEN small files, compressed and not, WHEN any one byte of them is flipped, THEN the
+  // reader refuses the file or reads it, never reading out of bounds (the ASan build checks),
+  // and a refusal names the file.
+  for (const McapCompression compression : {McapCompression::kZstd, McapCompression::kNone}) {
+    McapWriterOptions options;
+    options.compression = compression;
+    options.chunk_size_bytes = 300;
+    const fs::path path = dir_ / "small.mcap";
+    ASSERT_FALSE(writeFile(path, sampleMessages(12, 0), options));
+    const std::string good = fileBytes(path);
+    McapReaderOptions lax;
+    lax.verify_data_section_crc = false;  // let the damage reach the chunk decoder
+    int refused = 0;
+    for (std::size_t i = 0; i < good.size(); ++i) {
+      std::string bad = good;
+      bad[i] = static_cast<char>(bad[i] ^ 0x5A);
+      // A new file each time: rewriting a truncated one makes ext4 flush it to disk on close.
+      const fs::path damaged = dir_ / ("flipped" + std::to_string(i) + ".mcap");
+      writeBytes(damaged, bad);
+      McapReader reader;
+      std::optional<std::string> error = reader.open(damaged, lax);
+      if (!error) {
+        (void)readAll(reader, McapReadOrder::kLogTime, &error);
+      }
+      if (error) {
+        ++refused;
+        EXPECT_NE(error->find(damaged.string()), std::string::npos) << *error;
+      }
+      fs::remove(damaged);
+    }
+    // Most bytes are covered by a CRC or a structure check.
+    EXPECT_GT(refused, static_cast<int>(good.size() / 2));
+  }
 }
 
 TEST_F(McapTest, MergingThreeFilesKeepsEveryMessageInLogTimeOrder) {

@@ -86,7 +86,8 @@ class McapReader;
 
 /// \brief Reads the messages of an open McapReader one at a time (pull). States: ready →
 /// next() … → done (false: end, or error() set). Holds the chunks it is between (in log-time
-/// order, those whose time ranges overlap). Not thread-safe; the reader must outlive it.
+/// order, those whose time ranges overlap). Not thread-safe; the reader must outlive it and not
+/// be opened again while it is in use.
 class McapMessageIterator {
  public:
   McapMessageIterator(McapMessageIterator&& other) noexcept;
