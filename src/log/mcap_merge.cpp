@@ -79,6 +79,7 @@ std::optional<std::string> renameDurably(const fs::path& from, const fs::path& t
            " over it: " + mcap::systemReason(errno);
   }
   const fs::path directory = to.parent_path().empty() ? fs::path(".") : to.parent_path();
+  // NOLINTNEXTLINE(*-vararg): open(2)
   const int fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) {
     return "cannot write " + to.string() +

@@ -71,9 +71,9 @@ std::optional<McapChannel> decodeChannel(std::span<const std::uint8_t> content) 
 using mcap::Unit;
 
 std::optional<std::string> McapReader::State::open(const McapReaderOptions& options) {
-  int raw;
+  int raw = -1;
   do {
-    raw = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    raw = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);  // NOLINT(*-vararg): open(2)
   } while (raw < 0 && errno == EINTR);
   if (raw < 0) {
     return "cannot open " + path.string() + ": " + mcap::systemReason(errno);

@@ -123,7 +123,7 @@ struct McapReader::State {
   }
 
   std::optional<std::string> open(const McapReaderOptions& options);
-  std::optional<std::string> scanDataSection(std::uint64_t from, std::uint64_t footer_offset,
+  std::optional<std::string> scanDataSection(std::uint64_t from, std::uint64_t limit,
                                              std::uint64_t& data_end_offset,
                                              std::uint32_t& data_crc);
   std::optional<std::string> readSummary(std::uint64_t summary_start, std::uint64_t footer_offset,

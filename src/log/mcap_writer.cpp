@@ -105,7 +105,7 @@ struct McapWriter::State {
     return failure;
   }
 
-  std::optional<std::string> usable() const {
+  [[nodiscard]] std::optional<std::string> usable() const {
     if (failure) {
       return failure;
     }
@@ -414,8 +414,9 @@ std::optional<std::string> McapWriter::open(const std::filesystem::path& path,
       return "cannot write " + path.string() + ": out of memory for the zstd compressor";
     }
   }
-  int fd;
+  int fd = -1;
   do {
+    // NOLINTNEXTLINE(*-vararg): open(2)
     fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
   } while (fd < 0 && errno == EINTR);
   if (fd < 0) {
