@@ -79,7 +79,8 @@ TEST(DaemonAllocations, AWholeTeachAndReplayAllocateNothingOnTheRealtimeThreads)
   ASSERT_TRUE(client.waitFor([](const json& s) { return s["mode"] == "teaching"; }, 10s));
   ASSERT_TRUE(
       client.waitFor([](const json& s) { return s["sim"]["operator_done"] == true; }, 120s));
-  ASSERT_EQ(client.ctl({"teach", "stop"}).exit_code, 0);
+  const test::CommandResult stopped = client.ctl({"teach", "stop"});
+  ASSERT_EQ(stopped.exit_code, 0) << stopped.err;
   ASSERT_EQ(client.ctl({"sim", "place", "--heading-deg", "3", "--lateral-m", "0"}).exit_code, 0);
   ASSERT_EQ(client.ctl({"replay", "start", "latest"}).exit_code, 0);
   ASSERT_TRUE(client.waitFor([](const json& s) { return s["mode"] == "replaying"; }, 10s));
