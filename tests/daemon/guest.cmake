@@ -1,6 +1,8 @@
 # divsd on the real kernel drivers, in the qemu guest (label "kernel"): vivid as the camera (the
 # test feeds it the synthetic corridor at the robot's pose), divs-fwsim on vcan0 as the motor
-# controller, gpio-sim's "teach_button" as the button. Teach, replay, camera unplug, CAN silence.
+# controller, gpio-sim's "teach_button" as the button. Teach, replay, camera unplug (vivid's
+# Disconnect, then rmmod vivid and modprobe it again: the job runs as root in the guest), CAN
+# silence.
 add_executable(test_divsd_guest ${CMAKE_CURRENT_LIST_DIR}/test_divsd_guest.cpp
                                 ${PROJECT_SOURCE_DIR}/tests/hardware/vivid_loopback.cpp)
 target_include_directories(test_divsd_guest PRIVATE ${PROJECT_SOURCE_DIR}/tests/hardware)

@@ -4,8 +4,14 @@
 // encoder reports from vcan0 like any other node, integrates the robot's pose from them and
 // writes the synthetic corridor seen from that pose into vivid's output node (→ the capture
 // node). It is the operator, too: while teaching it sends the wheel set-points.
-// Steps: teach a short straight route with the button, replay it to the end, then the camera
-// unplug (vivid's Disconnect, module reload) and the CAN silence (divs-fwsim killed) mid-replay.
+// divsd's [camera] device is a symlink to vivid's capture node that the test makes once vivid is
+// set up, and removes when the camera goes, the way udev keeps /dev/v4l/by-id/...: a reloaded
+// vivid must get its loopback timings before divsd streams from it (vivid then refuses them).
+// Steps: teach a short straight route with the button; replay it to the end; the camera
+// unplug mid-replay — vivid's Disconnect (divsd has the node open, so the module could not go
+// yet), divsd lets go of the dead node, `rmmod vivid` (the driver really gone: no
+// /dev/video0, divsd stays in fault), `modprobe vivid` and the loopback set up again, divsd
+// reopens it by itself —; the CAN silence (divs-fwsim killed) mid-replay.
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -18,6 +24,7 @@
 #include <sys/ioctl.h>
 #include <sys/mman.h>
 #include <sys/socket.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -248,8 +255,8 @@ class CanSide {
 };
 
 /// vivid's output node alone (the capture node is divsd's): the timings, format and buffers
-/// VividLoopback::open() sets on it, show() as there. Opened again after an unplug while divsd
-/// may already stream from the capture node again (which refuses new timings then).
+/// VividLoopback::open() sets on it, show() as there; setControl() through it. Only the output
+/// side's own settings: it may be opened while divsd streams from the capture node.
 class VividOutput {
  public:
   ~VividOutput() { close(); }
@@ -606,6 +613,75 @@ bool hasFault(const json& s, const std::string& kind) {
   return false;
 }
 
+/// The pid of the process whose executable is \a exe (the guest runs one divsd), -1 if none.
+pid_t pidOf(const std::filesystem::path& exe) {
+  std::error_code ec;
+  const std::filesystem::path want = std::filesystem::weakly_canonical(exe, ec);
+  std::filesystem::directory_iterator it("/proc", ec);
+  for (; !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos)
+      continue;
+    std::error_code e;
+    if (std::filesystem::read_symlink(it->path() / "exe", e) == want && !e)
+      return static_cast<pid_t>(std::stol(name));
+  }
+  return -1;
+}
+
+/// What process \a pid holds of a V4L2 node: its fds on /dev/video… (an unregistered node
+/// reads "/dev/videoN (deleted)") and its mappings of one, one line each. Either keeps the
+/// driver module in use.
+std::vector<std::string> videoHandlesOf(pid_t pid) {
+  std::vector<std::string> out;
+  const std::filesystem::path proc = "/proc/" + std::to_string(pid);
+  std::error_code ec;
+  std::filesystem::directory_iterator it(proc / "fd", ec);
+  for (; !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
+    std::error_code e;
+    const std::string target = std::filesystem::read_symlink(it->path(), e).string();
+    if (!e && target.rfind("/dev/video", 0) == 0)
+      out.push_back("fd " + it->path().filename().string() + " -> " + target);
+  }
+  std::ifstream maps(proc / "maps");
+  for (std::string line; std::getline(maps, line);)
+    if (line.find("/dev/video") != std::string::npos)
+      out.push_back("mapping " + line);
+  return out;
+}
+
+/// `rmmod vivid`: delete_module(2) as rmmod calls it (O_NONBLOCK: EWOULDBLOCK while the module
+/// is in use), retried every 100 ms while it is, \a attempts times in all.
+bool unloadVivid(int attempts, std::string& error) {
+  for (int i = 0; i < attempts; ++i) {
+    if (::syscall(SYS_delete_module, "vivid", O_NONBLOCK) == 0)
+      return true;
+    const int e = errno;
+    error = std::string("rmmod vivid: ") + std::strerror(e);
+    if (e != EWOULDBLOCK && e != EBUSY)
+      return false;
+    std::this_thread::sleep_for(100ms);
+  }
+  error += " (still in use after " + std::to_string(attempts) + " tries, 100 ms apart)";
+  return false;
+}
+
+/// `modprobe vivid $DIVSNAV_VIVID_OPTS`: the options the guest loaded it with.
+bool loadVivid(std::string& error) {
+  const char* opts = std::getenv("DIVSNAV_VIVID_OPTS");
+  if (opts == nullptr) {
+    error = "DIVSNAV_VIVID_OPTS not set: not in the kernel-test guest?";
+    return false;
+  }
+  const std::string command = std::string("modprobe vivid ") + opts;
+  const int status = std::system(command.c_str());
+  if (status != 0) {
+    error = "'" + command + "' failed (status " + std::to_string(status) + ")";
+    return false;
+  }
+  return true;
+}
+
 class DivsdGuest : public ::testing::Test {
  protected:
   /// Prints a step with the test's elapsed time.
@@ -630,12 +706,8 @@ class DivsdGuest : public ::testing::Test {
     std::string error;
     step("setup: gpio-sim button, vivid loopback, vcan0, divs-fwsim");
     ASSERT_TRUE(button_.open(error)) << error;
-    // The loopback's capture side (timings, format, loop video, no OSD) stays set for divsd;
-    // the test keeps only the output node.
-    ASSERT_TRUE(loop_.open(V4L2_PIX_FMT_GREY)) << loop_.error();
-    camera_path_ = loop_.capturePath();
-    loop_.close();
-    ASSERT_TRUE(out_.open()) << out_.error();
+    camera_link_ = dir_ / "camera";
+    ASSERT_TRUE(setUpVivid());
     ASSERT_TRUE(can_.start("vcan0", error)) << error;
     firmware_ = std::make_unique<Firmware>(dir_ / "fwsim.log");
     ASSERT_TRUE(firmware_->start());
@@ -647,7 +719,7 @@ class DivsdGuest : public ::testing::Test {
     feeder_ = std::make_unique<FrameFeeder>(out_, can_);
     feeder_->start();
     const auto config = dir_ / "divsd.toml";
-    std::ofstream(config) << configText(camera_path_);
+    std::ofstream(config) << configText(camera_link_.string());
     step("setup: divsd");
     divsd_ = std::make_unique<DivsdProcess>(dir_ / "divsd");
     ASSERT_TRUE(divsd_->start({"--config", config.string()}, 60s)) << divsd_->log();
@@ -676,6 +748,30 @@ class DivsdGuest : public ::testing::Test {
     can_.stop();
     firmware_.reset();
     out_.close();
+  }
+  /// vivid set up as divsd's camera, in this order: the loopback (capture timings and format,
+  /// loop video, no OSD: they stay set for divsd; the test then keeps only the output node),
+  /// the output node opened for the feeder, and last the camera link to the capture node, as
+  /// udev makes /dev/v4l/by-id/... once a new device is set up: divsd may open the camera from
+  /// then on, and vivid refuses the capture timings while divsd streams. After a `modprobe`
+  /// the nodes may take a moment to appear: retried for up to 5 s.
+  ::testing::AssertionResult setUpVivid() {
+    bool loop = false;
+    for (int i = 0; i < 50 && !(loop = loop_.open(V4L2_PIX_FMT_GREY)); ++i)
+      std::this_thread::sleep_for(100ms);
+    if (!loop)
+      return ::testing::AssertionFailure() << "vivid loopback: " << loop_.error();
+    camera_path_ = loop_.capturePath();
+    loop_.close();
+    if (!out_.open())
+      return ::testing::AssertionFailure() << "vivid output: " << out_.error();
+    std::error_code ec;
+    std::filesystem::remove(camera_link_, ec);
+    std::filesystem::create_symlink(camera_path_, camera_link_, ec);
+    if (ec)
+      return ::testing::AssertionFailure()
+             << "symlink " << camera_link_ << " -> " << camera_path_ << ": " << ec.message();
+    return ::testing::AssertionSuccess();
   }
   static std::string tail(const std::string& s) {
     return s.size() > 3000 ? s.substr(s.size() - 3000) : s;
@@ -735,7 +831,8 @@ class DivsdGuest : public ::testing::Test {
   Button button_;
   VividLoopback loop_;
   VividOutput out_;
-  std::string camera_path_;
+  std::string camera_path_;            ///< vivid's capture node
+  std::filesystem::path camera_link_;  ///< divsd's [camera] device: a link to camera_path_
   CanSide can_;
   std::unique_ptr<Firmware> firmware_;
   std::unique_ptr<FrameFeeder> feeder_;
@@ -799,13 +896,16 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
               elapsed(), end.x_m, end.y_m, end_yaw_deg, min_yaw_deg, done->dump().c_str());
 
   step("camera unplug");
-  // WHEN the camera is unplugged mid-replay (vivid's Disconnect: every node answers ENODEV)
+  // WHEN the camera goes away mid-replay: vivid's Disconnect first, the driver-side unplug (its
+  // nodes leave /dev and every call on an open one answers ENODEV; the module itself cannot be
+  // removed while divsd has the node open), and the camera link goes as udev's would
   // THEN camera_stale, zero set-points
   startReplayFromTheStart();
   feeder_->pause();
   const std::int64_t before = nowNs() - 500'000'000;
   const std::int64_t unplug = nowNs();
   ASSERT_TRUE(out_.setControl("Disconnect", 0)) << out_.error();
+  std::filesystem::remove(camera_link_);
   const auto fault = d().waitFor(
       [](const json& s) { return s["mode"] == "fault" && hasFault(s, "camera_stale"); }, 30s);
   ASSERT_TRUE(fault) << d().status().dump() << d().log();
@@ -817,17 +917,51 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   EXPECT_LE((*zeroed)["last_fault"]["zero_command_after_ms"].get<double>(), 250.0)
       << zeroed->dump();
   EXPECT_EQ(d().status()["mode"], "fault") << "the camera came back by itself";
-  step("camera plugged back");
-  // AND plugged back (vivid registers its nodes again once their last user, divsd having
-  // released the dead one, has closed them) THEN divsd reopens it: the replay waits paused
+
+  step("camera driver unloaded");
+  // AND divsd has let go of the dead node (it closes the camera on the read error, then tries
+  // the link again once a second), the test has closed its own, and the module is unloaded.
+  // (Once the last user of its dead nodes is gone, vivid registers them again — unlike a USB
+  // camera; without the link nothing opens them before the rmmod.)
   out_.close();
-  bool reopened = false;
-  for (int i = 0; i < 100 && !reopened; ++i) {
-    reopened = out_.open();
-    if (!reopened)
-      std::this_thread::sleep_for(100ms);
+  const pid_t divsd_pid = pidOf(DIVSD_PATH);
+  ASSERT_GT(divsd_pid, 0) << "no process runs " << DIVSD_PATH;
+  std::vector<std::string> held = videoHandlesOf(divsd_pid);
+  for (int i = 0; i < 100 && !held.empty(); ++i) {
+    std::this_thread::sleep_for(100ms);
+    held = videoHandlesOf(divsd_pid);
   }
-  ASSERT_TRUE(reopened) << out_.error();
+  ASSERT_TRUE(held.empty()) << "divsd still holds the dead camera 10 s after the unplug: "
+                            << ::testing::PrintToString(held);
+  ASSERT_TRUE(videoHandlesOf(::getpid()).empty())
+      << ::testing::PrintToString(videoHandlesOf(::getpid()));
+  std::string error;
+  ASSERT_TRUE(unloadVivid(50, error)) << error;
+  // THEN the driver is gone with its nodes, and divsd stays in fault for 2 s, sending zero
+  // set-points, still running (it keeps trying the camera)
+  EXPECT_FALSE(std::filesystem::exists("/sys/module/vivid"));
+  EXPECT_FALSE(std::filesystem::exists(camera_path_)) << camera_path_ << " after rmmod vivid";
+  const std::int64_t unloaded = nowNs();
+  const auto gone_end = Clock::now() + 2s;
+  while (Clock::now() < gone_end) {
+    const json g = d().status();
+    ASSERT_TRUE(g["mode"] == "fault" && hasFault(g, "camera_stale")) << g.dump();
+    std::this_thread::sleep_for(200ms);
+  }
+  ASSERT_TRUE(d().alive()) << d().log();
+  const std::vector<ObservedSetpoint> gone_sps = can_.setpointsSince(unloaded);
+  EXPECT_GT(gone_sps.size(), 20u) << "divsd keeps sending zero set-points in fault";
+  int moving = 0;
+  for (const ObservedSetpoint& sp : gone_sps)
+    moving += sp.zero() ? 0 : 1;
+  EXPECT_EQ(moving, 0) << "non-zero set-points while the camera driver was unloaded";
+
+  step("camera driver loaded again");
+  // AND the module is loaded again (modprobe vivid $DIVSNAV_VIVID_OPTS: a new device, the same
+  // node names) and set up as at the start, its link made, the frames fed again
+  // THEN divsd reopens the camera by itself: the replay waits paused
+  ASSERT_TRUE(loadVivid(error)) << error;
+  ASSERT_TRUE(setUpVivid());
   feeder_->resume();
   ASSERT_TRUE(waitMode("paused", 60s)) << d().status().dump() << d().log();
   std::printf("[%.1f s] camera unplug: %s\n", elapsed(), fault->dump().c_str());
