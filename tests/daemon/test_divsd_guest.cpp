@@ -875,7 +875,7 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
 
   step("replay");
   // WHEN the route is replayed from its start
-  startReplayFromTheStart();
+  ASSERT_NO_FATAL_FAILURE(startReplayFromTheStart());
   const auto done =
       d().waitFor([](const json& s) { return s["mode"] == "idle" || s["mode"] == "fault"; }, 120s);
   ASSERT_TRUE(done) << d().log();
@@ -900,7 +900,7 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   // nodes leave /dev and every call on an open one answers ENODEV; the module itself cannot be
   // removed while divsd has the node open), and the camera link goes as udev's would
   // THEN camera_stale, zero set-points
-  startReplayFromTheStart();
+  ASSERT_NO_FATAL_FAILURE(startReplayFromTheStart());
   feeder_->pause();
   const std::int64_t before = nowNs() - 500'000'000;
   const std::int64_t unplug = nowNs();
@@ -926,6 +926,7 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   out_.close();
   const pid_t divsd_pid = pidOf(DIVSD_PATH);
   ASSERT_GT(divsd_pid, 0) << "no process runs " << DIVSD_PATH;
+  const std::int64_t released_from = nowNs();
   std::vector<std::string> held = videoHandlesOf(divsd_pid);
   for (int i = 0; i < 100 && !held.empty(); ++i) {
     std::this_thread::sleep_for(100ms);
@@ -935,6 +936,7 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
                             << ::testing::PrintToString(held);
   ASSERT_TRUE(videoHandlesOf(::getpid()).empty())
       << ::testing::PrintToString(videoHandlesOf(::getpid()));
+  const double release_wait_s = static_cast<double>(nowNs() - released_from) * 1e-9;
   std::string error;
   ASSERT_TRUE(unloadVivid(50, error)) << error;
   // THEN the driver is gone with its nodes, and divsd stays in fault for 2 s, sending zero
@@ -962,9 +964,14 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   // THEN divsd reopens the camera by itself: the replay waits paused
   ASSERT_TRUE(loadVivid(error)) << error;
   ASSERT_TRUE(setUpVivid());
+  const std::int64_t plugged = nowNs();
   feeder_->resume();
   ASSERT_TRUE(waitMode("paused", 60s)) << d().status().dump() << d().log();
-  std::printf("[%.1f s] camera unplug: %s\n", elapsed(), fault->dump().c_str());
+  std::printf(
+      "[%.1f s] camera unplug: vivid free %.1f s after the test closed it, paused %.1f s after "
+      "the replug; %s\n",
+      elapsed(), release_wait_s, static_cast<double>(nowNs() - plugged) * 1e-9,
+      fault->dump().c_str());
   const CommandResult stop = d().ctl({"replay", "stop"});
   ASSERT_EQ(stop.exit_code, 0) << stop.err;
   ASSERT_TRUE(waitMode("idle", 10s));
@@ -972,7 +979,7 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
   step("CAN silence");
   // WHEN the CAN goes silent mid-replay (the firmware model killed) THEN heartbeat_lost or
   // odometry_stale, and every set-point divsd puts on the bus from then on is zero
-  startReplayFromTheStart();
+  ASSERT_NO_FATAL_FAILURE(startReplayFromTheStart());
   const std::int64_t before_kill = nowNs() - 500'000'000;
   const std::int64_t kill = nowNs();
   firmware_->kill(SIGKILL);
