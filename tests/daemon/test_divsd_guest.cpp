@@ -5,13 +5,22 @@
 // writes the synthetic corridor seen from that pose into vivid's output node (→ the capture
 // node). It is the operator, too: while teaching it sends the wheel set-points.
 // divsd's [camera] device is a symlink to vivid's capture node that the test makes once vivid is
-// set up, and removes when the camera goes, the way udev keeps /dev/v4l/by-id/...: a reloaded
-// vivid must get its loopback timings before divsd streams from it (vivid then refuses them).
-// Steps: teach a short straight route with the button; replay it to the end; the camera
-// unplug mid-replay — vivid's Disconnect (divsd has the node open, so the module could not go
-// yet), divsd lets go of the dead node, `rmmod vivid` (the driver really gone: no
-// /dev/video0, divsd stays in fault), `modprobe vivid` and the loopback set up again, divsd
-// reopens it by itself —; the CAN silence (divs-fwsim killed) mid-replay.
+// set up and removes when the camera goes, the way udev keeps /dev/v4l/by-id/...: a freshly
+// loaded vivid must get the loopback's timings before divsd streams from it (vivid refuses
+// them while it does), and vivid registers its disconnected nodes again as soon as their last
+// user has closed them (which would let divsd open them before the rmmod).
+// Steps:
+// 1. teach a short straight route with the button;
+// 2. replay it to the end;
+// 3. the camera unplug mid-replay: vivid's Disconnect (the nodes leave /dev, every call on
+//    divsd's open one answers ENODEV: camera_stale, zero set-points); divsd closes the dead
+//    node by itself and the test its own (checked in /proc/<pid>/fd and maps); `rmmod vivid`
+//    must succeed (the module cannot go while a file of it is open); with /dev/video0 gone,
+//    divsd stays in fault sending zero set-points, and keeps running, for 2 s; `modprobe vivid
+//    $DIVSNAV_VIVID_OPTS`, the loopback set up as at the start, the link made, the frames fed
+//    again: divsd reopens the camera by itself (it retries once a second) and the replay waits
+//    paused;
+// 4. the CAN silence (divs-fwsim killed) mid-replay, and the firmware back.
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -932,7 +941,7 @@ TEST_F(DivsdGuest, TeachesWithTheButtonReplaysAndStopsOnCameraUnplugAndCanSilenc
     std::this_thread::sleep_for(100ms);
     held = videoHandlesOf(divsd_pid);
   }
-  ASSERT_TRUE(held.empty()) << "divsd still holds the dead camera 10 s after the unplug: "
+  ASSERT_TRUE(held.empty()) << "divsd still holds the dead camera 10 s after the test let go: "
                             << ::testing::PrintToString(held);
   ASSERT_TRUE(videoHandlesOf(::getpid()).empty())
       << ::testing::PrintToString(videoHandlesOf(::getpid()));
