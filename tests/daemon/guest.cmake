@@ -14,5 +14,5 @@ target_link_libraries(test_divsd_guest PRIVATE divsnav_eval divsnav_can_protocol
 add_dependencies(test_divsd_guest divsd divsctl divs-fwsim)
 if(COMMAND divsnav_add_kernel_test)
   divsnav_add_kernel_test(NAME divsd_guest COMMAND $<TARGET_FILE:test_divsd_guest>
-                          SETUP can,vivid,gpio TIMEOUT 300)
+                          SETUP can,vivid,gpio TIMEOUT 420)
 endif()

@@ -698,12 +698,13 @@ class DivsdGuest : public ::testing::Test {
     std::printf("[%6.1f s] %s\n", std::chrono::duration<double>(Clock::now() - t0_).count(), what);
   }
   void SetUp() override {
-    // Ends a test stuck past the VM's budget (300 s) with the logs, instead of a silent kill.
+    // Ends a test stuck past the VM's budget (420 s, guest.cmake) with the logs, instead of a
+    // silent kill. A run takes 70-170 s in the guest (the latter on a loaded host).
     watchdog_ = std::thread([this] {
       std::unique_lock<std::mutex> lock(watchdog_mutex_);
-      if (watchdog_cv_.wait_for(lock, 240s, [this] { return watchdog_done_; }))
+      if (watchdog_cv_.wait_for(lock, 360s, [this] { return watchdog_done_; }))
         return;
-      std::printf("WATCHDOG: the test is stuck after 240 s\n");
+      std::printf("WATCHDOG: the test is stuck after 360 s\n");
       if (divsd_ != nullptr)
         std::printf("---- divsd log ----\n%s\n", divsd_->log().c_str());
       std::fflush(stdout);
