@@ -241,6 +241,7 @@ void CommandLoop::handleEstimation(const EstimationOutput& out, std::int64_t now
     if (latency_from_ns_ == 0 || out.received_wall_ns < latency_from_ns_) {
       latency_from_ns_ = out.received_wall_ns;
     }
+    estimation_.add(out.estimation_wall_ns);
     if (e.status == msg::EstimateStatus::kEstimate) {
       have_estimate_ = true;
       last_estimate_ = e;
@@ -382,6 +383,9 @@ void CommandLoop::publishStatus(std::int64_t now_ns) {
     s.capture_to_command_p99_us = capture_to_command_.percentile_us(99.0);
     s.capture_to_command_max_us = capture_to_command_.max_us();
     s.capture_to_command_count = capture_to_command_.count();
+    s.estimation_p50_us = estimation_.percentile_us(50.0);
+    s.estimation_p99_us = estimation_.percentile_us(99.0);
+    s.estimation_max_us = estimation_.max_us();
   }
   s.overruns = overruns_;
   s.setpoints_sent = sent_;

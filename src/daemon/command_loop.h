@@ -112,6 +112,7 @@ class CommandLoop {
   std::uint64_t write_failures_ = 0;
   LatencyHistogram jitter_;
   LatencyHistogram capture_to_command_;
+  LatencyHistogram estimation_;  // the estimation stage's share of it
   StatusSnapshot status_;
 };
 

@@ -74,6 +74,8 @@ struct EstimationOutput {
   /// kEstimate: when the capture thread received the frame, CLOCK_MONOTONIC (wall time, also
   /// with a simulated clock: the capture-to-command latency is the daemon's own work).
   std::int64_t received_wall_ns = 0;
+  /// kEstimate: the estimation stage's work on the frame, wall time (part of the latency above).
+  std::int64_t estimation_wall_ns = 0;
   bool ground_steers = false;    ///< kReplayStarted
   const char* reason = nullptr;  ///< kReplayRefused
 };
@@ -141,6 +143,9 @@ struct StatusSnapshot {
   double capture_to_command_p99_us = 0.0;
   double capture_to_command_max_us = 0.0;
   std::uint64_t capture_to_command_count = 0;
+  double estimation_p50_us = 0.0;  ///< the estimation stage's work per estimated frame
+  double estimation_p99_us = 0.0;
+  double estimation_max_us = 0.0;
   std::uint64_t setpoints_sent = 0;
   std::uint64_t setpoint_write_failures = 0;
   msg::Twist last_command;

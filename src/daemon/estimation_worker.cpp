@@ -1,5 +1,6 @@
 #include "estimation_worker.h"
 
+#include "divsnav/common/clock.h"
 #include "divsnav/nav/frame_input.h"
 
 namespace divsnav::daemon {
@@ -90,7 +91,9 @@ void EstimationWorker::process(const PooledFrame& frame, std::int64_t now_ns) {
   if (replaying_) {
     EstimationOutput out;
     out.kind = EstimationOutput::Kind::kEstimate;
+    const std::int64_t started_wall_ns = common::monotonicNowNs();
     out.estimate = estimation_.step(input, now_ns);
+    out.estimation_wall_ns = common::monotonicNowNs() - started_wall_ns;
     out.received_wall_ns = frame.received_wall_ns;
     if (channels_.estimates.tryPush(out)) {
       channels_.command_bell.ring();

@@ -388,6 +388,9 @@ json Supervisor::status() const {
                    {"capture_to_command_p99_us", s.capture_to_command_p99_us},
                    {"capture_to_command_max_us", s.capture_to_command_max_us},
                    {"capture_to_command_count", s.capture_to_command_count},
+                   {"estimation_p50_us", s.estimation_p50_us},
+                   {"estimation_p99_us", s.estimation_p99_us},
+                   {"estimation_max_us", s.estimation_max_us},
                    {"setpoints_sent", s.setpoints_sent},
                    {"setpoint_write_failures", s.setpoint_write_failures}};
   j["frames_dropped"] = channels_.frames_dropped.load();
