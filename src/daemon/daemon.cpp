@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <thread>
@@ -169,7 +170,11 @@ std::optional<std::string> DaemonImpl::start() {
   });
   spawn("divsd-estimate", rt.estimation, [this] { estimation_.run(); });
   spawn("divsd-capture", rt.capture, [this] {
-    runCapture(channels_, *devices_.camera, *devices_.clock, pool_, health_.camera, 100);
+    // A camera open but silent for twice the stale limit (at least a second) is reopened.
+    const std::int64_t stall_reopen_ns =
+        std::max<std::int64_t>(2 * settings_.limits.camera_stale_ns, 1'000'000'000);
+    runCapture(channels_, *devices_.camera, *devices_.clock, pool_, health_.camera, 100,
+               stall_reopen_ns);
   });
   if (devices_.button != nullptr) {
     spawn("divsd-button", rt.button,

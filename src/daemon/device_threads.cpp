@@ -73,28 +73,43 @@ void copyInto(const core::ImageView& image, std::uint8_t* out) {
 }  // namespace
 
 void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FramePool& pool,
-                DeviceHealth& health, int timeout_ms) {
+                DeviceHealth& health, int timeout_ms, std::int64_t stall_reopen_ns) {
   std::int64_t next_try_ns = 0;
+  std::int64_t last_good_ns = 0;  // the last frame of the pool's size, or the open
+  const auto reopenLater = [&] {
+    markDown(camera, health);
+    next_try_ns = clock.nowNs() + kReopenInterval_ns;
+  };
   while (!channels.stop.load(std::memory_order_acquire)) {
-    if (!ensureOpen(camera, health, clock, next_try_ns, channels.stop)) {
-      continue;
+    if (!health.up.load(std::memory_order_relaxed)) {
+      if (!ensureOpen(camera, health, clock, next_try_ns, channels.stop)) {
+        continue;
+      }
+      last_good_ns = clock.nowNs();
     }
     hw::CameraFrame frame{};
     const hw::Status s = camera.read(frame, timeout_ms);
     if (s == hw::Status::kTimeout) {
+      if (clock.nowNs() - last_good_ns > stall_reopen_ns) {
+        reopenLater();  // open, but nothing comes: a stalled driver
+      }
       continue;
     }
     if (s != hw::Status::kOk) {
-      markDown(camera, health);
-      next_try_ns = clock.nowNs() + kReopenInterval_ns;
+      reopenLater();
+      continue;
+    }
+    if (frame.image.width != pool.width || frame.image.height != pool.height) {
+      channels.frames_dropped.fetch_add(1, std::memory_order_relaxed);
+      reopenLater();  // configured afresh on the next open
       continue;
     }
     const std::int64_t received_ns = clock.nowNs();
     const std::int64_t received_wall_ns = common::monotonicNowNs();
+    last_good_ns = received_ns;
     channels.last_frame_ns.store(received_ns, std::memory_order_release);
     std::uint8_t slot = 0;
-    if (frame.image.width != pool.width || frame.image.height != pool.height ||
-        !channels.free_frames.tryPop(slot)) {
+    if (!channels.free_frames.tryPop(slot)) {
       channels.frames_dropped.fetch_add(1, std::memory_order_relaxed);
       continue;
     }

@@ -29,10 +29,15 @@ struct DeviceHealth {
 };
 
 /// \brief Capture: camera frames → frame pool → estimation; the frame time for staleness.
-/// Frames of another size than the pool's are dropped (counted in channels.frames_dropped).
+///
+/// Only a frame of the pool's size counts as a frame (channels.last_frame_ns): a camera that
+/// delivers another size is useless, so it is dropped (channels.frames_dropped), the camera is
+/// closed and opened again (configured afresh) — meanwhile camera_stale stops the robot. A
+/// camera that is open but delivers nothing for \a stall_reopen_ns (a stalled driver) is
+/// closed and opened again the same way. Reopens are tried once a second, forever.
 /// Real-time safe after the device is up (the copy into the pool is the one copy per frame).
 void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FramePool& pool,
-                DeviceHealth& health, int timeout_ms);
+                DeviceHealth& health, int timeout_ms, std::int64_t stall_reopen_ns);
 
 /// \brief CAN receive: encoder samples → odometry (estimation ring, link slot); heartbeats and
 /// bus-off → link slot; another commander's set-points → the operator command (teach).
