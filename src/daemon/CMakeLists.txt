@@ -13,6 +13,7 @@ add_library(divsnav_daemon_core STATIC
   estimation_worker.cpp
   fault_monitor.cpp
   latency_histogram.cpp
+  parallel_worker.cpp
   realtime.cpp)
 target_include_directories(divsnav_daemon_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                                                PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

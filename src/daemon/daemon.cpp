@@ -15,6 +15,7 @@
 #include "divsnav/daemon/route_store.h"
 #include "divsnav/hardware/wheel_command_sender.h"
 #include "estimation_worker.h"
+#include "parallel_worker.h"
 #include "realtime.h"
 #include "route_recorder.h"
 #include "supervisor.h"
@@ -62,7 +63,11 @@ class DaemonImpl {
 
  private:
   template <typename F>
-  void spawn(const char* name, int priority, F&& body);
+  std::thread makeThread(const char* name, int priority, F&& body);
+  template <typename F>
+  void spawn(const char* name, int priority, F&& body) {
+    threads_.push_back(makeThread(name, priority, std::forward<F>(body)));
+  }
   void stopThreads();
 
   DaemonSettings settings_;
@@ -83,6 +88,10 @@ class DaemonImpl {
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> recorder_stop_{false};
   std::vector<std::thread> threads_;
+  // The estimation stage's second thread: stopped after the estimation thread has ended.
+  ParallelWorker parallel_;
+  std::atomic<bool> parallel_stop_{false};
+  std::thread parallel_thread_;
   std::thread recorder_thread_;
   std::thread led_thread_;
   hw::LedPattern led_pattern_{settings_.led_slow_blink_hz, settings_.led_fast_blink_hz};
@@ -91,9 +100,9 @@ class DaemonImpl {
 };
 
 template <typename F>
-void DaemonImpl::spawn(const char* name, int priority, F&& body) {
+std::thread DaemonImpl::makeThread(const char* name, int priority, F&& body) {
   const bool realtime = settings_.realtime.enabled && priority > 0;
-  threads_.emplace_back([name, priority, realtime, body = std::forward<F>(body)]() mutable {
+  return std::thread([name, priority, realtime, body = std::forward<F>(body)]() mutable {
     if (realtime) {
       const std::string warning = makeRealtime(name, priority);
       if (!warning.empty()) {
@@ -168,6 +177,11 @@ std::optional<std::string> DaemonImpl::start() {
     runCanReceive(channels_, *devices_.bus, *devices_.clock, settings_.link,
                   nav::WheelOdometryConfig{settings_.geometry}, health_.can);
   });
+  // The image's and the floor's pieces of an estimation step run on two threads at the
+  // estimation priority: a frame's latency is the longer piece, not the sum.
+  parallel_thread_ =
+      makeThread("divsd-estimate2", rt.estimation, [this] { parallel_.run(parallel_stop_); });
+  estimation_.setParallelRunner(&parallel_);
   spawn("divsd-estimate", rt.estimation, [this] { estimation_.run(); });
   spawn("divsd-capture", rt.capture, [this] {
     // A camera open but silent for twice the stale limit (at least a second) is reopened.
@@ -202,6 +216,11 @@ void DaemonImpl::stopThreads() {
     }
   }
   threads_.clear();
+  parallel_stop_.store(true, std::memory_order_release);
+  parallel_.wake();
+  if (parallel_thread_.joinable()) {
+    parallel_thread_.join();
+  }
   if (led_thread_.joinable()) {
     led_thread_.join();
   }

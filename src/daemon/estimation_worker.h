@@ -62,6 +62,9 @@ class EstimationWorker {
                                                      const nav::NavParams& nav,
                                                      std::size_t max_frames,
                                                      std::int64_t odometry_max_hold_ns);
+  /// \brief Where the estimation stage runs its image and floor pieces (see
+  /// nav::ParallelRunner); nullptr: both on this thread. Before run().
+  void setParallelRunner(nav::ParallelRunner* runner) { estimation_.setParallelRunner(runner); }
   void run();
 
   /// \brief Frames given up because the odometry at their capture time was unknown.

@@ -279,17 +279,45 @@ void EstimationStage::push(const FrameInput& frame, const ProfileCursor::Sample&
     anchor_offset_rad_ = offset_rad;
     anchor_pending_ = false;
   }
-  const core::ImageView input =
-      stabilizing_ ? stabilize(frame.image, wrapAngle(offset_rad - anchor_offset_rad_))
-                   : frame.image;
   out.reference_offset_rad = pushOffset(offset_rad);
 
-  core::StepPosition position;
-  position.index = out.selection_index;
-  position.time_s = profileTimeAt_s(feedback_, frame.odometry.timestamp_ns);
-  position.distance_m = out.distance_m;
-  const bool ground_ready = pushGround(frame.image, offset_rad);
-  const core::DriftResult result = estimator_.step(input, position, route_->teachRoute());
+  // The two independent pieces of the step: the camera image's (stabilisation, DiVS update,
+  // drift estimate) and the floor's (grid, floor stream). They share no state; the runner may
+  // run them at the same time.
+  struct ImagePiece {
+    EstimationStage* stage;
+    const core::ImageView* image;
+    double delta_rad;
+    core::StepPosition position;
+    core::DriftResult result;
+  } image_piece{this, &frame.image, wrapAngle(offset_rad - anchor_offset_rad_), {}, {}};
+  image_piece.position.index = out.selection_index;
+  image_piece.position.time_s = profileTimeAt_s(feedback_, frame.odometry.timestamp_ns);
+  image_piece.position.distance_m = out.distance_m;
+  struct GroundPiece {
+    EstimationStage* stage;
+    const core::ImageView* image;
+    double offset_rad;
+    bool ready;
+  } ground_piece{this, &frame.image, offset_rad, false};
+  const ParallelRunner::Task image_task = [](void* context) {
+    auto& p = *static_cast<ImagePiece*>(context);
+    EstimationStage& s = *p.stage;
+    const core::ImageView input = s.stabilizing_ ? s.stabilize(*p.image, p.delta_rad) : *p.image;
+    p.result = s.estimator_.step(input, p.position, s.route_->teachRoute());
+  };
+  const ParallelRunner::Task ground_task = [](void* context) {
+    auto& p = *static_cast<GroundPiece*>(context);
+    p.ready = p.stage->pushGround(*p.image, p.offset_rad);
+  };
+  if (runner_ != nullptr && ground_active_) {
+    runner_->runBoth(image_task, &image_piece, ground_task, &ground_piece);
+  } else {
+    image_task(&image_piece);
+    ground_task(&ground_piece);
+  }
+  const bool ground_ready = ground_piece.ready;
+  const core::DriftResult& result = image_piece.result;
   out.use = msg::FrameUse::kPushed;
   fillEstimate(result, out);
   judgeConfidence(result, ds_m);

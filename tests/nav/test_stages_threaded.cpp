@@ -190,6 +190,53 @@ TEST(StagesLockstep, TheControllerIsTheLockstepRun) {
   EXPECT_EQ(controller.maneuverCount(), stages.driving.maneuverCount());
 }
 
+// Runs piece b on a thread of its own while a runs on the caller's (a thread per call: slow,
+// but a real second thread, as divsd's ParallelWorker).
+class ThreadPerCallRunner final : public ParallelRunner {
+ public:
+  void runBoth(Task a, void* a_context, Task b, void* b_context) override {
+    std::thread other([b, b_context] { b(b_context); });
+    a(a_context);
+    other.join();
+    ++calls;
+  }
+  int calls = 0;
+};
+
+TEST(StagesLockstep, TheFloorOnASecondThreadChangesNoBit) {
+  // GIVEN a continuous replay whose estimation stage steers by the floor too
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  NavParams nav;
+  nav.mode = ControlMode::kContinuous;
+  const Route route =
+      test::teachStraight(divs, nav, 300, [](double d) { return d > 2.0 && d < 2.3 ? 0.5 : 0.0; });
+  test::Stages serial;
+  ASSERT_TRUE(serial.start(divs, nav, route));
+  ASSERT_TRUE(serial.estimation.groundSteers()) << "no floor piece: the test would prove little";
+  test::StageStream stream;
+  const std::vector<msg::VelocityCommand> expected = test::recordLockstep(serial, 4, 6000, stream);
+  // WHEN the same replay runs with the image's and the floor's pieces on two threads
+  test::Stages parallel;
+  ThreadPerCallRunner runner;
+  parallel.estimation.setParallelRunner(&runner);
+  ASSERT_TRUE(parallel.start(divs, nav, route));
+  test::StageStream parallel_stream;
+  const std::vector<msg::VelocityCommand> got =
+      test::recordLockstep(parallel, 4, 6000, parallel_stream);
+  // THEN every command is the same, bit for bit, and the pieces did run apart
+  ASSERT_EQ(got.size(), expected.size());
+  std::size_t differing = 0;
+  std::size_t steering = 0;
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    differing += test::sameBits(got[i], expected[i]) ? 0 : 1;
+    steering += expected[i].twist.angular_radps != 0.0 ? 1 : 0;
+  }
+  EXPECT_EQ(differing, 0U);
+  EXPECT_GT(steering, 50U);
+  EXPECT_GT(runner.calls, 100);
+}
+
 TEST(StagesLockstep, StoppedStagesIgnoreFramesAndCommandZero) {
   // GIVEN stages that have replayed part of a route
   core::DivsParams divs;

@@ -17,6 +17,7 @@
 #include "divsnav/nav/driving_stage.h"
 #include "divsnav/nav/frame_input.h"
 #include "divsnav/nav/nav_params.h"
+#include "divsnav/nav/parallel_runner.h"
 #include "divsnav/nav/route.h"
 
 namespace divsnav::nav {
@@ -61,6 +62,11 @@ class EstimationStage {
   EstimationStage() = default;
   EstimationStage(const EstimationStage&) = delete;
   EstimationStage& operator=(const EstimationStage&) = delete;
+
+  /// \brief Runs the image's and the floor's pieces of each step through \a runner (at the
+  /// same time, where it can; the results are the same bit for bit), or one after the other on
+  /// the caller's thread when nullptr (the default). \a runner outlives the stage's steps.
+  void setParallelRunner(ParallelRunner* runner) { runner_ = runner; }
 
   /// \brief Prepares for \a width × \a height frames. \return std::nullopt or why not.
   [[nodiscard]] std::optional<std::string> configure(const core::DivsParams& divs,
@@ -117,6 +123,7 @@ class EstimationStage {
   core::DivsParams divs_;
   NavParams nav_;
   bool configured_ = false;
+  ParallelRunner* runner_ = nullptr;  // not owned; nullptr: both pieces on the caller's thread
   int width_ = 0;
   int height_ = 0;
   core::DriftEstimator estimator_;
