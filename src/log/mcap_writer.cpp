@@ -45,6 +45,14 @@ void encodeStringMap(mcap::Encoder& e, const McapStringMap& map) {
   e.endPrefixed32(start);
 }
 
+/// An add…() call refused: the reason into \a error (when given), no id.
+std::optional<std::uint16_t> refuseId(const std::string& problem, std::string* error) {
+  if (error != nullptr) {
+    *error = problem;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 struct McapWriter::State {
@@ -453,10 +461,7 @@ std::optional<std::uint16_t> McapWriter::addSchema(std::string_view name, std::s
     problem = "cannot add schema " + std::string(name) + ": the file has 65535 schemas already";
   }
   if (problem) {
-    if (error != nullptr) {
-      *error = *problem;
-    }
-    return std::nullopt;
+    return refuseId(*problem, error);
   }
   State& s = *state_;
   const auto id = static_cast<std::uint16_t>(s.schema_count + 1);
@@ -496,10 +501,7 @@ std::optional<std::uint16_t> McapWriter::addChannel(std::uint16_t schema_id, std
     problem = "cannot add channel " + std::string(topic) + ": the file has 65535 channels already";
   }
   if (problem) {
-    if (error != nullptr) {
-      *error = *problem;
-    }
-    return std::nullopt;
+    return refuseId(*problem, error);
   }
   State& s = *state_;
   const auto id = static_cast<std::uint16_t>(s.channel_count + 1);

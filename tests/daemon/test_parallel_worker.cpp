@@ -33,17 +33,36 @@ TEST(ParallelWorker, WithoutItsThreadBothPiecesRunOnTheCaller) {
   EXPECT_EQ(worker.piecesRun(), 0U);
 }
 
-TEST(ParallelWorker, PieceBRunsOnItsThreadAndIsDoneWhenRunBothReturns) {
+/// The worker with its second thread running: until run() has started, runBoth() may still run
+/// b itself, so start() waits for a first piece handed over. stop() ends the thread.
+struct RunningWorker {
   ParallelWorker worker;
-  std::atomic<bool> stop{false};
-  std::thread second([&] { worker.run(stop); });
-  // Until run() has started, runBoth() may still run b itself: wait for one handed over.
-  while (worker.piecesRun() == 0) {
-    Piece a;
-    Piece b;
-    worker.runBoth(&Piece::run, &a, &Piece::run, &b);
-    ASSERT_EQ(b.runs, 1);
+  std::atomic<bool> stop_flag{false};
+  std::thread second;
+  void start() {
+    second = std::thread([this] { worker.run(stop_flag); });
+    while (worker.piecesRun() == 0) {
+      Piece a;
+      Piece b;
+      worker.runBoth(&Piece::run, &a, &Piece::run, &b);
+      ASSERT_EQ(b.runs, 1);
+    }
   }
+  void stop() {
+    stop_flag.store(true);
+    worker.wake();
+    if (second.joinable()) {
+      second.join();
+    }
+  }
+  ~RunningWorker() { stop(); }
+};
+
+TEST(ParallelWorker, PieceBRunsOnItsThreadAndIsDoneWhenRunBothReturns) {
+  RunningWorker running;
+  ASSERT_NO_FATAL_FAILURE(running.start());
+  ParallelWorker& worker = running.worker;
+  const std::thread::id second = running.second.get_id();
   constexpr int kCalls = 20'000;
   int elsewhere = 0;
   for (int i = 0; i < kCalls; ++i) {
@@ -53,12 +72,10 @@ TEST(ParallelWorker, PieceBRunsOnItsThreadAndIsDoneWhenRunBothReturns) {
     ASSERT_EQ(a.runs, 1);
     ASSERT_EQ(b.runs, 1) << "runBoth() returned before piece b was done (call " << i << ")";
     EXPECT_EQ(a.ran_on, std::this_thread::get_id());
-    elsewhere += b.ran_on == second.get_id() ? 1 : 0;
+    elsewhere += b.ran_on == second ? 1 : 0;
   }
   EXPECT_EQ(elsewhere, kCalls);
-  stop.store(true);
-  worker.wake();
-  second.join();
+  running.stop();
   // Stopped: the caller runs both again.
   Piece a;
   Piece b;
@@ -68,14 +85,8 @@ TEST(ParallelWorker, PieceBRunsOnItsThreadAndIsDoneWhenRunBothReturns) {
 
 TEST(ParallelWorker, TheTwoPiecesOverlapInTime) {
   // Each piece waits for the other to have started: only two threads at once get through.
-  ParallelWorker worker;
-  std::atomic<bool> stop{false};
-  std::thread second([&] { worker.run(stop); });
-  while (worker.piecesRun() == 0) {
-    Piece a;
-    Piece b;
-    worker.runBoth(&Piece::run, &a, &Piece::run, &b);
-  }
+  RunningWorker running;
+  ASSERT_NO_FATAL_FAILURE(running.start());
   struct Meeting {
     std::atomic<int> arrived{0};
     static void run(void* context) {
@@ -86,11 +97,8 @@ TEST(ParallelWorker, TheTwoPiecesOverlapInTime) {
       }
     }
   } meeting;
-  worker.runBoth(&Meeting::run, &meeting, &Meeting::run, &meeting);
+  running.worker.runBoth(&Meeting::run, &meeting, &Meeting::run, &meeting);
   EXPECT_EQ(meeting.arrived.load(), 2);
-  stop.store(true);
-  worker.wake();
-  second.join();
 }
 
 }  // namespace
