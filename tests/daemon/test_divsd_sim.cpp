@@ -202,7 +202,13 @@ TEST(DivsdSim, SigkillDuringATeachKeepsEarlierRoutesAndTheInterruptedOneIncomple
     ASSERT_FALSE(teach(d).empty());
     place(d, 0.0, 0.0);  // back to the start: the operator drives the route from there
     ASSERT_EQ(d.ctl({"teach", "start", "second"}).exit_code, 0);
-    ASSERT_TRUE(d.waitFor([](const json& s) { return s["progress_m"].get<double>() > 2.5; }, 60s));
+    // The mode too: a status read just after the start may still be the snapshot before it,
+    // with the first teach's progress (3.99 m) — a SIGKILL then would come before any checkpoint.
+    ASSERT_TRUE(d.waitFor(
+        [](const json& s) {
+          return s["mode"] == "teaching" && s["progress_m"].get<double>() > 2.5;
+        },
+        60s));
     d.kill(SIGKILL);
     d.wait();
   }
@@ -275,7 +281,11 @@ TEST(DivsdSim, SigkillDuringAReplayLeavesTheRouteIntactAndTheRestartIdle) {
     before = readBytes(dir / "routes" / (name + ".divsroute"));
     place(d, 0.0, 0.0);
     ASSERT_EQ(d.ctl({"replay", "start", "latest"}).exit_code, 0);
-    ASSERT_TRUE(d.waitFor([](const json& s) { return s["progress_m"].get<double>() > 1.0; }, 60s));
+    ASSERT_TRUE(d.waitFor(  // the mode too: not the snapshot before the start (see above)
+        [](const json& s) {
+          return s["mode"] == "replaying" && s["progress_m"].get<double>() > 1.0;
+        },
+        60s));
     d.kill(SIGKILL);
     d.wait();
   }
