@@ -5,11 +5,11 @@ namespace divsnav::nav {
 /// \brief Runs two independent pieces of one stage step, at the same time where it can.
 ///
 /// A stage stays a plain object with no threads of its own: it hands the two pieces to the
-/// runner its owner gave it, and gets them back done. With no runner (or SerialRunner) they
-/// run one after the other on the caller's thread; divsd gives the estimation stage a runner
-/// with a second real-time thread, so a frame's floor profile is computed beside its DiVS
-/// update and the capture-to-command latency is the longer of the two, not their sum. The
-/// pieces touch disjoint state, so the results are the same bit for bit either way.
+/// runner its owner gave it, and gets them back done. With no runner they run one after the other
+/// on the caller's thread; divsd gives the estimation stage a runner with a second real-time
+/// thread, so a frame's floor profile is computed beside its DiVS update and the capture-to-command
+/// latency is the longer of the two, not their sum. The pieces touch disjoint state, so the results
+/// are the same bit for bit either way.
 ///
 /// Real-time contract for implementations: runBoth() allocates nothing, takes no lock and does
 /// no I/O (a futex to wake and wait is allowed).
@@ -19,15 +19,6 @@ class ParallelRunner {
   virtual ~ParallelRunner() = default;
   /// \brief Runs a(a_context) and b(b_context); returns when both have returned.
   virtual void runBoth(Task a, void* a_context, Task b, void* b_context) = 0;
-};
-
-/// \brief Both pieces on the caller's thread, a first.
-class SerialRunner final : public ParallelRunner {
- public:
-  void runBoth(Task a, void* a_context, Task b, void* b_context) override {
-    a(a_context);
-    b(b_context);
-  }
 };
 
 }  // namespace divsnav::nav
