@@ -245,6 +245,10 @@ bool EstimationStage::admit(const FrameInput& frame, msg::DriftEstimate& out,
     out.use = msg::FrameUse::kRefused;
     return false;
   }
+  if (frame.odometry.timestamp_ns < origin_.timestamp_ns) {
+    out.use = msg::FrameUse::kSkipped;  // captured before the replay began: not part of it
+    return false;
+  }
   const double distance_m = frame.odometry.distance_m - origin_.distance_m;
   out.distance_m = distance_m;
   out.pose = relative(origin_.pose, frame.odometry.pose);

@@ -64,6 +64,11 @@ TeachFrameResult TeachRecorder::offer(const core::ImageView& frame, const msg::O
     ++refused_frames_;
     return TeachFrameResult::kRefused;
   }
+  if (odometry.timestamp_ns < origin_.timestamp_ns) {
+    // Captured before the teach began (a frame still in flight when the start came): it is not
+    // part of the route, and its time since the start would be negative.
+    return TeachFrameResult::kSkipped;
+  }
   const double distance_m = odometry.distance_m - origin_.distance_m;
   if (!selector_.offer(distance_m)) {
     return TeachFrameResult::kSkipped;

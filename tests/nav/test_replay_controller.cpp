@@ -401,6 +401,29 @@ TEST(ReplayController, AFrameOfAnotherSizeIsRefusedNotEstimated) {
   EXPECT_EQ(controller.estimator().refusedFrames(), 0u);  // it never reached the estimator
 }
 
+TEST(ReplayController, AFrameCapturedBeforeTheStartIsNotPartOfTheReplay) {
+  // GIVEN a replay started from the odometry at t = 1 s
+  const core::DivsParams divs = smallWindow();
+  NavParams nav;
+  const Route route = teachStraight(divs, nav, 200, noTurn);
+  ReplayController controller;
+  ASSERT_FALSE(controller.configure(divs, nav, test::SyntheticSequence::kWidth,
+                                    test::SyntheticSequence::kHeight));
+  const msg::Odometry origin{1'000'000'000, 5.0, msg::Pose2{}};
+  ASSERT_TRUE(controller.start(&route, origin));
+  test::SyntheticSequence sequence;
+  // WHEN a frame captured 10 ms before the start comes first
+  const ReplayFrameInfo early =
+      controller.onFrame(sequence.frame(0, 0), msg::Odometry{990'000'000, 4.999, msg::Pose2{}});
+  // THEN it is neither selected nor counted, and the first frame after the start is selection 0
+  EXPECT_FALSE(early.selected);
+  EXPECT_EQ(controller.lastEstimate().use, msg::FrameUse::kSkipped);
+  const ReplayFrameInfo first = controller.onFrame(sequence.frame(1, 0), origin);
+  EXPECT_TRUE(first.selected);
+  EXPECT_EQ(controller.lastEstimate().selection_index, 0u);
+  EXPECT_EQ(controller.lastEstimate().distance_m, 0.0);
+}
+
 TEST(ReplayController, RefusesARouteTaughtWithOtherParameters) {
   // GIVEN a route taught with w = 8
   const core::DivsParams taught = smallWindow();

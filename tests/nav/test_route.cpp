@@ -243,6 +243,29 @@ TEST(TeachRecorder, RecordsVectorsOnceTheStreamHoldsWBinaryImages) {
   EXPECT_EQ(route.params().ground, NavParams{}.ground);
 }
 
+TEST(TeachRecorder, AFrameCapturedBeforeTheStartIsNotPartOfTheRoute) {
+  // GIVEN a teach started at t = 1 s (the daemon's origin is the newest odometry when the
+  // command comes; a frame captured just before may still be on its way)
+  TeachRecorder recorder;
+  ASSERT_FALSE(recorder.configure(core::DivsParams{}, NavParams{}, test::SyntheticSequence::kWidth,
+                                  test::SyntheticSequence::kHeight, 100));
+  test::SyntheticSequence sequence;
+  recorder.start(msg::Odometry{1'000'000'000, 3.0, msg::Pose2{}});
+  // WHEN the first frame offered was captured 10 ms before the start
+  const TeachFrameResult early = recorder.offer(
+      sequence.frame(0, 0), msg::Odometry{990'000'000, 2.999, msg::Pose2{}}, msg::Twist{0.3, 0.0});
+  // THEN it is skipped, and the route's first frame is the first one taken after the start, at a
+  // time and distance that are not negative (a route file refuses those)
+  EXPECT_EQ(early, TeachFrameResult::kSkipped);
+  EXPECT_EQ(recorder.route().profileSize(), 0u);
+  EXPECT_EQ(recorder.offer(sequence.frame(1, 0), msg::Odometry{1'000'000'000, 3.0, msg::Pose2{}},
+                           msg::Twist{0.3, 0.0}),
+            TeachFrameResult::kProfile);
+  ASSERT_EQ(recorder.route().profileSize(), 1u);
+  EXPECT_EQ(recorder.route().profileTime_s()[0], 0.0);
+  EXPECT_EQ(recorder.route().profileDistance_m()[0], 0.0);
+}
+
 TEST(TeachRecorder, RefusesFramesOfAnotherSize) {
   // GIVEN a recording teach whose stream is ready
   core::DivsParams divs;

@@ -43,7 +43,8 @@ enum class EstimateStatus : std::uint8_t {
 enum class FrameUse : std::uint8_t {
   kNotRunning,         ///< no replay running (idle or finished): ignored
   kRefused,            ///< no pixels or not the configured size: never estimated from
-  kSkipped,            ///< not selected (less than q metres since the last selected frame)
+  kSkipped,            ///< not selected (less than q metres since the last selected frame,
+                       ///< or captured before the replay began)
   kDiscardedManeuver,  ///< selected while the paper manoeuvre drives: discarded (Fig. 6)
   kDiscardedTurn,      ///< selected while the taught or commanded turn rate is too high
   kPushed,             ///< selected and fed to the DiVS stream

@@ -20,7 +20,8 @@ namespace divsnav::nav {
 
 /// \brief Outcome of offering one camera frame to the teach recorder.
 enum class TeachFrameResult {
-  kSkipped,     ///< not selected (too little distance since the last selected frame)
+  kSkipped,     ///< not selected (too little distance since the last selected frame, or
+                ///< captured before start())
   kProfile,     ///< selected; profile entry recorded, no change vector yet (stream filling
                 ///< or paused in a turn)
   kVector,      ///< selected; profile entry and change vector recorded
