@@ -1,6 +1,7 @@
 # SpscRing and LatestSlot: unit tests, a two-thread stress test (in the normal build and again
 # under ThreadSanitizer) and the allocation count.
-add_executable(test_pipeline test_spsc_ring.cpp test_latest_slot.cpp stress_test.cpp)
+add_executable(test_pipeline test_spsc_ring.cpp test_spsc_byte_ring.cpp test_latest_slot.cpp
+  stress_test.cpp)
 target_link_libraries(test_pipeline PRIVATE divsnav_pipeline divsnav_warnings GTest::gtest_main)
 gtest_discover_tests(test_pipeline PROPERTIES LABELS pipeline DISCOVERY_TIMEOUT 60)
 
@@ -25,7 +26,7 @@ if(NOT DIVSNAV_SANITIZE AND NOT DIVSNAV_LIBFUZZER)
   if(NOT DIVSNAV_HAVE_TSAN)
     message(FATAL_ERROR "-fsanitize=thread does not link: install libtsan2 (tools/setup does)")
   endif()
-  add_executable(test_pipeline_stress_tsan stress_test.cpp)
+  add_executable(test_pipeline_stress_tsan stress_test.cpp test_spsc_byte_ring.cpp)
   target_link_libraries(test_pipeline_stress_tsan PRIVATE divsnav_pipeline divsnav_warnings
                         GTest::gtest_main)
   # -O1 keeps TSan's instrumented loads and stores fast without optimising the test's own

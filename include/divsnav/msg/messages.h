@@ -119,6 +119,28 @@ struct WheelSetpoint {
   WheelPair wheel_speed_radps;  ///< positive drives forward
 };
 
+/// \brief One tick of the fixed-rate command loop, as the flight recorder logs it.
+struct LoopTiming {
+  static constexpr std::string_view kTopic = "/daemon/loop_timing";
+  std::int64_t timestamp_ns = 0;           ///< the tick's deadline
+  std::int64_t wake_late_ns = 0;           ///< how late the loop woke after its deadline
+  std::int64_t capture_to_command_ns = 0;  ///< frame receipt → the command it led to (0: none)
+  std::int64_t estimation_ns = 0;          ///< the estimation stage's wall time for it (0: none)
+  std::uint32_t overruns = 0;              ///< periods missed before this tick
+};
+
+/// \brief A CAN frame as it went over the bus (the flight recorder's raw CAN channel).
+struct CanFrameRecord {
+  static constexpr std::string_view kTopic = "/can/frames";
+  std::int64_t timestamp_ns = 0;  ///< receive time (rx) or send time (tx)
+  std::uint32_t id = 0;           ///< identifier without flag bits
+  std::uint8_t dlc = 0;           ///< data length, 0 … 8
+  bool extended = false;          ///< 29-bit identifier
+  bool error = false;             ///< an error frame
+  bool transmitted = false;       ///< sent by divsd (false: received)
+  std::uint8_t data[8] = {};
+};
+
 /// \brief The daemon's modes (DESIGN.md §4, `status --json` key `mode`).
 enum class Mode : std::uint8_t { kIdle, kTeaching, kReplaying, kPaused, kFault };
 

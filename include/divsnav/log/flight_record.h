@@ -1,0 +1,161 @@
+#pragma once
+// The flight recorder's records: what a real-time thread queues for the recorder thread, one
+// record per message (the msg:: structs, declared once in divsnav/msg/messages.h) or per
+// vector or thumbnail whose size is only known at configure time. The recorder thread turns
+// each record into one MCAP message on the channel of its type (flight_log.h).
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <string_view>
+#include <type_traits>
+
+#include "divsnav/core/image_view.h"
+#include "divsnav/msg/messages.h"
+#include "divsnav/pipeline/spsc_byte_ring.h"
+
+namespace divsnav::log {
+
+/// \brief What a record holds; one MCAP channel each.
+enum class RecordType : std::uint16_t {
+  kOdometry = 1,     ///< msg::Odometry
+  kDriftEstimate,    ///< msg::DriftEstimate
+  kVelocityCommand,  ///< msg::VelocityCommand
+  kWheelSetpoint,    ///< msg::WheelSetpoint
+  kModeChange,       ///< msg::ModeChange
+  kFault,            ///< msg::Fault
+  kLoopTiming,       ///< msg::LoopTiming
+  kCanFrame,         ///< msg::CanFrameRecord
+  kChangeVector,     ///< VectorRecord + float[count]: a change vector (teach or replay)
+  kShiftVector,      ///< VectorRecord + double[count]: a shift vector S(−m) … S(m)
+  kFloorVector,      ///< VectorRecord + float[count]: a floor (ground) profile
+  kFrameThumbnail,   ///< ImageRecord + mono8 pixels: a selected camera frame, downsampled
+};
+
+/// \brief Every record starts with this.
+struct RecordHeader {
+  RecordType type = RecordType::kOdometry;
+  std::uint16_t reserved = 0;
+  std::uint32_t payload_bytes = 0;  ///< bytes after the header
+  std::int64_t timestamp_ns = 0;    ///< the message's time (its log time in the MCAP file)
+};
+
+/// \brief Whose a vector or thumbnail is.
+enum class RecordPhase : std::uint8_t { kTeach, kReplay };
+
+/// \brief The payload head of kChangeVector, kShiftVector and kFloorVector records.
+struct VectorRecord {
+  static constexpr std::string_view kChangeTopic = "/divs/change_vector";
+  static constexpr std::string_view kShiftTopic = "/divs/shift_vector";
+  static constexpr std::string_view kFloorTopic = "/divs/floor_vector";
+  std::uint64_t selection_index = 0;  ///< selected frames before this one since the start
+  std::uint64_t teach_index = 0;      ///< shift vectors: the teach vector compared with
+  std::int32_t first_index = 0;       ///< index of the first value (shift vectors: −m)
+  std::uint32_t count = 0;            ///< values that follow
+  double distance_m = 0.0;            ///< odometry distance since the teach or replay start
+  RecordPhase phase = RecordPhase::kReplay;
+};
+
+/// \brief The payload head of a kFrameThumbnail record; width × height mono8 pixels follow.
+struct ImageRecord {
+  static constexpr std::string_view kTopic = "/camera/thumbnail";
+  std::uint64_t sequence = 0;  ///< the frame's driver sequence number
+  std::uint16_t width_px = 0;
+  std::uint16_t height_px = 0;
+  RecordPhase phase = RecordPhase::kReplay;
+  double distance_m = 0.0;  ///< odometry distance since the teach or replay start
+};
+
+template <typename T>
+struct RecordTypeOf;
+template <>
+struct RecordTypeOf<msg::Odometry> : std::integral_constant<RecordType, RecordType::kOdometry> {};
+template <>
+struct RecordTypeOf<msg::DriftEstimate>
+    : std::integral_constant<RecordType, RecordType::kDriftEstimate> {};
+template <>
+struct RecordTypeOf<msg::VelocityCommand>
+    : std::integral_constant<RecordType, RecordType::kVelocityCommand> {};
+template <>
+struct RecordTypeOf<msg::WheelSetpoint>
+    : std::integral_constant<RecordType, RecordType::kWheelSetpoint> {};
+template <>
+struct RecordTypeOf<msg::ModeChange> : std::integral_constant<RecordType, RecordType::kModeChange> {
+};
+template <>
+struct RecordTypeOf<msg::Fault> : std::integral_constant<RecordType, RecordType::kFault> {};
+template <>
+struct RecordTypeOf<msg::LoopTiming> : std::integral_constant<RecordType, RecordType::kLoopTiming> {
+};
+template <>
+struct RecordTypeOf<msg::CanFrameRecord>
+    : std::integral_constant<RecordType, RecordType::kCanFrame> {};
+
+/// \brief The real-time side of the flight recorder: one per producer thread (it wraps an SPSC
+/// ring). Every push is wait-free and allocation-free; a push that finds the ring full drops
+/// the record and counts it (the recorder fell behind: the robot never waits for its log).
+class FlightRecordQueue {
+ public:
+  /// \param[in] capacity_bytes the ring's size (allocated here, before the real-time path).
+  explicit FlightRecordQueue(std::size_t capacity_bytes) : ring_(capacity_bytes) {}
+
+  /// \brief Queues a message. Producer thread.
+  template <typename T>
+  bool push(const T& message) noexcept {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const std::span<std::byte> out =
+        reserve(RecordTypeOf<T>::value, message.timestamp_ns, sizeof(T));
+    if (out.empty()) {
+      return false;
+    }
+    std::memcpy(out.data(), &message, sizeof(T));
+    ring_.commit();
+    return true;
+  }
+
+  /// \brief Queues a vector record (kChangeVector, kFloorVector: float; kShiftVector: double).
+  template <typename Value>
+  bool pushVector(RecordType type, std::int64_t timestamp_ns, VectorRecord head,
+                  std::span<const Value> values) noexcept {
+    head.count = static_cast<std::uint32_t>(values.size());
+    const std::size_t bytes = values.size() * sizeof(Value);
+    const std::span<std::byte> out = reserve(type, timestamp_ns, sizeof(VectorRecord) + bytes);
+    if (out.empty()) {
+      return false;
+    }
+    std::memcpy(out.data(), &head, sizeof(VectorRecord));
+    if (bytes != 0) {
+      std::memcpy(out.data() + sizeof(VectorRecord), values.data(), bytes);
+    }
+    ring_.commit();
+    return true;
+  }
+
+  /// \brief Queues a thumbnail of \a frame: every \a step-th column of every \a step-th row
+  /// (step ≥ 1), as mono8. Producer thread.
+  bool pushThumbnail(std::int64_t timestamp_ns, ImageRecord head, const core::ImageView& frame,
+                     int step) noexcept;
+
+  /// \brief Records dropped because the ring was full, since construction. Any thread.
+  [[nodiscard]] std::uint64_t dropped() const noexcept {
+    return dropped_.load(std::memory_order_relaxed);
+  }
+
+  /// \brief The consumer's side: the oldest record (header included) in place. Recorder
+  /// thread only; valid until pop().
+  [[nodiscard]] bool peek(std::span<const std::byte>& record) noexcept {
+    return ring_.peek(record);
+  }
+  void pop() noexcept { ring_.pop(); }
+
+ private:
+  std::span<std::byte> reserve(RecordType type, std::int64_t timestamp_ns,
+                               std::size_t payload_bytes) noexcept;
+
+  pipeline::SpscByteRing ring_;
+  std::atomic<std::uint64_t> dropped_{0};
+};
+
+}  // namespace divsnav::log
