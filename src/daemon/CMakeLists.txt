@@ -19,6 +19,7 @@ target_include_directories(divsnav_daemon_core PUBLIC ${PROJECT_SOURCE_DIR}/incl
                                                PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(divsnav_daemon_core
   PUBLIC divsnav_nav divsnav_pipeline divsnav_hw_drive_base divsnav_hw_clock divsnav_hw_status_led
+         divsnav_flight_log
   PRIVATE divsnav_common divsnav_warnings Threads::Threads)
 
 # Its configuration file (config/divsd.toml): parse, validate, print. Pure; no devices.
@@ -48,7 +49,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
-add_library(divsnav_daemon STATIC daemon.cpp route_recorder.cpp supervisor.cpp)
+add_library(divsnav_daemon STATIC daemon.cpp flight_recorder.cpp route_recorder.cpp supervisor.cpp)
 target_include_directories(divsnav_daemon PUBLIC ${PROJECT_SOURCE_DIR}/include
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(divsnav_daemon

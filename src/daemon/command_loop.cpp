@@ -242,6 +242,7 @@ void CommandLoop::handleEstimation(const EstimationOutput& out, std::int64_t now
       latency_from_ns_ = out.received_wall_ns;
     }
     estimation_.add(out.estimation_wall_ns);
+    last_estimation_ns_ = out.estimation_wall_ns;
     if (e.status == msg::EstimateStatus::kEstimate) {
       have_estimate_ = true;
       last_estimate_ = e;
@@ -342,9 +343,20 @@ void CommandLoop::sendCommand(std::int64_t now_ns) {
     e.value = last_fault_zero_after_ms_;
     postEvent(e);
   }
+  msg::LoopTiming timing;
+  timing.timestamp_ns = now_ns;
+  timing.wake_late_ns = wake_late_ns_;
   if (latency_from_ns_ != 0) {
-    capture_to_command_.add(common::monotonicNowNs() - latency_from_ns_);
+    timing.capture_to_command_ns = common::monotonicNowNs() - latency_from_ns_;
+    timing.estimation_ns = last_estimation_ns_;
+    capture_to_command_.add(timing.capture_to_command_ns);
     latency_from_ns_ = 0;
+  }
+  if (log_ != nullptr) {  // after the set-point went out: off the latency
+    timing.overruns = static_cast<std::uint32_t>(overruns_);
+    (void)log_->push(command_);
+    (void)log_->push(sender_.lastSetpoint());
+    (void)log_->push(timing);
   }
 }
 
@@ -412,7 +424,8 @@ void CommandLoop::run() {
     if (now_ns >= deadline_ns) {
       // A period: the fixed-rate tick. Its lateness on the wall clock (on a simulated clock the
       // deadline's wall time): what the scheduler adds.
-      jitter_.add(common::monotonicNowNs() - clock_.monotonicDeadlineNs(deadline_ns));
+      wake_late_ns_ = common::monotonicNowNs() - clock_.monotonicDeadlineNs(deadline_ns);
+      jitter_.add(wake_late_ns_);
       deadline_ns += config_.period_ns;
       if (deadline_ns <= now_ns) {
         // Missed at least one whole period: count it, and keep the phase.
@@ -426,6 +439,7 @@ void CommandLoop::run() {
       publishStatus(now_ns);
     } else if (latency_from_ns_ != 0 && mode_ == Mode::kReplaying) {
       // An estimate changed the command: send it now, between periods.
+      wake_late_ns_ = -1;
       sendCommand(now_ns);
     }
     (void)channels_.command_bell.waitUntil(seen, clock_.monotonicDeadlineNs(deadline_ns));

@@ -11,6 +11,7 @@
 #include "divsnav/daemon/latency_histogram.h"
 #include "divsnav/hardware/clock.h"
 #include "divsnav/hardware/wheel_command_sender.h"
+#include "divsnav/log/flight_record.h"
 #include "divsnav/nav/driving_stage.h"
 #include "divsnav/nav/nav_params.h"
 #include "divsnav/nav/route.h"
@@ -60,6 +61,9 @@ class CommandLoop {
   [[nodiscard]] std::optional<std::string> configure(const CommandLoopConfig& config);
   /// \brief Runs until channels.stop, then sends a last zero set-point.
   void run();
+  /// \brief Where the flight recorder's records of this thread go (commands, set-points, loop
+  /// timing); nullptr: none. Before run().
+  void setFlightLog(log::FlightRecordQueue* queue) { log_ = queue; }
 
  private:
   void handleRequest(const ModeRequest& request, std::int64_t now_ns);
@@ -98,6 +102,9 @@ class CommandLoop {
   // Set when an estimate changed the command since the last send: its frame's receive time,
   // CLOCK_MONOTONIC.
   std::int64_t latency_from_ns_ = 0;
+  std::int64_t last_estimation_ns_ = 0;  // the estimation time of the estimate it waits for
+  std::int64_t wake_late_ns_ = -1;       // this tick's lateness (-1: not a periodic tick)
+  log::FlightRecordQueue* log_ = nullptr;
 
   bool have_last_fault_ = false;
   msg::FaultKind last_fault_kind_ = msg::FaultKind::kCameraStale;

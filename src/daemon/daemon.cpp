@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <ctime>
+#include <filesystem>
 #include <thread>
 #include <vector>
 
@@ -15,6 +17,7 @@
 #include "divsnav/daemon/route_store.h"
 #include "divsnav/hardware/wheel_command_sender.h"
 #include "estimation_worker.h"
+#include "flight_recorder.h"
 #include "parallel_worker.h"
 #include "realtime.h"
 #include "route_recorder.h"
@@ -50,7 +53,7 @@ class DaemonImpl {
         command_(channels_, *devices.clock, sender_, routes_),
         estimation_(channels_, *devices.clock, pool_, routes_, recorder_),
         supervisor_(settings_, channels_, *devices.clock, store_, recorder_, slots_, health_,
-                    devices.sim),
+                    devices.sim, &flight_),
         server_(supervisor_) {}
 
   std::optional<std::string> start();
@@ -60,6 +63,7 @@ class DaemonImpl {
     stop_requested_.store(true, std::memory_order_release);
     server_.requestStop();
   }
+  void requestLogDump() { dump_requested_.store(true, std::memory_order_release); }
 
  private:
   template <typename F>
@@ -69,6 +73,8 @@ class DaemonImpl {
     threads_.push_back(makeThread(name, priority, std::forward<F>(body)));
   }
   void stopThreads();
+  void openFlightLog();
+  void dumpOnSignal();
 
   DaemonSettings settings_;
   DaemonPaths paths_;
@@ -83,10 +89,14 @@ class DaemonImpl {
   std::array<const nav::Route*, 2> routes_;
   CommandLoop command_;
   EstimationWorker estimation_;
+  FlightRecorder flight_;
   Supervisor supervisor_;
   ControlServer server_;
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> recorder_stop_{false};
+  std::atomic<bool> flight_stop_{false};
+  std::atomic<bool> dump_requested_{false};
+  std::thread flight_thread_;
   std::vector<std::thread> threads_;
   // The estimation stage's second thread: stopped after the estimation thread has ended.
   ParallelWorker parallel_;
@@ -171,11 +181,13 @@ std::optional<std::string> DaemonImpl::start() {
     nameThread("divsd-recorder");
     recorder_.run(recorder_stop_);
   });
+  openFlightLog();
   const RealtimeSettings& rt = settings_.realtime;
   spawn("divsd-command", rt.command, [this] { command_.run(); });
   spawn("divsd-can-rx", rt.can_receive, [this] {
     runCanReceive(channels_, *devices_.bus, *devices_.clock, settings_.link,
-                  nav::WheelOdometryConfig{settings_.geometry}, health_.can);
+                  nav::WheelOdometryConfig{settings_.geometry}, health_.can,
+                  flight_.enabled() ? &flight_.canQueue() : nullptr);
   });
   // The image's and the floor's pieces of an estimation step run on two threads at the
   // estimation priority: a frame's latency is the longer piece, not the sum.
@@ -206,6 +218,58 @@ std::optional<std::string> DaemonImpl::start() {
   return std::nullopt;
 }
 
+void DaemonImpl::openFlightLog() {
+  const DaemonSettings::FlightLog& f = settings_.flight_log;
+  if (!f.enabled) {
+    spdlog::info("flight recorder off ([log] flight_recorder = false)");
+    return;
+  }
+  log::SegmentedFlightLogOptions options;
+  options.directory = paths_.logs_dir;
+  options.keep_ns = f.keep_ns;
+  options.quota_bytes = f.quota_bytes;
+  options.segment_duration_ns = f.segment_ns;
+  options.segment_max_bytes = std::max<std::uint64_t>(f.quota_bytes / 8, 1u << 20);
+  options.writer.fsync_on_close = true;  // a finalized segment survives a power loss
+  log::FlightLogMetadata metadata;
+  for (const auto& [name, map] : f.metadata) {
+    metadata.emplace_back(name, log::McapStringMap(map.begin(), map.end()));
+  }
+  if (auto e = flight_.open(options, std::move(metadata), devices_.clock->nowNs())) {
+    // The robot does not need its log to drive: run without, and say so.
+    spdlog::error("flight recorder off: {}", *e);
+    return;
+  }
+  estimation_.setFlightLog(&flight_.estimationQueue(), f.thumbnail_step);
+  command_.setFlightLog(&flight_.commandQueue());
+  flight_thread_ = std::thread([this] {
+    nameThread("divsd-log");
+    flight_.run(flight_stop_, *devices_.clock);
+  });
+  spdlog::info("flight recorder: {}", paths_.logs_dir.string());
+}
+
+void DaemonImpl::dumpOnSignal() {
+  if (!dump_requested_.exchange(false, std::memory_order_acq_rel)) {
+    return;
+  }
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char stamp[32];
+  (void)std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tm);
+  const std::filesystem::path dir = paths_.logs_dir / "dumps";
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  const std::filesystem::path out = dir / (std::string("divsd-") + stamp + ".mcap");
+  const LogDumpResult r = flight_.dump(out, 0, 120'000);
+  if (r.ok) {
+    spdlog::info("SIGUSR1: flight log dumped to {} ({} segments)", out.string(), r.segments);
+  } else {
+    spdlog::error("SIGUSR1: no flight log dump: {}", r.error);
+  }
+}
+
 void DaemonImpl::stopThreads() {
   channels_.stop.store(true, std::memory_order_release);
   channels_.command_bell.ring();
@@ -228,6 +292,11 @@ void DaemonImpl::stopThreads() {
   if (recorder_thread_.joinable()) {
     recorder_thread_.join();
   }
+  // Last: every producer has ended, so what they queued is in the final segment.
+  flight_stop_.store(true, std::memory_order_release);
+  if (flight_thread_.joinable()) {
+    flight_thread_.join();
+  }
   if (bus_open_) {
     (void)devices_.bus->deactivate();
     devices_.bus->cleanup();
@@ -239,6 +308,7 @@ int DaemonImpl::run() {
   while (!stop_requested_.load(std::memory_order_acquire)) {
     (void)server_.runOnce(20);
     supervisor_.poll();
+    dumpOnSignal();
   }
   spdlog::info("stopping: the robot stops, a teach in progress is kept as interrupted");
   supervisor_.shutdown();
@@ -263,6 +333,10 @@ int Daemon::run() {
 
 void Daemon::requestStop() {
   impl_->requestStop();
+}
+
+void Daemon::requestLogDump() {
+  impl_->requestLogDump();
 }
 
 }  // namespace divsnav::daemon

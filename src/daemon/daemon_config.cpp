@@ -219,6 +219,22 @@ void forEachAutostartKey(Config& c, Visitor&& visit) {
 template <typename Config, typename Visitor>
 void forEachLogKey(Config& c, Visitor&& visit) {
   visit(ParamInfo::enumeration("level", kLogLevelNames, "least severe level written"), c.log.level);
+  visit(ParamInfo::boolean("flight_recorder",
+                           "record what the robot saw and did as MCAP segments in LOGS_DIR"),
+        c.log.flight_recorder);
+  visit(ParamInfo::real("keep_minutes", "min", 1.0, 10080.0,
+                        "keep this much of the flight recorder (and always the current teach or "
+                        "replay)"),
+        c.log.keep_minutes);
+  visit(ParamInfo::real("quota_mb", "MB", 16.0, 1.0e6,
+                        "the flight recorder's segments never take more; the oldest go first"),
+        c.log.quota_mb);
+  visit(ParamInfo::real("segment_s", "s", 5.0, 3600.0,
+                        "a segment is finalized after this long (a crash loses at most one)"),
+        c.log.segment_s);
+  visit(ParamInfo::integer("thumbnail_step", "px", 1, 16,
+                           "logged camera thumbnails keep every n-th pixel of every n-th row"),
+        c.log.thumbnail_step);
 }
 
 // The tables in file order: table(name, about, keys), about being what the table is for (the

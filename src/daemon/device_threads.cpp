@@ -126,18 +126,36 @@ void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FrameP
 
 void runCanReceive(Channels& channels, hw::CanBus& bus, hw::Clock& /*clock*/,
                    const hw::MotorControllerConfig& link, const nav::WheelOdometryConfig& odometry,
-                   DeviceHealth& health) {
+                   DeviceHealth& health, log::FlightRecordQueue* log) {
   // The bus is opened before the threads start and closed after they end: its two roles share
   // it with the command loop, so this thread never runs its lifecycle. A bus that goes away
   // is reconnected by the bus itself (SocketCanBus's receiving role); meanwhile reads time out.
   // The receiver keeps its odometry across outages (the robot did not move back).
   hw::OdometryReceiver receiver(bus, link, odometry);
+  if (log != nullptr) {
+    receiver.receiver().observeFrames(
+        [](void* context, const hw::CanFrame& frame) {
+          msg::CanFrameRecord r;
+          r.timestamp_ns = frame.timestamp_ns;
+          r.id = frame.id;
+          r.dlc = frame.dlc;
+          r.extended = frame.extended;
+          r.error = frame.error;
+          std::memcpy(r.data, frame.data.data(), sizeof r.data);
+          (void)static_cast<log::FlightRecordQueue*>(context)->push(r);
+        },
+        log);
+  }
   std::int64_t last_observed_ns = 0;
   LinkState state;
   health.up.store(true, std::memory_order_release);
   while (!channels.stop.load(std::memory_order_acquire)) {
-    const std::size_t produced =
-        receiver.pollEach(20, [&](const msg::Odometry& o) { (void)channels.odometry.tryPush(o); });
+    const std::size_t produced = receiver.pollEach(20, [&](const msg::Odometry& o) {
+      (void)channels.odometry.tryPush(o);
+      if (log != nullptr) {
+        (void)log->push(o);
+      }
+    });
     if (produced > 0) {
       channels.estimation_bell.ring();
     }
@@ -153,9 +171,13 @@ void runCanReceive(Channels& channels, hw::CanBus& bus, hw::Clock& /*clock*/,
     const msg::WheelSetpoint& observed = rx.observedSetpoint();
     if (observed.timestamp_ns != 0 && observed.timestamp_ns != last_observed_ns) {
       last_observed_ns = observed.timestamp_ns;
-      channels.operator_command.write(msg::VelocityCommand{
+      const msg::VelocityCommand command{
           observed.timestamp_ns, nav::toBodyVelocity(observed.wheel_speed_radps, odometry.geometry),
-          msg::CommandSource::kOperator});
+          msg::CommandSource::kOperator};
+      channels.operator_command.write(command);
+      if (log != nullptr) {
+        (void)log->push(command);
+      }
     }
   }
   health.up.store(false, std::memory_order_release);

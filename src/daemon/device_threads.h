@@ -15,6 +15,7 @@
 #include "divsnav/hardware/led_pattern.h"
 #include "divsnav/hardware/motor_controller_receiver.h"
 #include "divsnav/hardware/status_led.h"
+#include "divsnav/log/flight_record.h"
 #include "divsnav/msg/geometry.h"
 #include "divsnav/nav/wheel_odometry.h"
 #include "estimation_worker.h"
@@ -40,10 +41,12 @@ void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FrameP
                 DeviceHealth& health, int timeout_ms, std::int64_t stall_reopen_ns);
 
 /// \brief CAN receive: encoder samples → odometry (estimation ring, link slot); heartbeats and
-/// bus-off → link slot; another commander's set-points → the operator command (teach).
+/// bus-off → link slot; another commander's set-points → the operator command (teach). With
+/// \a log, every frame read, odometry sample and operator command also goes to the flight
+/// recorder.
 void runCanReceive(Channels& channels, hw::CanBus& bus, hw::Clock& clock,
                    const hw::MotorControllerConfig& link, const nav::WheelOdometryConfig& odometry,
-                   DeviceHealth& health);
+                   DeviceHealth& health, log::FlightRecordQueue* log = nullptr);
 
 /// \brief Status LED: shows the command loop's mode (hw::ledModeFor: off idle, slow blink
 /// teaching, on replaying, short flash paused, fast blink fault), sleeping until the pattern's

@@ -119,6 +119,13 @@ daemon::DaemonSettings settingsFrom(const daemon::DaemonConfig& c) {
   s.checkpoint_m = c.routes.checkpoint_m;
   s.led_slow_blink_hz = c.led.slow_blink_hz;
   s.led_fast_blink_hz = c.led.fast_blink_hz;
+  s.flight_log.enabled = c.log.flight_recorder;
+  s.flight_log.keep_ns = static_cast<std::int64_t>(c.log.keep_minutes * 60e9);
+  s.flight_log.quota_bytes = static_cast<std::uint64_t>(c.log.quota_mb * 1024.0 * 1024.0);
+  s.flight_log.segment_ns = static_cast<std::int64_t>(c.log.segment_s * 1e9);
+  s.flight_log.thumbnail_step = c.log.thumbnail_step;
+  s.flight_log.metadata = {{"divsd", {{"program", "divsd"}, {"format", "divsnav flight log 1"}}},
+                           {"config", {{"divsd.toml", daemon::printDaemonConfig(c)}}}};
   s.autostart.enabled = c.autostart.enabled;
   s.autostart.route = c.autostart.route;
   s.autostart.delay_s = c.autostart.delay_s;
@@ -126,7 +133,8 @@ daemon::DaemonSettings settingsFrom(const daemon::DaemonConfig& c) {
   return s;
 }
 
-/// SIGTERM / SIGINT end the daemon: a thread waits for them (blocked everywhere else).
+/// SIGTERM / SIGINT end the daemon, SIGUSR1 dumps the flight recorder: a thread waits for them
+/// (blocked everywhere else).
 class SignalWatcher {
  public:
   SignalWatcher() {
@@ -134,6 +142,7 @@ class SignalWatcher {
     sigaddset(&set_, SIGTERM);
     sigaddset(&set_, SIGINT);
     sigaddset(&set_, SIGHUP);
+    sigaddset(&set_, SIGUSR1);
     pthread_sigmask(SIG_BLOCK, &set_, nullptr);  // inherited by every thread started later
   }
   void watch(daemon::Daemon& d) {
@@ -142,6 +151,10 @@ class SignalWatcher {
       while (sigwait(&set_, &signal) == 0) {
         if (signal == SIGHUP) {
           continue;  // no reload: the configuration is read at start
+        }
+        if (signal == SIGUSR1) {
+          d.requestLogDump();
+          continue;
         }
         spdlog::info("signal {}: stopping", signal == SIGTERM ? "SIGTERM" : "SIGINT");
         d.requestStop();

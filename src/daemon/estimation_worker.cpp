@@ -85,6 +85,7 @@ void EstimationWorker::process(const PooledFrame& frame, std::int64_t now_ns) {
     const nav::TeachFrameResult r = recorder_.step(input, now_ns);
     if (r == nav::TeachFrameResult::kProfile || r == nav::TeachFrameResult::kVector) {
       sink_.frame(recorder_.route(), recorder_.route().profileSize() - 1);
+      logTeachFrame(input, r);
     }
     return;
   }
@@ -98,6 +99,63 @@ void EstimationWorker::process(const PooledFrame& frame, std::int64_t now_ns) {
     if (channels_.estimates.tryPush(out)) {
       channels_.command_bell.ring();
     }
+    logEstimate(input, out.estimate);  // after the command loop has it: off the latency
+  }
+}
+
+void EstimationWorker::logTeachFrame(const nav::FrameInput& input, nav::TeachFrameResult result) {
+  if (log_ == nullptr) {
+    return;
+  }
+  const nav::Route& route = recorder_.route();
+  const std::size_t index = route.profileSize() - 1;
+  const double distance_m = route.profileDistance_m()[index];
+  log::ImageRecord image;
+  image.sequence = input.meta.sequence;
+  image.phase = log::RecordPhase::kTeach;
+  image.distance_m = distance_m;
+  (void)log_->pushThumbnail(input.meta.timestamp_ns, image, input.image, thumbnail_step_);
+  if (result == nav::TeachFrameResult::kVector) {
+    log::VectorRecord head;
+    head.selection_index = index;
+    head.distance_m = distance_m;
+    head.phase = log::RecordPhase::kTeach;
+    (void)log_->pushVector(log::RecordType::kChangeVector, input.meta.timestamp_ns, head,
+                           recorder_.stream().changeVector());
+  }
+}
+
+void EstimationWorker::logEstimate(const nav::FrameInput& input,
+                                   const msg::DriftEstimate& estimate) {
+  if (log_ == nullptr || estimate.use == msg::FrameUse::kNotRunning) {
+    return;
+  }
+  (void)log_->push(estimate);
+  if (estimate.use == msg::FrameUse::kSkipped || estimate.use == msg::FrameUse::kRefused) {
+    return;
+  }
+  log::ImageRecord image;
+  image.sequence = input.meta.sequence;
+  image.phase = log::RecordPhase::kReplay;
+  image.distance_m = estimate.distance_m;
+  (void)log_->pushThumbnail(input.meta.timestamp_ns, image, input.image, thumbnail_step_);
+  if (estimate.use != msg::FrameUse::kPushed || estimate.status == msg::EstimateStatus::kFilling) {
+    return;
+  }
+  log::VectorRecord head;
+  head.selection_index = estimate.selection_index;
+  head.teach_index = estimate.teach_index;
+  head.distance_m = estimate.distance_m;
+  head.phase = log::RecordPhase::kReplay;
+  (void)log_->pushVector(log::RecordType::kChangeVector, input.meta.timestamp_ns, head,
+                         estimation_.estimator().stream().changeVector());
+  const std::span<const double> shift = estimation_.shiftVector();
+  head.first_index = -static_cast<std::int32_t>(shift.size() / 2);
+  (void)log_->pushVector(log::RecordType::kShiftVector, input.meta.timestamp_ns, head, shift);
+  head.first_index = 0;
+  if (estimate.ground_valid) {
+    (void)log_->pushVector(log::RecordType::kFloorVector, input.meta.timestamp_ns, head,
+                           estimation_.ground().vector());
   }
 }
 

@@ -10,6 +10,7 @@
 #include "daemon_channels.h"
 #include "divsnav/core/params.h"
 #include "divsnav/hardware/clock.h"
+#include "divsnav/log/flight_record.h"
 #include "divsnav/nav/estimation_stage.h"
 #include "divsnav/nav/nav_params.h"
 #include "divsnav/nav/odometry_history.h"
@@ -65,6 +66,12 @@ class EstimationWorker {
   /// \brief Where the estimation stage runs its image and floor pieces (see
   /// nav::ParallelRunner); nullptr: both on this thread. Before run().
   void setParallelRunner(nav::ParallelRunner* runner) { estimation_.setParallelRunner(runner); }
+  /// \brief Where the flight recorder's records of this thread go (estimates, vectors,
+  /// thumbnails of every \a thumbnail_step-th pixel); nullptr: none. Before run().
+  void setFlightLog(log::FlightRecordQueue* queue, int thumbnail_step) {
+    log_ = queue;
+    thumbnail_step_ = thumbnail_step;
+  }
   void run();
 
   /// \brief Frames given up because the odometry at their capture time was unknown.
@@ -73,6 +80,9 @@ class EstimationWorker {
  private:
   void handle(const EstimationCommand& command, std::int64_t now_ns);
   void process(const PooledFrame& frame, std::int64_t now_ns);
+  // The flight recorder's records of a teach frame or a replay estimate (real-time safe).
+  void logTeachFrame(const nav::FrameInput& input, nav::TeachFrameResult result);
+  void logEstimate(const nav::FrameInput& input, const msg::DriftEstimate& estimate);
 
   Channels& channels_;
   hw::Clock& clock_;
@@ -87,6 +97,8 @@ class EstimationWorker {
   std::uint64_t operator_version_ = 0;
   std::uint64_t feedback_version_ = 0;
   std::uint64_t frames_without_odometry_ = 0;
+  log::FlightRecordQueue* log_ = nullptr;
+  int thumbnail_step_ = 4;
 };
 
 }  // namespace divsnav::daemon

@@ -4,7 +4,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <thread>
 
 #include "divsnav/common/clock.h"
@@ -60,7 +62,7 @@ json routeJson(const RouteInfo& r) {
 
 Supervisor::Supervisor(const DaemonSettings& settings, Channels& channels, hw::Clock& clock,
                        RouteStore& store, RouteRecorder& recorder, std::array<nav::Route, 2>& slots,
-                       DeviceHealthSet& devices, SimControl* sim)
+                       DeviceHealthSet& devices, SimControl* sim, FlightRecorder* flight)
     : settings_(settings),
       channels_(channels),
       clock_(clock),
@@ -68,7 +70,8 @@ Supervisor::Supervisor(const DaemonSettings& settings, Channels& channels, hw::C
       recorder_(recorder),
       slots_(slots),
       devices_(devices),
-      sim_(sim) {}
+      sim_(sim),
+      flight_(flight) {}
 
 double Supervisor::seconds(std::int64_t ns) const {
   return core::nsToS(ns - start_ns_);
@@ -269,6 +272,57 @@ ControlReply Supervisor::routesDelete(const std::string& name) {
   return okReplyWith(json{{"deleted", name}});
 }
 
+ControlReply Supervisor::dumpLog(const ControlRequest& request) {
+  if (flight_ == nullptr) {
+    return refused("this divsd has no flight recorder");
+  }
+  const json& args = request.args;
+  const std::string out = args.contains("out") && args.at("out").is_string()
+                              ? args.at("out").get<std::string>()
+                              : std::string();
+  if (out.empty() || !std::filesystem::path(out).is_absolute()) {
+    return refused("dump-log needs an absolute output path");
+  }
+  std::uint64_t since_ns = 0;
+  if (args.contains("since_s")) {
+    const double since_s = args.at("since_s").is_number() ? args.at("since_s").get<double>() : -1;
+    if (!(since_s >= 0.0)) {
+      return refused("since_s must be a number >= 0");
+    }
+    const double from_ns = static_cast<double>(clock_.nowNs()) - since_s * 1e9;
+    since_ns = from_ns > 0.0 ? static_cast<std::uint64_t>(from_ns) : 0;
+  }
+  const LogDumpResult r = flight_->dump(out, since_ns, 120'000);
+  if (!r.ok) {
+    return refused(r.error);
+  }
+  spdlog::info("flight log dumped to {} ({} segments)", out, r.segments);
+  return okReplyWith(json{{"out", out}, {"segments", r.segments}});
+}
+
+void Supervisor::logEvent(const DaemonEvent& e) {
+  if (flight_ == nullptr) {
+    return;
+  }
+  const char* reason = e.reason != nullptr ? e.reason : "";
+  if (e.kind == DaemonEvent::Kind::kModeChange) {
+    msg::ModeChange m;
+    m.timestamp_ns = e.timestamp_ns;
+    m.from = e.from;
+    m.to = e.to;
+    std::strncpy(m.reason, reason, sizeof m.reason - 1);
+    (void)flight_->controlQueue().push(m);
+  } else if (e.kind == DaemonEvent::Kind::kFaultRaised ||
+             e.kind == DaemonEvent::Kind::kFaultCleared) {
+    msg::Fault f;
+    f.timestamp_ns = e.timestamp_ns;
+    f.kind = e.fault;
+    f.active = e.kind == DaemonEvent::Kind::kFaultRaised;
+    std::strncpy(f.reason, reason, sizeof f.reason - 1);
+    (void)flight_->controlQueue().push(f);
+  }
+}
+
 ControlReply Supervisor::sim(const ControlRequest& request) {
   if (sim_ == nullptr) {
     return refused("only with divsd --sim");
@@ -328,7 +382,7 @@ ControlReply Supervisor::handle(const ControlRequest& request) {
     case Command::kRoutesDelete:
       return routesDelete(text("name"));
     case Command::kDumpLog:
-      return refused("the flight recorder does not exist yet: no log to dump");
+      return dumpLog(request);
     case Command::kSimButton:
     case Command::kSimFault:
     case Command::kSimPlace:
@@ -394,6 +448,18 @@ json Supervisor::status() const {
                    {"setpoints_sent", s.setpoints_sent},
                    {"setpoint_write_failures", s.setpoint_write_failures}};
   j["frames_dropped"] = channels_.frames_dropped.load();
+  if (flight_ != nullptr && flight_->enabled()) {
+    const log::FlightLogStatus f = flight_->status();
+    j["log"] = json{{"writing", f.writing},
+                    {"error", f.error.empty() ? json(nullptr) : json(f.error)},
+                    {"segments", f.segments},
+                    {"bytes", f.bytes},
+                    {"messages", f.messages},
+                    {"lost_records", f.lost_records},
+                    {"dropped_records", flight_->dropped()}};
+  } else {
+    j["log"] = nullptr;
+  }
   if (sim_ != nullptr) {
     const SimControl::Truth t = sim_->truth();
     j["sim"] = json{{"lateral_error_m", t.lateral_error_m},
@@ -452,6 +518,7 @@ void Supervisor::onButton(const hw::ButtonEvent& event) {
 }
 
 void Supervisor::onEvent(const DaemonEvent& e) {
+  logEvent(e);
   switch (e.kind) {
     case DaemonEvent::Kind::kModeChange:
       spdlog::info("mode {} -> {}: {}", msg::toString(e.from), msg::toString(e.to),

@@ -13,6 +13,7 @@
 #include "divsnav/daemon/daemon.h"
 #include "divsnav/daemon/route_store.h"
 #include "divsnav/nav/route.h"
+#include "flight_recorder.h"
 #include "route_recorder.h"
 
 namespace divsnav::daemon {
@@ -32,7 +33,7 @@ class Supervisor final : public ControlHandler {
  public:
   Supervisor(const DaemonSettings& settings, Channels& channels, hw::Clock& clock,
              RouteStore& store, RouteRecorder& recorder, std::array<nav::Route, 2>& slots,
-             DeviceHealthSet& devices, SimControl* sim);
+             DeviceHealthSet& devices, SimControl* sim, FlightRecorder* flight = nullptr);
 
   /// \brief Starts the autostart timer (when configured).
   void begin();
@@ -55,6 +56,9 @@ class Supervisor final : public ControlHandler {
   ControlReply routesList() const;
   ControlReply routesShow(const std::string& name) const;
   ControlReply routesDelete(const std::string& name);
+  ControlReply dumpLog(const ControlRequest& request);
+  // The flight recorder's record of a mode change or fault (control thread's queue).
+  void logEvent(const DaemonEvent& event);
   ControlReply sim(const ControlRequest& request);
   void onButton(const hw::ButtonEvent& event);
   void onEvent(const DaemonEvent& event);
@@ -74,6 +78,7 @@ class Supervisor final : public ControlHandler {
   std::string teach_name_;
   DeviceHealthSet& devices_;
   SimControl* sim_;
+  FlightRecorder* flight_;
   std::uint64_t next_id_ = 0;
   std::int64_t start_ns_ = 0;
   enum class Autostart : std::uint8_t { kOff, kDelay, kWaitButton, kRetry, kDone };

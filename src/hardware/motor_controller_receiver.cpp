@@ -39,6 +39,9 @@ Status MotorControllerReceiver::poll(int timeout_ms, int max_frames) {
     if (s != Status::kOk) {
       return i == 0 ? s : Status::kOk;
     }
+    if (observer_ != nullptr) {
+      observer_(observer_context_, frame);
+    }
     handle(frame);
     result = Status::kOk;
   }

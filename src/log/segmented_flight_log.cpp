@@ -79,8 +79,7 @@ struct SegmentedFlightLog::State {
       fail(*e, now_ns);
       return false;
     }
-    status.writing = true;
-    status.error.clear();
+    status.writing = true;  // the error stays until a segment is finalized: proof of a disk again
     return true;
   }
 

@@ -52,8 +52,17 @@ find_package(nlohmann_json 3 REQUIRED)
 add_executable(test_divsd_sim test_divsd_sim.cpp)
 # (The binaries' paths are compiled in: gtest_discover_tests flattens list-valued properties
 # such as ENVIRONMENT.)
+# The flight log is read back by the independent reader (tests/log/check_flight_log.cjs on
+# @mcap/core under Node.js, installed by tools/setup into BUILD/node).
+find_program(DIVSNAV_NODE_PROGRAM NAMES node nodejs)
+if(NOT DIVSNAV_NODE_PROGRAM)
+  set(DIVSNAV_NODE_PROGRAM node)
+endif()
 target_compile_definitions(test_divsd_sim PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                           DIVSD_PATH="$<TARGET_FILE:divsd>" DIVSCTL_PATH="$<TARGET_FILE:divsctl>")
+                           DIVSD_PATH="$<TARGET_FILE:divsd>" DIVSCTL_PATH="$<TARGET_FILE:divsctl>"
+                           DIVSNAV_NODE="${DIVSNAV_NODE_PROGRAM}"
+                           DIVSNAV_NODE_DIR="${CMAKE_BINARY_DIR}/node"
+                           DIVSNAV_FLIGHT_LOG_CHECK="${PROJECT_SOURCE_DIR}/tests/log/check_flight_log.cjs")
 target_link_libraries(test_divsd_sim PRIVATE divsnav_daemon_control divsnav_warnings
                                              nlohmann_json::nlohmann_json GTest::gtest_main)
 add_dependencies(test_divsd_sim divsd divsctl)

@@ -86,8 +86,9 @@ class DivsdProcess {
   /// socket answers `status`. \return false (with the log in the failure) when it does not.
   bool start(const std::vector<std::string>& extra,
              std::chrono::seconds timeout = std::chrono::seconds(30)) {
+    const std::string logs = logs_dir_.empty() ? dir_.string() : logs_dir_.string();
     std::vector<std::string> argv = {divsd(),       "--state-dir", dir_.string(), "--runtime-dir",
-                                     dir_.string(), "--logs-dir",  dir_.string()};
+                                     dir_.string(), "--logs-dir",  logs};
     argv.insert(argv.end(), extra.begin(), extra.end());
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
@@ -186,9 +187,12 @@ class DivsdProcess {
   }
   std::filesystem::path socket() const { return dir_ / "divsd.sock"; }
   const std::filesystem::path& dir() const { return dir_; }
+  /// The flight recorder's directory for the next start() (default: dir()).
+  void setLogsDir(std::filesystem::path logs) { logs_dir_ = std::move(logs); }
 
  private:
   std::filesystem::path dir_;
+  std::filesystem::path logs_dir_;
   mutable pid_t pid_ = -1;
   mutable int exit_status_ = -1;
 };

@@ -87,6 +87,10 @@ TEST(DaemonAllocations, AWholeTeachAndReplayAllocateNothingOnTheRealtimeThreads)
   const auto done = client.waitFor([](const json& s) { return s["mode"] == "idle"; }, 120s);
   ASSERT_TRUE(done);
   EXPECT_GT((*done)["loop"]["capture_to_command_count"].get<int>(), 50);
+  // The flight recorder's queues were fed from those threads all along (thumbnails, vectors,
+  // CAN frames, commands): their pushes are part of what was counted.
+  ASSERT_TRUE((*done)["log"].is_object()) << done->dump();
+  EXPECT_GT((*done)["log"]["messages"].get<double>(), 1000.0) << done->dump();
 
   const std::uint64_t during = test::filteredAllocations() - base;
   test::setAllocationFilter(nullptr);

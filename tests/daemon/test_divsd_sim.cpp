@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -12,6 +14,7 @@
 #include "control_test_client.h"
 #include "divsd_process.h"
 #include "divsnav/daemon/control_protocol.h"
+#include "flight_log_check.h"
 #include "request_fuzzer.h"
 
 namespace divsnav::test {
@@ -273,8 +276,12 @@ TEST(DivsdSim, SigkillDuringAReplayLeavesTheRouteIntactAndTheRestartIdle) {
   std::string before;
   {
     DivsdProcess d(dir);
-    ASSERT_TRUE(d.start(
-        {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+    // Short flight-log segments, so that some are finalized before the kill.
+    const std::filesystem::path config = dir / "segments.toml";
+    std::ofstream(config) << "[log]\nsegment_s = 5.0\n";
+    ASSERT_TRUE(
+        d.start({"--config", config.string(), "--sim",
+                 scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
         << d.log();
     const std::string name = teach(d);
     ASSERT_FALSE(name.empty());
@@ -289,11 +296,34 @@ TEST(DivsdSim, SigkillDuringAReplayLeavesTheRouteIntactAndTheRestartIdle) {
     d.kill(SIGKILL);
     d.wait();
   }
+  // The flight recorder's finalized segments all open in the independent reader; the segment
+  // that was open at the kill is the only loss (no footer: a viewer would refuse it).
+  std::vector<std::filesystem::path> crashed_open;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().string().ends_with(".mcap.open")) {
+      crashed_open.push_back(entry.path());
+    }
+  }
+  EXPECT_EQ(crashed_open.size(), 1U);
+  const std::vector<std::filesystem::path> segments = flightLogSegments(dir);
+  ASSERT_FALSE(segments.empty());
+  std::string reader_output;
+  const std::vector<json> verdicts = checkFlightLogs(segments, &reader_output);
+  ASSERT_EQ(verdicts.size(), segments.size()) << reader_output;
+  bool teach_logged = false;
+  for (const json& v : verdicts) {
+    EXPECT_EQ(v["ok"], true) << v.dump();
+    teach_logged = teach_logged || v["topics"].contains("/camera/thumbnail");
+  }
+  EXPECT_TRUE(teach_logged) << "the finalized segments hold the teach";
   DivsdProcess d(dir);
   ASSERT_TRUE(d.start(
       {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
       << d.log();
   EXPECT_EQ(d.status()["mode"], "idle") << "a restart never resumes by itself";
+  for (const std::filesystem::path& p : crashed_open) {
+    EXPECT_FALSE(std::filesystem::exists(p)) << "the crash's unreadable segment is removed";
+  }
   const json routes = json::parse(d.ctl({"routes", "list", "--json"}).out);
   ASSERT_EQ(routes.size(), 1U);
   const std::string after =
@@ -305,6 +335,135 @@ TEST(DivsdSim, SigkillDuringAReplayLeavesTheRouteIntactAndTheRestartIdle) {
   EXPECT_EQ(json::parse(show.out)["frames"], routes[0]["frames"]);
   EXPECT_EQ(d.ctl({"routes", "delete", routes[0]["name"]}).exit_code, 0);
   EXPECT_EQ(json::parse(d.ctl({"routes", "list", "--json"}).out).size(), 0U);
+}
+
+/// The flight recorder over a teach, a replay and a fault: one channel per message type in the
+/// dump, which the independent reader (@mcap/core) opens; `--since`; SIGUSR1.
+TEST(DivsdSim, TheFlightRecorderLogsATeachAndAReplayAndDumpsThemToOneFile) {
+  const std::filesystem::path dir = scratch("flight-log");
+  DivsdProcess d(dir);
+  ASSERT_TRUE(d.start(
+      {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+      << d.log();
+  ASSERT_FALSE(teach(d).empty());
+  const json end = replay(d, 0.0, 0.0);
+  EXPECT_EQ(end["mode"], "idle") << end.dump();
+  // A fault while idle (raised, then cleared: auto recovery).
+  ASSERT_EQ(d.ctl({"sim", "fault", "heartbeat_lost", "--for", "0.5"}).exit_code, 0);
+  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "fault"; }, 10s));
+  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "idle"; }, 20s)) << d.log();
+  const json status = d.status();
+  ASSERT_TRUE(status["log"].is_object()) << status.dump();
+  EXPECT_EQ(status["log"]["writing"], true) << status.dump();
+  EXPECT_TRUE(status["log"]["error"].is_null()) << status.dump();
+  EXPECT_EQ(status["log"]["dropped_records"], 0) << status.dump();
+  EXPECT_EQ(status["log"]["lost_records"], 0) << status.dump();
+
+  // WHEN the log is dumped
+  const std::filesystem::path dump = dir / "dump.mcap";
+  const CommandResult r = d.ctl({"dump-log", "--out", dump.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const CommandResult recent =
+      d.ctl({"dump-log", "--out", (dir / "recent.mcap").string(), "--since", "2"});
+  ASSERT_EQ(recent.exit_code, 0) << recent.err;
+  std::string reader_output;
+  const std::vector<json> v = checkFlightLogs({dump, dir / "recent.mcap"}, &reader_output);
+  ASSERT_EQ(v.size(), 2U) << reader_output;
+  // THEN the independent reader opens it, with a channel per message type and its schema
+  ASSERT_EQ(v[0]["ok"], true) << v[0].dump();
+  const json& topics = v[0]["topics"];
+  for (const char* topic :
+       {"/odometry", "/divs/drift_estimate", "/control/velocity_command", "/control/wheel_setpoint",
+        "/daemon/mode", "/daemon/fault", "/daemon/loop_timing", "/can/frames",
+        "/divs/change_vector", "/divs/shift_vector", "/camera/thumbnail"}) {
+    EXPECT_TRUE(topics.contains(topic) && topics[topic].get<int>() > 0) << topic << v[0].dump();
+  }
+  EXPECT_EQ(v[0]["schemas"]["/camera/thumbnail"], "foxglove.CompressedImage");
+  EXPECT_EQ(v[0]["schemas"]["/daemon/fault"], "foxglove.Log");
+  // idle → teaching → idle → replaying → idle → fault → idle
+  EXPECT_GE(topics["/daemon/mode"].get<int>(), 6) << v[0].dump();
+  EXPECT_GE(topics["/daemon/fault"].get<int>(), 2) << v[0].dump();  // raised and cleared
+  const json& metadata = v[0]["metadata"];
+  EXPECT_NE(std::find(metadata.begin(), metadata.end(), "config"), metadata.end());
+  // AND --since keeps only the last seconds (of the daemon's clock: simulated time here)
+  ASSERT_EQ(v[1]["ok"], true) << v[1].dump();
+  EXPECT_LT(v[1]["messages"].get<int>(), v[0]["messages"].get<int>() / 4);
+  EXPECT_LE(v[1]["last_ns"].get<double>() - v[1]["first_ns"].get<double>(), 2.5e9) << v[1].dump();
+  // AND a dump that cannot be written is refused with one line, changing nothing
+  const CommandResult bad = d.ctl({"dump-log", "--out", (dir / "no" / "such" / "x.mcap").string()});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  // AND SIGUSR1 dumps into LOGS_DIR/dumps
+  d.kill(SIGUSR1);
+  std::vector<std::filesystem::path> dumps;
+  for (int i = 0; i < 100 && dumps.empty(); ++i) {
+    std::this_thread::sleep_for(100ms);
+    if (std::filesystem::is_directory(dir / "dumps")) {
+      for (const auto& entry : std::filesystem::directory_iterator(dir / "dumps")) {
+        if (entry.path().extension() == ".mcap") {
+          dumps.push_back(entry.path());
+        }
+      }
+    }
+  }
+  ASSERT_EQ(dumps.size(), 1U) << d.log();
+  const std::vector<json> signalled = checkFlightLogs(dumps, &reader_output);
+  ASSERT_EQ(signalled.size(), 1U) << reader_output;
+  EXPECT_EQ(signalled[0]["ok"], true) << signalled[0].dump();
+  d.kill(SIGTERM);
+  EXPECT_EQ(d.wait(), 0) << d.log();
+  // AND after a clean stop every segment is finalized: none is left open
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    EXPECT_FALSE(entry.path().string().ends_with(".mcap.open")) << entry.path();
+  }
+}
+
+/// A full log disk (a 1 MB tmpfs) during a teach and a replay: the robot drives the route to
+/// its end, the recorder says what is wrong, and the route (on another file system) is whole.
+TEST(DivsdSim, AFullLogDiskNeverStopsTheRobotNorTouchesTheRoute) {
+  if (geteuid() != 0) {
+    GTEST_SKIP() << "mounting the small tmpfs needs root (CI runs as root)";
+  }
+  const std::filesystem::path dir = scratch("full-log-disk");
+  const std::filesystem::path logs = dir / "logs";
+  std::filesystem::create_directories(logs);
+  ASSERT_EQ(std::system(("mount -t tmpfs -o size=1m divsd-test-logs " + logs.string()).c_str()), 0);
+  struct Unmount {
+    std::string path;
+    ~Unmount() { (void)std::system(("umount -l " + path).c_str()); }
+  } unmount{logs.string()};
+  std::string route_bytes;
+  {
+    DivsdProcess d(dir);
+    d.setLogsDir(logs);
+    ASSERT_TRUE(d.start(
+        {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+        << d.log();
+    const std::string name = teach(d);
+    ASSERT_FALSE(name.empty());
+    route_bytes = readBytes(dir / "routes" / (name + ".divsroute"));
+    const json end = replay(d, 0.0, 0.0);
+    // THEN the replay drove to the route's end, no fault
+    EXPECT_EQ(end["mode"], "idle") << end.dump();
+    EXPECT_DOUBLE_EQ(end["progress_m"].get<double>(), end["route_length_m"].get<double>());
+    EXPECT_TRUE(end["faults"].empty()) << end.dump();
+    // AND the recorder reports the full disk and what it lost
+    EXPECT_FALSE(end["log"]["error"].is_null()) << end.dump();
+    EXPECT_GT(end["log"]["lost_records"].get<double>(), 0.0) << end.dump();
+    EXPECT_NE(d.log().find("flight recorder:"), std::string::npos) << d.log();
+    d.kill(SIGTERM);
+    EXPECT_EQ(d.wait(), 0) << d.log();
+    // AND the route file is as saved
+    EXPECT_EQ(readBytes(dir / "routes" / (name + ".divsroute")), route_bytes);
+  }
+  // AND what the recorder finalized before the disk filled is readable
+  const std::vector<std::filesystem::path> segments = flightLogSegments(logs);
+  if (!segments.empty()) {
+    std::string reader_output;
+    for (const json& v : checkFlightLogs(segments, &reader_output)) {
+      EXPECT_EQ(v["ok"], true) << v.dump();
+    }
+  }
 }
 
 TEST(DivsdSim, AutostartReplaysTheLatestRouteAtBoot) {

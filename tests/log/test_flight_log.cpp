@@ -378,8 +378,9 @@ TEST(SegmentedFlightLog, AFailedWriteDropsTheSegmentReportsItAndRetriesLater) {
   fs::create_directories(dir.path());
   log.write(makeRecord(msg::Odometry{3'000'000'000, 0.0, {}}), 3'000'000'000);
   EXPECT_TRUE(log.status().writing);
-  EXPECT_TRUE(log.status().error.empty());
+  EXPECT_FALSE(log.status().error.empty()) << "until a segment is finalized on the disk";
   EXPECT_EQ(log.finalize(3'000'000'001).size(), 1u);
+  EXPECT_TRUE(log.status().error.empty());
 }
 
 }  // namespace

@@ -2,9 +2,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "divsnav/core/params.h"
 #include "divsnav/daemon/daemon_paths.h"
@@ -62,6 +65,16 @@ struct DaemonSettings {
   double checkpoint_m = 1.0;              ///< teach checkpoint interval, metres
   double led_slow_blink_hz = 1.0;
   double led_fast_blink_hz = 5.0;
+  /// The flight recorder (MCAP segments in LOGS_DIR).
+  struct FlightLog {
+    bool enabled = true;
+    std::int64_t keep_ns = 30LL * 60 * 1'000'000'000;
+    std::uint64_t quota_bytes = 2048ull << 20;
+    std::int64_t segment_ns = 60'000'000'000;
+    int thumbnail_step = 4;  ///< thumbnails keep every n-th pixel of every n-th row
+    /// Metadata records every segment starts with (name → key/value), e.g. the configuration.
+    std::vector<std::pair<std::string, std::map<std::string, std::string>>> metadata;
+  } flight_log;
   struct Autostart {
     bool enabled = false;
     std::string route = "latest";
@@ -92,6 +105,9 @@ class Daemon {
   int run();
   /// \brief Ends run() (thread-safe; from the signal thread).
   void requestStop();
+  /// \brief Asks the control thread to dump the flight recorder into
+  /// LOGS_DIR/dumps/divsd-YYYYmmddTHHMMSSZ.mcap (SIGUSR1; thread-safe).
+  void requestLogDump();
 
  private:
   std::unique_ptr<DaemonImpl> impl_;

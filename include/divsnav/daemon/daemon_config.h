@@ -154,6 +154,11 @@ struct AutostartConfig {
 /// \brief `[log]`.
 struct LogConfig {
   LogLevel level = LogLevel::kInfo;
+  bool flight_recorder = true;  ///< MCAP segments in LOGS_DIR
+  double keep_minutes = 30.0;   ///< [1, 10080] min; the current teach or replay is always kept
+  double quota_mb = 2048.0;     ///< all segments together, [16, 1e6] MB
+  double segment_s = 60.0;      ///< segment length, [5, 3600] s
+  int thumbnail_step = 4;       ///< thumbnails keep every n-th pixel, [1, 16]
   friend bool operator==(const LogConfig&, const LogConfig&) = default;
 };
 

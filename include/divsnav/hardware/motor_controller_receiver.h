@@ -106,6 +106,14 @@ class MotorControllerReceiver {
   /// \brief Decodes one frame (what poll() does with each). Never fails: bad frames count.
   void handle(const CanFrame& frame);
 
+  /// \brief Called with every frame poll() reads, before it is decoded (the daemon's flight
+  /// recorder logs them raw). Must be real-time safe. \a observer nullptr: none.
+  using FrameObserver = void (*)(void* context, const CanFrame& frame);
+  void observeFrames(FrameObserver observer, void* context) {
+    observer_ = observer;
+    observer_context_ = context;
+  }
+
   /// \brief Takes the oldest queued encoder sample. \return false when none is queued.
   [[nodiscard]] bool popEncoderSample(EncoderSample& sample);
 
@@ -138,6 +146,8 @@ class MotorControllerReceiver {
   std::size_t sample_head_ = 0;
   std::size_t sample_count_ = 0;
   MotorControllerRxStats stats_;
+  FrameObserver observer_ = nullptr;
+  void* observer_context_ = nullptr;
 };
 
 }  // namespace divsnav::hw

@@ -59,6 +59,7 @@ class OdometryReceiver {
     return receiver_.health(now_ns);
   }
   [[nodiscard]] const MotorControllerReceiver& receiver() const { return receiver_; }
+  [[nodiscard]] MotorControllerReceiver& receiver() { return receiver_; }
   [[nodiscard]] const nav::WheelOdometry& wheelOdometry() const { return odometry_; }
 
  private:
