@@ -109,54 +109,21 @@ void EstimationWorker::logTeachFrame(const nav::FrameInput& input, nav::TeachFra
   }
   const nav::Route& route = recorder_.route();
   const std::size_t index = route.profileSize() - 1;
-  const double distance_m = route.profileDistance_m()[index];
-  log::ImageRecord image;
-  image.sequence = input.meta.sequence;
-  image.phase = log::RecordPhase::kTeach;
-  image.distance_m = distance_m;
-  (void)log_->pushThumbnail(input.meta.timestamp_ns, image, input.image, thumbnail_step_);
-  if (result == nav::TeachFrameResult::kVector) {
-    log::VectorRecord head;
-    head.selection_index = index;
-    head.distance_m = distance_m;
-    head.phase = log::RecordPhase::kTeach;
-    (void)log_->pushVector(log::RecordType::kChangeVector, input.meta.timestamp_ns, head,
-                           recorder_.stream().changeVector());
-  }
+  log_->pushTeachFrame(input.meta.timestamp_ns, input.meta.sequence, index,
+                       route.profileDistance_m()[index], input.image,
+                       result == nav::TeachFrameResult::kVector ? recorder_.stream().changeVector()
+                                                                : std::span<const float>{},
+                       thumbnail_step_);
 }
 
 void EstimationWorker::logEstimate(const nav::FrameInput& input,
                                    const msg::DriftEstimate& estimate) {
-  if (log_ == nullptr || estimate.use == msg::FrameUse::kNotRunning) {
+  if (log_ == nullptr) {
     return;
   }
-  (void)log_->push(estimate);
-  if (estimate.use == msg::FrameUse::kSkipped || estimate.use == msg::FrameUse::kRefused) {
-    return;
-  }
-  log::ImageRecord image;
-  image.sequence = input.meta.sequence;
-  image.phase = log::RecordPhase::kReplay;
-  image.distance_m = estimate.distance_m;
-  (void)log_->pushThumbnail(input.meta.timestamp_ns, image, input.image, thumbnail_step_);
-  if (estimate.use != msg::FrameUse::kPushed || estimate.status == msg::EstimateStatus::kFilling) {
-    return;
-  }
-  log::VectorRecord head;
-  head.selection_index = estimate.selection_index;
-  head.teach_index = estimate.teach_index;
-  head.distance_m = estimate.distance_m;
-  head.phase = log::RecordPhase::kReplay;
-  (void)log_->pushVector(log::RecordType::kChangeVector, input.meta.timestamp_ns, head,
-                         estimation_.estimator().stream().changeVector());
-  const std::span<const double> shift = estimation_.shiftVector();
-  head.first_index = -static_cast<std::int32_t>(shift.size() / 2);
-  (void)log_->pushVector(log::RecordType::kShiftVector, input.meta.timestamp_ns, head, shift);
-  head.first_index = 0;
-  if (estimate.ground_valid) {
-    (void)log_->pushVector(log::RecordType::kFloorVector, input.meta.timestamp_ns, head,
-                           estimation_.ground().vector());
-  }
+  log_->pushReplayFrame(estimate, input.meta.sequence, input.image,
+                        estimation_.estimator().stream().changeVector(), estimation_.shiftVector(),
+                        estimation_.ground().vector(), thumbnail_step_);
 }
 
 void EstimationWorker::run() {

@@ -76,8 +76,8 @@ std::string vectorSchema(std::string_view title, std::string_view what) {
 }
 
 struct Channels {
-  std::array<std::string, 12> schemas;
-  std::array<ChannelDescription, 12> descriptions;
+  std::array<std::string, 13> schemas;
+  std::array<ChannelDescription, 13> descriptions;
 };
 
 const Channels& channels() {
@@ -143,7 +143,13 @@ const Channels& channels() {
                      prop("timestamp", std::string(kFoxgloveTime)) + prop("frame_id", str("")) +
                          prop("data", R"({"type":"string","contentEncoding":"base64"})") +
                          prop("format", str("jpeg"), true));
-    const std::array<std::pair<std::string_view, std::string_view>, 12> names{{
+    out.schemas[12] =
+        objectSchema("divsnav.msg.GroundTruth", "the simulator's true pose and its errors",
+                     ts + prop("phase", str("teach or replay")) + prop("pose", std::string(kPose)) +
+                         prop("taught_pose", std::string(kPose)) +
+                         prop("lateral_error_m", num("m, + = left of the taught path")) +
+                         prop("heading_error_deg", num("deg"), true));
+    const std::array<std::pair<std::string_view, std::string_view>, 13> names{{
         {msg::Odometry::kTopic, "divsnav.msg.Odometry"},
         {msg::DriftEstimate::kTopic, "divsnav.msg.DriftEstimate"},
         {msg::VelocityCommand::kTopic, "divsnav.msg.VelocityCommand"},
@@ -156,6 +162,7 @@ const Channels& channels() {
         {VectorRecord::kShiftTopic, "divsnav.ShiftVector"},
         {VectorRecord::kFloorTopic, "divsnav.FloorVector"},
         {ImageRecord::kTopic, "foxglove.CompressedImage"},
+        {msg::GroundTruth::kTopic, "divsnav.msg.GroundTruth"},
     }};
     for (std::size_t i = 0; i < names.size(); ++i) {
       out.descriptions[i] = ChannelDescription{names[i].first, names[i].second, out.schemas[i]};
@@ -165,11 +172,12 @@ const Channels& channels() {
   return c;
 }
 
-constexpr std::array<RecordType, 12> kAllTypes{
+constexpr std::array<RecordType, 13> kAllTypes{
     RecordType::kOdometry,      RecordType::kDriftEstimate, RecordType::kVelocityCommand,
     RecordType::kWheelSetpoint, RecordType::kModeChange,    RecordType::kFault,
     RecordType::kLoopTiming,    RecordType::kCanFrame,      RecordType::kChangeVector,
-    RecordType::kShiftVector,   RecordType::kFloorVector,   RecordType::kFrameThumbnail};
+    RecordType::kShiftVector,   RecordType::kFloorVector,   RecordType::kFrameThumbnail,
+    RecordType::kGroundTruth};
 
 std::string_view spell(msg::FrameUse use) {
   switch (use) {
@@ -340,6 +348,18 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
            {"error", m.error},
            {"direction", m.transmitted ? "tx" : "rx"},
            {"data", std::move(data)}};
+      return true;
+    }
+    case RecordType::kGroundTruth: {
+      msg::GroundTruth m;
+      if (!load(payload, m))
+        return false;
+      j = {{"timestamp_ns", m.timestamp_ns},
+           {"phase", m.replay ? "replay" : "teach"},
+           {"pose", pose(m.pose)},
+           {"taught_pose", pose(m.taught_pose)},
+           {"lateral_error_m", m.lateral_error_m},
+           {"heading_error_deg", m.heading_error_deg}};
       return true;
     }
     case RecordType::kChangeVector:

@@ -12,7 +12,7 @@ std::span<std::byte> FlightRecordQueue::reserve(RecordType type, std::int64_t ti
   RecordHeader header;
   header.type = type;
   header.payload_bytes = static_cast<std::uint32_t>(payload_bytes);
-  header.timestamp_ns = timestamp_ns;
+  header.timestamp_ns = timestamp_ns + time_offset_ns_;
   std::memcpy(out.data(), &header, sizeof(RecordHeader));
   return out.subspan(sizeof(RecordHeader));
 }
@@ -43,6 +43,60 @@ bool FlightRecordQueue::pushThumbnail(std::int64_t timestamp_ns, ImageRecord hea
   }
   ring_.commit();
   return true;
+}
+
+void FlightRecordQueue::pushTeachFrame(std::int64_t timestamp_ns, std::uint64_t sequence,
+                                       std::uint64_t selection_index, double distance_m,
+                                       const core::ImageView& image,
+                                       std::span<const float> change_vector,
+                                       int thumbnail_step) noexcept {
+  ImageRecord head;
+  head.sequence = sequence;
+  head.phase = RecordPhase::kTeach;
+  head.distance_m = distance_m;
+  (void)pushThumbnail(timestamp_ns, head, image, thumbnail_step);
+  if (!change_vector.empty()) {
+    VectorRecord vector;
+    vector.selection_index = selection_index;
+    vector.distance_m = distance_m;
+    vector.phase = RecordPhase::kTeach;
+    (void)pushVector(RecordType::kChangeVector, timestamp_ns, vector, change_vector);
+  }
+}
+
+void FlightRecordQueue::pushReplayFrame(const msg::DriftEstimate& estimate, std::uint64_t sequence,
+                                        const core::ImageView& image,
+                                        std::span<const float> change_vector,
+                                        std::span<const double> shift_vector,
+                                        std::span<const float> floor_vector,
+                                        int thumbnail_step) noexcept {
+  if (estimate.use == msg::FrameUse::kNotRunning) {
+    return;
+  }
+  (void)push(estimate);
+  if (estimate.use == msg::FrameUse::kSkipped || estimate.use == msg::FrameUse::kRefused) {
+    return;
+  }
+  ImageRecord head;
+  head.sequence = sequence;
+  head.phase = RecordPhase::kReplay;
+  head.distance_m = estimate.distance_m;
+  (void)pushThumbnail(estimate.timestamp_ns, head, image, thumbnail_step);
+  if (estimate.use != msg::FrameUse::kPushed || estimate.status == msg::EstimateStatus::kFilling) {
+    return;
+  }
+  VectorRecord vector;
+  vector.selection_index = estimate.selection_index;
+  vector.teach_index = estimate.teach_index;
+  vector.distance_m = estimate.distance_m;
+  vector.phase = RecordPhase::kReplay;
+  (void)pushVector(RecordType::kChangeVector, estimate.timestamp_ns, vector, change_vector);
+  vector.first_index = -static_cast<std::int32_t>(shift_vector.size() / 2);
+  (void)pushVector(RecordType::kShiftVector, estimate.timestamp_ns, vector, shift_vector);
+  vector.first_index = 0;
+  if (estimate.ground_valid && !floor_vector.empty()) {
+    (void)pushVector(RecordType::kFloorVector, estimate.timestamp_ns, vector, floor_vector);
+  }
 }
 
 }  // namespace divsnav::log

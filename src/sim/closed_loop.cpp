@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <optional>
 
@@ -99,6 +100,61 @@ struct Rig {
   double timeS() const { return static_cast<double>(robot.timeNs()) * 1e-9; }
 };
 
+/// A traversal's flight log (TraversalOptions::flight_log): the records divsd's threads queue,
+/// through the same queue and encoding, plus the ground truth, written after every control
+/// period. Off (every call a no-op) without a file.
+class SimFlightLog {
+ public:
+  explicit SimFlightLog(const TraversalOptions& options)
+      : file_(options.flight_log),
+        thumbnail_step_(options.thumbnail_step),
+        queue_(options.flight_log != nullptr ? std::size_t{8} << 20 : 64) {
+    queue_.setTimeOffset(options.log_time_offset_ns);
+  }
+  [[nodiscard]] bool on() const { return file_ != nullptr; }
+  [[nodiscard]] log::FlightRecordQueue& queue() { return queue_; }
+  [[nodiscard]] int thumbnailStep() const { return thumbnail_step_; }
+
+  void mode(std::int64_t time_ns, msg::Mode from, msg::Mode to, const char* reason) {
+    if (!on()) {
+      return;
+    }
+    msg::ModeChange m;
+    m.timestamp_ns = time_ns;
+    m.from = from;
+    m.to = to;
+    std::strncpy(m.reason, reason, sizeof m.reason - 1);
+    (void)queue_.push(m);
+  }
+  /// One control period: the odometry, the command and its set-point, the ground truth.
+  void period(const Rig& rig, const msg::VelocityCommand& command, const msg::GroundTruth& truth) {
+    if (!on()) {
+      return;
+    }
+    (void)queue_.push(rig.odometry);
+    (void)queue_.push(command);
+    (void)queue_.push(rig.sender.lastSetpoint());
+    (void)queue_.push(truth);
+  }
+  /// Writes what is queued. \param[out] error the file's failure.
+  [[nodiscard]] bool flush(std::string* error) {
+    std::span<const std::byte> record;
+    while (on() && queue_.peek(record)) {
+      if (auto e = file_->write(record)) {
+        *error = "flight log: " + *e;
+        return false;
+      }
+      queue_.pop();
+    }
+    return true;
+  }
+
+ private:
+  log::FlightLogFile* file_;
+  int thumbnail_step_;
+  log::FlightRecordQueue queue_;
+};
+
 RobotConfig replayRobot(const Scenario& s) {
   RobotConfig r = s.robot;
   r.left_radius_error += s.replay_wheel_radius_error - 0.5 * s.replay_wheel_radius_difference;
@@ -138,6 +194,7 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
   Operator op(s, msg::Pose2{});
   bool started = false;
   msg::Twist command;
+  SimFlightLog flight(options);
   const double timeout_s = 5.0 + 4.0 * length / s.teach_speed_mps;
   while (rig.timeS() < timeout_s) {
     rig.advance();
@@ -157,6 +214,12 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
           ++result.selected_frames;
           const auto& route = recorder.route();
           const std::size_t i = route.profileSize() - 1;
+          flight.queue().pushTeachFrame(input->meta.timestamp_ns, input->meta.sequence, i,
+                                        route.profileDistance_m()[i], input->image,
+                                        r == nav::TeachFrameResult::kVector
+                                            ? recorder.stream().changeVector()
+                                            : std::span<const float>{},
+                                        flight.thumbnailStep());
           const msg::Pose2 pose = route.pose(i);
           if (writer.isOpen() &&
               !writer.write(frame.image,
@@ -176,8 +239,17 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
       recorder.start(odo);
       result.start_pose = truth;
       started = true;
+      flight.mode(rig.robot.timeNs(), msg::Mode::kIdle, msg::Mode::kTeaching, "teach start");
     }
     rig.send(command);
+    msg::GroundTruth truth_record;
+    truth_record.timestamp_ns = rig.robot.timeNs();
+    truth_record.pose = truth;
+    truth_record.taught_pose = truth;
+    flight.period(rig, {rig.robot.timeNs(), command, msg::CommandSource::kOperator}, truth_record);
+    if (!flight.flush(error)) {
+      return std::nullopt;
+    }
     if (started) {
       PathRow row;
       row.t_s = rig.timeS();
@@ -197,6 +269,11 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
   }
   if (!op.done()) {
     *error = "teach: the operator did not reach the end of the route in time";
+    return std::nullopt;
+  }
+  result.end_time_ns = rig.robot.timeNs();
+  flight.mode(result.end_time_ns, msg::Mode::kTeaching, msg::Mode::kIdle, "teach stop");
+  if (!flight.flush(error)) {
     return std::nullopt;
   }
   result.duration_s = result.rows.empty() ? 0.0 : result.rows.back().t_s - result.rows.front().t_s;
@@ -312,6 +389,7 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
   bool started = false;
   msg::Odometry origin;
   PathRow last;
+  SimFlightLog flight(options);
   const double timeout_s = 2.0 + s.timeout_factor * std::max(teach.duration_s, 1.0);
   while (rig.timeS() < timeout_s) {
     rig.advance();
@@ -328,6 +406,7 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
       }
       origin = odo;
       started = true;
+      flight.mode(rig.robot.timeNs(), msg::Mode::kIdle, msg::Mode::kReplaying, "replay start");
     }
     if (fault != SimCamera::Fault::kNone && rig.camera.fault() == SimCamera::Fault::kNone &&
         odo.distance_m - origin.distance_m >= s.replay_camera_fault_after_m) {
@@ -339,6 +418,12 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
       const std::optional<nav::FrameInput> input = rig.frameInput(frame);
       const nav::ReplayFrameInfo info = input ? controller.onFrame(*input) : nav::ReplayFrameInfo{};
       const msg::DriftEstimate& estimate = controller.lastEstimate();
+      if (input) {
+        flight.queue().pushReplayFrame(estimate, input->meta.sequence, input->image,
+                                       controller.estimator().stream().changeVector(),
+                                       controller.shiftVector(), controller.ground().vector(),
+                                       flight.thumbnailStep());
+      }
       if (info.low_confidence && result.low_confidence_at_m < 0.0) {
         result.low_confidence_at_m = estimate.distance_m;
       }
@@ -383,10 +468,26 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
     row.lateral_error_m = p.lateral_m;
     row.heading_error_deg = nav::wrapAngle(row.truth.theta_rad - p.on_path.theta_rad) * kDegPerRad;
     result.rows.push_back(row);
+    msg::GroundTruth truth;
+    truth.timestamp_ns = rig.robot.timeNs();
+    truth.pose = row.truth;
+    truth.taught_pose = row.teach;
+    truth.lateral_error_m = row.lateral_error_m;
+    truth.heading_error_deg = row.heading_error_deg;
+    truth.replay = true;
+    flight.period(rig, {rig.robot.timeNs(), command, msg::CommandSource::kReplay}, truth);
+    if (!flight.flush(error)) {
+      return std::nullopt;
+    }
     if (controller.finished() && stopped(rig.robot)) {
       result.completed = true;
       break;
     }
+  }
+  flight.mode(rig.robot.timeNs(), msg::Mode::kReplaying, msg::Mode::kIdle,
+              result.completed ? "the route's end was reached" : "timeout");
+  if (!flight.flush(error)) {
+    return std::nullopt;
   }
   result.duration_s = rig.timeS();
   result.maneuvers = controller.maneuverCount();

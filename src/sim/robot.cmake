@@ -20,5 +20,6 @@ add_library(divsnav_sim_robot STATIC
 target_include_directories(divsnav_sim_robot PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_sim_robot
   PUBLIC divsnav_nav divsnav_sim_world divsnav_firmware_model divsnav_hw_drive_base divsnav_core
+         divsnav_flight_log
   PRIVATE divsnav_config divsnav_common divsnav_sequence_folder divsnav_warnings opencv_core opencv_imgproc opencv_imgcodecs)
 target_link_libraries(divsnav_sim_robot PRIVATE nlohmann_json::nlohmann_json)

@@ -158,6 +158,11 @@ TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
   }
   ASSERT_TRUE(
       queue.pushThumbnail(12'000, ImageRecord{}, core::ImageView{frame.data(), 64, 48, 64}, 4));
+  msg::GroundTruth truth;
+  truth.timestamp_ns = 13'000;
+  truth.lateral_error_m = -0.125;
+  truth.replay = true;
+  ASSERT_TRUE(queue.push(truth));
   // AND a malformed record (sizes that disagree) among them
   std::vector<std::byte> bad = makeRecord(msg::Odometry{});
   bad.pop_back();
@@ -170,7 +175,7 @@ TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
   ASSERT_FALSE(file.close());
   // THEN the file has one channel per type, each with its schema, and the values written
   const ReadBack r = readBack(path);
-  EXPECT_EQ(r.statistics_messages, 12u);
+  EXPECT_EQ(r.statistics_messages, 13u);
   for (const RecordType type : allRecordTypes()) {
     const ChannelDescription* channel = channelOf(type);
     ASSERT_NE(channel, nullptr);
@@ -221,10 +226,36 @@ TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
   tjDestroy(decoder);
   EXPECT_EQ(width, 16);
   EXPECT_EQ(height, 12);
+  EXPECT_EQ(r.by_topic.at("/sim/ground_truth")[0]["lateral_error_m"], -0.125);
+  EXPECT_EQ(r.by_topic.at("/sim/ground_truth")[0]["phase"], "replay");
   // AND the metadata is there
   ASSERT_EQ(r.metadata.size(), 1u);
   EXPECT_EQ(r.metadata[0].name, "divsd");
   EXPECT_EQ(r.metadata[0].metadata.at("version"), "test");
+}
+
+TEST(FlightRecordQueue, ATimeOffsetShiftsTheRecordAndTheMessageTime) {
+  // GIVEN a queue whose records are shifted by 5 s (a replay logged after its teach)
+  FlightRecordQueue queue(4096);
+  queue.setTimeOffset(5'000'000'000);
+  ASSERT_TRUE(queue.push(msg::Odometry{1'000, 0.5, {}}));
+  const std::vector<float> values{1.0F};
+  ASSERT_TRUE(
+      queue.pushVector(RecordType::kChangeVector, 2'000, VectorRecord{}, std::span(values)));
+  // THEN both the record's time and the message's own timestamp_ns moved
+  std::span<const std::byte> record;
+  ASSERT_TRUE(queue.peek(record));
+  RecordHeader header;
+  std::memcpy(&header, record.data(), sizeof header);
+  msg::Odometry odo;
+  std::memcpy(&odo, record.data() + sizeof header, sizeof odo);
+  EXPECT_EQ(header.timestamp_ns, 5'000'001'000);
+  EXPECT_EQ(odo.timestamp_ns, 5'000'001'000);
+  EXPECT_EQ(odo.distance_m, 0.5);
+  queue.pop();
+  ASSERT_TRUE(queue.peek(record));
+  std::memcpy(&header, record.data(), sizeof header);
+  EXPECT_EQ(header.timestamp_ns, 5'000'002'000);
 }
 
 TEST(FlightRecordQueue, AFullQueueDropsAndCountsNeverBlocks) {

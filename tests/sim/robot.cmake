@@ -45,6 +45,19 @@ add_test(NAME divs_sim.unwritable_output_exits_2
   COMMAND sh -c "rm -rf \"$2\" && mkdir -p \"$2/likelihood.png\" && { \"$0\" run \"$1\" --out \"$2\" >/dev/null 2>\"$2.err\"; s=$?; cat \"$2.err\"; test $s -eq 2 && test $(wc -l < \"$2.err\") -eq 1 && grep -q 'likelihood.png: .*Is a directory' \"$2.err\" && test -z \"$(find \"$2\" -name '*.tmp.*')\"; }"
           $<TARGET_FILE:divs-sim> ${PROJECT_SOURCE_DIR}/config/scenarios/corridor_demo.toml
           ${CMAKE_CURRENT_BINARY_DIR}/unwritable_output_out)
+# divs-sim run writes log.mcap, the flight log divsd writes plus the ground truth; the
+# independent reader (@mcap/core, tests/log/check_flight_log.cjs) opens it.
+find_program(DIVSNAV_NODE_FOR_SIM NAMES node nodejs)
+if(NOT DIVSNAV_NODE_FOR_SIM)
+  set(DIVSNAV_NODE_FOR_SIM node)
+endif()
+add_test(NAME divs_sim.log_mcap_opens_in_the_independent_reader
+  COMMAND sh -c "rm -rf \"$2\" && \"$0\" run \"$1\" --out \"$2\" >/dev/null && \"$3\" \"$4\" \"$5\" \"$2/log.mcap\" > \"$2/check.json\"; s=$?; cat \"$2/check.json\"; test $s -eq 0 && for t in /odometry /divs/drift_estimate /divs/change_vector /divs/shift_vector /camera/thumbnail /control/velocity_command /control/wheel_setpoint /daemon/mode /sim/ground_truth; do grep -q \"\\\"$t\\\":[1-9]\" \"$2/check.json\" || { echo \"no messages on $t\"; exit 1; }; done && test -z \"$(find \"$2\" -name '*.tmp.*')\""
+          $<TARGET_FILE:divs-sim> ${PROJECT_SOURCE_DIR}/tests/daemon/scenarios/short_corridor.toml
+          ${CMAKE_CURRENT_BINARY_DIR}/log_mcap_out ${DIVSNAV_NODE_FOR_SIM}
+          ${PROJECT_SOURCE_DIR}/tests/log/check_flight_log.cjs ${CMAKE_BINARY_DIR}/node)
+set_tests_properties(divs_sim.log_mcap_opens_in_the_independent_reader PROPERTIES LABELS sim
+                     TIMEOUT 300)
 set_tests_properties(divs_sim.bad_scenario_exits_2 divs_sim.missing_scenario_exits_2
                      divs_sim.bad_option_exits_2 divs_sim.bad_seeds_exit_2 divs_sim.bad_modes_exit_2
                      divs_sim.camera_key_in_control_exits_2 divs_sim.unwritable_output_exits_2

@@ -6,12 +6,15 @@
 //   divs-sim fig8 SCENARIO.toml --out DIR [--save-frames]
 //
 // Bad input (scenario, options, unwritable folders) prints one line and exits with status 2.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <iostream>
 #include <mutex>
@@ -102,14 +105,48 @@ int runScenario(const std::string& file, const std::string& out, bool save_frame
     teach_options.save_frames_dir = out + "/teach";
     replay_options.save_frames_dir = out + "/replay";
   }
+  // The same flight log divsd writes (one file: the replay's times follow the teach's), under a
+  // temporary name until it is complete.
+  const std::string log_path = out + "/log.mcap";
+  const std::string log_partial = log_path + ".tmp." + std::to_string(getpid());
+  struct RemovePartial {
+    std::string path;
+    ~RemovePartial() {
+      std::error_code ec;
+      std::filesystem::remove(path, ec);
+    }
+  } remove_partial{log_partial};
+  divsnav::log::FlightLogFile flight_log;
+  {
+    std::ifstream in(file);
+    std::ostringstream text;
+    text << in.rdbuf();
+    const divsnav::log::FlightLogMetadata metadata = {
+        {"divs-sim", {{"program", "divs-sim"}, {"scenario", scenario->name}}},
+        {"scenario", {{"scenario.toml", text.str()}}}};
+    if (auto e = flight_log.open(log_partial, metadata)) {
+      return fail(*e);
+    }
+  }
+  teach_options.flight_log = &flight_log;
+  replay_options.flight_log = &flight_log;
   std::optional<TeachResult> teach = ClosedLoop::teach(*scenario, *world, teach_options, &error);
   if (!teach) {
     return fail(error, kExitFailure);
   }
+  replay_options.log_time_offset_ns = teach->end_time_ns + 1'000'000'000;
   std::optional<ReplayResult> replay =
       ClosedLoop::replay(*scenario, *world, *teach, replay_options, &error);
   if (!replay) {
     return fail(error, kExitFailure);
+  }
+  if (auto e = flight_log.close()) {
+    return fail(*e);
+  }
+  std::error_code rename_error;
+  std::filesystem::rename(log_partial, log_path, rename_error);
+  if (rename_error) {
+    return fail(log_path + ": " + rename_error.message());
   }
   const RunMetrics metrics = ClosedLoop::metrics(*teach, *replay);
   const std::string mode_name(divsnav::nav::toString(scenario->nav.mode));
@@ -133,8 +170,10 @@ int runScenario(const std::string& file, const std::string& out, bool save_frame
       metrics.final_heading_error_deg, metrics.final_along_track_error_m,
       metrics.max_lateral_error_m, metrics.mean_abs_lateral_error_m, metrics.estimates,
       metrics.maneuvers, seconds(t0));
-  std::printf("wrote %s/{metrics.json,path.csv,estimates.csv,paths.png,shift.png,likelihood.png}\n",
-              out.c_str());
+  std::printf(
+      "wrote "
+      "%s/{metrics.json,path.csv,estimates.csv,paths.png,shift.png,likelihood.png,log.mcap}\n",
+      out.c_str());
   return 0;
 }
 

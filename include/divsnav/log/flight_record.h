@@ -32,6 +32,7 @@ enum class RecordType : std::uint16_t {
   kShiftVector,      ///< VectorRecord + double[count]: a shift vector S(−m) … S(m)
   kFloorVector,      ///< VectorRecord + float[count]: a floor (ground) profile
   kFrameThumbnail,   ///< ImageRecord + mono8 pixels: a selected camera frame, downsampled
+  kGroundTruth,      ///< msg::GroundTruth (the simulator's)
 };
 
 /// \brief Every record starts with this.
@@ -92,6 +93,9 @@ struct RecordTypeOf<msg::LoopTiming> : std::integral_constant<RecordType, Record
 template <>
 struct RecordTypeOf<msg::CanFrameRecord>
     : std::integral_constant<RecordType, RecordType::kCanFrame> {};
+template <>
+struct RecordTypeOf<msg::GroundTruth>
+    : std::integral_constant<RecordType, RecordType::kGroundTruth> {};
 
 /// \brief The real-time side of the flight recorder: one per producer thread (it wraps an SPSC
 /// ring). Every push is wait-free and allocation-free; a push that finds the ring full drops
@@ -110,10 +114,16 @@ class FlightRecordQueue {
     if (out.empty()) {
       return false;
     }
-    std::memcpy(out.data(), &message, sizeof(T));
+    T shifted = message;
+    shifted.timestamp_ns += time_offset_ns_;
+    std::memcpy(out.data(), &shifted, sizeof(T));
     ring_.commit();
     return true;
   }
+
+  /// \brief Added to the time of every record pushed from now on (the simulator's replay,
+  /// whose clock starts at zero again, follows its teach in one log). Producer thread.
+  void setTimeOffset(std::int64_t offset_ns) noexcept { time_offset_ns_ = offset_ns; }
 
   /// \brief Queues a vector record (kChangeVector, kFloorVector: float; kShiftVector: double).
   template <typename Value>
@@ -138,6 +148,22 @@ class FlightRecordQueue {
   bool pushThumbnail(std::int64_t timestamp_ns, ImageRecord head, const core::ImageView& frame,
                      int step) noexcept;
 
+  /// \brief The records of one selected teach frame (divsd's estimation thread and divs-sim
+  /// queue the same): its thumbnail and, when it has one, its change vector. Producer thread.
+  /// \param[in] change_vector empty: the frame has none (the stream is filling, a turn).
+  void pushTeachFrame(std::int64_t timestamp_ns, std::uint64_t sequence,
+                      std::uint64_t selection_index, double distance_m,
+                      const core::ImageView& image, std::span<const float> change_vector,
+                      int thumbnail_step) noexcept;
+  /// \brief The records of one replay frame: the estimation stage's message; for a selected
+  /// frame its thumbnail; for an estimate its change, shift (S(−m) … S(m)) and floor vectors.
+  /// Nothing while no replay runs. Producer thread.
+  /// \param[in] floor_vector empty: no floor comparison came with the estimate.
+  void pushReplayFrame(const msg::DriftEstimate& estimate, std::uint64_t sequence,
+                       const core::ImageView& image, std::span<const float> change_vector,
+                       std::span<const double> shift_vector, std::span<const float> floor_vector,
+                       int thumbnail_step) noexcept;
+
   /// \brief Records dropped because the ring was full, since construction. Any thread.
   [[nodiscard]] std::uint64_t dropped() const noexcept {
     return dropped_.load(std::memory_order_relaxed);
@@ -156,6 +182,7 @@ class FlightRecordQueue {
 
   pipeline::SpscByteRing ring_;
   std::atomic<std::uint64_t> dropped_{0};
+  std::int64_t time_offset_ns_ = 0;
 };
 
 }  // namespace divsnav::log

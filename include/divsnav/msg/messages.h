@@ -141,6 +141,17 @@ struct CanFrameRecord {
   std::uint8_t data[8] = {};
 };
 
+/// \brief The simulator's ground truth at one control tick (divs-sim's flight log only).
+struct GroundTruth {
+  static constexpr std::string_view kTopic = "/sim/ground_truth";
+  std::int64_t timestamp_ns = 0;
+  Pose2 pose;                      ///< true pose, world frame
+  Pose2 taught_pose;               ///< nearest pose of the taught path (replay), world frame
+  double lateral_error_m = 0.0;    ///< signed distance to the taught path, + = left (replay)
+  double heading_error_deg = 0.0;  ///< heading minus the taught heading there (replay)
+  bool replay = false;             ///< false: the teach
+};
+
 /// \brief The daemon's modes (DESIGN.md §4, `status --json` key `mode`).
 enum class Mode : std::uint8_t { kIdle, kTeaching, kReplaying, kPaused, kFault };
 

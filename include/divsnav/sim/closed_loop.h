@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "divsnav/log/flight_log.h"
 #include "divsnav/msg/messages.h"
 #include "divsnav/nav/nav_types.h"
 #include "divsnav/nav/replay_controller.h"
@@ -44,6 +45,12 @@ struct EstimateRow {
 struct TraversalOptions {
   std::string save_frames_dir;  ///< non-empty: write selected frames + odometry.csv here
   bool keep_shift_vectors = true;
+  /// Non-null: the traversal's flight log goes into this open file, as divsd's would (mode
+  /// changes, odometry, commands, set-points, estimates, vectors, thumbnails) plus the ground
+  /// truth; times shifted by log_time_offset_ns (a replay after its teach in one log).
+  log::FlightLogFile* flight_log = nullptr;
+  std::int64_t log_time_offset_ns = 0;
+  int thumbnail_step = 4;  ///< thumbnails keep every n-th pixel of every n-th row
 };
 
 /// \brief What a teach leaves behind.
@@ -56,6 +63,7 @@ struct TeachResult {
   double duration_s = 0.0;
   std::size_t frames = 0;  ///< camera frames rendered
   std::size_t selected_frames = 0;
+  std::int64_t end_time_ns = 0;  ///< simulated time at its end (the next log's offset)
 };
 
 /// \brief What a replay leaves behind.
