@@ -125,11 +125,11 @@ const Channels& channels() {
             prop("line", intg("")) + prop("kind", str("fault kind")) +
             prop("active", boolean("raised (true) or cleared")) +
             prop("timestamp_ns", intg("ns"), true));
-    out.schemas[6] = objectSchema("divsnav.msg.LoopTiming", "one tick of the command loop",
-                                  ts + prop("wake_late_us", num("us after the deadline")) +
-                                      prop("capture_to_command_us", num("us, 0: no new estimate")) +
-                                      prop("estimation_us", num("us")) +
-                                      prop("overruns", intg("periods missed"), true));
+    out.schemas[6] = objectSchema(
+        "divsnav.msg.LoopTiming", "one tick of the command loop",
+        ts + prop("wake_late_us", num("us after the deadline; < 0: a send between periods")) +
+            prop("capture_to_command_us", num("us, 0: no new estimate")) +
+            prop("estimation_us", num("us")) + prop("overruns", intg("periods missed"), true));
     out.schemas[7] =
         objectSchema("divsnav.msg.CanFrameRecord", "a CAN frame on the bus",
                      ts + prop("id", intg("identifier")) + prop("extended", boolean("29-bit id")) +

@@ -6,6 +6,8 @@
 #include <cerrno>
 #include <map>
 #include <queue>
+#include <set>
+#include <string>
 #include <tuple>
 #include <utility>
 #include <vector>
@@ -104,8 +106,13 @@ std::optional<std::string> mergeInto(std::span<const fs::path> inputs, McapWrite
   }
   ChannelMap channels(writer);
   std::string error;
+  std::set<std::pair<std::string, McapStringMap>> metadata_written;
   for (std::size_t i = 0; i < readers.size(); ++i) {
     for (const McapMetadata& m : readers[i].metadata()) {
+      // Segments of one log each repeat its metadata: the merged file holds each record once.
+      if (!metadata_written.emplace(m.name, m.metadata).second) {
+        continue;
+      }
       if (auto e = writer.addMetadata(m.name, m.metadata)) {
         return e;
       }

@@ -546,6 +546,32 @@ TEST_F(McapTest, MergingThreeFilesKeepsEveryMessageInLogTimeOrder) {
   EXPECT_FALSE(fs::exists(dir_ / (".merged.mcap.tmp." + std::to_string(::getpid()))));
 }
 
+TEST_F(McapTest, MergeKeepsEachDistinctMetadataRecordOnce) {
+  // GIVEN three segments of one log, each starting with the same two metadata records, the last
+  // with one of its own as well
+  std::vector<fs::path> inputs;
+  for (int i = 0; i < 3; ++i) {
+    inputs.push_back(dir_ / ("meta" + std::to_string(i) + ".mcap"));
+    McapWriter writer;
+    ASSERT_FALSE(writer.open(inputs.back()));
+    ASSERT_FALSE(writer.addMetadata("divsd", {{"program", "divsd"}}));
+    ASSERT_FALSE(writer.addMetadata("config", {{"divsd.toml", "[log]\n"}}));
+    if (i == 2) {
+      ASSERT_FALSE(writer.addMetadata("config", {{"divsd.toml", "[loop]\n"}}));
+    }
+    ASSERT_FALSE(writer.close());
+  }
+  // WHEN they are merged
+  ASSERT_FALSE(mergeMcapFiles(inputs, dir_ / "meta-merged.mcap"));
+  // THEN each distinct record is there once, in the order first seen
+  McapReader reader;
+  ASSERT_FALSE(reader.open(dir_ / "meta-merged.mcap"));
+  ASSERT_EQ(reader.metadata().size(), 3U);
+  EXPECT_EQ(reader.metadata()[0].name, "divsd");
+  EXPECT_EQ(reader.metadata()[1].metadata.at("divsd.toml"), "[log]\n");
+  EXPECT_EQ(reader.metadata()[2].metadata.at("divsd.toml"), "[loop]\n");
+}
+
 TEST_F(McapTest, MergeSinceKeepsOnlyLaterMessages) {
   const std::vector<fs::path> inputs = {dir_ / "a.mcap", dir_ / "b.mcap"};
   const auto a = sampleMessages(90, 0);

@@ -165,7 +165,8 @@ class McapReader {
 /// message with a log time at or after \a since_ns, in log-time order (equal times: input order,
 /// then file order), each with its sequence number and times. Channels with the same topic,
 /// message encoding and schema (name, encoding, data) become one channel; the first input's
-/// channel metadata is kept. Every Metadata record is copied. \a output is written to a
+/// channel metadata is kept. Every Metadata record is copied once (identical ones, as the
+/// segments of one log repeat them, only once). \a output is written to a
 /// temporary file beside it and renamed into place only when complete (fsynced): a failure
 /// leaves no partial \a output. Not real-time safe.
 /// \return an error sentence (naming the input or output at fault); nullopt on success.

@@ -122,8 +122,9 @@ struct WheelSetpoint {
 /// \brief One tick of the fixed-rate command loop, as the flight recorder logs it.
 struct LoopTiming {
   static constexpr std::string_view kTopic = "/daemon/loop_timing";
-  std::int64_t timestamp_ns = 0;           ///< the tick's deadline
-  std::int64_t wake_late_ns = 0;           ///< how late the loop woke after its deadline
+  std::int64_t timestamp_ns = 0;  ///< the tick's deadline
+  std::int64_t wake_late_ns = 0;  ///< how late the loop woke after its deadline (< 0: a send
+                                  ///< between periods, for a new estimate)
   std::int64_t capture_to_command_ns = 0;  ///< frame receipt → the command it led to (0: none)
   std::int64_t estimation_ns = 0;          ///< the estimation stage's wall time for it (0: none)
   std::uint32_t overruns = 0;              ///< periods missed before this tick
