@@ -65,6 +65,8 @@ target_link_libraries(divsnav_daemon_sim PUBLIC divsnav_daemon divsnav_sim_live
                                          PRIVATE divsnav_warnings)
 
 add_executable(divsd divsd_main.cpp)
+# The version the flight log's metadata names.
+target_compile_definitions(divsd PRIVATE DIVSNAV_VERSION="${PROJECT_VERSION}")
 target_link_libraries(divsd PRIVATE divsnav_daemon divsnav_daemon_sim divsnav_daemon_config
   divsnav_hw_camera divsnav_hw_socketcan divsnav_hw_button divsnav_warnings CLI11::CLI11
   spdlog::spdlog PkgConfig::LIBSYSTEMD Threads::Threads)

@@ -124,8 +124,10 @@ daemon::DaemonSettings settingsFrom(const daemon::DaemonConfig& c) {
   s.flight_log.quota_bytes = static_cast<std::uint64_t>(c.log.quota_mb * 1024.0 * 1024.0);
   s.flight_log.segment_ns = static_cast<std::int64_t>(c.log.segment_s * 1e9);
   s.flight_log.thumbnail_step = c.log.thumbnail_step;
-  s.flight_log.metadata = {{"divsd", {{"program", "divsd"}, {"format", "divsnav flight log 1"}}},
-                           {"config", {{"divsd.toml", daemon::printDaemonConfig(c)}}}};
+  s.flight_log.metadata = {
+      {"divsd",
+       {{"program", "divsd"}, {"version", DIVSNAV_VERSION}, {"format", "divsnav flight log 1"}}},
+      {"config", {{"divsd.toml", daemon::printDaemonConfig(c)}}}};
   s.autostart.enabled = c.autostart.enabled;
   s.autostart.route = c.autostart.route;
   s.autostart.delay_s = c.autostart.delay_s;

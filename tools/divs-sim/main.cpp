@@ -122,7 +122,10 @@ int runScenario(const std::string& file, const std::string& out, bool save_frame
     std::ostringstream text;
     text << in.rdbuf();
     const divsnav::log::FlightLogMetadata metadata = {
-        {"divs-sim", {{"program", "divs-sim"}, {"scenario", scenario->name}}},
+        {"divs-sim",
+         {{"program", "divs-sim"},
+          {"format", "divsnav flight log 1"},
+          {"scenario", scenario->name}}},
         {"scenario", {{"scenario.toml", text.str()}}}};
     if (auto e = flight_log.open(log_partial, metadata)) {
       return fail(*e);
