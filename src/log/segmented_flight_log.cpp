@@ -1,3 +1,6 @@
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <charconv>
 #include <ctime>
@@ -5,6 +8,7 @@
 #include <system_error>
 
 #include "divsnav/log/flight_log.h"
+#include "divsnav/log/mcap_reader.h"
 
 namespace divsnav::log {
 namespace fs = std::filesystem;
@@ -38,6 +42,15 @@ std::string wallStamp() {
   char buffer[32];
   (void)std::strftime(buffer, sizeof buffer, "%Y%m%dT%H%M%SZ", &tm);
   return buffer;
+}
+
+// fsync of a directory (its entries: a rename), best effort.
+void syncDirectory(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd >= 0) {
+    (void)::fsync(fd);
+    (void)::close(fd);
+  }
 }
 
 }  // namespace
@@ -99,6 +112,7 @@ struct SegmentedFlightLog::State {
       fail("cannot rename " + open_path.string() + ": " + ec.message(), now_ns);
       return;
     }
+    syncDirectory(options.directory);  // the rename survives a power loss too
     open_path.clear();
     status.writing = false;
     status.error.clear();
@@ -176,9 +190,21 @@ std::optional<std::string> SegmentedFlightLog::open(const SegmentedFlightLogOpti
   s.status = FlightLogStatus{};
   s.next_number = 0;
   for (fs::directory_iterator it(options.directory, ec), end; !ec && it != end; it.increment(ec)) {
-    if (segmentNumber(it->path(), kOpen)) {
-      std::error_code remove_ec;
-      fs::remove(it->path(), remove_ec);  // a crash's open segment: no footer, unreadable
+    if (const auto crashed = segmentNumber(it->path(), kOpen)) {
+      // A crash's open segment. Complete (the crash came between its footer and its rename):
+      // it is a finalized segment. Otherwise (no footer) no reader would take it: it goes.
+      std::error_code file_ec;
+      McapReader reader;
+      McapReaderOptions quick;
+      quick.verify_data_section_crc = false;
+      if (!reader.open(it->path(), quick)) {
+        fs::path final_path = it->path();
+        final_path.replace_extension();
+        fs::rename(it->path(), final_path, file_ec);
+        s.next_number = std::max(s.next_number, *crashed + 1);
+      } else {
+        fs::remove(it->path(), file_ec);
+      }
     } else if (const auto n = segmentNumber(it->path(), kFinalized)) {
       s.next_number = std::max(s.next_number, *n + 1);
     }

@@ -289,8 +289,15 @@ std::vector<std::string> names(const std::vector<fs::path>& paths) {
 
 TEST(SegmentedFlightLog, RotatesIntoFinalizedSegmentsEachReadableAlone) {
   TempDir dir;
-  // GIVEN a log whose segments last 1 s, and a segment a crash left open
+  // GIVEN a log whose segments last 1 s, a segment a crash left open (no footer), and one the
+  // crash caught between its footer and its rename
   { std::ofstream(dir.path() / "divsd-00000007-20261221T000000Z.mcap.open") << "no footer"; }
+  {
+    FlightLogFile complete;
+    ASSERT_FALSE(complete.open(dir.path() / "divsd-00000006-20261221T000000Z.mcap.open", {}));
+    ASSERT_FALSE(complete.write(makeRecord(msg::Odometry{-5, 0.0, {}})));
+    ASSERT_FALSE(complete.close());
+  }
   SegmentedFlightLog log;
   ASSERT_FALSE(log.open(segmentOptions(dir.path()), {{"divsd", {{"k", "v"}}}}, 0));
   // WHEN 3.5 s of odometry at 100 Hz is written
@@ -299,11 +306,18 @@ TEST(SegmentedFlightLog, RotatesIntoFinalizedSegmentsEachReadableAlone) {
     log.write(makeRecord(msg::Odometry{t, 0.01 * k, {}}), t);
   }
   EXPECT_TRUE(log.status().writing);
-  const std::vector<fs::path> segments = log.finalize(3'500'000'000);
-  // THEN the crash's open segment is gone, and four finalized segments hold every message once,
-  // numbered after it, each a complete file with the metadata
+  std::vector<fs::path> segments = log.finalize(3'500'000'000);
+  // THEN the crash's unreadable segment is gone, its complete one kept as a finalized segment,
+  // and four new finalized segments hold every message once, numbered after them, each a
+  // complete file with the metadata
   EXPECT_FALSE(fs::exists(dir.path() / "divsd-00000007-20261221T000000Z.mcap.open"));
-  ASSERT_EQ(segments.size(), 4u) << ::testing::PrintToString(names(segments));
+  EXPECT_FALSE(fs::exists(dir.path() / "divsd-00000006-20261221T000000Z.mcap.open"));
+  ASSERT_EQ(segments.size(), 5u) << ::testing::PrintToString(names(segments));
+  EXPECT_EQ(segments.front().filename(), "divsd-00000006-20261221T000000Z.mcap");
+  EXPECT_EQ(readBack(segments.front()).by_topic.at("/odometry").size(), 1u);
+  segments.erase(segments.begin());
+  EXPECT_NE(segments.front().filename().string().find("divsd-00000007-"), std::string::npos)
+      << "numbered after the kept one (the removed one's number is free again)";
   std::size_t total = 0;
   double last_distance = -1.0;
   for (const fs::path& p : segments) {
@@ -318,7 +332,7 @@ TEST(SegmentedFlightLog, RotatesIntoFinalizedSegmentsEachReadableAlone) {
   }
   EXPECT_EQ(total, 350u);
   EXPECT_EQ(log.status().messages, 350u);
-  EXPECT_EQ(log.status().segments, 4u);
+  EXPECT_EQ(log.status().segments, 5u);
   // AND no open segment is left behind after finalize
   for (const auto& entry : fs::directory_iterator(dir.path())) {
     EXPECT_EQ(entry.path().extension(), ".mcap") << entry.path();

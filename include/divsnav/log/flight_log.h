@@ -120,7 +120,8 @@ class SegmentedFlightLog {
   SegmentedFlightLog(const SegmentedFlightLog&) = delete;
   SegmentedFlightLog& operator=(const SegmentedFlightLog&) = delete;
 
-  /// \brief Creates the directory if need be, removes segments a crash left open, and starts.
+  /// \brief Creates the directory if need be, takes over the segments a crash left open
+  /// (finalized ones are renamed *.mcap, the others, unreadable, removed), and starts.
   /// \param[in] metadata written at the start of every segment.
   /// \return an error sentence when the directory is unusable (nothing is written then).
   [[nodiscard]] std::optional<std::string> open(const SegmentedFlightLogOptions& options,
