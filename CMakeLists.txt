@@ -54,7 +54,7 @@ include(GNUInstallDirs)
 # Areas, in dependency order. An area joins the build when its directory has a CMakeLists.txt.
 set(DIVSNAV_AREAS
   firmware_iface
-  src/core src/common src/log src/pipeline src/config src/nav src/hardware src/sim src/daemon
+  src/core src/common src/log src/review src/pipeline src/config src/nav src/hardware src/sim src/daemon
   tools
   tests)
 foreach(area IN LISTS DIVSNAV_AREAS)

@@ -1,0 +1,154 @@
+#pragma once
+
+// A flight log (divsnav's MCAP file of JSON channels, src/log/flight_log_json.cpp) loaded into
+// plain series for the review report: the teach and replay segments (split by /daemon/mode),
+// each with its odometry, estimates, shift vectors, thumbnails, commands and ground truth; the
+// modes and faults against time; loop-timing samples; message counts per channel. High-rate
+// channels that the report only counts (/can/frames, /control/wheel_setpoint) are counted,
+// not kept, so an hour's log loads in bounded memory.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace divsnav::review {
+
+/// \brief A planar pose: metres, radians counter-clockwise.
+struct PlanarPose {
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double theta_rad = 0.0;
+};
+
+struct OdometrySample {
+  std::int64_t timestamp_ns = 0;
+  double distance_m = 0.0;  ///< since the segment's first odometry
+  PlanarPose pose;          ///< relative to the segment's first odometry pose
+};
+
+/// \brief One /divs/drift_estimate message (replay).
+struct EstimateSample {
+  std::int64_t timestamp_ns = 0;
+  bool is_estimate = false;  ///< status "estimate"
+  std::string use;
+  int shift_columns = 0;
+  int teach_index = -1;
+  double confidence = 0.0;
+  double delta_theta_deg = 0.0;
+  double delta_y_m = 0.0;
+  double distance_m = 0.0;  ///< since the replay start
+};
+
+/// \brief One /divs/shift_vector message.
+struct ShiftSample {
+  std::int64_t timestamp_ns = 0;
+  int teach_index = -1;
+  int first_index = 0;  ///< the shift s of values[0], columns
+  double distance_m = 0.0;
+  std::vector<float> values;
+};
+
+/// \brief One /camera/thumbnail message.
+struct ThumbnailSample {
+  std::int64_t timestamp_ns = 0;
+  double distance_m = 0.0;
+  std::int64_t sequence = 0;
+  std::string jpeg_base64;
+};
+
+struct CommandSample {
+  std::int64_t timestamp_ns = 0;
+  double distance_m = 0.0;  ///< segment odometry distance at the command (latest before it)
+  double linear_mps = 0.0;
+  double angular_radps = 0.0;
+  std::string source;
+};
+
+/// \brief One /sim/ground_truth message, world frame.
+struct GroundTruthSample {
+  std::int64_t timestamp_ns = 0;
+  PlanarPose pose;
+  PlanarPose taught_pose;
+  double lateral_error_m = 0.0;
+  double heading_error_deg = 0.0;
+};
+
+/// \brief One teach or one replay: from its /daemon/mode entry (or the first message of its
+/// phase, for a log that starts inside it) to the next mode change out of it (or the log's end).
+struct Segment {
+  enum class Kind : std::uint8_t { kTeach, kReplay };
+  Kind kind = Kind::kTeach;
+  int number = 0;  ///< 1-based, per kind
+  std::int64_t start_ns = 0;
+  std::int64_t end_ns = 0;
+  bool started_in_log = false;  ///< a mode change into it is in the log
+  std::string end_reason;       ///< the mode change that ended it ("" at the log's end)
+  std::vector<OdometrySample> odometry;
+  std::vector<EstimateSample> estimates;
+  std::vector<ShiftSample> shifts;
+  std::vector<ThumbnailSample> thumbnails;
+  std::vector<CommandSample> commands;
+  std::vector<GroundTruthSample> ground_truth;
+  /// Teach: selection_index → timestamp_ns of each teach change vector, and the k-th change
+  /// vector's timestamp in arrival order (for logs whose selection indices are absent).
+  std::map<std::int64_t, std::int64_t> change_vector_ns_by_selection;
+  std::vector<std::int64_t> change_vector_ns;
+  int teach_segment = -1;  ///< replay: index in FlightLogData::segments of the teach before it
+};
+
+struct ModeSpan {
+  std::int64_t start_ns = 0;
+  std::int64_t end_ns = 0;
+  std::string mode;
+  std::string reason;  ///< of the change into it
+};
+
+struct FaultSpan {
+  std::string kind;
+  std::int64_t start_ns = 0;
+  std::int64_t end_ns = 0;  ///< the log's end when never cleared
+  bool cleared = false;
+  std::string message;
+};
+
+/// \brief Everything the report shows.
+struct FlightLogData {
+  std::filesystem::path path;
+  std::string program;  ///< "divs-sim" or "divsd" (the metadata record's name), else ""
+  std::map<std::string, std::map<std::string, std::string>> metadata;
+  std::int64_t start_ns = 0;  ///< first message's log time
+  std::int64_t end_ns = 0;
+  std::uint64_t message_count = 0;
+  std::map<std::string, std::uint64_t> message_counts;  ///< by topic
+  std::vector<Segment> segments;                        ///< in time order
+  std::vector<ModeSpan> modes;
+  std::vector<FaultSpan> faults;
+  std::vector<float> capture_to_command_us;  ///< loop ticks with a new estimate (> 0)
+  std::uint64_t loop_ticks = 0;
+  std::uint64_t loop_overruns = 0;
+  std::uint64_t undecodable_messages = 0;  ///< JSON that did not parse, skipped
+};
+
+/// \brief Called while reading: messages read so far, and the file's message count (0 when
+/// it has no statistics).
+using LoadProgress = std::function<void(std::uint64_t read, std::uint64_t total)>;
+
+/// \brief Opens \a path (a finalized MCAP flight log) and checks it holds flight-log channels.
+/// \return an error sentence (missing file, not MCAP, damaged, no flight-log channel); nullopt
+/// when loadFlightLog() can read it.
+[[nodiscard]] std::optional<std::string> checkFlightLog(const std::filesystem::path& path);
+
+/// \brief Reads every message of \a path into \a out (see the file's comment).
+/// \return an error sentence as checkFlightLog()'s, or the reader's for a damaged chunk.
+[[nodiscard]] std::optional<std::string> loadFlightLog(const std::filesystem::path& path,
+                                                       FlightLogData& out,
+                                                       const LoadProgress& progress = {});
+
+/// \brief The \a p-quantile (0..1, nearest rank) of \a values; 0 when empty.
+[[nodiscard]] double percentile(std::vector<float> values, double p);
+
+}  // namespace divsnav::review

@@ -1,0 +1,26 @@
+#pragma once
+
+// The review report: one self-contained HTML page (inline CSS, inline SVG figures, inline
+// base64 JPEG and PNG images; no network reference) built from a loaded flight log. Figures
+// by element id: fig-paths, fig-shift, fig-likelihood, fig-thumbnails, fig-commands,
+// fig-timeline; the summary table is id "summary" (per replay N, cells
+// replay-N-final-lateral-error-m etc. carry the value in metres/degrees in data-value).
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "divsnav/review/flight_log_data.h"
+
+namespace divsnav::review {
+
+/// \brief The report page for \a data.
+[[nodiscard]] std::string renderReportHtml(const FlightLogData& data);
+
+/// \brief Writes \a content to \a path through a temporary file beside it, renamed into place
+/// when complete: a failure leaves no partial \a path (and no temporary file).
+/// \return an error sentence naming the path; nullopt on success.
+[[nodiscard]] std::optional<std::string> writeFileAtomically(const std::filesystem::path& path,
+                                                             const std::string& content);
+
+}  // namespace divsnav::review

@@ -1,0 +1,256 @@
+// divs-report end to end: divs-sim runs a scenario with an initial offset into a temporary
+// folder, divs-report reads that folder's log.mcap, and the page is checked: every figure by
+// id with plotted elements, thumbnails that decode as JPEG, no network reference, and the
+// summary's final lateral error equal to the one divs-sim computes from its own results
+// (metrics.json). Then bad input: exit status 2, one line on stderr, no index.html.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <turbojpeg.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "divsnav/log/mcap_writer.h"
+#include "divsnav/review/flight_log_data.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string readFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Runs \a command with stdout and stderr to files; the exit status.
+int run(const std::string& command, const fs::path& err_file) {
+  const std::string full =
+      command + " > " + (err_file.string() + ".out") + " 2> " + err_file.string();
+  const int status = std::system(full.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::vector<std::uint8_t> decodeBase64(const std::string& text) {
+  std::vector<std::uint8_t> out;
+  std::uint32_t acc = 0;
+  int bits = 0;
+  for (char c : text) {
+    int v = -1;
+    if (c >= 'A' && c <= 'Z')
+      v = c - 'A';
+    else if (c >= 'a' && c <= 'z')
+      v = c - 'a' + 26;
+    else if (c >= '0' && c <= '9')
+      v = c - '0' + 52;
+    else if (c == '+')
+      v = 62;
+    else if (c == '/')
+      v = 63;
+    else
+      break;  // '=' padding
+    acc = (acc << 6) | static_cast<std::uint32_t>(v);
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out.push_back(static_cast<std::uint8_t>((acc >> bits) & 0xff));
+    }
+  }
+  return out;
+}
+
+/// The element with id="\a id" through its closing tag \a tag.
+std::string element(const std::string& html, const std::string& tag, const std::string& id) {
+  const std::size_t at = html.find("id=\"" + id + "\"");
+  if (at == std::string::npos) {
+    return "";
+  }
+  const std::size_t open = html.rfind("<" + tag, at);
+  const std::size_t close = html.find("</" + tag + ">", at);
+  if (open == std::string::npos || close == std::string::npos) {
+    return "";
+  }
+  return html.substr(open, close - open);
+}
+
+class ReportTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("divs-report-test-" + std::to_string(getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  /// Runs divs-report with \a args; expects status 2, one stderr line, no index.html in \a out.
+  void expectBadInput(const std::string& args, const fs::path& out) {
+    const fs::path err = dir_ / "err.txt";
+    EXPECT_EQ(run(std::string(DIVS_REPORT) + " " + args, err), 2) << args;
+    const std::string text = readFile(err);
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << args << ": " << text;
+    EXPECT_EQ(text.find('\r'), std::string::npos) << args << ": " << text;
+    EXPECT_EQ(text.rfind("divs-report: ", 0), 0U) << text;
+    EXPECT_FALSE(fs::exists(out / "index.html")) << args;
+    if (fs::is_directory(out)) {
+      for (const auto& entry : fs::directory_iterator(out)) {
+        ADD_FAILURE() << "left behind: " << entry.path();
+      }
+    }
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError) {
+  const fs::path sim = dir_ / "sim";
+  const fs::path out = dir_ / "report";
+  ASSERT_EQ(
+      run(std::string(DIVS_SIM) + " run " + SCENARIO + " --out " + sim.string(), dir_ / "sim.err"),
+      0)
+      << readFile(dir_ / "sim.err");
+  ASSERT_EQ(run(std::string(DIVS_REPORT) + " " + sim.string() + " --out " + out.string(),
+                dir_ / "report.err"),
+            0)
+      << readFile(dir_ / "report.err");
+  const std::string progress = readFile(dir_ / "report.err");
+  EXPECT_NE(progress.find("messages"), std::string::npos) << progress;
+
+  const std::string html = readFile(out / "index.html");
+  ASSERT_FALSE(html.empty());
+  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0U);
+  EXPECT_NE(html.find("</html>"), std::string::npos);
+
+  // Every figure, with plotted elements.
+  struct Figure {
+    std::string id;
+    std::string plotted;
+  };
+  for (const Figure& f : std::vector<Figure>{{"fig-paths-odometry", "<polyline"},
+                                             {"fig-paths-truth", "<polyline"},
+                                             {"fig-shift-1-columns", "<circle"},
+                                             {"fig-shift-1-confidence", "<polyline"},
+                                             {"fig-likelihood-1", "data:image/png;base64,"},
+                                             {"fig-commands-1-angular", "<polyline"},
+                                             {"fig-commands-1-delta-theta", "<polyline"},
+                                             {"fig-commands-1-delta-y", "<polyline"},
+                                             {"fig-timeline-svg", "<rect x="}}) {
+    const std::string svg = element(html, "svg", f.id);
+    ASSERT_FALSE(svg.empty()) << f.id;
+    EXPECT_NE(svg.find(f.plotted), std::string::npos) << f.id;
+  }
+  for (const std::string section : {"fig-paths", "fig-shift", "fig-likelihood", "fig-thumbnails",
+                                    "fig-commands", "fig-timeline"}) {
+    const std::string s = element(html, "section", section);
+    ASSERT_FALSE(s.empty()) << section;
+    EXPECT_EQ(s.find("class=\"empty\""), std::string::npos) << section << " is empty";
+  }
+  // Both paths of the truth figure: teach and replay.
+  const std::string truth = element(html, "svg", "fig-paths-truth");
+  EXPECT_NE(truth.find("true teach 1"), std::string::npos);
+  EXPECT_NE(truth.find("true replay 1"), std::string::npos);
+  // Thumbnails: replay and teach rows, ~8 columns, each a JPEG.
+  const std::string thumbs = element(html, "table", "fig-thumbnails-1");
+  const std::regex img_re("src=\"data:image/jpeg;base64,([A-Za-z0-9+/=]+)\"");
+  int images = 0;
+  tjhandle tj = tjInitDecompress();
+  ASSERT_NE(tj, nullptr);
+  for (auto it = std::sregex_iterator(thumbs.begin(), thumbs.end(), img_re);
+       it != std::sregex_iterator(); ++it) {
+    const std::string b64 = (*it)[1].str();
+    EXPECT_EQ(b64.rfind("/9j/", 0), 0U);
+    std::vector<std::uint8_t> jpeg = decodeBase64(b64);
+    int width = 0, height = 0, subsampling = 0, colorspace = 0;
+    EXPECT_EQ(tjDecompressHeader3(tj, jpeg.data(), static_cast<unsigned long>(jpeg.size()), &width,
+                                  &height, &subsampling, &colorspace),
+              0);
+    EXPECT_GT(width, 0);
+    EXPECT_GT(height, 0);
+    ++images;
+  }
+  tjDestroy(tj);
+  EXPECT_EQ(images, 16) << "8 replay frames and their 8 teach frames";
+  EXPECT_EQ(thumbs.find("no thumbnail"), std::string::npos);
+
+  // Self-contained: no network reference but the SVG namespace.
+  std::string stripped = html;
+  const std::string ns = "xmlns=\"http://www.w3.org/2000/svg\"";
+  for (std::size_t at = stripped.find(ns); at != std::string::npos; at = stripped.find(ns)) {
+    stripped.erase(at, ns.size());
+  }
+  EXPECT_EQ(stripped.find("http://"), std::string::npos);
+  EXPECT_EQ(stripped.find("https://"), std::string::npos);
+  EXPECT_EQ(stripped.find("<script"), std::string::npos);
+  EXPECT_EQ(stripped.find("<link"), std::string::npos);
+
+  // The summary's final lateral error, from the log, against divs-sim's own metrics.
+  const nlohmann::json metrics = nlohmann::json::parse(readFile(sim / "metrics.json"));
+  const std::regex final_re("id=\"replay-1-final-lateral-error-m\" data-value=\"([-0-9.e]+)\"");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(html, m, final_re));
+  const double from_log = std::stod(m[1].str());
+  const double from_sim = metrics.at("final_lateral_error_m").get<double>();
+  EXPECT_NEAR(from_log, from_sim, 1e-3);
+  const std::regex max_re("id=\"replay-1-max-lateral-error-m\" data-value=\"([-0-9.e]+)\"");
+  ASSERT_TRUE(std::regex_search(html, m, max_re));
+  EXPECT_NEAR(std::stod(m[1].str()), metrics.at("max_lateral_error_m").get<double>(), 1e-3);
+  EXPECT_GT(std::stod(m[1].str()), 0.005) << "the offset scenario's error is not all zero";
+  EXPECT_NE(html.find(">divs-sim</td>"), std::string::npos);
+  EXPECT_NE(html.find("<th>/odometry</th>"), std::string::npos);
+}
+
+TEST_F(ReportTest, BadInputExitsTwoWithOneLineAndNoIndex) {
+  const fs::path out = dir_ / "out";
+  expectBadInput((dir_ / "missing.mcap").string() + " --out " + out.string(), out);
+  // A folder without log.mcap.
+  fs::create_directories(dir_ / "empty-run");
+  expectBadInput((dir_ / "empty-run").string() + " --out " + out.string(), out);
+  // Not an MCAP file.
+  std::ofstream(dir_ / "text.mcap") << "this is not an MCAP file\n";
+  expectBadInput((dir_ / "text.mcap").string() + " --out " + out.string(), out);
+  // An MCAP file without flight-log channels.
+  {
+    divsnav::log::McapWriter writer;
+    ASSERT_FALSE(writer.open(dir_ / "other.mcap"));
+    const auto channel = writer.addChannel(0, "/something/else", "json");
+    ASSERT_TRUE(channel);
+    const std::string msg = "{\"a\":1}";
+    ASSERT_FALSE(writer.write(*channel, 1, 1, msg.data(), msg.size()));
+    ASSERT_FALSE(writer.close());
+  }
+  expectBadInput((dir_ / "other.mcap").string() + " --out " + out.string(), out);
+  // Missing --out.
+  expectBadInput((dir_ / "other.mcap").string(), out);
+  // An --out that cannot be a folder (under a regular file: fails even as root).
+  const fs::path log = dir_ / "run" / "log.mcap";
+  fs::create_directories(log.parent_path());
+  fs::copy_file(dir_ / "other.mcap", log);
+  std::ofstream(dir_ / "file") << "x";
+  expectBadInput((dir_ / "text.mcap").string() + " --out " + (dir_ / "file" / "sub").string(),
+                 dir_ / "file" / "sub");
+}
+
+TEST(Percentile, NearestRank) {
+  using divsnav::review::percentile;
+  std::vector<float> v;
+  for (int i = 100; i >= 1; --i) {
+    v.push_back(static_cast<float>(i));
+  }
+  EXPECT_DOUBLE_EQ(percentile(v, 0.5), 50.0);
+  EXPECT_DOUBLE_EQ(percentile(v, 0.99), 99.0);
+  EXPECT_DOUBLE_EQ(percentile(v, 1.0), 100.0);
+  EXPECT_DOUBLE_EQ(percentile({}, 0.5), 0.0);
+  EXPECT_DOUBLE_EQ(percentile({7.0F}, 0.01), 7.0);
+}
+
+}  // namespace

@@ -1,0 +1,123 @@
+// divs-report LOG.mcap|SIM_OUT_DIR --out DIR: the review report of a flight log, a
+// self-contained DIR/index.html (DESIGN.md §4). SIM_OUT_DIR is a `divs-sim run --out` folder
+// (its log.mcap is read). A progress bar on stderr while reading. Bad input (missing file, not
+// an MCAP flight log, unwritable --out) prints one line and exits with status 2, leaving no
+// index.html behind.
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <system_error>
+
+#include "divsnav/review/flight_log_data.h"
+#include "divsnav/review/report_html.h"
+
+namespace {
+
+constexpr int kExitBadInput = 2;
+
+int fail(const std::string& message) {
+  std::cerr << "divs-report: " << message << "\n";
+  return kExitBadInput;
+}
+
+/// Creates \a dir and checks a file can be written in it.
+std::optional<std::string> checkOutputDir(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir)) {
+    return "cannot create the output folder " + dir.string() +
+           (ec ? ": " + ec.message() : std::string(": not a folder"));
+  }
+  const std::filesystem::path probe =
+      dir / (".divs-report-probe-" + std::to_string(static_cast<long long>(getpid())));
+  {
+    std::ofstream out(probe);
+    if (!out) {
+      return "cannot write in the output folder " + dir.string();
+    }
+  }
+  std::filesystem::remove(probe, ec);
+  return std::nullopt;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"divs-report: the review report (index.html) of a divsnav flight log"};
+  std::string input, out;
+  app.add_option("log", input, "flight log (LOG.mcap) or a divs-sim run --out folder")->required();
+  app.add_option("--out", out, "output folder (index.html is written there)")->required();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    return fail(e.what());
+  }
+
+  std::filesystem::path log_path = input;
+  std::error_code ec;
+  if (std::filesystem::is_directory(log_path, ec)) {
+    log_path /= "log.mcap";
+    if (!std::filesystem::exists(log_path, ec)) {
+      return fail(input + " is a folder without log.mcap (expected a divs-sim run --out folder)");
+    }
+  }
+  if (auto e = divsnav::review::checkFlightLog(log_path)) {
+    return fail(*e);
+  }
+  const std::filesystem::path out_dir = out;
+  if (auto e = checkOutputDir(out_dir)) {
+    return fail(*e);
+  }
+
+  const auto start = std::chrono::steady_clock::now();
+  auto last_draw = start - std::chrono::seconds(1);
+  bool drew = false;
+  const auto progress = [&](std::uint64_t read, std::uint64_t total) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_draw < std::chrono::milliseconds(100) && read != total) {
+      return;
+    }
+    last_draw = now;
+    drew = true;
+    constexpr int kWidth = 30;
+    const double fraction =
+        total == 0 ? 0.0 : std::min(1.0, static_cast<double>(read) / static_cast<double>(total));
+    const int filled = static_cast<int>(fraction * kWidth);
+    std::fprintf(stderr, "\rreading [%s%s] %llu/%llu messages", std::string(filled, '#').c_str(),
+                 std::string(kWidth - filled, ' ').c_str(), static_cast<unsigned long long>(read),
+                 static_cast<unsigned long long>(total));
+    std::fflush(stderr);
+  };
+  divsnav::review::FlightLogData data;
+  const auto error = divsnav::review::loadFlightLog(log_path, data, progress);
+  if (drew) {
+    std::fputc('\n', stderr);
+  }
+  if (error) {
+    return fail(*error);
+  }
+  const auto read_done = std::chrono::steady_clock::now();
+  const std::string html = divsnav::review::renderReportHtml(data);
+  const std::filesystem::path index = out_dir / "index.html";
+  if (auto e = divsnav::review::writeFileAtomically(index, html)) {
+    return fail(*e);
+  }
+  const auto end = std::chrono::steady_clock::now();
+  const auto ms = [](auto d) {
+    return std::chrono::duration_cast<std::chrono::milliseconds>(d).count();
+  };
+  std::printf("wrote %s (%llu messages; read %lld ms, report %lld ms, %zu bytes)\n",
+              index.string().c_str(), static_cast<unsigned long long>(data.message_count),
+              static_cast<long long>(ms(read_done - start)),
+              static_cast<long long>(ms(end - read_done)), html.size());
+  return 0;
+}
