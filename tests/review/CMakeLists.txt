@@ -19,3 +19,9 @@ target_compile_definitions(test_review_report PRIVATE
 add_dependencies(test_review_report divs-sim divs-report)
 gtest_discover_tests(test_review_report PROPERTIES LABELS review TIMEOUT 180
                      DISCOVERY_TIMEOUT 60)
+
+# FlightLogData on logs written message by message (segments, modes, faults, loop timing).
+add_executable(test_review_flight_log_data test_flight_log_data.cpp)
+target_link_libraries(test_review_flight_log_data PRIVATE divsnav_review divsnav_log
+                      divsnav_warnings nlohmann_json::nlohmann_json GTest::gtest_main)
+gtest_discover_tests(test_review_flight_log_data PROPERTIES LABELS review DISCOVERY_TIMEOUT 60)
