@@ -187,6 +187,27 @@ std::string likelihoodFigure(const FlightLogData& d) {
         sy.push_back(it->second);
       }
     }
+    // A long replay's columns are averaged in bins: the image stays a few hundred kB.
+    constexpr int kMaxColumns = 1200;
+    if (columns > kMaxColumns) {
+      const int bins = kMaxColumns;
+      std::vector<float> binned(static_cast<std::size_t>(rows) * bins, 0.0F);
+      for (int b = 0; b < bins; ++b) {
+        const int c0 = static_cast<int>(static_cast<long long>(b) * columns / bins);
+        const int c1 = static_cast<int>(static_cast<long long>(b + 1) * columns / bins);
+        for (int r = 0; r < rows; ++r) {
+          float sum = 0.0F;
+          for (int c = c0; c < c1; ++c) {
+            sum += map.values[static_cast<std::size_t>(r) * static_cast<std::size_t>(columns) +
+                              static_cast<std::size_t>(c)];
+          }
+          binned[static_cast<std::size_t>(r) * bins + static_cast<std::size_t>(b)] =
+              sum / static_cast<float>(std::max(1, c1 - c0));
+        }
+      }
+      map.values = std::move(binned);
+      map.columns = bins;
+    }
     const std::string n = std::to_string(s->number);
     SvgPlot p(PlotFrame{720, 360, 64, 16, 28, 44,
                         "Replay " + n + ": shift vectors, normalised per column",

@@ -58,6 +58,10 @@ std::string px(double v) {
   return fmt(v, 2);
 }
 
+/// Points closer than this to the last drawn one (in x and y) are not drawn: a long log's
+/// figures stay small and look the same.
+constexpr double kMinStepPx = 0.5;
+
 int decimalsFor(double step) {
   return std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
 }
@@ -294,10 +298,19 @@ std::string SvgPlot::render(const std::string& id) const {
       }
       case Layer::Kind::kPoints: {
         s += "<g fill=\"" + escapeXml(layer.color) + "\">";
+        double last_x = NAN;
+        double last_y = NAN;
         for (std::size_t i = 0; i < layer.x.size() && i < layer.y.size(); ++i) {
           if (std::isfinite(layer.x[i]) && std::isfinite(layer.y[i])) {
-            s += "<circle cx=\"" + px(mapX(layer.x[i])) + "\" cy=\"" + px(mapY(layer.y[i])) +
-                 "\" r=\"" + px(layer.size_px) + "\"/>";
+            const double cx = mapX(layer.x[i]);
+            const double cy = mapY(layer.y[i]);
+            if (std::abs(cx - last_x) < kMinStepPx && std::abs(cy - last_y) < kMinStepPx) {
+              continue;  // on the previous circle's pixel
+            }
+            last_x = cx;
+            last_y = cy;
+            s += "<circle cx=\"" + px(cx) + "\" cy=\"" + px(cy) + "\" r=\"" + px(layer.size_px) +
+                 "\"/>";
           }
         }
         s += "</g>\n";
@@ -305,7 +318,16 @@ std::string SvgPlot::render(const std::string& id) const {
       }
       case Layer::Kind::kLine: {
         std::string points;
+        double last_x = NAN;
+        double last_y = NAN;
+        std::string pending;  // a skipped point, emitted when the run ends
         auto flush = [&] {
+          if (!pending.empty()) {
+            points += ' ' + pending;
+            pending.clear();
+          }
+          last_x = NAN;
+          last_y = NAN;
           if (!points.empty()) {
             s += "<polyline fill=\"none\" stroke=\"" + escapeXml(layer.color) +
                  "\" stroke-width=\"" + px(layer.size_px) + "\"" +
@@ -319,10 +341,19 @@ std::string SvgPlot::render(const std::string& id) const {
             flush();
             continue;
           }
+          const double lx = mapX(layer.x[i]);
+          const double ly = mapY(layer.y[i]);
+          if (std::abs(lx - last_x) < kMinStepPx && std::abs(ly - last_y) < kMinStepPx) {
+            pending = px(lx) + "," + px(ly);  // within a pixel of the last vertex: drawn only
+            continue;                         // when it ends the run
+          }
+          pending.clear();
+          last_x = lx;
+          last_y = ly;
           if (!points.empty()) {
             points += ' ';
           }
-          points += px(mapX(layer.x[i])) + "," + px(mapY(layer.y[i]));
+          points += px(lx) + "," + px(ly);
         }
         flush();
         break;

@@ -106,6 +106,33 @@ TEST(SvgPlot, NonFinitePointsBreakTheLine) {
   EXPECT_EQ(count(plot.render("b"), "<polyline"), 2U);
 }
 
+TEST(SvgPlot, PointsWithinHalfAPixelOfTheLastVertexAreNotDrawnButTheEndIs) {
+  SvgPlot plot(knownFrame());
+  plot.setXRange({0.0, 10.0});
+  plot.setYRange({0.0, 5.0});
+  std::vector<double> x, y;
+  for (int i = 0; i <= 10000; ++i) {  // 0.032 px apart
+    x.push_back(i * 1e-3);
+    y.push_back(0.0);
+  }
+  SvgPlot line = plot;
+  line.addLine("", x, y, "blue");
+  const std::string dense = line.render("dense");
+  const std::size_t begin = dense.find("points=\"");
+  ASSERT_NE(begin, std::string::npos);
+  const std::string points = dense.substr(begin + 8, dense.find('"', begin + 8) - begin - 8);
+  EXPECT_EQ(points.rfind("60.00,250.00 ", 0), 0U);
+  EXPECT_EQ(points.substr(points.size() - 14), " 380.00,250.00");
+  const auto vertices = std::count(points.begin(), points.end(), ',');
+  EXPECT_GE(vertices, 320);  // one at least every pixel of the 320 px
+  EXPECT_LE(vertices, 700);  // not 10001
+  SvgPlot dots = plot;
+  dots.addPoints("", x, y, "red");
+  const auto circles = count(dots.render("dots"), "<circle");
+  EXPECT_GE(circles, 320U);
+  EXPECT_LE(circles, 700U);
+}
+
 TEST(SvgPlot, EscapesTextAndRendersBars) {
   SvgPlot plot(knownFrame());
   plot.setXRange({0.0, 10.0});
