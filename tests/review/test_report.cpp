@@ -144,7 +144,7 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
                                              {"fig-commands-1-angular", "<polyline"},
                                              {"fig-commands-1-delta-theta", "<polyline"},
                                              {"fig-commands-1-delta-y", "<polyline"},
-                                             {"fig-timeline-svg", "<rect x="}}) {
+                                             {"fig-timeline-svg", "<title>replaying"}}) {
     const std::string svg = element(html, "svg", f.id);
     ASSERT_FALSE(svg.empty()) << f.id;
     EXPECT_NE(svg.find(f.plotted), std::string::npos) << f.id;
@@ -207,6 +207,17 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
   EXPECT_GT(std::stod(m[1].str()), 0.005) << "the offset scenario's error is not all zero";
   EXPECT_NE(html.find(">divs-sim</td>"), std::string::npos);
   EXPECT_NE(html.find("<th>/odometry</th>"), std::string::npos);
+
+  // The log file itself, not its folder, gives the same page.
+  const fs::path out2 = dir_ / "report2";
+  ASSERT_EQ(
+      run(std::string(DIVS_REPORT) + " " + (sim / "log.mcap").string() + " --out " + out2.string(),
+          dir_ / "report2.err"),
+      0);
+  EXPECT_EQ(readFile(out2 / "index.html"), html);
+  for (const auto& entry : fs::directory_iterator(out2)) {
+    EXPECT_EQ(entry.path().filename(), "index.html") << "no temporary file left";
+  }
 }
 
 TEST_F(ReportTest, BadInputExitsTwoWithOneLineAndNoIndex) {

@@ -139,10 +139,12 @@ using LoadProgress = std::function<void(std::uint64_t read, std::uint64_t total)
 
 /// \brief Opens \a path (a finalized MCAP flight log) and checks it holds flight-log channels.
 /// \return an error sentence (missing file, not MCAP, damaged, no flight-log channel); nullopt
-/// when loadFlightLog() can read it.
+/// when loadFlightLog() can read it. Not real-time safe (file I/O).
 [[nodiscard]] std::optional<std::string> checkFlightLog(const std::filesystem::path& path);
 
-/// \brief Reads every message of \a path into \a out (see the file's comment).
+/// \brief Reads every message of \a path into \a out (see the file's comment), in log-time
+/// order, calling \a progress every 256 messages and once at the end. Not real-time safe
+/// (file I/O, allocation); reentrant (no shared state).
 /// \return an error sentence as checkFlightLog()'s, or the reader's for a damaged chunk.
 [[nodiscard]] std::optional<std::string> loadFlightLog(const std::filesystem::path& path,
                                                        FlightLogData& out,

@@ -50,8 +50,13 @@ struct HeatMap {
 /// degenerate (empty or zero-width) range made one unit wide around its value.
 [[nodiscard]] AxisRange niceRange(AxisRange range, int target_count);
 
-/// \brief One figure. Add layers, then render(). The axis ranges are the data's (widened to
-/// nice ticks) unless set; with setEqualAspect() one metre is as long on both axes.
+/// \brief One figure. The axis ranges are the data's (widened to nice ticks) unless set; with
+/// setEqualAspect() one unit is as long on both axes. Points closer than half a pixel to the
+/// last drawn one are not drawn (a run's last point always is), so long series stay small.
+///
+/// States: building (add layers, set ranges and options, in any order) → render(), any number
+/// of times, each with the state at that call. Not real-time safe (allocates). Not thread-safe;
+/// copyable.
 class SvgPlot {
  public:
   explicit SvgPlot(PlotFrame frame);
@@ -112,7 +117,8 @@ class SvgPlot {
 [[nodiscard]] std::string escapeXml(const std::string& text);
 /// \brief Standard base64 (with padding) of \a size bytes.
 [[nodiscard]] std::string encodeBase64(const std::uint8_t* data, std::size_t size);
-/// \brief An 8-bit gray PNG of \a rows × \a columns values 0..1 (row-major), or "" on failure.
+/// \brief An 8-bit gray PNG of \a rows × \a columns values 0..1 (row-major; clamped, non-finite
+/// as 0), empty when the sizes do not match.
 [[nodiscard]] std::vector<std::uint8_t> encodeGrayPng(const std::vector<float>& values, int rows,
                                                       int columns);
 
