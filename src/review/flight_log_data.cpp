@@ -223,9 +223,6 @@ class Loader {
     Segment& seg = segmentFor(Segment::Kind::kTeach, log_ns);
     const std::int64_t ts = j.value("timestamp_ns", std::int64_t{0});
     seg.change_vector_ns.push_back(ts);
-    if (const auto it = j.find("selection_index"); it != j.end() && it->is_number_integer()) {
-      seg.change_vector_ns_by_selection[it->get<std::int64_t>()] = ts;
-    }
   }
 
   void thumbnail(std::int64_t log_ns, const nlohmann::json& j) {

@@ -18,6 +18,7 @@ namespace divsnav::review {
 namespace {
 
 constexpr double kNsPerS = 1e9;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::string_view kTeachColor = "#1f77b4";
 constexpr std::array<std::string_view, 4> kReplayColors{"#d62728", "#ff7f0e", "#2ca02c", "#9467bd"};
 
@@ -280,21 +281,18 @@ std::string thumbnailFigure(const FlightLogData& d) {
       const EstimateSample& e = *candidates[index];
       const ThumbnailSample* rt = nearestThumbnail(s->thumbnails, e.timestamp_ns);
       const ThumbnailSample* tt = nullptr;
-      if (teach != nullptr && e.teach_index >= 0) {
-        std::optional<std::int64_t> ns;
-        if (const auto it = teach->change_vector_ns_by_selection.find(e.teach_index);
-            it != teach->change_vector_ns_by_selection.end()) {
-          ns = it->second;
-        } else if (static_cast<std::size_t>(e.teach_index) < teach->change_vector_ns.size()) {
-          ns = teach->change_vector_ns[static_cast<std::size_t>(e.teach_index)];
-        }
-        if (ns) {
-          tt = nearestThumbnail(teach->thumbnails, *ns);
-        }
+      // The route's teach vector k is the teach's k-th change vector (selection_index counts
+      // the frames before the first vector too): known only when the teach began in the log.
+      if (teach != nullptr && teach->started_in_log && e.teach_index >= 0 &&
+          static_cast<std::size_t>(e.teach_index) < teach->change_vector_ns.size()) {
+        tt = nearestThumbnail(teach->thumbnails,
+                              teach->change_vector_ns[static_cast<std::size_t>(e.teach_index)]);
       }
       replay_row += "<td>" + img(rt, "replay frame at " + num(e.distance_m, 2) + " m") + "</td>";
       teach_row += "<td>" + img(tt, "teach frame " + std::to_string(e.teach_index)) + "</td>";
-      caption_row += "<td>" + num(e.distance_m, 2) +
+      caption_row += "<td data-replay-distance-m=\"" +
+                     num(rt != nullptr ? rt->distance_m : kNaN, 4) + "\" data-teach-distance-m=\"" +
+                     num(tt != nullptr ? tt->distance_m : kNaN, 4) + "\">" + num(e.distance_m, 2) +
                      " m<br>s = " + std::to_string(e.shift_columns) + ", teach #" +
                      std::to_string(e.teach_index) + "</td>";
     }

@@ -127,7 +127,7 @@ TEST_F(FlightLogDataTest, SegmentsModesFaultsAndTiming) {
   EXPECT_NEAR(teach.odometry[1].pose.y_m, 0.0, 1e-12);
   EXPECT_NEAR(teach.odometry[1].pose.theta_rad, 0.0, 1e-12);
   EXPECT_NEAR(teach.odometry[1].distance_m, 0.5, 1e-12);
-  EXPECT_EQ(teach.change_vector_ns_by_selection.at(0), 1150 * kS / 1000);
+  EXPECT_EQ(teach.change_vector_ns, (std::vector<std::int64_t>{1150 * kS / 1000}));
   ASSERT_EQ(teach.thumbnails.size(), 1U);
   EXPECT_EQ(teach.thumbnails[0].timestamp_ns, 1150 * kS / 1000);
 

@@ -181,6 +181,17 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
   tjDestroy(tj);
   EXPECT_EQ(images, 16) << "8 replay frames and their 8 teach frames";
   EXPECT_EQ(thumbs.find("no thumbnail"), std::string::npos);
+  // Each teach frame was taken where its replay frame was (the robot follows the route): the
+  // pairing by teach_index is right, not off by the frames selected before the first vector.
+  const std::regex pair_re(
+      "data-replay-distance-m=\"([-0-9.]+)\" data-teach-distance-m=\"([-0-9.]+)\"");
+  int pairs = 0;
+  for (auto it = std::sregex_iterator(thumbs.begin(), thumbs.end(), pair_re);
+       it != std::sregex_iterator(); ++it) {
+    EXPECT_NEAR(std::stod((*it)[1].str()), std::stod((*it)[2].str()), 0.05);
+    ++pairs;
+  }
+  EXPECT_EQ(pairs, 8);
 
   // Self-contained: no network reference but the SVG namespace.
   std::string stripped = html;

@@ -93,9 +93,8 @@ struct Segment {
   std::vector<ThumbnailSample> thumbnails;
   std::vector<CommandSample> commands;
   std::vector<GroundTruthSample> ground_truth;
-  /// Teach: selection_index → timestamp_ns of each teach change vector, and the k-th change
-  /// vector's timestamp in arrival order (for logs whose selection indices are absent).
-  std::map<std::int64_t, std::int64_t> change_vector_ns_by_selection;
+  /// Teach: the timestamp_ns of each teach change vector, in order: the k-th is the route's
+  /// teach vector k (an estimate's teach_index) when the teach started in the log.
   std::vector<std::int64_t> change_vector_ns;
   int teach_segment = -1;  ///< replay: index in FlightLogData::segments of the teach before it
 };
