@@ -418,6 +418,53 @@ std::string row(const std::string& key, const std::string& value, const std::str
   return "<tr><th>" + escapeXml(key) + "</th>" + td + ">" + escapeXml(value) + "</td></tr>\n";
 }
 
+/// The "table.key = value" lines of a TOML text (a scenario or a divsd config), comments
+/// dropped: the run's parameters at a glance. Not a TOML parser: arrays of tables and
+/// multi-line values are shown as their first line.
+std::vector<std::pair<std::string, std::string>> tomlParameters(const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::string table;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) {
+      end = text.size();
+    }
+    std::string line = text.substr(start, end - start);
+    start = end + 1;
+    const auto trim = [](std::string v) {
+      const std::size_t a = v.find_first_not_of(" \t\r");
+      const std::size_t b = v.find_last_not_of(" \t\r");
+      return a == std::string::npos ? std::string() : v.substr(a, b - a + 1);
+    };
+    line = trim(line);
+    if (line.empty() || line[0] == '#') {
+      continue;
+    }
+    if (line[0] == '[') {
+      const std::size_t close = line.find(']');
+      table = trim(line.substr(
+          line.find_first_not_of('['),
+          close == std::string::npos ? std::string::npos : close - line.find_first_not_of('[')));
+      continue;
+    }
+    const std::size_t eq = line.find('=');
+    if (eq == std::string::npos) {
+      continue;
+    }
+    const std::string key = trim(line.substr(0, eq));
+    std::string value = trim(line.substr(eq + 1));
+    if (!value.empty() && value[0] == '"') {
+      const std::size_t q = value.find('"', 1);
+      value = q == std::string::npos ? value : value.substr(0, q + 1);
+    } else if (const std::size_t hash = value.find('#'); hash != std::string::npos) {
+      value = trim(value.substr(0, hash));
+    }
+    out.emplace_back(table.empty() ? key : table + "." + key, value);
+  }
+  return out;
+}
+
 // 7. Summary.
 std::string summary(const FlightLogData& d) {
   std::string s = "<section id=\"summary-section\"><h2>7. Summary</h2>\n<table id=\"summary\">\n";
@@ -491,6 +538,18 @@ std::string summary(const FlightLogData& d) {
   s += "</table>\n";
   for (const auto& [name, map] : d.metadata) {
     for (const auto& [key, value] : map) {
+      if (key.size() > 5 && key.substr(key.size() - 5) == ".toml") {
+        s += "<h3>Parameters (" + escapeXml(key) + ")</h3>\n<table class=\"parameters\" id=\"" +
+             escapeXml("parameters-" + name) + "\">\n";
+        for (const auto& [k, v] : tomlParameters(value)) {
+          s += row(k, v);
+        }
+        s += "</table>\n";
+      }
+    }
+  }
+  for (const auto& [name, map] : d.metadata) {
+    for (const auto& [key, value] : map) {
       if (value.find('\n') != std::string::npos) {
         s += "<details><summary>" + escapeXml(name + ": " + key) + "</summary><pre>" +
              escapeXml(value) + "</pre></details>\n";
@@ -505,7 +564,7 @@ body { font-family: sans-serif; margin: 1.5em; color: #222; max-width: 1200px; }
 h1 { font-size: 1.4em; } h2 { font-size: 1.1em; margin-top: 1.6em; }
 section.figure svg { display: block; margin: 0.4em 0; }
 table { border-collapse: collapse; font-size: 0.9em; }
-#summary th, #summary td { border: 1px solid #ccc; padding: 2px 8px; text-align: left; }
+#summary th, #summary td, table.parameters th, table.parameters td { border: 1px solid #ccc; padding: 2px 8px; text-align: left; }
 #summary tr.segment th { background: #eee; }
 table.thumbs td { text-align: center; font-size: 0.8em; padding: 2px; }
 table.thumbs img { width: 120px; image-rendering: pixelated; }

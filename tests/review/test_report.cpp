@@ -141,6 +141,7 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
                                              {"fig-shift-1-columns", "<circle"},
                                              {"fig-shift-1-confidence", "<polyline"},
                                              {"fig-likelihood-1", "data:image/png;base64,"},
+                                             {"fig-likelihood-1", "<circle"},
                                              {"fig-commands-1-angular", "<polyline"},
                                              {"fig-commands-1-delta-theta", "<polyline"},
                                              {"fig-commands-1-delta-y", "<polyline"},
@@ -218,6 +219,13 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
   EXPECT_GT(std::stod(m[1].str()), 0.005) << "the offset scenario's error is not all zero";
   EXPECT_NE(html.find(">divs-sim</td>"), std::string::npos);
   EXPECT_NE(html.find("<th>/odometry</th>"), std::string::npos);
+  // The scenario's parameters, from the log's metadata (corridor_demo's [replay] offset).
+  const std::string parameters = element(html, "table", "parameters-scenario");
+  EXPECT_NE(parameters.find("<th>replay.initial_heading_offset_deg</th><td>5.0</td>"),
+            std::string::npos)
+      << parameters;
+  EXPECT_NE(parameters.find("<th>world.texture_dir</th><td>&quot;&quot;</td>"), std::string::npos)
+      << "the comment after the value is dropped";
 
   // The log file itself, not its folder, gives the same page.
   const fs::path out2 = dir_ / "report2";
