@@ -227,6 +227,24 @@ class Loader {
 
   void thumbnail(std::int64_t log_ns, const nlohmann::json& j) {
     Segment& seg = segmentFor(phaseOf(j), log_ns);
+    const std::uint64_t index = seg.thumbnails_seen++;
+    if (index % seg.thumbnail_stride != 0) {
+      return;  // not kept
+    }
+    const std::size_t cap =
+        seg.kind == Segment::Kind::kTeach ? kMaxTeachThumbnails : kMaxReplayThumbnails;
+    if (seg.thumbnails.size() >= cap) {
+      // Keep every other one (indices 0, 2·stride, …) and double the stride.
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < seg.thumbnails.size(); i += 2) {
+        seg.thumbnails[kept++] = std::move(seg.thumbnails[i]);
+      }
+      seg.thumbnails.resize(kept);
+      seg.thumbnail_stride *= 2;
+      if (index % seg.thumbnail_stride != 0) {
+        return;
+      }
+    }
     ThumbnailSample t;
     const nlohmann::json stamp = j.value("timestamp", nlohmann::json::object());
     t.timestamp_ns =

@@ -188,6 +188,34 @@ TEST_F(FlightLogDataTest, ALogThatStartsInsideAReplayStillHasItsReplay) {
   EXPECT_EQ(d.faults[0].end_ns, 4 * kS) << "never cleared: active to the log's end";
 }
 
+TEST_F(FlightLogDataTest, ALongReplayKeepsABoundedEvenlySpacedSetOfThumbnails) {
+  {
+    LogBuilder b(path_);
+    b.mode(0, "idle", "replaying", "replay start");
+    for (int i = 0; i < 1000; ++i) {
+      const std::int64_t t = (i + 1) * kS / 100;
+      b.add("/camera/thumbnail", t,
+            {{"timestamp", {{"sec", t / kS}, {"nsec", t % kS}}},
+             {"phase", "replay"},
+             {"sequence", i},
+             {"data", "/9j/AA"}});
+    }
+    b.close();
+  }
+  FlightLogData d;
+  ASSERT_FALSE(loadFlightLog(path_, d));
+  ASSERT_EQ(d.segments.size(), 1U);
+  const Segment& replay = d.segments[0];
+  EXPECT_EQ(replay.thumbnails_seen, 1000U);
+  EXPECT_LE(replay.thumbnails.size(), kMaxReplayThumbnails);
+  // 256 kept, then every 2nd, then every 4th: 0, 4, …, 996.
+  EXPECT_EQ(replay.thumbnail_stride, 4U);
+  ASSERT_EQ(replay.thumbnails.size(), 250U);
+  for (std::size_t i = 0; i < replay.thumbnails.size(); ++i) {
+    EXPECT_EQ(replay.thumbnails[i].sequence, static_cast<std::int64_t>(4 * i));
+  }
+}
+
 TEST_F(FlightLogDataTest, RefusesFilesThatAreNotFlightLogs) {
   EXPECT_TRUE(checkFlightLog(path_));  // missing
   {

@@ -77,6 +77,12 @@ struct GroundTruthSample {
   double heading_error_deg = 0.0;
 };
 
+/// Thumbnails kept per teach: the teach frames paired with replay frames are the nearest kept
+/// ones (exact while a teach has fewer thumbnails than this).
+inline constexpr std::size_t kMaxTeachThumbnails = 2048;
+/// Thumbnails kept per replay: the strip shows 8 of them, evenly spaced.
+inline constexpr std::size_t kMaxReplayThumbnails = 256;
+
 /// \brief One teach or one replay: from its /daemon/mode entry (or the first message of its
 /// phase, for a log that starts inside it) to the next mode change out of it (or the log's end).
 struct Segment {
@@ -90,7 +96,12 @@ struct Segment {
   std::vector<OdometrySample> odometry;
   std::vector<EstimateSample> estimates;
   std::vector<ShiftSample> shifts;
+  /// Every thumbnail_stride-th thumbnail of the segment (of thumbnails_seen): the stride doubles
+  /// whenever more than kMaxTeachThumbnails / kMaxReplayThumbnails would be kept, so an hour's
+  /// log stays in bounded memory (JPEGs are most of a log).
   std::vector<ThumbnailSample> thumbnails;
+  std::uint64_t thumbnails_seen = 0;
+  std::uint64_t thumbnail_stride = 1;
   std::vector<CommandSample> commands;
   std::vector<GroundTruthSample> ground_truth;
   /// Teach: the timestamp_ns of each teach change vector, in order: the k-th is the route's
