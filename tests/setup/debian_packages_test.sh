@@ -23,6 +23,7 @@ programs+=(apt-cache dpkg dpkg-deb depmod flock od sha256sum xz tar cpio gzip ma
            du head tail cut mktemp timeout busybox qemu-system-x86_64)
 programs+=(clang clang++)  # tests/fuzz/libfuzzer_coverage_test.sh
 programs+=(node)  # tests/log/independent_reader_test.sh (npm: tools/setup installs it when missing)
+programs+=(chromium)  # tests/review: the report in headless Chromium (puppeteer-core drives it)
 files=(/usr/share/qemu/qboot.rom /usr/include/stdio.h)  # vmrun's -bios; libc6-dev for the modules
 # libFuzzer's runtime, which clang links for -fsanitize=fuzzer
 files+=("$(clang -print-resource-dir 2>/dev/null)/lib/linux/libclang_rt.fuzzer-x86_64.a")
