@@ -13,7 +13,6 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -24,6 +23,22 @@
 namespace fs = std::filesystem;
 
 namespace {
+
+// Every quoted value that follows \a prefix in \a text (up to the next double quote), in order.
+// (A scanner, not std::regex: GCC 12's <regex> warns falsely under -fsanitize=address.)
+std::vector<std::string> valuesAfter(const std::string& text, const std::string& prefix) {
+  std::vector<std::string> out;
+  for (std::size_t at = text.find(prefix); at != std::string::npos;
+       at = text.find(prefix, at + 1)) {
+    const std::size_t begin = at + prefix.size();
+    const std::size_t end = text.find('"', begin);
+    if (end == std::string::npos) {
+      break;
+    }
+    out.push_back(text.substr(begin, end - begin));
+  }
+  return out;
+}
 
 std::string readFile(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -162,13 +177,10 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
   EXPECT_NE(truth.find("true replay 1"), std::string::npos);
   // Thumbnails: replay and teach rows, ~8 columns, each a JPEG.
   const std::string thumbs = element(html, "table", "fig-thumbnails-1");
-  const std::regex img_re("src=\"data:image/jpeg;base64,([A-Za-z0-9+/=]+)\"");
   int images = 0;
   tjhandle tj = tjInitDecompress();
   ASSERT_NE(tj, nullptr);
-  for (auto it = std::sregex_iterator(thumbs.begin(), thumbs.end(), img_re);
-       it != std::sregex_iterator(); ++it) {
-    const std::string b64 = (*it)[1].str();
+  for (const std::string& b64 : valuesAfter(thumbs, "src=\"data:image/jpeg;base64,")) {
     EXPECT_EQ(b64.rfind("/9j/", 0), 0U);
     std::vector<std::uint8_t> jpeg = decodeBase64(b64);
     int width = 0, height = 0, subsampling = 0, colorspace = 0;
@@ -184,15 +196,13 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
   EXPECT_EQ(thumbs.find("no thumbnail"), std::string::npos);
   // Each teach frame was taken where its replay frame was (the robot follows the route): the
   // pairing by teach_index is right, not off by the frames selected before the first vector.
-  const std::regex pair_re(
-      "data-replay-distance-m=\"([-0-9.]+)\" data-teach-distance-m=\"([-0-9.]+)\"");
-  int pairs = 0;
-  for (auto it = std::sregex_iterator(thumbs.begin(), thumbs.end(), pair_re);
-       it != std::sregex_iterator(); ++it) {
-    EXPECT_NEAR(std::stod((*it)[1].str()), std::stod((*it)[2].str()), 0.05);
-    ++pairs;
+  const std::vector<std::string> replay_at = valuesAfter(thumbs, "data-replay-distance-m=\"");
+  const std::vector<std::string> teach_at = valuesAfter(thumbs, "data-teach-distance-m=\"");
+  ASSERT_EQ(replay_at.size(), teach_at.size());
+  for (std::size_t i = 0; i < replay_at.size(); ++i) {
+    EXPECT_NEAR(std::stod(replay_at[i]), std::stod(teach_at[i]), 0.05);
   }
-  EXPECT_EQ(pairs, 8);
+  EXPECT_EQ(replay_at.size(), 8U);
 
   // Self-contained: no network reference but the SVG namespace.
   std::string stripped = html;
@@ -207,16 +217,17 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
 
   // The summary's final lateral error, from the log, against divs-sim's own metrics.
   const nlohmann::json metrics = nlohmann::json::parse(readFile(sim / "metrics.json"));
-  const std::regex final_re("id=\"replay-1-final-lateral-error-m\" data-value=\"([-0-9.e]+)\"");
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(html, m, final_re));
-  const double from_log = std::stod(m[1].str());
+  const std::vector<std::string> final_lateral =
+      valuesAfter(html, "id=\"replay-1-final-lateral-error-m\" data-value=\"");
+  ASSERT_EQ(final_lateral.size(), 1U);
+  const double from_log = std::stod(final_lateral[0]);
   const double from_sim = metrics.at("final_lateral_error_m").get<double>();
   EXPECT_NEAR(from_log, from_sim, 1e-3);
-  const std::regex max_re("id=\"replay-1-max-lateral-error-m\" data-value=\"([-0-9.e]+)\"");
-  ASSERT_TRUE(std::regex_search(html, m, max_re));
-  EXPECT_NEAR(std::stod(m[1].str()), metrics.at("max_lateral_error_m").get<double>(), 1e-3);
-  EXPECT_GT(std::stod(m[1].str()), 0.005) << "the offset scenario's error is not all zero";
+  const std::vector<std::string> max_lateral =
+      valuesAfter(html, "id=\"replay-1-max-lateral-error-m\" data-value=\"");
+  ASSERT_EQ(max_lateral.size(), 1U);
+  EXPECT_NEAR(std::stod(max_lateral[0]), metrics.at("max_lateral_error_m").get<double>(), 1e-3);
+  EXPECT_GT(std::stod(max_lateral[0]), 0.005) << "the offset scenario's error is not all zero";
   EXPECT_NE(html.find(">divs-sim</td>"), std::string::npos);
   EXPECT_NE(html.find("<th>/odometry</th>"), std::string::npos);
   // The scenario's parameters, from the log's metadata (corridor_demo's [replay] offset).
