@@ -5,7 +5,7 @@
 find_package(zstd REQUIRED CONFIG)
 find_package(ZLIB REQUIRED)
 
-add_library(divsnav_log STATIC mcap_format.cpp mcap_writer.cpp mcap_reader.cpp
+add_library(divsnav_log STATIC base64.cpp mcap_format.cpp mcap_writer.cpp mcap_reader.cpp
   mcap_message_iterator.cpp mcap_merge.cpp)
 target_include_directories(divsnav_log PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_log PRIVATE zstd::libzstd_shared ZLIB::ZLIB divsnav_warnings)

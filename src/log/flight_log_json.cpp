@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "divsnav/log/base64.h"
+
 namespace divsnav::log {
 namespace {
 
@@ -397,33 +399,6 @@ bool encodeVector(std::int64_t timestamp_ns, std::span<const std::byte> payload,
   return true;
 }
 
-// Base64 (RFC 4648) of the JPEG bytes, as foxglove's JSON encoding wants a bytes field: a few
-// lines, not worth a dependency.
-std::string base64(const unsigned char* data, std::size_t size) {
-  static constexpr char kAlphabet[] =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((size + 2) / 3 * 4);
-  std::size_t i = 0;
-  for (; i + 2 < size; i += 3) {
-    const std::uint32_t v =
-        (std::uint32_t{data[i]} << 16) | (std::uint32_t{data[i + 1]} << 8) | data[i + 2];
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += kAlphabet[(v >> 6) & 63];
-    out += kAlphabet[v & 63];
-  }
-  if (i < size) {
-    const std::uint32_t v =
-        (std::uint32_t{data[i]} << 16) | (i + 1 < size ? std::uint32_t{data[i + 1]} << 8 : 0);
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += i + 1 < size ? kAlphabet[(v >> 6) & 63] : '=';
-    out += '=';
-  }
-  return out;
-}
-
 }  // namespace
 
 const ChannelDescription* channelOf(RecordType type) {
@@ -459,7 +434,7 @@ bool JpegEncoder::encode(const std::uint8_t* pixels, int width, int height, int 
     tjFree(jpeg);
     return false;
   }
-  base64_out = base64(jpeg, size);
+  base64_out = encodeBase64(jpeg, size);
   tjFree(jpeg);
   return true;
 }

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "divsnav/log/base64.h"
 #include "divsnav/review/svg_plot.h"
 
 namespace divsnav::review {
@@ -148,7 +149,7 @@ TEST(SvgPlot, EscapesTextAndRendersBars) {
 
 TEST(Base64, StandardAlphabetWithPadding) {
   const auto b64 = [](const std::string& s) {
-    return encodeBase64(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
+    return log::encodeBase64(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
   };
   EXPECT_EQ(b64("Man"), "TWFu");
   EXPECT_EQ(b64("Ma"), "TWE=");

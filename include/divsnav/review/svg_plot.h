@@ -115,8 +115,6 @@ class SvgPlot {
 
 /// \brief Escapes &, <, >, " for XML text and attributes.
 [[nodiscard]] std::string escapeXml(const std::string& text);
-/// \brief Standard base64 (with padding) of \a size bytes.
-[[nodiscard]] std::string encodeBase64(const std::uint8_t* data, std::size_t size);
 /// \brief An 8-bit gray PNG of \a rows × \a columns values 0..1 (row-major; clamped, non-finite
 /// as 0), empty when the sizes do not match.
 [[nodiscard]] std::vector<std::uint8_t> encodeGrayPng(const std::vector<float>& values, int rows,

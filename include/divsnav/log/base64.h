@@ -1,0 +1,15 @@
+#pragma once
+// Base64 (RFC 4648, standard alphabet, with padding): how JSON messages carry bytes (a
+// foxglove.CompressedImage's JPEG) and how the review report inlines its images. A few lines,
+// not worth a dependency.
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace divsnav::log {
+
+/// \brief The base64 text of \a size bytes at \a data.
+[[nodiscard]] std::string encodeBase64(const std::uint8_t* data, std::size_t size);
+
+}  // namespace divsnav::log
