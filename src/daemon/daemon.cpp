@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
-#include <ctime>
 #include <filesystem>
 #include <thread>
 #include <vector>
@@ -253,15 +252,10 @@ void DaemonImpl::dumpOnSignal() {
   if (!dump_requested_.exchange(false, std::memory_order_acq_rel)) {
     return;
   }
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char stamp[32];
-  (void)std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tm);
   const std::filesystem::path dir = paths_.logs_dir / "dumps";
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  const std::filesystem::path out = dir / (std::string("divsd-") + stamp + ".mcap");
+  const std::filesystem::path out = dir / ("divsd-" + log::utcFileStamp() + ".mcap");
   const LogDumpResult r = flight_.dump(out, 0, 120'000);
   if (r.ok) {
     spdlog::info("SIGUSR1: flight log dumped to {} ({} segments)", out.string(), r.segments);

@@ -35,15 +35,6 @@ std::optional<std::uint64_t> segmentNumber(const fs::path& path, std::string_vie
   return n;
 }
 
-std::string wallStamp() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buffer[32];
-  (void)std::strftime(buffer, sizeof buffer, "%Y%m%dT%H%M%SZ", &tm);
-  return buffer;
-}
-
 // fsync of a directory (its entries: a rename), best effort.
 void syncDirectory(const fs::path& dir) {
   const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
@@ -54,6 +45,15 @@ void syncDirectory(const fs::path& dir) {
 }
 
 }  // namespace
+
+std::string utcFileStamp() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buffer[32];
+  (void)std::strftime(buffer, sizeof buffer, "%Y%m%dT%H%M%SZ", &tm);
+  return buffer;
+}
 
 struct SegmentedFlightLog::State {
   SegmentedFlightLogOptions options;
@@ -84,7 +84,7 @@ struct SegmentedFlightLog::State {
     char number[16];
     (void)std::snprintf(number, sizeof number, "%08llu",
                         static_cast<unsigned long long>(next_number % 100'000'000));
-    const std::string stem = std::string(kPrefix) + number + "-" + wallStamp();
+    const std::string stem = std::string(kPrefix) + number + "-" + utcFileStamp();
     open_path = options.directory / (stem + std::string(kOpen));
     ++next_number;
     segment_opened_ns = now_ns;

@@ -84,6 +84,10 @@ template <typename T>
   return out;
 }
 
+/// \brief The wall clock now (UTC) as it appears in flight-log file names, e.g.
+/// "20261221T201500Z" (segments, dumps).
+[[nodiscard]] std::string utcFileStamp();
+
 /// \brief How a SegmentedFlightLog keeps its segments.
 struct SegmentedFlightLogOptions {
   std::filesystem::path directory;                    ///< LOGS_DIR: finalized segments are *.mcap
