@@ -19,7 +19,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 add_library(divsnav_flight_log STATIC flight_record.cpp flight_log_json.cpp flight_log_file.cpp
-  segmented_flight_log.cpp)
+  segmented_flight_log.cpp jpeg_encoder.cpp)
 target_include_directories(divsnav_flight_log PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_flight_log PUBLIC divsnav_log
   PRIVATE nlohmann_json::nlohmann_json PkgConfig::TURBOJPEG divsnav_warnings)

@@ -7,25 +7,9 @@
 #include <string>
 
 #include "divsnav/log/flight_log.h"
+#include "divsnav/log/jpeg_encoder.h"
 
 namespace divsnav::log {
-
-/// \brief A reusable libturbojpeg compressor for mono8 thumbnails (its handle made on first
-/// use, destroyed with it). One thread.
-class JpegEncoder {
- public:
-  JpegEncoder() = default;
-  ~JpegEncoder();
-  JpegEncoder(const JpegEncoder&) = delete;
-  JpegEncoder& operator=(const JpegEncoder&) = delete;
-  /// \brief Compresses \a pixels (width × height, packed mono8) at \a quality (1 … 100) and
-  /// returns the JPEG file as base64. \return false when libturbojpeg failed.
-  [[nodiscard]] bool encode(const std::uint8_t* pixels, int width, int height, int quality,
-                            std::string& base64_out);
-
- private:
-  void* handle_ = nullptr;  // tjhandle
-};
 
 /// \brief Decodes one record (header and payload) and writes its JSON message into \a json.
 /// \return false when it does not decode (unknown type, sizes that disagree).
