@@ -97,8 +97,20 @@ std::optional<std::string> DivsStream::configure(const DivsParams& params, int w
   binary_ring_.assign(keep_change_image_ ? static_cast<std::size_t>(window_frames_) * pixels : 0,
                       0);
   change_counts_.assign(keep_change_image_ ? pixels : 0, 0);
-  reset();
+  sampleChangeImage(0);
   return std::nullopt;
+}
+
+void DivsStream::sampleChangeImage(int step) {
+  sample_step_ = std::max(step, 0);
+  sampled_width_ = sample_step_ > 0 ? (width_ + sample_step_ - 1) / sample_step_ : 0;
+  sampled_height_ = sample_step_ > 0 ? (height_ + sample_step_ - 1) / sample_step_ : 0;
+  const auto pixels =
+      static_cast<std::size_t>(sampled_width_) * static_cast<std::size_t>(sampled_height_);
+  sampled_difference_.assign(pixels, 0);
+  sampled_ring_.assign(static_cast<std::size_t>(window_frames_) * pixels, 0);
+  sampled_counts_.assign(pixels, 0);
+  reset();
 }
 
 void DivsStream::reset() {
@@ -113,6 +125,8 @@ void DivsStream::reset() {
   std::fill(change_vector_.begin(), change_vector_.end(), 0.0F);
   std::fill(binary_ring_.begin(), binary_ring_.end(), std::uint8_t{0});
   std::fill(change_counts_.begin(), change_counts_.end(), std::uint8_t{0});
+  std::fill(sampled_ring_.begin(), sampled_ring_.end(), std::uint8_t{0});
+  std::fill(sampled_counts_.begin(), sampled_counts_.end(), std::uint8_t{0});
 }
 
 const std::uint8_t* DivsStream::downscaled(const ImageView& frame) {
@@ -159,12 +173,19 @@ bool DivsStream::push(const ImageView& frame) {
   // previous-frame buffer; upper-half rows go into per-bin histograms (the change vector's
   // bins), lower-half rows into the plain histogram when Otsu's region is the full image.
   const bool full_region = region_ == OtsuRegion::kFull;
-  const int rows = full_region || keep_change_image_ ? height_ : upper_rows_;
+  const int rows = full_region || keep_change_image_ || sample_step_ > 0 ? height_ : upper_rows_;
   std::fill(bin_histograms_.begin(), bin_histograms_.end(), 0U);
   alignas(64) std::uint32_t sub[4][256] = {};
   for (int r = 0; r < rows; ++r) {
     std::uint8_t* d = keep_change_image_ ? difference_.data() + r * width : difference_.data();
     differenceRow(current + r * stride, previous_.data() + r * width, d, width_);
+    if (sample_step_ > 0 && r % sample_step_ == 0) {
+      std::uint8_t* out =
+          sampled_difference_.data() + static_cast<std::size_t>(r / sample_step_) * sampled_width_;
+      for (int c = 0; c < sampled_width_; ++c) {
+        out[c] = d[static_cast<std::ptrdiff_t>(c) * sample_step_];
+      }
+    }
     if (r < upper_rows_) {
       binHistogramRow(d, width_, bin_offsets_.data(), bin_histograms_.data());
     } else if (full_region) {
@@ -209,6 +230,18 @@ bool DivsStream::push(const ImageView& frame) {
     std::uint8_t* binary = binary_ring_.data() + static_cast<std::size_t>(ring_head_) * pixels;
     std::uint8_t* change = change_counts_.data();
     const std::uint8_t* d = difference_.data();
+    for (std::size_t i = 0; i < pixels; ++i) {
+      const auto b = static_cast<std::uint8_t>(d[i] > threshold ? 1 : 0);
+      change[i] = static_cast<std::uint8_t>(change[i] + b - binary[i]);
+      binary[i] = b;
+    }
+  }
+
+  if (sample_step_ > 0) {
+    const std::size_t pixels = sampled_counts_.size();
+    std::uint8_t* binary = sampled_ring_.data() + static_cast<std::size_t>(ring_head_) * pixels;
+    std::uint8_t* change = sampled_counts_.data();
+    const std::uint8_t* d = sampled_difference_.data();
     for (std::size_t i = 0; i < pixels; ++i) {
       const auto b = static_cast<std::uint8_t>(d[i] > threshold ? 1 : 0);
       change[i] = static_cast<std::uint8_t>(change[i] + b - binary[i]);

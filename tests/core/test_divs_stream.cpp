@@ -241,5 +241,77 @@ TEST(DivsStream, ChangeVectorWithoutChangeImageIsTheSame) {
   }
 }
 
+struct SampledCase {
+  int width;
+  int height;
+  OtsuRegion region;
+  int downscale;
+  int step;
+};
+
+class SampledChangeImage : public testing::TestWithParam<SampledCase> {};
+
+TEST_P(SampledChangeImage, IsTheFullChangeImageAtTheSampledPixels) {
+  // GIVEN a stream keeping the full change image, one keeping it sampled, one keeping neither
+  const SampledCase c = GetParam();
+  DivsParams p;
+  p.window_frames = 7;
+  p.bins = 20;
+  p.correlation_window = 2;
+  p.otsu_region = c.region;
+  p.downscale = c.downscale;
+  DivsStream full;
+  DivsStream sampled;
+  DivsStream lean;
+  ASSERT_FALSE(full.configure(p, c.width, c.height, true).has_value());
+  ASSERT_FALSE(sampled.configure(p, c.width, c.height).has_value());
+  ASSERT_FALSE(lean.configure(p, c.width, c.height).has_value());
+  sampled.sampleChangeImage(c.step);
+  const int sw = (full.width() + c.step - 1) / c.step;
+  const int sh = (full.height() + c.step - 1) / c.step;
+  ASSERT_EQ(sampled.sampledWidth(), sw);
+  ASSERT_EQ(sampled.sampledHeight(), sh);
+  ASSERT_EQ(sampled.sampledChangeCounts().size(), static_cast<std::size_t>(sw * sh));
+  EXPECT_TRUE(lean.sampledChangeCounts().empty());
+  const eval::CorridorScene scene(3);
+  std::mt19937 rng(9);
+  for (int k = 0; k < 40; ++k) {
+    // WHEN the same frames go into all three (a corridor, then random frames, and a repeat)
+    const cv::Mat frame = k < 20 ? scene.render(0.02 * k, 0.0, 0.0, c.width, c.height)
+                                 : eval::randomImage(rng, c.width, c.height);
+    full.push(viewOf(frame));
+    sampled.push(viewOf(frame));
+    lean.push(viewOf(frame));
+    if (k == 30) {
+      full.push(viewOf(frame));  // an all-zero difference: B = 0 everywhere
+      sampled.push(viewOf(frame));
+      lean.push(viewOf(frame));
+    }
+    // THEN the sampled counts are the full counts at rows and columns 0, step, 2·step, …
+    for (int y = 0; y < sh; ++y) {
+      for (int x = 0; x < sw; ++x) {
+        ASSERT_EQ(
+            sampled.sampledChangeCounts()[static_cast<std::size_t>(y * sw + x)],
+            full.changeCounts()[static_cast<std::size_t>(y * c.step * full.width() + x * c.step)])
+            << "frame " << k << " at " << x << "," << y;
+      }
+    }
+    // AND sampling changes nothing of the method: the change vectors agree
+    ASSERT_EQ(vectorOf(sampled), vectorOf(lean)) << k;
+  }
+  // AND a time zero clears the sampled image as well
+  sampled.reset();
+  for (const std::uint8_t v : sampled.sampledChangeCounts()) {
+    ASSERT_EQ(v, 0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, SampledChangeImage,
+                         testing::Values(SampledCase{160, 120, OtsuRegion::kFull, 1, 4},
+                                         SampledCase{160, 120, OtsuRegion::kUpper, 1, 4},
+                                         SampledCase{173, 97, OtsuRegion::kUpper, 1, 3},
+                                         SampledCase{322, 242, OtsuRegion::kFull, 2, 8},
+                                         SampledCase{64, 48, OtsuRegion::kFull, 1, 1}));
+
 }  // namespace
 }  // namespace divsnav::core

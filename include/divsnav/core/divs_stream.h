@@ -95,6 +95,20 @@ class DivsStream {
   /// \brief Per-pixel count Σ_{last w} B over the whole (downscaled) image, row-major
   ///        width() × height(); C = count / w. Empty unless configured with keep_change_image.
   [[nodiscard]] std::span<const std::uint8_t> changeCounts() const { return change_counts_; }
+  /// \brief Also maintains the change image at every \a step-th pixel of every \a step-th row
+  /// of the processed image (rows and columns 0, step, 2·step, …): the flight log's change
+  /// images, for a fraction of the full change image's cost (no second pass over the frame).
+  /// Call after configure(), which turns it off; \a step 0 turns it off. Allocates: not
+  /// real-time safe. Declares a time zero (as reset()).
+  void sampleChangeImage(int step);
+  /// \brief Per-pixel count Σ_{last w} B at the sampled pixels, row-major sampledWidth() ×
+  /// sampledHeight() (C = count / w there, exactly the full change image's value). Empty
+  /// unless sampleChangeImage() turned it on.
+  [[nodiscard]] std::span<const std::uint8_t> sampledChangeCounts() const {
+    return sampled_counts_;
+  }
+  [[nodiscard]] int sampledWidth() const { return sampled_width_; }
+  [[nodiscard]] int sampledHeight() const { return sampled_height_; }
   /// \brief Processed image width and height (after downscale), pixels.
   [[nodiscard]] int width() const { return width_; }
   [[nodiscard]] int height() const { return height_; }
@@ -133,6 +147,12 @@ class DivsStream {
   std::vector<ChangeValue> change_vector_;     // d values, totals / w
   std::vector<std::uint8_t> binary_ring_;      // w × width × height, only with the change image
   std::vector<std::uint8_t> change_counts_;    // width × height, only with the change image
+  int sample_step_ = 0;                        // sampled change image: 0 off
+  int sampled_width_ = 0;
+  int sampled_height_ = 0;
+  std::vector<std::uint8_t> sampled_difference_;  // D at the sampled pixels
+  std::vector<std::uint8_t> sampled_ring_;        // w × sampled pixels of B
+  std::vector<std::uint8_t> sampled_counts_;      // Σ B at the sampled pixels
 };
 
 }  // namespace divsnav::core

@@ -78,6 +78,8 @@ class DriftEstimator {
   void restart();
 
   [[nodiscard]] const DivsStream& stream() const { return stream_; }
+  /// \brief DivsStream::sampleChangeImage() on the stream (after configure(); allocates).
+  void sampleChangeImage(int step) { stream_.sampleChangeImage(step); }
   /// \brief The shift vector of the last valid step (2d−1 values, index s + d − 1).
   [[nodiscard]] std::span<const double> shiftVector() const { return shift_vector_; }
   /// \brief Frames step() refused since configure().

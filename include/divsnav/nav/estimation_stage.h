@@ -97,6 +97,9 @@ class EstimationStage {
   /// \brief The shift vector behind the last estimate (2d−1 values, index s + d − 1).
   [[nodiscard]] std::span<const double> shiftVector() const { return estimator_.shiftVector(); }
   [[nodiscard]] const core::DriftEstimator& estimator() const { return estimator_; }
+  /// \brief core::DivsStream::sampleChangeImage() on the DiVS stream, for the flight log
+  /// (after configure(), which turns it off; allocates).
+  void sampleChangeImage(int step) { estimator_.sampleChangeImage(step); }
   [[nodiscard]] const core::GroundProfile& ground() const { return ground_; }
 
  private:

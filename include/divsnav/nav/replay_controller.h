@@ -120,6 +120,8 @@ class ReplayController {
   /// \brief The clock of time correspondence: time along the taught profile, seconds.
   [[nodiscard]] double profileTime_s() const { return driving_.profileTime_s(); }
   [[nodiscard]] const core::DriftEstimator& estimator() const { return estimation_.estimator(); }
+  /// \brief EstimationStage::sampleChangeImage() (after configure(); allocates).
+  void sampleChangeImage(int step) { estimation_.sampleChangeImage(step); }
   [[nodiscard]] const core::GroundProfile& ground() const { return estimation_.ground(); }
   /// \brief True when the floor's look-ahead offset steers (continuous mode, a weight above 0,
   /// a ground profile configured and a route that carries ground vectors).

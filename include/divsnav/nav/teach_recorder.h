@@ -88,6 +88,9 @@ class TeachRecorder {
   [[nodiscard]] std::uint64_t refusedFrames() const { return refused_frames_; }
   /// \brief The teach stream (for logs and plots).
   [[nodiscard]] const core::DivsStream& stream() const { return stream_; }
+  /// \brief core::DivsStream::sampleChangeImage() on the stream, for the flight log (after
+  /// configure(), which turns it off; allocates).
+  void sampleChangeImage(int step) { stream_.sampleChangeImage(step); }
   [[nodiscard]] bool recording() const { return recording_; }
 
  private:
