@@ -1,6 +1,7 @@
 #include "command_loop.h"
 
 #include <algorithm>
+#include <cstring>
 
 #include "divsnav/common/clock.h"
 #include "divsnav/core/units.h"
@@ -26,6 +27,28 @@ bool usable(const msg::DriftEstimate& e) {
 CommandLoop::CommandLoop(Channels& channels, hw::Clock& clock, hw::WheelCommandSender& sender,
                          const std::array<const nav::Route*, 2>& routes)
     : channels_(channels), clock_(clock), sender_(sender), routes_(routes) {}
+
+void CommandLoop::setFlightLog(log::FlightRecordQueue* queue) {
+  log_ = queue;
+  if (queue == nullptr) {
+    sender_.transmitter().observeFrames(nullptr, nullptr);
+    return;
+  }
+  sender_.transmitter().observeFrames(
+      [](void* context, const hw::CanFrame& frame) {
+        auto* loop = static_cast<CommandLoop*>(context);
+        msg::CanFrameRecord r;
+        r.timestamp_ns = loop->clock_.nowNs();
+        r.id = frame.id;
+        r.dlc = frame.dlc;
+        r.extended = frame.extended;
+        r.error = frame.error;
+        r.transmitted = true;
+        std::memcpy(r.data, frame.data.data(), sizeof r.data);
+        (void)loop->log_->push(r);
+      },
+      this);
+}
 
 std::optional<std::string> CommandLoop::configure(const CommandLoopConfig& config) {
   if (config.period_ns <= 0) {

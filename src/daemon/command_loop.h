@@ -62,8 +62,8 @@ class CommandLoop {
   /// \brief Runs until channels.stop, then sends a last zero set-point.
   void run();
   /// \brief Where the flight recorder's records of this thread go (commands, set-points, loop
-  /// timing); nullptr: none. Before run().
-  void setFlightLog(log::FlightRecordQueue* queue) { log_ = queue; }
+  /// timing, the CAN frames it sends); nullptr: none. Before run().
+  void setFlightLog(log::FlightRecordQueue* queue);
 
  private:
   void handleRequest(const ModeRequest& request, std::int64_t now_ns);

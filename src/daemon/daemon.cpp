@@ -239,7 +239,12 @@ void DaemonImpl::openFlightLog() {
     spdlog::error("flight recorder off: {}", *e);
     return;
   }
-  estimation_.setFlightLog(&flight_.estimationQueue(), f.thumbnail_step);
+  log::FrameLogging frames;
+  frames.thumbnail_step = f.thumbnail_step;
+  frames.change_image_every = f.change_image_every;
+  flight_.estimationQueue().setFrameLogging(frames);
+  estimation_.setFlightLog(&flight_.estimationQueue(),
+                           f.change_image_every > 0 ? f.change_image_step : 0);
   command_.setFlightLog(&flight_.commandQueue());
   flight_thread_ = std::thread([this] {
     nameThread("divsd-log");

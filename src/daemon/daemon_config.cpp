@@ -235,6 +235,12 @@ void forEachLogKey(Config& c, Visitor&& visit) {
   visit(ParamInfo::integer("thumbnail_step", "px", 1, 16,
                            "logged camera thumbnails keep every n-th pixel of every n-th row"),
         c.log.thumbnail_step);
+  visit(ParamInfo::integer("change_image_step", "px", 1, 16,
+                           "logged change images keep every n-th pixel of every n-th row"),
+        c.log.change_image_step);
+  visit(ParamInfo::integer("change_image_every", "frames", 0, 1000,
+                           "a change image is logged with every n-th selected frame (0: none)"),
+        c.log.change_image_every);
 }
 
 // The tables in file order: table(name, about, keys), about being what the table is for (the

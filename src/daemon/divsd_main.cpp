@@ -15,9 +15,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -93,6 +95,16 @@ void setUpLogging(const daemon::DaemonConfig& c) {
   spdlog::set_default_logger(logger);
 }
 
+/// The metadata records every flight-log segment starts with: the program, and the effective
+/// configuration \a c.
+using FlightLogMetadataList = decltype(daemon::DaemonSettings::FlightLog::metadata);
+FlightLogMetadataList flightLogMetadata(const daemon::DaemonConfig& c) {
+  return {
+      {"divsd",
+       {{"program", "divsd"}, {"version", DIVSNAV_VERSION}, {"format", "divsnav flight log 1"}}},
+      {"config", {{"divsd.toml", daemon::printDaemonConfig(c)}}}};
+}
+
 daemon::DaemonSettings settingsFrom(const daemon::DaemonConfig& c) {
   daemon::DaemonSettings s;
   s.divs = c.divs;
@@ -124,15 +136,33 @@ daemon::DaemonSettings settingsFrom(const daemon::DaemonConfig& c) {
   s.flight_log.quota_bytes = static_cast<std::uint64_t>(c.log.quota_mb * 1024.0 * 1024.0);
   s.flight_log.segment_ns = static_cast<std::int64_t>(c.log.segment_s * 1e9);
   s.flight_log.thumbnail_step = c.log.thumbnail_step;
-  s.flight_log.metadata = {
-      {"divsd",
-       {{"program", "divsd"}, {"version", DIVSNAV_VERSION}, {"format", "divsnav flight log 1"}}},
-      {"config", {{"divsd.toml", daemon::printDaemonConfig(c)}}}};
+  s.flight_log.change_image_step = c.log.change_image_step;
+  s.flight_log.change_image_every = c.log.change_image_every;
+  s.flight_log.metadata = flightLogMetadata(c);
   s.autostart.enabled = c.autostart.enabled;
   s.autostart.route = c.autostart.route;
   s.autostart.delay_s = c.autostart.delay_s;
   s.autostart.wait_for_button = c.autostart.wait_for_button;
   return s;
+}
+
+/// Under --sim the scenario sets the method, the camera size and the robot's geometry: the
+/// configuration the daemon runs with is the file's with those replaced (what its flight log
+/// must say it ran with), and the scenario itself goes into the log beside it.
+void useSimulatedRobotMetadata(const daemon::DaemonConfig& file_config, const std::string& scenario,
+                               daemon::DaemonSettings& settings) {
+  daemon::DaemonConfig effective = file_config;
+  effective.divs = settings.divs;
+  effective.nav = settings.nav;
+  effective.camera.width_px = settings.frame_width;
+  effective.camera.height_px = settings.frame_height;
+  effective.can.geometry = settings.geometry;
+  settings.flight_log.metadata = flightLogMetadata(effective);
+  std::ifstream in(scenario);
+  std::ostringstream text;
+  text << in.rdbuf();
+  settings.flight_log.metadata.push_back(
+      {"scenario", {{"scenario.toml", text.str()}, {"file", scenario}}});
 }
 
 /// SIGTERM / SIGINT end the daemon, SIGUSR1 dumps the flight recorder: a thread waits for them
@@ -240,6 +270,7 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
     devices = sim_robot->devices();
+    useSimulatedRobotMetadata(*config, scenario_file, settings);
     spdlog::info("simulated robot: {} at {}x wall speed", scenario_file, sim_speed);
   } else {
     camera = std::make_unique<hw::V4l2Camera>(daemon::v4l2CameraConfig(config->camera));

@@ -30,6 +30,13 @@ std::optional<std::string> EstimationWorker::configure(const core::DivsParams& d
   return std::nullopt;
 }
 
+void EstimationWorker::setFlightLog(log::FlightRecordQueue* queue, int change_image_step) {
+  log_ = queue;
+  const int step = queue != nullptr ? change_image_step : 0;
+  recorder_.sampleChangeImage(step);
+  estimation_.sampleChangeImage(step);
+}
+
 void EstimationWorker::handle(const EstimationCommand& c, std::int64_t now_ns) {
   using Kind = EstimationCommand::Kind;
   switch (c.kind) {
@@ -109,11 +116,12 @@ void EstimationWorker::logTeachFrame(const nav::FrameInput& input, nav::TeachFra
   }
   const nav::Route& route = recorder_.route();
   const std::size_t index = route.profileSize() - 1;
+  const bool vector = result == nav::TeachFrameResult::kVector;
   log_->pushTeachFrame(input.meta.timestamp_ns, input.meta.sequence, index,
+                       vector ? static_cast<std::int64_t>(route.vectorCount()) - 1 : -1,
                        route.profileDistance_m()[index], input.image,
-                       result == nav::TeachFrameResult::kVector ? recorder_.stream().changeVector()
-                                                                : std::span<const float>{},
-                       thumbnail_step_);
+                       vector ? recorder_.stream().changeVector() : std::span<const float>{},
+                       log::changeImageOf(recorder_.stream()));
 }
 
 void EstimationWorker::logEstimate(const nav::FrameInput& input,
@@ -121,9 +129,10 @@ void EstimationWorker::logEstimate(const nav::FrameInput& input,
   if (log_ == nullptr) {
     return;
   }
-  log_->pushReplayFrame(estimate, input.meta.sequence, input.image,
-                        estimation_.estimator().stream().changeVector(), estimation_.shiftVector(),
-                        estimation_.ground().vector(), thumbnail_step_);
+  const core::DivsStream& stream = estimation_.estimator().stream();
+  log_->pushReplayFrame(estimate, input.meta.sequence, input.image, stream.changeVector(),
+                        estimation_.shiftVector(), estimation_.ground().vector(),
+                        log::changeImageOf(stream));
 }
 
 void EstimationWorker::run() {

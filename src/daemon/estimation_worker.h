@@ -67,11 +67,10 @@ class EstimationWorker {
   /// nav::ParallelRunner); nullptr: both on this thread. Before run().
   void setParallelRunner(nav::ParallelRunner* runner) { estimation_.setParallelRunner(runner); }
   /// \brief Where the flight recorder's records of this thread go (estimates, vectors,
-  /// thumbnails of every \a thumbnail_step-th pixel); nullptr: none. Before run().
-  void setFlightLog(log::FlightRecordQueue* queue, int thumbnail_step) {
-    log_ = queue;
-    thumbnail_step_ = thumbnail_step;
-  }
+  /// thumbnails and change images, as \a queue's FrameLogging says); nullptr: none. The
+  /// change images keep every \a change_image_step-th pixel (0: none). After configure(),
+  /// before run() (allocates).
+  void setFlightLog(log::FlightRecordQueue* queue, int change_image_step);
   void run();
 
   /// \brief Frames given up because the odometry at their capture time was unknown.
@@ -98,7 +97,6 @@ class EstimationWorker {
   std::uint64_t feedback_version_ = 0;
   std::uint64_t frames_without_odometry_ = 0;
   log::FlightRecordQueue* log_ = nullptr;
-  int thumbnail_step_ = 4;
 };
 
 }  // namespace divsnav::daemon

@@ -39,6 +39,22 @@ std::optional<std::string> FlightRecorder::open(const log::SegmentedFlightLogOpt
   return std::nullopt;
 }
 
+namespace {
+
+// The route record as a metadata record: the segments of a run say which route it was.
+log::McapStringMap routeMetadata(const msg::RouteEvent& r) {
+  char length[32];
+  (void)std::snprintf(length, sizeof length, "%.3f", r.length_m);
+  return {{"event", std::string(msg::toString(r.kind))},
+          {"route", std::string(r.route, strnlen(r.route, sizeof r.route))},
+          {"frames", std::to_string(r.frames)},
+          {"length_m", length},
+          {"complete", r.complete ? "true" : "false"},
+          {"timestamp_ns", std::to_string(r.timestamp_ns)}};
+}
+
+}  // namespace
+
 void FlightRecorder::handle(std::span<const std::byte> record, std::int64_t now_ns) {
   log::RecordHeader header;
   if (record.size() >= sizeof(header)) {
@@ -56,6 +72,11 @@ void FlightRecorder::handle(std::span<const std::byte> record, std::int64_t now_
         log_.markRunEnd();
       }
       run_active_ = in_run;
+    } else if (header.type == log::RecordType::kRouteEvent &&
+               record.size() == sizeof(header) + sizeof(msg::RouteEvent)) {
+      msg::RouteEvent route;
+      std::memcpy(&route, record.data() + sizeof(header), sizeof(route));
+      log_.setMetadata("route", routeMetadata(route), now_ns);
     }
   }
   log_.write(record, now_ns);

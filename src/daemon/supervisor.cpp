@@ -79,6 +79,7 @@ double Supervisor::seconds(std::int64_t ns) const {
 
 void Supervisor::begin() {
   start_ns_ = clock_.nowNs();
+  logged_teach_outcome_ = recorder_.outcome().sequence;
   if (settings_.autostart.enabled) {
     autostart_ = Autostart::kDelay;
     autostart_at_ns_ = start_ns_ + static_cast<std::int64_t>(settings_.autostart.delay_s * 1e9);
@@ -135,6 +136,7 @@ ControlReply Supervisor::teachStart(std::string name) {
     return refused(std::string("cannot teach: ") + reply.reason);
   }
   teach_name_ = name;
+  logRoute(msg::RouteEvent::Kind::kTeachStarted, name, 0, 0.0, false);
   spdlog::info("teaching route '{}'", name);
   return okReplyWith(json{{"route", name}, {"mode", toStr(msg::toString(reply.mode))}});
 }
@@ -208,8 +210,10 @@ ControlReply Supervisor::replayStart(const std::string& route) {
   if (!reply.ok) {
     return refused(std::string("cannot replay '") + name + "': " + reply.reason);
   }
-  spdlog::info("replaying route '{}' ({:.2f} m)", name,
-               slots_[static_cast<std::size_t>(slot)].length_m());
+  const nav::Route& replayed = slots_[static_cast<std::size_t>(slot)];
+  logRoute(msg::RouteEvent::Kind::kReplayStarted, name, replayed.profileSize(), replayed.length_m(),
+           loaded->meta.complete);
+  spdlog::info("replaying route '{}' ({:.2f} m)", name, replayed.length_m());
   return okReplyWith(
       json{{"route", name}, {"route_length_m", slots_[static_cast<std::size_t>(slot)].length_m()}});
 }
@@ -321,6 +325,34 @@ void Supervisor::logEvent(const DaemonEvent& e) {
     std::strncpy(f.reason, reason, sizeof f.reason - 1);
     (void)flight_->controlQueue().push(f);
   }
+}
+
+void Supervisor::logRoute(msg::RouteEvent::Kind kind, const std::string& name, std::size_t frames,
+                          double length_m, bool complete) {
+  if (flight_ == nullptr) {
+    return;
+  }
+  msg::RouteEvent r;
+  r.timestamp_ns = clock_.nowNs();
+  r.kind = kind;
+  r.complete = complete;
+  std::strncpy(r.route, name.c_str(), sizeof r.route - 1);
+  r.frames = frames;
+  r.length_m = length_m;
+  (void)flight_->controlQueue().push(r);
+}
+
+void Supervisor::pollTeachOutcome() {
+  if (flight_ == nullptr) {
+    return;
+  }
+  const TeachOutcome o = recorder_.outcome();
+  if (o.sequence == logged_teach_outcome_) {
+    return;
+  }
+  logged_teach_outcome_ = o.sequence;
+  logRoute(o.saved ? msg::RouteEvent::Kind::kTeachSaved : msg::RouteEvent::Kind::kTeachFailed,
+           o.name, o.frames, o.length_m, o.complete);
 }
 
 ControlReply Supervisor::sim(const ControlRequest& request) {
@@ -621,6 +653,7 @@ void Supervisor::poll() {
     onButton(button);
   }
   pollAutostart();
+  pollTeachOutcome();
   logDevices();
 }
 

@@ -59,6 +59,12 @@ class Supervisor final : public ControlHandler {
   ControlReply dumpLog(const ControlRequest& request);
   // The flight recorder's record of a mode change or fault (control thread's queue).
   void logEvent(const DaemonEvent& event);
+  // The flight recorder's route record (control thread's queue): what a review pairs a replay
+  // with.
+  void logRoute(msg::RouteEvent::Kind kind, const std::string& name, std::size_t frames,
+                double length_m, bool complete);
+  // Logs every teach's end (a stop, a fault, SIGTERM) once the recorder thread reported it.
+  void pollTeachOutcome();
   ControlReply sim(const ControlRequest& request);
   void onButton(const hw::ButtonEvent& event);
   void onEvent(const DaemonEvent& event);
@@ -76,6 +82,7 @@ class Supervisor final : public ControlHandler {
   std::array<std::string, 2> slot_names_;
   int next_slot_ = 0;
   std::string teach_name_;
+  std::uint64_t logged_teach_outcome_ = 0;  // the recorder's outcome sequence last logged
   DeviceHealthSet& devices_;
   SimControl* sim_;
   FlightRecorder* flight_;

@@ -21,6 +21,9 @@ Status MotorControllerTransmitter::send(std::uint32_t command, const std::uint8_
     ++stats_.tx_failures;
   } else {
     ++stats_.frames_sent;
+    if (observer_ != nullptr) {
+      observer_(observer_context_, frame);
+    }
   }
   return s;
 }

@@ -9,7 +9,7 @@ namespace divsnav::log {
 struct FlightLogFile::State {
   McapWriter writer;
   JpegEncoder jpeg;
-  std::array<std::uint16_t, 16> channel_ids{};  // by RecordType; 0: not added yet
+  std::array<std::uint16_t, 32> channel_ids{};  // by RecordType; 0: not added yet
   std::string json;
   std::uint64_t malformed = 0;
 };
@@ -60,6 +60,11 @@ std::optional<std::string> FlightLogFile::write(std::span<const std::byte> recor
   }
   const auto time = static_cast<std::uint64_t>(timestamp_ns < 0 ? 0 : timestamp_ns);
   return s.writer.write(s.channel_ids[index], time, time, s.json.data(), s.json.size());
+}
+
+std::optional<std::string> FlightLogFile::addMetadata(std::string_view name,
+                                                      const McapStringMap& metadata) {
+  return state_->writer.addMetadata(name, metadata);
 }
 
 std::optional<std::string> FlightLogFile::close() {

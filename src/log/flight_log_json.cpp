@@ -4,10 +4,13 @@
 // libturbojpeg), faults foxglove.Log (with the fault's own fields beside the standard ones).
 #include "flight_log_json.h"
 
+#include <algorithm>
 #include <array>
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <string>
+
+#include "divsnav/log/base64.h"
 
 namespace divsnav::log {
 namespace {
@@ -67,15 +70,17 @@ std::string vectorSchema(std::string_view title, std::string_view what) {
       prop("timestamp_ns", intg("capture time of the frame, ns")) +
           prop("phase", str("teach or replay")) +
           prop("selection_index", intg("selected frames before this one since the start")) +
-          prop("teach_index", intg("shift vectors: the teach vector compared with")) +
+          prop("teach_index", intg("teach: the route's vector; replay: the one compared with")) +
           prop("first_index", intg("index of values[0] (shift vectors: -m, columns)")) +
           prop("distance_m", num("odometry distance since the start, m")) +
           prop("values", R"({"type":"array","items":{"type":"number"}})", true));
 }
 
+constexpr std::size_t kRecordTypes = 15;
+
 struct Channels {
-  std::array<std::string, 13> schemas;
-  std::array<ChannelDescription, 13> descriptions;
+  std::array<std::string, kRecordTypes> schemas;
+  std::array<ChannelDescription, kRecordTypes> descriptions;
 };
 
 const Channels& channels() {
@@ -147,7 +152,25 @@ const Channels& channels() {
                          prop("taught_pose", std::string(kPose)) +
                          prop("lateral_error_m", num("m, + = left of the taught path")) +
                          prop("heading_error_deg", num("deg"), true));
-    const std::array<std::pair<std::string_view, std::string_view>, 13> names{{
+    out.schemas[13] = objectSchema(
+        "foxglove.RawImage", "a DiVS change image C (eq. 6), sampled: 255 = changed in all w",
+        prop("timestamp", std::string(kFoxgloveTime)) + prop("frame_id", str("")) +
+            prop("width", intg("px")) + prop("height", intg("px")) +
+            prop("encoding", str("mono8")) + prop("step", intg("bytes per row")) +
+            prop("data", R"({"type":"string","contentEncoding":"base64"})") +
+            prop("phase", str("teach or replay")) +
+            prop("selection_index", intg("selected frames before this one since the start")) +
+            prop("teach_index", intg("teach: the route's vector; replay: the one compared with")) +
+            prop("distance_m", num("odometry distance since the start, m")) +
+            prop("sequence", intg("the frame's driver sequence number"), true));
+    out.schemas[14] = objectSchema(
+        "divsnav.msg.RouteEvent", "a route's teach began or ended, or its replay began",
+        ts + prop("event", str("teach_started|teach_saved|teach_failed|replay_started")) +
+            prop("route", str("the route's name")) +
+            prop("frames", intg("selected frames in the route")) +
+            prop("length_m", num("the route's length, m")) +
+            prop("complete", boolean("the route is whole (not cut short)"), true));
+    const std::array<std::pair<std::string_view, std::string_view>, kRecordTypes> names{{
         {msg::Odometry::kTopic, "divsnav.msg.Odometry"},
         {msg::DriftEstimate::kTopic, "divsnav.msg.DriftEstimate"},
         {msg::VelocityCommand::kTopic, "divsnav.msg.VelocityCommand"},
@@ -161,6 +184,8 @@ const Channels& channels() {
         {VectorRecord::kFloorTopic, "divsnav.FloorVector"},
         {ImageRecord::kTopic, "foxglove.CompressedImage"},
         {msg::GroundTruth::kTopic, "divsnav.msg.GroundTruth"},
+        {ChangeImageRecord::kTopic, "foxglove.RawImage"},
+        {msg::RouteEvent::kTopic, "divsnav.msg.RouteEvent"},
     }};
     for (std::size_t i = 0; i < names.size(); ++i) {
       out.descriptions[i] = ChannelDescription{names[i].first, names[i].second, out.schemas[i]};
@@ -170,12 +195,12 @@ const Channels& channels() {
   return c;
 }
 
-constexpr std::array<RecordType, 13> kAllTypes{
+constexpr std::array<RecordType, kRecordTypes> kAllTypes{
     RecordType::kOdometry,      RecordType::kDriftEstimate, RecordType::kVelocityCommand,
     RecordType::kWheelSetpoint, RecordType::kModeChange,    RecordType::kFault,
     RecordType::kLoopTiming,    RecordType::kCanFrame,      RecordType::kChangeVector,
     RecordType::kShiftVector,   RecordType::kFloorVector,   RecordType::kFrameThumbnail,
-    RecordType::kGroundTruth};
+    RecordType::kGroundTruth,   RecordType::kChangeImage,   RecordType::kRouteEvent};
 
 std::string_view spell(msg::FrameUse use) {
   switch (use) {
@@ -360,10 +385,23 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
            {"heading_error_deg", m.heading_error_deg}};
       return true;
     }
+    case RecordType::kRouteEvent: {
+      msg::RouteEvent m;
+      if (!load(payload, m))
+        return false;
+      j = {{"timestamp_ns", m.timestamp_ns},
+           {"event", msg::toString(m.kind)},
+           {"route", text(m.route, sizeof(m.route))},
+           {"frames", m.frames},
+           {"length_m", m.length_m},
+           {"complete", m.complete}};
+      return true;
+    }
     case RecordType::kChangeVector:
     case RecordType::kShiftVector:
     case RecordType::kFloorVector:
     case RecordType::kFrameThumbnail:
+    case RecordType::kChangeImage:
       return false;  // encodeRecord() handles these
   }
   return false;
@@ -453,6 +491,37 @@ bool encodeRecord(std::span<const std::byte> record, JpegEncoder& jpeg, RecordTy
            {"sequence", head.sequence},
            {"distance_m", head.distance_m},
            {"phase", spell(head.phase)}};
+      break;
+    }
+    case RecordType::kChangeImage: {
+      ChangeImageRecord head;
+      if (payload.size() < sizeof(ChangeImageRecord))
+        return false;
+      std::memcpy(&head, payload.data(), sizeof(ChangeImageRecord));
+      const std::size_t pixels = std::size_t{head.width_px} * head.height_px;
+      if (pixels == 0 || head.window_frames == 0 ||
+          payload.size() != sizeof(ChangeImageRecord) + pixels)
+        return false;
+      // C = count / w as mono8: 255 where every one of the last w binary images changed.
+      std::string gray(pixels, '\0');
+      const auto* counts =
+          reinterpret_cast<const std::uint8_t*>(payload.data() + sizeof(ChangeImageRecord));
+      const unsigned w = head.window_frames;
+      for (std::size_t i = 0; i < pixels; ++i) {
+        gray[i] = static_cast<char>(std::min(255U, (counts[i] * 255U + w / 2) / w));
+      }
+      j = {{"timestamp", foxgloveTime(header.timestamp_ns)},
+           {"frame_id", head.phase == RecordPhase::kTeach ? "teach_camera" : "camera"},
+           {"width", head.width_px},
+           {"height", head.height_px},
+           {"encoding", "mono8"},
+           {"step", head.width_px},
+           {"data", encodeBase64(reinterpret_cast<const std::uint8_t*>(gray.data()), pixels)},
+           {"phase", spell(head.phase)},
+           {"selection_index", head.selection_index},
+           {"teach_index", head.teach_index},
+           {"distance_m", head.distance_m},
+           {"sequence", head.sequence}};
       break;
     }
     default:

@@ -45,22 +45,60 @@ bool FlightRecordQueue::pushThumbnail(std::int64_t timestamp_ns, ImageRecord hea
   return true;
 }
 
+bool FlightRecordQueue::pushChangeImage(std::int64_t timestamp_ns, ChangeImageRecord head,
+                                        const ChangeImageView& image) noexcept {
+  const std::size_t pixels =
+      static_cast<std::size_t>(image.width_px) * static_cast<std::size_t>(image.height_px);
+  if (pixels == 0 || image.counts.size() != pixels || image.window_frames < 1) {
+    return false;
+  }
+  head.width_px = static_cast<std::uint16_t>(image.width_px);
+  head.height_px = static_cast<std::uint16_t>(image.height_px);
+  head.window_frames = static_cast<std::uint16_t>(image.window_frames);
+  const std::span<std::byte> out =
+      reserve(RecordType::kChangeImage, timestamp_ns, sizeof(ChangeImageRecord) + pixels);
+  if (out.empty()) {
+    return false;
+  }
+  std::memcpy(out.data(), &head, sizeof(ChangeImageRecord));
+  std::memcpy(out.data() + sizeof(ChangeImageRecord), image.counts.data(), pixels);
+  ring_.commit();
+  return true;
+}
+
+namespace {
+bool changeImageDue(const FrameLogging& logging, std::uint64_t selection_index) {
+  return logging.change_image_every > 0 &&
+         selection_index % static_cast<std::uint64_t>(logging.change_image_every) == 0;
+}
+}  // namespace
+
 void FlightRecordQueue::pushTeachFrame(std::int64_t timestamp_ns, std::uint64_t sequence,
-                                       std::uint64_t selection_index, double distance_m,
-                                       const core::ImageView& image,
+                                       std::uint64_t selection_index, std::int64_t teach_index,
+                                       double distance_m, const core::ImageView& image,
                                        std::span<const float> change_vector,
-                                       int thumbnail_step) noexcept {
+                                       const ChangeImageView& change_image) noexcept {
   ImageRecord head;
   head.sequence = sequence;
   head.phase = RecordPhase::kTeach;
   head.distance_m = distance_m;
-  (void)pushThumbnail(timestamp_ns, head, image, thumbnail_step);
-  if (!change_vector.empty()) {
+  (void)pushThumbnail(timestamp_ns, head, image, frame_logging_.thumbnail_step);
+  if (!change_vector.empty() && teach_index >= 0) {
     VectorRecord vector;
     vector.selection_index = selection_index;
+    vector.teach_index = static_cast<std::uint64_t>(teach_index);
     vector.distance_m = distance_m;
     vector.phase = RecordPhase::kTeach;
     (void)pushVector(RecordType::kChangeVector, timestamp_ns, vector, change_vector);
+    if (changeImageDue(frame_logging_, selection_index)) {
+      ChangeImageRecord c;
+      c.selection_index = selection_index;
+      c.teach_index = teach_index;
+      c.sequence = sequence;
+      c.phase = RecordPhase::kTeach;
+      c.distance_m = distance_m;
+      (void)pushChangeImage(timestamp_ns, c, change_image);
+    }
   }
 }
 
@@ -69,7 +107,7 @@ void FlightRecordQueue::pushReplayFrame(const msg::DriftEstimate& estimate, std:
                                         std::span<const float> change_vector,
                                         std::span<const double> shift_vector,
                                         std::span<const float> floor_vector,
-                                        int thumbnail_step) noexcept {
+                                        const ChangeImageView& change_image) noexcept {
   if (estimate.use == msg::FrameUse::kNotRunning) {
     return;
   }
@@ -81,7 +119,7 @@ void FlightRecordQueue::pushReplayFrame(const msg::DriftEstimate& estimate, std:
   head.sequence = sequence;
   head.phase = RecordPhase::kReplay;
   head.distance_m = estimate.distance_m;
-  (void)pushThumbnail(estimate.timestamp_ns, head, image, thumbnail_step);
+  (void)pushThumbnail(estimate.timestamp_ns, head, image, frame_logging_.thumbnail_step);
   if (estimate.use != msg::FrameUse::kPushed || estimate.status == msg::EstimateStatus::kFilling) {
     return;
   }
@@ -96,6 +134,15 @@ void FlightRecordQueue::pushReplayFrame(const msg::DriftEstimate& estimate, std:
   vector.first_index = 0;
   if (estimate.ground_valid && !floor_vector.empty()) {
     (void)pushVector(RecordType::kFloorVector, estimate.timestamp_ns, vector, floor_vector);
+  }
+  if (changeImageDue(frame_logging_, estimate.selection_index)) {
+    ChangeImageRecord c;
+    c.selection_index = estimate.selection_index;
+    c.teach_index = static_cast<std::int64_t>(estimate.teach_index);
+    c.sequence = sequence;
+    c.phase = RecordPhase::kReplay;
+    c.distance_m = estimate.distance_m;
+    (void)pushChangeImage(estimate.timestamp_ns, c, change_image);
   }
 }
 

@@ -238,6 +238,23 @@ void SegmentedFlightLog::write(std::span<const std::byte> record, std::int64_t n
   }
 }
 
+void SegmentedFlightLog::setMetadata(const std::string& name, const McapStringMap& metadata,
+                                     std::int64_t now_ns) {
+  State& s = *state_;
+  const auto same = [&name](const auto& entry) { return entry.first == name; };
+  const auto it = std::find_if(s.metadata.begin(), s.metadata.end(), same);
+  if (it != s.metadata.end()) {
+    it->second = metadata;
+  } else {
+    s.metadata.emplace_back(name, metadata);
+  }
+  if (s.opened && !s.open_path.empty()) {
+    if (auto e = s.file.addMetadata(name, metadata)) {
+      s.fail(*e, now_ns);
+    }
+  }
+}
+
 void SegmentedFlightLog::tick(std::int64_t now_ns) {
   State& s = *state_;
   if (!s.opened) {

@@ -107,13 +107,15 @@ class SimFlightLog {
  public:
   explicit SimFlightLog(const TraversalOptions& options)
       : file_(options.flight_log),
-        thumbnail_step_(options.thumbnail_step),
+        change_image_step_(options.change_image_every > 0 ? options.change_image_step : 0),
         queue_(options.flight_log != nullptr ? std::size_t{8} << 20 : 64) {
     queue_.setTimeOffset(options.log_time_offset_ns);
+    queue_.setFrameLogging({options.thumbnail_step, options.change_image_every});
   }
   [[nodiscard]] bool on() const { return file_ != nullptr; }
   [[nodiscard]] log::FlightRecordQueue& queue() { return queue_; }
-  [[nodiscard]] int thumbnailStep() const { return thumbnail_step_; }
+  /// The change images' step for the stages' streams (0: no change images, or no log).
+  [[nodiscard]] int changeImageStep() const { return on() ? change_image_step_ : 0; }
 
   void mode(std::int64_t time_ns, msg::Mode from, msg::Mode to, const char* reason) {
     if (!on()) {
@@ -125,6 +127,22 @@ class SimFlightLog {
     m.to = to;
     std::strncpy(m.reason, reason, sizeof m.reason - 1);
     (void)queue_.push(m);
+  }
+  void route(std::int64_t time_ns, msg::RouteEvent::Kind kind, const std::string& name,
+             const nav::Route* route) {
+    if (!on()) {
+      return;
+    }
+    msg::RouteEvent r;
+    r.timestamp_ns = time_ns;
+    r.kind = kind;
+    std::strncpy(r.route, name.c_str(), sizeof r.route - 1);
+    if (route != nullptr) {
+      r.complete = true;
+      r.frames = route->profileSize();
+      r.length_m = route->length_m();
+    }
+    (void)queue_.push(r);
   }
   /// One control period: the odometry, the command and its set-point, the ground truth.
   void period(const Rig& rig, const msg::VelocityCommand& command, const msg::GroundTruth& truth) {
@@ -151,7 +169,7 @@ class SimFlightLog {
 
  private:
   log::FlightLogFile* file_;
-  int thumbnail_step_;
+  int change_image_step_;
   log::FlightRecordQueue queue_;
 };
 
@@ -195,6 +213,7 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
   bool started = false;
   msg::Twist command;
   SimFlightLog flight(options);
+  recorder.sampleChangeImage(flight.changeImageStep());
   const double timeout_s = 5.0 + 4.0 * length / s.teach_speed_mps;
   while (rig.timeS() < timeout_s) {
     rig.advance();
@@ -214,12 +233,13 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
           ++result.selected_frames;
           const auto& route = recorder.route();
           const std::size_t i = route.profileSize() - 1;
-          flight.queue().pushTeachFrame(input->meta.timestamp_ns, input->meta.sequence, i,
-                                        route.profileDistance_m()[i], input->image,
-                                        r == nav::TeachFrameResult::kVector
-                                            ? recorder.stream().changeVector()
-                                            : std::span<const float>{},
-                                        flight.thumbnailStep());
+          const bool vector = r == nav::TeachFrameResult::kVector;
+          flight.queue().pushTeachFrame(
+              input->meta.timestamp_ns, input->meta.sequence, i,
+              vector ? static_cast<std::int64_t>(route.vectorCount()) - 1 : -1,
+              route.profileDistance_m()[i], input->image,
+              vector ? recorder.stream().changeVector() : std::span<const float>{},
+              log::changeImageOf(recorder.stream()));
           const msg::Pose2 pose = route.pose(i);
           if (writer.isOpen() &&
               !writer.write(frame.image,
@@ -240,6 +260,7 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
       result.start_pose = truth;
       started = true;
       flight.mode(rig.robot.timeNs(), msg::Mode::kIdle, msg::Mode::kTeaching, "teach start");
+      flight.route(rig.robot.timeNs(), msg::RouteEvent::Kind::kTeachStarted, s.name, nullptr);
     }
     rig.send(command);
     msg::GroundTruth truth_record;
@@ -273,6 +294,7 @@ std::optional<TeachResult> driveTeach(const Scenario& s, const World& world,
   }
   result.end_time_ns = rig.robot.timeNs();
   flight.mode(result.end_time_ns, msg::Mode::kTeaching, msg::Mode::kIdle, "teach stop");
+  flight.route(result.end_time_ns, msg::RouteEvent::Kind::kTeachSaved, s.name, &recorder.route());
   if (!flight.flush(error)) {
     return std::nullopt;
   }
@@ -390,6 +412,7 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
   msg::Odometry origin;
   PathRow last;
   SimFlightLog flight(options);
+  controller.sampleChangeImage(flight.changeImageStep());
   const double timeout_s = 2.0 + s.timeout_factor * std::max(teach.duration_s, 1.0);
   while (rig.timeS() < timeout_s) {
     rig.advance();
@@ -407,6 +430,7 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
       origin = odo;
       started = true;
       flight.mode(rig.robot.timeNs(), msg::Mode::kIdle, msg::Mode::kReplaying, "replay start");
+      flight.route(rig.robot.timeNs(), msg::RouteEvent::Kind::kReplayStarted, s.name, &teach.route);
     }
     if (fault != SimCamera::Fault::kNone && rig.camera.fault() == SimCamera::Fault::kNone &&
         odo.distance_m - origin.distance_m >= s.replay_camera_fault_after_m) {
@@ -422,7 +446,7 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
         flight.queue().pushReplayFrame(estimate, input->meta.sequence, input->image,
                                        controller.estimator().stream().changeVector(),
                                        controller.shiftVector(), controller.ground().vector(),
-                                       flight.thumbnailStep());
+                                       log::changeImageOf(controller.estimator().stream()));
       }
       if (info.low_confidence && result.low_confidence_at_m < 0.0) {
         result.low_confidence_at_m = estimate.distance_m;

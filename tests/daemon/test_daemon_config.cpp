@@ -154,8 +154,8 @@ TEST(DaemonConfigFile, EveryShippedKeyHasACommentWithItsKind) {
     previous = line;
   }
   // AND there are as many keys as the config has fields (13 divs, 25 control, 9 camera, 8 can,
-  // 6 button, 6 led, 7 loop, 5 safety, 2 routes, 4 autostart, 6 log)
-  EXPECT_EQ(keys, 13 + 25 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 4 + 6);
+  // 6 button, 6 led, 7 loop, 5 safety, 2 routes, 4 autostart, 8 log)
+  EXPECT_EQ(keys, 13 + 25 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 4 + 8);
 }
 
 TEST(DaemonConfigPrint, DefaultsParseBackAsTheDefaults) {

@@ -345,7 +345,8 @@ TEST(DivsdSim, TheFlightRecorderLogsATeachAndAReplayAndDumpsThemToOneFile) {
   ASSERT_TRUE(d.start(
       {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
       << d.log();
-  ASSERT_FALSE(teach(d).empty());
+  const std::string route = teach(d);
+  ASSERT_FALSE(route.empty());
   const json end = replay(d, 0.0, 0.0);
   EXPECT_EQ(end["mode"], "idle") << end.dump();
   // A fault while idle (raised, then cleared: auto recovery).
@@ -375,16 +376,44 @@ TEST(DivsdSim, TheFlightRecorderLogsATeachAndAReplayAndDumpsThemToOneFile) {
   for (const char* topic :
        {"/odometry", "/divs/drift_estimate", "/control/velocity_command", "/control/wheel_setpoint",
         "/daemon/mode", "/daemon/fault", "/daemon/loop_timing", "/can/frames",
-        "/divs/change_vector", "/divs/shift_vector", "/camera/thumbnail"}) {
+        "/divs/change_vector", "/divs/shift_vector", "/camera/thumbnail", "/divs/change_image",
+        "/daemon/route"}) {
     EXPECT_TRUE(topics.contains(topic) && topics[topic].get<int>() > 0) << topic << v[0].dump();
   }
   EXPECT_EQ(v[0]["schemas"]["/camera/thumbnail"], "foxglove.CompressedImage");
+  EXPECT_EQ(v[0]["schemas"]["/divs/change_image"], "foxglove.RawImage");
   EXPECT_EQ(v[0]["schemas"]["/daemon/fault"], "foxglove.Log");
+  // AND change images, vectors and thumbnails of both the teach and the replay
+  for (const char* topic : {"/divs/change_image", "/divs/change_vector", "/camera/thumbnail"}) {
+    const json& p = v[0]["phases"][topic];
+    EXPECT_GT(p.value("teach", 0), 0) << topic << v[0]["phases"].dump();
+    EXPECT_GT(p.value("replay", 0), 0) << topic << v[0]["phases"].dump();
+  }
+  // AND the CAN frames both ways: received (encoders, heartbeats) and sent (set-points)
+  EXPECT_GT(v[0]["can_directions"].value("rx", 0), 0) << v[0]["can_directions"].dump();
+  EXPECT_GT(v[0]["can_directions"].value("tx", 0), 0) << v[0]["can_directions"].dump();
+  // AND the route's teach start, save and replay start, by name
+  std::vector<std::string> events;
+  for (const json& e : v[0]["route_events"]) {
+    EXPECT_EQ(e["route"], route) << e.dump();
+    events.push_back(e["event"].get<std::string>());
+  }
+  EXPECT_EQ(events, (std::vector<std::string>{"teach_started", "teach_saved", "replay_started"}));
+  EXPECT_GT(v[0]["route_events"][1]["frames"].get<int>(), 100) << v[0]["route_events"].dump();
   // idle → teaching → idle → replaying → idle → fault → idle
   EXPECT_GE(topics["/daemon/mode"].get<int>(), 6) << v[0].dump();
   EXPECT_GE(topics["/daemon/fault"].get<int>(), 2) << v[0].dump();  // raised and cleared
   const json& metadata = v[0]["metadata"];
-  EXPECT_NE(std::find(metadata.begin(), metadata.end(), "config"), metadata.end());
+  for (const char* name : {"divsd", "config", "scenario", "route"}) {
+    EXPECT_NE(std::find(metadata.begin(), metadata.end(), name), metadata.end()) << name;
+  }
+  // AND the configuration logged is the one the daemon ran with: under --sim the scenario's
+  // method (continuous steering; the configuration file's default is the paper's law)
+  const std::string config = v[0]["metadata_values"]["config"].value("divsd.toml", "");
+  EXPECT_NE(config.find("mode = \"continuous\""), std::string::npos) << config;
+  EXPECT_NE(v[0]["metadata_values"]["scenario"].value("scenario.toml", "").find("short_corridor"),
+            std::string::npos);
+  EXPECT_EQ(v[0]["metadata_values"]["route"].value("route", ""), route);
   // AND --since keeps only the last seconds (of the daemon's clock: simulated time here)
   ASSERT_EQ(v[1]["ok"], true) << v[1].dump();
   EXPECT_LT(v[1]["messages"].get<int>(), v[0]["messages"].get<int>() / 4);

@@ -4,8 +4,11 @@
 // a JSON-schema schema that parses, every message valid JSON, the Statistics' per-channel counts
 // equal to the messages read through the index, log times never decreasing. Prints one JSON line
 // per file — {"file", "ok", "error"?, "messages", "topics": {topic: count}, "schemas": {topic:
-// name}, "metadata": [name…], "first_ns", "last_ns"} — for the calling test to assert on, and
-// exits 1 when any file fails.
+// name}, "metadata": [name…], "first_ns", "last_ns", "phases": {topic: {teach, replay}},
+// "can_directions": {rx, tx}, "route_events": [{event, route, frames}], "metadata_values":
+// {name: {key: value}}} — for the calling test to assert on, and exits 1 when any file fails.
+// A foxglove.RawImage must be mono8 with step = width and width × height bytes of data; a
+// foxglove.CompressedImage a JPEG (its data starts with the SOI marker).
 "use strict";
 const fs = require("fs");
 const { check, readChecked } = require("./mcap_integrity.cjs");
@@ -37,14 +40,38 @@ async function checkFile(file) {
   let last = -1n;
   let first = -1n;
   let total = 0;
+  const phases = {};
+  const canDirections = {};
+  const routeEvents = [];
   for await (const message of reader.readMessages({ validateCrcs: true })) {
     const channel = reader.channelsById.get(message.channelId);
     check(channel !== undefined, `a message on unknown channel ${message.channelId}`);
     check(message.logTime >= last, `log time ${message.logTime} after ${last}`);
     if (first < 0n) first = message.logTime;
     last = message.logTime;
-    JSON.parse(text.decode(message.data));  // throws on a payload that is not JSON
+    const payload = JSON.parse(text.decode(message.data));  // throws when not JSON
     topics[channel.topic]++;
+    if (typeof payload.phase === "string") {
+      phases[channel.topic] ??= { teach: 0, replay: 0 };
+      phases[channel.topic][payload.phase] = (phases[channel.topic][payload.phase] ?? 0) + 1;
+    }
+    const schemaName = schemas[channel.topic];
+    if (schemaName === "foxglove.RawImage") {
+      check(payload.encoding === "mono8", `${channel.topic}: encoding ${payload.encoding}`);
+      check(payload.step === payload.width, `${channel.topic}: step ${payload.step}`);
+      const bytes = Buffer.from(payload.data, "base64");
+      check(bytes.length === payload.width * payload.height,
+            `${channel.topic}: ${bytes.length} bytes for ${payload.width} x ${payload.height}`);
+    } else if (schemaName === "foxglove.CompressedImage") {
+      const bytes = Buffer.from(payload.data, "base64");
+      check(payload.format === "jpeg" && bytes[0] === 0xff && bytes[1] === 0xd8,
+            `${channel.topic}: not a JPEG`);
+    }
+    if (channel.topic === "/can/frames") {
+      canDirections[payload.direction] = (canDirections[payload.direction] ?? 0) + 1;
+    } else if (channel.topic === "/daemon/route") {
+      routeEvents.push({ event: payload.event, route: payload.route, frames: payload.frames });
+    }
     total++;
   }
   check(BigInt(total) === stats.messageCount, `read ${total}, Statistics say ${stats.messageCount}`);
@@ -54,9 +81,15 @@ async function checkFile(file) {
           `${channel.topic}: Statistics count ${counted}, read ${topics[channel.topic]}`);
   }
   const metadata = [];
-  for await (const m of reader.readMetadata()) metadata.push(m.name);
+  const metadataValues = {};
+  for await (const m of reader.readMetadata()) {
+    metadata.push(m.name);
+    metadataValues[m.name] = Object.fromEntries(m.metadata);
+  }
   return { file, ok: true, messages: total, topics, schemas, metadata,
-           first_ns: Number(first), last_ns: Number(last) };
+           first_ns: Number(first), last_ns: Number(last), phases,
+           can_directions: canDirections, route_events: routeEvents,
+           metadata_values: metadataValues };
 }
 
 async function main() {

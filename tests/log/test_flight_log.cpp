@@ -163,6 +163,22 @@ TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
   truth.lateral_error_m = -0.125;
   truth.replay = true;
   ASSERT_TRUE(queue.push(truth));
+  // a 3 × 2 change image of w = 7 (counts Σ B over the last 7 binary images)
+  const std::vector<std::uint8_t> counts{0, 3, 6, 7, 7, 1};
+  ChangeImageRecord change_head;
+  change_head.selection_index = 40;
+  change_head.teach_index = 31;
+  change_head.phase = RecordPhase::kTeach;
+  change_head.distance_m = 0.6;
+  ASSERT_TRUE(queue.pushChangeImage(14'000, change_head, ChangeImageView{counts, 3, 2, 7}));
+  msg::RouteEvent route;
+  route.timestamp_ns = 15'000;
+  route.kind = msg::RouteEvent::Kind::kTeachSaved;
+  route.complete = true;
+  std::strncpy(route.route, "hall-2", sizeof route.route - 1);
+  route.frames = 250;
+  route.length_m = 3.75;
+  ASSERT_TRUE(queue.push(route));
   // AND a malformed record (sizes that disagree) among them
   std::vector<std::byte> bad = makeRecord(msg::Odometry{});
   bad.pop_back();
@@ -175,7 +191,7 @@ TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
   ASSERT_FALSE(file.close());
   // THEN the file has one channel per type, each with its schema, and the values written
   const ReadBack r = readBack(path);
-  EXPECT_EQ(r.statistics_messages, 13u);
+  EXPECT_EQ(r.statistics_messages, 15u);
   for (const RecordType type : allRecordTypes()) {
     const ChannelDescription* channel = channelOf(type);
     ASSERT_NE(channel, nullptr);
@@ -228,10 +244,81 @@ TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
   EXPECT_EQ(height, 12);
   EXPECT_EQ(r.by_topic.at("/sim/ground_truth")[0]["lateral_error_m"], -0.125);
   EXPECT_EQ(r.by_topic.at("/sim/ground_truth")[0]["phase"], "replay");
+  // AND the change image is a mono8 foxglove.RawImage of C = count / w: round(255 · count / 7)
+  const nlohmann::json& change_image = r.by_topic.at("/divs/change_image")[0];
+  EXPECT_EQ(change_image["encoding"], "mono8");
+  EXPECT_EQ(change_image["width"], 3);
+  EXPECT_EQ(change_image["height"], 2);
+  EXPECT_EQ(change_image["step"], 3);
+  EXPECT_EQ(change_image["teach_index"], 31);
+  EXPECT_EQ(change_image["selection_index"], 40);
+  EXPECT_EQ(change_image["phase"], "teach");
+  EXPECT_EQ(change_image["frame_id"], "teach_camera");
+  EXPECT_EQ(unbase64(change_image["data"].get<std::string>()),
+            (std::vector<unsigned char>{0, 109, 219, 255, 255, 36}));
+  // AND the route event by name
+  const nlohmann::json& route_event = r.by_topic.at("/daemon/route")[0];
+  EXPECT_EQ(route_event["event"], "teach_saved");
+  EXPECT_EQ(route_event["route"], "hall-2");
+  EXPECT_EQ(route_event["frames"], 250);
+  EXPECT_EQ(route_event["length_m"], 3.75);
+  EXPECT_EQ(route_event["complete"], true);
   // AND the metadata is there
   ASSERT_EQ(r.metadata.size(), 1u);
   EXPECT_EQ(r.metadata[0].name, "divsd");
   EXPECT_EQ(r.metadata[0].metadata.at("version"), "test");
+}
+
+TEST(FlightRecordQueue, FramesLogChangeImagesEveryNthSelectedFrameAndTeachVectorIndices) {
+  TempDir dir;
+  // GIVEN a queue that logs a change image with every 3rd selected frame, 2 × 2 thumbnails
+  FlightRecordQueue queue(1 << 20);
+  queue.setFrameLogging({2, 3});
+  std::vector<std::uint8_t> frame(4 * 4, 128);
+  const core::ImageView image{frame.data(), 4, 4, 4};
+  const std::vector<std::uint8_t> counts{1, 2, 3, 4};
+  const ChangeImageView change{counts, 2, 2, 4};
+  const std::vector<float> vector{0.25F, 0.75F};
+  // WHEN a teach's selected frames 0 … 6 are logged, the first two without a vector (filling)
+  for (std::uint64_t i = 0; i < 7; ++i) {
+    const std::int64_t teach_index = i < 2 ? -1 : static_cast<std::int64_t>(i) - 2;
+    queue.pushTeachFrame(static_cast<std::int64_t>(i) * 1000, 100 + i, i, teach_index, 0.01 * i,
+                         image, i < 2 ? std::span<const float>{} : std::span(vector), change);
+  }
+  // AND replay frames 0 … 5, all estimates against teach vector 10 + i
+  std::vector<double> shift{0.5, 1.0, 0.5};
+  for (std::uint64_t i = 0; i < 6; ++i) {
+    msg::DriftEstimate e;
+    e.timestamp_ns = 100'000 + static_cast<std::int64_t>(i) * 1000;
+    e.selection_index = i;
+    e.use = msg::FrameUse::kPushed;
+    e.status = msg::EstimateStatus::kEstimate;
+    e.teach_index = 10 + i;
+    queue.pushReplayFrame(e, 200 + i, image, vector, shift, {}, change);
+  }
+  FlightLogFile file;
+  ASSERT_FALSE(file.open(dir.path() / "frames.mcap", {}));
+  drain(queue, file);
+  ASSERT_FALSE(file.close());
+  const ReadBack r = readBack(dir.path() / "frames.mcap");
+  // THEN every frame has its thumbnail; the teach's vectors carry their route index
+  EXPECT_EQ(r.by_topic.at("/camera/thumbnail").size(), 13u);
+  std::vector<int> teach_indices;
+  for (const nlohmann::json& v : r.by_topic.at("/divs/change_vector")) {
+    if (v["phase"] == "teach") {
+      teach_indices.push_back(v["teach_index"].get<int>());
+    }
+  }
+  EXPECT_EQ(teach_indices, (std::vector<int>{0, 1, 2, 3, 4}));
+  // AND change images come with selected frames 0, 3, 6 of the teach (0 has no vector yet: none)
+  // and 0, 3 of the replay, with the teach vector each is (teach) or was compared with (replay)
+  std::vector<std::pair<std::string, int>> images;
+  for (const nlohmann::json& c : r.by_topic.at("/divs/change_image")) {
+    images.emplace_back(c["phase"].get<std::string>(), c["teach_index"].get<int>());
+    EXPECT_EQ(c["selection_index"].get<int>() % 3, 0) << c.dump();
+  }
+  EXPECT_EQ(images, (std::vector<std::pair<std::string, int>>{
+                        {"teach", 1}, {"teach", 4}, {"replay", 10}, {"replay", 13}}));
 }
 
 TEST(FlightRecordQueue, ATimeOffsetShiftsTheRecordAndTheMessageTime) {
@@ -337,6 +424,33 @@ TEST(SegmentedFlightLog, RotatesIntoFinalizedSegmentsEachReadableAlone) {
   for (const auto& entry : fs::directory_iterator(dir.path())) {
     EXPECT_EQ(entry.path().extension(), ".mcap") << entry.path();
   }
+}
+
+TEST(SegmentedFlightLog, MetadataSetDuringARunGoesIntoTheOpenSegmentAndEveryLaterOne) {
+  TempDir dir;
+  // GIVEN a log with 1 s segments, its start metadata, and a segment open
+  SegmentedFlightLog log;
+  ASSERT_FALSE(log.open(segmentOptions(dir.path()), {{"divsd", {{"k", "v"}}}}, 0));
+  log.write(makeRecord(msg::Odometry{0, 0.0, {}}), 0);
+  // WHEN a route's metadata is set, then replaced by a newer one a segment later
+  log.setMetadata("route", {{"route", "a"}, {"event", "teach_started"}}, 100);
+  log.write(makeRecord(msg::Odometry{1'200'000'000, 0.1, {}}), 1'200'000'000);
+  log.setMetadata("route", {{"route", "a"}, {"event", "teach_saved"}}, 1'300'000'000);
+  log.write(makeRecord(msg::Odometry{2'400'000'000, 0.2, {}}), 2'400'000'000);
+  const std::vector<fs::path> segments = log.finalize(2'500'000'000);
+  ASSERT_EQ(segments.size(), 3u) << ::testing::PrintToString(names(segments));
+  // THEN the segment open at the time holds it, and every later one starts with the newest
+  const auto events = [](const fs::path& p) {
+    std::vector<std::string> out;
+    for (const McapMetadata& m : readBack(p).metadata) {
+      out.push_back(m.name + (m.name == "route" ? ":" + m.metadata.at("event") : ""));
+    }
+    return out;
+  };
+  EXPECT_EQ(events(segments[0]), (std::vector<std::string>{"divsd", "route:teach_started"}));
+  EXPECT_EQ(events(segments[1]),
+            (std::vector<std::string>{"divsd", "route:teach_started", "route:teach_saved"}));
+  EXPECT_EQ(events(segments[2]), (std::vector<std::string>{"divsd", "route:teach_saved"}));
 }
 
 TEST(SegmentedFlightLog, TheQuotaRemovesTheOldestSegmentsFirst) {

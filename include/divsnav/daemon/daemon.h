@@ -71,7 +71,9 @@ struct DaemonSettings {
     std::int64_t keep_ns = 30LL * 60 * 1'000'000'000;
     std::uint64_t quota_bytes = 2048ull << 20;
     std::int64_t segment_ns = 60'000'000'000;
-    int thumbnail_step = 4;  ///< thumbnails keep every n-th pixel of every n-th row
+    int thumbnail_step = 4;      ///< thumbnails keep every n-th pixel of every n-th row
+    int change_image_step = 4;   ///< change images keep every n-th pixel of every n-th row
+    int change_image_every = 5;  ///< a change image with every n-th selected frame (0: none)
     /// Metadata records every segment starts with (name → key/value), e.g. the configuration.
     std::vector<std::pair<std::string, std::map<std::string, std::string>>> metadata;
   } flight_log;

@@ -159,6 +159,8 @@ struct LogConfig {
   double quota_mb = 2048.0;     ///< all segments together, [16, 1e6] MB
   double segment_s = 60.0;      ///< segment length, [5, 3600] s
   int thumbnail_step = 4;       ///< thumbnails keep every n-th pixel, [1, 16]
+  int change_image_step = 4;    ///< change images keep every n-th pixel, [1, 16]
+  int change_image_every = 5;   ///< a change image every n-th selected frame, [0, 1000]; 0 none
   friend bool operator==(const LogConfig&, const LogConfig&) = default;
 };
 

@@ -40,12 +40,22 @@ class MotorControllerTransmitter {
 
   [[nodiscard]] const MotorControllerTxStats& stats() const { return stats_; }
 
+  /// \brief Called with every frame the bus accepted, after the write (the daemon's flight
+  /// recorder logs them raw; timestamp_ns is 0: the observer stamps it). Must be real-time
+  /// safe. \a observer nullptr: none.
+  void observeFrames(MotorControllerReceiver::FrameObserver observer, void* context) {
+    observer_ = observer;
+    observer_context_ = context;
+  }
+
  private:
   [[nodiscard]] Status send(std::uint32_t command, const std::uint8_t* data, std::uint8_t dlc);
 
   CanBus& bus_;
   std::uint8_t node_id_;
   MotorControllerTxStats stats_;
+  MotorControllerReceiver::FrameObserver observer_ = nullptr;
+  void* observer_context_ = nullptr;
 };
 
 }  // namespace divsnav::hw

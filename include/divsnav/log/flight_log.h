@@ -56,6 +56,10 @@ class FlightLogFile {
   /// A record that does not decode (unknown type, wrong size) is skipped and counted, not an
   /// error. \return an error sentence when the file's write failed (the file is then unusable).
   [[nodiscard]] std::optional<std::string> write(std::span<const std::byte> record);
+  /// \brief Writes a metadata record (outside the chunks, where it comes in the file).
+  /// \return an error sentence when the write failed (the file is then unusable).
+  [[nodiscard]] std::optional<std::string> addMetadata(std::string_view name,
+                                                       const McapStringMap& metadata);
   /// \brief Finalizes the file (summary, footer). \return the error that left it unfinalized.
   [[nodiscard]] std::optional<std::string> close();
 
@@ -133,6 +137,10 @@ class SegmentedFlightLog {
   /// \brief Writes a record; rotates, retries and applies the quota as due. \a now_ns is the
   /// caller's monotonic clock.
   void write(std::span<const std::byte> record, std::int64_t now_ns);
+  /// \brief Sets the metadata record \a name (replacing the one of that name): written into
+  /// the open segment now and at the start of every later one (e.g. the route being taught
+  /// or replayed). A failed write drops the open segment, as write() does.
+  void setMetadata(const std::string& name, const McapStringMap& metadata, std::int64_t now_ns);
   /// \brief Rotates and prunes when due even when no record comes.
   void tick(std::int64_t now_ns);
   /// \brief Finalizes the open segment now (the next record opens a new one), e.g. before a

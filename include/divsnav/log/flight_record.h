@@ -12,6 +12,7 @@
 #include <string_view>
 #include <type_traits>
 
+#include "divsnav/core/divs_stream.h"
 #include "divsnav/core/image_view.h"
 #include "divsnav/msg/messages.h"
 #include "divsnav/pipeline/spsc_byte_ring.h"
@@ -33,6 +34,8 @@ enum class RecordType : std::uint16_t {
   kFloorVector,      ///< VectorRecord + float[count]: a floor (ground) profile
   kFrameThumbnail,   ///< ImageRecord + mono8 pixels: a selected camera frame, downsampled
   kGroundTruth,      ///< msg::GroundTruth (the simulator's)
+  kChangeImage,      ///< ChangeImageRecord + uint8 counts: a DiVS change image, sampled
+  kRouteEvent,       ///< msg::RouteEvent
 };
 
 /// \brief Every record starts with this.
@@ -69,6 +72,42 @@ struct ImageRecord {
   double distance_m = 0.0;  ///< odometry distance since the teach or replay start
 };
 
+/// \brief The payload head of a kChangeImage record; width × height counts follow, each
+/// Σ B over the last window_frames binary images at one sampled pixel (the change image
+/// C = count / window_frames, eq. 6; core::DivsStream::sampledChangeCounts()).
+struct ChangeImageRecord {
+  static constexpr std::string_view kTopic = "/divs/change_image";
+  std::uint64_t selection_index = 0;  ///< selected frames before this one since the start
+  std::int64_t teach_index = -1;      ///< teach: its route vector; replay: the one compared
+  std::uint64_t sequence = 0;         ///< the frame's driver sequence number
+  std::uint16_t width_px = 0;
+  std::uint16_t height_px = 0;
+  std::uint16_t window_frames = 0;  ///< w
+  RecordPhase phase = RecordPhase::kReplay;
+  double distance_m = 0.0;  ///< odometry distance since the teach or replay start
+};
+
+/// \brief A stream's change image, sampled (core::DivsStream::sampledChangeCounts()):
+/// borrowed for one push.
+struct ChangeImageView {
+  std::span<const std::uint8_t> counts;  ///< width_px × height_px, row-major; empty: none
+  int width_px = 0;
+  int height_px = 0;
+  int window_frames = 0;  ///< w
+};
+
+/// \brief Which frame records pushTeachFrame() and pushReplayFrame() queue.
+struct FrameLogging {
+  int thumbnail_step = 4;      ///< thumbnails keep every n-th pixel of every n-th row (≥ 1)
+  int change_image_every = 5;  ///< a change image with every n-th selected frame (0: none)
+};
+
+/// \brief \a stream's sampled change image (empty unless DivsStream::sampleChangeImage()).
+[[nodiscard]] inline ChangeImageView changeImageOf(const core::DivsStream& stream) noexcept {
+  return {stream.sampledChangeCounts(), stream.sampledWidth(), stream.sampledHeight(),
+          stream.windowFrames()};
+}
+
 template <typename T>
 struct RecordTypeOf;
 template <>
@@ -96,6 +135,9 @@ struct RecordTypeOf<msg::CanFrameRecord>
 template <>
 struct RecordTypeOf<msg::GroundTruth>
     : std::integral_constant<RecordType, RecordType::kGroundTruth> {};
+template <>
+struct RecordTypeOf<msg::RouteEvent> : std::integral_constant<RecordType, RecordType::kRouteEvent> {
+};
 
 /// \brief The real-time side of the flight recorder: one per producer thread (it wraps an SPSC
 /// ring). Every push is wait-free and allocation-free; a push that finds the ring full drops
@@ -148,21 +190,31 @@ class FlightRecordQueue {
   bool pushThumbnail(std::int64_t timestamp_ns, ImageRecord head, const core::ImageView& frame,
                      int step) noexcept;
 
+  /// \brief Which frame records the two calls below queue. Before the real-time path.
+  void setFrameLogging(const FrameLogging& logging) noexcept { frame_logging_ = logging; }
+  [[nodiscard]] const FrameLogging& frameLogging() const noexcept { return frame_logging_; }
+
   /// \brief The records of one selected teach frame (divsd's estimation thread and divs-sim
-  /// queue the same): its thumbnail and, when it has one, its change vector. Producer thread.
-  /// \param[in] change_vector empty: the frame has none (the stream is filling, a turn).
+  /// queue the same): its thumbnail and, when it has one, its change vector and (every
+  /// change_image_every-th frame) its change image. Producer thread.
+  /// \param[in] teach_index the frame's vector in the route; −1: it has none (the stream is
+  ///            filling, a turn), change_vector is then empty.
   void pushTeachFrame(std::int64_t timestamp_ns, std::uint64_t sequence,
-                      std::uint64_t selection_index, double distance_m,
+                      std::uint64_t selection_index, std::int64_t teach_index, double distance_m,
                       const core::ImageView& image, std::span<const float> change_vector,
-                      int thumbnail_step) noexcept;
+                      const ChangeImageView& change_image) noexcept;
   /// \brief The records of one replay frame: the estimation stage's message; for a selected
-  /// frame its thumbnail; for an estimate its change, shift (S(−m) … S(m)) and floor vectors.
-  /// Nothing while no replay runs. Producer thread.
+  /// frame its thumbnail; for an estimate its change, shift (S(−m) … S(m)) and floor vectors
+  /// and (every change_image_every-th selected frame) its change image. Nothing while no
+  /// replay runs. Producer thread.
   /// \param[in] floor_vector empty: no floor comparison came with the estimate.
   void pushReplayFrame(const msg::DriftEstimate& estimate, std::uint64_t sequence,
                        const core::ImageView& image, std::span<const float> change_vector,
                        std::span<const double> shift_vector, std::span<const float> floor_vector,
-                       int thumbnail_step) noexcept;
+                       const ChangeImageView& change_image) noexcept;
+  /// \brief Queues a change image record. Producer thread.
+  bool pushChangeImage(std::int64_t timestamp_ns, ChangeImageRecord head,
+                       const ChangeImageView& image) noexcept;
 
   /// \brief Records dropped because the ring was full, since construction. Any thread.
   [[nodiscard]] std::uint64_t dropped() const noexcept {
@@ -183,6 +235,7 @@ class FlightRecordQueue {
   pipeline::SpscByteRing ring_;
   std::atomic<std::uint64_t> dropped_{0};
   std::int64_t time_offset_ns_ = 0;
+  FrameLogging frame_logging_;
 };
 
 }  // namespace divsnav::log

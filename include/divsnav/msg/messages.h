@@ -142,6 +142,19 @@ struct CanFrameRecord {
   std::uint8_t data[8] = {};
 };
 
+/// \brief A route's teach began or ended, or its replay began (the flight log's route
+/// record: what a review pairs a replay with).
+struct RouteEvent {
+  static constexpr std::string_view kTopic = "/daemon/route";
+  enum class Kind : std::uint8_t { kTeachStarted, kTeachSaved, kTeachFailed, kReplayStarted };
+  std::int64_t timestamp_ns = 0;
+  Kind kind = Kind::kTeachStarted;
+  bool complete = false;     ///< kTeachSaved, kReplayStarted: the route is whole
+  char route[65] = {};       ///< its name, [A-Za-z0-9_-]{1,64}, NUL-terminated
+  std::uint64_t frames = 0;  ///< kTeachSaved, kReplayStarted: selected frames in the route
+  double length_m = 0.0;     ///< kTeachSaved, kReplayStarted: the route's length
+};
+
 /// \brief The simulator's ground truth at one control tick (divs-sim's flight log only).
 struct GroundTruth {
   static constexpr std::string_view kTopic = "/sim/ground_truth";
@@ -213,6 +226,21 @@ struct Fault {
       return "bus_off";
     case FaultKind::kLowConfidence:
       return "low_confidence";
+  }
+  return "?";
+}
+
+/// \brief Spelling used in logs and JSON.
+[[nodiscard]] constexpr std::string_view toString(RouteEvent::Kind kind) {
+  switch (kind) {
+    case RouteEvent::Kind::kTeachStarted:
+      return "teach_started";
+    case RouteEvent::Kind::kTeachSaved:
+      return "teach_saved";
+    case RouteEvent::Kind::kTeachFailed:
+      return "teach_failed";
+    case RouteEvent::Kind::kReplayStarted:
+      return "replay_started";
   }
   return "?";
 }

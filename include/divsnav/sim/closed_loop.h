@@ -50,7 +50,9 @@ struct TraversalOptions {
   /// truth; times shifted by log_time_offset_ns (a replay after its teach in one log).
   log::FlightLogFile* flight_log = nullptr;
   std::int64_t log_time_offset_ns = 0;
-  int thumbnail_step = 4;  ///< thumbnails keep every n-th pixel of every n-th row
+  int thumbnail_step = 4;      ///< thumbnails keep every n-th pixel of every n-th row
+  int change_image_step = 4;   ///< change images keep every n-th pixel of every n-th row
+  int change_image_every = 5;  ///< a change image with every n-th selected frame (0: none)
 };
 
 /// \brief What a teach leaves behind.
