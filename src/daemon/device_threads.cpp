@@ -63,19 +63,13 @@ void markDown(Device& device, DeviceHealth& health) {
   health.failures.fetch_add(1, std::memory_order_relaxed);
 }
 
-void copyInto(const core::ImageView& image, std::uint8_t* out) {
-  const auto width = static_cast<std::size_t>(image.width);
-  for (int y = 0; y < image.height; ++y) {
-    std::memcpy(out + static_cast<std::size_t>(y) * width, image.row(y), width);
-  }
-}
-
 }  // namespace
 
 void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FramePool& pool,
                 DeviceHealth& health, int timeout_ms, std::int64_t stall_reopen_ns) {
   std::int64_t next_try_ns = 0;
   std::int64_t last_good_ns = 0;  // the last frame of the pool's size, or the open
+  int held_slot = -1;             // a pool slot taken from the free list, not yet filled
   const auto reopenLater = [&] {
     markDown(camera, health);
     next_try_ns = clock.nowNs() + kReopenInterval_ns;
@@ -87,8 +81,22 @@ void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FrameP
       }
       last_good_ns = clock.nowNs();
     }
+    // A free slot of the pool first: the camera converts (or copies) the frame straight into
+    // it, the one pass over its pixels. A slot not filled is kept for the next frame (only the
+    // estimation thread gives slots back). None free (the estimation thread is behind): the
+    // frame is read all the same, to keep the driver's queue moving, and dropped.
+    if (held_slot < 0) {
+      std::uint8_t free_slot = 0;
+      if (channels.free_frames.tryPop(free_slot)) {
+        held_slot = free_slot;
+      }
+    }
     hw::CameraFrame frame{};
-    const hw::Status s = camera.read(frame, timeout_ms);
+    const hw::Status s =
+        held_slot >= 0
+            ? camera.readInto(frame, timeout_ms,
+                              std::span(pool.pixels[static_cast<std::size_t>(held_slot)]))
+            : camera.read(frame, timeout_ms);
     if (s == hw::Status::kTimeout) {
       if (clock.nowNs() - last_good_ns > stall_reopen_ns) {
         reopenLater();  // open, but nothing comes: a stalled driver
@@ -108,12 +116,13 @@ void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FrameP
     const std::int64_t received_wall_ns = common::monotonicNowNs();
     last_good_ns = received_ns;
     channels.last_frame_ns.store(received_ns, std::memory_order_release);
-    std::uint8_t slot = 0;
-    if (!channels.free_frames.tryPop(slot)) {
+    if (held_slot < 0 ||
+        frame.image.data != pool.pixels[static_cast<std::size_t>(held_slot)].data()) {
       channels.frames_dropped.fetch_add(1, std::memory_order_relaxed);
       continue;
     }
-    copyInto(frame.image, pool.pixels[slot].data());
+    const auto slot = static_cast<std::uint8_t>(held_slot);
+    held_slot = -1;
     (void)channels.frames.tryPush(
         PooledFrame{slot, frame.timestamp_ns, received_ns, received_wall_ns, frame.sequence});
     channels.estimation_bell.ring();

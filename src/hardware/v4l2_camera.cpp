@@ -352,6 +352,16 @@ int V4l2Camera::requeueHeld() {
 }
 
 Status V4l2Camera::read(CameraFrame& frame, int timeout_ms) {
+  return readFrame(frame, timeout_ms, nullptr);
+}
+
+Status V4l2Camera::readInto(CameraFrame& frame, int timeout_ms, std::span<std::uint8_t> out) {
+  const std::size_t need =
+      static_cast<std::size_t>(out_width_) * static_cast<std::size_t>(out_height_);
+  return readFrame(frame, timeout_ms, need > 0 && out.size() >= need ? out.data() : nullptr);
+}
+
+Status V4l2Camera::readFrame(CameraFrame& frame, int timeout_ms, std::uint8_t* out) {
   if (lifecycle_ != Lifecycle::kActive)
     return fail(Status::kError, "read() while not active", 0);
   if (disconnected_) {
@@ -425,24 +435,33 @@ Status V4l2Camera::read(CameraFrame& frame, int timeout_ms) {
           static_cast<std::size_t>(cap_width_);
       usable = usable && used >= need;
       frame.image = {buffer.data, cap_width_, cap_height_, bytes_per_line_};
+      if (usable && out != nullptr && cap_width_ == out_width_ && cap_height_ == out_height_) {
+        const auto width = static_cast<std::size_t>(out_width_);
+        for (int y = 0; y < out_height_; ++y) {
+          std::memcpy(out + static_cast<std::size_t>(y) * width, frame.image.row(y), width);
+        }
+        frame.image = {out, out_width_, out_height_, out_width_};
+      }
     } else if (format_ == PixelFormat::kYuyv) {
       const std::size_t need =
           static_cast<std::size_t>(bytes_per_line_) * static_cast<std::size_t>(cap_height_ - 1) +
           2 * static_cast<std::size_t>(cap_width_);
       usable = usable && used >= need;
+      std::uint8_t* gray = out != nullptr ? out : gray_.data();
       if (usable) {
-        yuyvToGray(buffer.data, bytes_per_line_, gray_.data(), out_width_, out_width_, out_height_);
+        yuyvToGray(buffer.data, bytes_per_line_, gray, out_width_, out_width_, out_height_);
       }
-      frame.image = {gray_.data(), out_width_, out_height_, out_width_};
+      frame.image = {gray, out_width_, out_height_, out_width_};
     } else {
-      if (usable && !decoder_.decode(buffer.data, used, scale_denominator_, gray_.data(),
-                                     out_width_, out_width_, out_height_)) {
+      std::uint8_t* gray = out != nullptr ? out : gray_.data();
+      if (usable && !decoder_.decode(buffer.data, used, scale_denominator_, gray, out_width_,
+                                     out_width_, out_height_)) {
         ++stats_.decode_errors;
         usable = false;
       }
-      frame.image = {gray_.data(), out_width_, out_height_, out_width_};
+      frame.image = {gray, out_width_, out_height_, out_width_};
     }
-    if (format_ != PixelFormat::kGrey || !usable) {
+    if (format_ != PixelFormat::kGrey || !usable || frame.image.data == out) {
       // Converted (or unusable): the driver may have the buffer back right away.
       if (int e = requeueHeld(); e != 0) {
         return isGoneErrno(e) ? deviceGone(e) : fail(Status::kError, "VIDIOC_QBUF", e);

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -45,6 +46,7 @@ class ScriptedCamera final : public hw::Camera {
       return hw::Status::kTimeout;
     }
     std::this_thread::sleep_for(10ms);  // 100 frames a second
+    std::fill(pixels_.begin(), pixels_.end(), static_cast<std::uint8_t>(sequence_ * 7 + 3));
     frame.image = core::ImageView{pixels_.data(), width_, height_, width_};
     frame.timestamp_ns = clock_.nowNs();
     frame.sequence = sequence_++;
@@ -107,6 +109,59 @@ TEST(CaptureThread, FramesOfThePoolsSizeCountAndTheCameraStaysOpen) {
   EXPECT_GT(run.channels.last_frame_ns.load(), 0);
   EXPECT_EQ(run.channels.frames_dropped.load(), 0U);
   EXPECT_EQ(camera.opens(), 1);
+}
+
+TEST(CaptureThread, EachFrameLandsInItsOwnSlotAndAFullPoolDropsWithoutLosingSlots) {
+  // GIVEN the capture thread and an estimation thread that holds every frame it gets for a
+  // while (all slots taken: the pool is full), then hands them back
+  ScriptedCamera camera(ScriptedCamera::Behaviour::kFrames, kWidth, kHeight);
+  Channels channels;
+  FramePool pool;
+  DeviceHealth health;
+  hw::MonotonicClock clock;
+  pool.allocate(kWidth, kHeight);
+  for (std::uint8_t i = 0; i < kFramePoolSize; ++i) {
+    (void)channels.free_frames.tryPush(i);
+  }
+  std::thread capture(
+      [&] { runCapture(channels, camera, clock, pool, health, 20, 1'000'000'000); });
+  std::vector<PooledFrame> held;
+  std::uint64_t received = 0;
+  const auto take = [&](std::chrono::milliseconds duration, bool give_back) {
+    const auto end = std::chrono::steady_clock::now() + duration;
+    while (std::chrono::steady_clock::now() < end) {
+      PooledFrame frame;
+      while (channels.frames.tryPop(frame)) {
+        ++received;
+        // THEN the slot holds that frame's pixels, whole
+        const auto expected = static_cast<std::uint8_t>(frame.sequence * 7 + 3);
+        const std::vector<std::uint8_t>& pixels = pool.pixels[frame.slot];
+        EXPECT_EQ(std::count(pixels.begin(), pixels.end(), expected),
+                  static_cast<std::ptrdiff_t>(pixels.size()))
+            << "frame " << frame.sequence << " in slot " << int{frame.slot};
+        if (give_back) {
+          (void)channels.free_frames.tryPush(frame.slot);
+        } else {
+          held.push_back(frame);
+        }
+      }
+      std::this_thread::sleep_for(2ms);
+    }
+  };
+  // WHEN the estimation thread keeps every frame for 300 ms
+  take(300ms, false);
+  // THEN it got one frame per slot, and the camera's other frames were dropped and counted
+  EXPECT_EQ(received, static_cast<std::uint64_t>(kFramePoolSize));
+  EXPECT_GT(channels.frames_dropped.load(), 5U);
+  // AND once it hands them back, frames flow again through every slot (none was lost)
+  for (const PooledFrame& f : held) {
+    (void)channels.free_frames.tryPush(f.slot);
+  }
+  received = 0;
+  take(300ms, true);
+  EXPECT_GT(received, 15U);
+  channels.stop.store(true);
+  capture.join();
 }
 
 TEST(CaptureThread, FramesOfAnotherSizeAreNoFramesAndTheCameraIsOpenedAgain) {

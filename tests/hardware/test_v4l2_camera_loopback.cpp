@@ -157,6 +157,21 @@ TEST_F(LoopbackMjpeg, FullSizeDecodeGivesTheImageBack) {
   EXPECT_LE(maxAbsDiff(f.image, img), 6);
 }
 
+TEST_F(LoopbackMjpeg, ReadIntoDecodesStraightIntoTheCallersBuffer) {
+  // GIVEN the stream, a camera wanting its full size and a caller's buffer of that size
+  startCamera(kW, kH);
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(kW) * kH, 0);
+  // WHEN image 3 is written and read into the buffer
+  const auto img = smoothImage(3);
+  write(encodeJpeg(img));
+  CameraFrame f{};
+  ASSERT_EQ(camera_->readInto(f, 2000, std::span(out)), Status::kOk) << camera_->lastError();
+  // THEN the decoded frame is in the buffer, within JPEG error
+  EXPECT_EQ(f.image.data, out.data());
+  EXPECT_EQ(f.image.stride_bytes, kW);
+  EXPECT_LE(maxAbsDiff(f.image, img), 6);
+}
+
 TEST_F(LoopbackMjpeg, CorruptFrameIsCountedAndSkipped) {
   // GIVEN a streaming MJPEG camera
   startCamera(kW, kH);

@@ -53,13 +53,19 @@ bool sameImage(const core::ImageView& v, const std::vector<std::uint8_t>& img) {
 }
 
 // Reads frames until one equals img (at most max_frames); records every timestamp/sequence.
+// With \a out, through readInto(): every frame must then be in \a out.
 bool readUntil(V4l2Camera& cam, const std::vector<std::uint8_t>& img, int max_frames,
-               std::vector<std::int64_t>& stamps, std::vector<std::uint64_t>& seqs) {
+               std::vector<std::int64_t>& stamps, std::vector<std::uint64_t>& seqs,
+               std::vector<std::uint8_t>* out = nullptr) {
   for (int i = 0; i < max_frames; ++i) {
     CameraFrame f{};
-    const Status s = cam.read(f, 2000);
+    const Status s = out != nullptr ? cam.readInto(f, 2000, std::span(*out)) : cam.read(f, 2000);
     if (s != Status::kOk) {
       ADD_FAILURE() << "read: status " << static_cast<int>(s) << " " << cam.lastError();
+      return false;
+    }
+    if (out != nullptr && (f.image.data != out->data() || f.image.stride_bytes != kW)) {
+      ADD_FAILURE() << "readInto: the frame is not in the given buffer";
       return false;
     }
     stamps.push_back(f.timestamp_ns);
@@ -90,15 +96,16 @@ class VividCamera : public ::testing::Test {
     ASSERT_EQ(camera_->configure(), Status::kOk) << camera_->lastError();
     ASSERT_EQ(camera_->activate(), Status::kOk) << camera_->lastError();
   }
-  // Injects patterns 1..n and checks each arrives bit-exact, with rising timestamps.
-  void expectPatternsArrive(std::uint32_t code, int n) {
+  // Injects patterns 1..n and checks each arrives bit-exact, with rising timestamps (into
+  // \a out through readInto() when given).
+  void expectPatternsArrive(std::uint32_t code, int n, std::vector<std::uint8_t>* out = nullptr) {
     std::vector<std::int64_t> stamps;
     std::vector<std::uint64_t> seqs;
     const std::int64_t t0 = divsnav::common::monotonicNowNs();
     for (int k = 1; k <= n; ++k) {
       const auto gray = grayPattern(k);
       ASSERT_TRUE(loop_.show(code == V4L2_PIX_FMT_YUYV ? yuyvOf(gray) : gray)) << loop_.error();
-      EXPECT_TRUE(readUntil(*camera_, gray, 60, stamps, seqs))
+      EXPECT_TRUE(readUntil(*camera_, gray, 60, stamps, seqs, out))
           << "pattern " << k << " never arrived";
     }
     const std::int64_t t1 = divsnav::common::monotonicNowNs();
@@ -133,6 +140,31 @@ TEST_F(VividCamera, YuyvFramesArriveAsTheirExactLumaPlane) {
   EXPECT_EQ(camera_->pixelFormat(), PixelFormat::kYuyv);
   // WHEN five images are injected THEN their Y planes arrive bit-exact
   expectPatternsArrive(V4L2_PIX_FMT_YUYV, 5);
+}
+
+TEST_F(VividCamera, ReadIntoPutsGreyAndYuyvFramesIntoTheCallersBuffer) {
+  // GIVEN vivid looping GREY, then YUYV, and a caller's buffer of the frame's size
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(kW * kH), 0);
+  start(V4L2_PIX_FMT_GREY, PixelFormat::kGrey);
+  // WHEN frames are read into it THEN each is there, bit-exact (GREY: the copy out of the
+  // driver's buffer, which goes back to the driver at once)
+  expectPatternsArrive(V4L2_PIX_FMT_GREY, 3, &out);
+  // AND the driver keeps streaming: no buffer is held between reads
+  for (int i = 0; i < 8; ++i) {
+    CameraFrame f{};
+    ASSERT_EQ(camera_->readInto(f, 2000, std::span(out)), Status::kOk) << camera_->lastError();
+  }
+  camera_->cleanup();
+  loop_.close();
+  start(V4L2_PIX_FMT_YUYV, PixelFormat::kYuyv);
+  // AND YUYV's luma conversion writes straight into it
+  expectPatternsArrive(V4L2_PIX_FMT_YUYV, 3, &out);
+  // AND a buffer too small is not written: the frame is where read() puts it
+  std::vector<std::uint8_t> small(16, 0);
+  CameraFrame f{};
+  ASSERT_EQ(camera_->readInto(f, 2000, std::span(small)), Status::kOk);
+  EXPECT_NE(f.image.data, small.data());
+  EXPECT_EQ(small, std::vector<std::uint8_t>(16, 0));
 }
 
 TEST_F(VividCamera, FallsBackToTheNextPreferredFormatAndReportsTheFrameInterval) {

@@ -52,7 +52,7 @@ if(NOT DIVSNAV_NODE_FOR_SIM)
   set(DIVSNAV_NODE_FOR_SIM node)
 endif()
 add_test(NAME divs_sim.log_mcap_opens_in_the_independent_reader
-  COMMAND sh -c "rm -rf \"$2\" && \"$0\" run \"$1\" --out \"$2\" >/dev/null && \"$3\" \"$4\" \"$5\" \"$2/log.mcap\" > \"$2/check.json\"; s=$?; cat \"$2/check.json\"; test $s -eq 0 && for t in /odometry /divs/drift_estimate /divs/change_vector /divs/shift_vector /camera/thumbnail /control/velocity_command /control/wheel_setpoint /daemon/mode /sim/ground_truth; do grep -q \"\\\"$t\\\":[1-9]\" \"$2/check.json\" || { echo \"no messages on $t\"; exit 1; }; done && test -z \"$(find \"$2\" -name '*.tmp.*')\""
+  COMMAND sh -c "rm -rf \"$2\" && \"$0\" run \"$1\" --out \"$2\" >/dev/null && \"$3\" \"$4\" \"$5\" \"$2/log.mcap\" > \"$2/check.json\"; s=$?; cat \"$2/check.json\"; test $s -eq 0 && for t in /odometry /divs/drift_estimate /divs/change_vector /divs/shift_vector /camera/thumbnail /divs/change_image /control/velocity_command /control/wheel_setpoint /daemon/mode /daemon/route /sim/ground_truth; do grep -q \"\\\"$t\\\":[1-9]\" \"$2/check.json\" || { echo \"no messages on $t\"; exit 1; }; done && test -z \"$(find \"$2\" -name '*.tmp.*')\""
           $<TARGET_FILE:divs-sim> ${PROJECT_SOURCE_DIR}/tests/daemon/scenarios/short_corridor.toml
           ${CMAKE_CURRENT_BINARY_DIR}/log_mcap_out ${DIVSNAV_NODE_FOR_SIM}
           ${PROJECT_SOURCE_DIR}/tests/log/check_flight_log.cjs ${CMAKE_BINARY_DIR}/node)

@@ -1,6 +1,9 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <span>
 #include <string>
 
 #include "divsnav/core/image_view.h"
@@ -28,6 +31,12 @@ class Camera {
   [[nodiscard]] virtual Status activate() = 0;
   /// \brief Waits up to \a timeout_ms for a frame. kTimeout on a stall, kDisconnected on unplug.
   [[nodiscard]] virtual Status read(CameraFrame& frame, int timeout_ms) = 0;
+  /// \brief As read(), but the frame's pixels go into \a out (packed rows) and frame.image
+  /// views it: the one pass over the pixels (the gray conversion of YUYV or MJPEG, or the copy
+  /// out of a GREY driver buffer, which the driver then has back at once). A frame larger than
+  /// \a out is left where read() leaves it. The default reads, then copies. Real-time safe.
+  [[nodiscard]] virtual Status readInto(CameraFrame& frame, int timeout_ms,
+                                        std::span<std::uint8_t> out);
   [[nodiscard]] virtual Status deactivate() = 0;
   virtual void cleanup() = 0;
   /// \brief Negotiated output size, pixels (valid after configure()).
@@ -36,5 +45,20 @@ class Camera {
   /// \brief Human-readable reason of the last kError / kDisconnected.
   [[nodiscard]] virtual const std::string& lastError() const = 0;
 };
+
+inline Status Camera::readInto(CameraFrame& frame, int timeout_ms, std::span<std::uint8_t> out) {
+  const Status s = read(frame, timeout_ms);
+  const auto width = static_cast<std::size_t>(frame.image.width);
+  const auto height = static_cast<std::size_t>(frame.image.height);
+  if (s != Status::kOk || !frame.image.valid() || out.size() < width * height) {
+    return s;
+  }
+  for (std::size_t y = 0; y < height; ++y) {
+    std::memcpy(out.data() + y * width, frame.image.row(static_cast<int>(y)), width);
+  }
+  frame.image = {out.data(), frame.image.width, frame.image.height,
+                 static_cast<std::ptrdiff_t>(width)};
+  return s;
+}
 
 }  // namespace divsnav::hw

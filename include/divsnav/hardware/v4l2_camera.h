@@ -74,6 +74,10 @@ class V4l2Camera final : public Camera {
   /// \brief Waits up to \a timeout_ms for the next frame; the frame stays valid until the next
   /// read(), deactivate() or cleanup(). Real-time safe (see class comment).
   [[nodiscard]] Status read(CameraFrame& frame, int timeout_ms) override;
+  /// \brief read() with the conversion (YUYV, MJPEG) written straight into \a out, or a GREY
+  /// frame copied into it and its buffer queued back to the driver at once (see Camera).
+  [[nodiscard]] Status readInto(CameraFrame& frame, int timeout_ms,
+                                std::span<std::uint8_t> out) override;
   /// \brief Stops streaming; the buffers stay mapped. Not real-time safe (an ioctl).
   [[nodiscard]] Status deactivate() override;
   /// \brief Deactivates if needed, unmaps, closes. Not real-time safe.
@@ -116,6 +120,8 @@ class V4l2Camera final : public Camera {
   [[nodiscard]] Status deviceGone(int error_number);
   [[nodiscard]] Status tryReopen(int timeout_ms);
   [[nodiscard]] int requeueHeld();  ///< QBUF the lent buffer; 0 or errno
+  /// read() and readInto(): \a out nullptr, or out_width_ × out_height_ packed bytes.
+  [[nodiscard]] Status readFrame(CameraFrame& frame, int timeout_ms, std::uint8_t* out);
 
   V4l2CameraConfig config_;
   Lifecycle lifecycle_ = Lifecycle::kUnconfigured;
