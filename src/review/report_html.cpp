@@ -9,9 +9,12 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
+#include "divsnav/log/jpeg_encoder.h"
 #include "divsnav/review/svg_plot.h"
 
 namespace divsnav::review {
@@ -55,8 +58,9 @@ std::string figure(const std::string& id, const std::string& title, const std::s
 // 1. Paths seen from above.
 std::string pathsFigure(const FlightLogData& d) {
   std::string body;
-  SvgPlot odo(PlotFrame{560, 420, 64, 16, 28, 48, "Odometry (each phase from its own start)",
-                        "x (m)", "y (m)"});
+  SvgPlot odo(PlotFrame{560, 420, 64, 16, 28, 48,
+                        "Odometry, each phase from its own start (teach dashed)", "x (m)",
+                        "y (m)"});
   odo.setEqualAspect(true);
   bool any = false;
   for (const Segment& s : d.segments) {
@@ -71,14 +75,14 @@ std::string pathsFigure(const FlightLogData& d) {
     const bool teach = s.kind == Segment::Kind::kTeach;
     odo.addLine(segmentName(s), std::move(x), std::move(y),
                 teach ? std::string(kTeachColor) : replayColor(s.number), teach ? 2.0 : 1.5,
-                !teach);
+                teach);  // Fig. 12: the teach dashed, the replays solid
     any = true;
   }
   if (any) {
     body += odo.render("fig-paths-odometry");
   }
-  SvgPlot truth(
-      PlotFrame{560, 420, 64, 16, 28, 48, "Ground truth (world frame)", "x (m)", "y (m)"});
+  SvgPlot truth(PlotFrame{560, 420, 64, 16, 28, 48, "Ground truth, world frame (teach dashed)",
+                          "x (m)", "y (m)"});
   truth.setEqualAspect(true);
   bool any_truth = false;
   for (const Segment& s : d.segments) {
@@ -93,7 +97,7 @@ std::string pathsFigure(const FlightLogData& d) {
     const bool teach = s.kind == Segment::Kind::kTeach;
     truth.addLine("true " + segmentName(s), std::move(x), std::move(y),
                   teach ? std::string(kTeachColor) : replayColor(s.number), teach ? 2.0 : 1.5,
-                  !teach);
+                  teach);
     any_truth = true;
   }
   if (any_truth) {
@@ -132,41 +136,50 @@ std::string shiftFigure(const FlightLogData& d) {
   return figure("fig-shift", "2. Shift and confidence against replay distance", body);
 }
 
-// 3. The shift-likelihood map.
+// 3. The shift-likelihood map (Fig. 5): S(s) over (replay distance, shift s), each shift
+// vector normalised to 0..1 (its own minimum black, maximum white), with the selected shift.
 std::string likelihoodFigure(const FlightLogData& d) {
   std::string body;
   for (const Segment* s : replays(d)) {
-    if (s->shifts.empty()) {
-      continue;
-    }
     int lo = std::numeric_limits<int>::max();
     int hi = std::numeric_limits<int>::min();
+    double d_min = std::numeric_limits<double>::infinity();
+    double d_max = -d_min;
+    std::size_t vectors = 0;
     for (const ShiftSample& v : s->shifts) {
-      if (!v.values.empty()) {
+      if (!v.values.empty() && std::isfinite(v.distance_m)) {
         lo = std::min(lo, v.first_index);
         hi = std::max(hi, v.first_index + static_cast<int>(v.values.size()) - 1);
+        d_min = std::min(d_min, v.distance_m);
+        d_max = std::max(d_max, v.distance_m);
+        ++vectors;
       }
     }
-    if (lo > hi) {
+    if (vectors == 0) {
       continue;
     }
-    const int rows = hi - lo + 1;
-    const int columns = static_cast<int>(s->shifts.size());
-    HeatMap map;
-    map.rows = rows;
-    map.columns = columns;
-    map.x = {0.0, static_cast<double>(columns)};
-    map.y = {lo - 0.5, hi + 0.5};
-    map.values.assign(static_cast<std::size_t>(rows) * static_cast<std::size_t>(columns), 0.0F);
-    std::map<std::int64_t, int> selected;
-    for (const EstimateSample& e : s->estimates) {
-      if (e.is_estimate) {
-        selected[e.timestamp_ns] = e.shift_columns;
-      }
+    if (!(d_max > d_min)) {
+      d_max = d_min + 1.0;  // one place: a one-metre-wide map
     }
-    std::vector<double> sx, sy;
-    for (int c = 0; c < columns; ++c) {
-      const ShiftSample& v = s->shifts[static_cast<std::size_t>(c)];
+    // Columns are distance bins (at most kMaxColumns: the image stays a few hundred kB); a
+    // bin holds the mean of the vectors in it, an empty bin (the robot moved more than a bin
+    // between two vectors) repeats the one before it.
+    constexpr std::size_t kMaxColumns = 1200;
+    const int rows = hi - lo + 1;
+    const auto columns = static_cast<int>(std::min(kMaxColumns, vectors));
+    std::vector<float> sum(static_cast<std::size_t>(rows) * static_cast<std::size_t>(columns),
+                           0.0F);
+    std::vector<int> count(static_cast<std::size_t>(columns), 0);
+    const auto cell = [&](int row, int column) -> float& {
+      return sum[static_cast<std::size_t>(row) * static_cast<std::size_t>(columns) +
+                 static_cast<std::size_t>(column)];
+    };
+    for (const ShiftSample& v : s->shifts) {
+      if (v.values.empty() || !std::isfinite(v.distance_m)) {
+        continue;
+      }
+      const int c = std::clamp(static_cast<int>((v.distance_m - d_min) / (d_max - d_min) * columns),
+                               0, columns - 1);
       float vmin = std::numeric_limits<float>::infinity();
       float vmax = -vmin;
       for (float f : v.values) {
@@ -177,56 +190,58 @@ std::string likelihoodFigure(const FlightLogData& d) {
       }
       const float span = vmax > vmin ? vmax - vmin : 1.0F;
       for (std::size_t i = 0; i < v.values.size(); ++i) {
-        const int shift = v.first_index + static_cast<int>(i);
-        const int row = hi - shift;  // row 0 at the top: the largest shift
+        const int row = hi - (v.first_index + static_cast<int>(i));  // row 0: the largest shift
         const float f = v.values[i];
-        map.values[static_cast<std::size_t>(row) * static_cast<std::size_t>(columns) +
-                   static_cast<std::size_t>(c)] = std::isfinite(f) ? (f - vmin) / span : 0.0F;
+        cell(row, c) += std::isfinite(f) ? (f - vmin) / span : 0.0F;
       }
-      if (const auto it = selected.find(v.timestamp_ns); it != selected.end()) {
-        sx.push_back(c + 0.5);
-        sy.push_back(it->second);
+      ++count[static_cast<std::size_t>(c)];
+    }
+    HeatMap map;
+    map.rows = rows;
+    map.columns = columns;
+    map.x = {d_min, d_max};
+    map.y = {lo - 0.5, hi + 0.5};
+    map.values.assign(sum.size(), 0.0F);
+    int previous = -1;
+    for (int c = 0; c < columns; ++c) {
+      const int source = count[static_cast<std::size_t>(c)] > 0 ? c : previous;
+      if (source < 0) {
+        continue;
+      }
+      previous = source;
+      const auto n = static_cast<float>(count[static_cast<std::size_t>(source)]);
+      for (int r = 0; r < rows; ++r) {
+        map.values[static_cast<std::size_t>(r) * static_cast<std::size_t>(columns) +
+                   static_cast<std::size_t>(c)] = cell(r, source) / n;
       }
     }
-    // A long replay's columns are averaged in bins: the image stays a few hundred kB.
-    constexpr int kMaxColumns = 1200;
-    if (columns > kMaxColumns) {
-      const int bins = kMaxColumns;
-      std::vector<float> binned(static_cast<std::size_t>(rows) * bins, 0.0F);
-      for (int b = 0; b < bins; ++b) {
-        const int c0 = static_cast<int>(static_cast<long long>(b) * columns / bins);
-        const int c1 = static_cast<int>(static_cast<long long>(b + 1) * columns / bins);
-        for (int r = 0; r < rows; ++r) {
-          float sum = 0.0F;
-          for (int c = c0; c < c1; ++c) {
-            sum += map.values[static_cast<std::size_t>(r) * static_cast<std::size_t>(columns) +
-                              static_cast<std::size_t>(c)];
-          }
-          binned[static_cast<std::size_t>(r) * bins + static_cast<std::size_t>(b)] =
-              sum / static_cast<float>(std::max(1, c1 - c0));
-        }
+    std::vector<double> sx, sy;
+    for (const EstimateSample& e : s->estimates) {
+      if (e.is_estimate && std::isfinite(e.distance_m)) {
+        sx.push_back(e.distance_m);
+        sy.push_back(e.shift_columns);
       }
-      map.values = std::move(binned);
-      map.columns = bins;
     }
     const std::string n = std::to_string(s->number);
-    SvgPlot p(PlotFrame{720, 360, 64, 16, 28, 44,
-                        "Replay " + n + ": shift vectors, normalised per column",
-                        "estimate number (in order)", "shift s (columns)"});
+    SvgPlot p(
+        PlotFrame{720, 360, 64, 16, 28, 44,
+                  "Replay " + n + ": shift likelihood S (each vector normalised; white: high)",
+                  "replay distance (m)", "shift s (columns, + = left)"});
     p.setXRange(map.x);
     p.setYRange(map.y);
     p.setHeatMap(std::move(map));
-    p.addPoints("selected shift", std::move(sx), std::move(sy), "#e00", 1.6);
+    p.addLine("", sx, sy, "#e00", 1.0);
+    p.addPoints("selected shift", std::move(sx), std::move(sy), "#e00", 1.4);
     body += p.render("fig-likelihood-" + n);
   }
-  return figure("fig-likelihood", "3. Shift-likelihood map (white: high)", body);
+  return figure("fig-likelihood", "3. Shift-likelihood map with the selected shift (Fig. 5)", body);
 }
 
-const ThumbnailSample* nearestThumbnail(const std::vector<ThumbnailSample>& thumbs,
-                                        std::int64_t ns) {
-  const ThumbnailSample* best = nullptr;
+template <typename Sample>
+const Sample* nearestInTime(const std::vector<Sample>& samples, std::int64_t ns) {
+  const Sample* best = nullptr;
   std::int64_t best_gap = std::numeric_limits<std::int64_t>::max();
-  for (const ThumbnailSample& t : thumbs) {
+  for (const Sample& t : samples) {
     const std::int64_t gap = std::abs(t.timestamp_ns - ns);
     if (gap < best_gap) {
       best_gap = gap;
@@ -236,72 +251,233 @@ const ThumbnailSample* nearestThumbnail(const std::vector<ThumbnailSample>& thum
   return best;
 }
 
-std::string img(const ThumbnailSample* t, const std::string& alt) {
-  if (t == nullptr || t->jpeg_base64.empty()) {
-    return "<div class=\"missing\">no thumbnail</div>";
-  }
-  return "<img alt=\"" + escapeXml(alt) + "\" src=\"data:image/jpeg;base64," + t->jpeg_base64 +
-         "\">";
-}
-
-// 4. Thumbnails: replay frames beside the teach frames they were paired with.
-std::string thumbnailFigure(const FlightLogData& d) {
-  std::string body;
-  for (const Segment* s : replays(d)) {
-    if (s->thumbnails.empty()) {
+/// The teach change image whose teach_index is nearest \a teach_index (not every teach frame
+/// has one logged); nullptr when none has a teach_index.
+const ChangeImageSample* nearestByTeachIndex(const std::vector<ChangeImageSample>& images,
+                                             int teach_index) {
+  const ChangeImageSample* best = nullptr;
+  int best_gap = std::numeric_limits<int>::max();
+  for (const ChangeImageSample& c : images) {
+    if (c.teach_index < 0) {
       continue;
     }
-    // Estimates whose frame has a thumbnail (thumbnails come every thumbnail_step frames).
-    std::vector<const EstimateSample*> candidates;
-    for (const EstimateSample& e : s->estimates) {
+    const int gap = std::abs(c.teach_index - teach_index);
+    if (gap < best_gap) {
+      best_gap = gap;
+      best = &c;
+    }
+  }
+  return best;
+}
+
+/// The bytes of base64 \a text (RFC 4648, padded); nullopt when it is not base64.
+std::optional<std::vector<std::uint8_t>> decodeBase64(std::string_view text) {
+  std::vector<std::uint8_t> out;
+  out.reserve(text.size() / 4 * 3);
+  std::uint32_t acc = 0;
+  int bits = 0;
+  std::size_t padding = 0;
+  for (const char c : text) {
+    int v = -1;
+    if (c >= 'A' && c <= 'Z') {
+      v = c - 'A';
+    } else if (c >= 'a' && c <= 'z') {
+      v = c - 'a' + 26;
+    } else if (c >= '0' && c <= '9') {
+      v = c - '0' + 52;
+    } else if (c == '+') {
+      v = 62;
+    } else if (c == '/') {
+      v = 63;
+    } else if (c == '=') {
+      ++padding;
+      continue;
+    } else {
+      return std::nullopt;
+    }
+    if (padding > 0) {
+      return std::nullopt;  // data after the padding
+    }
+    acc = ((acc << 6) | static_cast<std::uint32_t>(v)) & 0xffffff;
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out.push_back(static_cast<std::uint8_t>((acc >> bits) & 0xff));
+    }
+  }
+  return out;
+}
+
+std::string missing(const std::string& what) {
+  return "<div class=\"missing\">" + escapeXml(what) + "</div>";
+}
+
+std::string img(const ThumbnailSample* t, const std::string& alt) {
+  if (t == nullptr || t->jpeg_base64.empty()) {
+    return missing("no thumbnail");
+  }
+  return "<img class=\"frame\" alt=\"" + escapeXml(alt) + "\" src=\"data:image/jpeg;base64," +
+         t->jpeg_base64 + "\">";
+}
+
+/// A change image (mono8, white: change) as an inline JPEG; a note when it is absent or its
+/// pixels do not match its size.
+std::string changeImg(const ChangeImageSample* c, const std::string& alt, log::JpegEncoder& jpeg) {
+  if (c == nullptr) {
+    return missing("no change image");
+  }
+  const auto pixels = decodeBase64(c->pixels_base64);
+  if (c->width_px <= 0 || c->height_px <= 0 || !pixels ||
+      pixels->size() !=
+          static_cast<std::size_t>(c->width_px) * static_cast<std::size_t>(c->height_px)) {
+    return missing("damaged change image");
+  }
+  std::string b64;
+  if (!jpeg.encode(pixels->data(), c->width_px, c->height_px, 90, b64)) {
+    return missing("change image not encodable");
+  }
+  return "<img class=\"change\" alt=\"" + escapeXml(alt) + "\" src=\"data:image/jpeg;base64," +
+         b64 + "\">";
+}
+
+/// A moment of a replay shown in the strip: an estimate (or, in a replay without estimates,
+/// a logged change image).
+struct Pairing {
+  std::int64_t timestamp_ns = 0;
+  double distance_m = 0.0;
+  int teach_index = -1;
+  std::optional<int> shift_columns;
+};
+
+/// About 8 pairings evenly spaced along \a s: estimates whose frame has a change image logged,
+/// else whose frame has a thumbnail, else any estimate; without estimates, its change images.
+std::vector<Pairing> chosenPairings(const Segment& s) {
+  std::vector<std::int64_t> with_change, with_thumb;
+  for (const ChangeImageSample& c : s.change_images) {
+    with_change.push_back(c.timestamp_ns);
+  }
+  for (const ThumbnailSample& t : s.thumbnails) {
+    with_thumb.push_back(t.timestamp_ns);
+  }
+  std::sort(with_change.begin(), with_change.end());
+  std::sort(with_thumb.begin(), with_thumb.end());
+  std::vector<Pairing> candidates;
+  for (const std::vector<std::int64_t>* times : {&with_change, &with_thumb}) {
+    for (const EstimateSample& e : s.estimates) {
+      if (e.is_estimate && std::binary_search(times->begin(), times->end(), e.timestamp_ns)) {
+        candidates.push_back({e.timestamp_ns, e.distance_m, e.teach_index, e.shift_columns});
+      }
+    }
+    if (!candidates.empty()) {
+      break;
+    }
+  }
+  if (candidates.empty()) {
+    for (const EstimateSample& e : s.estimates) {
       if (e.is_estimate) {
-        const ThumbnailSample* t = nearestThumbnail(s->thumbnails, e.timestamp_ns);
-        if (t != nullptr && t->timestamp_ns == e.timestamp_ns) {
-          candidates.push_back(&e);
-        }
+        candidates.push_back({e.timestamp_ns, e.distance_m, e.teach_index, e.shift_columns});
       }
     }
-    if (candidates.empty()) {
-      for (const EstimateSample& e : s->estimates) {
-        if (e.is_estimate) {
-          candidates.push_back(&e);
-        }
-      }
+  }
+  if (candidates.empty()) {
+    for (const ChangeImageSample& c : s.change_images) {
+      candidates.push_back({c.timestamp_ns, c.distance_m, c.teach_index, std::nullopt});
     }
-    if (candidates.empty()) {
+  }
+  constexpr std::size_t kCount = 8;
+  const std::size_t count = std::min(kCount, candidates.size());
+  std::vector<Pairing> out;
+  for (std::size_t k = 0; k < count; ++k) {
+    out.push_back(candidates[count == 1 ? 0 : k * (candidates.size() - 1) / (count - 1)]);
+  }
+  return out;
+}
+
+// 4. The replay frames and change images beside the teach's they were paired with (Figs. 2e, 9).
+std::string thumbnailFigure(const FlightLogData& d) {
+  std::string body;
+  log::JpegEncoder jpeg;
+  for (const Segment* s : replays(d)) {
+    const std::vector<Pairing> pairings = chosenPairings(*s);
+    if (pairings.empty()) {
       continue;
     }
     const Segment* teach =
         s->teach_segment >= 0 ? &d.segments[static_cast<std::size_t>(s->teach_segment)] : nullptr;
-    constexpr std::size_t kCount = 8;
-    const std::size_t count = std::min(kCount, candidates.size());
-    std::string replay_row, teach_row, caption_row;
-    for (std::size_t k = 0; k < count; ++k) {
-      const std::size_t index = count == 1 ? 0 : k * (candidates.size() - 1) / (count - 1);
-      const EstimateSample& e = *candidates[index];
-      const ThumbnailSample* rt = nearestThumbnail(s->thumbnails, e.timestamp_ns);
+    const bool frames = !s->thumbnails.empty() || (teach != nullptr && !teach->thumbnails.empty());
+    const bool changes =
+        !s->change_images.empty() || (teach != nullptr && !teach->change_images.empty());
+    std::string replay_row, teach_row, replay_change_row, teach_change_row, caption_row;
+    for (const Pairing& p : pairings) {
+      const ThumbnailSample* rt = nearestInTime(s->thumbnails, p.timestamp_ns);
       const ThumbnailSample* tt = nullptr;
-      // The route's teach vector k is the teach's k-th change vector (selection_index counts
-      // the frames before the first vector too): known only when the teach began in the log.
-      if (teach != nullptr && teach->started_in_log && e.teach_index >= 0 &&
-          static_cast<std::size_t>(e.teach_index) < teach->change_vector_ns.size()) {
-        tt = nearestThumbnail(teach->thumbnails,
-                              teach->change_vector_ns[static_cast<std::size_t>(e.teach_index)]);
+      // The teach frame of the route's teach vector p.teach_index (by the teach vectors'
+      // teach_index; in an older log the teach_index-th vector of a teach begun in the log).
+      if (teach != nullptr) {
+        if (const auto at = teachVectorTimeNs(*teach, p.teach_index)) {
+          tt = nearestInTime(teach->thumbnails, *at);
+        }
       }
-      replay_row += "<td>" + img(rt, "replay frame at " + num(e.distance_m, 2) + " m") + "</td>";
-      teach_row += "<td>" + img(tt, "teach frame " + std::to_string(e.teach_index)) + "</td>";
+      const ChangeImageSample* rc = nearestInTime(s->change_images, p.timestamp_ns);
+      const int teach_index =
+          rc != nullptr && rc->teach_index >= 0 ? rc->teach_index : p.teach_index;
+      const ChangeImageSample* tc = teach != nullptr && teach_index >= 0
+                                        ? nearestByTeachIndex(teach->change_images, teach_index)
+                                        : nullptr;
+      replay_row += "<td>" + img(rt, "replay frame at " + num(p.distance_m, 2) + " m") + "</td>";
+      teach_row += "<td>" + img(tt, "teach frame " + std::to_string(p.teach_index)) + "</td>";
+      replay_change_row +=
+          "<td>" + changeImg(rc, "replay change image at " + num(p.distance_m, 2) + " m", jpeg) +
+          (rc != nullptr ? "<br>" + num(rc->distance_m, 2) + " m" : std::string()) + "</td>";
+      teach_change_row += "<td data-teach-change-index=\"" +
+                          std::to_string(tc != nullptr ? tc->teach_index : -1) + "\">" +
+                          changeImg(tc, "teach change image " + std::to_string(teach_index), jpeg) +
+                          (tc != nullptr ? "<br>teach #" + std::to_string(tc->teach_index) + ", " +
+                                               num(tc->distance_m, 2) + " m"
+                                         : std::string()) +
+                          "</td>";
       caption_row += "<td data-replay-distance-m=\"" +
                      num(rt != nullptr ? rt->distance_m : kNaN, 4) + "\" data-teach-distance-m=\"" +
-                     num(tt != nullptr ? tt->distance_m : kNaN, 4) + "\">" + num(e.distance_m, 2) +
-                     " m<br>s = " + std::to_string(e.shift_columns) + ", teach #" +
-                     std::to_string(e.teach_index) + "</td>";
+                     num(tt != nullptr ? tt->distance_m : kNaN, 4) + "\">" + num(p.distance_m, 2) +
+                     " m<br>" +
+                     (p.shift_columns ? "s = " + std::to_string(*p.shift_columns) + ", " : "") +
+                     "teach #" + std::to_string(p.teach_index) + "</td>";
     }
-    body += "<table class=\"thumbs\" id=\"fig-thumbnails-" + std::to_string(s->number) +
-            "\">\n<tr><th>replay " + std::to_string(s->number) + "</th>" + replay_row +
-            "</tr>\n<tr><th>teach</th>" + teach_row + "</tr>\n<tr><th></th>" + caption_row +
+    const std::string n = std::to_string(s->number);
+    if (teach == nullptr) {
+      body += "<p class=\"note\">Replay " + n + ": its teach" +
+              (s->route.empty() ? std::string() : " (route " + escapeXml(s->route) + ")") +
+              " is not in this log: no teach column.</p>\n";
+    } else {
+      body += "<p class=\"note\">Replay " + n + " against " + escapeXml(segmentName(*teach)) +
+              (teach->route.empty() ? std::string() : " (route " + escapeXml(teach->route) + ")") +
+              ".</p>\n";
+    }
+    body += "<table class=\"thumbs\" id=\"fig-thumbnails-" + n + "\">\n";
+    if (frames) {
+      body += "<tr class=\"replay-frame\"><th>replay " + n + " frame</th>" + replay_row +
+              "</tr>\n<tr class=\"teach-frame\"><th>teach frame</th>" + teach_row + "</tr>\n";
+    }
+    if (changes) {
+      body += "<tr class=\"replay-change\"><th>replay " + n +
+              " change image<br>(white: change)</th>" + replay_change_row +
+              "</tr>\n<tr class=\"teach-change\"><th>nearest teach change image</th>" +
+              teach_change_row + "</tr>\n";
+    }
+    body += "<tr class=\"caption\"><th>replay distance, shift, teach vector</th>" + caption_row +
             "</tr>\n</table>\n";
+    if (!frames) {
+      body += "<p class=\"note\">No frame thumbnails (/camera/thumbnail) for replay " + n +
+              " in the log.</p>\n";
+    }
+    if (!changes) {
+      body += "<p class=\"note\">No change images (/divs/change_image) for replay " + n +
+              " in the log.</p>\n";
+    }
   }
-  return figure("fig-thumbnails", "4. Replay frames beside their teach frames", body);
+  return figure("fig-thumbnails",
+                "4. Replay frames and change images beside the teach's they were paired with",
+                body);
 }
 
 // 5. Commands and drift estimates against distance.
@@ -465,6 +641,18 @@ std::vector<std::pair<std::string, std::string>> tomlParameters(const std::strin
   return out;
 }
 
+/// What the metadata record \a name's TOML is: divsd writes its effective configuration as
+/// "config", divs-sim and `divsd --sim` their scenario as "scenario".
+std::string parametersTitle(const std::string& name) {
+  if (name == "config") {
+    return "divsd's effective configuration";
+  }
+  if (name == "scenario") {
+    return "the simulator's scenario";
+  }
+  return name;
+}
+
 // 7. Summary.
 std::string summary(const FlightLogData& d) {
   std::string s = "<section id=\"summary-section\"><h2>7. Summary</h2>\n<table id=\"summary\">\n";
@@ -494,6 +682,25 @@ std::string summary(const FlightLogData& d) {
     s += row(prefix + ": odometry distance", num(distance, 3) + " m", idp + "distance-m", distance);
     if (!seg.end_reason.empty()) {
       s += row(prefix + ": ended", seg.end_reason);
+    }
+    if (!seg.route.empty()) {
+      s += row(prefix + ": route", seg.route, idp + "route");
+    }
+    for (const RouteEvent& e : seg.route_events) {
+      if (e.event == "teach_saved" || e.event == "replay_started") {
+        s += row(prefix + ": " + e.event, std::to_string(e.frames) + " frames, " +
+                                              num(e.length_m, 2) + " m" +
+                                              (e.complete ? "" : " (incomplete)"));
+      } else if (e.event == "teach_failed") {
+        s += row(prefix + ": teach_failed", "the route was not saved");
+      }
+    }
+    if (seg.kind == Segment::Kind::kReplay) {
+      s += row(prefix + ": paired with",
+               seg.teach_segment >= 0
+                   ? segmentName(d.segments[static_cast<std::size_t>(seg.teach_segment)])
+                   : std::string("(its teach is not in this log)"),
+               idp + "teach");
     }
     if (seg.kind == Segment::Kind::kReplay) {
       const auto estimates = std::count_if(seg.estimates.begin(), seg.estimates.end(),
@@ -525,11 +732,37 @@ std::string summary(const FlightLogData& d) {
     s += row("capture → command p99", num(percentile(d.capture_to_command_us, 0.99), 0) + " µs");
     s += row("capture → command max", num(percentile(d.capture_to_command_us, 1.0), 0) + " µs");
   }
+  if (!d.wake_late_us.empty()) {
+    s += row("wake-up lateness p50", num(percentile(d.wake_late_us, 0.5), 0) + " µs");
+    s += row("wake-up lateness p99", num(percentile(d.wake_late_us, 0.99), 0) + " µs");
+    s += row("wake-up lateness max", num(percentile(d.wake_late_us, 1.0), 0) + " µs");
+    s += row("overruns (periods missed)", std::to_string(d.loop_overruns));
+  }
   if (!d.faults.empty()) {
     s += row("faults raised", std::to_string(d.faults.size()));
   }
   if (d.undecodable_messages > 0) {
     s += row("undecodable messages (skipped)", std::to_string(d.undecodable_messages));
+  }
+  if (!d.route_events.empty()) {
+    s += "<tr class=\"segment\"><th colspan=\"2\">route events (/daemon/route)</th></tr>\n";
+    for (const RouteEvent& e : d.route_events) {
+      s +=
+          row(num(static_cast<double>(e.timestamp_ns - d.start_ns) / kNsPerS, 2) + " s: " + e.event,
+              e.route + (e.event == "teach_saved" || e.event == "replay_started"
+                             ? ", " + std::to_string(e.frames) + " frames, " + num(e.length_m, 2) +
+                                   " m" + (e.complete ? "" : " (incomplete)")
+                             : std::string()));
+    }
+  } else if (!d.route_metadata.empty()) {
+    s += "<tr class=\"segment\"><th colspan=\"2\">route records (metadata)</th></tr>\n";
+    for (const auto& m : d.route_metadata) {
+      std::string text;
+      for (const auto& [k, v] : m) {
+        text += (text.empty() ? "" : ", ") + k + " = " + v;
+      }
+      s += row("route", text);
+    }
   }
   s += "<tr class=\"segment\"><th colspan=\"2\">messages per channel</th></tr>\n";
   for (const auto& [topic, count] : d.message_counts) {
@@ -539,8 +772,9 @@ std::string summary(const FlightLogData& d) {
   for (const auto& [name, map] : d.metadata) {
     for (const auto& [key, value] : map) {
       if (key.size() > 5 && key.substr(key.size() - 5) == ".toml") {
-        s += "<h3>Parameters (" + escapeXml(key) + ")</h3>\n<table class=\"parameters\" id=\"" +
-             escapeXml("parameters-" + name) + "\">\n";
+        s += "<h3>Parameters: " + escapeXml(parametersTitle(name)) + " (" + escapeXml(key) +
+             ")</h3>\n<table class=\"parameters\" id=\"" + escapeXml("parameters-" + name) +
+             "\">\n";
         for (const auto& [k, v] : tomlParameters(value)) {
           s += row(k, v);
         }
@@ -568,7 +802,10 @@ table { border-collapse: collapse; font-size: 0.9em; }
 #summary tr.segment th { background: #eee; }
 table.thumbs td { text-align: center; font-size: 0.8em; padding: 2px; }
 table.thumbs img { width: 120px; image-rendering: pixelated; }
+table.thumbs th { font-size: 0.8em; text-align: right; padding-right: 6px; }
+table.thumbs img.change { border: 1px solid #888; }
 .missing { width: 120px; color: #999; }
+.note { font-size: 0.9em; margin: 0.2em 0; }
 .empty { color: #999; }
 pre { background: #f6f6f6; padding: 0.5em; }
 )";

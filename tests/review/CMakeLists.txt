@@ -47,3 +47,14 @@ add_test(NAME review.report_opens_in_headless_chromium
           ${DIVSNAV_CHROMIUM})
 set_tests_properties(review.report_opens_in_headless_chromium PROPERTIES LABELS review
                      TIMEOUT 300)
+
+# divs-report on a synthetic divsd log of the one-hour benchmark's shape, shortened
+# (tools/divs-bench/synthetic_flight_log.h): counts, distances, route pairing and the strip.
+add_executable(test_review_synthetic_report test_synthetic_report.cpp)
+target_link_libraries(test_review_synthetic_report PRIVATE divsnav_synthetic_flight_log
+                      divsnav_warnings GTest::gtest_main)
+target_compile_definitions(test_review_synthetic_report PRIVATE
+  DIVS_REPORT="$<TARGET_FILE:divs-report>")
+add_dependencies(test_review_synthetic_report divs-report)
+gtest_discover_tests(test_review_synthetic_report PROPERTIES LABELS review TIMEOUT 300
+                     DISCOVERY_TIMEOUT 60)

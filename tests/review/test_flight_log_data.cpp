@@ -15,8 +15,10 @@
 #include <utility>
 #include <vector>
 
+#include "divsnav/log/base64.h"
 #include "divsnav/log/mcap_writer.h"
 #include "divsnav/review/flight_log_data.h"
+#include "divsnav/review/report_html.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -63,6 +65,56 @@ json estimate(int shift, int teach_index, double distance_m) {
           {"shift_columns", shift}, {"teach_index", teach_index},
           {"confidence", 0.5},      {"delta_theta_deg", 1.0},
           {"delta_y_m", 0.02},      {"distance_m", distance_m}};
+}
+
+json route(const std::string& event, const std::string& name, int frames = 0,
+           double length_m = 0.0) {
+  return {{"event", event},
+          {"route", name},
+          {"frames", frames},
+          {"length_m", length_m},
+          {"complete", event == "teach_saved"}};
+}
+
+json stamp(std::int64_t t) {
+  return {{"sec", t / kS}, {"nsec", t % kS}};
+}
+
+/// A /divs/change_image message of 4 × 2 pixels, all \a value.
+json changeImage(std::int64_t t, const std::string& phase, int teach_index, double distance_m,
+                 std::uint8_t value) {
+  const std::vector<std::uint8_t> pixels(8, value);
+  return {{"timestamp", stamp(t)},
+          {"frame_id", phase == "teach" ? "teach_camera" : "camera"},
+          {"width", 4},
+          {"height", 2},
+          {"encoding", "mono8"},
+          {"step", 4},
+          {"data", log::encodeBase64(pixels.data(), pixels.size())},
+          {"phase", phase},
+          {"selection_index", teach_index + 2},
+          {"teach_index", teach_index},
+          {"distance_m", distance_m},
+          {"sequence", 100 + teach_index}};
+}
+
+json thumbnail(std::int64_t t, const std::string& phase, double distance_m) {
+  return {{"timestamp", stamp(t)},
+          {"phase", phase},
+          {"data", "/9j/AA"},
+          {"format", "jpeg"},
+          {"distance_m", distance_m}};
+}
+
+/// The quoted values after \a prefix in \a text, in order.
+std::vector<std::string> valuesAfter(const std::string& text, const std::string& prefix) {
+  std::vector<std::string> out;
+  for (std::size_t at = text.find(prefix); at != std::string::npos;
+       at = text.find(prefix, at + 1)) {
+    const std::size_t begin = at + prefix.size();
+    out.push_back(text.substr(begin, text.find('"', begin) - begin));
+  }
+  return out;
 }
 
 class FlightLogDataTest : public ::testing::Test {
@@ -228,6 +280,206 @@ TEST_F(FlightLogDataTest, RefusesFilesThatAreNotFlightLogs) {
   EXPECT_NE(error->find("without flight-log channels"), std::string::npos) << *error;
   FlightLogData d;
   EXPECT_TRUE(loadFlightLog(path_, d));
+}
+
+/// A teach of route \a name from \a t0 (10 vectors, teach_index 0..9 at \a d0 + 0.1·k m; a
+/// change image at every 3rd vector, pixel value 10·k), its route events around it.
+void teach(LogBuilder& b, std::int64_t t0, const std::string& name, double d0) {
+  b.add("/daemon/route", t0, route("teach_started", name));
+  b.mode(t0, "idle", "teaching", "teach start");
+  for (int k = 0; k < 10; ++k) {
+    const std::int64_t t = t0 + (k + 1) * kS / 20;
+    b.add("/divs/change_vector", t,
+          {{"phase", "teach"},
+           {"selection_index", k + 2},
+           {"teach_index", k},
+           {"distance_m", d0 + 0.1 * k},
+           {"values", {1.0, 2.0}}});
+    b.add("/camera/thumbnail", t, thumbnail(t, "teach", d0 + 0.1 * k));
+    if (k % 3 == 0) {
+      b.add("/divs/change_image", t,
+            changeImage(t, "teach", k, d0 + 0.1 * k, static_cast<std::uint8_t>(10 * k)));
+    }
+  }
+  b.mode(t0 + kS, "teaching", "idle", "teach stop");
+  b.add("/daemon/route", t0 + kS + 1, route("teach_saved", name, 10, 0.9));
+}
+
+/// A replay of route \a name from \a t0: 10 estimates, the k-th paired with teach vector k at
+/// 0.1·k m, each with a thumbnail and a change image.
+void replay(LogBuilder& b, std::int64_t t0, const std::string& name) {
+  if (!name.empty()) {
+    b.add("/daemon/route", t0, route("replay_started", name, 10, 0.9));
+  }
+  b.mode(t0, "idle", "replaying", "replay start");
+  for (int k = 0; k < 10; ++k) {
+    const std::int64_t t = t0 + (k + 1) * kS / 20;
+    b.add("/divs/drift_estimate", t, estimate(1, k, 0.1 * k));
+    b.add("/camera/thumbnail", t, thumbnail(t, "replay", 0.1 * k));
+    b.add("/divs/change_image", t, changeImage(t, "replay", k, 0.1 * k, 200));
+  }
+  b.mode(t0 + kS, "replaying", "idle", "the route's end was reached");
+}
+
+TEST_F(FlightLogDataTest, AReplayIsPairedWithTheTeachOfItsRouteNotTheLatestTeach) {
+  {
+    LogBuilder b(path_);
+    teach(b, 1 * kS, "A", 0.0);
+    teach(b, 3 * kS, "B", 100.0);  // a newer route, taught after A
+    replay(b, 5 * kS, "A");
+    b.close();
+  }
+  FlightLogData d;
+  ASSERT_FALSE(loadFlightLog(path_, d));
+  ASSERT_EQ(d.segments.size(), 3U);
+  EXPECT_EQ(d.segments[0].route, "A");
+  EXPECT_EQ(d.segments[1].route, "B");
+  EXPECT_EQ(d.segments[2].route, "A");
+  EXPECT_EQ(d.segments[2].teach_segment, 0) << "route A's teach, not the teach before it (B)";
+  ASSERT_EQ(d.route_events.size(), 5U);
+  ASSERT_EQ(d.segments[0].route_events.size(), 2U);
+  EXPECT_EQ(d.segments[0].route_events[1].event, "teach_saved");
+  EXPECT_EQ(d.segments[0].route_events[1].frames, 10);
+  ASSERT_EQ(d.segments[0].change_images.size(), 4U);
+  EXPECT_EQ(d.segments[0].change_images[1].teach_index, 3);
+  EXPECT_EQ(d.segments[0].change_images[1].width_px, 4);
+
+  const std::string html = renderReportHtml(d);
+  const std::size_t table = html.find("id=\"fig-thumbnails-1\"");
+  ASSERT_NE(table, std::string::npos);
+  const std::string strip = html.substr(table, html.find("</table>", table) - table);
+  // Teach frames from route A (0 … 0.9 m), never from B (100 m and beyond).
+  const std::vector<std::string> teach_at = valuesAfter(strip, "data-teach-distance-m=\"");
+  const std::vector<std::string> replay_at = valuesAfter(strip, "data-replay-distance-m=\"");
+  ASSERT_EQ(teach_at.size(), 8U);
+  ASSERT_EQ(replay_at.size(), 8U);
+  for (std::size_t i = 0; i < teach_at.size(); ++i) {
+    EXPECT_NEAR(std::stod(teach_at[i]), std::stod(replay_at[i]), 1e-9) << i;
+  }
+  // Each replay change image beside the logged teach change image nearest by teach_index
+  // (0, 3, 6, 9 are logged): the pairings are estimates 0, 1, 2, 3, 5, 6, 7, 9.
+  const std::vector<std::string> teach_change = valuesAfter(strip, "data-teach-change-index=\"");
+  EXPECT_EQ(teach_change, (std::vector<std::string>{"0", "0", "3", "3", "6", "6", "6", "9"}));
+  EXPECT_NE(strip.find("teach #6, 0.60 m"), std::string::npos) << strip;
+  EXPECT_EQ(strip.find("100.60 m"), std::string::npos) << strip;
+  EXPECT_EQ(valuesAfter(strip, "src=\"data:image/jpeg;base64,/9j/").size(), 32U)
+      << "8 replay and 8 teach frames, 8 replay and 8 teach change images";
+  EXPECT_EQ(strip.find("missing"), std::string::npos);
+  EXPECT_NE(html.find("id=\"replay-1-teach\">teach 1<"), std::string::npos);
+}
+
+TEST_F(FlightLogDataTest, AReplayWhoseRoutesTeachIsNotInTheLogHasNoTeachColumn) {
+  {
+    LogBuilder b(path_);
+    teach(b, 1 * kS, "B", 100.0);
+    replay(b, 3 * kS, "A");
+    b.close();
+  }
+  FlightLogData d;
+  ASSERT_FALSE(loadFlightLog(path_, d));
+  ASSERT_EQ(d.segments.size(), 2U);
+  EXPECT_EQ(d.segments[1].teach_segment, -1);
+  const std::string html = renderReportHtml(d);
+  EXPECT_NE(html.find("its teach (route A) is not in this log"), std::string::npos);
+  EXPECT_NE(html.find("(its teach is not in this log)"), std::string::npos);
+  EXPECT_EQ(html.find("100.00 m"), std::string::npos) << "nothing of route B's teach is shown";
+}
+
+TEST_F(FlightLogDataTest, WithoutRouteEventsAReplayIsPairedWithTheTeachBeforeIt) {
+  {
+    LogBuilder b(path_);
+    teach(b, 1 * kS, "A", 0.0);
+    replay(b, 3 * kS, "");
+    b.close();
+  }
+  FlightLogData d;
+  ASSERT_FALSE(loadFlightLog(path_, d));
+  ASSERT_EQ(d.segments.size(), 2U);
+  EXPECT_EQ(d.segments[0].route, "A") << "teach_started names the teach";
+  EXPECT_TRUE(d.segments[1].route.empty());
+  EXPECT_EQ(d.segments[1].teach_segment, 0) << "no replay_started: the teach before it";
+}
+
+TEST_F(FlightLogDataTest, TeachVectorsAreFoundByTheirTeachIndexEvenInALogStartingInsideTheTeach) {
+  // A dump that starts inside a teach (no mode change into it): vectors 40 … 49.
+  {
+    LogBuilder b(path_);
+    for (int k = 40; k < 50; ++k) {
+      b.add("/divs/change_vector", k * kS / 10,
+            {{"phase", "teach"}, {"teach_index", k}, {"values", {1.0}}});
+    }
+    b.close();
+  }
+  FlightLogData d;
+  ASSERT_FALSE(loadFlightLog(path_, d));
+  ASSERT_EQ(d.segments.size(), 1U);
+  const Segment& t = d.segments[0];
+  EXPECT_FALSE(t.started_in_log);
+  EXPECT_EQ(teachVectorTimeNs(t, 45), std::optional<std::int64_t>(45 * kS / 10));
+  EXPECT_EQ(teachVectorTimeNs(t, 3), std::nullopt) << "not logged: not the 3rd logged one";
+  EXPECT_EQ(teachVectorTimeNs(t, -1), std::nullopt);
+
+  // An older log: every teach vector has teach_index 0; the k-th of a teach begun in the log.
+  Segment legacy;
+  legacy.change_vector_ns = {10, 20, 30};
+  legacy.change_vector_teach_index = {0, 0, 0};
+  EXPECT_EQ(teachVectorTimeNs(legacy, 1), std::nullopt) << "begun before the log: unknown";
+  legacy.started_in_log = true;
+  EXPECT_EQ(teachVectorTimeNs(legacy, 1), std::optional<std::int64_t>(20));
+  EXPECT_EQ(teachVectorTimeNs(legacy, 3), std::nullopt);
+}
+
+TEST_F(FlightLogDataTest, ChangeImagesAreKeptInBoundedMemory) {
+  {
+    LogBuilder b(path_);
+    b.mode(0, "idle", "teaching", "teach start");
+    for (int k = 0; k < 3000; ++k) {
+      const std::int64_t t = (k + 1) * kS / 100;
+      b.add("/divs/change_image", t, changeImage(t, "teach", k, 0.01 * k, 1));
+    }
+    b.close();
+  }
+  FlightLogData d;
+  ASSERT_FALSE(loadFlightLog(path_, d));
+  ASSERT_EQ(d.segments.size(), 1U);
+  const Segment& t = d.segments[0];
+  EXPECT_EQ(t.change_images_seen, 3000U);
+  EXPECT_EQ(t.change_image_stride, 2U);
+  ASSERT_EQ(t.change_images.size(), 1500U);
+  EXPECT_EQ(t.change_images[10].teach_index, 20);
+}
+
+TEST_F(FlightLogDataTest, NullNumbersAndFieldsOfTheWrongTypeDoNotStopTheReport) {
+  {
+    LogBuilder b(path_);
+    b.mode(1 * kS, "idle", "replaying", "replay start");
+    json e = estimate(2, 0, 0.5);
+    e["confidence"] = nullptr;  // how a JSON writer spells NaN
+    e["delta_y_m"] = "not a number";
+    b.add("/divs/drift_estimate", 2 * kS, e);
+    b.add("/divs/drift_estimate", 3 * kS, estimate(3, 1, 1.0));
+    b.add("/divs/shift_vector", 3 * kS,
+          {{"phase", "replay"},
+           {"first_index", -1},
+           {"distance_m", 1.0},
+           {"values", {1.0, nullptr, 3.0}}});
+    b.add("/daemon/mode", 4 * kS, {{"from", 7}, {"to", "idle"}, {"reason", nullptr}});
+    b.close();
+  }
+  FlightLogData d;
+  ASSERT_FALSE(loadFlightLog(path_, d));
+  ASSERT_EQ(d.segments.size(), 1U);
+  const Segment& r = d.segments[0];
+  ASSERT_EQ(r.estimates.size(), 2U);
+  EXPECT_TRUE(std::isnan(r.estimates[0].confidence));
+  EXPECT_EQ(r.estimates[0].delta_y_m, 0.0);
+  EXPECT_EQ(r.estimates[1].shift_columns, 3);
+  ASSERT_EQ(r.shifts.size(), 1U);
+  EXPECT_TRUE(std::isnan(r.shifts[0].values[1]));
+  EXPECT_EQ(r.end_ns, 4 * kS);
+  const std::string html = renderReportHtml(d);
+  EXPECT_NE(html.find("id=\"fig-likelihood-1\""), std::string::npos);
+  EXPECT_NE(html.find("replay distance (m)"), std::string::npos);
 }
 
 }  // namespace

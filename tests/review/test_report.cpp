@@ -9,6 +9,7 @@
 #include <turbojpeg.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -138,8 +139,26 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
                 dir_ / "report.err"),
             0)
       << readFile(dir_ / "report.err");
-  const std::string progress = readFile(dir_ / "report.err");
-  EXPECT_NE(progress.find("messages"), std::string::npos) << progress;
+  // Not a terminal, a short log: quiet (no bar's carriage returns in a CI log).
+  EXPECT_EQ(readFile(dir_ / "report.err"), "");
+  // Progress as lines, one per quarter of the messages read, the last at 100%.
+  ASSERT_EQ(run(std::string(DIVS_REPORT) + " " + sim.string() + " --progress lines --out " +
+                    (dir_ / "report-lines").string(),
+                dir_ / "lines.err"),
+            0);
+  const std::string lines = readFile(dir_ / "lines.err");
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 4) << lines;
+  EXPECT_NE(lines.find("divs-report: read 100% ("), std::string::npos) << lines;
+  EXPECT_EQ(lines.find('\r'), std::string::npos) << lines;
+  // As a bar (a terminal's): redrawn in place, ending on its full count and a newline.
+  ASSERT_EQ(run(std::string(DIVS_REPORT) + " " + sim.string() + " --progress bar --out " +
+                    (dir_ / "report-bar").string(),
+                dir_ / "bar.err"),
+            0);
+  const std::string bar = readFile(dir_ / "bar.err");
+  EXPECT_NE(bar.find("\rreading [##############################] "), std::string::npos) << bar;
+  ASSERT_FALSE(bar.empty());
+  EXPECT_EQ(bar.back(), '\n');
 
   const std::string html = readFile(out / "index.html");
   ASSERT_FALSE(html.empty());
@@ -270,6 +289,29 @@ TEST_F(ReportTest, BadInputExitsTwoWithOneLineAndNoIndex) {
     ASSERT_FALSE(writer.close());
   }
   expectBadInput((dir_ / "other.mcap").string() + " --out " + out.string(), out);
+  // A flight log cut short (a copy that stopped mid-way: no footer, no summary).
+  {
+    divsnav::log::McapWriter writer;
+    ASSERT_FALSE(writer.open(dir_ / "whole.mcap"));
+    const auto channel = writer.addChannel(0, "/odometry", "json");
+    ASSERT_TRUE(channel);
+    for (int i = 0; i < 2000; ++i) {
+      const std::string msg = "{\"timestamp_ns\":" + std::to_string(i) +
+                              ",\"distance_m\":" + std::to_string(0.01 * i) + "}";
+      ASSERT_FALSE(writer.write(*channel, static_cast<std::uint64_t>(i),
+                                static_cast<std::uint64_t>(i), msg.data(), msg.size()));
+    }
+    ASSERT_FALSE(writer.close());
+  }
+  {
+    const std::string whole = readFile(dir_ / "whole.mcap");
+    std::ofstream(dir_ / "truncated.mcap", std::ios::binary)
+        .write(whole.data(), static_cast<std::streamsize>(whole.size() / 2));
+  }
+  expectBadInput((dir_ / "truncated.mcap").string() + " --out " + out.string(), out);
+  // An empty file.
+  std::ofstream(dir_ / "empty.mcap").close();
+  expectBadInput((dir_ / "empty.mcap").string() + " --out " + out.string(), out);
   // Missing --out.
   expectBadInput((dir_ / "other.mcap").string(), out);
   // An --out that cannot be a folder (under a regular file: fails even as root).

@@ -1,12 +1,14 @@
 // divs-report LOG.mcap|SIM_OUT_DIR --out DIR: the review report of a flight log, a
 // self-contained DIR/index.html (DESIGN.md §4). SIM_OUT_DIR is a `divs-sim run --out` folder
-// (its log.mcap is read). A progress bar on stderr while reading. Bad input (missing file, not
+// (its log.mcap is read). Progress on stderr while reading (a bar on a terminal; otherwise a
+// line per quarter of a log that takes over 2 s). Bad input (missing file, not
 // an MCAP flight log, unwritable --out) prints one line and exits with status 2, leaving no
 // index.html behind.
 
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -54,6 +56,11 @@ int main(int argc, char** argv) {
   std::string input, out;
   app.add_option("log", input, "flight log (LOG.mcap) or a divs-sim run --out folder")->required();
   app.add_option("--out", out, "output folder (index.html is written there)")->required();
+  std::string progress_mode = "auto";
+  app.add_option("--progress", progress_mode,
+                 "progress on stderr: bar (redrawn in place), lines (one per quarter), none, or "
+                 "auto (a bar on a terminal, else lines once reading takes over 2 s)")
+      ->check(CLI::IsMember({"auto", "bar", "lines", "none"}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -78,19 +85,39 @@ int main(int argc, char** argv) {
     return fail(*e);
   }
 
+  // Progress on stderr (--progress auto). On a terminal: a bar redrawn in place every 100 ms.
+  // Otherwise (a CI log, a pipe): a plain line at each quarter, once reading has taken over
+  // 2 s (a short log stays quiet: its only stderr line is an error, if any).
   const auto start = std::chrono::steady_clock::now();
+  const bool tty =
+      progress_mode == "bar" || (progress_mode == "auto" && isatty(STDERR_FILENO) == 1);
+  const auto quiet_for =
+      progress_mode == "lines" ? std::chrono::seconds(0) : std::chrono::seconds(2);
   auto last_draw = start - std::chrono::seconds(1);
   bool drew = false;
+  int quarters_told = 0;
   const auto progress = [&](std::uint64_t read, std::uint64_t total) {
     const auto now = std::chrono::steady_clock::now();
+    const double fraction =
+        total == 0 ? 0.0 : std::min(1.0, static_cast<double>(read) / static_cast<double>(total));
+    if (progress_mode == "none") {
+      return;
+    }
+    if (!tty) {
+      const int quarter = static_cast<int>(fraction * 4.0);
+      if (quarter > quarters_told && now - start >= quiet_for) {
+        quarters_told = quarter;
+        std::fprintf(stderr, "divs-report: read %d%% (%llu of %llu messages)\n", 25 * quarter,
+                     static_cast<unsigned long long>(read), static_cast<unsigned long long>(total));
+      }
+      return;
+    }
     if (now - last_draw < std::chrono::milliseconds(100) && read != total) {
       return;
     }
     last_draw = now;
     drew = true;
     constexpr int kWidth = 30;
-    const double fraction =
-        total == 0 ? 0.0 : std::min(1.0, static_cast<double>(read) / static_cast<double>(total));
     const int filled = static_cast<int>(fraction * kWidth);
     std::fprintf(stderr, "\rreading [%s%s] %llu/%llu messages", std::string(filled, '#').c_str(),
                  std::string(kWidth - filled, ' ').c_str(), static_cast<unsigned long long>(read),

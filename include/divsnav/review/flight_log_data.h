@@ -60,6 +60,32 @@ struct ThumbnailSample {
   std::string jpeg_base64;
 };
 
+/// \brief One /divs/change_image message: a DiVS change image C (eq. 6), subsampled, mono8
+/// (pixel = round(255 · C)); the pixels stay base64 until the report draws the image.
+struct ChangeImageSample {
+  std::int64_t timestamp_ns = 0;
+  double distance_m = 0.0;  ///< since the teach or replay start
+  std::int64_t selection_index = -1;
+  /// Teach: the route's teach-vector index of the frame; replay: the teach vector it was
+  /// compared with; −1: none.
+  int teach_index = -1;
+  std::int64_t sequence = 0;
+  int width_px = 0;
+  int height_px = 0;
+  std::string pixels_base64;  ///< width_px × height_px bytes, row-major
+};
+
+/// \brief One /daemon/route message (or, in a log without that channel, a metadata record
+/// named "route").
+struct RouteEvent {
+  std::int64_t timestamp_ns = 0;  ///< log time
+  std::string event;              ///< teach_started, teach_saved, teach_failed, replay_started
+  std::string route;
+  std::int64_t frames = 0;  ///< teach_saved, replay_started
+  double length_m = 0.0;    ///< teach_saved, replay_started
+  bool complete = false;
+};
+
 struct CommandSample {
   std::int64_t timestamp_ns = 0;
   double distance_m = 0.0;  ///< segment odometry distance at the command (latest before it)
@@ -82,6 +108,9 @@ struct GroundTruthSample {
 inline constexpr std::size_t kMaxTeachThumbnails = 2048;
 /// Thumbnails kept per replay: the strip shows 8 of them, evenly spaced.
 inline constexpr std::size_t kMaxReplayThumbnails = 256;
+/// Change images kept per teach and per replay, as the thumbnails (a stride that doubles).
+inline constexpr std::size_t kMaxTeachChangeImages = 2048;
+inline constexpr std::size_t kMaxReplayChangeImages = 256;
 
 /// \brief One teach or one replay: from its /daemon/mode entry (or the first message of its
 /// phase, for a log that starts inside it) to the next mode change out of it (or the log's end).
@@ -102,13 +131,32 @@ struct Segment {
   std::vector<ThumbnailSample> thumbnails;
   std::uint64_t thumbnails_seen = 0;
   std::uint64_t thumbnail_stride = 1;
+  /// Every change_image_stride-th change image (of change_images_seen), as the thumbnails.
+  std::vector<ChangeImageSample> change_images;
+  std::uint64_t change_images_seen = 0;
+  std::uint64_t change_image_stride = 1;
   std::vector<CommandSample> commands;
   std::vector<GroundTruthSample> ground_truth;
-  /// Teach: the timestamp_ns of each teach change vector, in order: the k-th is the route's
-  /// teach vector k (an estimate's teach_index) when the teach started in the log.
+  /// Teach: the timestamp_ns of each teach change vector, in order, and its teach_index (the
+  /// route's teach-vector index; older logs wrote 0 for every teach vector: then the k-th
+  /// vector is the route's vector k, known only when the teach started in the log).
   std::vector<std::int64_t> change_vector_ns;
-  int teach_segment = -1;  ///< replay: index in FlightLogData::segments of the teach before it
+  std::vector<int> change_vector_teach_index;
+  /// The route (from /daemon/route): a teach's teach_started/teach_saved/teach_failed, a
+  /// replay's replay_started; "" when the log has no route event for it.
+  std::string route;
+  std::vector<RouteEvent> route_events;  ///< the events of this segment, in time order
+  /// Replay: index in FlightLogData::segments of its teach: the latest teach of the same route
+  /// before it when route events name both; without route events the teach before it; −1 when
+  /// its route's teach is not in the log.
+  int teach_segment = -1;
 };
+
+/// \brief The timestamp_ns of \a teach's frame whose teach vector is \a teach_index (the
+/// route's index), by the vectors' teach_index, or for an older log (every teach vector
+/// logged with teach_index 0) as the teach_index-th vector of a teach that started in the log;
+/// nullopt when unknown.
+[[nodiscard]] std::optional<std::int64_t> teachVectorTimeNs(const Segment& teach, int teach_index);
 
 struct ModeSpan {
   std::int64_t start_ns = 0;
@@ -137,7 +185,11 @@ struct FlightLogData {
   std::vector<Segment> segments;                        ///< in time order
   std::vector<ModeSpan> modes;
   std::vector<FaultSpan> faults;
+  std::vector<RouteEvent> route_events;  ///< every route event, in time order
+  /// The metadata records named "route" (one per route event, its fields as strings).
+  std::vector<std::map<std::string, std::string>> route_metadata;
   std::vector<float> capture_to_command_us;  ///< loop ticks with a new estimate (> 0)
+  std::vector<float> wake_late_us;  ///< every tick's lateness after its deadline (≥ 0 ones)
   std::uint64_t loop_ticks = 0;
   std::uint64_t loop_overruns = 0;
   std::uint64_t undecodable_messages = 0;  ///< JSON that did not parse, skipped
