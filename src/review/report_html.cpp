@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "divsnav/log/jpeg_encoder.h"
+#include "divsnav/review/figures.h"
 #include "divsnav/review/svg_plot.h"
 
 namespace divsnav::review {
@@ -136,85 +137,10 @@ std::string shiftFigure(const FlightLogData& d) {
   return figure("fig-shift", "2. Shift and confidence against replay distance", body);
 }
 
-// 3. The shift-likelihood map (Fig. 5): S(s) over (replay distance, shift s), each shift
-// vector normalised to 0..1 (its own minimum black, maximum white), with the selected shift.
+// 3. The shift-likelihood map (Fig. 5) with the selected shift, per replay.
 std::string likelihoodFigure(const FlightLogData& d) {
   std::string body;
   for (const Segment* s : replays(d)) {
-    int lo = std::numeric_limits<int>::max();
-    int hi = std::numeric_limits<int>::min();
-    double d_min = std::numeric_limits<double>::infinity();
-    double d_max = -d_min;
-    std::size_t vectors = 0;
-    for (const ShiftSample& v : s->shifts) {
-      if (!v.values.empty() && std::isfinite(v.distance_m)) {
-        lo = std::min(lo, v.first_index);
-        hi = std::max(hi, v.first_index + static_cast<int>(v.values.size()) - 1);
-        d_min = std::min(d_min, v.distance_m);
-        d_max = std::max(d_max, v.distance_m);
-        ++vectors;
-      }
-    }
-    if (vectors == 0) {
-      continue;
-    }
-    if (!(d_max > d_min)) {
-      d_max = d_min + 1.0;  // one place: a one-metre-wide map
-    }
-    // Columns are distance bins (at most kMaxColumns: the image stays a few hundred kB); a
-    // bin holds the mean of the vectors in it, an empty bin (the robot moved more than a bin
-    // between two vectors) repeats the one before it.
-    constexpr std::size_t kMaxColumns = 1200;
-    const int rows = hi - lo + 1;
-    const auto columns = static_cast<int>(std::min(kMaxColumns, vectors));
-    std::vector<float> sum(static_cast<std::size_t>(rows) * static_cast<std::size_t>(columns),
-                           0.0F);
-    std::vector<int> count(static_cast<std::size_t>(columns), 0);
-    const auto cell = [&](int row, int column) -> float& {
-      return sum[static_cast<std::size_t>(row) * static_cast<std::size_t>(columns) +
-                 static_cast<std::size_t>(column)];
-    };
-    for (const ShiftSample& v : s->shifts) {
-      if (v.values.empty() || !std::isfinite(v.distance_m)) {
-        continue;
-      }
-      const int c = std::clamp(static_cast<int>((v.distance_m - d_min) / (d_max - d_min) * columns),
-                               0, columns - 1);
-      float vmin = std::numeric_limits<float>::infinity();
-      float vmax = -vmin;
-      for (float f : v.values) {
-        if (std::isfinite(f)) {
-          vmin = std::min(vmin, f);
-          vmax = std::max(vmax, f);
-        }
-      }
-      const float span = vmax > vmin ? vmax - vmin : 1.0F;
-      for (std::size_t i = 0; i < v.values.size(); ++i) {
-        const int row = hi - (v.first_index + static_cast<int>(i));  // row 0: the largest shift
-        const float f = v.values[i];
-        cell(row, c) += std::isfinite(f) ? (f - vmin) / span : 0.0F;
-      }
-      ++count[static_cast<std::size_t>(c)];
-    }
-    HeatMap map;
-    map.rows = rows;
-    map.columns = columns;
-    map.x = {d_min, d_max};
-    map.y = {lo - 0.5, hi + 0.5};
-    map.values.assign(sum.size(), 0.0F);
-    int previous = -1;
-    for (int c = 0; c < columns; ++c) {
-      const int source = count[static_cast<std::size_t>(c)] > 0 ? c : previous;
-      if (source < 0) {
-        continue;
-      }
-      previous = source;
-      const auto n = static_cast<float>(count[static_cast<std::size_t>(source)]);
-      for (int r = 0; r < rows; ++r) {
-        map.values[static_cast<std::size_t>(r) * static_cast<std::size_t>(columns) +
-                   static_cast<std::size_t>(c)] = cell(r, source) / n;
-      }
-    }
     std::vector<double> sx, sy;
     for (const EstimateSample& e : s->estimates) {
       if (e.is_estimate && std::isfinite(e.distance_m)) {
@@ -223,16 +149,11 @@ std::string likelihoodFigure(const FlightLogData& d) {
       }
     }
     const std::string n = std::to_string(s->number);
-    SvgPlot p(
-        PlotFrame{720, 360, 64, 16, 28, 44,
-                  "Replay " + n + ": shift likelihood S (each vector normalised; white: high)",
-                  "replay distance (m)", "shift s (columns, + = left)"});
-    p.setXRange(map.x);
-    p.setYRange(map.y);
-    p.setHeatMap(std::move(map));
-    p.addLine("", sx, sy, "#e00", 1.0);
-    p.addPoints("selected shift", std::move(sx), std::move(sy), "#e00", 1.4);
-    body += p.render("fig-likelihood-" + n);
+    if (const auto p = likelihoodPlot(
+            "Replay " + n + ": shift likelihood S (each vector normalised; white: high)", s->shifts,
+            std::move(sx), std::move(sy))) {
+      body += p->render("fig-likelihood-" + n);
+    }
   }
   return figure("fig-likelihood", "3. Shift-likelihood map with the selected shift (Fig. 5)", body);
 }
@@ -485,9 +406,10 @@ std::string commandsFigure(const FlightLogData& d) {
   std::string body;
   for (const Segment* s : replays(d)) {
     const std::string n = std::to_string(s->number);
-    std::vector<double> cx, cw;
+    std::vector<double> cx, cv, cw;
     for (const CommandSample& c : s->commands) {
       cx.push_back(c.distance_m);
+      cv.push_back(c.linear_mps);
       cw.push_back(c.angular_radps);
     }
     std::vector<double> ex, et, ey;
@@ -502,6 +424,10 @@ std::string commandsFigure(const FlightLogData& d) {
       continue;
     }
     if (!cx.empty()) {
+      SvgPlot pv(PlotFrame{720, 200, 64, 16, 28, 44, "Replay " + n + ": linear velocity command",
+                           "replay distance (m)", "linear (m/s)"});
+      pv.addLine("linear_mps", cx, std::move(cv), replayColor(s->number), 1.2);
+      body += pv.render("fig-commands-" + n + "-linear");
       SvgPlot p(PlotFrame{720, 220, 64, 16, 28, 44, "Replay " + n + ": angular velocity command",
                           "replay distance (m)", "angular (rad/s, + = left)"});
       p.addLine("angular_radps", std::move(cx), std::move(cw), replayColor(s->number), 1.2);

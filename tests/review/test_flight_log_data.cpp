@@ -49,6 +49,9 @@ class LogBuilder {
             const std::string& reason) {
     add("/daemon/mode", t_ns, {{"from", from}, {"to", to}, {"reason", reason}});
   }
+  void metadata(const std::string& name, const std::map<std::string, std::string>& map) {
+    EXPECT_FALSE(writer_.addMetadata(name, log::McapStringMap(map.begin(), map.end())));
+  }
   void close() { EXPECT_FALSE(writer_.close()); }
 
  private:
@@ -480,6 +483,33 @@ TEST_F(FlightLogDataTest, NullNumbersAndFieldsOfTheWrongTypeDoNotStopTheReport) 
   const std::string html = renderReportHtml(d);
   EXPECT_NE(html.find("id=\"fig-likelihood-1\""), std::string::npos);
   EXPECT_NE(html.find("replay distance (m)"), std::string::npos);
+}
+
+TEST_F(FlightLogDataTest, ADaemonSimLogShowsItsConfigAndItsScenarioAsParameterTables) {
+  {
+    LogBuilder b(path_);
+    b.metadata("config", {{"divsd.toml", "[control]\nmode = \"paper\"  # the law\n"}});
+    b.metadata("scenario", {{"scenario.toml", "name = \"corridor\"\n[replay]\noffset = 5.0\n"}});
+    b.metadata("route", {{"event", "teach_saved"}, {"route", "A"}, {"frames", "10"}});
+    b.metadata("route", {{"event", "replay_started"}, {"route", "A"}, {"frames", "10"}});
+    b.mode(1 * kS, "idle", "replaying", "replay start");
+    b.add("/divs/drift_estimate", 2 * kS, estimate(1, 0, 0.1));
+    b.close();
+  }
+  FlightLogData d;
+  ASSERT_FALSE(loadFlightLog(path_, d));
+  EXPECT_EQ(d.route_metadata.size(), 2U) << "one per event, not merged into one";
+  EXPECT_EQ(d.metadata.count("route"), 0U);
+  const std::string html = renderReportHtml(d);
+  EXPECT_NE(html.find("<h3>Parameters: divsd's effective configuration (divsd.toml)</h3>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<h3>Parameters: the simulator's scenario (scenario.toml)</h3>"),
+            std::string::npos);
+  EXPECT_NE(html.find("id=\"parameters-config\">\n<tr><th>control.mode</th><td>&quot;paper&quot;"),
+            std::string::npos);
+  EXPECT_NE(html.find("id=\"parameters-scenario\">\n<tr><th>name</th>"), std::string::npos);
+  EXPECT_NE(html.find("<th>replay.offset</th><td>5.0</td>"), std::string::npos);
+  EXPECT_NE(html.find("event = replay_started, frames = 10, route = A"), std::string::npos);
 }
 
 }  // namespace

@@ -39,10 +39,10 @@ add_test(NAME divs_sim.camera_key_in_control_exits_2
   COMMAND sh -c "\"$0\" run \"$1\" --out \"$2\" 2>\"$2.err\"; s=$?; cat \"$2.err\"; test $s -eq 2 && grep -q 'camera_in_control.toml:3: control.camera_height comes from the' \"$2.err\""
           $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/camera_in_control.toml
           ${CMAKE_CURRENT_BINARY_DIR}/camera_in_control_out)
-# An output that cannot be replaced (a directory named likelihood.png, the last file a run
+# An output that cannot be replaced (a directory named likelihood.svg, the last file a run
 # writes): one line with the path and the reason, exit 2, and no temporary file left behind.
 add_test(NAME divs_sim.unwritable_output_exits_2
-  COMMAND sh -c "rm -rf \"$2\" && mkdir -p \"$2/likelihood.png\" && { \"$0\" run \"$1\" --out \"$2\" >/dev/null 2>\"$2.err\"; s=$?; cat \"$2.err\"; test $s -eq 2 && test $(wc -l < \"$2.err\") -eq 1 && grep -q 'likelihood.png: .*Is a directory' \"$2.err\" && test -z \"$(find \"$2\" -name '*.tmp.*')\"; }"
+  COMMAND sh -c "rm -rf \"$2\" && mkdir -p \"$2/likelihood.svg\" && { \"$0\" run \"$1\" --out \"$2\" >/dev/null 2>\"$2.err\"; s=$?; cat \"$2.err\"; test $s -eq 2 && test $(wc -l < \"$2.err\") -eq 1 && grep -q 'likelihood.svg: .*Is a directory' \"$2.err\" && test -z \"$(find \"$2\" -name '*.tmp.*')\"; }"
           $<TARGET_FILE:divs-sim> ${PROJECT_SOURCE_DIR}/config/scenarios/corridor_demo.toml
           ${CMAKE_CURRENT_BINARY_DIR}/unwritable_output_out)
 # divs-sim run writes log.mcap, the flight log divsd writes plus the ground truth; the

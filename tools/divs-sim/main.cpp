@@ -27,16 +27,16 @@
 #include <vector>
 
 #include "divsnav/common/atomic_file.h"
+#include "divsnav/review/sim_outputs.h"
 #include "divsnav/sim/closed_loop.h"
-#include "divsnav/sim/plots.h"
 #include "divsnav/sim/scenario.h"
 
 namespace {
 
+using divsnav::review::EstimateSeries;
+using divsnav::review::PathSeries;
 using divsnav::sim::ClosedLoop;
 using divsnav::sim::EstimateRow;
-using divsnav::sim::EstimateSeries;
-using divsnav::sim::PathSeries;
 using divsnav::sim::ReplayResult;
 using divsnav::sim::RunMetrics;
 using divsnav::sim::Scenario;
@@ -153,15 +153,15 @@ int runScenario(const std::string& file, const std::string& out, bool save_frame
   }
   const RunMetrics metrics = ClosedLoop::metrics(*teach, *replay);
   const std::string mode_name(divsnav::nav::toString(scenario->nav.mode));
-  if (!divsnav::sim::writeMetricsJson(out + "/metrics.json", metrics, scenario->name, mode_name,
-                                      &error) ||
-      !divsnav::sim::writePathCsv(out + "/path.csv", *replay, &error) ||
-      !divsnav::sim::writeEstimatesCsv(out + "/estimates.csv", replay->estimates, &error) ||
-      !divsnav::sim::plotPaths(out + "/paths.png", *teach, {PathSeries{mode_name, &*replay}},
-                               &error) ||
-      !divsnav::sim::plotShifts(out + "/shift.png", {EstimateSeries{mode_name, &replay->estimates}},
-                                &error) ||
-      !divsnav::sim::plotLikelihood(out + "/likelihood.png", replay->estimates, &error)) {
+  if (!divsnav::review::writeMetricsJson(out + "/metrics.json", metrics, scenario->name, mode_name,
+                                         &error) ||
+      !divsnav::review::writePathCsv(out + "/path.csv", *replay, &error) ||
+      !divsnav::review::writeEstimatesCsv(out + "/estimates.csv", replay->estimates, &error) ||
+      !divsnav::review::plotPaths(out + "/paths.svg", *teach, {PathSeries{mode_name, &*replay}},
+                                  &error) ||
+      !divsnav::review::plotShifts(out + "/shift.svg",
+                                   {EstimateSeries{mode_name, &replay->estimates}}, &error) ||
+      !divsnav::review::plotLikelihood(out + "/likelihood.svg", replay->estimates, &error)) {
     return fail(error);
   }
   std::printf(
@@ -175,7 +175,7 @@ int runScenario(const std::string& file, const std::string& out, bool save_frame
       metrics.maneuvers, seconds(t0));
   std::printf(
       "wrote "
-      "%s/{metrics.json,path.csv,estimates.csv,paths.png,shift.png,likelihood.png,log.mcap}\n",
+      "%s/{metrics.json,path.csv,estimates.csv,paths.svg,shift.svg,likelihood.svg,log.mcap}\n",
       out.c_str());
   return 0;
 }
@@ -373,15 +373,15 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs,
         }
       }
       const std::string file =
-          out + "/" + presets[p] + "_" + std::string(divsnav::nav::toString(mode)) + "_paths.png";
-      if (!divsnav::sim::plotPaths(file, *runs[p].teach, series, &error)) {
+          out + "/" + presets[p] + "_" + std::string(divsnav::nav::toString(mode)) + "_paths.svg";
+      if (!divsnav::review::plotPaths(file, *runs[p].teach, series, &error)) {
         return fail(error);
       }
     }
   }
   std::printf("sweep: %zu replays in %.0f s; targets met in %d of %d closed-loop cases\n",
               cases.size(), seconds(t0), met, closed);
-  std::printf("wrote %s/sweep.csv, %s/sweep.md and %s/*_paths.png\n", out.c_str(), out.c_str(),
+  std::printf("wrote %s/sweep.csv, %s/sweep.md and %s/*_paths.svg\n", out.c_str(), out.c_str(),
               out.c_str());
   return 0;
 }
@@ -548,10 +548,10 @@ int fig8(const std::string& file, const std::string& out, bool save_frames) {
   for (std::size_t i = 0; i < turns.size(); ++i) {
     series.push_back(EstimateSeries{labels[i], &results[i]});
   }
-  if (!divsnav::sim::plotShifts(out + "/fig8.png", series, &error)) {
+  if (!divsnav::review::plotShifts(out + "/fig8.svg", series, &error)) {
     return fail(error);
   }
-  std::printf("wrote %s/fig8.csv and %s/fig8.png (%.0f s)\n", out.c_str(), out.c_str(),
+  std::printf("wrote %s/fig8.csv and %s/fig8.svg (%.0f s)\n", out.c_str(), out.c_str(),
               seconds(t0));
   return 0;
 }

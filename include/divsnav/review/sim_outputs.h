@@ -1,11 +1,21 @@
 #pragma once
 
+// divs-sim's output folder (DESIGN.md §4): metrics.json, path.csv, estimates.csv and the
+// figures, SVG from the review library's SvgPlot (the review report's own plot writer):
+// paths from above (Fig. 12), shift per pairing (Fig. 8), the shift-likelihood map (Fig. 5).
+// Every file replaces its path atomically (DESIGN.md §6).
+
 #include <string>
 #include <vector>
 
 #include "divsnav/sim/closed_loop.h"
 
-namespace divsnav::sim {
+namespace divsnav::review {
+
+using sim::EstimateRow;
+using sim::ReplayResult;
+using sim::RunMetrics;
+using sim::TeachResult;
 
 /// \brief A labelled series of drift estimates (one line of a Fig. 8 plot).
 struct EstimateSeries {
@@ -34,18 +44,20 @@ struct PathSeries {
 [[nodiscard]] bool writeEstimatesCsv(const std::string& path,
                                      const std::vector<EstimateRow>& estimates, std::string* error);
 
-/// \brief Fig. 12: the teach path (dashed) and replay paths (solid), seen from above, with the
-/// odometry belief of the first replay (thin); x horizontal, y vertical (exaggerated scale).
+/// \brief Fig. 12 as SVG: the teach path (dashed) and replay paths (solid), true poses seen
+/// from above, with the odometry belief of the first replay (thin); x horizontal, y vertical
+/// (y exaggerated: the axes are not to the same scale).
 [[nodiscard]] bool plotPaths(const std::string& path, const TeachResult& teach,
                              const std::vector<PathSeries>& replays, std::string* error);
 
-/// \brief Fig. 8: selected shift against the pairing index, one line per series.
+/// \brief Fig. 8 as SVG: selected shift against the change-image pairing, one line per series
+/// (the paper manoeuvre's estimates marked).
 [[nodiscard]] bool plotShifts(const std::string& path, const std::vector<EstimateSeries>& series,
                               std::string* error);
 
-/// \brief Fig. 5: the shift likelihood map over time (column = estimate, row = shift s, gray =
-/// S normalised per column) with the selected shift drawn over it.
+/// \brief Fig. 5 as SVG: likelihoodPlot() of the replay's shift vectors against replay
+/// distance, with the selected shift.
 [[nodiscard]] bool plotLikelihood(const std::string& path, const std::vector<EstimateRow>& rows,
                                   std::string* error);
 
-}  // namespace divsnav::sim
+}  // namespace divsnav::review
