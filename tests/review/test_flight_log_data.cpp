@@ -299,6 +299,7 @@ void teach(LogBuilder& b, std::int64_t t0, const std::string& name, double d0) {
            {"distance_m", d0 + 0.1 * k},
            {"values", {1.0, 2.0}}});
     b.add("/camera/thumbnail", t, thumbnail(t, "teach", d0 + 0.1 * k));
+    b.add("/odometry", t, {{"distance_m", d0 + 0.1 * k}, {"pose", pose(0.1 * k, 0.0, 0.0)}});
     if (k % 3 == 0) {
       b.add("/divs/change_image", t,
             changeImage(t, "teach", k, d0 + 0.1 * k, static_cast<std::uint8_t>(10 * k)));
@@ -319,6 +320,7 @@ void replay(LogBuilder& b, std::int64_t t0, const std::string& name) {
     const std::int64_t t = t0 + (k + 1) * kS / 20;
     b.add("/divs/drift_estimate", t, estimate(1, k, 0.1 * k));
     b.add("/camera/thumbnail", t, thumbnail(t, "replay", 0.1 * k));
+    b.add("/odometry", t, {{"distance_m", 0.1 * k}, {"pose", pose(0.1 * k, 0.01 * k, 0.0)}});
     b.add("/divs/change_image", t, changeImage(t, "replay", k, 0.1 * k, 200));
   }
   b.mode(t0 + kS, "replaying", "idle", "the route's end was reached");
@@ -369,6 +371,11 @@ TEST_F(FlightLogDataTest, AReplayIsPairedWithTheTeachOfItsRouteNotTheLatestTeach
       << "8 replay and 8 teach frames, 8 replay and 8 teach change images";
   EXPECT_EQ(strip.find("missing"), std::string::npos);
   EXPECT_NE(html.find("id=\"replay-1-teach\">teach 1<"), std::string::npos);
+  // Fig. 12's convention: the teach dashed (blue), the replay solid (red).
+  EXPECT_NE(html.find("stroke=\"#1f77b4\" stroke-width=\"2.00\" stroke-dasharray"),
+            std::string::npos);
+  EXPECT_EQ(html.find("stroke=\"#d62728\" stroke-width=\"1.50\" stroke-dasharray"),
+            std::string::npos);
 }
 
 TEST_F(FlightLogDataTest, AReplayWhoseRoutesTeachIsNotInTheLogHasNoTeachColumn) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "divsnav/log/base64.h"
+#include "divsnav/review/figures.h"
 #include "divsnav/review/svg_plot.h"
 
 namespace divsnav::review {
@@ -200,6 +201,97 @@ TEST(SvgPlot, HeatMapIsAnInlinePngOverItsDataRectangle) {
             std::string::npos)
       << svg;
   EXPECT_NE(svg.find("href=\"data:image/png;base64,iVBORw0KGgo"), std::string::npos);
+}
+
+std::vector<std::uint8_t> fromBase64(const std::string& text) {
+  std::vector<std::uint8_t> out;
+  std::uint32_t acc = 0;
+  int bits = 0;
+  for (const char c : text) {
+    const std::string alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    const std::size_t v = alphabet.find(c);
+    if (v == std::string::npos) {
+      break;
+    }
+    acc = ((acc << 6) | static_cast<std::uint32_t>(v)) & 0xffffff;
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out.push_back(static_cast<std::uint8_t>((acc >> bits) & 0xff));
+    }
+  }
+  return out;
+}
+
+/// The gray pixels (rows of columns) of the first inline PNG in \a svg (encodeGrayPng's
+/// layout: one IDAT, filter 0 on every row).
+std::vector<std::vector<int>> heatMapPixels(const std::string& svg) {
+  const std::string key = "data:image/png;base64,";
+  const std::size_t at = svg.find(key);
+  if (at == std::string::npos) {
+    return {};
+  }
+  const std::size_t begin = at + key.size();
+  const std::vector<std::uint8_t> png = fromBase64(svg.substr(begin, svg.find('"', begin) - begin));
+  const std::uint32_t width = be32(png, 16);
+  const std::uint32_t height = be32(png, 20);
+  std::vector<std::uint8_t> raw((width + 1) * height);
+  uLongf raw_size = raw.size();
+  if (uncompress(raw.data(), &raw_size, png.data() + 41, be32(png, 33)) != Z_OK) {
+    return {};
+  }
+  std::vector<std::vector<int>> rows(height, std::vector<int>(width));
+  for (std::uint32_t r = 0; r < height; ++r) {
+    for (std::uint32_t c = 0; c < width; ++c) {
+      rows[r][c] = raw[r * (width + 1) + 1 + c];
+    }
+  }
+  return rows;
+}
+
+TEST(LikelihoodPlot, VectorsArePlacedAtTheirDistanceNormalisedWithTheirPeakWhite) {
+  // Shift vectors S(−3) … S(3) at 0, 8, 9 and 10 m: the first peaks at s = +2, the others at
+  // s = −1 (one of them with a NaN). Four distance bins of 2.5 m: the vector at 0 m fills the
+  // first, the bins at 2.5 and 5 m have none and repeat it, the last holds the other three.
+  const auto vector = [](double distance_m, int peak) {
+    ShiftSample v;
+    v.distance_m = distance_m;
+    v.first_index = -3;
+    for (int s = -3; s <= 3; ++s) {
+      v.values.push_back(s == peak ? 10.0F : 2.0F + 0.1F * static_cast<float>(s));
+    }
+    return v;
+  };
+  std::vector<ShiftSample> vectors{vector(0.0, 2), vector(8.0, -1), vector(9.0, -1),
+                                   vector(10.0, -1)};
+  vectors[2].values[6] = NAN;
+  vectors.push_back(ShiftSample{});  // no values: left out
+  const auto plot = likelihoodPlot("S", vectors, {0.0, 8.0, 9.0, 10.0}, {2.0, -1.0, -1.0, -1.0});
+  ASSERT_TRUE(plot);
+  EXPECT_DOUBLE_EQ(plot->xRange().min, 0.0);
+  EXPECT_DOUBLE_EQ(plot->xRange().max, 10.0);
+  EXPECT_DOUBLE_EQ(plot->yRange().min, -3.5);
+  EXPECT_DOUBLE_EQ(plot->yRange().max, 3.5);
+  const std::string svg = plot->render("l");
+  EXPECT_NE(svg.find("replay distance (m)"), std::string::npos);
+  EXPECT_NE(svg.find("shift s (columns, + = left)"), std::string::npos);
+  EXPECT_EQ(count(svg, "<circle"), 4U) << "the selected shifts";
+  const std::vector<std::vector<int>> pixels = heatMapPixels(svg);
+  ASSERT_EQ(pixels.size(), 7U);  // rows: s = 3 (top) … −3
+  ASSERT_EQ(pixels[0].size(), 4U);
+  for (int c = 0; c < 4; ++c) {
+    const int peak_row = c < 3 ? 3 - 2 : 3 - (-1);
+    for (int r = 0; r < 7; ++r) {
+      if (r == peak_row) {
+        EXPECT_EQ(pixels[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)], 255)
+            << "column " << c;
+      } else {
+        EXPECT_LT(pixels[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)], 40)
+            << "column " << c << " row " << r;
+      }
+    }
+  }
+  EXPECT_FALSE(likelihoodPlot("S", {ShiftSample{}}, {}, {}));
 }
 
 }  // namespace
