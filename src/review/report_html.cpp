@@ -466,7 +466,7 @@ std::string modeColor(const std::string& mode) {
 // 6. Modes and faults against time.
 std::string timelineFigure(const FlightLogData& d) {
   if (d.modes.empty() && d.faults.empty()) {
-    return figure("fig-timeline", "6. Modes and faults against time", "");
+    return figure("fig-timeline", "6. Modes, route events and faults against time", "");
   }
   std::vector<std::string> kinds;
   for (const FaultSpan& f : d.faults) {
@@ -474,17 +474,31 @@ std::string timelineFigure(const FlightLogData& d) {
       kinds.push_back(f.kind);
     }
   }
+  const bool routes = !d.route_events.empty();
   std::vector<std::pair<double, std::string>> rows{{0.0, "mode"}};
+  if (routes) {
+    rows.emplace_back(1.0, "route");
+  }
   for (std::size_t i = 0; i < kinds.size(); ++i) {
     rows.emplace_back(-1.0 - static_cast<double>(i), kinds[i]);
   }
-  const int height = 120 + 26 * static_cast<int>(kinds.size());
-  SvgPlot p(
-      PlotFrame{720, height, 110, 16, 28, 44, "Modes and faults", "time since log start (s)", ""});
+  const int height = 120 + 26 * static_cast<int>(kinds.size() + (routes ? 1 : 0));
+  SvgPlot p(PlotFrame{720, height, 110, 16, 28, 44, "Modes, route events and faults",
+                      "time since log start (s)", ""});
   const double t0 = static_cast<double>(d.start_ns);
-  p.setXRange(niceRange({0.0, (static_cast<double>(d.end_ns) - t0) / kNsPerS}, 6));
-  p.setYRange({-static_cast<double>(kinds.size()) - 0.5, 0.5});
+  const double duration_s = (static_cast<double>(d.end_ns) - t0) / kNsPerS;
+  p.setXRange(niceRange({0.0, duration_s}, 6));
+  p.setYRange({-static_cast<double>(kinds.size()) - 0.5, routes ? 1.5 : 0.5});
   p.setYCategories(rows);
+  // A route event: a thin mark (0.4 % of the log) at its time, its event and route as title.
+  const double mark_s = std::max(duration_s * 0.004, 1e-3);
+  for (const RouteEvent& e : d.route_events) {
+    const double at = (static_cast<double>(e.timestamp_ns) - t0) / kNsPerS;
+    const std::string color = e.event == "teach_failed"         ? "#000"
+                              : e.event.rfind("replay", 0) == 0 ? std::string(kReplayColors[0])
+                                                                : std::string(kTeachColor);
+    p.addBar(at, at + mark_s, 0.65, 1.35, color, e.event + ": " + e.route);
+  }
   std::vector<std::string> legend;
   for (const ModeSpan& m : d.modes) {
     p.addBar((static_cast<double>(m.start_ns) - t0) / kNsPerS,
@@ -505,7 +519,8 @@ std::string timelineFigure(const FlightLogData& d) {
   if (!d.faults.empty()) {
     p.addLegendEntry("fault active", "#e377c2");
   }
-  return figure("fig-timeline", "6. Modes and faults against time", p.render("fig-timeline-svg"));
+  return figure("fig-timeline", "6. Modes, route events and faults against time",
+                p.render("fig-timeline-svg"));
 }
 
 std::string row(const std::string& key, const std::string& value, const std::string& id = "",

@@ -371,6 +371,8 @@ TEST_F(FlightLogDataTest, AReplayIsPairedWithTheTeachOfItsRouteNotTheLatestTeach
       << "8 replay and 8 teach frames, 8 replay and 8 teach change images";
   EXPECT_EQ(strip.find("missing"), std::string::npos);
   EXPECT_NE(html.find("id=\"replay-1-teach\">teach 1<"), std::string::npos);
+  EXPECT_NE(html.find("<title>teach_saved: B</title>"), std::string::npos) << "the timeline";
+  EXPECT_NE(html.find("<title>replay_started: A</title>"), std::string::npos);
   // Fig. 12's convention: the teach dashed (blue), the replay solid (red).
   EXPECT_NE(html.find("stroke=\"#1f77b4\" stroke-width=\"2.00\" stroke-dasharray"),
             std::string::npos);

@@ -2,10 +2,12 @@
 
 // A flight log (divsnav's MCAP file of JSON channels, src/log/flight_log_json.cpp) loaded into
 // plain series for the review report: the teach and replay segments (split by /daemon/mode),
-// each with its odometry, estimates, shift vectors, thumbnails, commands and ground truth; the
-// modes and faults against time; loop-timing samples; message counts per channel. High-rate
-// channels that the report only counts (/can/frames, /control/wheel_setpoint) are counted,
-// not kept, so an hour's log loads in bounded memory.
+// each with its odometry, estimates, shift vectors, thumbnails, change images, commands and
+// ground truth, its route (/daemon/route) and, for a replay, its teach; the modes, route events
+// and faults against time; loop-timing samples; message counts per channel. High-rate channels
+// that the report only counts (/can/frames, /control/wheel_setpoint, /divs/floor_vector, the
+// replay's change vectors) are counted, not kept, and images are decimated, so an hour's log
+// loads in bounded memory.
 
 #include <cstdint>
 #include <filesystem>
