@@ -88,8 +88,10 @@ bool keepNext(std::vector<T>& kept, std::uint64_t& seen, std::uint64_t& stride, 
   }
   if (kept.size() >= cap) {
     std::size_t n = 0;
-    for (std::size_t i = 0; i < kept.size(); i += 2) {
-      kept[n++] = std::move(kept[i]);
+    for (std::size_t i = 0; i < kept.size(); i += 2, ++n) {
+      if (n != i) {  // not onto itself: a self-move leaves a string empty
+        kept[n] = std::move(kept[i]);
+      }
     }
     kept.resize(n);
     stride *= 2;

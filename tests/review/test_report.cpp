@@ -211,8 +211,8 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
     ++images;
   }
   tjDestroy(tj);
-  EXPECT_EQ(images, 16) << "8 replay frames and their 8 teach frames";
-  EXPECT_EQ(thumbs.find("no thumbnail"), std::string::npos);
+  EXPECT_EQ(images, 32) << "8 replay frames, their 8 teach frames, and the change images of both";
+  EXPECT_EQ(thumbs.find("class=\"missing\""), std::string::npos);
   // Each teach frame was taken where its replay frame was (the robot follows the route): the
   // pairing by teach_index is right, not off by the frames selected before the first vector.
   const std::vector<std::string> replay_at = valuesAfter(thumbs, "data-replay-distance-m=\"");

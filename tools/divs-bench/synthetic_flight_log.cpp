@@ -1,21 +1,17 @@
 #include "synthetic_flight_log.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstring>
-#include <nlohmann/json.hpp>
 #include <random>
 #include <span>
 #include <system_error>
 #include <vector>
 
 #include "divsnav/core/image_view.h"
-#include "divsnav/log/base64.h"
 #include "divsnav/log/flight_log.h"
 #include "divsnav/log/flight_record.h"
 #include "divsnav/log/mcap_reader.h"
-#include "divsnav/log/mcap_writer.h"
 
 namespace divsnav::bench {
 namespace {
@@ -30,78 +26,23 @@ constexpr int kThumbnailStep = 4;  // 160 × 120
 constexpr int kChangeWidth = 80;
 constexpr int kChangeHeight = 60;
 
-/// The change image and route messages (the lead's producer writes them; here through the MCAP
-/// writer directly, merged with the flight log's file afterwards).
-class SideChannels {
- public:
-  std::optional<std::string> open(const std::filesystem::path& path) {
-    if (auto e = writer_.open(path)) {
-      return e;
-    }
-    const auto image_schema = writer_.addSchema("foxglove.RawImage", "jsonschema", "{}");
-    const auto route_schema = writer_.addSchema("divsnav.msg.RouteEvent", "jsonschema", "{}");
-    if (!image_schema || !route_schema) {
-      return "cannot add the side channels' schemas";
-    }
-    const auto image = writer_.addChannel(*image_schema, "/divs/change_image", "json");
-    const auto route = writer_.addChannel(*route_schema, "/daemon/route", "json");
-    if (!image || !route) {
-      return "cannot add the side channels";
-    }
-    image_channel_ = *image;
-    route_channel_ = *route;
-    return std::nullopt;
-  }
-  std::optional<std::string> write(bool image, std::int64_t t_ns, const nlohmann::json& j) {
-    const std::string text = j.dump();
-    return writer_.write(image ? image_channel_ : route_channel_, static_cast<std::uint64_t>(t_ns),
-                         static_cast<std::uint64_t>(t_ns), text.data(), text.size());
-  }
-  std::optional<std::string> route(std::int64_t t_ns, const std::string& event, std::int64_t frames,
-                                   double length_m) {
-    const nlohmann::json j = {{"timestamp_ns", t_ns}, {"event", event},
-                              {"route", "corridor"},  {"frames", frames},
-                              {"length_m", length_m}, {"complete", event != "teach_failed"}};
-    if (auto e = write(false, t_ns, j)) {
-      return e;
-    }
-    return writer_.addMetadata("route", {{"timestamp_ns", std::to_string(t_ns)},
-                                         {"event", event},
-                                         {"route", "corridor"},
-                                         {"frames", std::to_string(frames)},
-                                         {"length_m", std::to_string(length_m)},
-                                         {"complete", "true"}});
-  }
-  std::optional<std::string> close() { return writer_.close(); }
-
- private:
-  log::McapWriter writer_;
-  std::uint16_t image_channel_ = 0;
-  std::uint16_t route_channel_ = 0;
-};
-
-nlohmann::json foxgloveTime(std::int64_t ns) {
-  return {{"sec", ns / 1'000'000'000}, {"nsec", ns % 1'000'000'000}};
-}
-
-/// A change image C (the mean of w = 8 binary images: levels k/8), 80 × 60, moving blobs.
-std::string changeImageBase64(std::uint64_t frame) {
-  std::array<std::uint8_t, kChangeWidth * kChangeHeight> pixels{};
+/// A change image's counts Σ B over w = 8 binary images (levels k/8), 80 × 60, moving blobs.
+void changeImageCounts(std::uint64_t frame, std::vector<std::uint8_t>& counts) {
+  counts.resize(static_cast<std::size_t>(kChangeWidth) * kChangeHeight);
   for (int y = 0; y < kChangeHeight; ++y) {
     for (int x = 0; x < kChangeWidth; ++x) {
       const double v = std::sin(0.31 * x + 0.05 * static_cast<double>(frame)) *
                        std::cos(0.23 * y - 0.03 * static_cast<double>(frame));
-      const int level = std::clamp(static_cast<int>(std::lround(8.0 * (v - 0.2))), 0, 8);
-      pixels[static_cast<std::size_t>(y * kChangeWidth + x)] =
-          static_cast<std::uint8_t>(std::lround(255.0 * level / 8.0));
+      counts[static_cast<std::size_t>(y * kChangeWidth + x)] = static_cast<std::uint8_t>(
+          std::clamp(static_cast<int>(std::lround(8.0 * (v - 0.2))), 0, 8));
     }
   }
-  return log::encodeBase64(pixels.data(), pixels.size());
 }
 
 class Generator {
  public:
   Generator() : queue_(std::size_t{16} << 20), rng_(7) {
+    queue_.setFrameLogging({kThumbnailStep, kChangeImageEvery});
     // A textured world strip; each frame is a 640 × 480 view into it at its own column.
     texture_.resize(static_cast<std::size_t>(kTextureWidth) * kFrameHeight);
     std::normal_distribution<double> noise(0.0, 6.0);
@@ -117,18 +58,14 @@ class Generator {
 
   std::optional<std::string> run(const std::filesystem::path& path, double teach_s, double replay_s,
                                  SyntheticFlightLog& written) {
-    const std::filesystem::path main_path = path.string() + ".main.partial";
-    const std::filesystem::path side_path = path.string() + ".side.partial";
+    const std::filesystem::path partial = path.string() + ".partial";
     const log::FlightLogMetadata metadata = {
         {"divsd", {{"program", "divsd"}, {"format", "divsnav flight log 1"}}},
         {"config",
          {{"divsd.toml",
            "# synthetic\n[camera]\nwidth = 640\nheight = 480\n[divs]\nbins = 50\n"
            "window = 8\n[flight_log]\nthumbnail_step = 4\n"}}}};
-    if (auto e = file_.open(main_path, metadata)) {
-      return e;
-    }
-    if (auto e = side_.open(side_path)) {
+    if (auto e = file_.open(partial, metadata)) {
       return e;
     }
     std::int64_t t_ns = 1'000'000'000;
@@ -142,16 +79,11 @@ class Generator {
     if (auto e = file_.close()) {
       return e;
     }
-    if (auto e = side_.close()) {
-      return e;
-    }
-    const std::array<std::filesystem::path, 2> inputs{main_path, side_path};
-    if (auto e = log::mergeMcapFiles(inputs, path)) {
-      return e;
-    }
     std::error_code ec;
-    std::filesystem::remove(main_path, ec);
-    std::filesystem::remove(side_path, ec);
+    std::filesystem::rename(partial, path, ec);
+    if (ec) {
+      return "cannot rename " + partial.string() + ": " + ec.message();
+    }
     log::McapReader reader;
     if (auto e = reader.open(path)) {
       return e;
@@ -180,6 +112,28 @@ class Generator {
     (void)queue_.push(message);
   }
 
+  /// A route event, and its metadata record (as divsd's recorder writes both).
+  std::optional<std::string> route(std::int64_t t_ns, msg::RouteEvent::Kind kind,
+                                   std::int64_t frames, double length_m) {
+    msg::RouteEvent r;
+    r.timestamp_ns = t_ns;
+    r.kind = kind;
+    r.complete = kind != msg::RouteEvent::Kind::kTeachFailed;
+    std::strncpy(r.route, "corridor", sizeof r.route - 1);
+    r.frames = static_cast<std::uint64_t>(frames);
+    r.length_m = length_m;
+    push(r);
+    if (auto e = drain()) {
+      return e;
+    }
+    return file_.addMetadata("route", {{"timestamp_ns", std::to_string(t_ns)},
+                                       {"event", std::string(msg::toString(kind))},
+                                       {"route", "corridor"},
+                                       {"frames", std::to_string(frames)},
+                                       {"length_m", std::to_string(length_m)},
+                                       {"complete", r.complete ? "true" : "false"}});
+  }
+
   std::optional<std::string> mode(std::int64_t t_ns, msg::Mode from, msg::Mode to,
                                   const char* reason) {
     msg::ModeChange m;
@@ -205,10 +159,11 @@ class Generator {
                                    SyntheticFlightLog& written) {
     const msg::Mode active = replay ? msg::Mode::kReplaying : msg::Mode::kTeaching;
     if (replay) {
-      if (auto e = side_.route(t_ns, "replay_started", teach_frames_, teach_length_m_)) {
+      if (auto e =
+              route(t_ns, msg::RouteEvent::Kind::kReplayStarted, teach_frames_, teach_length_m_)) {
         return e;
       }
-    } else if (auto e = side_.route(t_ns, "teach_started", 0, 0.0)) {
+    } else if (auto e = route(t_ns, msg::RouteEvent::Kind::kTeachStarted, 0, 0.0)) {
       return e;
     }
     if (auto e = mode(t_ns, msg::Mode::kIdle, active, replay ? "replay start" : "teach start")) {
@@ -220,6 +175,7 @@ class Generator {
     double distance_m = 0.0;
     std::vector<float> change(kBins), floor(kBins);
     std::vector<double> shift(2 * kShiftHalf + 1);
+    std::vector<std::uint8_t> counts;
     for (std::int64_t step = 0; step < steps; ++step) {
       const std::int64_t t = t_ns + step * kStepMs * kMsNs;
       const double time_s = static_cast<double>(step * kStepMs) * 1e-3;
@@ -269,6 +225,8 @@ class Generator {
               0.5 + 0.4 * std::sin(0.3 * i + 0.01 * static_cast<double>(frames)));
           floor[static_cast<std::size_t>(i)] = static_cast<float>(0.2 + 0.01 * i);
         }
+        changeImageCounts(frames, counts);
+        const log::ChangeImageView change_image{counts, kChangeWidth, kChangeHeight, 8};
         const auto teach_index =
             replay ? static_cast<std::int64_t>(frames % std::max<std::uint64_t>(teach_frames_, 1))
                    : static_cast<std::int64_t>(frames);
@@ -296,41 +254,18 @@ class Generator {
           estimate.ground_lateral_m = lateral;
           estimate.ground_confidence = 0.5;
           queue_.pushReplayFrame(estimate, 1000 + frames, frame(frames), change, shift, floor,
-                                 kThumbnailStep);
+                                 change_image);
           ++written.replay_frames;
           if (estimate.status == msg::EstimateStatus::kEstimate) {
             ++written.replay_estimates;
           }
         } else {
-          log::ImageRecord head;
-          head.sequence = 1000 + frames;
-          head.phase = log::RecordPhase::kTeach;
-          head.distance_m = distance_m;
-          (void)queue_.pushThumbnail(capture, head, frame(frames), kThumbnailStep);
-          log::VectorRecord vector;
-          vector.selection_index = frames;
-          vector.teach_index = frames;
-          vector.distance_m = distance_m;
-          vector.phase = log::RecordPhase::kTeach;
-          (void)queue_.pushVector(log::RecordType::kChangeVector, capture, vector,
-                                  std::span<const float>(change));
+          queue_.pushTeachFrame(capture, 1000 + frames, frames, teach_index, distance_m,
+                                frame(frames), change, change_image);
         }
-        if (frames % kChangeImageEvery == 0) {
-          const nlohmann::json image = {{"timestamp", foxgloveTime(capture)},
-                                        {"frame_id", replay ? "camera" : "teach_camera"},
-                                        {"width", kChangeWidth},
-                                        {"height", kChangeHeight},
-                                        {"encoding", "mono8"},
-                                        {"step", kChangeWidth},
-                                        {"data", changeImageBase64(frames)},
-                                        {"phase", replay ? "replay" : "teach"},
-                                        {"selection_index", frames},
-                                        {"teach_index", teach_index},
-                                        {"distance_m", distance_m},
-                                        {"sequence", 1000 + frames}};
-          if (auto e = side_.write(true, capture, image)) {
-            return e;
-          }
+        // Every kChangeImageEvery-th selected frame comes with a change image (replay: once
+        // it estimates, as divsd's stage logs them).
+        if (frames % kChangeImageEvery == 0 && (!replay || frames >= 8)) {
           ++(replay ? written.replay_change_images : written.teach_change_images);
         }
         ++frames;
@@ -349,7 +284,8 @@ class Generator {
     } else {
       teach_frames_ = static_cast<std::int64_t>(frames);
       teach_length_m_ = distance_m;
-      if (auto e = side_.route(t_ns + 1, "teach_saved", teach_frames_, teach_length_m_)) {
+      if (auto e =
+              route(t_ns + 1, msg::RouteEvent::Kind::kTeachSaved, teach_frames_, teach_length_m_)) {
         return e;
       }
     }
@@ -360,7 +296,6 @@ class Generator {
   }
 
   log::FlightLogFile file_;
-  SideChannels side_;
   log::FlightRecordQueue queue_;
   std::mt19937 rng_;
   std::vector<std::uint8_t> texture_;
