@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <span>
+#include <vector>
 
 namespace divsnav::core {
 namespace {
@@ -55,6 +57,21 @@ void binHistogramRow(const std::uint8_t* levels, int width, const std::uint32_t*
   }
   for (std::ptrdiff_t c = 4 * quarter; c < width; ++c) {
     ++bin_histograms[bin_offsets[c] + levels[c]];
+  }
+}
+
+// The change image's counts Σ B over the last w binary images, B = [D > T]: the ring slot
+// \a head's image B leaves, the new one takes its place (the full image or its samples).
+void updateChangeCounts(std::span<const std::uint8_t> difference, std::uint8_t threshold, int head,
+                        std::vector<std::uint8_t>& binary_ring, std::vector<std::uint8_t>& counts) {
+  const std::size_t pixels = counts.size();
+  std::uint8_t* binary = binary_ring.data() + static_cast<std::size_t>(head) * pixels;
+  std::uint8_t* change = counts.data();
+  const std::uint8_t* d = difference.data();
+  for (std::size_t i = 0; i < pixels; ++i) {
+    const auto b = static_cast<std::uint8_t>(d[i] > threshold ? 1 : 0);
+    change[i] = static_cast<std::uint8_t>(change[i] + b - binary[i]);
+    binary[i] = b;
   }
 }
 
@@ -226,27 +243,10 @@ bool DivsStream::push(const ImageView& frame) {
   }
 
   if (keep_change_image_) {
-    const std::size_t pixels = width * static_cast<std::size_t>(height_);
-    std::uint8_t* binary = binary_ring_.data() + static_cast<std::size_t>(ring_head_) * pixels;
-    std::uint8_t* change = change_counts_.data();
-    const std::uint8_t* d = difference_.data();
-    for (std::size_t i = 0; i < pixels; ++i) {
-      const auto b = static_cast<std::uint8_t>(d[i] > threshold ? 1 : 0);
-      change[i] = static_cast<std::uint8_t>(change[i] + b - binary[i]);
-      binary[i] = b;
-    }
+    updateChangeCounts(difference_, threshold, ring_head_, binary_ring_, change_counts_);
   }
-
   if (sample_step_ > 0) {
-    const std::size_t pixels = sampled_counts_.size();
-    std::uint8_t* binary = sampled_ring_.data() + static_cast<std::size_t>(ring_head_) * pixels;
-    std::uint8_t* change = sampled_counts_.data();
-    const std::uint8_t* d = sampled_difference_.data();
-    for (std::size_t i = 0; i < pixels; ++i) {
-      const auto b = static_cast<std::uint8_t>(d[i] > threshold ? 1 : 0);
-      change[i] = static_cast<std::uint8_t>(change[i] + b - binary[i]);
-      binary[i] = b;
-    }
+    updateChangeCounts(sampled_difference_, threshold, ring_head_, sampled_ring_, sampled_counts_);
   }
 
   ring_head_ = ring_head_ + 1 == window_frames_ ? 0 : ring_head_ + 1;

@@ -14,6 +14,7 @@
 #include <system_error>
 #include <vector>
 
+#include "divsnav/log/base64.h"
 #include "divsnav/log/jpeg_encoder.h"
 #include "divsnav/review/figures.h"
 #include "divsnav/review/svg_plot.h"
@@ -191,44 +192,6 @@ const ChangeImageSample* nearestByTeachIndex(const std::vector<ChangeImageSample
   return best;
 }
 
-/// The bytes of base64 \a text (RFC 4648, padded); nullopt when it is not base64.
-std::optional<std::vector<std::uint8_t>> decodeBase64(std::string_view text) {
-  std::vector<std::uint8_t> out;
-  out.reserve(text.size() / 4 * 3);
-  std::uint32_t acc = 0;
-  int bits = 0;
-  std::size_t padding = 0;
-  for (const char c : text) {
-    int v = -1;
-    if (c >= 'A' && c <= 'Z') {
-      v = c - 'A';
-    } else if (c >= 'a' && c <= 'z') {
-      v = c - 'a' + 26;
-    } else if (c >= '0' && c <= '9') {
-      v = c - '0' + 52;
-    } else if (c == '+') {
-      v = 62;
-    } else if (c == '/') {
-      v = 63;
-    } else if (c == '=') {
-      ++padding;
-      continue;
-    } else {
-      return std::nullopt;
-    }
-    if (padding > 0) {
-      return std::nullopt;  // data after the padding
-    }
-    acc = ((acc << 6) | static_cast<std::uint32_t>(v)) & 0xffffff;
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(static_cast<std::uint8_t>((acc >> bits) & 0xff));
-    }
-  }
-  return out;
-}
-
 std::string missing(const std::string& what) {
   return "<div class=\"missing\">" + escapeXml(what) + "</div>";
 }
@@ -247,7 +210,7 @@ std::string changeImg(const ChangeImageSample* c, const std::string& alt, log::J
   if (c == nullptr) {
     return missing("no change image");
   }
-  const auto pixels = decodeBase64(c->pixels_base64);
+  const auto pixels = log::decodeBase64(c->pixels_base64);
   if (c->width_px <= 0 || c->height_px <= 0 || !pixels ||
       pixels->size() !=
           static_cast<std::size_t>(c->width_px) * static_cast<std::size_t>(c->height_px)) {

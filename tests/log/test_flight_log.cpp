@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "divsnav/log/base64.h"
 #include "divsnav/log/flight_log.h"
 #include "divsnav/log/flight_record.h"
 #include "divsnav/log/mcap_reader.h"
@@ -112,6 +113,34 @@ std::vector<unsigned char> unbase64(const std::string& text) {
     }
   }
   return out;
+}
+
+TEST(Base64, RoundTripsEveryLengthAndRefusesWhatIsNotBase64) {
+  // RFC 4648 §10's test vectors
+  const std::vector<std::pair<std::string, std::string>> vectors{{"", ""},
+                                                                 {"f", "Zg=="},
+                                                                 {"fo", "Zm8="},
+                                                                 {"foo", "Zm9v"},
+                                                                 {"foob", "Zm9vYg=="},
+                                                                 {"fooba", "Zm9vYmE="},
+                                                                 {"foobar", "Zm9vYmFy"}};
+  for (const auto& [plain, coded] : vectors) {
+    const std::vector<std::uint8_t> bytes(plain.begin(), plain.end());
+    EXPECT_EQ(encodeBase64(bytes.data(), bytes.size()), coded);
+    EXPECT_EQ(decodeBase64(coded), bytes) << coded;
+    EXPECT_EQ(unbase64(coded), std::vector<unsigned char>(plain.begin(), plain.end()));
+  }
+  // every byte value, through every length's padding
+  std::vector<std::uint8_t> all(256);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    all[i] = static_cast<std::uint8_t>(255 - i);
+  }
+  for (std::size_t n = 250; n <= 256; ++n) {
+    EXPECT_EQ(decodeBase64(encodeBase64(all.data(), n)),
+              std::vector<std::uint8_t>(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(n)));
+  }
+  EXPECT_FALSE(decodeBase64("Zm9v!"));
+  EXPECT_FALSE(decodeBase64("Zg==Zg"));
 }
 
 TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
