@@ -49,12 +49,18 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
-add_library(divsnav_daemon STATIC daemon.cpp flight_recorder.cpp route_recorder.cpp supervisor.cpp)
+# divsd as a systemd service (issue 12): sd_notify, the watchdog's progress check, socket
+# activation. No-ops without systemd.
+add_library(divsnav_daemon_systemd STATIC progress_watchdog.cpp systemd_notifier.cpp)
+target_include_directories(divsnav_daemon_systemd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(divsnav_daemon_systemd PUBLIC PkgConfig::LIBSYSTEMD PRIVATE divsnav_warnings)
+add_library(divsnav_daemon STATIC daemon.cpp flight_recorder.cpp route_recorder.cpp
+                                  service_monitor.cpp supervisor.cpp)
 target_include_directories(divsnav_daemon PUBLIC ${PROJECT_SOURCE_DIR}/include
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(divsnav_daemon
   PUBLIC divsnav_daemon_core divsnav_daemon_paths divsnav_daemon_control divsnav_route_store
-  PRIVATE divsnav_common divsnav_warnings spdlog::spdlog Threads::Threads)
+  PRIVATE divsnav_common divsnav_daemon_systemd divsnav_warnings spdlog::spdlog Threads::Threads)
 
 if(TARGET divsnav_sim_live)
 # divsd --sim: the live simulated robot as the daemon's devices.
@@ -68,7 +74,7 @@ add_executable(divsd divsd_main.cpp)
 # The version the flight log's metadata names.
 target_compile_definitions(divsd PRIVATE DIVSNAV_VERSION="${PROJECT_VERSION}")
 target_link_libraries(divsd PRIVATE divsnav_daemon divsnav_daemon_sim divsnav_daemon_config
-  divsnav_hw_camera divsnav_hw_socketcan divsnav_hw_button divsnav_warnings CLI11::CLI11
+  divsnav_hw_camera divsnav_hw_socketcan divsnav_hw_button divsnav_daemon_systemd divsnav_warnings CLI11::CLI11
   spdlog::spdlog PkgConfig::LIBSYSTEMD Threads::Threads)
 install(TARGETS divsd RUNTIME DESTINATION sbin)
 endif()

@@ -1,6 +1,10 @@
 #include "command_loop.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <limits>
+#include <thread>
 
 #include "divsnav/common/clock.h"
 #include "divsnav/core/units.h"
@@ -406,12 +410,27 @@ void CommandLoop::publishStatus(std::int64_t now_ns) {
   channels_.status.write(s);
 }
 
+void CommandLoop::freezeForTest() {
+  // Stuck as a deadlocked step would be: no heartbeat, no set-point, no reply, until the stop.
+  while (!channels_.stop.load(std::memory_order_acquire)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
 void CommandLoop::run() {
   std::int64_t deadline_ns = clock_.nowNs();
   faults_.start(deadline_ns);
+  const std::int64_t freeze_at_ns = config_.test_freeze_after_ns > 0
+                                        ? deadline_ns + config_.test_freeze_after_ns
+                                        : std::numeric_limits<std::int64_t>::max();
   while (!channels_.stop.load(std::memory_order_acquire)) {
+    channels_.heartbeats.command.fetch_add(1, std::memory_order_relaxed);
     const std::uint32_t seen = channels_.command_bell.seen();
     const std::int64_t now_ns = clock_.nowNs();
+    if (now_ns >= freeze_at_ns) {
+      freezeForTest();
+      break;
+    }
     (void)channels_.link.read(link_);
     ModeRequest request;
     while (channels_.requests.tryPop(request)) {

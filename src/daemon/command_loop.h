@@ -25,6 +25,10 @@ struct CommandLoopConfig {
   bool auto_recover = true;  ///< leave `fault` by itself once every device fault has cleared
   core::DivsParams divs;
   nav::NavParams nav;
+  /// TEST ONLY (divsd --test-freeze-command-loop-after S): after this long the loop stops
+  /// turning, as if stuck in a step, until the daemon stops; 0: never. The systemd boot test
+  /// uses it to see the service watchdog restart divsd.
+  std::int64_t test_freeze_after_ns = 0;
 };
 
 /// \brief The daemon's real-time heart and its mode authority: the fixed-rate motor command
@@ -75,6 +79,7 @@ class CommandLoop {
   void evaluateFaults(std::int64_t now_ns);
   void sendCommand(std::int64_t now_ns);
   void publishStatus(std::int64_t now_ns);
+  void freezeForTest();
   void postEvent(const DaemonEvent& event);
   [[nodiscard]] bool odometryValid() const { return link_.odometry_samples >= 2; }
 

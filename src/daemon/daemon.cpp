@@ -7,11 +7,13 @@
 #include <atomic>
 #include <filesystem>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "command_loop.h"
 #include "daemon_channels.h"
 #include "device_threads.h"
+#include "divsnav/common/clock.h"
 #include "divsnav/daemon/control_server.h"
 #include "divsnav/daemon/route_store.h"
 #include "divsnav/hardware/wheel_command_sender.h"
@@ -20,6 +22,7 @@
 #include "parallel_worker.h"
 #include "realtime.h"
 #include "route_recorder.h"
+#include "service_monitor.h"
 #include "supervisor.h"
 
 namespace divsnav::daemon {
@@ -53,7 +56,8 @@ class DaemonImpl {
         estimation_(channels_, *devices.clock, pool_, routes_, recorder_),
         supervisor_(settings_, channels_, *devices.clock, store_, recorder_, slots_, health_,
                     devices.sim, &flight_),
-        server_(supervisor_) {}
+        server_(supervisor_),
+        service_(channels_, health_, recorder_.heartbeat(), devices.button != nullptr) {}
 
   std::optional<std::string> start();
   int run();
@@ -91,6 +95,7 @@ class DaemonImpl {
   FlightRecorder flight_;
   Supervisor supervisor_;
   ControlServer server_;
+  ServiceMonitor service_;
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> recorder_stop_{false};
   std::atomic<bool> flight_stop_{false};
@@ -137,7 +142,12 @@ std::optional<std::string> DaemonImpl::start() {
   if (const std::size_t n = store_.removeLeftovers(); n > 0) {
     spdlog::info("route store: removed {} temporary file(s) of an interrupted save", n);
   }
-  if (auto e = server_.listen(paths_.socket())) {
+  if (settings_.control_socket_fd >= 0) {
+    const int fd = std::exchange(settings_.control_socket_fd, -1);  // the server owns it now
+    if (auto e = server_.adopt(fd)) {
+      return *e;
+    }
+  } else if (auto e = server_.listen(paths_.socket())) {
     return *e;
   }
   if (devices_.bus->configure() != hw::Status::kOk || devices_.bus->activate() != hw::Status::kOk) {
@@ -155,6 +165,12 @@ std::optional<std::string> DaemonImpl::start() {
   loop.auto_recover = settings_.auto_recover;
   loop.divs = settings_.divs;
   loop.nav = settings_.nav;
+  loop.test_freeze_after_ns =
+      static_cast<std::int64_t>(settings_.test_freeze_command_loop_after_s * 1e9);
+  if (loop.test_freeze_after_ns > 0) {
+    spdlog::warn("TEST ONLY: the command loop freezes {:.1f} s after the start",
+                 settings_.test_freeze_command_loop_after_s);
+  }
   if (auto e = command_.configure(loop)) {
     return *e;
   }
@@ -212,8 +228,9 @@ std::optional<std::string> DaemonImpl::start() {
     });
   }
   supervisor_.begin();
-  spdlog::info("divsd running: socket {}, routes in {}", paths_.socket().string(),
-               paths_.routesDir().string());
+  service_.begin(common::monotonicNowNs());
+  spdlog::info("divsd running: socket {}{}, routes in {}", paths_.socket().string(),
+               server_.path().empty() ? " (from systemd)" : "", paths_.routesDir().string());
   return std::nullopt;
 }
 
@@ -303,7 +320,9 @@ int DaemonImpl::run() {
     (void)server_.runOnce(20);
     supervisor_.poll();
     dumpOnSignal();
+    service_.poll(supervisor_, common::monotonicNowNs());
   }
+  service_.stopping();
   spdlog::info("stopping: the robot stops, a teach in progress is kept as interrupted");
   supervisor_.shutdown();
   stopThreads();

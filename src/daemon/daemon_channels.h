@@ -65,6 +65,16 @@ struct Channels {
 
   /// Set by the control thread to end every loop.
   std::atomic<bool> stop{false};
+
+  /// Each loop's heartbeat, bumped (relaxed) once per turn by its own thread and read by the
+  /// control thread's service watchdog (ProgressWatchdog): a count that stands still is a
+  /// thread stuck inside a step.
+  struct Heartbeats {
+    std::atomic<std::uint64_t> capture{0};
+    std::atomic<std::uint64_t> can_receive{0};
+    std::atomic<std::uint64_t> estimation{0};
+    std::atomic<std::uint64_t> command{0};
+  } heartbeats;
 };
 
 }  // namespace divsnav::daemon

@@ -81,6 +81,7 @@ void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FrameP
     next_try_ns = clock.nowNs() + kReopenInterval_ns;
   };
   while (!channels.stop.load(std::memory_order_acquire)) {
+    channels.heartbeats.capture.fetch_add(1, std::memory_order_relaxed);
     if (!health.up.load(std::memory_order_relaxed)) {
       if (!ensureOpen(camera, health, clock, next_try_ns, channels.stop)) {
         continue;
@@ -150,6 +151,7 @@ void runCanReceive(Channels& channels, hw::CanBus& bus, hw::Clock& /*clock*/,
   LinkState state;
   health.up.store(true, std::memory_order_release);
   while (!channels.stop.load(std::memory_order_acquire)) {
+    channels.heartbeats.can_receive.fetch_add(1, std::memory_order_relaxed);
     const std::size_t produced = receiver.pollEach(20, [&](const msg::Odometry& o) {
       (void)channels.odometry.tryPush(o);
       if (log != nullptr) {

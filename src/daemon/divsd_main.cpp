@@ -2,6 +2,7 @@
 //
 //   divsd [--config FILE] [--state-dir DIR] [--runtime-dir DIR] [--logs-dir DIR]
 //         [--sim SCENARIO.toml [--sim-speed K]]
+//   (under systemd: Type=notify, the watchdog, and the control socket of divsd.socket)
 //   divsd --check-config FILE
 //   divsd --print-config [--config FILE]
 
@@ -31,6 +32,7 @@
 #include "divsnav/hardware/status_led.h"
 #include "divsnav/hardware/v4l2_camera.h"
 #include "sim_robot_devices.h"
+#include "systemd_notifier.h"
 
 namespace {
 
@@ -195,6 +197,13 @@ int main(int argc, char** argv) {
   app.add_option("--sim-speed", sim_speed, "simulated time runs K times faster than wall time")
       ->check(CLI::Range(0.1, 100.0))
       ->needs(sim_option);
+  // TEST ONLY, hidden from --help: the systemd boot test's stuck command loop (the service
+  // watchdog must restart divsd). Nothing but this explicit option can freeze it.
+  double test_freeze_s = 0.0;
+  app.add_option("--test-freeze-command-loop-after", test_freeze_s,
+                 "TEST ONLY: the command loop stops after S seconds")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->group("");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -222,6 +231,12 @@ int main(int argc, char** argv) {
   setUpLogging(*config);
   spdlog::info("configuration: {}", path.empty() ? "the defaults" : path);
   daemon::DaemonSettings settings = settingsFrom(*config);
+  settings.test_freeze_command_loop_after_s = test_freeze_s;
+  // Socket activation (divsd.socket): systemd made and listens on the control socket.
+  if (auto e = daemon::activatedControlSocket(&settings.control_socket_fd)) {
+    spdlog::error("cannot start: {}", *e);
+    return kExitStartFailed;
+  }
   const daemon::DaemonPaths dirs = daemon::resolvePaths(
       paths, [](const char* name) -> const char* { return std::getenv(name); });
 

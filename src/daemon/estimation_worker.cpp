@@ -128,6 +128,7 @@ void EstimationWorker::logEstimate(const nav::FrameInput& input,
 
 void EstimationWorker::run() {
   while (!channels_.stop.load(std::memory_order_acquire)) {
+    channels_.heartbeats.estimation.fetch_add(1, std::memory_order_relaxed);
     const std::uint32_t seen = channels_.estimation_bell.seen();
     const std::int64_t now_ns = clock_.nowNs();
     EstimationCommand command;

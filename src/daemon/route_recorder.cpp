@@ -102,6 +102,7 @@ void RouteRecorder::handle(const RecorderItem& item) {
 
 void RouteRecorder::run(const std::atomic<bool>& stop) {
   for (;;) {
+    heartbeat_.fetch_add(1, std::memory_order_relaxed);
     const std::uint32_t seen = bell_.seen();
     RecorderItem item;
     bool any = false;

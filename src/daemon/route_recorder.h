@@ -61,6 +61,8 @@ class RouteRecorder final : public TeachSink {
   /// \brief Items the ring could not take (the recorder fell behind): a teach with lost frames
   /// is saved as incomplete.
   [[nodiscard]] std::uint64_t lost() const { return lost_.load(std::memory_order_relaxed); }
+  /// \brief Bumped once per turn of run() (the service watchdog's view of the recorder thread).
+  [[nodiscard]] const std::atomic<std::uint64_t>& heartbeat() const { return heartbeat_; }
 
  private:
   void push(const RecorderItem& item);
@@ -72,6 +74,7 @@ class RouteRecorder final : public TeachSink {
   pipeline::SpscRing<RecorderItem, 2048> ring_;
   Doorbell bell_;
   std::atomic<std::uint64_t> lost_{0};
+  std::atomic<std::uint64_t> heartbeat_{0};
   std::uint64_t lost_at_begin_ = 0;
   bool writing_ = false;
   std::string name_;

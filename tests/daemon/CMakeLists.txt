@@ -83,3 +83,4 @@ add_dependencies(test_daemon_allocations divsctl)
 gtest_discover_tests(test_daemon_allocations PROPERTIES LABELS daemon TIMEOUT 600 RUN_SERIAL TRUE
                      DISCOVERY_TIMEOUT 60)
 include(${CMAKE_CURRENT_LIST_DIR}/guest.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/systemd.cmake)

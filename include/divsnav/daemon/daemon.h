@@ -75,6 +75,12 @@ struct DaemonSettings {
     /// Metadata records every segment starts with (name → key/value), e.g. the configuration.
     std::vector<std::pair<std::string, std::map<std::string, std::string>>> metadata;
   } flight_log;
+  /// The control socket systemd passed (socket activation, divsd.socket), which the daemon then
+  /// owns; -1: the daemon makes RUNTIME_DIR/divsd.sock itself.
+  int control_socket_fd = -1;
+  /// TEST ONLY (`divsd --test-freeze-command-loop-after S`): the command loop stops turning
+  /// after this many seconds, so that the service watchdog's restart can be tested; 0: never.
+  double test_freeze_command_loop_after_s = 0.0;
   struct Autostart {
     bool enabled = false;
     std::string route = "latest";
