@@ -56,6 +56,7 @@ set(DIVSNAV_AREAS
   firmware_iface
   src/core src/common src/log src/review src/pipeline src/config src/nav src/hardware src/sim src/daemon
   tools
+  systemd
   tests)
 foreach(area IN LISTS DIVSNAV_AREAS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)

@@ -21,10 +21,13 @@ programs+=(modprobe rmmod) # tests/hardware/vivid_loopback.cpp, tests/kernel/har
 # tests/kernel: setup, vmrun, harness_exit_status_test.sh
 programs+=(apt-cache dpkg dpkg-deb depmod flock od sha256sum xz tar cpio gzip make gcc find sort
            du head tail cut mktemp timeout busybox qemu-system-x86_64)
+# tests/system: units_test.sh on the host; boot_prepare.sh and boot_check in the guest
+programs+=(systemd-analyze systemd-sysusers systemctl journalctl setpriv)
 programs+=(clang clang++)  # tests/fuzz/libfuzzer_coverage_test.sh
 programs+=(node)  # tests/log/independent_reader_test.sh (npm: tools/setup installs it when missing)
 programs+=(chromium)  # tests/review: the report in headless Chromium (puppeteer-core drives it)
 files=(/usr/share/qemu/qboot.rom /usr/include/stdio.h)  # vmrun's -bios; libc6-dev for the modules
+files+=(/lib/systemd/systemd /lib/systemd/systemd-udevd)  # the boot test's PID 1 and its udev
 # libFuzzer's runtime, which clang links for -fsanitize=fuzzer
 files+=("$(clang -print-resource-dir 2>/dev/null)/lib/linux/libclang_rt.fuzzer-x86_64.a")
 
