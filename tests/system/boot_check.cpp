@@ -527,6 +527,11 @@ int cmdRun() {
         "SIGTERM, then the robot stopped before the exit");
   feeder.stop();
   can.stop();
+  // Where the time went (TCG): each start of divsd, its readiness, each end.
+  std::printf("---- divsd.service starts and ends ----\n%s\n",
+              sh("journalctl --no-pager -b -o short-monotonic -u divsd | grep -E "
+                 "'Start|Scheduled|ready:|Watchdog|Main process|Deactivated|stopped'")
+                  .out.c_str());
   if (g_failures > 0) {
     std::printf("---- journal of divsd and divs-fwsim (tail) ----\n%s\n",
                 sh("journalctl --no-pager -b -u divsd -u divs-fwsim | tail -150").out.c_str());
