@@ -166,19 +166,21 @@ TEST(DivsdSystemd, AFrozenCommandLoopStopsTheWatchdogPings) {
   DivsdProcess d(dir / "d");
   {
     SystemdEnvironment env(notify, 1s);
-    // GIVEN the test-only trigger: the command loop stops turning 3 s after the start
-    ASSERT_TRUE(d.start({"--sim", scenario(), "--test-freeze-command-loop-after", "3"})) << d.log();
+    // GIVEN the test-only trigger: the command loop stops turning 5 s after the start
+    ASSERT_TRUE(d.start({"--sim", scenario(), "--test-freeze-command-loop-after", "5"})) << d.log();
   }
   ASSERT_TRUE(notify.waitFor("READY=1", 30s)) << notify.all() << d.log();
   EXPECT_GE(notify.count("WATCHDOG=1", 1000ms), 2) << "pings before the freeze: " << notify.all();
-  // THEN, once frozen, no ping at all: systemd would kill it after WatchdogSec
-  const auto frozen_by = Clock::now() + 3s;
-  (void)notify.count(
-      "", std::chrono::duration_cast<std::chrono::milliseconds>(frozen_by - Clock::now()));
-  EXPECT_EQ(notify.count("WATCHDOG=1", 3000ms), 0) << notify.all();
-  // AND the log names the stuck loop
-  EXPECT_NE(d.log().find("watchdog: no progress of the command loop"), std::string::npos)
+  // THEN, once frozen, the log names the stuck loop (half the watchdog's time after the last
+  // ping) and no ping comes any more: systemd would kill it after WatchdogSec
+  const auto end = Clock::now() + 30s;
+  while (d.log().find("watchdog: no progress of the command loop") == std::string::npos &&
+         Clock::now() < end) {
+    (void)notify.count("", 200ms);
+  }
+  ASSERT_NE(d.log().find("watchdog: no progress of the command loop"), std::string::npos)
       << d.log();
+  EXPECT_EQ(notify.count("WATCHDOG=1", 3000ms), 0) << notify.all();
   // AND a SIGTERM still ends it (the stop ends the freeze; the zero set-point goes out)
   d.kill(SIGTERM);
   EXPECT_EQ(d.wait(30s), 0) << d.log();
