@@ -25,6 +25,8 @@ if(TARGET divsd AND DEFINED DIVSNAV_VMRUN)
     COMMAND ${DIVSNAV_VMRUN} --workdir ${DIVSNAV_KERNEL_DIR} --setup can,vivid,gpio --timeout 600
             --systemd -- ${CMAKE_CURRENT_SOURCE_DIR}/boot_prepare.sh ${CMAKE_BINARY_DIR}
             $<TARGET_FILE:boot_check>)
+  # Alone (RUN_SERIAL): 3-5 min of TCG that a second guest beside it slows enough to make
+  # both miss their timing (seen: divsd_guest's divsd not answering within 60 s).
   set_tests_properties(systemd_boot PROPERTIES
-    LABELS system FIXTURES_REQUIRED divsnav_kernel TIMEOUT 660)
+    LABELS system FIXTURES_REQUIRED divsnav_kernel TIMEOUT 660 RUN_SERIAL TRUE)
 endif()
