@@ -20,7 +20,8 @@
 //  5. the watchdog: a divsd whose command loop is frozen (the test-only
 //     --test-freeze-command-loop-after, through a runtime drop-in) is killed and restarted;
 //  6. the control socket refuses a user outside group divsd, and serves one in it;
-//  7. `systemctl stop divsd` mid-replay: the last set-point on the bus is zero, the wheels stop.
+//  7. `systemctl stop divsd` mid-replay: the last set-point on the bus is zero, the wheels stop;
+//  8. a divsctl connection of a group member starts the stopped divsd (socket activation).
 
 #include <grp.h>
 #include <pwd.h>
@@ -525,6 +526,12 @@ int cmdRun() {
   const std::string slog = journal("-b -u divsd");
   check(contains(slog, "signal SIGTERM: stopping") && contains(slog, "divsd stopped"),
         "SIGTERM, then the robot stopped before the exit");
+
+  step("8. socket activation: a divsctl of group divsd starts the stopped divsd");
+  const Run activated = sh("setpriv --reuid=nobody --regid=nogroup --groups=divsd " +
+                           std::string(kDivsctl) + " --timeout 90 status");
+  check(activated.status == 0 && waitUntil(runningActive, 30s),
+        "divsd.socket activated divsd.service", activated.out);
   feeder.stop();
   can.stop();
   // Where the time went (TCG): each start of divsd, its readiness, each end.
