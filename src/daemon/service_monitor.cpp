@@ -2,13 +2,20 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <sstream>
+
+#include "divsnav/common/clock.h"
+#include "realtime.h"
 
 namespace divsnav::daemon {
 
 namespace {
 
 constexpr std::int64_t kStatusPeriodNs = 250'000'000;
+// The control thread may wait this long for a log dump (Supervisor::dumpLog, SIGUSR1: 120 s)
+// or a route save; only a longer stand-still is a stuck control thread.
+constexpr std::int64_t kControlStallNs = 150'000'000'000;
 
 /// "replaying route 'corridor'; faults: camera_stale" from `divsctl status --json`'s object.
 std::string statusText(const nlohmann::json& s) {
@@ -42,10 +49,63 @@ ServiceMonitor::ServiceMonitor(Channels& channels, const DeviceHealthSet& device
 
 void ServiceMonitor::begin(std::int64_t now_ns) {
   notifier_.init();
-  if (notifier_.watchdogTimeoutNs() > 0) {
-    watchdog_.start(notifier_.watchdogTimeoutNs() / 4, now_ns);
-    spdlog::info("watchdog: {:.1f} s; pinged while every loop makes progress",
-                 static_cast<double>(notifier_.watchdogTimeoutNs()) * 1e-9);
+  if (notifier_.watchdogTimeoutNs() <= 0) {
+    return;
+  }
+  watchdog_.start(notifier_.watchdogTimeoutNs() / 4, now_ns);
+  spdlog::info("watchdog: {:.1f} s; pinged while every loop makes progress",
+               static_cast<double>(notifier_.watchdogTimeoutNs()) * 1e-9);
+  thread_ = std::thread([this] {
+    nameThread("divsd-watchdog");
+    runWatchdog();
+  });
+}
+
+ServiceMonitor::~ServiceMonitor() {
+  stopWatchdog();
+}
+
+void ServiceMonitor::stopWatchdog() {
+  watchdog_stop_.store(true, std::memory_order_release);
+  if (thread_.joinable()) {
+    thread_.join();
+  }
+}
+
+void ServiceMonitor::runWatchdog() {
+  std::uint64_t control_seen = control_heartbeat_.load(std::memory_order_relaxed);
+  std::int64_t control_turned_ns = common::monotonicNowNs();
+  bool stall_logged = false;
+  while (!watchdog_stop_.load(std::memory_order_acquire)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    const std::int64_t now_ns = common::monotonicNowNs();
+    const std::uint64_t control = control_heartbeat_.load(std::memory_order_relaxed);
+    if (control != control_seen) {
+      control_seen = control;
+      control_turned_ns = now_ns;
+    }
+    const bool control_alive = now_ns - control_turned_ns < kControlStallNs;
+    if (control_alive && watchdog_.poll(now_ns)) {
+      notifier_.watchdogPing();
+      stall_logged = false;
+      continue;
+    }
+    if (stall_logged) {
+      continue;
+    }
+    if (!control_alive) {
+      stall_logged = true;
+      spdlog::error(
+          "watchdog: the control thread has not turned for {:.0f} s: systemd restarts "
+          "divsd",
+          static_cast<double>(now_ns - control_turned_ns) * 1e-9);
+    } else if (watchdog_.sinceLastPingNs(now_ns) > notifier_.watchdogTimeoutNs() / 2) {
+      stall_logged = true;
+      spdlog::error(
+          "watchdog: no progress of the {} loop for {:.1f} s: systemd restarts divsd "
+          "if it stays stuck",
+          watchdog_.stalledLoops(), static_cast<double>(watchdog_.sinceLastPingNs(now_ns)) * 1e-9);
+    }
   }
 }
 
@@ -57,19 +117,7 @@ bool ServiceMonitor::devicesTried() const {
 }
 
 void ServiceMonitor::poll(const Supervisor& supervisor, std::int64_t now_ns) {
-  if (notifier_.watchdogTimeoutNs() > 0) {
-    if (watchdog_.poll(now_ns)) {
-      notifier_.watchdogPing();
-      stall_logged_ = false;
-    } else if (!stall_logged_ &&
-               watchdog_.sinceLastPingNs(now_ns) > notifier_.watchdogTimeoutNs() / 2) {
-      stall_logged_ = true;
-      spdlog::error(
-          "watchdog: no progress of the {} loop for {:.1f} s: systemd restarts divsd "
-          "if it stays stuck",
-          watchdog_.stalledLoops(), static_cast<double>(watchdog_.sinceLastPingNs(now_ns)) * 1e-9);
-    }
-  }
+  control_heartbeat_.fetch_add(1, std::memory_order_relaxed);
   if (!notifier_.notifying() || now_ns < next_status_ns_) {
     return;
   }
@@ -95,6 +143,7 @@ void ServiceMonitor::poll(const Supervisor& supervisor, std::int64_t now_ns) {
 }
 
 void ServiceMonitor::stopping() {
+  stopWatchdog();
   notifier_.stopping();
 }
 
