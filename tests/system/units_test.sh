@@ -54,7 +54,8 @@ mkdir -p "$work/verify"
 sed "s|^ExecStart=/usr/sbin/divsd|ExecStart=$root/usr/sbin/divsd|" "$units/divsd.service" \
   >"$work/verify/divsd.service"
 cp "$units/divsd.socket" "$work/verify/"
-if systemd-analyze verify "$work/verify/divsd.service" "$work/verify/divsd.socket" \
+# --man=no: a minimal Debian has no man(1); verify would fail on Documentation=man:… there.
+if systemd-analyze verify --man=no "$work/verify/divsd.service" "$work/verify/divsd.socket" \
      >"$work/verify.log" 2>&1 && [[ ! -s $work/verify.log ]]; then
   echo "PASS systemd-analyze verify divsd.service divsd.socket"
 else
