@@ -504,8 +504,11 @@ int cmdRun() {
   can.resetPose();
   const Run start = sh(std::string(kDivsctl) + " replay start latest");
   const std::int64_t replay_from = nowNs();
+  // The divsd the watchdog restarted autostarts its own replay delay_s after its start: that
+  // replay may have begun since settleIdle(), and then it is the one to stop.
+  const bool mid_replay = start.status == 0 || status().value("mode", "") == "replaying";
   const bool driving = waitUntil([&] { return moving(can, replay_from) > 10; }, 60s);
-  check(start.status == 0 && driving, "replaying, wheels commanded", start.out);
+  check(mid_replay && driving, "replaying, wheels commanded", start.out);
   const std::int64_t stop_ns = nowNs();
   const auto stop_t0 = Clock::now();
   const Run stop = sh("systemctl stop divsd.service");
