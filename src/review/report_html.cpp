@@ -1,17 +1,13 @@
 #include "divsnav/review/report_html.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <optional>
 #include <string_view>
-#include <system_error>
 #include <vector>
 
 #include "divsnav/log/base64.h"
@@ -731,33 +727,6 @@ std::string renderReportHtml(const FlightLogData& d) {
   html += summary(d);
   html += "</body>\n</html>\n";
   return html;
-}
-
-std::optional<std::string> writeFileAtomically(const std::filesystem::path& path,
-                                               const std::string& content) {
-  const std::filesystem::path temp =
-      path.parent_path() / ("." + path.filename().string() + ".partial-" +
-                            std::to_string(static_cast<long long>(getpid())));
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      return "cannot write " + temp.string();
-    }
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(temp, ec);
-      return "cannot write " + temp.string() + " (disk full?)";
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::filesystem::remove(temp, ec);
-    return "cannot rename into " + path.string() + ": " + ec.message();
-  }
-  return std::nullopt;
 }
 
 }  // namespace divsnav::review

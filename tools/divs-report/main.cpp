@@ -17,6 +17,7 @@
 #include <string>
 #include <system_error>
 
+#include "divsnav/common/atomic_file.h"
 #include "divsnav/review/flight_log_data.h"
 #include "divsnav/review/report_html.h"
 
@@ -135,7 +136,7 @@ int main(int argc, char** argv) {
   const auto read_done = std::chrono::steady_clock::now();
   const std::string html = divsnav::review::renderReportHtml(data);
   const std::filesystem::path index = out_dir / "index.html";
-  if (auto e = divsnav::review::writeFileAtomically(index, html)) {
+  if (auto e = divsnav::common::writeFileAtomically(index, html)) {
     return fail(*e);
   }
   const auto end = std::chrono::steady_clock::now();

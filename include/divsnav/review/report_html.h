@@ -20,11 +20,4 @@ namespace divsnav::review {
 /// others. Not real-time safe (allocates); reentrant.
 [[nodiscard]] std::string renderReportHtml(const FlightLogData& data);
 
-/// \brief Writes \a content to \a path through a temporary file beside it, renamed into place
-/// when complete: a failure leaves no partial \a path (and no temporary file).
-/// Not real-time safe (file I/O).
-/// \return an error sentence naming the path; nullopt on success.
-[[nodiscard]] std::optional<std::string> writeFileAtomically(const std::filesystem::path& path,
-                                                             const std::string& content);
-
 }  // namespace divsnav::review
