@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "divsnav/log/base64.h"
 #include "divsnav/log/mcap_writer.h"
 #include "divsnav/review/flight_log_data.h"
 
@@ -54,34 +55,6 @@ int run(const std::string& command, const fs::path& err_file) {
       command + " > " + (err_file.string() + ".out") + " 2> " + err_file.string();
   const int status = std::system(full.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-std::vector<std::uint8_t> decodeBase64(const std::string& text) {
-  std::vector<std::uint8_t> out;
-  std::uint32_t acc = 0;
-  int bits = 0;
-  for (char c : text) {
-    int v = -1;
-    if (c >= 'A' && c <= 'Z')
-      v = c - 'A';
-    else if (c >= 'a' && c <= 'z')
-      v = c - 'a' + 26;
-    else if (c >= '0' && c <= '9')
-      v = c - '0' + 52;
-    else if (c == '+')
-      v = 62;
-    else if (c == '/')
-      v = 63;
-    else
-      break;  // '=' padding
-    acc = (acc << 6) | static_cast<std::uint32_t>(v);
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(static_cast<std::uint8_t>((acc >> bits) & 0xff));
-    }
-  }
-  return out;
 }
 
 /// The element with id="\a id" through its closing tag \a tag.
@@ -201,7 +174,8 @@ TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError)
   ASSERT_NE(tj, nullptr);
   for (const std::string& b64 : valuesAfter(thumbs, "src=\"data:image/jpeg;base64,")) {
     EXPECT_EQ(b64.rfind("/9j/", 0), 0U);
-    std::vector<std::uint8_t> jpeg = decodeBase64(b64);
+    std::vector<std::uint8_t> jpeg =
+        divsnav::log::decodeBase64(b64).value_or(std::vector<std::uint8_t>{});
     int width = 0, height = 0, subsampling = 0, colorspace = 0;
     EXPECT_EQ(tjDecompressHeader3(tj, jpeg.data(), static_cast<unsigned long>(jpeg.size()), &width,
                                   &height, &subsampling, &colorspace),

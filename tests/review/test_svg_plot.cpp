@@ -203,26 +203,6 @@ TEST(SvgPlot, HeatMapIsAnInlinePngOverItsDataRectangle) {
   EXPECT_NE(svg.find("href=\"data:image/png;base64,iVBORw0KGgo"), std::string::npos);
 }
 
-std::vector<std::uint8_t> fromBase64(const std::string& text) {
-  std::vector<std::uint8_t> out;
-  std::uint32_t acc = 0;
-  int bits = 0;
-  for (const char c : text) {
-    const std::string alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    const std::size_t v = alphabet.find(c);
-    if (v == std::string::npos) {
-      break;
-    }
-    acc = ((acc << 6) | static_cast<std::uint32_t>(v)) & 0xffffff;
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(static_cast<std::uint8_t>((acc >> bits) & 0xff));
-    }
-  }
-  return out;
-}
-
 /// The gray pixels (rows of columns) of the first inline PNG in \a svg (encodeGrayPng's
 /// layout: one IDAT, filter 0 on every row).
 std::vector<std::vector<int>> heatMapPixels(const std::string& svg) {
@@ -232,7 +212,9 @@ std::vector<std::vector<int>> heatMapPixels(const std::string& svg) {
     return {};
   }
   const std::size_t begin = at + key.size();
-  const std::vector<std::uint8_t> png = fromBase64(svg.substr(begin, svg.find('"', begin) - begin));
+  const std::vector<std::uint8_t> png =
+      log::decodeBase64(svg.substr(begin, svg.find('"', begin) - begin))
+          .value_or(std::vector<std::uint8_t>{});
   const std::uint32_t width = be32(png, 16);
   const std::uint32_t height = be32(png, 20);
   std::vector<std::uint8_t> raw((width + 1) * height);
