@@ -15,6 +15,7 @@ add_library(divsnav_sim_robot STATIC
   ${CMAKE_CURRENT_LIST_DIR}/robot_model.cpp
   ${CMAKE_CURRENT_LIST_DIR}/sim_camera.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scenario.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/sweep_conditions.cpp
   ${CMAKE_CURRENT_LIST_DIR}/closed_loop.cpp)
 target_include_directories(divsnav_sim_robot PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_sim_robot

@@ -33,6 +33,19 @@ add_test(NAME divs_sim.bad_seeds_exit_2
 add_test(NAME divs_sim.bad_modes_exit_2
   COMMAND sh -c "\"$0\" sweep --out \"$1\" --modes paper,fast 2>\"$1.err\"; s=$?; test $s -eq 2 && test ! -e \"$1\" && grep -q \"not 'fast'\" \"$1.err\""
           $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/bad_modes_out)
+add_test(NAME divs_sim.bad_conditions_exit_2
+  COMMAND sh -c "\"$0\" sweep --out \"$1\" --conditions nominal,foggy 2>\"$1.err\"; s=$?; cat \"$1.err\"; test $s -eq 2 && test ! -e \"$1\" && grep -q \"not 'foggy'\" \"$1.err\" && test $(wc -l < \"$1.err\") -eq 1"
+          $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/bad_conditions_out)
+# --conditions: one sweep per condition into OUT/<condition>/, and OUT/summary.md with one table
+# per condition under its targets (a 2 m route, open loop only, to keep it short).
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/sweep_short.toml "[route]\nlength_m = 2.0\n")
+add_test(NAME divs_sim.sweep_conditions_writes_a_table_per_condition
+  COMMAND sh -c "rm -rf \"$1\" && \"$0\" sweep --out \"$1\" --base \"$2\" --jobs 1 --seeds 3 --modes open_loop --conditions nominal,wheel_difference 2>/dev/null && cat \"$1/summary.md\" && grep -q '^## nominal (as taught): every case within 0.05 m and 1 deg' \"$1/summary.md\" && grep -q '^## wheel_difference (1 % left/right radius difference): every case within 0.10 m and 2 deg' \"$1/summary.md\" && test $(grep -c '^| 3 |' \"$1/summary.md\") -eq 2 && test $(wc -l < \"$1/wheel_difference/seed-3/sweep.csv\") -eq 25 && grep -q 'Condition wheel_difference' \"$1/wheel_difference/seed-3/sweep.md\" && ! cmp -s \"$1/nominal/seed-3/sweep.csv\" \"$1/wheel_difference/seed-3/sweep.csv\""
+          $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/sweep_conditions_out
+          ${CMAKE_CURRENT_BINARY_DIR}/sweep_short.toml)
+set_tests_properties(divs_sim.bad_conditions_exit_2
+                     divs_sim.sweep_conditions_writes_a_table_per_condition PROPERTIES LABELS sim
+                     TIMEOUT 300)
 # A control key the scenario must take from [camera] is refused with its line.
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/camera_in_control.toml "[control]\nmode = \"continuous\"\ncamera_height = 0.3\n")
 add_test(NAME divs_sim.camera_key_in_control_exits_2

@@ -5,8 +5,10 @@
 #include <filesystem>
 #include <numbers>
 #include <string>
+#include <tuple>
 
 #include "divsnav/sim/scenario.h"
+#include "divsnav/sim/sweep_conditions.h"
 
 namespace divsnav::sim {
 namespace {
@@ -174,6 +176,65 @@ TEST(Scenario, ShippedScenariosParse) {
     ++count;
   }
   EXPECT_GE(count, 1);
+}
+
+}  // namespace
+}  // namespace divsnav::sim
+
+namespace divsnav::sim {
+namespace {
+
+// The replay fields a sweep condition may change, as one comparable tuple.
+auto replayFields(const Scenario& s) {
+  const Conditions& c = s.replay_conditions;
+  return std::make_tuple(c.illumination_gain, c.gamma, c.moving_objects, c.removed_objects_fraction,
+                         c.noise_sigma, s.replay_wheel_radius_error,
+                         s.replay_wheel_radius_difference);
+}
+
+TEST(SweepConditions, EachNamedConditionChangesWhatIssue13Lists) {
+  // GIVEN the default scenario
+  std::string error;
+  const std::optional<Scenario> base = parseScenario("", "<defaults>", &error);
+  ASSERT_TRUE(base.has_value()) << error;
+  // THEN every listed condition exists with its targets and sets exactly its knobs of the replay
+  struct Expected {
+    const char* name;
+    std::tuple<double, double, int, double, double, double, double> fields;
+    double lateral_m;
+    double heading_deg;
+  };
+  const Expected expected[] = {
+      {"nominal", {1.0, 1.0, 0, 0.0, 0.0, 0.0, 0.0}, 0.05, 1.0},
+      {"dim", {0.5, 0.7, 0, 0.0, 0.0, 0.0, 0.0}, 0.10, 2.0},
+      {"bright", {2.0, 1.4, 0, 0.0, 0.0, 0.0, 0.0}, 0.10, 2.0},
+      {"moving", {1.0, 1.0, 3, 0.0, 0.0, 0.0, 0.0}, 0.10, 2.0},
+      {"removed", {1.0, 1.0, 0, 0.2, 0.0, 0.0, 0.0}, 0.10, 2.0},
+      {"wheel_radius", {1.0, 1.0, 0, 0.0, 0.0, 0.02, 0.0}, 0.10, 2.0},
+      {"wheel_difference", {1.0, 1.0, 0, 0.0, 0.0, 0.0, 0.01}, 0.10, 2.0},
+      {"noise", {1.0, 1.0, 0, 0.0, 4.0, 0.0, 0.0}, 0.10, 2.0},
+  };
+  ASSERT_EQ(replayFields(*base), expected[0].fields);
+  ASSERT_EQ(sweepConditions().size(), std::size(expected));
+  for (const Expected& e : expected) {
+    const SweepCondition* condition = findSweepCondition(e.name);
+    ASSERT_NE(condition, nullptr) << e.name;
+    EXPECT_DOUBLE_EQ(condition->target_lateral_m, e.lateral_m) << e.name;
+    EXPECT_DOUBLE_EQ(condition->target_heading_deg, e.heading_deg) << e.name;
+    Scenario s = *base;
+    applySweepCondition(*condition, s);
+    EXPECT_EQ(replayFields(s), e.fields) << e.name;
+    // the teach is never changed, and the result is a valid replay
+    EXPECT_EQ(s.teach_conditions.illumination_gain, base->teach_conditions.illumination_gain);
+    EXPECT_EQ(s.teach_conditions.moving_objects, base->teach_conditions.moving_objects);
+    EXPECT_FALSE(s.replay_conditions.validate().has_value()) << e.name;
+  }
+}
+
+TEST(SweepConditions, UnknownNameIsNotFound) {
+  EXPECT_EQ(findSweepCondition("foggy"), nullptr);
+  EXPECT_EQ(findSweepCondition(""), nullptr);
+  EXPECT_EQ(findSweepCondition("Nominal"), nullptr);
 }
 
 }  // namespace

@@ -2,13 +2,14 @@
 //
 //   divs-sim run SCENARIO.toml --out DIR [--save-frames] [--mode M]
 //   divs-sim sweep --out DIR [--base SCENARIO.toml] [--jobs N] [--seeds 1,2,3]
-//                  [--modes open_loop,paper,continuous]
+//                  [--modes open_loop,paper,continuous] [--conditions nominal,dim,...]
 //   divs-sim fig8 SCENARIO.toml --out DIR [--save-frames]
 //
 // Bad input (scenario, options, unwritable folders) prints one line and exits with status 2.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -17,6 +18,7 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -30,6 +32,7 @@
 #include "divsnav/review/sim_outputs.h"
 #include "divsnav/sim/closed_loop.h"
 #include "divsnav/sim/scenario.h"
+#include "divsnav/sim/sweep_conditions.h"
 
 namespace {
 
@@ -40,6 +43,7 @@ using divsnav::sim::EstimateRow;
 using divsnav::sim::ReplayResult;
 using divsnav::sim::RunMetrics;
 using divsnav::sim::Scenario;
+using divsnav::sim::SweepCondition;
 using divsnav::sim::TeachResult;
 using divsnav::sim::TraversalOptions;
 using divsnav::sim::World;
@@ -217,10 +221,39 @@ struct SweepTotals {
   int continuous_met = 0;
   int continuous_cases = 0;
   int continuous_not_worse = 0;
+  double continuous_worst_lateral_m = 0.0;    // largest |final lateral error|, continuous
+  double continuous_worst_heading_deg = 0.0;  // largest |final heading error|, continuous
+
+  void add(const SweepTotals& other) {
+    paper_met += other.paper_met;
+    paper_cases += other.paper_cases;
+    continuous_met += other.continuous_met;
+    continuous_cases += other.continuous_cases;
+    continuous_not_worse += other.continuous_not_worse;
+    continuous_worst_lateral_m =
+        std::max(continuous_worst_lateral_m, other.continuous_worst_lateral_m);
+    continuous_worst_heading_deg =
+        std::max(continuous_worst_heading_deg, other.continuous_worst_heading_deg);
+  }
 };
 
+// Splits "a,b,c" at its commas (an empty string: no names).
+std::vector<std::string> splitList(const std::string& list) {
+  std::vector<std::string> names;
+  for (std::size_t begin = 0; begin < list.size();) {
+    const std::size_t comma = std::min(list.find(',', begin), list.size());
+    names.push_back(list.substr(begin, comma - begin));
+    begin = comma + 1;
+  }
+  return names;
+}
+
+// One sweep of the grid into \a out. \a condition: nullptr for the classic targets (heading
+// cases within 0.10 m and 2°, lateral cases halve the offset), else that condition's targets
+// for every case.
 int sweepOnce(const std::string& out, const Scenario& base, int jobs,
-              const std::vector<divsnav::nav::ControlMode>& modes, SweepTotals& totals) {
+              const std::vector<divsnav::nav::ControlMode>& modes, const SweepCondition* condition,
+              SweepTotals& totals) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string error;
   if (!makeDir(out, &error)) {
@@ -308,7 +341,10 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs,
   for (const SweepCase& c : cases) {
     const RunMetrics& m = *c.metrics;
     bool target;
-    if (c.kind == "heading") {
+    if (condition != nullptr) {
+      target = m.completed && std::abs(m.final_lateral_error_m) <= condition->target_lateral_m &&
+               std::abs(m.final_heading_error_deg) <= condition->target_heading_deg;
+    } else if (c.kind == "heading") {
       target = m.completed && std::abs(m.final_lateral_error_m) <= 0.10 &&
                std::abs(m.final_heading_error_deg) <= 2.0;
     } else {
@@ -325,6 +361,13 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs,
     if (c.mode == ControlMode::kContinuous) {
       ++totals.continuous_cases;
       totals.continuous_met += target ? 1 : 0;
+      totals.continuous_worst_lateral_m = std::max(
+          totals.continuous_worst_lateral_m, m.completed ? std::abs(m.final_lateral_error_m)
+                                                         : std::numeric_limits<double>::infinity());
+      totals.continuous_worst_heading_deg =
+          std::max(totals.continuous_worst_heading_deg,
+                   m.completed ? std::abs(m.final_heading_error_deg)
+                               : std::numeric_limits<double>::infinity());
       for (const SweepCase& other : cases) {
         if (other.mode == ControlMode::kPaper && other.preset == c.preset && other.kind == c.kind &&
             other.value == c.value) {
@@ -352,9 +395,19 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs,
         c.mode == ControlMode::kOpenLoop ? "-" : (target ? "met" : "missed"));
     md << line;
   }
-  md << "\nTargets (closed-loop rows): heading cases |lateral| <= 0.10 m and |heading| <= 2 deg; "
-        "lateral cases at least halve the offset. Met: "
-     << met << " of " << closed << ".\n";
+  if (condition != nullptr) {
+    char targets[160];
+    std::snprintf(targets, sizeof targets,
+                  "\nCondition %s (%s). Targets (closed-loop rows): |lateral| <= %.2f m and "
+                  "|heading| <= %g deg. Met: ",
+                  std::string(condition->name).c_str(), std::string(condition->description).c_str(),
+                  condition->target_lateral_m, condition->target_heading_deg);
+    md << targets << met << " of " << closed << ".\n";
+  } else {
+    md << "\nTargets (closed-loop rows): heading cases |lateral| <= 0.10 m and |heading| <= 2 "
+          "deg; lateral cases at least halve the offset. Met: "
+       << met << " of " << closed << ".\n";
+  }
   if (!writeFile(out + "/sweep.csv", csv.str(), &error) ||
       !writeFile(out + "/sweep.md", md.str(), &error)) {
     return fail(error);
@@ -392,21 +445,61 @@ std::string summaryCells(const SweepTotals& totals) {
     return cases > 0 ? std::to_string(met) + " of " + std::to_string(cases) : std::string("-");
   };
   const bool both = totals.paper_cases > 0 && totals.continuous_cases > 0;
+  std::string worst = "- | -";
+  if (totals.continuous_cases > 0) {
+    char cells[64];
+    std::snprintf(cells, sizeof cells, "%.3f | %.2f", totals.continuous_worst_lateral_m,
+                  totals.continuous_worst_heading_deg);
+    worst = cells;
+  }
   return of(totals.paper_met, totals.paper_cases) + " | " +
          of(totals.continuous_met, totals.continuous_cases) + " | " +
-         (both ? of(totals.continuous_not_worse, totals.continuous_cases) : std::string("-"));
+         (both ? of(totals.continuous_not_worse, totals.continuous_cases) : std::string("-")) +
+         " | " + worst;
+}
+
+constexpr const char* kSummaryHeader =
+    "| world seed | paper: targets met | continuous: targets met | continuous at least as "
+    "close as paper | continuous: worst final lateral [m] | continuous: worst final heading "
+    "[deg] |\n|---|---|---|---|---|---|\n";
+
+// The sweep of \a base (under \a condition, nullptr: the classic targets) on the base
+// scenario's world or once per world seed of \a seeds, each into OUT/seed-K/; \a md gets the
+// summary table's rows and \a all the totals over them.
+int sweepSeeds(const std::string& out, const Scenario& base, int jobs,
+               const std::vector<std::uint64_t>& seeds,
+               const std::vector<divsnav::nav::ControlMode>& modes, const SweepCondition* condition,
+               std::ostringstream& md, SweepTotals& all) {
+  if (seeds.empty()) {
+    if (const int status = sweepOnce(out, base, jobs, modes, condition, all); status != 0) {
+      return status;
+    }
+    md << "| " << base.world.seed << " | " << summaryCells(all) << " |\n";
+    return 0;
+  }
+  for (const std::uint64_t seed : seeds) {
+    Scenario seeded = base;
+    seeded.world.seed = seed;
+    SweepTotals totals;
+    const std::string dir = out + "/seed-" + std::to_string(seed);
+    if (const int status = sweepOnce(dir, seeded, jobs, modes, condition, totals); status != 0) {
+      return status;
+    }
+    md << "| " << seed << " | " << summaryCells(totals) << " |\n";
+    all.add(totals);
+  }
+  md << "| all | " << summaryCells(all) << " |\n";
+  return 0;
 }
 
 // The sweep, on the base scenario's world or once per world seed of \a seeds (each into
-// OUT/seed-K/, with OUT/summary.md over them): one seed's layout can flatter a change.
+// OUT/seed-K/, with OUT/summary.md over them): one seed's layout can flatter a change. With
+// \a condition_list, once per named condition into OUT/<condition>/ (each with its
+// summary.md), and OUT/summary.md with one table per condition.
 int sweep(const std::string& out, const std::string& base_file, int jobs,
-          const std::vector<std::uint64_t>& seeds, const std::string& mode_list) {
-  std::vector<std::string> mode_names;
-  for (std::size_t begin = 0; begin < mode_list.size();) {
-    const std::size_t comma = std::min(mode_list.find(',', begin), mode_list.size());
-    mode_names.push_back(mode_list.substr(begin, comma - begin));
-    begin = comma + 1;
-  }
+          const std::vector<std::uint64_t>& seeds, const std::string& mode_list,
+          const std::string& condition_list) {
+  const std::vector<std::string> mode_names = splitList(mode_list);
   using divsnav::nav::ControlMode;
   std::vector<ControlMode> modes;
   for (const ControlMode mode :
@@ -423,6 +516,18 @@ int sweep(const std::string& out, const std::string& base_file, int jobs,
       return fail("--modes takes open_loop, paper and continuous, not '" + name + "'");
     }
   }
+  std::vector<const SweepCondition*> conditions;
+  for (const std::string& name : splitList(condition_list)) {
+    const SweepCondition* condition = divsnav::sim::findSweepCondition(name);
+    if (condition == nullptr) {
+      std::string known;
+      for (const SweepCondition& c : divsnav::sim::sweepConditions()) {
+        known += (known.empty() ? "" : ", ") + std::string(c.name);
+      }
+      return fail("--conditions takes " + known + ", not '" + name + "'");
+    }
+    conditions.push_back(condition);
+  }
   std::string error;
   Scenario base;
   if (!base_file.empty()) {
@@ -435,37 +540,56 @@ int sweep(const std::string& out, const std::string& base_file, int jobs,
     auto s = divsnav::sim::parseScenario("", "<defaults>", &error);
     base = std::move(*s);
   }
-  if (seeds.empty()) {
-    SweepTotals totals;
-    return sweepOnce(out, base, jobs, modes, totals);
+  if (conditions.empty()) {
+    if (seeds.empty()) {
+      SweepTotals totals;
+      return sweepOnce(out, base, jobs, modes, nullptr, totals);
+    }
+    if (!makeDir(out, &error)) {
+      return fail(error);
+    }
+    std::ostringstream md;
+    md << kSummaryHeader;
+    SweepTotals all;
+    if (const int status = sweepSeeds(out, base, jobs, seeds, modes, nullptr, md, all);
+        status != 0) {
+      return status;
+    }
+    if (!writeFile(out + "/summary.md", md.str(), &error)) {
+      return fail(error);
+    }
+    std::printf("wrote %s/summary.md over %zu world seeds\n", out.c_str(), seeds.size());
+    return 0;
   }
   if (!makeDir(out, &error)) {
     return fail(error);
   }
-  std::ostringstream md;
-  md << "| world seed | paper: targets met | continuous: targets met | continuous at least as "
-        "close as paper |\n|---|---|---|---|\n";
-  SweepTotals all;
-  for (const std::uint64_t seed : seeds) {
-    Scenario seeded = base;
-    seeded.world.seed = seed;
-    SweepTotals totals;
-    const std::string dir = out + "/seed-" + std::to_string(seed);
-    if (const int status = sweepOnce(dir, seeded, jobs, modes, totals); status != 0) {
+  std::ostringstream summary;
+  for (const SweepCondition* condition : conditions) {
+    Scenario conditioned = base;
+    divsnav::sim::applySweepCondition(*condition, conditioned);
+    const std::string dir = out + "/" + std::string(condition->name);
+    std::ostringstream md;
+    char title[256];
+    std::snprintf(title, sizeof title, "## %s (%s): every case within %.2f m and %g deg\n\n",
+                  std::string(condition->name).c_str(), std::string(condition->description).c_str(),
+                  condition->target_lateral_m, condition->target_heading_deg);
+    md << title << kSummaryHeader;
+    SweepTotals all;
+    if (const int status = sweepSeeds(dir, conditioned, jobs, seeds, modes, condition, md, all);
+        status != 0) {
       return status;
     }
-    md << "| " << seed << " | " << summaryCells(totals) << " |\n";
-    all.paper_met += totals.paper_met;
-    all.paper_cases += totals.paper_cases;
-    all.continuous_met += totals.continuous_met;
-    all.continuous_cases += totals.continuous_cases;
-    all.continuous_not_worse += totals.continuous_not_worse;
+    if (!writeFile(dir + "/summary.md", md.str(), &error)) {
+      return fail(error);
+    }
+    summary << (summary.tellp() > 0 ? "\n" : "") << md.str();
+    // Rewritten after each condition: a long sweep's finished conditions are readable early.
+    if (!writeFile(out + "/summary.md", summary.str(), &error)) {
+      return fail(error);
+    }
   }
-  md << "| all | " << summaryCells(all) << " |\n";
-  if (!writeFile(out + "/summary.md", md.str(), &error)) {
-    return fail(error);
-  }
-  std::printf("wrote %s/summary.md over %zu world seeds\n", out.c_str(), seeds.size());
+  std::printf("wrote %s/summary.md over %zu conditions\n", out.c_str(), conditions.size());
   return 0;
 }
 
@@ -583,6 +707,11 @@ int main(int argc, char** argv) {
   std::string sweep_modes;
   sw->add_option("--modes", sweep_modes,
                  "control modes to run: open_loop,paper,continuous (default: all three)");
+  std::string sweep_conditions;
+  sw->add_option("--conditions", sweep_conditions,
+                 "replay conditions, one sweep each into OUT/<condition>/: nominal,dim,bright,"
+                 "moving,removed,wheel_radius,wheel_difference,noise (default: the base's own, "
+                 "classic targets)");
 
   CLI::App* f8 = app.add_subcommand("fig8", "offline Fig. 8: teach paths with initial turns");
   f8->add_option("scenario", scenario, "scenario TOML file")->required();
@@ -601,7 +730,7 @@ int main(int argc, char** argv) {
     return runScenario(scenario, out, save_frames, mode);
   }
   if (*sw) {
-    return sweep(out, base, jobs, seeds, sweep_modes);
+    return sweep(out, base, jobs, seeds, sweep_modes, sweep_conditions);
   }
   return fig8(scenario, out, save_frames);
 }
