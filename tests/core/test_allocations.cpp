@@ -8,6 +8,7 @@
 
 #include "allocation_counter.h"
 #include "divsnav/core/drift_estimator.h"
+#include "divsnav/core/drift_filter.h"
 #include "divsnav/core/frame_selector.h"
 #include "synthetic_corridor.h"
 
@@ -81,6 +82,26 @@ TEST(Allocations, ReplayStepAllocatesNothingAfterWarmUp) {
       EXPECT_EQ(allocations, 0U) << toString(mode) << "/" << toString(correspondence);
     }
   }
+}
+
+}  // namespace
+}  // namespace divsnav::core
+
+namespace divsnav::core {
+namespace {
+
+TEST(Allocations, DriftFilterAllocatesNothing) {
+  // GIVEN a drift filter WHEN it resets, predicts and takes measurements THEN nothing allocates
+  DriftFilter filter;
+  const auto before = test::allocations();
+  filter.reset(DriftFilterParams{});
+  for (int k = 0; k < 1000; ++k) {
+    filter.predict(0.015, 0.0001 * k);
+    (void)filter.updateShift(0.01, 0.001, 0.5);
+    (void)filter.updateGround(0.02, 2.5, -0.001, 0.5);
+  }
+  EXPECT_EQ(test::allocations() - before, 0U);
+  EXPECT_GT(filter.accepted(), 0U);
 }
 
 }  // namespace

@@ -1,0 +1,271 @@
+// The drift filter over (heading error ψ, lateral offset y): convergence from a known truth,
+// outliers rejected both ways, odometry prediction, variance growth without measurements.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "divsnav/core/drift_filter.h"
+
+namespace divsnav::core {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kLookahead_m = 2.5;
+
+// A robot driving straight with a constant true heading error and its measurements, from the
+// filter's own models with seeded Gaussian noise.
+struct Truth {
+  double psi_rad = 0.0;
+  double y_m = 0.0;
+  void drive(double ds_m) { y_m += ds_m * std::sin(psi_rad); }
+  [[nodiscard]] double shift(const DriftFilterParams& p) const {
+    return psi_rad + p.shift_lateral_rad_per_m * y_m;
+  }
+  [[nodiscard]] double ground() const { return y_m + kLookahead_m * psi_rad; }
+};
+
+TEST(DriftFilter, ConvergesToAKnownTruthFromShiftAndFloor) {
+  // GIVEN a robot 6° to the left and 0.2 m to the right of the path, driving straight
+  DriftFilter filter;
+  const DriftFilterParams& p = filter.params();
+  Truth truth{6.0 * kDeg, -0.2};
+  std::mt19937 rng(7);
+  std::normal_distribution<double> shift_noise(0.0, p.shift_std_rad / std::sqrt(0.5));
+  std::normal_distribution<double> ground_noise(0.0, p.ground_std_m / std::sqrt(0.5));
+  const double initial_heading_std = filter.headingStd_rad();
+  const double initial_lateral_std = filter.lateralStd_m();
+  // WHEN it drives 3 m with a shift and a floor reading (confidence 0.5) every 1.5 cm
+  for (int k = 0; k < 200; ++k) {
+    truth.drive(0.015);
+    filter.predict(0.015, 0.0);
+    (void)filter.updateShift(truth.shift(p) + shift_noise(rng), 0.0, 0.5);
+    (void)filter.updateGround(truth.ground() + ground_noise(rng), kLookahead_m, 0.0, 0.5);
+  }
+  // THEN the state is the truth within a fraction of a degree and a centimetre or two, and the
+  // filter is much more certain than it began
+  EXPECT_NEAR(filter.heading_rad(), truth.psi_rad, 0.5 * kDeg);
+  EXPECT_NEAR(filter.lateral_m(), truth.y_m, 0.02);
+  EXPECT_LT(filter.headingStd_rad(), 0.1 * initial_heading_std);
+  EXPECT_LT(filter.lateralStd_m(), 0.1 * initial_lateral_std);
+  // AND honest: the errors are within three of its standard deviations
+  EXPECT_LT(std::abs(filter.heading_rad() - truth.psi_rad), 3.0 * filter.headingStd_rad());
+  EXPECT_LT(std::abs(filter.lateral_m() - truth.y_m), 3.0 * filter.lateralStd_m());
+  // (a 3σ gate rejects about 0.3 % of honest readings)
+  EXPECT_LE(filter.rejected(), 4U);
+  EXPECT_EQ(filter.accepted() + filter.rejected(), 400U);
+}
+
+TEST(DriftFilter, ShiftAloneObservesTheLateralOffsetThroughMotion) {
+  // GIVEN only shift readings (no floor) of a robot with a heading error and an offset
+  DriftFilter filter;
+  const DriftFilterParams& p = filter.params();
+  Truth truth{-4.0 * kDeg, 0.1};
+  // WHEN it drives 5 m: y moves by ds·sin ψ, which the prediction ties to ψ
+  for (int k = 0; k < 330; ++k) {
+    truth.drive(0.015);
+    filter.predict(0.015, 0.0);
+    (void)filter.updateShift(truth.shift(p), 0.0, 1.0);
+  }
+  // THEN the heading is found (the lateral offset only where the shift's k·y separates it)
+  EXPECT_NEAR(filter.heading_rad(), truth.psi_rad, 1.0 * kDeg);
+  EXPECT_NEAR(filter.lateral_m(), truth.y_m, 0.05);
+}
+
+// A filter converged on ψ = 0, y = 0 by consistent readings.
+DriftFilter converged() {
+  DriftFilter filter;
+  for (int k = 0; k < 100; ++k) {
+    filter.predict(0.015, 0.0);
+    (void)filter.updateShift(0.0, 0.0, 0.8);
+    (void)filter.updateGround(0.0, kLookahead_m, 0.0, 0.8);
+  }
+  return filter;
+}
+
+TEST(DriftFilter, AConfidentWrongShiftIsOutvotedByTheFloor) {
+  // GIVEN a filter that the shift and the floor agree on
+  DriftFilter filter = converged();
+  const std::uint32_t rejected = filter.rejected();
+  // WHEN the shift says 8° with full confidence while the floor keeps reading 0
+  for (int k = 0; k < 20; ++k) {
+    filter.predict(0.015, 0.0);
+    EXPECT_EQ(filter.updateShift(8.0 * kDeg, 0.0, 1.0), FilterVerdict::kRejected) << k;
+    EXPECT_GT(filter.lastMahalanobis2(), 9.0);
+    EXPECT_EQ(filter.updateGround(0.0, kLookahead_m, 0.0, 0.8), FilterVerdict::kAccepted) << k;
+  }
+  // THEN every wrong shift is rejected and the state has not moved
+  EXPECT_EQ(filter.rejected(), rejected + 20U);
+  EXPECT_NEAR(filter.heading_rad(), 0.0, 0.1 * kDeg);
+  EXPECT_NEAR(filter.lateral_m(), 0.0, 0.005);
+}
+
+TEST(DriftFilter, AConfidentWrongFloorIsOutvotedByTheShift) {
+  // GIVEN a filter that the shift and the floor agree on
+  DriftFilter filter = converged();
+  // WHEN the floor reads 0.3 m (a wrong match) with full confidence while the shift reads 0
+  for (int k = 0; k < 20; ++k) {
+    filter.predict(0.015, 0.0);
+    EXPECT_EQ(filter.updateGround(0.3, kLookahead_m, 0.0, 1.0), FilterVerdict::kRejected) << k;
+    EXPECT_EQ(filter.updateShift(0.0, 0.0, 0.8), FilterVerdict::kAccepted) << k;
+  }
+  // THEN the state has not moved
+  EXPECT_NEAR(filter.heading_rad(), 0.0, 0.1 * kDeg);
+  EXPECT_NEAR(filter.lateral_m(), 0.0, 0.005);
+}
+
+TEST(DriftFilter, WrongFirstShiftsAreOvercomeByTheFloorAndLaterShifts) {
+  // GIVEN a robot on the taught heading 0.25 m right of the path (issue 13's seed 3 corridor
+  // case) whose first shift readings are confidently wrong (+6°)
+  DriftFilter filter;
+  const DriftFilterParams& p = filter.params();
+  Truth truth{0.0, -0.25};
+  for (int k = 0; k < 5; ++k) {
+    filter.predict(0.015, 0.0);
+    (void)filter.updateShift(6.0 * kDeg, 0.0, 1.0);
+  }
+  ASSERT_GT(filter.heading_rad(), 3.0 * kDeg);  // the wrong shifts were believed at first
+  // WHEN the floor reads the offset correctly and the shift comes right
+  bool ground_rejected_first = false;
+  for (int k = 0; k < 200; ++k) {
+    filter.predict(0.015, 0.0);
+    const FilterVerdict ground = filter.updateGround(truth.ground(), kLookahead_m, 0.0, 0.6);
+    ground_rejected_first = ground_rejected_first || (k == 0 && ground == FilterVerdict::kRejected);
+    (void)filter.updateShift(truth.shift(p), 0.0, 1.0);
+  }
+  // THEN the confident wrong state rejected them at first, then gave way (its covariance reset
+  // after the rejections in a row) and the state has the offset
+  EXPECT_TRUE(ground_rejected_first);
+  EXPECT_GE(filter.covarianceResets(), 1U);
+  EXPECT_NEAR(filter.lateral_m(), truth.y_m, 0.02);
+  EXPECT_NEAR(filter.heading_rad(), 0.0, 0.5 * kDeg);
+}
+
+TEST(DriftFilter, ReferenceHeadingsAreReadRelativeToTheCurrentOne) {
+  // GIVEN a filter at ψ = 0 that reads a shift of −3° taken in a reference heading 3° right of
+  // the current one: that is the current heading exactly
+  DriftFilter filter = converged();
+  for (int k = 0; k < 20; ++k) {
+    EXPECT_EQ(filter.updateShift(-3.0 * kDeg, -3.0 * kDeg, 1.0), FilterVerdict::kAccepted);
+    // and a floor read in that reference sees X_g·(−3°)
+    EXPECT_EQ(filter.updateGround(kLookahead_m * -3.0 * kDeg, kLookahead_m, -3.0 * kDeg, 1.0),
+              FilterVerdict::kAccepted);
+  }
+  EXPECT_NEAR(filter.heading_rad(), 0.0, 0.05 * kDeg);
+  EXPECT_NEAR(filter.lateral_m(), 0.0, 0.002);
+}
+
+TEST(DriftFilter, PredictionFollowsOdometry) {
+  // GIVEN a filter at ψ = 0, y = 0
+  DriftFilter filter;
+  // WHEN the odometry heading turns 0.1 rad left over 1 m in one step
+  filter.predict(1.0, 0.1);
+  // THEN ψ is 0.1 and y is the arc at the mean heading
+  EXPECT_NEAR(filter.heading_rad(), 0.1, 1e-12);
+  EXPECT_NEAR(filter.lateral_m(), std::sin(0.05), 1e-12);
+  // WHEN it drives 2 m more at that heading in 100 steps
+  for (int k = 0; k < 100; ++k) {
+    filter.predict(0.02, 0.0);
+  }
+  // THEN y grows by 2·sin(0.1)
+  EXPECT_NEAR(filter.lateral_m(), std::sin(0.05) + 2.0 * std::sin(0.1), 1e-9);
+  // AND a negative distance is no motion
+  const double y = filter.lateral_m();
+  filter.predict(-1.0, 0.0);
+  EXPECT_DOUBLE_EQ(filter.lateral_m(), y);
+}
+
+TEST(DriftFilter, VarianceGrowsWithoutMeasurements) {
+  // GIVEN a filter that knows its state well, ψ and y uncorrelated (a converged filter's
+  // correlation can make y's variance shrink first: the floor pins y + X_g·ψ, which driving
+  // forward by X_g turns into y itself)
+  DriftFilterParams p;
+  p.initial_heading_std_rad = 0.5 * kDeg;
+  p.initial_lateral_std_m = 0.01;
+  DriftFilter filter;
+  filter.reset(p);
+  double heading_std = filter.headingStd_rad();
+  double lateral_std = filter.lateralStd_m();
+  double last_step = 0.0;
+  // WHEN it drives 5 m without a measurement
+  for (int k = 0; k < 50; ++k) {
+    filter.predict(0.1, 0.0);
+    // THEN both standard deviations grow every step, the lateral one ever faster (the heading
+    // uncertainty integrates into it)
+    EXPECT_GT(filter.headingStd_rad(), heading_std);
+    EXPECT_GT(filter.lateralStd_m(), lateral_std);
+    const double step = filter.lateralStd_m() - lateral_std;
+    if (k > 10) {
+      EXPECT_GT(step, last_step);
+    }
+    last_step = step;
+    heading_std = filter.headingStd_rad();
+    lateral_std = filter.lateralStd_m();
+  }
+  // AND the heading's variance grew by exactly its process noise
+  const double q = p.heading_process_std_rad;
+  EXPECT_NEAR(filter.headingStd_rad() * filter.headingStd_rad(),
+              p.initial_heading_std_rad * p.initial_heading_std_rad + q * q * 5.0, 1e-12);
+}
+
+TEST(DriftFilter, LowConfidenceWeighsLess) {
+  // GIVEN two fresh filters WHEN each reads the same shift, at confidence 1 and at 0.1
+  DriftFilter sure;
+  DriftFilter unsure;
+  (void)sure.updateShift(5.0 * kDeg, 0.0, 1.0);
+  (void)unsure.updateShift(5.0 * kDeg, 0.0, 0.1);
+  // THEN the confident reading moves the state further and leaves it more certain
+  EXPECT_GT(sure.heading_rad(), unsure.heading_rad());
+  EXPECT_GT(unsure.heading_rad(), 0.0);
+  EXPECT_LT(sure.headingStd_rad(), unsure.headingStd_rad());
+}
+
+TEST(DriftFilter, RejectionsInARowResetTheCovariance) {
+  // GIVEN a filter converged on ψ = 0
+  DriftFilter filter = converged();
+  const int n = filter.params().reset_after_rejections;
+  // WHEN only readings of 10° come, n of them in a row
+  for (int k = 0; k < n; ++k) {
+    EXPECT_EQ(filter.updateShift(10.0 * kDeg, 0.0, 1.0), FilterVerdict::kRejected);
+  }
+  // THEN the covariance is back to the initial one and the next reading is accepted
+  EXPECT_EQ(filter.covarianceResets(), 1U);
+  EXPECT_NEAR(filter.headingStd_rad(), filter.params().initial_heading_std_rad, 1e-9);
+  EXPECT_EQ(filter.updateShift(10.0 * kDeg, 0.0, 1.0), FilterVerdict::kAccepted);
+  EXPECT_GT(filter.heading_rad(), 5.0 * kDeg);
+}
+
+TEST(DriftFilter, IsDeterministic) {
+  // GIVEN two filters fed the same readings THEN their states are identical bit for bit
+  DriftFilter a;
+  DriftFilter b;
+  for (int k = 0; k < 50; ++k) {
+    for (DriftFilter* f : {&a, &b}) {
+      f->predict(0.015, 0.001 * k);
+      (void)f->updateShift(0.01 * std::sin(k), 0.002, 0.3);
+      (void)f->updateGround(0.05 * std::cos(k), kLookahead_m, -0.001, 0.4);
+    }
+  }
+  EXPECT_EQ(a.heading_rad(), b.heading_rad());
+  EXPECT_EQ(a.lateral_m(), b.lateral_m());
+  EXPECT_EQ(a.covariance(), b.covariance());
+}
+
+TEST(DriftFilter, ValidateRefusesBadParameters) {
+  EXPECT_FALSE(validate(DriftFilterParams{}).has_value());
+  const auto bad = [](auto change) {
+    DriftFilterParams p;
+    change(p);
+    return validate(p).has_value();
+  };
+  EXPECT_TRUE(bad([](DriftFilterParams& p) { p.initial_heading_std_rad = 0.0; }));
+  EXPECT_TRUE(bad([](DriftFilterParams& p) { p.lateral_process_std_m = -1.0; }));
+  EXPECT_TRUE(bad([](DriftFilterParams& p) { p.shift_std_rad = NAN; }));
+  EXPECT_TRUE(bad([](DriftFilterParams& p) { p.shift_lateral_rad_per_m = -0.1; }));
+  EXPECT_TRUE(bad([](DriftFilterParams& p) { p.min_confidence = 0.0; }));
+  EXPECT_TRUE(bad([](DriftFilterParams& p) { p.gate_sigma = 0.0; }));
+  EXPECT_TRUE(bad([](DriftFilterParams& p) { p.reset_after_rejections = 0; }));
+}
+
+}  // namespace
+}  // namespace divsnav::core
