@@ -107,14 +107,14 @@ FilterVerdict DriftFilter::update(double h0, double h1, double offset, double z,
 
 FilterVerdict DriftFilter::updateShift(double shift_rad, double reference_rad, double confidence) {
   const double c = std::clamp(confidence, params_.min_confidence, 1.0);
-  const double r = params_.shift_std_rad * params_.shift_std_rad / c;
+  const double r = params_.shift_std_rad * params_.shift_std_rad / (c * c);
   return update(1.0, params_.shift_lateral_rad_per_m, reference_rad, shift_rad, r);
 }
 
 FilterVerdict DriftFilter::updateGround(double lateral_m, double lookahead_m, double reference_rad,
                                         double confidence) {
   const double c = std::clamp(confidence, params_.min_confidence, 1.0);
-  const double r = params_.ground_std_m * params_.ground_std_m / c;
+  const double r = params_.ground_std_m * params_.ground_std_m / (c * c);
   return update(lookahead_m, 1.0, lookahead_m * reference_rad, lateral_m, r);
 }
 

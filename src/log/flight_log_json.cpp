@@ -32,6 +32,15 @@ constexpr std::string_view kPose =
     R"({"type":"object","description":"odometry frame; metres, radians, counter-clockwise",)"
     R"("properties":{"x_m":{"type":"number"},"y_m":{"type":"number"},)"
     R"("theta_rad":{"type":"number"}}})";
+constexpr std::string_view kDriftFilter =
+    R"({"type":"object","description":"continuous mode's drift filter after the estimate before )"
+    R"(this one; all zero and none when it does not steer","properties":{)"
+    R"("heading_rad":{"type":"number","description":"heading error, + = turned left"},)"
+    R"("lateral_m":{"type":"number","description":"lateral offset, + = left of the path"},)"
+    R"("heading_std_rad":{"type":"number"},"lateral_std_m":{"type":"number"},)"
+    R"("shift":{"type":"string","description":"none|accepted|rejected"},)"
+    R"("ground":{"type":"string","description":"none|accepted|rejected"},)"
+    R"("shift_mahalanobis2":{"type":"number"},"ground_mahalanobis2":{"type":"number"}}})";
 constexpr std::string_view kFoxgloveTime =
     R"({"type":"object","properties":{"sec":{"type":"integer","minimum":0},)"
     R"("nsec":{"type":"integer","minimum":0,"maximum":999999999}}})";
@@ -107,7 +116,7 @@ const Channels& channels() {
             prop("ground_valid", boolean("")) +
             prop("ground_lateral_m", num("look-ahead lateral offset, m, + = left")) +
             prop("ground_confidence", num("0..1")) + prop("ground_reference_rad", num("rad")) +
-            prop("ground_lookahead_m", num("m"), true));
+            prop("ground_lookahead_m", num("m")) + prop("filter", std::string(kDriftFilter), true));
     out.schemas[2] = objectSchema("divsnav.msg.VelocityCommand", "a body velocity command",
                                   ts + prop("linear_mps", num("m/s")) +
                                       prop("angular_radps", num("rad/s, + = left")) +
@@ -219,6 +228,29 @@ std::string_view spell(msg::FrameUse use) {
   }
   return "?";
 }
+std::string_view spell(msg::FilterVerdict verdict) {
+  switch (verdict) {
+    case msg::FilterVerdict::kNone:
+      return "none";
+    case msg::FilterVerdict::kAccepted:
+      return "accepted";
+    case msg::FilterVerdict::kRejected:
+      return "rejected";
+  }
+  return "?";
+}
+
+nlohmann::json filterState(const msg::DriftFilterState& f) {
+  return {{"heading_rad", f.heading_rad},
+          {"lateral_m", f.lateral_m},
+          {"heading_std_rad", f.heading_std_rad},
+          {"lateral_std_m", f.lateral_std_m},
+          {"shift", spell(f.shift)},
+          {"ground", spell(f.ground)},
+          {"shift_mahalanobis2", f.shift_mahalanobis2},
+          {"ground_mahalanobis2", f.ground_mahalanobis2}};
+}
+
 std::string_view spell(msg::EstimateStatus status) {
   switch (status) {
     case msg::EstimateStatus::kFilling:
@@ -297,7 +329,8 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
            {"ground_lateral_m", m.ground_lateral_m},
            {"ground_confidence", m.ground_confidence},
            {"ground_reference_rad", m.ground_reference_rad},
-           {"ground_lookahead_m", m.ground_lookahead_m}};
+           {"ground_lookahead_m", m.ground_lookahead_m},
+           {"filter", filterState(m.filter)}};
       return true;
     }
     case RecordType::kVelocityCommand: {

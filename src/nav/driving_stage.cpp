@@ -47,8 +47,20 @@ std::optional<std::string> DrivingStage::configure(const core::DivsParams& divs,
   if (auto error = validate(nav)) {
     return error;
   }
+  core::DriftFilterParams filter;
+  filter.shift_lateral_rad_per_m = nav.filter_shift_lateral_rad_per_m;
+  filter.shift_std_rad = nav.filter_shift_std_deg * kRadPerDeg;
+  filter.ground_std_m = nav.filter_ground_std_m;
+  filter.heading_process_std_rad = nav.filter_heading_process_deg * kRadPerDeg;
+  filter.gate_sigma = nav.filter_gate_sigma;
+  if (auto error = core::validate(filter)) {
+    return error;
+  }
+  filter_params_ = filter;
+  filter_.reset(filter);
   divs_ = divs;
   nav_ = nav;
+  filter_steers_ = nav.mode == ControlMode::kContinuous && nav.drift_filter;
   stop();
   return std::nullopt;
 }
@@ -70,6 +82,10 @@ void DrivingStage::start(const Route* route, const msg::Odometry& origin, bool g
   last_distance_m_ = 0.0;
   lateral_locked_ = false;
   lateral_m_ = 0.0;
+  filter_.reset(filter_params_);
+  filter_offset_rad_ = 0.0;
+  filter_state_ = msg::DriftFilterState{};
+  publishFilter(msg::FilterVerdict::kNone, msg::FilterVerdict::kNone);
   publish(origin.timestamp_ns);
 }
 
@@ -87,6 +103,19 @@ void DrivingStage::publish(std::int64_t now_ns) {
   feedback_.discard_frames = state_ == DrivingState::kManeuver;
   feedback_.heading_offset_target_rad = heading_offset_rad_;
   feedback_.correction_turn_radps = correction_turn_radps_;
+  feedback_.filter = filter_state_;
+}
+
+void DrivingStage::publishFilter(msg::FilterVerdict shift, msg::FilterVerdict ground) {
+  if (!filter_steers_) {
+    return;  // all zero: the filter does not steer
+  }
+  filter_state_.heading_rad = filter_.heading_rad();
+  filter_state_.lateral_m = filter_.lateral_m();
+  filter_state_.heading_std_rad = filter_.headingStd_rad();
+  filter_state_.lateral_std_m = filter_.lateralStd_m();
+  filter_state_.shift = shift;
+  filter_state_.ground = ground;
 }
 
 void DrivingStage::timeZero() {
@@ -121,7 +150,11 @@ const msg::DrivingFeedback& DrivingStage::step(const msg::DriftEstimate& estimat
         }
         break;
       case ControlMode::kContinuous:
-        steerToEstimate(estimate);
+        if (filter_steers_) {
+          filterEstimate(estimate);
+        } else {
+          steerToEstimate(estimate);
+        }
         break;
     }
   }
@@ -168,6 +201,62 @@ void DrivingStage::steerToEstimate(const msg::DriftEstimate& estimate) {
     lateral_m_ = lateral_sum_m_rad_ - target * lateral_distance_m_;
     lateral_locked_ = true;
   }
+}
+
+void DrivingStage::filterEstimate(const msg::DriftEstimate& estimate) {
+  // Both readings are taken in reference headings (odometry, relative to the taught heading):
+  // the filter reads them relative to the current one.
+  const auto verdict = [](core::FilterVerdict v) { return static_cast<msg::FilterVerdict>(v); };
+  msg::FilterVerdict ground = msg::FilterVerdict::kNone;
+  msg::FilterVerdict shift = msg::FilterVerdict::kNone;
+  filter_state_.ground_mahalanobis2 = 0.0;
+  filter_state_.shift_mahalanobis2 = 0.0;
+  if (estimate.ground_valid && estimate.ground_confidence >= nav_.ground_confidence &&
+      estimate.ground_lookahead_m > 0.0) {
+    ground = verdict(filter_.updateGround(estimate.ground_lateral_m, estimate.ground_lookahead_m,
+                                          estimate.ground_reference_rad - filter_offset_rad_,
+                                          estimate.ground_confidence));
+    filter_state_.ground_mahalanobis2 = filter_.lastMahalanobis2();
+  }
+  const double usable_confidence = std::max(nav_.min_confidence, nav_.track_confidence);
+  if (estimate.confidence < usable_confidence) {
+    countLostLock();
+  } else {
+    unusable_run_ = 0;
+  }
+  // The shift is a heading reading only within the law's range: beyond it (a clipped Δθ) it is
+  // typically lateral parallax close to walls, which says nothing reliable about the heading.
+  const double shift_deg = estimate.shift_columns * divs_.heading_gain_deg_per_column;
+  if (estimate.confidence >= std::max(usable_confidence, nav_.filter_shift_confidence) &&
+      std::abs(shift_deg) <= divs_.heading_limit_deg) {
+    const double shift_rad = shift_deg * kRadPerDeg;
+    shift = verdict(filter_.updateShift(
+        shift_rad, estimate.reference_offset_rad - filter_offset_rad_, estimate.confidence));
+    filter_state_.shift_mahalanobis2 = filter_.lastMahalanobis2();
+  }
+  // The believed taught heading in odometry's frame (the floor grid's reference heading).
+  heading_offset_rad_ = clampAbs(filter_offset_rad_ - filter_.heading_rad(),
+                                 nav_.max_heading_offset_deg * kRadPerDeg);
+  publishFilter(shift, ground);
+}
+
+double DrivingStage::steerFilter(double offset_rad, double ds_m) {
+  filter_.predict(ds_m, offset_rad - filter_offset_rad_);
+  filter_offset_rad_ = offset_rad;
+  publishFilter(filter_state_.shift, filter_state_.ground);
+  // Aim at the heading that makes the lateral offset decay over the lookahead, then turn
+  // towards it; the target never leaves the taught heading (by odometry) by more than the bound.
+  double wanted_rad = 0.0;
+  if (nav_.lateral_lookahead_m > 0.0) {
+    wanted_rad =
+        -clampAbs(std::atan2(filter_.lateral_m(), nav_.lateral_lookahead_m), kMaxLateralBias_rad);
+  }
+  const double target_offset = clampAbs(offset_rad - filter_.heading_rad() + wanted_rad,
+                                        nav_.max_heading_offset_deg * kRadPerDeg);
+  heading_offset_rad_ =
+      clampAbs(offset_rad - filter_.heading_rad(), nav_.max_heading_offset_deg * kRadPerDeg);
+  return clampAbs(nav_.heading_gain_per_s * (target_offset - offset_rad),
+                  nav_.correction_turn_rate_radps);
 }
 
 void DrivingStage::startManeuver(const msg::Pose2& now, double delta_theta_deg, double delta_y_m) {
@@ -278,7 +367,7 @@ DrivingStage::ProfileCommand DrivingStage::profileCommand(const msg::Odometry& o
     const double offset = wrapAngle(pose.theta_rad - taught.pose.theta_rad);
     const double ds = std::max(0.0, distance_m - last_distance_m_);
     last_distance_m_ = distance_m;
-    correction_turn_radps_ = steer(offset, ds);
+    correction_turn_radps_ = filter_steers_ ? steerFilter(offset, ds) : steer(offset, ds);
     out.angular_radps += correction_turn_radps_;
   } else {
     correction_turn_radps_ = 0.0;

@@ -219,6 +219,7 @@ msg::DriftEstimate EstimationStage::step(const FrameInput& frame, std::int64_t n
   (void)now_ns;
   msg::DriftEstimate out;
   out.timestamp_ns = frame.meta.timestamp_ns;
+  out.filter = feedback_.filter;  // the drift filter after the estimate before this one
   ProfileCursor::Sample taught;
   double ds_m = 0.0;
   if (admit(frame, out, taught, ds_m)) {

@@ -467,6 +467,11 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
         row.estimate = estimate;
         row.maneuver = info.maneuver_started;
         row.heading_target_deg = controller.headingOffsetTarget_rad() * kDegPerRad;
+        row.filter = controller.driving().feedback().filter;
+        const PathProjector::Projection now = projector.project(rig.robot.pose());
+        row.true_lateral_m = now.lateral_m;
+        row.true_heading_deg =
+            nav::wrapAngle(rig.robot.pose().theta_rad - now.on_path.theta_rad) * kDegPerRad;
         if (options.keep_shift_vectors) {
           row.shift_vector.assign(controller.shiftVector().begin(), controller.shiftVector().end());
         }

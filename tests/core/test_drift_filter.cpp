@@ -31,8 +31,8 @@ TEST(DriftFilter, ConvergesToAKnownTruthFromShiftAndFloor) {
   const DriftFilterParams& p = filter.params();
   Truth truth{6.0 * kDeg, -0.2};
   std::mt19937 rng(7);
-  std::normal_distribution<double> shift_noise(0.0, p.shift_std_rad / std::sqrt(0.5));
-  std::normal_distribution<double> ground_noise(0.0, p.ground_std_m / std::sqrt(0.5));
+  std::normal_distribution<double> shift_noise(0.0, p.shift_std_rad / 0.5);
+  std::normal_distribution<double> ground_noise(0.0, p.ground_std_m / 0.5);
   const double initial_heading_std = filter.headingStd_rad();
   const double initial_lateral_std = filter.lateralStd_m();
   // WHEN it drives 3 m with a shift and a floor reading (confidence 0.5) every 1.5 cm

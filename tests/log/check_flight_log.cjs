@@ -8,7 +8,8 @@
 // "can_directions": {rx, tx}, "route_events": [{event, route, frames}], "metadata_values":
 // {name: {key: value}}} — for the calling test to assert on, and exits 1 when any file fails.
 // A foxglove.RawImage must be mono8 with step = width and width × height bytes of data; a
-// foxglove.CompressedImage a JPEG (its data starts with the SOI marker).
+// foxglove.CompressedImage a JPEG (its data starts with the SOI marker). A divsnav.* message has
+// no field (nested objects' included) that its schema does not declare.
 "use strict";
 const fs = require("fs");
 const { check, readChecked } = require("./mcap_integrity.cjs");
@@ -19,6 +20,19 @@ if (!nodeDir || files.length === 0) {
   process.exit(2);
 }
 
+// Throws when \a payload holds a key \a schema's properties do not declare, at any depth.
+function checkDeclared(topic, payload, schema, path) {
+  if (schema === undefined || schema.properties === undefined || payload === null ||
+      typeof payload !== "object" || Array.isArray(payload)) {
+    return;
+  }
+  for (const key of Object.keys(payload)) {
+    const field = schema.properties[key];
+    check(field !== undefined, `${topic}: field ${path}${key} is not in the schema`);
+    checkDeclared(topic, payload[key], field, `${path}${key}.`);
+  }
+}
+
 async function checkFile(file) {
   const { messages: streamMessages, reader, text } = await readChecked(nodeDir, fs.readFileSync(file));
   const stats = reader.statistics;
@@ -26,6 +40,7 @@ async function checkFile(file) {
         `Statistics: ${stats.messageCount} messages, the file holds ${streamMessages.length}`);
   const topics = {};
   const schemas = {};
+  const parsedSchemas = {};
   for (const channel of reader.channelsById.values()) {
     check(channel.messageEncoding === "json", `${channel.topic}: encoding ${channel.messageEncoding}`);
     const schema = reader.schemasById.get(channel.schemaId);
@@ -36,6 +51,7 @@ async function checkFile(file) {
     check(topics[channel.topic] === undefined, `two channels on ${channel.topic}`);
     topics[channel.topic] = 0;
     schemas[channel.topic] = schema.name;
+    parsedSchemas[channel.topic] = parsed;
   }
   let last = -1n;
   let first = -1n;
@@ -56,6 +72,9 @@ async function checkFile(file) {
       phases[channel.topic][payload.phase] = (phases[channel.topic][payload.phase] ?? 0) + 1;
     }
     const schemaName = schemas[channel.topic];
+    if (schemaName.startsWith("divsnav.")) {
+      checkDeclared(channel.topic, payload, parsedSchemas[channel.topic], "");
+    }
     if (schemaName === "foxglove.RawImage") {
       check(payload.encoding === "mono8", `${channel.topic}: encoding ${payload.encoding}`);
       check(payload.step === payload.width, `${channel.topic}: step ${payload.step}`);

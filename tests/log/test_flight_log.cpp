@@ -157,6 +157,11 @@ TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
   estimate.confidence = 0.75;
   estimate.delta_y_m = 0.0625;
   estimate.teach_index = 17;
+  estimate.filter.lateral_m = -0.125;
+  estimate.filter.heading_std_rad = 0.25;
+  estimate.filter.shift = msg::FilterVerdict::kRejected;
+  estimate.filter.ground = msg::FilterVerdict::kAccepted;
+  estimate.filter.shift_mahalanobis2 = 16.5;
   ASSERT_TRUE(queue.push(estimate));
   ASSERT_TRUE(
       queue.push(msg::VelocityCommand{3'000, msg::Twist{0.3, -0.1}, msg::CommandSource::kSafety}));
@@ -235,6 +240,11 @@ TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
   EXPECT_EQ(est["status"], "estimate");
   EXPECT_EQ(est["use"], "pushed");
   EXPECT_EQ(est["teach_index"], 17);
+  EXPECT_EQ(est["filter"]["lateral_m"], -0.125);
+  EXPECT_EQ(est["filter"]["heading_std_rad"], 0.25);
+  EXPECT_EQ(est["filter"]["shift"], "rejected");
+  EXPECT_EQ(est["filter"]["ground"], "accepted");
+  EXPECT_EQ(est["filter"]["shift_mahalanobis2"], 16.5);
   EXPECT_EQ(r.by_topic.at("/control/velocity_command")[0]["source"], "safety");
   EXPECT_EQ(r.by_topic.at("/control/wheel_setpoint")[0]["right_radps"], 3.5);
   EXPECT_EQ(r.by_topic.at("/daemon/mode")[0]["to"], "replaying");

@@ -259,12 +259,15 @@ namespace divsnav::nav {
 namespace {
 
 /// Continuous replay with content moved by \a shift_bins; returns the dead-reckoned lateral
-/// drift and the turn command right after the first estimate.
-std::pair<double, double> afterFirstEstimate(int shift_bins, double lookahead_m) {
+/// drift (\a filter: the drift filter's y) and the turn command right after the first estimate.
+std::pair<double, double> afterFirstEstimate(int shift_bins, double lookahead_m,
+                                             bool filter = false,
+                                             double* filter_heading = nullptr) {
   core::DivsParams divs;
   divs.window_frames = 8;
   NavParams nav;
   nav.mode = ControlMode::kContinuous;
+  nav.drift_filter = filter;
   nav.ground_weight = 0.0;  // dead reckoning serves only without the floor
   nav.lateral_lookahead_m = lookahead_m;
   const Route route = test::teachStraight(divs, nav, 300, [](double) { return 0.0; });
@@ -277,7 +280,12 @@ std::pair<double, double> afterFirstEstimate(int shift_bins, double lookahead_m)
   test::ReplayDriver driver(controller, shift_bins * test::kColumnsPerBin);
   for (int i = 0; i < 2000 && !driver.tick().estimate; ++i) {
   }
-  return {controller.lateralEstimate_m(), controller.command(driver.odometry()).angular_radps};
+  if (filter_heading != nullptr) {
+    *filter_heading = controller.driving().driftFilter().heading_rad();
+  }
+  const double lateral =
+      filter ? controller.driving().driftFilter().lateral_m() : controller.lateralEstimate_m();
+  return {lateral, controller.command(driver.odometry()).angular_radps};
 }
 
 TEST(ReplayController, DeadReckonsTheLateralDriftOfTheBlindStart) {
@@ -297,6 +305,31 @@ TEST(ReplayController, DeadReckonsTheLateralDriftOfTheBlindStart) {
   EXPECT_LT(turn_with, turn_plain);
   EXPECT_LT(turn_plain, 0.0);
   (void)turn_plain_right;
+}
+
+TEST(ReplayController, TheDriftFilterReadsTheBlindStartFromItsFirstEstimate) {
+  // GIVEN the same replays, steered by the drift filter
+  // WHEN the first estimate arrives
+  double heading_left = 0.0;
+  double heading_right = 0.0;
+  const auto [lateral_left, turn_plain] = afterFirstEstimate(+3, 0.0, true, &heading_left);
+  const auto [lateral_right, turn_right] = afterFirstEstimate(-3, 0.0, true, &heading_right);
+  // THEN it believes the heading error the shift says (3°, most of it: the prior weighs little)
+  EXPECT_GT(heading_left, 2.0 * kDeg);
+  EXPECT_LT(heading_left, 3.5 * kDeg);
+  EXPECT_NEAR(heading_right, -heading_left, 0.2 * kDeg);
+  // AND a lateral drift to the same side: at least what the heading made of the ~0.18 m driven
+  // blind (the odometry prediction's coupling), plus what the shift's k·y term may explain of
+  // the reading, within the prior of the start's offset
+  EXPECT_GT(lateral_left, 0.6 * 0.18 * heading_left);
+  EXPECT_LT(lateral_left, 0.05);
+  EXPECT_LT(lateral_right, 0.0);
+  // AND it turns right (left for the mirror image), harder with a lateral lookahead
+  EXPECT_LT(turn_plain, 0.0);
+  EXPECT_GT(turn_right, 0.0);
+  const auto [lateral_with, turn_with] = afterFirstEstimate(+3, 1.0, true);
+  EXPECT_DOUBLE_EQ(lateral_with, lateral_left);
+  EXPECT_LT(turn_with, turn_plain);
 }
 
 }  // namespace

@@ -83,6 +83,24 @@ TEST(ClosedLoop, PaperModeCorrectsALeftTurn) {
   EXPECT_GE(o.metrics.maneuvers, 1);
 }
 
+TEST(ClosedLoop, PaperModeIsUntouchedByTheDriftFilter) {
+  // GIVEN the paper's manoeuvre on a heading offset and on a lateral offset, with continuous
+  // mode's drift filter switched on and off
+  for (const char* offset : {"initial_heading_offset_deg = 5", "initial_lateral_offset_m = 0.25"}) {
+    const Outcome on = run(corridor(offset, "paper") + "drift_filter = true\n");
+    const Outcome off = run(corridor(offset, "paper") + "drift_filter = false\n");
+    // THEN paper mode drives exactly the same: the filter belongs to continuous mode only
+    ASSERT_GT(on.rows, 100u) << offset;
+    EXPECT_EQ(on.rows, off.rows) << offset;
+    EXPECT_EQ(on.estimates, off.estimates) << offset;
+    EXPECT_EQ(on.metrics.maneuvers, off.metrics.maneuvers) << offset;
+    EXPECT_EQ(on.metrics.final_lateral_error_m, off.metrics.final_lateral_error_m) << offset;
+    EXPECT_EQ(on.metrics.final_heading_error_deg, off.metrics.final_heading_error_deg) << offset;
+    EXPECT_EQ(on.end.x_m, off.end.x_m) << offset;
+    EXPECT_EQ(on.end.theta_rad, off.end.theta_rad) << offset;
+  }
+}
+
 TEST(ClosedLoop, ContinuousModeCorrectsARightTurn) {
   // GIVEN a replay started 5° to the right, continuous correction
   const Outcome o = run(corridor("initial_heading_offset_deg = -5", "continuous"));

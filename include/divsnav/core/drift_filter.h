@@ -15,12 +15,12 @@ struct DriftFilterParams {
   double heading_process_std_rad = 0.01;
   /// Lateral random walk per √metre driven (slip, distance error), metres.
   double lateral_process_std_m = 0.005;
-  /// σ of a shift measurement at confidence 1, radians; σ = this / √confidence.
+  /// σ of a shift measurement at confidence 1, radians; σ = this / confidence.
   double shift_std_rad = 0.02;
   /// How far a shift reading moves per metre of lateral offset, rad/m: 1/D for scenery at
   /// effective distance D (0: the shift sees heading only).
   double shift_lateral_rad_per_m = 0.3;
-  /// σ of a floor measurement at confidence 1, metres; σ = this / √confidence.
+  /// σ of a floor measurement at confidence 1, metres; σ = this / confidence.
   double ground_std_m = 0.04;
   /// Confidences are floored at this before they scale a variance (0 < floor ≤ 1).
   double min_confidence = 0.02;
@@ -54,7 +54,8 @@ enum class FilterVerdict : std::uint8_t {
 ///   relative to the current heading (odometry, radians) and k = shift_lateral_rad_per_m;
 /// - the floor: z = y + X_g·(ψ + a) (metres), the look-ahead lateral offset X_g ahead, read in
 ///   a reference heading a from the current one.
-/// Each measurement's variance is its σ at confidence 1 over its confidence. A measurement
+/// Each measurement's σ is its σ at confidence 1 over its confidence (a peak margin: 0.1 is
+/// a weak peak, ten times less sure than a clear one). A measurement
 /// whose squared innovation exceeds gate_sigma² times its innovation variance is rejected, so
 /// a confident but wrong shift is outvoted by the floor and the reverse; after
 /// reset_after_rejections rejections in a row the covariance is reset to the initial one (a

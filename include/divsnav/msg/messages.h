@@ -50,6 +50,27 @@ enum class FrameUse : std::uint8_t {
   kPushed,             ///< selected and fed to the DiVS stream
 };
 
+/// \brief What became of one measurement offered to continuous mode's drift filter.
+enum class FilterVerdict : std::uint8_t {
+  kNone,      ///< none offered with this estimate
+  kAccepted,  ///< within the Mahalanobis gate: it updated the state
+  kRejected,  ///< outside the gate: ignored as an outlier
+};
+
+/// \brief Continuous mode's drift filter (core::DriftFilter) after one estimate: the state it
+/// steers on and what it made of the estimate's two measurements. All zero (kNone) when the
+/// filter does not steer (other modes, or NavParams::drift_filter off).
+struct DriftFilterState {
+  double heading_rad = 0.0;      ///< ψ: heading error, + = turned left of the taught heading
+  double lateral_m = 0.0;        ///< y: lateral offset, + = left of the path
+  double heading_std_rad = 0.0;  ///< standard deviation of ψ
+  double lateral_std_m = 0.0;    ///< standard deviation of y
+  FilterVerdict shift = FilterVerdict::kNone;   ///< the image shift's verdict
+  FilterVerdict ground = FilterVerdict::kNone;  ///< the floor's verdict
+  double shift_mahalanobis2 = 0.0;   ///< the shift's innovation² / its variance (when offered)
+  double ground_mahalanobis2 = 0.0;  ///< the floor's innovation² / its variance (when offered)
+};
+
 /// \brief The estimation stage's output for one camera frame: the drift estimate (Fig. 5, 8)
 /// when one came out, and what the driving stage needs to act on it.
 struct DriftEstimate {
@@ -76,6 +97,9 @@ struct DriftEstimate {
   double ground_confidence = 0.0;     ///< its confidence, 0 … 1
   double ground_reference_rad = 0.0;  ///< heading offset the floor grid was read in, radians
   double ground_lookahead_m = 0.0;    ///< X_g: the look-ahead distance of L, metres
+  /// The drift filter as the driving stage last published it (DrivingFeedback::filter) when
+  /// this frame was processed: its state after the estimate before this one.
+  DriftFilterState filter;
 };
 
 /// \brief The driving stage's state as the estimation stage needs it: the only way driving
@@ -95,6 +119,7 @@ struct DrivingFeedback {
   double profile_time_rate = 0.0;
   std::int64_t profile_clock_since_ns = 0;
   bool profile_clock_running = false;  ///< false until the first command
+  DriftFilterState filter;             ///< continuous mode's drift filter after the last estimate
 };
 
 /// \brief Who a velocity command came from.

@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "divsnav/core/drift_filter.h"
 #include "divsnav/core/params.h"
 #include "divsnav/msg/messages.h"
 #include "divsnav/nav/nav_params.h"
@@ -44,6 +45,15 @@ enum class DrivingState : std::uint8_t {
 ///   lookahead. A capped proportional heading loop adds its turn rate to the taught one.
 ///   NavParams::reacquire_estimates unusable estimates in a row (low confidence or flat) are a
 ///   lost lock: a time zero is asked.
+///   With NavParams::drift_filter (the default) all of that steering is replaced by
+///   core::DriftFilter over (heading error ψ, lateral offset y): odometry predicts it at every
+///   command, each estimate offers it the shift g_θ·s (at least filter_shift_confidence and
+///   track_confidence, and within the law's range: |g_θ·s| ≤ heading_limit, beyond which it
+///   is typically parallax) and the floor's L (at least ground_confidence), each read in its
+///   reference heading and gated by its innovation; the heading loop aims at
+///   −atan(y / lateral_lookahead) − ψ relative to the current heading (bounded like the target
+///   above), and the heading offset target it publishes (the floor grid's reference) is the
+///   believed taught heading, θ_odom − ψ. Its state and verdicts are DrivingFeedback::filter.
 /// The estimation stage learns what it needs only from feedback() (msg::DrivingFeedback): the
 /// time-zero epoch, whether frames are discarded, the heading target, the correction turn
 /// rate and the profile clock of time correspondence (commanded progress along the profile:
@@ -78,6 +88,8 @@ class DrivingStage {
   /// \brief What the estimation stage needs of this stage (see the class description).
   [[nodiscard]] const msg::DrivingFeedback& feedback() const { return feedback_; }
   [[nodiscard]] DrivingState state() const { return state_; }
+  /// \brief Continuous mode's drift filter (its state is meaningful when it steers).
+  [[nodiscard]] const core::DriftFilter& driftFilter() const { return filter_; }
   /// \brief Dead-reckoned lateral drift of continuous mode (+ = left), metres.
   [[nodiscard]] double lateralEstimate_m() const { return lateral_m_; }
   /// \brief Heading target of continuous mode relative to the taught heading, radians.
@@ -101,6 +113,12 @@ class DrivingStage {
   [[nodiscard]] double steer(double offset_rad, double ds_m);
   void startManeuver(const msg::Pose2& now, double delta_theta_deg, double delta_y_m);
   void steerToEstimate(const msg::DriftEstimate& estimate);
+  // Continuous mode with the drift filter: the estimate's readings into the filter.
+  void filterEstimate(const msg::DriftEstimate& estimate);
+  // Continuous mode with the drift filter: odometry prediction and the turn rate it steers.
+  [[nodiscard]] double steerFilter(double offset_rad, double ds_m);
+  // The filter's state (and the last readings' verdicts) into the published feedback.
+  void publishFilter(msg::FilterVerdict shift, msg::FilterVerdict ground);
   void countLostLock();
   void timeZero();
   void publish(std::int64_t now_ns);
@@ -126,6 +144,12 @@ class DrivingStage {
   double last_distance_m_ = 0.0;
   bool lateral_locked_ = false;  // the first confident estimate has set lateral_m_
   double lateral_m_ = 0.0;       // dead-reckoned lateral drift, + = left, metres
+
+  bool filter_steers_ = false;  // continuous mode with NavParams::drift_filter
+  core::DriftFilterParams filter_params_;
+  core::DriftFilter filter_;
+  double filter_offset_rad_ = 0.0;  // θ_odom − θ_taught at the filter's last prediction
+  msg::DriftFilterState filter_state_;
 };
 
 }  // namespace divsnav::nav

@@ -47,6 +47,7 @@ struct NavParams {
   /// judged once with the first confident, unclipped heading estimate, then propagated by
   /// odometry against the current target, and steered out over this distance. It recovers
   /// what the paper's Δy recovers by coincidence (g_y / g_θ ≈ the blind distance per degree).
+  /// With the drift filter: the distance over which its lateral offset is steered out.
   double lateral_lookahead_m = 3.0;
   /// Continuous mode: low-pass weight of each new estimate in the heading target, 0 … 1.
   double estimate_blend = 0.35;
@@ -82,6 +83,26 @@ struct NavParams {
   /// Continuous mode: the heading target never leaves the taught heading (by odometry) by
   /// more than this, degrees.
   double max_heading_offset_deg = 15.0;
+  /// Continuous mode: true = steer on the drift filter's state (core::DriftFilter over heading
+  /// error and lateral offset, fed by the shift, the floor and odometry; its Mahalanobis gate
+  /// replaces ground_gate and estimate_blend, and the lateral offset is steered out over
+  /// lateral_lookahead); false = the gated blend of shift and floor targets above.
+  bool drift_filter = true;
+  /// Drift filter: how far the image shift moves per metre of lateral offset, rad/m (1/D for
+  /// scenery at effective distance D; 0: the shift reads heading only).
+  double filter_shift_lateral_rad_per_m = 0.0;
+  /// Drift filter: shift readings below this confidence are not offered to it (a weak peak is
+  /// as good as a random column), 0 … 1; the lost-lock count still uses track_confidence.
+  double filter_shift_confidence = 0.1;
+  /// Drift filter: σ of a shift reading at confidence 1 (σ/confidence below it), degrees.
+  double filter_shift_std_deg = 1.0;
+  /// Drift filter: σ of a floor reading at confidence 1 (σ/confidence below it), metres.
+  double filter_ground_std_m = 0.04;
+  /// Drift filter: heading random walk per √metre driven, degrees.
+  double filter_heading_process_deg = 0.5;
+  /// Drift filter: a reading whose innovation exceeds this many standard deviations is
+  /// rejected.
+  double filter_gate_sigma = 3.0;
   /// Camera mount and floor grid (the camera_hfov also serves the stabilisation's remap).
   core::GroundParams ground;
 };
@@ -157,6 +178,27 @@ void forEachNavParam(Params& params, Visitor&& visit) {
   visit(core::ParamInfo::real("max_heading_offset", "deg", 0.1, 90.0,
                               "continuous: bound of the heading target around the taught heading"),
         params.max_heading_offset_deg);
+  visit(core::ParamInfo::boolean("drift_filter",
+                                 "continuous: steer on the drift filter (false: the gated blend)"),
+        params.drift_filter);
+  visit(core::ParamInfo::real("filter_shift_lateral", "rad/m", 0.0, 10.0,
+                              "drift filter: shift per metre of lateral offset (1/D)"),
+        params.filter_shift_lateral_rad_per_m);
+  visit(core::ParamInfo::real("filter_shift_confidence", "", 0.0, 1.0,
+                              "drift filter: shift readings below this are not used"),
+        params.filter_shift_confidence);
+  visit(core::ParamInfo::real("filter_shift_std", "deg", 0.01, 30.0,
+                              "drift filter: shift reading's sigma at confidence 1"),
+        params.filter_shift_std_deg);
+  visit(core::ParamInfo::real("filter_ground_std", "m", 0.001, 1.0,
+                              "drift filter: floor reading's sigma at confidence 1"),
+        params.filter_ground_std_m);
+  visit(core::ParamInfo::real("filter_heading_process", "deg", 0.0, 10.0,
+                              "drift filter: heading random walk per square-root metre"),
+        params.filter_heading_process_deg);
+  visit(core::ParamInfo::real("filter_gate", "sigma", 0.5, 100.0,
+                              "drift filter: Mahalanobis gate of each reading"),
+        params.filter_gate_sigma);
   core::forEachGroundParam(params.ground, visit);
 }
 

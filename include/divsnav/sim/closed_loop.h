@@ -38,6 +38,9 @@ struct EstimateRow {
   msg::DriftEstimate estimate;       ///< the estimation stage's message for the frame
   bool maneuver = false;             ///< paper mode: the estimate started a manoeuvre
   double heading_target_deg = 0.0;   ///< continuous mode's heading target after the estimate
+  msg::DriftFilterState filter;      ///< continuous mode's drift filter after the estimate
+  double true_lateral_m = 0.0;       ///< ground truth at the frame: lateral error, + = left
+  double true_heading_deg = 0.0;     ///< ground truth at the frame: heading error, + = left
   std::vector<double> shift_vector;  ///< S, 2d−1 values, index s + d − 1
 };
 
