@@ -121,6 +121,36 @@ TEST(ClosedLoop, ContinuousModeHalvesALateralOffsetInTheCorridor) {
   EXPECT_LE(std::abs(o.metrics.final_lateral_error_m), 0.125);
 }
 
+TEST(ClosedLoop, TheDriftFilterBringsIssue13sSeed3CorridorCaseOntoThePath) {
+  // GIVEN issue 13's failing case at the full 640 × 480: world seed 3, corridor, replay started
+  // 0.25 m right (the gated blend ended 0.77 m off: wrong-signed first shifts, floor overruled)
+  const test::Traversal t = test::teachAndReplay(
+      "[world]\npreset = \"corridor\"\nseed = 3\n[replay]\ninitial_lateral_offset_m = -0.25\n"
+      "[control]\nmode = \"continuous\"\n");
+  ASSERT_TRUE(t.replay.has_value());
+  // THEN with the drift filter it ends within the issue's nominal target: 0.05 m and 1°
+  EXPECT_TRUE(t.metrics.completed);
+  EXPECT_LE(std::abs(t.metrics.final_lateral_error_m), 0.05);
+  EXPECT_LE(std::abs(t.metrics.final_heading_error_deg), 1.0);
+  // AND the floor's readings steered: most were accepted, and the filter's y tracked the truth
+  int ground_accepted = 0;
+  int ground_offered = 0;
+  double worst_late_error_m = 0.0;
+  for (const EstimateRow& row : t.replay->estimates) {
+    if (row.filter.ground != msg::FilterVerdict::kNone) {
+      ++ground_offered;
+      ground_accepted += row.filter.ground == msg::FilterVerdict::kAccepted ? 1 : 0;
+    }
+    if (row.estimate.distance_m > 3.0) {
+      worst_late_error_m =
+          std::max(worst_late_error_m, std::abs(row.filter.lateral_m - row.true_lateral_m));
+    }
+  }
+  EXPECT_GT(ground_offered, 50);
+  EXPECT_GT(ground_accepted, ground_offered / 2);
+  EXPECT_LT(worst_late_error_m, 0.08);
+}
+
 TEST(ClosedLoop, TheFloorHalvesALateralOffsetOutdoors) {
   // GIVEN a replay started 0.25 m to the right in the parking lot, where distant scenery moves
   // by under one change-vector column for such an offset (the paper's Fig. 11)
