@@ -226,12 +226,14 @@ void DrivingStage::filterEstimate(const msg::DriftEstimate& estimate) {
   }
   // The shift is a heading reading only within the law's range: beyond it (a clipped Δθ) it is
   // typically lateral parallax close to walls, which says nothing reliable about the heading.
+  // (Measured: also accepting readings beyond it whose reference heading lies as far from the
+  // current one, as odometry drifts with unequal wheels, did worse.)
   const double shift_deg = estimate.shift_columns * divs_.heading_gain_deg_per_column;
   if (estimate.confidence >= std::max(usable_confidence, nav_.filter_shift_confidence) &&
       std::abs(shift_deg) <= divs_.heading_limit_deg) {
-    const double shift_rad = shift_deg * kRadPerDeg;
-    shift = verdict(filter_.updateShift(
-        shift_rad, estimate.reference_offset_rad - filter_offset_rad_, estimate.confidence));
+    shift = verdict(filter_.updateShift(shift_deg * kRadPerDeg,
+                                        estimate.reference_offset_rad - filter_offset_rad_,
+                                        estimate.confidence));
     filter_state_.shift_mahalanobis2 = filter_.lastMahalanobis2();
   }
   // The believed taught heading in odometry's frame (the floor grid's reference heading).

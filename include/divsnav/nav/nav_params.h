@@ -81,8 +81,10 @@ struct NavParams {
   /// grid is read in, the ground stream restarts from the new belief, degrees.
   double ground_rebase_deg = 3.0;
   /// Continuous mode: the heading target never leaves the taught heading (by odometry) by
-  /// more than this, degrees.
-  double max_heading_offset_deg = 15.0;
+  /// more than this, degrees. 25: a 1 % left/right wheel-radius difference alone turns the
+  /// simulated robot's odometry heading ~1.5° per metre away from its true heading (15° over
+  /// the sweep's 10 m), which a 15° bound clipped.
+  double max_heading_offset_deg = 25.0;
   /// Continuous mode: true = steer on the drift filter's state (core::DriftFilter over heading
   /// error and lateral offset, fed by the shift, the floor and odometry; its Mahalanobis gate
   /// replaces ground_gate and estimate_blend, and the lateral offset is steered out over
@@ -98,8 +100,9 @@ struct NavParams {
   double filter_shift_std_deg = 1.0;
   /// Drift filter: σ of a floor reading at confidence 1 (σ/confidence below it), metres.
   double filter_ground_std_m = 0.04;
-  /// Drift filter: heading random walk per √metre driven, degrees.
-  double filter_heading_process_deg = 0.5;
+  /// Drift filter: heading random walk per √metre driven, degrees (odometry heading error:
+  /// 0.5 let a 1 % wheel-radius difference's systematic drift lag into a 0.1–0.3 m offset).
+  double filter_heading_process_deg = 2.0;
   /// Drift filter: a reading whose innovation exceeds this many standard deviations is
   /// rejected.
   double filter_gate_sigma = 3.0;
