@@ -83,6 +83,24 @@ TEST(ClosedLoop, PaperModeCorrectsALeftTurn) {
   EXPECT_GE(o.metrics.maneuvers, 1);
 }
 
+TEST(ClosedLoop, PaperModeIsUntouchedByTheDriftFilter) {
+  // GIVEN the paper's manoeuvre on a heading offset and on a lateral offset, with continuous
+  // mode's drift filter switched on and off
+  for (const char* offset : {"initial_heading_offset_deg = 5", "initial_lateral_offset_m = 0.25"}) {
+    const Outcome on = run(corridor(offset, "paper") + "drift_filter = true\n");
+    const Outcome off = run(corridor(offset, "paper") + "drift_filter = false\n");
+    // THEN paper mode drives exactly the same: the filter belongs to continuous mode only
+    ASSERT_GT(on.rows, 100u) << offset;
+    EXPECT_EQ(on.rows, off.rows) << offset;
+    EXPECT_EQ(on.estimates, off.estimates) << offset;
+    EXPECT_EQ(on.metrics.maneuvers, off.metrics.maneuvers) << offset;
+    EXPECT_EQ(on.metrics.final_lateral_error_m, off.metrics.final_lateral_error_m) << offset;
+    EXPECT_EQ(on.metrics.final_heading_error_deg, off.metrics.final_heading_error_deg) << offset;
+    EXPECT_EQ(on.end.x_m, off.end.x_m) << offset;
+    EXPECT_EQ(on.end.theta_rad, off.end.theta_rad) << offset;
+  }
+}
+
 TEST(ClosedLoop, ContinuousModeCorrectsARightTurn) {
   // GIVEN a replay started 5° to the right, continuous correction
   const Outcome o = run(corridor("initial_heading_offset_deg = -5", "continuous"));
@@ -101,6 +119,36 @@ TEST(ClosedLoop, ContinuousModeHalvesALateralOffsetInTheCorridor) {
   EXPECT_TRUE(o.metrics.completed);
   EXPECT_NEAR(o.metrics.initial_lateral_error_m, 0.25, 0.01);
   EXPECT_LE(std::abs(o.metrics.final_lateral_error_m), 0.125);
+}
+
+TEST(ClosedLoop, TheDriftFilterBringsIssue13sSeed3CorridorCaseOntoThePath) {
+  // GIVEN issue 13's failing case at the full 640 × 480: world seed 3, corridor, replay started
+  // 0.25 m right (the gated blend ended 0.77 m off: wrong-signed first shifts, floor overruled)
+  const test::Traversal t = test::teachAndReplay(
+      "[world]\npreset = \"corridor\"\nseed = 3\n[replay]\ninitial_lateral_offset_m = -0.25\n"
+      "[control]\nmode = \"continuous\"\n");
+  ASSERT_TRUE(t.replay.has_value());
+  // THEN with the drift filter it ends within the issue's nominal target: 0.05 m and 1°
+  EXPECT_TRUE(t.metrics.completed);
+  EXPECT_LE(std::abs(t.metrics.final_lateral_error_m), 0.05);
+  EXPECT_LE(std::abs(t.metrics.final_heading_error_deg), 1.0);
+  // AND the floor's readings steered: most were accepted, and the filter's y tracked the truth
+  int ground_accepted = 0;
+  int ground_offered = 0;
+  double worst_late_error_m = 0.0;
+  for (const EstimateRow& row : t.replay->estimates) {
+    if (row.filter.ground != msg::FilterVerdict::kNone) {
+      ++ground_offered;
+      ground_accepted += row.filter.ground == msg::FilterVerdict::kAccepted ? 1 : 0;
+    }
+    if (row.estimate.distance_m > 3.0) {
+      worst_late_error_m =
+          std::max(worst_late_error_m, std::abs(row.filter.lateral_m - row.true_lateral_m));
+    }
+  }
+  EXPECT_GT(ground_offered, 50);
+  EXPECT_GT(ground_accepted, ground_offered / 2);
+  EXPECT_LT(worst_late_error_m, 0.08);
 }
 
 TEST(ClosedLoop, TheFloorHalvesALateralOffsetOutdoors) {
