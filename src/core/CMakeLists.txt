@@ -13,7 +13,6 @@ add_library(divsnav_core STATIC
   column_remap.cpp
   ground_lateral_estimator.cpp
   change_vector_codec.cpp
-  difference_kernels.cpp
   drift_filter.cpp)
 target_include_directories(divsnav_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_core PRIVATE divsnav_warnings)

@@ -40,26 +40,13 @@ std::optional<std::string> DriftEstimator::configure(const DivsParams& params, i
 
 DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& position,
                                  const TeachRoute& route) {
-  return step(frame, nullptr, position, route);
-}
-
-DriftResult DriftEstimator::step(const ImageView& frame, const ColumnRemap& remap,
-                                 const StepPosition& position, const TeachRoute& route) {
-  return step(frame, &remap, position, route);
-}
-
-DriftResult DriftEstimator::step(const ImageView& frame, const ColumnRemap* remap,
-                                 const StepPosition& position, const TeachRoute& route) {
   DriftResult result;
-  const bool remap_fits =
-      remap == nullptr || (remap->width() == frame.width && remap->height() == frame.height);
-  if (!stream_.accepts(frame) || !remap_fits) {
-    // Refused and counted by the stream, which is unchanged.
-    (void)(remap != nullptr ? stream_.push(frame, *remap) : stream_.push(frame));
+  if (!stream_.accepts(frame)) {
+    (void)stream_.push(frame);  // counts the refusal
     result.status = DriftStatus::kRefused;
     return result;
   }
-  const bool ready = remap != nullptr ? stream_.push(frame, *remap) : stream_.push(frame);
+  const bool ready = stream_.push(frame);
   if (route.size() == 0 || route.bins != params_.bins) {
     return result;
   }
@@ -80,9 +67,9 @@ DriftResult DriftEstimator::step(const ImageView& frame, const ColumnRemap* rema
     // the distance to catch up instead of pulling its own window further ahead every step.
     const std::size_t last = std::min(route.size() - 1, std::max(first, expected + window));
     double best_peak = 0.0;
-    estimator_.setReplay(stream_.changeVector());  // one replay vector, many teach vectors
     for (std::size_t i = first; i <= last; ++i) {
-      estimator_.estimateAgainstReplay(route.vector(i, teach_scratch_), candidate_vector_);
+      estimator_.estimate(route.vector(i, teach_scratch_), stream_.changeVector(),
+                          candidate_vector_);
       const double peak = *std::max_element(candidate_vector_.begin(), candidate_vector_.end());
       if (i == first || peak > best_peak) {
         best_peak = peak;

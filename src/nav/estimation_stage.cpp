@@ -71,10 +71,6 @@ std::optional<std::string> EstimationStage::configure(const core::DivsParams& di
   ground_teach_.assign(static_cast<std::size_t>(nav.ground.bins), 0.0F);
   focal_px_ = 0.5 * width / std::tan(0.5 * nav.ground.camera_hfov_deg * kRadPerDeg);
   source_column_.assign(static_cast<std::size_t>(width), 0);
-  column_tangent_.resize(static_cast<std::size_t>(width));
-  for (int u = 0; u < width; ++u) {
-    column_tangent_[static_cast<std::size_t>(u)] = (u + 0.5 - 0.5 * width) / focal_px_;
-  }
   remap_.configure(width, height);
   configured_ = true;
   return std::nullopt;
@@ -146,24 +142,18 @@ bool EstimationStage::turning(double taught_turn_radps) const {
          (!stabilizing_ && std::abs(feedback_.correction_turn_radps) > nav_.pause_turn_rate_radps);
 }
 
-const core::ColumnRemap& EstimationStage::stabilize(double delta_rad) {
-  // Column u sees the ray at angle a_u = atan(x_u), x_u = (u + ½ − c) / f; turned by δ it is
-  // seen at column c + f·tan(a_u + δ) = c + f·(x_u + tan δ) / (1 − x_u·tan δ): one tan a frame
-  // instead of an atan and a tan per column. Rays turned to or past ±90° are seen by no column.
+core::ImageView EstimationStage::stabilize(const core::ImageView& frame, double delta_rad) {
   const double c = 0.5 * width_;
-  const bool turnable = std::abs(delta_rad) < 0.5 * std::numbers::pi - 1e-3;
-  const double t = turnable ? std::tan(delta_rad) : 0.0;
   for (int u = 0; u < width_; ++u) {
-    const double x = column_tangent_[static_cast<std::size_t>(u)];
-    const double denominator = 1.0 - x * t;
+    const double angle = std::atan((u + 0.5 - c) / focal_px_) + delta_rad;
     int source = -1;
-    if (turnable && denominator > 1e-3) {
-      source = static_cast<int>(std::floor(c + focal_px_ * (x + t) / denominator));
+    if (std::abs(angle) < 0.5 * std::numbers::pi - 1e-3) {
+      source = static_cast<int>(std::floor(c + focal_px_ * std::tan(angle)));
     }
     source_column_[static_cast<std::size_t>(u)] = source >= 0 && source < width_ ? source : -1;
   }
   (void)remap_.setMap(source_column_);  // sized at configure(): never refused
-  return remap_;
+  return remap_.apply(frame);
 }
 
 double EstimationStage::pushOffset(double offset_rad) {
@@ -318,10 +308,8 @@ void EstimationStage::push(const FrameInput& frame, const ProfileCursor::Sample&
   const ParallelRunner::Task image_task = [](void* context) {
     auto& p = *static_cast<ImagePiece*>(context);
     EstimationStage& s = *p.stage;
-    // Stabilised: the stream takes the frame through the column map row by row.
-    p.result = s.stabilizing_ ? s.estimator_.step(*p.image, s.stabilize(p.delta_rad), p.position,
-                                                  s.route_->teachRoute())
-                              : s.estimator_.step(*p.image, p.position, s.route_->teachRoute());
+    const core::ImageView input = s.stabilizing_ ? s.stabilize(*p.image, p.delta_rad) : *p.image;
+    p.result = s.estimator_.step(input, p.position, s.route_->teachRoute());
   };
   const ParallelRunner::Task ground_task = [](void* context) {
     auto& p = *static_cast<GroundPiece*>(context);

@@ -9,12 +9,8 @@
 #include "divsnav/core/image_view.h"
 #include "divsnav/core/otsu.h"
 #include "divsnav/core/params.h"
-#include "divsnav/core/simd_level.h"
 
 namespace divsnav::core {
-
-struct DifferenceKernels;  // src/core/difference_kernels.h
-class ColumnRemap;
 
 /// \brief One value of a change vector: a sum of change-image pixels over a column bin.
 using ChangeValue = float;
@@ -37,11 +33,9 @@ enum class BinnedRows {
 ///
 /// Per-frame cost does not depend on w: the stream keeps each binary image's per-bin counts in
 /// a ring and a running total, so v_j = total_j / w exactly equals the from-scratch mean.
-/// One pass over the frame: D of each row is computed (with the copy of I_k into the
-/// previous-frame buffer) and histogrammed at once — the floor's work, one increment per pixel.
-/// The upper half's D stays in a cache-resident buffer; once T is known, one vector pass over
-/// it counts B per column, and a bin's count is the sum of its columns'. The per-pixel kernels
-/// run at a SimdLevel chosen at run time (every level gives the same results).
+/// One pass over the frame suffices: the upper half is histogrammed per bin, so Otsu's
+/// histogram is the sum of the bins' (plus the lower half's) and a bin's count of B is its
+/// histogram's mass above T — no second look at D.
 /// The full change image C (eq. 6) is kept only when configure() is asked to (for logs).
 ///
 /// State machine: unconfigured → (configure) → empty → (push) → filling (fewer than w binary
@@ -71,11 +65,6 @@ class DivsStream {
   /// \return true when this frame was taken and a change vector is available after it
   /// (ready()); false after a refused frame.
   bool push(const ImageView& frame);
-  /// \brief The same as push(remap.apply(frame)), bit for bit, without the remapped frame
-  /// going through memory: each row is remapped as the one pass reaches it (heading
-  /// stabilisation). A \a remap of another size than the frame's is refused like a frame of
-  /// the wrong size. Real-time safe.
-  bool push(const ImageView& frame, const ColumnRemap& remap);
   /// \brief True when \a frame has pixels and the configured size: push() would take it.
   [[nodiscard]] bool accepts(const ImageView& frame) const {
     return frame.valid() && frame.width == input_width_ && frame.height == input_height_;
@@ -85,12 +74,6 @@ class DivsStream {
 
   /// \brief Declares a time zero: every earlier frame is forgotten.
   void reset();
-
-  /// \brief Runs the per-pixel kernels at \a level from now on (defaultSimdLevel() until
-  /// called). Results never depend on the level. Real-time safe.
-  /// \return false, and no change, when this CPU cannot run \a level.
-  bool setSimdLevel(SimdLevel level);
-  [[nodiscard]] SimdLevel simdLevel() const { return simd_level_; }
 
   /// \brief True once w binary images have accumulated since the last time zero.
   [[nodiscard]] bool ready() const { return binary_count_ >= window_frames_; }
@@ -134,7 +117,6 @@ class DivsStream {
 
  private:
   const std::uint8_t* downscaled(const ImageView& frame);
-  bool push(const ImageView& frame, const ColumnRemap* remap);
 
   int input_width_ = 0;
   int input_height_ = 0;
@@ -155,23 +137,17 @@ class DivsStream {
   bool last_difference_empty_ = false;
   Histogram256 histogram_{};
 
-  std::vector<std::uint8_t> previous_;  // previous frame, width × height
-  std::vector<std::uint8_t> scaled_;    // downscaled current frame (downscale > 1)
-  int block_rows_ = 1;                  // rows per block of the one pass
-  // D: the upper rows plus one block for the others, or the whole image (change image)
-  std::vector<std::uint8_t> difference_;
-  std::vector<std::uint16_t> column_counts_;  // per column: Σ B over the upper rows
-  std::vector<std::uint8_t> remapped_row_;    // one remapped row (push with a ColumnRemap)
-  std::vector<std::uint8_t> remapped_;        // the remapped frame, before a downscale only
-  std::vector<int> bin_begin_;                // d + 1 column boundaries of the bins
-  SimdLevel simd_level_ = defaultSimdLevel();
-  const DifferenceKernels* kernels_ = nullptr;
-  std::vector<std::uint32_t> ring_;          // w × d per-bin counts of each binary image
-  std::vector<std::uint32_t> totals_;        // d running totals over the ring
-  std::vector<ChangeValue> change_vector_;   // d values, totals / w
-  std::vector<std::uint8_t> binary_ring_;    // w × width × height, only with the change image
-  std::vector<std::uint8_t> change_counts_;  // width × height, only with the change image
-  int sample_step_ = 0;                      // sampled change image: 0 off
+  std::vector<std::uint8_t> previous_;         // previous frame, width × height
+  std::vector<std::uint8_t> scaled_;           // downscaled current frame (downscale > 1)
+  std::vector<std::uint8_t> difference_;       // D: one row, or the whole image (change image)
+  std::vector<std::uint32_t> bin_offsets_;     // per column: its bin's offset in bin_histograms_
+  std::vector<std::uint32_t> bin_histograms_;  // d × 256 histograms of D over each upper bin
+  std::vector<std::uint32_t> ring_;            // w × d per-bin counts of each binary image
+  std::vector<std::uint32_t> totals_;          // d running totals over the ring
+  std::vector<ChangeValue> change_vector_;     // d values, totals / w
+  std::vector<std::uint8_t> binary_ring_;      // w × width × height, only with the change image
+  std::vector<std::uint8_t> change_counts_;    // width × height, only with the change image
+  int sample_step_ = 0;                        // sampled change image: 0 off
   int sampled_width_ = 0;
   int sampled_height_ = 0;
   std::vector<std::uint8_t> sampled_difference_;  // D at the sampled pixels

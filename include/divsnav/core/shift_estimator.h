@@ -6,7 +6,6 @@
 #include <vector>
 
 #include "divsnav/core/divs_stream.h"
-#include "divsnav/core/simd_level.h"
 
 namespace divsnav::core {
 
@@ -31,16 +30,6 @@ class ShiftEstimator {
   void estimate(std::span<const ChangeValue> teach, std::span<const ChangeValue> replay,
                 std::span<double> shift_vector);
 
-  /// \brief The same in two steps, for one replay vector against several teach vectors (visual
-  /// correspondence): setReplay() normalises the replay windows once, estimateAgainstReplay()
-  /// then gives exactly estimate(teach, replay, shift_vector) for each \a teach.
-  void setReplay(std::span<const ChangeValue> replay);
-  void estimateAgainstReplay(std::span<const ChangeValue> teach, std::span<double> shift_vector);
-
-  /// \brief Runs the correlations at \a level (defaultSimdLevel() until called): the same
-  /// shift vector at every level. \return false, and no change, when this CPU cannot run it.
-  bool setSimdLevel(SimdLevel level);
-
   /// \brief Number of (k, j) window pairs that contribute to S[s]; 0 for unreachable s.
   [[nodiscard]] int pairCount(int shift_columns) const;
 
@@ -56,13 +45,8 @@ class ShiftEstimator {
 
   int bins_ = 0;
   int window_ = 0;
-  SimdLevel simd_level_ = defaultSimdLevel();
   std::vector<double> teach_windows_;   // (d − e) × e
   std::vector<double> replay_windows_;  // (d − e + 1) × e
-  // The replay windows transposed, e × (d − e + 1): element i of every window j in a row, so
-  // that one teach window meets all replay windows in vector operations over j.
-  std::vector<double> replay_by_element_;
-  std::vector<double> correlations_;  // d − e + 1: one teach window against every replay one
 };
 
 }  // namespace divsnav::core

@@ -114,8 +114,7 @@ class EstimationStage {
   // What a time zero restarts besides the estimator: selection, floor, heading window, anchor.
   void restartStream();
   [[nodiscard]] bool turning(double taught_turn_radps) const;
-  // The column map that turns a frame by delta_rad (the stream applies it row by row).
-  [[nodiscard]] const core::ColumnRemap& stabilize(double delta_rad);
+  [[nodiscard]] core::ImageView stabilize(const core::ImageView& frame, double delta_rad);
   // Pushes the frame into the window of heading offsets; returns the estimate's reference.
   [[nodiscard]] double pushOffset(double offset_rad);
   // Feeds the floor stream; true when its vector is ready to compare.
@@ -165,7 +164,6 @@ class EstimationStage {
   double anchor_offset_rad_ = 0.0;
   double focal_px_ = 0.0;
   std::vector<int> source_column_;
-  std::vector<double> column_tangent_;  // per column u: (u + ½ − width/2) / focal_px_
   core::ColumnRemap remap_;
 };
 
