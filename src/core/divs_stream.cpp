@@ -5,60 +5,13 @@
 #include <span>
 #include <vector>
 
+#include "difference_kernels.h"
+
 namespace divsnav::core {
 namespace {
 
-// |a − b| of one row into \a difference while the current row replaces the previous one.
-// Plain loops over bytes that GCC vectorises at -O2 (-ftree-vectorize is on from GCC 12).
-void differenceRow(const std::uint8_t* current, std::uint8_t* previous, std::uint8_t* difference,
-                   int width) {
-  for (int c = 0; c < width; ++c) {
-    const std::uint8_t a = current[c];
-    const std::uint8_t b = previous[c];
-    difference[c] = static_cast<std::uint8_t>(a > b ? a - b : b - a);
-    previous[c] = a;
-  }
-}
-
-// Adds one row of levels to four interleaved sub-histograms: consecutive equal levels (common
-// in difference images) would otherwise serialise on the same counter's store-to-load latency.
-void histogramRow(const std::uint8_t* levels, int width, std::uint32_t (&sub)[4][256]) {
-  int c = 0;
-  for (; c + 4 <= width; c += 4) {
-    ++sub[0][levels[c]];
-    ++sub[1][levels[c + 1]];
-    ++sub[2][levels[c + 2]];
-    ++sub[3][levels[c + 3]];
-  }
-  for (; c < width; ++c) {
-    ++sub[0][levels[c]];
-  }
-}
-
-// Adds one row of the upper half to the per-bin histograms. Four columns a quarter of the row
-// apart are processed together: they fall in different bins, so the four increments are
-// independent even where consecutive levels repeat (as interleaved sub-histograms are).
-void binHistogramRow(const std::uint8_t* levels, int width, const std::uint32_t* bin_offsets,
-                     std::uint32_t* bin_histograms) {
-  const std::ptrdiff_t quarter = width / 4;
-  const std::uint8_t* l0 = levels;
-  const std::uint8_t* l1 = levels + quarter;
-  const std::uint8_t* l2 = levels + 2 * quarter;
-  const std::uint8_t* l3 = levels + 3 * quarter;
-  const std::uint32_t* o0 = bin_offsets;
-  const std::uint32_t* o1 = bin_offsets + quarter;
-  const std::uint32_t* o2 = bin_offsets + 2 * quarter;
-  const std::uint32_t* o3 = bin_offsets + 3 * quarter;
-  for (std::ptrdiff_t c = 0; c < quarter; ++c) {
-    ++bin_histograms[o0[c] + l0[c]];
-    ++bin_histograms[o1[c] + l1[c]];
-    ++bin_histograms[o2[c] + l2[c]];
-    ++bin_histograms[o3[c] + l3[c]];
-  }
-  for (std::ptrdiff_t c = 4 * quarter; c < width; ++c) {
-    ++bin_histograms[bin_offsets[c] + levels[c]];
-  }
-}
+// Bytes of D histogrammed per run of the scatter loop: a few rows, well within L1.
+constexpr int kBlockBytes = 2048;
 
 // The change image's counts Σ B over the last w binary images, B = [D > T]: the ring slot
 // \a head's image B leaves, the new one takes its place (the full image or its samples).
@@ -97,17 +50,21 @@ std::optional<std::string> DivsStream::configure(const DivsParams& params, int w
   const auto pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
   previous_.assign(pixels, 0);
   scaled_.assign(downscale_ > 1 ? pixels : 0, 0);
-  // The whole difference image is kept only for the change image; otherwise one row suffices.
-  difference_.assign(keep_change_image_ ? pixels : static_cast<std::size_t>(width_), 0);
-  bin_offsets_.resize(static_cast<std::size_t>(width_));
-  for (int j = 0; j < bins_; ++j) {
-    const int c0 = static_cast<int>(static_cast<long long>(j) * width_ / bins_);
-    const int c1 = static_cast<int>(static_cast<long long>(j + 1) * width_ / bins_);
-    for (int c = c0; c < c1; ++c) {
-      bin_offsets_[static_cast<std::size_t>(c)] = static_cast<std::uint32_t>(j) * 256U;
-    }
+  // The whole difference image is kept only for the change image; otherwise the upper rows
+  // (for the per-column counts of B once T is known) and one row for the rest.
+  block_rows_ = std::max(1, kBlockBytes / width_);
+  difference_.assign(
+      keep_change_image_ ? pixels : static_cast<std::size_t>(upper_rows_ + block_rows_) * width_,
+      0);
+  column_counts_.assign(static_cast<std::size_t>(width_), 0);
+  bin_begin_.resize(static_cast<std::size_t>(bins_) + 1);
+  for (int j = 0; j <= bins_; ++j) {
+    bin_begin_[static_cast<std::size_t>(j)] =
+        static_cast<int>(static_cast<long long>(j) * width_ / bins_);
   }
-  bin_histograms_.assign(static_cast<std::size_t>(bins_) * 256U, 0);
+  if (!setSimdLevel(simd_level_)) {
+    setSimdLevel(SimdLevel::kPortable);
+  }
   ring_.assign(static_cast<std::size_t>(window_frames_) * static_cast<std::size_t>(bins_), 0);
   totals_.assign(static_cast<std::size_t>(bins_), 0);
   change_vector_.assign(static_cast<std::size_t>(bins_), 0.0F);
@@ -128,6 +85,15 @@ void DivsStream::sampleChangeImage(int step) {
   sampled_ring_.assign(static_cast<std::size_t>(window_frames_) * pixels, 0);
   sampled_counts_.assign(pixels, 0);
   reset();
+}
+
+bool DivsStream::setSimdLevel(SimdLevel level) {
+  if (!simdLevelSupported(level)) {
+    return false;
+  }
+  simd_level_ = level;
+  kernels_ = &differenceKernels(level);
+  return true;
 }
 
 void DivsStream::reset() {
@@ -187,41 +153,42 @@ bool DivsStream::push(const ImageView& frame) {
   }
 
   // One pass: D = |I_{k−1} − I_k| row by row, fused with the copy of I_k into the
-  // previous-frame buffer; upper-half rows go into per-bin histograms (the change vector's
-  // bins), lower-half rows into the plain histogram when Otsu's region is the full image.
+  // previous-frame buffer, each row histogrammed while it is in L1 (the upper half, plus the
+  // lower half when Otsu's region is the full image). The upper rows' D is kept for the count
+  // of B once T is known.
   const bool full_region = region_ == OtsuRegion::kFull;
   const int rows = full_region || keep_change_image_ || sample_step_ > 0 ? height_ : upper_rows_;
-  std::fill(bin_histograms_.begin(), bin_histograms_.end(), 0U);
-  alignas(64) std::uint32_t sub[4][256] = {};
-  for (int r = 0; r < rows; ++r) {
-    std::uint8_t* d = keep_change_image_ ? difference_.data() + r * width : difference_.data();
-    differenceRow(current + r * stride, previous_.data() + r * width, d, width_);
-    if (sample_step_ > 0 && r % sample_step_ == 0) {
-      std::uint8_t* out =
-          sampled_difference_.data() + static_cast<std::size_t>(r / sample_step_) * sampled_width_;
-      for (int c = 0; c < sampled_width_; ++c) {
-        out[c] = d[static_cast<std::ptrdiff_t>(c) * sample_step_];
+  alignas(64) std::uint32_t sub[8][256] = {};
+  // Rows go in blocks of about kBlockBytes, never across the upper half's end: each block's D
+  // is histogrammed while it is in L1, in one run of the scatter loop.
+  for (int r0 = 0; r0 < rows;) {
+    const int end = r0 < upper_rows_ ? upper_rows_ : rows;
+    const int r1 = std::min(r0 + block_rows_, end);
+    const bool kept = keep_change_image_ || r0 < upper_rows_;
+    std::uint8_t* block =
+        difference_.data() + static_cast<std::size_t>(kept ? r0 : upper_rows_) * width;
+    for (int r = r0; r < r1; ++r) {
+      std::uint8_t* d = block + static_cast<std::size_t>(r - r0) * width;
+      kernels_->difference(current + r * stride, previous_.data() + r * width, d, width);
+      if (sample_step_ > 0 && r % sample_step_ == 0) {
+        std::uint8_t* out = sampled_difference_.data() +
+                            static_cast<std::size_t>(r / sample_step_) * sampled_width_;
+        for (int c = 0; c < sampled_width_; ++c) {
+          out[c] = d[static_cast<std::ptrdiff_t>(c) * sample_step_];
+        }
       }
     }
-    if (r < upper_rows_) {
-      binHistogramRow(d, width_, bin_offsets_.data(), bin_histograms_.data());
-    } else if (full_region) {
-      histogramRow(d, width_, sub);
+    if (r0 < upper_rows_ || full_region) {
+      histogramInto(block, static_cast<std::size_t>(r1 - r0) * width, sub);
     }
+    r0 = r1;
   }
   // Rows beyond the region are never read, so their previous-frame copy is not kept.
-  for (std::size_t v = 0; v < 256; ++v) {
-    histogram_[v] = sub[0][v] + sub[1][v] + sub[2][v] + sub[3][v];
-  }
-  for (int j = 0; j < bins_; ++j) {
-    const std::uint32_t* h = bin_histograms_.data() + static_cast<std::size_t>(j) * 256U;
-    for (std::size_t v = 0; v < 256; ++v) {
-      histogram_[v] += h[v];
-    }
-  }
   std::uint64_t total = 0;
-  for (const auto count : histogram_) {
-    total += count;
+  for (std::size_t v = 0; v < 256; ++v) {
+    histogram_[v] = sub[0][v] + sub[1][v] + sub[2][v] + sub[3][v] + sub[4][v] + sub[5][v] +
+                    sub[6][v] + sub[7][v];
+    total += histogram_[v];
   }
 
   // Eq. 5. An all-zero difference has no "change" class: B = 0 (Otsu is not run).
@@ -230,13 +197,21 @@ bool DivsStream::push(const ImageView& frame) {
   last_threshold_ = empty ? std::uint8_t{0} : threshold;
   last_difference_empty_ = empty;
 
-  // Per-bin counts of B = [D > T]: the bin histograms' mass above T.
+  // Per-bin counts of B = [D > T]: per column over the upper rows (one vector pass over the
+  // cache-resident D), then each bin's columns summed. Nothing is above T = 255.
+  std::fill(column_counts_.begin(), column_counts_.end(), std::uint16_t{0});
+  if (!empty) {
+    for (int r = 0; r < upper_rows_; ++r) {
+      kernels_->count_above(difference_.data() + static_cast<std::size_t>(r) * width, width,
+                            threshold, column_counts_.data());
+    }
+  }
   std::uint32_t* slot = ring_.data() + static_cast<std::size_t>(ring_head_) * bins_;
   for (int j = 0; j < bins_; ++j) {
-    const std::uint32_t* h = bin_histograms_.data() + static_cast<std::size_t>(j) * 256U;
     std::uint32_t count = 0;
-    for (int v = threshold + 1; v < 256; ++v) {
-      count += h[v];
+    for (int c = bin_begin_[static_cast<std::size_t>(j)];
+         c < bin_begin_[static_cast<std::size_t>(j) + 1]; ++c) {
+      count += column_counts_[static_cast<std::size_t>(c)];
     }
     totals_[static_cast<std::size_t>(j)] += count - slot[j];  // the oldest image leaves
     slot[j] = count;

@@ -96,6 +96,11 @@ std::optional<std::string> validateForImage(const DivsParams& params, int width,
            std::to_string(params.downscale) +
            " leaves fewer than 2 rows (the change vector uses the upper half)";
   }
+  if (scaled_height > kMaxImageRows) {
+    return "image height " + std::to_string(height) + " with downscale " +
+           std::to_string(params.downscale) + " leaves more than " + std::to_string(kMaxImageRows) +
+           " rows";
+  }
   if (scaled_width < params.bins) {
     return "image width " + std::to_string(width) + " with downscale " +
            std::to_string(params.downscale) + " leaves " + std::to_string(scaled_width) +

@@ -10,9 +10,12 @@ add_executable(test_core
   test_drift_estimator.cpp
   test_ground.cpp
   test_column_remap.cpp
-  test_drift_filter.cpp)
+  test_drift_filter.cpp
+  test_difference_kernels.cpp)
 target_link_libraries(test_core PRIVATE divsnav_core divsnav_eval divsnav_warnings opencv_core opencv_imgproc
                       GTest::gtest_main)
+# The SIMD kernels' internal header (tested at every level the CPU has).
+target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/src/core)
 gtest_discover_tests(test_core PROPERTIES LABELS core DISCOVERY_TIMEOUT 60)
 
 # Its own executable: it links the counting operator new (tests/support).

@@ -141,7 +141,9 @@ struct StreamCase {
   bool corridor;
 };
 
-class DivsStreamMatchesFromScratch : public testing::TestWithParam<StreamCase> {};
+// Every case at every SIMD level: the levels must agree with the oracle bit for bit.
+class DivsStreamMatchesFromScratch
+    : public testing::TestWithParam<std::tuple<StreamCase, SimdLevel>> {};
 
 cv::Mat boxDownscale(const cv::Mat& in, int f) {
   cv::Mat out(in.rows / f, in.cols / f, CV_8UC1);
@@ -160,8 +162,12 @@ cv::Mat boxDownscale(const cv::Mat& in, int f) {
 }
 
 TEST_P(DivsStreamMatchesFromScratch, BitForBitOverALongStream) {
-  // GIVEN a long stream of frames (random, or a corridor walked with noise)
-  const StreamCase c = GetParam();
+  // GIVEN a long stream of frames (random, or a corridor walked with noise), at one SIMD level
+  const StreamCase c = std::get<0>(GetParam());
+  const SimdLevel level = std::get<1>(GetParam());
+  if (!simdLevelSupported(level)) {
+    GTEST_SKIP() << "this CPU has no " << toString(level);
+  }
   DivsParams p;
   p.window_frames = c.w;
   p.bins = c.d;
@@ -170,6 +176,7 @@ TEST_P(DivsStreamMatchesFromScratch, BitForBitOverALongStream) {
   p.downscale = c.downscale;
   DivsStream stream;
   ASSERT_FALSE(stream.configure(p, c.width, c.height, /*keep_change_image=*/true).has_value());
+  ASSERT_TRUE(stream.setSimdLevel(level));
   std::mt19937 rng(static_cast<std::uint32_t>(c.width * 31 + c.w));
   const eval::CorridorScene scene(11);
   std::deque<cv::Mat> history;  // processed (downscaled) frames, the oracle's input
@@ -214,31 +221,72 @@ TEST_P(DivsStreamMatchesFromScratch, BitForBitOverALongStream) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Cases, DivsStreamMatchesFromScratch,
-                         testing::Values(StreamCase{160, 120, 25, 50, OtsuRegion::kFull, 1, false},
-                                         StreamCase{160, 120, 25, 50, OtsuRegion::kUpper, 1, false},
-                                         StreamCase{173, 97, 7, 13, OtsuRegion::kFull, 1, false},
-                                         StreamCase{320, 240, 25, 50, OtsuRegion::kFull, 1, true},
-                                         StreamCase{320, 240, 25, 50, OtsuRegion::kUpper, 1, true},
-                                         StreamCase{321, 243, 10, 50, OtsuRegion::kFull, 2, true},
-                                         StreamCase{64, 9, 1, 64, OtsuRegion::kFull, 1, false}));
+INSTANTIATE_TEST_SUITE_P(
+    Cases, DivsStreamMatchesFromScratch,
+    testing::Combine(testing::Values(StreamCase{160, 120, 25, 50, OtsuRegion::kFull, 1, false},
+                                     StreamCase{160, 120, 25, 50, OtsuRegion::kUpper, 1, false},
+                                     StreamCase{173, 97, 7, 13, OtsuRegion::kFull, 1, false},
+                                     StreamCase{320, 240, 25, 50, OtsuRegion::kFull, 1, true},
+                                     StreamCase{320, 240, 25, 50, OtsuRegion::kUpper, 1, true},
+                                     StreamCase{321, 243, 10, 50, OtsuRegion::kFull, 2, true},
+                                     StreamCase{64, 9, 1, 64, OtsuRegion::kFull, 1, false}),
+                     testing::Values(SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512)),
+    [](const testing::TestParamInfo<std::tuple<StreamCase, SimdLevel>>& param_info) {
+      return std::to_string(param_info.index) + "_" + toString(std::get<1>(param_info.param));
+    });
 
 TEST(DivsStream, ChangeVectorWithoutChangeImageIsTheSame) {
-  // GIVEN two streams, one keeping the change image and one not
-  DivsParams p;
-  DivsStream lean;
-  DivsStream full;
-  ASSERT_FALSE(lean.configure(p, 200, 100, false).has_value());
-  ASSERT_FALSE(full.configure(p, 200, 100, true).has_value());
-  EXPECT_TRUE(lean.changeCounts().empty());
-  std::mt19937 rng(5);
-  for (int k = 0; k < 60; ++k) {
-    const cv::Mat frame = eval::randomImage(rng, 200, 100);
-    lean.push(viewOf(frame));
-    full.push(viewOf(frame));
-    // THEN their change vectors agree at every frame
-    ASSERT_EQ(vectorOf(lean), vectorOf(full)) << k;
+  // GIVEN a stream keeping the change image (portable kernels; the from-scratch tests check it)
+  // and, at every SIMD level this CPU has, one that does not, on frames of several blocks of
+  // rows (the lean stream histograms blocks of rows and keeps only the upper half's D), in
+  // both Otsu regions
+  for (const OtsuRegion region : {OtsuRegion::kFull, OtsuRegion::kUpper}) {
+    for (const SimdLevel level : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+      if (!simdLevelSupported(level)) {
+        continue;
+      }
+      DivsParams p;
+      p.otsu_region = region;
+      DivsStream lean;
+      DivsStream full;
+      ASSERT_FALSE(lean.configure(p, 200, 101, false).has_value());
+      ASSERT_FALSE(full.configure(p, 200, 101, true).has_value());
+      ASSERT_TRUE(lean.setSimdLevel(level));
+      ASSERT_TRUE(full.setSimdLevel(SimdLevel::kPortable));
+      EXPECT_TRUE(lean.changeCounts().empty());
+      std::mt19937 rng(5);
+      for (int k = 0; k < 60; ++k) {
+        const cv::Mat frame = eval::randomImage(rng, 200, 101);
+        lean.push(viewOf(frame));
+        full.push(viewOf(frame));
+        // THEN their thresholds, histograms and change vectors agree at every frame
+        ASSERT_EQ(lean.lastThreshold(), full.lastThreshold()) << toString(level) << " " << k;
+        ASSERT_EQ(lean.lastHistogram(), full.lastHistogram()) << toString(level) << " " << k;
+        ASSERT_EQ(vectorOf(lean), vectorOf(full)) << toString(level) << " " << k;
+      }
+    }
   }
+}
+
+TEST(DivsStream, SimdLevelsTheCpuLacksAreRefused) {
+  DivsStream stream;
+  ASSERT_FALSE(stream.configure(DivsParams{}, 64, 8).has_value());
+  EXPECT_EQ(stream.simdLevel(), defaultSimdLevel());
+  EXPECT_TRUE(stream.setSimdLevel(SimdLevel::kPortable));
+  EXPECT_EQ(stream.simdLevel(), SimdLevel::kPortable);
+  for (const SimdLevel level : {SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+    // THEN a level is taken exactly when the CPU has it, and a refused one changes nothing
+    EXPECT_EQ(stream.setSimdLevel(level), simdLevelSupported(level)) << toString(level);
+    if (!simdLevelSupported(level)) {
+      EXPECT_NE(stream.simdLevel(), level);
+    }
+  }
+#if !defined(__x86_64__)
+  EXPECT_FALSE(simdLevelSupported(SimdLevel::kAvx2));
+#endif
+  EXPECT_EQ(simdLevelFromString("avx2"), SimdLevel::kAvx2);
+  EXPECT_EQ(simdLevelFromString("portable"), SimdLevel::kPortable);
+  EXPECT_FALSE(simdLevelFromString("sse9").has_value());
 }
 
 struct SampledCase {

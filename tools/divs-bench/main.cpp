@@ -2,7 +2,8 @@
 // against the published implementation's way (DESIGN.md §5). Google Benchmark; run with
 // --benchmark_format=json for machines (--benchmark_filter=REGEX picks benchmarks,
 // --benchmark_repetitions=N repeats them). After the runs the ratios the targets name are
-// printed on stderr: Update ≤ 1.5 × Floor (both sizes), every replay step ≤ 1.2 × Update.
+// printed on stderr: Update ≤ 1.2 × Floor (both sizes; Floor is the fastest of the floor forms
+// measured in the run), every replay step ≤ 1.44 × Floor and ≤ 1.2 × Update.
 //
 // The replay steps, per control mode (ReplayStepOpenLoop, ReplayStepPaper, ReplayStepContinuous
 // and ReplayStepVisual, the last continuous mode with visual correspondence), time what the
@@ -35,6 +36,7 @@
 #include <string>
 #include <vector>
 
+#include "camera_frames.h"
 #include "divsnav/core/divs_stream.h"
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/ground_lateral_estimator.h"
@@ -44,76 +46,25 @@
 #include "divsnav/nav/replay_controller.h"
 #include "divsnav/nav/route.h"
 #include "divsnav/nav/teach_recorder.h"
+#include "floor_pass.h"
 
 namespace {
 
 using divsnav::core::ImageView;
 
-// A pool of distinct frames: a textured scene walked sideways with noise, repeated in
-// distinct buffers until the pool is twice the last-level cache.
-class FramePool {
- public:
-  FramePool(int width, int height) : width_(width), height_(height) {
-    long cache = sysconf(_SC_LEVEL3_CACHE_SIZE);
-    if (cache <= 0) {
-      cache = 64L << 20;
-    }
-    const auto frame_bytes = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-    const std::size_t pool_bytes =
-        std::clamp<std::size_t>(2 * static_cast<std::size_t>(cache), 256U << 20, 2048U << 20);
-    count_ = std::max<std::size_t>(64, pool_bytes / frame_bytes);
-    data_.reset(new std::uint8_t[count_ * frame_bytes]);
+using divsnav::bench::CameraFrames;
 
-    // 64 distinct walk frames: blocks of many sizes drifting across the view, plus noise.
-    std::mt19937 rng(42);
-    cv::Mat texture(height, width * 2, CV_8UC1);
-    for (int y = 0; y < texture.rows; ++y) {
-      for (int x = 0; x < texture.cols; ++x) {
-        const int bx = x / (6 + (y / 40) % 12);
-        const int by = y / (5 + (x / 60) % 9);
-        std::uint32_t h = static_cast<std::uint32_t>(bx * 7919 + by * 104729);
-        h ^= h >> 15;
-        h *= 0x2c1b3c6dU;
-        h ^= h >> 12;
-        texture.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(40 + h % 160);
-      }
-    }
-    std::vector<cv::Mat> walk;
-    for (int k = 0; k < 64; ++k) {
-      cv::Mat frame = texture(cv::Rect(3 * k, 0, width, height)).clone();
-      cv::Mat noise(height, width, CV_8UC1);
-      cv::randu(noise, 0, 4);
-      frame += noise;
-      walk.push_back(frame);
-    }
-    for (std::size_t i = 0; i < count_; ++i) {
-      std::memcpy(frame(i), walk[i % walk.size()].data, frame_bytes);
-    }
-  }
-
-  [[nodiscard]] std::size_t size() const { return count_; }
-  [[nodiscard]] std::uint8_t* frame(std::size_t i) const {
-    return data_.get() + (i % count_) * static_cast<std::size_t>(width_) * height_;
-  }
-  [[nodiscard]] ImageView view(std::size_t i) const { return {frame(i), width_, height_, width_}; }
-  [[nodiscard]] cv::Mat mat(std::size_t i) const {
-    return cv::Mat(height_, width_, CV_8UC1, frame(i));
-  }
-
- private:
-  int width_;
-  int height_;
-  std::size_t count_ = 0;
-  std::unique_ptr<std::uint8_t[]> data_;
-};
-
-const FramePool& pool(int width, int height) {
-  static std::map<std::pair<int, int>, std::unique_ptr<FramePool>> pools;
+const CameraFrames& pool(int width, int height) {
+  static std::map<std::pair<int, int>, std::unique_ptr<CameraFrames>> pools;
   auto& slot = pools[{width, height}];
   if (!slot) {
-    slot = std::make_unique<FramePool>(width, height);
+    slot = std::make_unique<CameraFrames>(width, height);
   }
   return *slot;
+}
+
+cv::Mat matOf(const CameraFrames& frames, std::size_t i) {
+  return cv::Mat(frames.height(), frames.width(), CV_8UC1, frames.frame(i));
 }
 
 void setFrameCounters(benchmark::State& state, int width, int height) {
@@ -125,47 +76,71 @@ void setFrameCounters(benchmark::State& state, int width, int height) {
       1e-6 * static_cast<double>(state.iterations()) * width * height, benchmark::Counter::kIsRate);
 }
 
-// Floor: one fused pass of |a − b| into a 256-bin histogram, where a is a new frame from
-// memory and b the previous one: exact full-image Otsu must at least read every pixel pair and
-// histogram its difference. Written in its fastest form — per row, a vectorised |a − b| into an
-// L1-resident row, then four interleaved sub-histograms (consecutive equal levels would
-// otherwise serialise on one counter) — and measured in that form, so the ratio is honest.
-void floorPass(benchmark::State& state, int width, int height) {
-  const FramePool& frames = pool(width, height);
+// Floor<Form>: one pass of |a − b| into a 256-bin histogram, where a is a new frame from memory
+// and b the previous one: exact full-image Otsu must at least read every pixel pair and
+// histogram its difference. Each form (floor_pass.cpp) is written as fast as it goes; the
+// ratios are taken to the fastest of them in the same run, so that no ratio is flattered.
+void floorPass(benchmark::State& state, int width, int height, divsnav::bench::FloorForm form) {
+  const CameraFrames& frames = pool(width, height);
+  const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   std::size_t i = 1;
-  std::vector<std::uint8_t> row(static_cast<std::size_t>(width));
+  std::uint64_t level_sum = 0;
+  std::uint64_t small = 0;
+  std::uint64_t counted = 0;
   for (auto _ : state) {
-    const std::uint8_t* a = frames.frame(i);
-    const std::uint8_t* b = frames.frame(i - 1);
-    alignas(64) std::uint32_t sub[4][256] = {};
-    for (int y = 0; y < height; ++y) {
-      const std::uint8_t* ra = a + static_cast<std::ptrdiff_t>(y) * width;
-      const std::uint8_t* rb = b + static_cast<std::ptrdiff_t>(y) * width;
-      std::uint8_t* d = row.data();
-      for (int x = 0; x < width; ++x) {
-        d[x] = static_cast<std::uint8_t>(ra[x] > rb[x] ? ra[x] - rb[x] : rb[x] - ra[x]);
-      }
-      int x = 0;
-      for (; x + 4 <= width; x += 4) {
-        ++sub[0][d[x]];
-        ++sub[1][d[x + 1]];
-        ++sub[2][d[x + 2]];
-        ++sub[3][d[x + 3]];
-      }
-      for (; x < width; ++x) {
-        ++sub[0][d[x]];
-      }
-    }
-    benchmark::DoNotOptimize(sub);
+    alignas(64) std::uint32_t histogram[256] = {};
+    form(frames.frame(i), frames.frame(i - 1), pixels, histogram);
+    benchmark::DoNotOptimize(histogram);
     benchmark::ClobberMemory();
+    if (counted < 64 * pixels) {  // what the frames' |a − b| is like (outside the timing)
+      state.PauseTiming();
+      for (int v = 0; v < 256; ++v) {
+        level_sum += static_cast<std::uint64_t>(v) * histogram[v];
+        small += v <= 4 ? histogram[v] : 0;
+        counted += histogram[v];
+      }
+      state.ResumeTiming();
+    }
     i = i + 1 == frames.size() ? 1 : i + 1;
   }
   setFrameCounters(state, width, height);
+  if (counted > 0) {
+    state.counters["mean_abs_diff"] = static_cast<double>(level_sum) / static_cast<double>(counted);
+    state.counters["share_le_4"] = static_cast<double>(small) / static_cast<double>(counted);
+  }
+}
+
+// Every floor form must give the plain loop's histogram, or it is not a form of the floor.
+bool floorFormsAgree(int width, int height) {
+  const CameraFrames& frames = pool(width, height);
+  const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  std::size_t count = 0;
+  const divsnav::bench::FloorFormInfo* forms = divsnav::bench::floorForms(count);
+  for (std::size_t k = 1; k < 4; ++k) {
+    const std::uint8_t* a = frames.frame(k);
+    const std::uint8_t* b = frames.frame(k - 1);
+    std::uint32_t expected[256] = {};
+    for (std::size_t p = 0; p < pixels; ++p) {
+      ++expected[a[p] > b[p] ? a[p] - b[p] : b[p] - a[p]];
+    }
+    for (std::size_t f = 0; f < count; ++f) {
+      if (forms[f].form == nullptr) {
+        continue;
+      }
+      std::uint32_t histogram[256] = {};
+      forms[f].form(a, b, pixels, histogram);
+      if (std::memcmp(histogram, expected, sizeof(expected)) != 0) {
+        std::fprintf(stderr, "divs-bench: floor form %s gives another histogram\n", forms[f].name);
+        return false;
+      }
+    }
+  }
+  return true;
 }
 
 // Update: DivsStream::push — difference, Otsu, binary image, change-vector ring update.
 void update(benchmark::State& state, int width, int height) {
-  const FramePool& frames = pool(width, height);
+  const CameraFrames& frames = pool(width, height);
   divsnav::core::DivsStream stream;
   if (auto error = stream.configure(divsnav::core::DivsParams{}, width, height)) {
     state.SkipWithError(error->c_str());
@@ -187,7 +162,7 @@ void update(benchmark::State& state, int width, int height) {
 // With the floor (ReplayStepWithFloor) also the ground profile's update and its comparison with
 // the teach's ground vector, as continuous mode runs them (core::GroundProfile, beyond the paper).
 void replayStep(benchmark::State& state, int width, int height, bool with_floor) {
-  const FramePool& frames = pool(width, height);
+  const CameraFrames& frames = pool(width, height);
   const divsnav::core::DivsParams params;
   const divsnav::core::GroundParams ground_params;
   divsnav::core::DriftEstimator estimator;
@@ -278,7 +253,7 @@ const divsnav::nav::Route& taughtRoute(int width, int height) {
   auto& slot = routes[{width, height}];
   if (!slot) {
     slot = std::make_unique<divsnav::nav::Route>();
-    const FramePool& frames = pool(width, height);
+    const CameraFrames& frames = pool(width, height);
     divsnav::nav::TeachRecorder recorder;
     if (auto error = recorder.configure(divsnav::core::DivsParams{}, divsnav::nav::NavParams{},
                                         width, height, frames.size())) {
@@ -306,7 +281,7 @@ enum class ReplayMode { kOpenLoop, kPaper, kContinuous, kVisual };
 // new replay starts (w blind frames per lap of thousands). Counters: the fraction of frames
 // that gave an estimate and a floor comparison.
 void replayMode(benchmark::State& state, int width, int height, ReplayMode mode) {
-  const FramePool& frames = pool(width, height);
+  const CameraFrames& frames = pool(width, height);
   const divsnav::nav::Route& route = taughtRoute(width, height);
   divsnav::core::DivsParams divs;
   divsnav::nav::NavParams nav;
@@ -404,7 +379,7 @@ void replayCommand(benchmark::State& state, int width, int height) {
 // w + 1 frames are recomputed, each Otsu-thresholded, averaged into the change image, and the
 // change vector summed from it (OpenCV, as Cight does it).
 void fromScratch(benchmark::State& state, int width, int height) {
-  const FramePool& frames = pool(width, height);
+  const CameraFrames& frames = pool(width, height);
   const divsnav::core::DivsParams params;
   const int w = params.window_frames;
   const int d = params.bins;
@@ -417,7 +392,7 @@ void fromScratch(benchmark::State& state, int width, int height) {
     change.setTo(0);
     for (int l = 0; l < w; ++l) {
       const std::size_t k = i - static_cast<std::size_t>(w) + static_cast<std::size_t>(l);
-      cv::absdiff(frames.mat(k - 1), frames.mat(k), difference);
+      cv::absdiff(matOf(frames, k - 1), matOf(frames, k), difference);
       cv::threshold(difference, binary, 0, 1, cv::THRESH_BINARY | cv::THRESH_OTSU);
       cv::accumulate(binary, change);
     }
@@ -436,7 +411,7 @@ void fromScratch(benchmark::State& state, int width, int height) {
 // OpenCvRunningSum: a plain OpenCV running sum — one difference, Otsu, add the new binary image
 // and subtract the one leaving the window (kept in a ring), then the change vector.
 void openCvRunningSum(benchmark::State& state, int width, int height) {
-  const FramePool& frames = pool(width, height);
+  const CameraFrames& frames = pool(width, height);
   const divsnav::core::DivsParams params;
   const int w = params.window_frames;
   const int d = params.bins;
@@ -450,7 +425,7 @@ void openCvRunningSum(benchmark::State& state, int width, int height) {
   std::size_t i = 1;
   std::size_t head = 0;
   for (auto _ : state) {
-    cv::absdiff(frames.mat(i - 1), frames.mat(i), difference);
+    cv::absdiff(matOf(frames, i - 1), matOf(frames, i), difference);
     cv::subtract(sum, ring[head], sum, cv::noArray(), CV_16S);
     cv::threshold(difference, ring[head], 0, 1, cv::THRESH_BINARY | cv::THRESH_OTSU);
     cv::add(sum, ring[head], sum, cv::noArray(), CV_16S);
@@ -492,20 +467,45 @@ class RatioReporter : public benchmark::BenchmarkReporter {
   }
   void Finalize() override {
     inner_->Finalize();
-    ratio("Update/640x480", "Floor/640x480", 1.5);
-    ratio("Update/320x240", "Floor/320x240", 1.5);
-    ratio("ReplayStep/640x480", "Update/640x480", 1.2);
-    ratio("ReplayStepWithFloor/640x480", "Update/640x480", 1.2);
-    ratio("ReplayStepOpenLoop/640x480", "Update/640x480", 1.2);
-    ratio("ReplayStepPaper/640x480", "Update/640x480", 1.2);
-    ratio("ReplayStepContinuous/640x480", "Update/640x480", 1.2);
-    ratio("ReplayStepVisual/640x480", "Update/640x480", 1.2);
+    for (const char* tag : {"/640x480", "/320x240"}) {
+      const auto [form, t] = fastestFloor(tag);
+      if (t > 0) {
+        std::fprintf(stderr, "floor%s: fastest form %s, %.4f ms per frame\n", tag, form.c_str(),
+                     1e-6 * t);  // GetAdjustedRealTime() is in the runs' unit, ns
+      }
+    }
+    ratio("Update/640x480", "Floor/640x480", 1.2);
+    ratio("Update/320x240", "Floor/320x240", 1.2);
+    // Issue 14: every replay step within 1.2 × 1.2 = 1.44 × the floor; DESIGN.md §5: within
+    // 1.2 × the update.
+    for (const char* step :
+         {"ReplayStep/640x480", "ReplayStepWithFloor/640x480", "ReplayStepOpenLoop/640x480",
+          "ReplayStepPaper/640x480", "ReplayStepContinuous/640x480", "ReplayStepVisual/640x480"}) {
+      ratio(step, "Floor/640x480", 1.44);
+      ratio(step, "Update/640x480", 1.2);
+    }
     ratio("FromScratch/640x480", "Update/640x480", 0.0);
     ratio("OpenCvRunningSum/640x480", "Update/640x480", 0.0);
+    ratio("FromScratch/640x480", "ReplayStepVisual/640x480", 0.0);
   }
 
  private:
+  // The fastest floor form measured at \a tag ("/640x480"): its name and seconds per frame.
+  std::pair<std::string, double> fastestFloor(const std::string& tag) const {
+    std::pair<std::string, double> best{"", -1.0};
+    for (const auto& [name, t] : seconds_) {
+      const std::size_t at = name.find(tag);
+      if (name.rfind("Floor", 0) == 0 && at != std::string::npos &&
+          (best.second < 0 || t < best.second)) {
+        best = {name.substr(5, at - 5), t};
+      }
+    }
+    return best;
+  }
   double find(const std::string& prefix) const {
+    if (prefix.rfind("Floor/", 0) == 0) {
+      return fastestFloor(prefix.substr(5)).second;
+    }
     for (const auto& [name, t] : seconds_) {
       if (name.rfind(prefix, 0) == 0) {
         return t;
@@ -563,7 +563,18 @@ int main(int argc, char** argv) {
       full += tag;
       benchmark::RegisterBenchmark(full.c_str(), function, s.width, s.height, args...);
     };
-    add("Floor", floorPass);
+    if (!floorFormsAgree(s.width, s.height)) {
+      return 1;
+    }
+    std::size_t forms = 0;
+    const divsnav::bench::FloorFormInfo* form = divsnav::bench::floorForms(forms);
+    for (std::size_t f = 0; f < forms; ++f) {
+      if (form[f].form != nullptr) {
+        std::string name = "Floor";
+        name += form[f].name;
+        add(name.c_str(), floorPass, form[f].form);
+      }
+    }
     add("Update", update);
     add("ReplayStep", replayStep, false);
     add("ReplayStepWithFloor", replayStep, true);

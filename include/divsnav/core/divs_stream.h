@@ -9,8 +9,11 @@
 #include "divsnav/core/image_view.h"
 #include "divsnav/core/otsu.h"
 #include "divsnav/core/params.h"
+#include "divsnav/core/simd_level.h"
 
 namespace divsnav::core {
+
+struct DifferenceKernels;  // src/core/difference_kernels.h
 
 /// \brief One value of a change vector: a sum of change-image pixels over a column bin.
 using ChangeValue = float;
@@ -33,9 +36,11 @@ enum class BinnedRows {
 ///
 /// Per-frame cost does not depend on w: the stream keeps each binary image's per-bin counts in
 /// a ring and a running total, so v_j = total_j / w exactly equals the from-scratch mean.
-/// One pass over the frame suffices: the upper half is histogrammed per bin, so Otsu's
-/// histogram is the sum of the bins' (plus the lower half's) and a bin's count of B is its
-/// histogram's mass above T — no second look at D.
+/// One pass over the frame: D of each row is computed (with the copy of I_k into the
+/// previous-frame buffer) and histogrammed at once — the floor's work, one increment per pixel.
+/// The upper half's D stays in a cache-resident buffer; once T is known, one vector pass over
+/// it counts B per column, and a bin's count is the sum of its columns'. The per-pixel kernels
+/// run at a SimdLevel chosen at run time (every level gives the same results).
 /// The full change image C (eq. 6) is kept only when configure() is asked to (for logs).
 ///
 /// State machine: unconfigured → (configure) → empty → (push) → filling (fewer than w binary
@@ -74,6 +79,12 @@ class DivsStream {
 
   /// \brief Declares a time zero: every earlier frame is forgotten.
   void reset();
+
+  /// \brief Runs the per-pixel kernels at \a level from now on (defaultSimdLevel() until
+  /// called). Results never depend on the level. Real-time safe.
+  /// \return false, and no change, when this CPU cannot run \a level.
+  bool setSimdLevel(SimdLevel level);
+  [[nodiscard]] SimdLevel simdLevel() const { return simd_level_; }
 
   /// \brief True once w binary images have accumulated since the last time zero.
   [[nodiscard]] bool ready() const { return binary_count_ >= window_frames_; }
@@ -137,17 +148,21 @@ class DivsStream {
   bool last_difference_empty_ = false;
   Histogram256 histogram_{};
 
-  std::vector<std::uint8_t> previous_;         // previous frame, width × height
-  std::vector<std::uint8_t> scaled_;           // downscaled current frame (downscale > 1)
-  std::vector<std::uint8_t> difference_;       // D: one row, or the whole image (change image)
-  std::vector<std::uint32_t> bin_offsets_;     // per column: its bin's offset in bin_histograms_
-  std::vector<std::uint32_t> bin_histograms_;  // d × 256 histograms of D over each upper bin
-  std::vector<std::uint32_t> ring_;            // w × d per-bin counts of each binary image
-  std::vector<std::uint32_t> totals_;          // d running totals over the ring
-  std::vector<ChangeValue> change_vector_;     // d values, totals / w
-  std::vector<std::uint8_t> binary_ring_;      // w × width × height, only with the change image
-  std::vector<std::uint8_t> change_counts_;    // width × height, only with the change image
-  int sample_step_ = 0;                        // sampled change image: 0 off
+  std::vector<std::uint8_t> previous_;  // previous frame, width × height
+  std::vector<std::uint8_t> scaled_;    // downscaled current frame (downscale > 1)
+  int block_rows_ = 1;                  // rows per block of the one pass
+  // D: the upper rows plus one block for the others, or the whole image (change image)
+  std::vector<std::uint8_t> difference_;
+  std::vector<std::uint16_t> column_counts_;  // per column: Σ B over the upper rows
+  std::vector<int> bin_begin_;                // d + 1 column boundaries of the bins
+  SimdLevel simd_level_ = defaultSimdLevel();
+  const DifferenceKernels* kernels_ = nullptr;
+  std::vector<std::uint32_t> ring_;          // w × d per-bin counts of each binary image
+  std::vector<std::uint32_t> totals_;        // d running totals over the ring
+  std::vector<ChangeValue> change_vector_;   // d values, totals / w
+  std::vector<std::uint8_t> binary_ring_;    // w × width × height, only with the change image
+  std::vector<std::uint8_t> change_counts_;  // width × height, only with the change image
+  int sample_step_ = 0;                      // sampled change image: 0 off
   int sampled_width_ = 0;
   int sampled_height_ = 0;
   std::vector<std::uint8_t> sampled_difference_;  // D at the sampled pixels

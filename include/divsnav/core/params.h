@@ -100,6 +100,10 @@ void forEachParam(Params& params, Visitor&& visit) {
 /// \return std::nullopt when valid, otherwise one sentence naming the parameter and the rule.
 [[nodiscard]] std::optional<std::string> validate(const DivsParams& params);
 
+/// \brief Most image rows (after downscale) a DivsStream takes: its per-column counts of B are
+/// 16-bit. V4L2 frames are at most 16 384 rows.
+inline constexpr int kMaxImageRows = 65535;
+
 /// \brief Checks that \a params can run on frames of \a width × \a height pixels.
 /// \return std::nullopt when they can, otherwise one sentence saying why not.
 [[nodiscard]] std::optional<std::string> validateForImage(const DivsParams& params, int width,

@@ -1,0 +1,30 @@
+#pragma once
+
+#include <optional>
+#include <string_view>
+
+namespace divsnav::core {
+
+/// \brief The vector instruction set the per-pixel kernels (difference, change counts) are
+/// compiled for. Every level computes exactly the same results; only the speed differs.
+enum class SimdLevel {
+  kPortable,  ///< plain loops the compiler vectorises for the build's baseline (SSE2, NEON)
+  kAvx2,      ///< x86-64 AVX2
+  kAvx512,    ///< x86-64 AVX-512F + AVX-512BW
+};
+
+/// \brief Lower-case name: "portable", "avx2", "avx512".
+const char* toString(SimdLevel level);
+/// \brief The level named \a name (toString()'s names); std::nullopt for any other name.
+std::optional<SimdLevel> simdLevelFromString(std::string_view name);
+
+/// \brief True when this CPU (and this build's architecture) can run \a level. kPortable
+/// always can. Real-time safe once called once (the CPU is probed on the first call).
+bool simdLevelSupported(SimdLevel level);
+
+/// \brief The level every DivsStream starts with: kAvx2 where the CPU has it, else kPortable.
+/// kAvx512 is used only when asked for (DivsStream::setSimdLevel()): on AMD Zen 4 it is no
+/// faster than AVX2 (divs-bench's UpdateAvx512), the scatter into histograms being scalar.
+SimdLevel defaultSimdLevel();
+
+}  // namespace divsnav::core

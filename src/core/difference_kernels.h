@@ -1,0 +1,48 @@
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "divsnav/core/simd_level.h"
+
+namespace divsnav::core {
+
+/// \brief The per-pixel kernels of DivsStream, one set per SimdLevel (internal).
+struct DifferenceKernels {
+  /// d[i] = |current[i] − previous[i]|, then previous[i] = current[i], for i < n. The three
+  /// ranges may not overlap.
+  void (*difference)(const std::uint8_t* current, std::uint8_t* previous, std::uint8_t* d,
+                     std::size_t n);
+  /// counts[i] += (d[i] > threshold ? 1 : 0) for i < n. No overflow check: the caller adds at
+  /// most 65 535 rows.
+  void (*count_above)(const std::uint8_t* d, std::size_t n, std::uint8_t threshold,
+                      std::uint16_t* counts);
+};
+
+/// \brief The kernels of \a level, which must be supported (simdLevelSupported()).
+const DifferenceKernels& differenceKernels(SimdLevel level);
+
+/// \brief Adds the n levels of \a d to eight interleaved sub-histograms (byte k of every
+/// 8-byte word to sub[k]): the floor's fastest form (tools/divs-bench), read one word at a time
+/// so that each pixel costs one counter increment and no load of its own. Scalar at every
+/// level: a byte scatter gains nothing from vector units.
+inline void histogramInto(const std::uint8_t* d, std::size_t n, std::uint32_t (*sub)[256]) {
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t word;
+    __builtin_memcpy(&word, d + i, 8);
+    ++sub[0][word & 0xFF];
+    ++sub[1][(word >> 8) & 0xFF];
+    ++sub[2][(word >> 16) & 0xFF];
+    ++sub[3][(word >> 24) & 0xFF];
+    ++sub[4][(word >> 32) & 0xFF];
+    ++sub[5][(word >> 40) & 0xFF];
+    ++sub[6][(word >> 48) & 0xFF];
+    ++sub[7][word >> 56];
+  }
+  for (; i < n; ++i) {
+    ++sub[i & 7][d[i]];
+  }
+}
+
+}  // namespace divsnav::core
