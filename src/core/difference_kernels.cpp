@@ -6,6 +6,10 @@
 // level's result is the same by construction (and tested: tests/core/test_divs_stream.cpp).
 #include "difference_kernels.h"
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <string_view>
 
 namespace divsnav::core {
@@ -30,6 +34,57 @@ namespace {
   for (std::size_t i = 0; i < n; ++i) {
     counts[i] = static_cast<std::uint16_t>(counts[i] + (d[i] > threshold ? 1 : 0));
   }
+}
+
+[[gnu::always_inline]] inline std::uint32_t pairSumLoop(const std::uint8_t* above,
+                                                        const std::uint8_t* below, std::size_t n) {
+  std::uint32_t sum = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    sum += static_cast<std::uint32_t>(above[i]) + below[i];
+  }
+  return sum;
+}
+
+std::uint32_t pairSumPortable(const std::uint8_t* above, const std::uint8_t* below, std::size_t n,
+                              std::size_t /*readable*/) {
+  return pairSumLoop(above, below, n);
+}
+
+// The footprint loop around an inlined pair sum (\a PairSum: the level's).
+template <std::uint32_t (*PairSum)(const std::uint8_t*, const std::uint8_t*, std::size_t,
+                                   std::size_t)>
+[[gnu::always_inline]] inline void footprintMeansLoop(const FootprintCells& footprints,
+                                                      const std::uint8_t* frame,
+                                                      std::ptrdiff_t stride_bytes, int width,
+                                                      const float* reciprocal,
+                                                      std::uint8_t* outside, std::uint8_t* out) {
+  for (std::size_t i = 0; i < footprints.cells; ++i) {
+    const int row = footprints.row[i];
+    if (row < 0) {
+      outside[i] = 1;
+    }
+    if (outside[i] != 0) {
+      continue;
+    }
+    const int begin = footprints.begin[i];
+    const int end = footprints.end[i];
+    const std::uint8_t* below = frame + row * stride_bytes + begin;
+    const std::uint32_t sum =
+        PairSum(below - stride_bytes, below, static_cast<std::size_t>(end - begin),
+                static_cast<std::size_t>(width - begin));
+    // The mean as a multiplication: an integer division per cell would cost more than the
+    // rest of this pass.
+    const float mean =
+        static_cast<float>(sum) * reciprocal[2 * static_cast<std::ptrdiff_t>(end - begin)];
+    out[i] = static_cast<std::uint8_t>(mean + 0.5F < 255.0F ? mean + 0.5F : 255.0F);
+  }
+}
+
+void footprintMeansPortable(const FootprintCells& footprints, const std::uint8_t* frame,
+                            std::ptrdiff_t stride_bytes, int width, const float* reciprocal,
+                            std::uint8_t* outside, std::uint8_t* out) {
+  footprintMeansLoop<pairSumPortable>(footprints, frame, stride_bytes, width, reciprocal, outside,
+                                      out);
 }
 
 void differencePortable(const std::uint8_t* current, std::uint8_t* previous, std::uint8_t* d,
@@ -60,12 +115,65 @@ void countAbovePortable(const std::uint8_t* d, std::size_t n, std::uint8_t thres
                                                           std::uint16_t* counts) {
   countAboveLoop(d, n, threshold, counts);
 }
+
+// Intrinsics here: psadbw has no portable spelling, and GCC does not turn a byte-sum loop of
+// a few dozen pixels into it. The portable level keeps the plain loop.
+// NOLINTBEGIN(portability-simd-intrinsics)
+
+// 32 bytes of 0xFF then 32 of 0: loaded at 32 − n, the mask of the first n bytes of 32.
+alignas(64) constexpr std::uint8_t kPrefixMask[64] = {
+    0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,
+    0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
+
+// A footprint is a few to a few dozen pixels: byte sums by psadbw, 32 at a time, the last
+// partial 32 masked when that many bytes can be read (otherwise added one by one). Integer
+// sums: the same result as the loop, whatever the order.
+[[gnu::target("avx2")]] std::uint32_t pairSumAvx2(const std::uint8_t* above,
+                                                  const std::uint8_t* below, std::size_t n,
+                                                  std::size_t readable) {
+  const __m256i zero = _mm256_setzero_si256();
+  __m256i acc = zero;
+  std::size_t i = 0;
+  for (; i + 32 <= n; i += 32) {
+    const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(above + i));
+    const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(below + i));
+    acc += _mm256_sad_epu8(a, zero) + _mm256_sad_epu8(b, zero);  // 64-bit lanes
+  }
+  std::uint32_t tail = 0;
+  const std::size_t rest = n - i;
+  if (rest > 0 && readable - i >= 32) {
+    const __m256i mask =
+        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kPrefixMask + 32 - rest));
+    const __m256i a =
+        _mm256_and_si256(mask, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(above + i)));
+    const __m256i b =
+        _mm256_and_si256(mask, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(below + i)));
+    acc += _mm256_sad_epu8(a, zero) + _mm256_sad_epu8(b, zero);  // 64-bit lanes
+  } else if (rest > 0) {
+    tail = pairSumLoop(above + i, below + i, rest);
+  }
+  const __m128i half = _mm256_castsi256_si128(acc) + _mm256_extracti128_si256(acc, 1);
+  const __m128i total = half + _mm_unpackhi_epi64(half, half);
+  return static_cast<std::uint32_t>(_mm_cvtsi128_si64(total)) + tail;
+}
+
+[[gnu::target("avx2")]] void footprintMeansAvx2(const FootprintCells& footprints,
+                                                const std::uint8_t* frame,
+                                                std::ptrdiff_t stride_bytes, int width,
+                                                const float* reciprocal, std::uint8_t* outside,
+                                                std::uint8_t* out) {
+  footprintMeansLoop<pairSumAvx2>(footprints, frame, stride_bytes, width, reciprocal, outside, out);
+}
+// NOLINTEND(portability-simd-intrinsics)
 #endif
 
-constexpr DifferenceKernels kPortable{differencePortable, countAbovePortable};
+constexpr DifferenceKernels kPortable{differencePortable, countAbovePortable, pairSumPortable,
+                                      footprintMeansPortable};
 #if defined(__x86_64__)
-constexpr DifferenceKernels kAvx2{differenceAvx2, countAboveAvx2};
-constexpr DifferenceKernels kAvx512{differenceAvx512, countAboveAvx512};
+constexpr DifferenceKernels kAvx2{differenceAvx2, countAboveAvx2, pairSumAvx2, footprintMeansAvx2};
+// psadbw at 256 bits suffices for footprints of a few dozen pixels.
+constexpr DifferenceKernels kAvx512{differenceAvx512, countAboveAvx512, pairSumAvx2,
+                                    footprintMeansAvx2};
 #endif
 
 struct CpuLevels {

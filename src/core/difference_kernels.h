@@ -7,7 +7,16 @@
 
 namespace divsnav::core {
 
-/// \brief The per-pixel kernels of DivsStream, one set per SimdLevel (internal).
+/// \brief The ground grid's footprints (GroundProfile), one entry per cell.
+struct FootprintCells {
+  const int* row;    ///< lower image row of the two (−1: outside the frame)
+  const int* begin;  ///< first image column
+  const int* end;    ///< one past the last image column
+  std::size_t cells;
+};
+
+/// \brief The per-pixel kernels of DivsStream and GroundProfile, one set per SimdLevel
+/// (internal).
 struct DifferenceKernels {
   /// d[i] = |current[i] − previous[i]|, then previous[i] = current[i], for i < n. The three
   /// ranges may not overlap.
@@ -17,6 +26,18 @@ struct DifferenceKernels {
   /// most 65 535 rows.
   void (*count_above)(const std::uint8_t* d, std::size_t n, std::uint8_t threshold,
                       std::uint16_t* counts);
+  /// Σ_{i<n} (above[i] + below[i]): a ground-grid cell's footprint on two image rows. Reads
+  /// at most max(n, readable) bytes from each row; \a readable ≥ n is how many are there.
+  std::uint32_t (*pair_sum)(const std::uint8_t* above, const std::uint8_t* below, std::size_t n,
+                            std::size_t readable);
+  /// The ground grid's cells as the means of their footprints (GroundProfile::sampleGrid()):
+  /// for each cell i < cells, a footprint row[i] < 0 marks it outside (outside[i] = 1); a cell
+  /// outside since the time zero keeps out[i]; any other gets out[i] = min(255, mean + ½)
+  /// (float), mean = Σ of the two rows row[i] − 1, row[i] over columns begin[i] … end[i] − 1
+  /// times reciprocal[2·(end[i] − begin[i])].
+  void (*footprint_means)(const FootprintCells& footprints, const std::uint8_t* frame,
+                          std::ptrdiff_t stride_bytes, int width, const float* reciprocal,
+                          std::uint8_t* outside, std::uint8_t* out);
 };
 
 /// \brief The kernels of \a level, which must be supported (simdLevelSupported()).
@@ -29,7 +50,7 @@ const DifferenceKernels& differenceKernels(SimdLevel level);
 inline void histogramInto(const std::uint8_t* d, std::size_t n, std::uint32_t (*sub)[256]) {
   std::size_t i = 0;
   for (; i + 8 <= n; i += 8) {
-    std::uint64_t word;
+    std::uint64_t word = 0;
     __builtin_memcpy(&word, d + i, 8);
     ++sub[0][word & 0xFF];
     ++sub[1][(word >> 8) & 0xFF];

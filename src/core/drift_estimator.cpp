@@ -67,9 +67,9 @@ DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& pos
     // the distance to catch up instead of pulling its own window further ahead every step.
     const std::size_t last = std::min(route.size() - 1, std::max(first, expected + window));
     double best_peak = 0.0;
+    estimator_.setReplay(stream_.changeVector());  // one replay vector, many teach vectors
     for (std::size_t i = first; i <= last; ++i) {
-      estimator_.estimate(route.vector(i, teach_scratch_), stream_.changeVector(),
-                          candidate_vector_);
+      estimator_.estimateAgainstReplay(route.vector(i, teach_scratch_), candidate_vector_);
       const double peak = *std::max_element(candidate_vector_.begin(), candidate_vector_.end());
       if (i == first || peak > best_peak) {
         best_peak = peak;

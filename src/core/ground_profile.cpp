@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "difference_kernels.h"
 #include "divsnav/core/units.h"
 
 namespace divsnav::core {
@@ -13,6 +14,110 @@ namespace {
 // closer than this to the vertical (or past it) do not look at the floor ahead.
 constexpr double kMinDepression_rad = 1e-3;
 constexpr double kMaxDepression_rad = 0.5 * std::numbers::pi - 1e-3;
+
+// What step 1 of GroundProfile::sampleGrid() reads and writes (locals of plain types, so that
+// the stores cannot alias them and the loops vectorise).
+struct Projection {
+  const double* row_distance_m;
+  int grid_height;
+  int grid_width;
+  double cos_yaw, sin_yaw, cos_pitch, sin_pitch;
+  double h, a, cx, cy, half_width_m, focal_px;
+  int width_px, first_row, height_px;
+  double* edge_u;
+  double* edge_v;
+  double* edge_keep;
+  int* footprint_row;
+  int* footprint_begin;
+  int* footprint_end;
+};
+
+// Step 1, compiled once per SIMD level below (IEEE operations, no contraction: the same
+// footprints at every level).
+[[gnu::always_inline]] inline void projectFootprints(const Projection& p) {
+  const double cos_yaw = p.cos_yaw;
+  const double sin_yaw = p.sin_yaw;
+  const double cos_pitch = p.cos_pitch;
+  const double sin_pitch = p.sin_pitch;
+  const double h = p.h;
+  const double a = p.a;
+  const double cx = p.cx;
+  const double cy = p.cy;
+  const double half_width_m = p.half_width_m;
+  const double focal_px = p.focal_px;
+  const int grid_width = p.grid_width;
+  const double cell_m = 2.0 * half_width_m / grid_width;
+  const int edges = grid_width + 1;
+  double* __restrict edge_u = p.edge_u;
+  double* __restrict edge_v = p.edge_v;
+  double* __restrict edge_keep = p.edge_keep;
+  // 1. Each cell's footprint: two image rows (its centre's and the one above), across the
+  // image columns between its projected edges widened by half the cell on either side. The
+  // floor point of an edge is seen by the camera of a robot yawed left by yaw_rad about its
+  // turning centre (the camera a ahead of it), then pitched down.
+  for (int r = 0; r < p.grid_height; ++r) {
+    const double x = p.row_distance_m[r];
+    // 1a. The row's edges, projected: no branch and no dependency between edges, so the
+    // compiler vectorises it (a division per edge, 12 000 a frame).
+    for (int e = 0; e < edges; ++e) {
+      const double y = half_width_m - e * cell_m;
+      const double forward = x * cos_yaw + y * sin_yaw - a;
+      const double left = -x * sin_yaw + y * cos_yaw;
+      const double z = forward * cos_pitch + h * sin_pitch;
+      const double down = h * cos_pitch - forward * sin_pitch;
+      // Every operation done for every edge, the invalid ones' results multiplied away: a
+      // conditional floating-point operation would keep the loop scalar (and this file is
+      // built with -fno-trapping-math: see src/core/CMakeLists.txt).
+      const bool valid = z > 1e-6;
+      const double keep = valid ? 1.0 : 0.0;
+      const double inverse = focal_px / (valid ? z : 1.0);
+      edge_u[e] = cx - left * inverse * keep;
+      edge_v[e] = cy + down * inverse * keep;
+      edge_keep[e] = keep;
+    }
+    // 1b. The cells between consecutive edges, without a branch (so it vectorises too): every
+    // cell computes a footprint, those outside the frame are told by row −1. Coordinates are
+    // clamped into the frame before they become integers (an out-of-range conversion is
+    // undefined), which changes none of the cells inside it.
+    const std::ptrdiff_t first_cell = static_cast<std::ptrdiff_t>(r) * grid_width;
+    int* __restrict rows = p.footprint_row + first_cell;
+    int* __restrict begins = p.footprint_begin + first_cell;
+    int* __restrict ends = p.footprint_end + first_cell;
+    const int width_px = p.width_px;
+    const double width = width_px;
+    const double lowest_v = p.first_row + 1;
+    const double height = p.height_px;
+    for (int e = 1; e < edges; ++e) {
+      const double previous_u = edge_u[e - 1];
+      const double u = edge_u[e];
+      const double v_mid = 0.5 * (edge_v[e - 1] + edge_v[e]);
+      const double half = 0.5 * std::abs(u - previous_u);
+      const double left_u = std::min(previous_u, u) - half;
+      const double right_u = std::max(previous_u, u) + half;
+      // & rather than &&: no branch (every comparison is cheap and side-effect free).
+      const bool inside = (edge_keep[e] != 0.0) & (edge_keep[e - 1] != 0.0) & (left_u >= 0.0) &
+                          (right_u <= width) & (v_mid >= lowest_v) & (v_mid < height);
+      // Truncation is floor here: every coordinate used is ≥ 0 (std::floor is a libm call on
+      // baseline x86-64, and this runs 12 000 times a frame).
+      const auto u0 = static_cast<int>(inside ? left_u : 0.0);
+      const auto u1_raw = static_cast<int>(inside ? right_u : 0.0);
+      const int u1 = u1_raw > u0 ? u1_raw : u0 + 1;
+      const auto row = static_cast<int>(inside ? v_mid : 0.0);
+      rows[e - 1] = (inside & (u1 <= width_px)) ? row : -1;
+      begins[e - 1] = u0;
+      ends[e - 1] = u1;
+    }
+  }
+}
+
+void projectFootprintsPortable(const Projection& p) {
+  projectFootprints(p);
+}
+#if defined(__x86_64__)
+[[gnu::target("avx2")]] void projectFootprintsAvx2(const Projection& p) {
+  projectFootprints(p);
+}
+#endif
 
 }  // namespace
 
@@ -82,7 +187,9 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   mean_distance_m_ = sum / static_cast<double>(row_distance_m_.size());
   effective_distance_m_ = mean_distance_m_;
   grid_.assign(static_cast<std::size_t>(grid_width_) * static_cast<std::size_t>(grid_height_), 0);
-  footprints_.assign(grid_.size(), Footprint{});
+  footprint_row_.assign(grid_.size(), -1);
+  footprint_begin_.assign(grid_.size(), 0);
+  footprint_end_.assign(grid_.size(), 0);
   outside_.assign(grid_.size(), 0);
   const double cell_m = 2.0 * ground.half_width_m / grid_width_;
   row_shift_cells_.resize(row_distance_m_.size());
@@ -121,100 +228,50 @@ void GroundProfile::reset() {
 
 void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
   const double pitch = params_.camera_pitch_deg * kRadPerDeg;
-  const double cos_yaw = std::cos(yaw_rad);
-  const double sin_yaw = std::sin(yaw_rad);
-  const double cos_pitch = std::cos(pitch);
-  const double sin_pitch = std::sin(pitch);
-  const double h = params_.camera_height_m;
-  const double a = params_.camera_forward_m;
-  const double cx = 0.5 * width_;
-  const double cy = 0.5 * height_;
-  const double half_width_m = params_.half_width_m;  // a local: the stores below may alias
-  const double focal_px = focal_px_;
-  const double cell_m = 2.0 * half_width_m / grid_width_;
-  const int edges = grid_width_ + 1;
-  double* edge_u = edge_u_.data();
-  double* edge_v = edge_v_.data();
-  double* edge_keep = edge_keep_.data();
-
-  // 1. Each cell's footprint: two image rows (its centre's and the one above), across the
-  // image columns between its projected edges widened by half the cell on either side. The
-  // floor point of an edge is seen by the camera of a robot yawed left by yaw_rad about its
-  // turning centre (the camera a ahead of it), then pitched down.
-  for (int r = 0; r < grid_height_; ++r) {
-    const double x = row_distance_m_[static_cast<std::size_t>(r)];
-    // 1a. The row's edges, projected: no branch and no dependency between edges, so the
-    // compiler vectorises it (a division per edge, 12 000 a frame).
-    for (int e = 0; e < edges; ++e) {
-      const double y = half_width_m - e * cell_m;
-      const double forward = x * cos_yaw + y * sin_yaw - a;
-      const double left = -x * sin_yaw + y * cos_yaw;
-      const double z = forward * cos_pitch + h * sin_pitch;
-      const double down = h * cos_pitch - forward * sin_pitch;
-      // Every operation done for every edge, the invalid ones' results multiplied away: a
-      // conditional floating-point operation would keep the loop scalar (and this file is
-      // built with -fno-trapping-math: see src/core/CMakeLists.txt).
-      const bool valid = z > 1e-6;
-      const double keep = valid ? 1.0 : 0.0;
-      const double inverse = focal_px / (valid ? z : 1.0);
-      edge_u[e] = cx - left * inverse * keep;
-      edge_v[e] = cy + down * inverse * keep;
-      edge_keep[e] = keep;
-    }
-    // 1b. The cells between consecutive edges.
-    Footprint* cells = footprints_.data() + static_cast<std::ptrdiff_t>(r) * grid_width_;
-    for (int e = 1; e < edges; ++e) {
-      Footprint& cell = cells[e - 1];
-      cell.row = -1;
-      const double previous_u = edge_u[e - 1];
-      const double u = edge_u[e];
-      const double v_mid = 0.5 * (edge_v[e - 1] + edge_v[e]);
-      const double half = 0.5 * std::abs(u - previous_u);
-      const double left_u = std::min(previous_u, u) - half;
-      const double right_u = std::max(previous_u, u) + half;
-      if (edge_keep[e] != 0.0 && edge_keep[e - 1] != 0.0 && left_u >= 0.0 && right_u <= width_ &&
-          v_mid >= first_row_ + 1 && v_mid < height_) {
-        // Truncation is floor here: every coordinate is ≥ 0 (std::floor is a libm call on
-        // baseline x86-64, and this runs 12 000 times a frame).
-        const auto u0 = static_cast<int>(left_u);
-        const int u1 = std::max(u0 + 1, static_cast<int>(right_u));
-        if (u1 <= width_) {
-          cell.row = static_cast<int>(v_mid);
-          cell.begin = u0;
-          cell.end = u1;
-        }
-      }
-    }
+  const Projection projection{row_distance_m_.data(),
+                              grid_height_,
+                              grid_width_,
+                              std::cos(yaw_rad),
+                              std::sin(yaw_rad),
+                              std::cos(pitch),
+                              std::sin(pitch),
+                              params_.camera_height_m,
+                              params_.camera_forward_m,
+                              0.5 * width_,
+                              0.5 * height_,
+                              params_.half_width_m,
+                              focal_px_,
+                              width_,
+                              first_row_,
+                              height_,
+                              edge_u_.data(),
+                              edge_v_.data(),
+                              edge_keep_.data(),
+                              footprint_row_.data(),
+                              footprint_begin_.data(),
+                              footprint_end_.data()};
+#if defined(__x86_64__)
+  if (stream_.simdLevel() != SimdLevel::kPortable) {
+    projectFootprintsAvx2(projection);
+  } else {
+    projectFootprintsPortable(projection);
   }
+#else
+  projectFootprintsPortable(projection);
+#endif
 
   // 2. Each cell is the mean of its footprint. Point samples would alias the floor texture,
   // whose pixels near the robot are ten times finer than a cell: an offset that is not a whole
   // number of cells would then look like different floor altogether. A cell outside the frame
   // keeps the value it had until the next time zero. The footprint is summed directly: a
-  // footprint is two rows of a few to a few dozen pixels, which the compiler sums with vector
-  // adds, where prefix sums of the rows were a serial add and a 4-byte store per pixel.
-  std::uint8_t* out = grid_.data();
-  std::uint8_t* outside = outside_.data();
-  for (const Footprint& cell : footprints_) {
-    if (cell.row < 0) {
-      *outside = 1;
-    }
-    if (*outside++ != 0) {
-      ++out;
-      continue;
-    }
-    const std::uint8_t* above = frame.row(cell.row - 1);
-    const std::uint8_t* below = frame.row(cell.row);
-    std::uint32_t sum = 0;
-    for (int u = cell.begin; u < cell.end; ++u) {
-      sum += static_cast<std::uint32_t>(above[u]) + below[u];
-    }
-    // The mean as a multiplication: an integer division per cell would cost more than the
-    // rest of this pass.
-    const int count = 2 * (cell.end - cell.begin);
-    const float mean = static_cast<float>(sum) * reciprocal_[static_cast<std::size_t>(count)];
-    *out++ = static_cast<std::uint8_t>(std::min(255.0F, mean + 0.5F));
-  }
+  // footprint is two rows of a few to a few dozen pixels, summed 32 bytes at a time where the
+  // CPU has AVX2 (the stream's SIMD level), where prefix sums of the rows were a serial add and
+  // a 4-byte store per pixel.
+  const FootprintCells footprints{footprint_row_.data(), footprint_begin_.data(),
+                                  footprint_end_.data(), grid_.size()};
+  differenceKernels(stream_.simdLevel())
+      .footprint_means(footprints, frame.data, frame.stride_bytes, width_, reciprocal_.data(),
+                       outside_.data(), grid_.data());
 }
 
 bool GroundProfile::push(const ImageView& frame, double yaw_rad) {

@@ -16,6 +16,8 @@ std::optional<std::string> ShiftEstimator::configure(int bins, int window) {
                         0.0);
   replay_windows_.assign(
       static_cast<std::size_t>(bins - window + 1) * static_cast<std::size_t>(window), 0.0);
+  replay_by_element_.assign(replay_windows_.size(), 0.0);
+  correlations_.assign(static_cast<std::size_t>(bins) - static_cast<std::size_t>(window) + 1, 0.0);
   return std::nullopt;
 }
 
@@ -53,23 +55,49 @@ void ShiftEstimator::normalizeWindows(std::span<const ChangeValue> vector, int c
 
 void ShiftEstimator::estimate(std::span<const ChangeValue> teach,
                               std::span<const ChangeValue> replay, std::span<double> shift_vector) {
+  setReplay(replay);
+  estimateAgainstReplay(teach, shift_vector);
+}
+
+void ShiftEstimator::setReplay(std::span<const ChangeValue> replay) {
+  const int e = window_;
+  const int replay_count = bins_ - e + 1;  // j = 0 … d−e
+  normalizeWindows(replay, replay_count, replay_windows_.data());
+  const auto count = static_cast<std::size_t>(replay_count);
+  const auto length = static_cast<std::size_t>(e);
+  for (std::size_t j = 0; j < count; ++j) {
+    for (std::size_t i = 0; i < length; ++i) {
+      replay_by_element_[i * count + j] = replay_windows_[j * length + i];
+    }
+  }
+}
+
+void ShiftEstimator::estimateAgainstReplay(std::span<const ChangeValue> teach,
+                                           std::span<double> shift_vector) {
   const int d = bins_;
   const int e = window_;
   const int teach_count = d - e;       // k = 0 … d−e−1
   const int replay_count = d - e + 1;  // j = 0 … d−e
   normalizeWindows(teach, teach_count, teach_windows_.data());
-  normalizeWindows(replay, replay_count, replay_windows_.data());
   std::fill(shift_vector.begin(), shift_vector.end(), 0.0);
+  double* __restrict c = correlations_.data();
+  const double* __restrict by_element = replay_by_element_.data();
   for (int k = 0; k < teach_count; ++k) {
     const double* u = teach_windows_.data() + static_cast<std::ptrdiff_t>(k) * e;
-    double* row = shift_vector.data() + (d - 1 - k);  // S[j − k] lives at j − k + d − 1
-    for (int j = 0; j < replay_count; ++j) {
-      const double* r = replay_windows_.data() + static_cast<std::ptrdiff_t>(j) * e;
-      double c = 0.0;
-      for (int i = 0; i < e; ++i) {
-        c += u[i] * r[i];
+    // c_j = Σ_i u_i · r_j,i for every j at once, each sum in the order i = 0 … e−1 (the
+    // vectorised loop runs over j: every c_j sees exactly the operations of a scalar dot
+    // product, so the result does not depend on the vector width).
+    std::fill(c, c + replay_count, 0.0);
+    for (int i = 0; i < e; ++i) {
+      const double ui = u[i];
+      const double* r = by_element + static_cast<std::ptrdiff_t>(i) * replay_count;
+      for (int j = 0; j < replay_count; ++j) {
+        c[j] += ui * r[j];
       }
-      row[j] += c;
+    }
+    double* __restrict row = shift_vector.data() + (d - 1 - k);  // S[j − k] lives at j − k + d − 1
+    for (int j = 0; j < replay_count; ++j) {
+      row[j] += c[j];
     }
   }
 }

@@ -71,6 +71,10 @@ std::optional<std::string> EstimationStage::configure(const core::DivsParams& di
   ground_teach_.assign(static_cast<std::size_t>(nav.ground.bins), 0.0F);
   focal_px_ = 0.5 * width / std::tan(0.5 * nav.ground.camera_hfov_deg * kRadPerDeg);
   source_column_.assign(static_cast<std::size_t>(width), 0);
+  column_tangent_.resize(static_cast<std::size_t>(width));
+  for (int u = 0; u < width; ++u) {
+    column_tangent_[static_cast<std::size_t>(u)] = (u + 0.5 - 0.5 * width) / focal_px_;
+  }
   remap_.configure(width, height);
   configured_ = true;
   return std::nullopt;
@@ -143,12 +147,18 @@ bool EstimationStage::turning(double taught_turn_radps) const {
 }
 
 core::ImageView EstimationStage::stabilize(const core::ImageView& frame, double delta_rad) {
+  // Column u sees the ray at angle a_u = atan(x_u), x_u = (u + ½ − c) / f; turned by δ it is
+  // seen at column c + f·tan(a_u + δ) = c + f·(x_u + tan δ) / (1 − x_u·tan δ): one tan a frame
+  // instead of an atan and a tan per column. Rays turned to or past ±90° are seen by no column.
   const double c = 0.5 * width_;
+  const bool turnable = std::abs(delta_rad) < 0.5 * std::numbers::pi - 1e-3;
+  const double t = turnable ? std::tan(delta_rad) : 0.0;
   for (int u = 0; u < width_; ++u) {
-    const double angle = std::atan((u + 0.5 - c) / focal_px_) + delta_rad;
+    const double x = column_tangent_[static_cast<std::size_t>(u)];
+    const double denominator = 1.0 - x * t;
     int source = -1;
-    if (std::abs(angle) < 0.5 * std::numbers::pi - 1e-3) {
-      source = static_cast<int>(std::floor(c + focal_px_ * std::tan(angle)));
+    if (turnable && denominator > 1e-3) {
+      source = static_cast<int>(std::floor(c + focal_px_ * (x + t) / denominator));
     }
     source_column_[static_cast<std::size_t>(u)] = source >= 0 && source < width_ ? source : -1;
   }

@@ -58,6 +58,33 @@ TEST_P(DifferenceKernelsAt, EqualScalarArithmeticAtEveryLength) {
   }
 }
 
+TEST_P(DifferenceKernelsAt, PairSumsEqualScalarSumsAtEveryLengthAndReadableSize) {
+  const SimdLevel level = GetParam();
+  if (!simdLevelSupported(level)) {
+    GTEST_SKIP() << "this CPU has no " << toString(level);
+  }
+  const DifferenceKernels& kernels = differenceKernels(level);
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (std::size_t n = 0; n <= 100; ++n) {
+    for (const std::size_t extra :
+         {std::size_t{0}, std::size_t{1}, std::size_t{31}, std::size_t{32}, std::size_t{40}}) {
+      // GIVEN two rows of exactly n + extra readable bytes (a vector holds exactly those, so
+      // that a read past them is caught by ASan), the bytes after n must not be added
+      std::vector<std::uint8_t> above(n + extra);
+      std::vector<std::uint8_t> below(n + extra);
+      std::uint32_t expected = 0;
+      for (std::size_t i = 0; i < n + extra; ++i) {
+        above[i] = static_cast<std::uint8_t>(byte(rng));
+        below[i] = static_cast<std::uint8_t>(byte(rng));
+        expected += i < n ? std::uint32_t{above[i]} + below[i] : 0U;
+      }
+      ASSERT_EQ(kernels.pair_sum(above.data(), below.data(), n, n + extra), expected)
+          << n << " + " << extra;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Levels, DifferenceKernelsAt,
                          testing::Values(SimdLevel::kPortable, SimdLevel::kAvx2,
                                          SimdLevel::kAvx512),

@@ -2,6 +2,7 @@
 // the 16-bit change-vector codec.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -121,6 +122,49 @@ TEST(GroundProfile, AYawingCameraCreatesNoChangeAtTheEdgeOfTheVisibleFloor) {
   }
   // the nearest row, 1.16 m ahead, spans ±0.67 m of the grid's ±0.8 m: about 54 of 64 cells
   EXPECT_GT(inside, 48);
+}
+
+TEST(GroundProfile, EverySimdLevelSamplesTheSameGrid) {
+  // GIVEN textured frames (every level, fine detail) and a robot yawing a little differently
+  // each frame, so that footprints of every width and position occur, up to the frame's right
+  // edge (where fewer than 32 bytes are left to read)
+  std::vector<std::vector<std::uint8_t>> frames;
+  std::uint32_t state = 12345;
+  for (int k = 0; k < 3; ++k) {
+    std::vector<std::uint8_t> frame(640 * 480);
+    for (auto& p : frame) {
+      state = state * 1664525U + 1013904223U;
+      p = static_cast<std::uint8_t>(state >> 24);
+    }
+    frames.push_back(frame);
+  }
+  GroundProfile portable;
+  ASSERT_FALSE(portable.configure(GroundParams{}, DivsParams{}, 640, 480).has_value());
+  ASSERT_TRUE(portable.setSimdLevel(SimdLevel::kPortable));
+  for (const SimdLevel level : {SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+    if (!simdLevelSupported(level)) {
+      continue;
+    }
+    GroundProfile fast;
+    ASSERT_FALSE(fast.configure(GroundParams{}, DivsParams{}, 640, 480).has_value());
+    ASSERT_TRUE(fast.setSimdLevel(level));
+    portable.reset();
+    for (int k = 0; k < 40; ++k) {
+      const ImageView view{frames[static_cast<std::size_t>(k % 3)].data(), 640, 480, 640};
+      const double yaw_rad = 0.002 * (k % 11) - 0.01;
+      const bool a = portable.push(view, yaw_rad);
+      const bool b = fast.push(view, yaw_rad);
+      // THEN grid, readiness and vector are identical
+      ASSERT_EQ(a, b) << toString(level) << " " << k;
+      ASSERT_TRUE(std::equal(portable.grid().begin(), portable.grid().end(), fast.grid().begin()))
+          << toString(level) << " " << k;
+      if (a) {
+        ASSERT_TRUE(
+            std::equal(portable.vector().begin(), portable.vector().end(), fast.vector().begin()))
+            << toString(level) << " " << k;
+      }
+    }
+  }
 }
 
 TEST(GroundLateralEstimator, ReadsAFractionalShiftInMetres) {

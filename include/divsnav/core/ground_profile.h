@@ -101,6 +101,9 @@ class GroundProfile {
   bool push(const ImageView& frame, double yaw_rad);
   /// \brief A time zero: every earlier frame is forgotten. Real-time safe.
   void reset();
+  /// \brief Runs the per-pixel kernels (footprint sums, the stream's) at \a level: the same
+  /// results at every level. \return false, and no change, when this CPU cannot run it.
+  bool setSimdLevel(SimdLevel level) { return stream_.setSimdLevel(level); }
 
   [[nodiscard]] bool enabled() const { return bins_ > 0; }
   [[nodiscard]] bool ready() const { return enabled() && stream_.ready(); }
@@ -137,14 +140,14 @@ class GroundProfile {
   double mean_distance_m_ = 0.0;
   std::vector<double> row_distance_m_;  // floor distance of each grid row from the centre
   std::vector<std::uint8_t> grid_;
-  struct Footprint {  // of one grid cell in the current frame
-    int row = -1;     // its lower image row (it also covers the one above); -1: outside
-    int begin = 0;    // first image column
-    int end = 0;      // one past its last image column
-  };
-  std::vector<Footprint> footprints_;  // per grid cell, recomputed every frame
-  int first_row_ = 0;                  // first image row a footprint may cover
-  std::vector<double> edge_u_;         // per cell edge of the grid row being projected
+  // Each grid cell's footprint in the current frame, recomputed every frame (separate arrays,
+  // so that computing them vectorises): its lower image row (it also covers the one above),
+  // -1 when outside the frame; its first image column and one past its last.
+  std::vector<int> footprint_row_;
+  std::vector<int> footprint_begin_;
+  std::vector<int> footprint_end_;
+  int first_row_ = 0;           // first image row a footprint may cover
+  std::vector<double> edge_u_;  // per cell edge of the grid row being projected
   std::vector<double> edge_v_;
   std::vector<double> edge_keep_;      // 1: the edge is in front of the camera, 0: not
   std::vector<float> reciprocal_;      // 1 / n for the pixel counts of a footprint

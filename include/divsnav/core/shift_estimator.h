@@ -30,6 +30,12 @@ class ShiftEstimator {
   void estimate(std::span<const ChangeValue> teach, std::span<const ChangeValue> replay,
                 std::span<double> shift_vector);
 
+  /// \brief The same in two steps, for one replay vector against several teach vectors (visual
+  /// correspondence): setReplay() normalises the replay windows once, estimateAgainstReplay()
+  /// then gives exactly estimate(teach, replay, shift_vector) for each \a teach.
+  void setReplay(std::span<const ChangeValue> replay);
+  void estimateAgainstReplay(std::span<const ChangeValue> teach, std::span<double> shift_vector);
+
   /// \brief Number of (k, j) window pairs that contribute to S[s]; 0 for unreachable s.
   [[nodiscard]] int pairCount(int shift_columns) const;
 
@@ -47,6 +53,10 @@ class ShiftEstimator {
   int window_ = 0;
   std::vector<double> teach_windows_;   // (d − e) × e
   std::vector<double> replay_windows_;  // (d − e + 1) × e
+  // The replay windows transposed, e × (d − e + 1): element i of every window j in a row, so
+  // that one teach window meets all replay windows in vector operations over j.
+  std::vector<double> replay_by_element_;
+  std::vector<double> correlations_;  // d − e + 1: one teach window against every replay one
 };
 
 }  // namespace divsnav::core

@@ -164,6 +164,7 @@ class EstimationStage {
   double anchor_offset_rad_ = 0.0;
   double focal_px_ = 0.0;
   std::vector<int> source_column_;
+  std::vector<double> column_tangent_;  // per column u: (u + ½ − width/2) / focal_px_
   core::ColumnRemap remap_;
 };
 
