@@ -72,21 +72,18 @@ void ShiftEstimator::setReplay(std::span<const ChangeValue> replay) {
   }
 }
 
-void ShiftEstimator::estimateAgainstReplay(std::span<const ChangeValue> teach,
-                                           std::span<double> shift_vector) {
-  const int d = bins_;
-  const int e = window_;
-  const int teach_count = d - e;       // k = 0 … d−e−1
-  const int replay_count = d - e + 1;  // j = 0 … d−e
-  normalizeWindows(teach, teach_count, teach_windows_.data());
-  std::fill(shift_vector.begin(), shift_vector.end(), 0.0);
-  double* __restrict c = correlations_.data();
-  const double* __restrict by_element = replay_by_element_.data();
+namespace {
+
+// S[j − k] += Σ_i u_k,i · r_j,i over every teach window k and replay window j. c_j is computed
+// for every j at once, each sum in the order i = 0 … e−1: the vectorised loop runs over j, so
+// every c_j sees exactly the operations of a scalar dot product (no contraction into FMA:
+// -std=c++20 means -ffp-contract=off) and the result does not depend on the vector width.
+[[gnu::always_inline]] inline void correlateWindows(const double* teach_windows, int teach_count,
+                                                    const double* __restrict by_element,
+                                                    int replay_count, int e, double* __restrict c,
+                                                    double* __restrict shift_vector, int d) {
   for (int k = 0; k < teach_count; ++k) {
-    const double* u = teach_windows_.data() + static_cast<std::ptrdiff_t>(k) * e;
-    // c_j = Σ_i u_i · r_j,i for every j at once, each sum in the order i = 0 … e−1 (the
-    // vectorised loop runs over j: every c_j sees exactly the operations of a scalar dot
-    // product, so the result does not depend on the vector width).
+    const double* u = teach_windows + static_cast<std::ptrdiff_t>(k) * e;
     std::fill(c, c + replay_count, 0.0);
     for (int i = 0; i < e; ++i) {
       const double ui = u[i];
@@ -95,11 +92,53 @@ void ShiftEstimator::estimateAgainstReplay(std::span<const ChangeValue> teach,
         c[j] += ui * r[j];
       }
     }
-    double* __restrict row = shift_vector.data() + (d - 1 - k);  // S[j − k] lives at j − k + d − 1
+    double* row = shift_vector + (d - 1 - k);  // S[j − k] lives at j − k + d − 1
     for (int j = 0; j < replay_count; ++j) {
       row[j] += c[j];
     }
   }
+}
+
+void correlatePortable(const double* teach_windows, int teach_count, const double* by_element,
+                       int replay_count, int e, double* c, double* shift_vector, int d) {
+  correlateWindows(teach_windows, teach_count, by_element, replay_count, e, c, shift_vector, d);
+}
+
+#if defined(__x86_64__)
+[[gnu::target("avx2")]] void correlateAvx2(const double* teach_windows, int teach_count,
+                                           const double* by_element, int replay_count, int e,
+                                           double* c, double* shift_vector, int d) {
+  correlateWindows(teach_windows, teach_count, by_element, replay_count, e, c, shift_vector, d);
+}
+#endif
+
+}  // namespace
+
+bool ShiftEstimator::setSimdLevel(SimdLevel level) {
+  if (!simdLevelSupported(level)) {
+    return false;
+  }
+  simd_level_ = level;
+  return true;
+}
+
+void ShiftEstimator::estimateAgainstReplay(std::span<const ChangeValue> teach,
+                                           std::span<double> shift_vector) {
+  const int d = bins_;
+  const int e = window_;
+  const int teach_count = d - e;       // k = 0 … d−e−1
+  const int replay_count = d - e + 1;  // j = 0 … d−e
+  normalizeWindows(teach, teach_count, teach_windows_.data());
+  std::fill(shift_vector.begin(), shift_vector.end(), 0.0);
+#if defined(__x86_64__)
+  if (simd_level_ != SimdLevel::kPortable) {
+    correlateAvx2(teach_windows_.data(), teach_count, replay_by_element_.data(), replay_count, e,
+                  correlations_.data(), shift_vector.data(), d);
+    return;
+  }
+#endif
+  correlatePortable(teach_windows_.data(), teach_count, replay_by_element_.data(), replay_count, e,
+                    correlations_.data(), shift_vector.data(), d);
 }
 
 int ShiftEstimator::pairCount(int shift_columns) const {

@@ -2,6 +2,8 @@
 
 #include <array>
 #include <cmath>
+#include <cstring>
+#include <utility>
 #include <vector>
 
 #include "divsnav/core/control_law.h"
@@ -64,6 +66,85 @@ TEST(ShiftEstimator, FlatWindowsCorrelateWithNothing) {
   }
   for (const double v : shiftVector(estimator, textured, std::vector<float>(10, 0.0F))) {
     EXPECT_EQ(v, 0.0);
+  }
+}
+
+// The original form of eq. 9: a Pearson dot product per window pair, in the order i = 0 … e−1.
+std::vector<double> scalarShiftVector(const std::vector<ChangeValue>& teach,
+                                      const std::vector<ChangeValue>& replay, int d, int e) {
+  const auto normalized = [e](const std::vector<ChangeValue>& v, int k) {
+    std::vector<double> y(static_cast<std::size_t>(e));
+    double mean = 0.0;
+    double energy = 0.0;
+    for (int i = 0; i < e; ++i) {
+      mean += static_cast<double>(v[static_cast<std::size_t>(k + i)]);
+      energy += static_cast<double>(v[static_cast<std::size_t>(k + i)]) *
+                static_cast<double>(v[static_cast<std::size_t>(k + i)]);
+    }
+    mean /= e;
+    double variance = 0.0;
+    for (int i = 0; i < e; ++i) {
+      y[static_cast<std::size_t>(i)] =
+          static_cast<double>(v[static_cast<std::size_t>(k + i)]) - mean;
+      variance += y[static_cast<std::size_t>(i)] * y[static_cast<std::size_t>(i)];
+    }
+    if (variance <= 1e-12 * energy || variance == 0.0) {
+      return std::vector<double>(static_cast<std::size_t>(e), 0.0);
+    }
+    const double inverse_norm = 1.0 / std::sqrt(variance);
+    for (double& x : y) {
+      x *= inverse_norm;
+    }
+    return y;
+  };
+  std::vector<double> s(static_cast<std::size_t>(2 * d - 1), 0.0);
+  for (int k = 0; k < d - e; ++k) {
+    const auto u = normalized(teach, k);
+    for (int j = 0; j <= d - e; ++j) {
+      const auto r = normalized(replay, j);
+      double c = 0.0;
+      for (int i = 0; i < e; ++i) {
+        c += u[static_cast<std::size_t>(i)] * r[static_cast<std::size_t>(i)];
+      }
+      s[static_cast<std::size_t>(j - k + d - 1)] += c;
+    }
+  }
+  return s;
+}
+
+TEST(ShiftEstimator, EverySimdLevelGivesTheScalarDotProductsBitForBit) {
+  // GIVEN random change vectors (with flat stretches) of several sizes
+  std::uint32_t state = 99;
+  const auto next = [&state] {
+    state = state * 1664525U + 1013904223U;
+    return static_cast<ChangeValue>((state >> 16) % 200) * 0.25F;
+  };
+  for (const auto& [d, e] : {std::pair{64, 5}, std::pair{50, 2}, std::pair{37, 9}}) {
+    std::vector<ChangeValue> teach(static_cast<std::size_t>(d));
+    std::vector<ChangeValue> replay(static_cast<std::size_t>(d));
+    for (int k = 0; k < d; ++k) {
+      teach[static_cast<std::size_t>(k)] = k % 13 < 3 ? 1.0F : next();
+      replay[static_cast<std::size_t>(k)] = next();
+    }
+    const std::vector<double> expected = scalarShiftVector(teach, replay, d, e);
+    for (const SimdLevel level : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+      ShiftEstimator estimator;
+      ASSERT_FALSE(estimator.configure(d, e).has_value());
+      if (!estimator.setSimdLevel(level)) {
+        continue;  // this CPU has no such level
+      }
+      std::vector<double> shift(static_cast<std::size_t>(2 * d - 1), -1.0);
+      // WHEN estimated in one step, and in two (the visual correspondence's way)
+      estimator.estimate(teach, replay, shift);
+      // THEN the shift vector is the scalar one, bit for bit
+      ASSERT_EQ(std::memcmp(shift.data(), expected.data(), shift.size() * sizeof(double)), 0)
+          << toString(level) << " d=" << d;
+      estimator.setReplay(replay);
+      std::fill(shift.begin(), shift.end(), -1.0);
+      estimator.estimateAgainstReplay(teach, shift);
+      ASSERT_EQ(std::memcmp(shift.data(), expected.data(), shift.size() * sizeof(double)), 0)
+          << toString(level) << " d=" << d;
+    }
   }
 }
 

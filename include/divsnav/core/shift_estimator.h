@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "divsnav/core/divs_stream.h"
+#include "divsnav/core/simd_level.h"
 
 namespace divsnav::core {
 
@@ -36,6 +37,10 @@ class ShiftEstimator {
   void setReplay(std::span<const ChangeValue> replay);
   void estimateAgainstReplay(std::span<const ChangeValue> teach, std::span<double> shift_vector);
 
+  /// \brief Runs the correlations at \a level (defaultSimdLevel() until called): the same
+  /// shift vector at every level. \return false, and no change, when this CPU cannot run it.
+  bool setSimdLevel(SimdLevel level);
+
   /// \brief Number of (k, j) window pairs that contribute to S[s]; 0 for unreachable s.
   [[nodiscard]] int pairCount(int shift_columns) const;
 
@@ -51,6 +56,7 @@ class ShiftEstimator {
 
   int bins_ = 0;
   int window_ = 0;
+  SimdLevel simd_level_ = defaultSimdLevel();
   std::vector<double> teach_windows_;   // (d − e) × e
   std::vector<double> replay_windows_;  // (d − e + 1) × e
   // The replay windows transposed, e × (d − e + 1): element i of every window j in a row, so
