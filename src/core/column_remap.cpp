@@ -51,32 +51,34 @@ bool ColumnRemap::setMap(std::span<const int> source) {
   return true;
 }
 
+void ColumnRemap::remapRow(const std::uint8_t* in, std::uint8_t* out) const {
+  const int* source = source_.data();
+  for (int i = 0; i < run_count_; ++i) {
+    const Run& run = runs_[static_cast<std::size_t>(i)];
+    const auto length = static_cast<std::size_t>(run.length);
+    switch (run.kind) {
+      case RunKind::kCopy:
+        std::memcpy(out + run.begin, in + run.source, length);
+        break;
+      case RunKind::kBlack:
+        std::memset(out + run.begin, 0, length);
+        break;
+      case RunKind::kGather:
+        // Gathered runs hold no black column (black columns form their own runs).
+        for (int u = run.begin; u < run.begin + run.length; ++u) {
+          out[u] = in[source[u]];
+        }
+        break;
+    }
+  }
+}
+
 ImageView ColumnRemap::apply(const ImageView& frame) {
   if (!frame.valid() || frame.width != width_ || frame.height != height_) {
     return ImageView{};
   }
-  const int* source = source_.data();
   for (int y = 0; y < height_; ++y) {
-    const std::uint8_t* in = frame.row(y);
-    std::uint8_t* out = output_.data() + static_cast<std::ptrdiff_t>(y) * width_;
-    for (int i = 0; i < run_count_; ++i) {
-      const Run& run = runs_[static_cast<std::size_t>(i)];
-      const auto length = static_cast<std::size_t>(run.length);
-      switch (run.kind) {
-        case RunKind::kCopy:
-          std::memcpy(out + run.begin, in + run.source, length);
-          break;
-        case RunKind::kBlack:
-          std::memset(out + run.begin, 0, length);
-          break;
-        case RunKind::kGather:
-          // Gathered runs hold no black column (black columns form their own runs).
-          for (int u = run.begin; u < run.begin + run.length; ++u) {
-            out[u] = in[source[u]];
-          }
-          break;
-      }
-    }
+    remapRow(frame.row(y), output_.data() + static_cast<std::ptrdiff_t>(y) * width_);
   }
   return ImageView{output_.data(), width_, height_, width_};
 }

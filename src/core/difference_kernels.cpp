@@ -157,11 +157,10 @@ alignas(64) constexpr std::uint8_t kPrefixMask[64] = {
   return static_cast<std::uint32_t>(_mm_cvtsi128_si64(total)) + tail;
 }
 
-[[gnu::target("avx2")]] void footprintMeansAvx2(const FootprintCells& footprints,
-                                                const std::uint8_t* frame,
-                                                std::ptrdiff_t stride_bytes, int width,
-                                                const float* reciprocal, std::uint8_t* outside,
-                                                std::uint8_t* out) {
+// flatten: the pair sum is inlined here, in the AVX2 context (the loop template could not).
+[[gnu::target("avx2"), gnu::flatten]] void footprintMeansAvx2(
+    const FootprintCells& footprints, const std::uint8_t* frame, std::ptrdiff_t stride_bytes,
+    int width, const float* reciprocal, std::uint8_t* outside, std::uint8_t* out) {
   footprintMeansLoop<pairSumAvx2>(footprints, frame, stride_bytes, width, reciprocal, outside, out);
 }
 // NOLINTEND(portability-simd-intrinsics)

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "difference_kernels.h"
+#include "divsnav/core/column_remap.h"
 
 namespace divsnav::core {
 namespace {
@@ -57,6 +58,9 @@ std::optional<std::string> DivsStream::configure(const DivsParams& params, int w
       keep_change_image_ ? pixels : static_cast<std::size_t>(upper_rows_ + block_rows_) * width_,
       0);
   column_counts_.assign(static_cast<std::size_t>(width_), 0);
+  remapped_row_.assign(static_cast<std::size_t>(width_), 0);
+  remapped_.assign(
+      downscale_ > 1 ? static_cast<std::size_t>(width) * static_cast<std::size_t>(height) : 0, 0);
   bin_begin_.resize(static_cast<std::size_t>(bins_) + 1);
   for (int j = 0; j <= bins_; ++j) {
     bin_begin_[static_cast<std::size_t>(j)] =
@@ -132,21 +136,50 @@ const std::uint8_t* DivsStream::downscaled(const ImageView& frame) {
 }
 
 bool DivsStream::push(const ImageView& frame) {
-  if (!accepts(frame)) {
+  return push(frame, nullptr);
+}
+
+bool DivsStream::push(const ImageView& frame, const ColumnRemap& remap) {
+  return push(frame, &remap);
+}
+
+bool DivsStream::push(const ImageView& frame, const ColumnRemap* remap) {
+  if (!accepts(frame) ||
+      (remap != nullptr && (remap->width() != frame.width || remap->height() != frame.height))) {
     ++refused_frames_;  // never estimated from: the stream is unchanged
     return false;
   }
   const std::uint8_t* current = frame.data;
   std::ptrdiff_t stride = frame.stride_bytes;
+  // The remapped rows: each written into an L1-resident row as it is needed, or, before a
+  // downscale (which reads several input rows at once), the whole remapped frame.
+  const ColumnRemap* row_remap = remap;
   if (downscale_ > 1) {
-    current = downscaled(frame);
+    ImageView input = frame;
+    if (remap != nullptr) {
+      for (int y = 0; y < input_height_; ++y) {
+        remap->remapRow(frame.row(y),
+                        remapped_.data() + static_cast<std::ptrdiff_t>(y) * input_width_);
+      }
+      input = ImageView{remapped_.data(), input_width_, input_height_, input_width_};
+    }
+    current = downscaled(input);
     stride = width_;
+    row_remap = nullptr;
   }
   const auto width = static_cast<std::size_t>(width_);
+  // Row r of the (remapped) current frame.
+  const auto current_row = [&](int r) -> const std::uint8_t* {
+    if (row_remap == nullptr) {
+      return current + r * stride;
+    }
+    row_remap->remapRow(frame.row(r), remapped_row_.data());
+    return remapped_row_.data();
+  };
 
   if (!have_previous_) {
     for (int r = 0; r < height_; ++r) {
-      std::memcpy(previous_.data() + r * width, current + r * stride, width);
+      std::memcpy(previous_.data() + r * width, current_row(r), width);
     }
     have_previous_ = true;
     return ready();
@@ -169,7 +202,7 @@ bool DivsStream::push(const ImageView& frame) {
         difference_.data() + static_cast<std::size_t>(kept ? r0 : upper_rows_) * width;
     for (int r = r0; r < r1; ++r) {
       std::uint8_t* d = block + static_cast<std::size_t>(r - r0) * width;
-      kernels_->difference(current + r * stride, previous_.data() + r * width, d, width);
+      kernels_->difference(current_row(r), previous_.data() + r * width, d, width);
       if (sample_step_ > 0 && r % sample_step_ == 0) {
         std::uint8_t* out = sampled_difference_.data() +
                             static_cast<std::size_t>(r / sample_step_) * sampled_width_;

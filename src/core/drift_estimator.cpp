@@ -40,13 +40,26 @@ std::optional<std::string> DriftEstimator::configure(const DivsParams& params, i
 
 DriftResult DriftEstimator::step(const ImageView& frame, const StepPosition& position,
                                  const TeachRoute& route) {
+  return step(frame, nullptr, position, route);
+}
+
+DriftResult DriftEstimator::step(const ImageView& frame, const ColumnRemap& remap,
+                                 const StepPosition& position, const TeachRoute& route) {
+  return step(frame, &remap, position, route);
+}
+
+DriftResult DriftEstimator::step(const ImageView& frame, const ColumnRemap* remap,
+                                 const StepPosition& position, const TeachRoute& route) {
   DriftResult result;
-  if (!stream_.accepts(frame)) {
-    (void)stream_.push(frame);  // counts the refusal
+  const bool remap_fits =
+      remap == nullptr || (remap->width() == frame.width && remap->height() == frame.height);
+  if (!stream_.accepts(frame) || !remap_fits) {
+    // Refused and counted by the stream, which is unchanged.
+    (void)(remap != nullptr ? stream_.push(frame, *remap) : stream_.push(frame));
     result.status = DriftStatus::kRefused;
     return result;
   }
-  const bool ready = stream_.push(frame);
+  const bool ready = remap != nullptr ? stream_.push(frame, *remap) : stream_.push(frame);
   if (route.size() == 0 || route.bins != params_.bins) {
     return result;
   }

@@ -146,7 +146,7 @@ bool EstimationStage::turning(double taught_turn_radps) const {
          (!stabilizing_ && std::abs(feedback_.correction_turn_radps) > nav_.pause_turn_rate_radps);
 }
 
-core::ImageView EstimationStage::stabilize(const core::ImageView& frame, double delta_rad) {
+const core::ColumnRemap& EstimationStage::stabilize(double delta_rad) {
   // Column u sees the ray at angle a_u = atan(x_u), x_u = (u + ½ − c) / f; turned by δ it is
   // seen at column c + f·tan(a_u + δ) = c + f·(x_u + tan δ) / (1 − x_u·tan δ): one tan a frame
   // instead of an atan and a tan per column. Rays turned to or past ±90° are seen by no column.
@@ -163,7 +163,7 @@ core::ImageView EstimationStage::stabilize(const core::ImageView& frame, double 
     source_column_[static_cast<std::size_t>(u)] = source >= 0 && source < width_ ? source : -1;
   }
   (void)remap_.setMap(source_column_);  // sized at configure(): never refused
-  return remap_.apply(frame);
+  return remap_;
 }
 
 double EstimationStage::pushOffset(double offset_rad) {
@@ -318,8 +318,10 @@ void EstimationStage::push(const FrameInput& frame, const ProfileCursor::Sample&
   const ParallelRunner::Task image_task = [](void* context) {
     auto& p = *static_cast<ImagePiece*>(context);
     EstimationStage& s = *p.stage;
-    const core::ImageView input = s.stabilizing_ ? s.stabilize(*p.image, p.delta_rad) : *p.image;
-    p.result = s.estimator_.step(input, p.position, s.route_->teachRoute());
+    // Stabilised: the stream takes the frame through the column map row by row.
+    p.result = s.stabilizing_ ? s.estimator_.step(*p.image, s.stabilize(p.delta_rad), p.position,
+                                                  s.route_->teachRoute())
+                              : s.estimator_.step(*p.image, p.position, s.route_->teachRoute());
   };
   const ParallelRunner::Task ground_task = [](void* context) {
     auto& p = *static_cast<GroundPiece*>(context);

@@ -1,9 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <deque>
 #include <random>
 
+#include "divsnav/core/column_remap.h"
 #include "divsnav/core/divs_stream.h"
 #include "reference.h"
 #include "synthetic_corridor.h"
@@ -264,6 +266,54 @@ TEST(DivsStream, ChangeVectorWithoutChangeImageIsTheSame) {
         ASSERT_EQ(lean.lastHistogram(), full.lastHistogram()) << toString(level) << " " << k;
         ASSERT_EQ(vectorOf(lean), vectorOf(full)) << toString(level) << " " << k;
       }
+    }
+  }
+}
+
+TEST(DivsStream, PushThroughAColumnMapEqualsPushingTheRemappedFrame) {
+  // GIVEN column maps that copy, stretch, squeeze and blacken (different every frame), frames
+  // with a stride wider than the image, with and without downscale and the change image
+  for (const int downscale : {1, 2}) {
+    for (const bool keep : {false, true}) {
+      DivsParams p;
+      p.downscale = downscale;
+      DivsStream direct;
+      DivsStream fused;
+      ASSERT_FALSE(direct.configure(p, 200, 100, keep).has_value());
+      ASSERT_FALSE(fused.configure(p, 200, 100, keep).has_value());
+      ColumnRemap remap;
+      remap.configure(200, 100);
+      std::mt19937 rng(9);
+      for (int k = 0; k < 40; ++k) {
+        std::vector<int> source(200);
+        for (int u = 0; u < 200; ++u) {
+          // a shift of k % 7 − 3 columns, a squeezed middle, a black band past the edge
+          const int shifted = u + k % 7 - 3;
+          source[static_cast<std::size_t>(u)] = u > 90 && u < 110 ? 90 + (u - 90) / 2 : shifted;
+        }
+        ASSERT_TRUE(remap.setMap(source));
+        const cv::Mat frame = eval::randomImage(rng, 200, 100);
+        cv::Mat padded(100, 213, CV_8UC1, cv::Scalar(0));
+        frame.copyTo(padded(cv::Rect(0, 0, 200, 100)));
+        const ImageView view = viewOf(padded(cv::Rect(0, 0, 200, 100)));
+        // WHEN one stream gets the remapped frame and the other the frame and the map
+        const bool a = direct.push(remap.apply(view));
+        const bool b = fused.push(view, remap);
+        // THEN they agree on everything at every frame
+        ASSERT_EQ(a, b) << k;
+        ASSERT_EQ(direct.lastHistogram(), fused.lastHistogram()) << downscale << keep << k;
+        ASSERT_EQ(vectorOf(direct), vectorOf(fused)) << downscale << keep << k;
+        ASSERT_TRUE(std::equal(direct.changeCounts().begin(), direct.changeCounts().end(),
+                               fused.changeCounts().begin(), fused.changeCounts().end()));
+      }
+      // AND a map of another size is refused and counted, the stream unchanged
+      ColumnRemap other;
+      other.configure(100, 100);
+      const auto before = vectorOf(fused);
+      const cv::Mat frame = eval::randomImage(rng, 200, 100);
+      EXPECT_FALSE(fused.push(viewOf(frame), other));
+      EXPECT_EQ(fused.refusedFrames(), 1U);
+      EXPECT_EQ(vectorOf(fused), before);
     }
   }
 }

@@ -34,6 +34,14 @@ class ColumnRemap {
   /// \a frame is not of the configured size.
   [[nodiscard]] ImageView apply(const ImageView& frame);
 
+  /// \brief Writes one remapped row: \a in is a row of a frame of the configured width,
+  /// \a out receives width() pixels (the two may not overlap). What apply() does for each
+  /// row, for a consumer that takes the frame row by row (DivsStream::push()) without the
+  /// whole remapped frame going through memory.
+  void remapRow(const std::uint8_t* in, std::uint8_t* out) const;
+  [[nodiscard]] int width() const { return width_; }
+  [[nodiscard]] int height() const { return height_; }
+
   /// \brief The runs of the current map, for tests and benchmarks: copied runs (at least
   /// kMinCopyRun columns), black runs and gathered runs.
   [[nodiscard]] int runCount() const { return run_count_; }

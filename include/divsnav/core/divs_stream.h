@@ -14,6 +14,7 @@
 namespace divsnav::core {
 
 struct DifferenceKernels;  // src/core/difference_kernels.h
+class ColumnRemap;
 
 /// \brief One value of a change vector: a sum of change-image pixels over a column bin.
 using ChangeValue = float;
@@ -70,6 +71,11 @@ class DivsStream {
   /// \return true when this frame was taken and a change vector is available after it
   /// (ready()); false after a refused frame.
   bool push(const ImageView& frame);
+  /// \brief The same as push(remap.apply(frame)), bit for bit, without the remapped frame
+  /// going through memory: each row is remapped as the one pass reaches it (heading
+  /// stabilisation). A \a remap of another size than the frame's is refused like a frame of
+  /// the wrong size. Real-time safe.
+  bool push(const ImageView& frame, const ColumnRemap& remap);
   /// \brief True when \a frame has pixels and the configured size: push() would take it.
   [[nodiscard]] bool accepts(const ImageView& frame) const {
     return frame.valid() && frame.width == input_width_ && frame.height == input_height_;
@@ -128,6 +134,7 @@ class DivsStream {
 
  private:
   const std::uint8_t* downscaled(const ImageView& frame);
+  bool push(const ImageView& frame, const ColumnRemap* remap);
 
   int input_width_ = 0;
   int input_height_ = 0;
@@ -154,6 +161,8 @@ class DivsStream {
   // D: the upper rows plus one block for the others, or the whole image (change image)
   std::vector<std::uint8_t> difference_;
   std::vector<std::uint16_t> column_counts_;  // per column: Σ B over the upper rows
+  std::vector<std::uint8_t> remapped_row_;    // one remapped row (push with a ColumnRemap)
+  std::vector<std::uint8_t> remapped_;        // the remapped frame, before a downscale only
   std::vector<int> bin_begin_;                // d + 1 column boundaries of the bins
   SimdLevel simd_level_ = defaultSimdLevel();
   const DifferenceKernels* kernels_ = nullptr;

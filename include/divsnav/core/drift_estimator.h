@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "divsnav/core/column_remap.h"
 #include "divsnav/core/control_law.h"
 #include "divsnav/core/correspondence.h"
 #include "divsnav/core/divs_stream.h"
@@ -71,6 +72,10 @@ class DriftEstimator {
   /// correspondence).
   [[nodiscard]] DriftResult step(const ImageView& frame, const StepPosition& position,
                                  const TeachRoute& route);
+  /// \brief The same for the frame as \a remap moves its columns (heading stabilisation):
+  /// exactly step(remap.apply(frame), …), without the remapped frame going through memory.
+  [[nodiscard]] DriftResult step(const ImageView& frame, const ColumnRemap& remap,
+                                 const StepPosition& position, const TeachRoute& route);
 
   /// \brief New time zero (after a manoeuvre): the stream refills, selection restarts.
   void timeZero();
@@ -86,6 +91,8 @@ class DriftEstimator {
   [[nodiscard]] std::uint64_t refusedFrames() const { return stream_.refusedFrames(); }
 
  private:
+  DriftResult step(const ImageView& frame, const ColumnRemap* remap, const StepPosition& position,
+                   const TeachRoute& route);
   DivsParams params_;
   DivsStream stream_;
   Correspondence correspondence_;

@@ -114,7 +114,8 @@ class EstimationStage {
   // What a time zero restarts besides the estimator: selection, floor, heading window, anchor.
   void restartStream();
   [[nodiscard]] bool turning(double taught_turn_radps) const;
-  [[nodiscard]] core::ImageView stabilize(const core::ImageView& frame, double delta_rad);
+  // The column map that turns a frame by delta_rad (the stream applies it row by row).
+  [[nodiscard]] const core::ColumnRemap& stabilize(double delta_rad);
   // Pushes the frame into the window of heading offsets; returns the estimate's reference.
   [[nodiscard]] double pushOffset(double offset_rad);
   // Feeds the floor stream; true when its vector is ready to compare.
