@@ -15,9 +15,13 @@
 // ReplayStepWithFloor time the core estimator alone (core::DriftEstimator, with or without the
 // floor), without the nav layer around it.
 //
-// Frames are never already in cache: every benchmark walks a pool of distinct frame buffers
-// twice the size of the last-level cache, so each new frame comes from memory, as a camera's
-// DMA'd buffer would. Single thread (OpenCV's own threads are switched off).
+// Frames look like a camera's to a difference pass (camera_frames.h: a dead-leaves scene with
+// natural-image statistics, slowly zoomed into, with sensor noise σ = 2) and are never already
+// in cache: every benchmark walks a pool of distinct frame buffers twice the size of the
+// last-level cache, so each new frame comes from memory, as a camera's DMA'd buffer would.
+// Single thread (OpenCV's own threads are switched off). The per-pixel kernels run at the
+// SIMD level chosen at run time (core::defaultSimdLevel()); UpdatePortable is the update at
+// the portable level, the fallback of a CPU without AVX2 (or an aarch64 robot's NEON).
 
 #include <benchmark/benchmark.h>
 #include <unistd.h>
@@ -139,13 +143,17 @@ bool floorFormsAgree(int width, int height) {
 }
 
 // Update: DivsStream::push — difference, Otsu, binary image, change-vector ring update.
-void update(benchmark::State& state, int width, int height) {
+void update(benchmark::State& state, int width, int height, bool portable) {
   const CameraFrames& frames = pool(width, height);
   divsnav::core::DivsStream stream;
   if (auto error = stream.configure(divsnav::core::DivsParams{}, width, height)) {
     state.SkipWithError(error->c_str());
     return;
   }
+  if (portable) {
+    (void)stream.setSimdLevel(divsnav::core::SimdLevel::kPortable);
+  }
+  state.SetLabel(divsnav::core::toString(stream.simdLevel()));
   std::size_t i = 0;
   for (; i < 40; ++i) {
     stream.push(frames.view(i));
@@ -450,17 +458,18 @@ class RatioReporter : public benchmark::BenchmarkReporter {
   bool ReportContext(const Context& context) override { return inner_->ReportContext(context); }
   void ReportRuns(const std::vector<Run>& runs) override {
     // With --benchmark_repetitions the median aggregate stands for the benchmark; without,
-    // its single run does.
+    // its single run does. CPU time, not wall time: every benchmark is one thread, and on a
+    // shared machine wall time also counts the time another process held the core.
     for (const Run& run : runs) {
       if (run.error_occurred) {
         continue;
       }
       const std::string name = run.run_name.str();
       if (run.run_type == Run::RT_Aggregate && run.aggregate_name == "median") {
-        seconds_[name] = run.GetAdjustedRealTime();
+        seconds_[name] = run.GetAdjustedCPUTime();
         medians_.insert(name);
       } else if (run.run_type == Run::RT_Iteration && medians_.count(name) == 0) {
-        seconds_[name] = run.GetAdjustedRealTime();
+        seconds_[name] = run.GetAdjustedCPUTime();
       }
     }
     inner_->ReportRuns(runs);
@@ -471,11 +480,12 @@ class RatioReporter : public benchmark::BenchmarkReporter {
       const auto [form, t] = fastestFloor(tag);
       if (t > 0) {
         std::fprintf(stderr, "floor%s: fastest form %s, %.4f ms per frame\n", tag, form.c_str(),
-                     1e-6 * t);  // GetAdjustedRealTime() is in the runs' unit, ns
+                     1e-6 * t);  // GetAdjustedCPUTime() is in the runs' unit, ns
       }
     }
     ratio("Update/640x480", "Floor/640x480", 1.2);
     ratio("Update/320x240", "Floor/320x240", 1.2);
+    ratio("UpdatePortable/640x480", "Floor/640x480", 0.0);
     // Issue 14: every replay step within 1.2 × 1.2 = 1.44 × the floor; DESIGN.md §5: within
     // 1.2 × the update.
     for (const char* step :
@@ -575,7 +585,8 @@ int main(int argc, char** argv) {
         add(name.c_str(), floorPass, form[f].form);
       }
     }
-    add("Update", update);
+    add("Update", update, false);
+    add("UpdatePortable", update, true);
     add("ReplayStep", replayStep, false);
     add("ReplayStepWithFloor", replayStep, true);
     add("ReplayStepOpenLoop", replayMode, ReplayMode::kOpenLoop);
