@@ -2,6 +2,8 @@
 // modes, the refusals, the zero set-point after a fault and the recovery rules.
 
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <time.h>
 
 #include <atomic>
 #include <chrono>
@@ -11,6 +13,7 @@
 #include <vector>
 
 #include "command_loop.h"
+#include "divsnav/common/clock.h"
 #include "divsnav/hardware/clock.h"
 #include "divsnav_can.h"
 
@@ -266,6 +269,55 @@ TEST(CommandLoop, StartsNothingWithoutOdometry) {
   EXPECT_EQ(h.status().last_fault_kind, FaultKind::kOdometryStale);
   EXPECT_STREQ(h.request(ModeRequest::Kind::kStartTeach, "x").reason,
                "busy: stop the current teach or replay first");
+}
+
+/// A simulated clock its world holds back: nowNs() stands still while CLOCK_MONOTONIC runs on,
+/// so every deadline's wall time (here the deadline read as CLOCK_MONOTONIC ns, long past) is
+/// behind the wall clock before the clock reaches it.
+class HeldClock final : public hw::Clock {
+ public:
+  [[nodiscard]] std::int64_t nowNs() const override { return kNowNs; }
+  void sleepUntil(std::int64_t /*deadline_ns*/) override {}
+  [[nodiscard]] std::int64_t monotonicDeadlineNs(std::int64_t deadline_ns) const override {
+    return deadline_ns;
+  }
+  static constexpr std::int64_t kNowNs = 1'000'000'000;
+};
+
+TEST(CommandLoop, WaitsRatherThanSpinsWhileItsClockIsHeldBack) {
+  ASSERT_LT(HeldClock::kNowNs + 100'000'000, common::monotonicNowNs());
+  Channels channels;
+  HeldClock clock;
+  RecordingBus bus;
+  hw::WheelCommandSender sender(bus, hw::MotorControllerConfig{}, msg::RobotGeometry{});
+  const std::array<const nav::Route*, 2> routes{};
+  CommandLoop loop(channels, clock, sender, routes);
+  ASSERT_EQ(loop.configure(CommandLoopConfig{}), std::nullopt);
+  std::thread thread([&] { loop.run(); });
+  clockid_t cpu_clock{};
+  ASSERT_EQ(pthread_getcpuclockid(thread.native_handle(), &cpu_clock), 0);
+  const auto cpuNs = [&cpu_clock] {
+    timespec t{};
+    (void)clock_gettime(cpu_clock, &t);
+    return std::int64_t{t.tv_sec} * 1'000'000'000 + t.tv_nsec;
+  };
+  std::this_thread::sleep_for(50ms);  // past the first period
+  const std::int64_t cpu0_ns = cpuNs();
+  const std::uint64_t looks0 = channels.heartbeats.command.load();
+  std::this_thread::sleep_for(200ms);
+  const std::int64_t busy_ns = cpuNs() - cpu0_ns;
+  const std::uint64_t looks = channels.heartbeats.command.load() - looks0;
+  channels.stop = true;
+  channels.command_bell.ring();
+  thread.join();
+  // One look per kHeldClockPollNs, a few µs each: a small share of one CPU. Waiting until the
+  // past deadline's wall time instead returns at once, and the loop spins: all of it.
+  EXPECT_LT(busy_ns, 200'000'000 / 4) << looks << " looks";
+  EXPECT_LE(looks, 200'000'000 / CommandLoop::kHeldClockPollNs + 100);
+  EXPECT_GE(looks, 10U);
+  // The clock never reached the first period's end: one tick at the start, and the last
+  // zero set-point when the loop ends.
+  EXPECT_LE(bus.setpoints().size(), 2U);
 }
 
 }  // namespace
