@@ -14,6 +14,7 @@
 #include "daemon_channels.h"
 #include "device_threads.h"
 #include "divsnav/common/clock.h"
+#include "divsnav/common/cpu_affinity.h"
 #include "divsnav/daemon/control_server.h"
 #include "divsnav/daemon/route_store.h"
 #include "divsnav/hardware/wheel_command_sender.h"
@@ -69,11 +70,12 @@ class DaemonImpl {
   void requestLogDump() { dump_requested_.store(true, std::memory_order_release); }
 
  private:
+  /// \a time_critical: pinned to RealtimeSettings::time_critical_cpu when that is set.
   template <typename F>
-  std::thread makeThread(const char* name, int priority, F&& body);
+  std::thread makeThread(const char* name, int priority, bool time_critical, F&& body);
   template <typename F>
-  void spawn(const char* name, int priority, F&& body) {
-    threads_.push_back(makeThread(name, priority, std::forward<F>(body)));
+  void spawn(const char* name, int priority, bool time_critical, F&& body) {
+    threads_.push_back(makeThread(name, priority, time_critical, std::forward<F>(body)));
   }
   void stopThreads();
   void openFlightLog();
@@ -114,9 +116,13 @@ class DaemonImpl {
 };
 
 template <typename F>
-std::thread DaemonImpl::makeThread(const char* name, int priority, F&& body) {
+std::thread DaemonImpl::makeThread(const char* name, int priority, bool time_critical, F&& body) {
   const bool realtime = settings_.realtime.enabled && priority > 0;
-  return std::thread([name, priority, realtime, body = std::forward<F>(body)]() mutable {
+  const int cpu = time_critical ? settings_.realtime.time_critical_cpu : -1;
+  return std::thread([name, priority, realtime, cpu, body = std::forward<F>(body)]() mutable {
+    if (cpu >= 0 && !common::pinCurrentThread(cpu)) {
+      spdlog::warn("thread {}: cannot pin it to CPU {}", name, cpu);
+    }
     if (realtime) {
       const std::string warning = makeRealtime(name, priority);
       if (!warning.empty()) {
@@ -198,19 +204,19 @@ std::optional<std::string> DaemonImpl::start() {
   });
   openFlightLog();
   const RealtimeSettings& rt = settings_.realtime;
-  spawn("divsd-command", rt.command, [this] { command_.run(); });
-  spawn("divsd-can-rx", rt.can_receive, [this] {
+  spawn("divsd-command", rt.command, true, [this] { command_.run(); });
+  spawn("divsd-can-rx", rt.can_receive, true, [this] {
     runCanReceive(channels_, *devices_.bus, *devices_.clock, settings_.link,
                   nav::WheelOdometryConfig{settings_.geometry}, health_.can,
                   flight_.enabled() ? &flight_.canQueue() : nullptr);
   });
   // The image's and the floor's pieces of an estimation step run on two threads at the
   // estimation priority: a frame's latency is the longer piece, not the sum.
-  parallel_thread_ =
-      makeThread("divsd-estimate2", rt.estimation, [this] { parallel_.run(parallel_stop_); });
+  parallel_thread_ = makeThread("divsd-estimate2", rt.estimation, false,
+                                [this] { parallel_.run(parallel_stop_); });
   estimation_.setParallelRunner(&parallel_);
-  spawn("divsd-estimate", rt.estimation, [this] { estimation_.run(); });
-  spawn("divsd-capture", rt.capture, [this] {
+  spawn("divsd-estimate", rt.estimation, false, [this] { estimation_.run(); });
+  spawn("divsd-capture", rt.capture, true, [this] {
     // A camera open but silent for twice the stale limit (at least a second) is reopened.
     const std::int64_t stall_reopen_ns =
         std::max<std::int64_t>(2 * settings_.limits.camera_stale_ns, 1'000'000'000);
@@ -218,7 +224,7 @@ std::optional<std::string> DaemonImpl::start() {
                stall_reopen_ns);
   });
   if (devices_.button != nullptr) {
-    spawn("divsd-button", rt.button,
+    spawn("divsd-button", rt.button, true,
           [this] { runButton(channels_, *devices_.button, health_.button); });
   }
   if (devices_.led != nullptr) {

@@ -3,6 +3,7 @@
 #include <array>
 #include <utility>
 
+#include "divsnav/common/cpu_affinity.h"
 #include "divsnav/sim/scenario.h"
 
 namespace divsnav::daemon {
@@ -59,7 +60,15 @@ std::optional<SimRobotDevices> makeSimRobotDevices(const std::string& scenario_f
     return std::nullopt;
   }
   SimRobotDevices out;
-  out.robot = sim::LiveRobot::create(*scenario, speed, error);
+  sim::LiveRobotOptions options;
+  // The world and the daemon's time-critical threads share one CPU (LiveRobotOptions::
+  // world_cpu says why); estimation keeps the others.
+  if (const std::optional<common::AllowedCpus> cpus = common::allowedCpus();
+      cpus && cpus->count >= 2) {
+    options.world_cpu = cpus->first;
+    settings.realtime.time_critical_cpu = cpus->first;
+  }
+  out.robot = sim::LiveRobot::create(*scenario, speed, error, options);
   if (!out.robot) {
     *error = "simulated robot: " + *error;
     return std::nullopt;

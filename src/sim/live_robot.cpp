@@ -1,6 +1,7 @@
 #include "divsnav/sim/live_robot.h"
 
 #include <linux/can/error.h>
+#include <pthread.h>
 #include <time.h>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "divsnav/common/clock.h"
+#include "divsnav/common/cpu_affinity.h"
 #include "divsnav/core/units.h"
 #include "divsnav/hardware/motor_controller_receiver.h"
 #include "divsnav/hardware/wheel_command_sender.h"
@@ -637,7 +639,13 @@ std::optional<std::string> LiveRobot::start() {
   s.clock.bindWorld(s.world_ns, s.lead_ns);
   s.publishTruth(s.world_ns);
   try {
-    s.thread = std::thread([this] { run(); });
+    s.thread = std::thread([this] {
+      (void)pthread_setname_np(pthread_self(), kWorldThreadName);
+      if (state_->options.world_cpu >= 0) {
+        (void)common::pinCurrentThread(state_->options.world_cpu);
+      }
+      run();
+    });
   } catch (const std::system_error& e) {
     s.clock.unbindWorld();
     return std::string("cannot start the world thread: ") + e.what();

@@ -186,6 +186,8 @@ class DivsdProcess {
     return ss.str();
   }
   std::filesystem::path socket() const { return dir_ / "divsd.sock"; }
+  /// The running process's id (≤ 0 when none).
+  pid_t pid() const { return pid_; }
   const std::filesystem::path& dir() const { return dir_; }
   /// The flight recorder's directory for the next start() (default: dir()).
   void setLogsDir(std::filesystem::path logs) { logs_dir_ = std::move(logs); }

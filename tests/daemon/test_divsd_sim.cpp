@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "control_test_client.h"
@@ -245,6 +246,49 @@ TEST(DivsdSim, SigkillDuringATeachKeepsEarlierRoutesAndTheInterruptedOneIncomple
   EXPECT_EQ(d.ctl({"replay", "start", "second"}).exit_code, 0);
   EXPECT_TRUE(
       d.waitFor([](const json& s) { return s["mode"] == "idle" && s["progress_m"] > 0.5; }, 60s));
+}
+
+/// Thread name → its allowed-CPU list (/proc's Cpus_allowed_list), for every thread of \a pid.
+std::map<std::string, std::string> threadCpus(pid_t pid) {
+  std::map<std::string, std::string> out;
+  for (const auto& task :
+       std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {
+    std::ifstream comm(task.path() / "comm");
+    std::string name;
+    std::getline(comm, name);
+    std::ifstream status(task.path() / "status");
+    for (std::string line; std::getline(status, line);) {
+      if (line.rfind("Cpus_allowed_list:", 0) == 0) {
+        out[name] = line.substr(line.find_first_not_of(" \t", sizeof "Cpus_allowed_list:" - 1));
+      }
+    }
+  }
+  return out;
+}
+
+/// At K × wall speed a host pause of one CPU looks K times longer to the daemon's staleness
+/// checks, unless the world pauses with the threads that check: they share one CPU.
+TEST(DivsdSim, TheWorldAndTheTimeCriticalThreadsShareOneCpu) {
+  if (std::thread::hardware_concurrency() < 2) {
+    GTEST_SKIP() << "one CPU";
+  }
+  DivsdProcess d(scratch("cpus"));
+  ASSERT_TRUE(d.start(
+      {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+      << d.log();
+  const std::map<std::string, std::string> cpus = threadCpus(d.pid());
+  ASSERT_TRUE(cpus.count("divs-sim-world")) << d.log();
+  const std::string world = cpus.at("divs-sim-world");
+  EXPECT_EQ(world.find_first_of(",-"), std::string::npos) << "one CPU, not " << world;
+  for (const char* name : {"divsd-command", "divsd-can-rx", "divsd-capture", "divsd-button"}) {
+    ASSERT_TRUE(cpus.count(name)) << name;
+    EXPECT_EQ(cpus.at(name), world) << name;
+  }
+  // Estimation is not: its two pieces use two CPUs.
+  ASSERT_TRUE(cpus.count("divsd-estimate"));
+  EXPECT_NE(cpus.at("divsd-estimate"), world);
+  d.kill(SIGTERM);
+  EXPECT_EQ(d.wait(), 0) << d.log();
 }
 
 TEST(DivsdSim, RefusalsExitTwoWithOneLine) {

@@ -5,9 +5,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
 #include <thread>
 
 #include "divsnav/common/clock.h"
+#include "divsnav/common/cpu_affinity.h"
 #include "divsnav/core/units.h"
 #include "divsnav/nav/nav_types.h"
 #include "divsnav/sim/closed_loop.h"
@@ -96,6 +101,54 @@ TEST(LiveRobot, RefusesBadSpeedsAndCallsBeforeStart) {
   robot->stop();
   EXPECT_FALSE(robot->running());
   EXPECT_TRUE(robot->start());  // stopped is final
+}
+
+/// The allowed-CPU list (/proc's Cpus_allowed_list) of this process's thread named \a name.
+std::string cpusOfThread(const std::string& name) {
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream comm(task.path() / "comm");
+    std::string n;
+    std::getline(comm, n);
+    if (n != name) {
+      continue;
+    }
+    std::ifstream status(task.path() / "status");
+    for (std::string line; std::getline(status, line);) {
+      if (line.rfind("Cpus_allowed_list:", 0) == 0) {
+        return line.substr(line.find_first_not_of(" \t", sizeof "Cpus_allowed_list:" - 1));
+      }
+    }
+  }
+  return "no thread " + name;
+}
+
+TEST(LiveRobot, TheWorldThreadRunsOnTheCpuItIsGiven) {
+  const std::optional<common::AllowedCpus> cpus = common::allowedCpus();
+  ASSERT_TRUE(cpus);
+  if (cpus->count < 2) {
+    GTEST_SKIP() << "one CPU: nothing to pin to";
+  }
+  LiveRobotOptions options;
+  options.world_cpu = cpus->first;
+  std::string error;
+  std::unique_ptr<LiveRobot> robot = LiveRobot::create(smallScenario(), 1.0, &error, options);
+  ASSERT_TRUE(robot) << error;
+  ASSERT_FALSE(robot->start());
+  // The thread names and pins itself as it starts: look until it has.
+  std::string seen;
+  for (int i = 0; i < 200 && seen != std::to_string(cpus->first); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    seen = cpusOfThread(LiveRobot::kWorldThreadName);
+  }
+  EXPECT_EQ(seen, std::to_string(cpus->first));
+  robot->stop();
+  // Unpinned (the default), it may run on any allowed CPU.
+  std::unique_ptr<LiveRobot> free_robot = LiveRobot::create(smallScenario(), 1.0, &error);
+  ASSERT_TRUE(free_robot) << error;
+  ASSERT_FALSE(free_robot->start());
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_NE(cpusOfThread(LiveRobot::kWorldThreadName), std::to_string(cpus->first));
+  free_robot->stop();
 }
 
 TEST(LiveRobot, FaultNamesRoundTrip) {

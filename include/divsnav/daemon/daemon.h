@@ -44,6 +44,10 @@ struct RealtimeSettings {
   int capture = 70;
   int estimation = 60;
   int button = 50;
+  /// The CPU the time-critical threads (command loop, CAN receive, capture, button) are pinned
+  /// to (-1: not pinned). Set by `divsd --sim` only, to the simulated world's CPU (see
+  /// sim::LiveRobotOptions::world_cpu); on the robot the scheduler places them.
+  int time_critical_cpu = -1;
 };
 
 /// \brief Everything the daemon's threads need, in the units they use (divsd's main derives it

@@ -57,6 +57,12 @@ struct LiveRobotOptions {
   /// Debouncing and press classification of the simulated button (the daemon's settings;
   /// pressButton() holds 0.2 s or 2.5 s, so any long-press threshold in between works).
   hw::DebounceConfig button{20'000'000, 2'000'000'000};
+  /// The CPU the world thread runs on (-1: any). `divsd --sim` puts the world and the daemon's
+  /// time-critical threads on one CPU: a host that stops that CPU for a while (a virtual
+  /// machine's vCPU descheduled for tens of milliseconds) then stops the world with them, and
+  /// simulated time, bound to the world, does not run on without them — at K × wall speed such
+  /// a pause would otherwise look K times longer to the daemon's staleness checks than it was.
+  int world_cpu = -1;
 };
 
 /// \brief Counters of the live robot (monotonic; any thread, each field read atomically).
@@ -155,6 +161,9 @@ class LiveRobot {
   /// \param[in] speed K, simulated seconds per wall second, in [0.1, 1000].
   /// \param[out] error one line on failure (bad speed, scenario the renderer refuses).
   /// \return the robot, or nullptr.
+  /// \brief The world thread's name (what `top -H` and /proc/PID/task/TID/comm show).
+  static constexpr const char* kWorldThreadName = "divs-sim-world";
+
   [[nodiscard]] static std::unique_ptr<LiveRobot> create(const Scenario& scenario, double speed,
                                                          std::string* error,
                                                          const LiveRobotOptions& options = {});
