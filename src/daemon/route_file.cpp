@@ -19,7 +19,8 @@ namespace {
 constexpr std::array<std::uint8_t, 8> kMagic = {'D', 'I', 'V', 'S', 'R', 'O', 'U', 'T'};
 constexpr std::uint16_t kUnitsSi = 1;  // m, s, rad, m/s, rad/s; created time: UTC ns
 constexpr std::uint32_t kFlagComplete = 1U;
-constexpr std::uint32_t kKnownFlags = kFlagComplete;
+constexpr std::uint32_t kFlagStartView = 2U;  // the start view's section follows the blocks
+constexpr std::uint32_t kKnownFlags = kFlagComplete | kFlagStartView;
 constexpr std::uint8_t kRecordHasVector = 1U;
 
 // The fixed part of the header, before the parameters (offsets in the file).
@@ -376,7 +377,8 @@ std::optional<std::string> parseHeader(std::span<const std::uint8_t> image, Head
   // The whole file's size follows from the header: check it before anything is allocated.
   const std::uint64_t expected =
       h.header_bytes + blocksFor(h.frame_count, h.frames_per_block) * kBlockOverheadBytes +
-      static_cast<std::uint64_t>(h.frame_count) * h.record_bytes;
+      static_cast<std::uint64_t>(h.frame_count) * h.record_bytes +
+      ((h.flags & kFlagStartView) != 0 ? kRouteStartViewBytes : 0);
   if (image.size() < expected) {
     return "the file is truncated: " + std::to_string(image.size()) + " bytes where its header " +
            "describes " + std::to_string(expected);
@@ -619,7 +621,7 @@ std::vector<std::uint8_t> encodeRoute(const nav::Route& route, const RouteMeta& 
   w.u16(kRouteFormatVersion);
   w.u16(kUnitsSi);
   w.u32(0);  // header size, patched below
-  w.u32(meta.complete ? kFlagComplete : 0);
+  w.u32((meta.complete ? kFlagComplete : 0) | (meta.start_view.valid() ? kFlagStartView : 0));
   w.u32(static_cast<std::uint32_t>(frames));
   w.u32(static_cast<std::uint32_t>(route.vectorCount()));
   w.u16(static_cast<std::uint16_t>(d));
@@ -658,6 +660,13 @@ std::vector<std::uint8_t> encodeRoute(const nav::Route& route, const RouteMeta& 
     for (std::size_t i = first; i < first + n; ++i) {
       writeRecord(w, route.record(i), d, g);
     }
+    w.u32(crc32c(std::span<const std::uint8_t>(out).subspan(begin)));
+  }
+  if (meta.start_view.valid()) {
+    const std::size_t begin = out.size();
+    w.u16(meta.start_view.width);
+    w.u16(meta.start_view.height);
+    out.insert(out.end(), meta.start_view.pixels.begin(), meta.start_view.pixels.end());
     w.u32(crc32c(std::span<const std::uint8_t>(out).subspan(begin)));
   }
   return out;
@@ -725,6 +734,26 @@ std::optional<LoadedRoute> decodeRoute(std::span<const std::uint8_t> image, std:
       previous = frame;
     }
     offset += block_bytes;
+  }
+  if ((h.flags & kFlagStartView) != 0) {
+    const auto section = image.subspan(offset, kRouteStartViewBytes);  // the size was checked
+    if (crc32c(section.first(kRouteStartViewBytes - 4)) !=
+        readU32At(section, kRouteStartViewBytes - 4)) {
+      return fail("the start view is damaged (CRC-32C mismatch)");
+    }
+    Reader r(section);
+    const std::uint16_t width = r.u16();
+    const std::uint16_t height = r.u16();
+    if (width != nav::kStartViewWidth || height != nav::kStartViewHeight) {
+      return fail("the start view is " + std::to_string(width) + "x" + std::to_string(height) +
+                  " where this divsd reads " + std::to_string(nav::kStartViewWidth) + "x" +
+                  std::to_string(nav::kStartViewHeight));
+    }
+    nav::StartView& view = loaded.meta.start_view;
+    view.width = width;
+    view.height = height;
+    view.hfov_deg = h.hfov_deg;
+    std::copy_n(section.begin() + 4, nav::kStartViewPixels, view.pixels.begin());
   }
   if (route.vectorCount() != h.vector_count) {
     return fail("the route holds " + std::to_string(route.vectorCount()) +
@@ -799,6 +828,11 @@ void resealRouteImage(std::span<std::uint8_t> image) {
     writeU32At(image, offset + block_bytes - 4,
                crc32c(image.subspan(offset, static_cast<std::size_t>(block_bytes) - 4)));
     offset += static_cast<std::size_t>(block_bytes);
+  }
+  if ((readU32At(image, 16) & kFlagStartView) != 0 &&
+      image.size() - offset >= kRouteStartViewBytes) {
+    writeU32At(image, offset + kRouteStartViewBytes - 4,
+               crc32c(image.subspan(offset, kRouteStartViewBytes - 4)));
   }
 }
 

@@ -9,6 +9,7 @@ add_library(divsnav_nav STATIC
   teach_recorder.cpp
   estimation_stage.cpp
   driving_stage.cpp
-  replay_controller.cpp)
+  replay_controller.cpp
+  start_view.cpp)
 target_include_directories(divsnav_nav PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_nav PUBLIC divsnav_core PRIVATE divsnav_warnings)

@@ -263,6 +263,79 @@ TEST(RouteFile, EveryTruncationIsRefused) {
   EXPECT_NE(refusal(truncated).find("truncated"), std::string::npos);
 }
 
+/// A start view of a gradient with a seed-dependent pattern.
+nav::StartView startView(int seed, double hfov_deg = 60.0) {
+  nav::StartView v;
+  v.width = nav::kStartViewWidth;
+  v.height = nav::kStartViewHeight;
+  v.hfov_deg = hfov_deg;
+  for (std::size_t i = 0; i < v.pixels.size(); ++i) {
+    v.pixels[i] = static_cast<std::uint8_t>((i * 7 + static_cast<std::size_t>(seed) * 13) % 251);
+  }
+  return v;
+}
+
+TEST(RouteFile, TheStartViewRoundTripsAtTheEnd) {
+  // GIVEN a route whose meta carries a start view
+  const nav::Route route = makeRoute(100, 5);
+  RouteMeta meta = makeMeta(routeParams(), 1'797'544'200'123'456'789, true);
+  meta.start_view = startView(3, meta.camera_hfov_deg);
+  meta.start_view.timestamp_ns = 42;  // not stored
+  ASSERT_EQ(routeEncodeError(route, meta), std::nullopt);
+  // WHEN it is encoded
+  const std::vector<std::uint8_t> image = encodeRoute(route, meta);
+  // THEN the file is the one without it plus the 3080-byte section, flagged
+  const std::vector<std::uint8_t> without =
+      encodeRoute(route, makeMeta(routeParams(), meta.created_unix_ns, true));
+  EXPECT_EQ(image.size(), without.size() + kRouteStartViewBytes);
+  EXPECT_EQ(getU32(image, kFlagsAt), 0x3u);
+  EXPECT_EQ(getU32(without, kFlagsAt), 0x1u);
+  // AND decoding gives the view back (of the file's field of view), the route unchanged
+  std::string error;
+  const auto loaded = decodeRoute(image, &error);
+  ASSERT_TRUE(loaded) << error;
+  ASSERT_TRUE(loaded->meta.start_view.valid());
+  EXPECT_EQ(loaded->meta.start_view.pixels, meta.start_view.pixels);
+  EXPECT_EQ(loaded->meta.start_view.hfov_deg, meta.camera_hfov_deg);
+  EXPECT_TRUE(loaded->meta.complete);
+  EXPECT_TRUE(test::samePrefix(route, loaded->route, route.profileSize()));
+  EXPECT_EQ(encodeRoute(loaded->route, loaded->meta), image);
+}
+
+TEST(RouteFile, AFileWithoutAStartViewStillLoads) {
+  // GIVEN a file as divsd wrote them before the start view (no flag 2, nothing after the
+  // blocks; the fuzz corpus' seeds are such files too)
+  const std::vector<std::uint8_t> image = encodeRoute(makeRoute(80, 4), makeMeta());
+  EXPECT_EQ(getU32(image, kFlagsAt) & 0x2u, 0u);
+  // WHEN it is decoded THEN it loads, with an empty start view (the check is then skipped)
+  std::string error;
+  const auto loaded = decodeRoute(image, &error);
+  ASSERT_TRUE(loaded) << error;
+  EXPECT_FALSE(loaded->meta.start_view.valid());
+}
+
+TEST(RouteFile, ADamagedOrMissingStartViewIsRefused) {
+  const nav::Route route = makeRoute(20, 6);
+  RouteMeta meta = makeMeta();
+  meta.start_view = startView(1, meta.camera_hfov_deg);
+  const std::vector<std::uint8_t> image = encodeRoute(route, meta);
+  // A pixel changed: its CRC.
+  std::vector<std::uint8_t> edited = image;
+  edited[edited.size() - 100] ^= 0x10;
+  EXPECT_EQ(refusal(edited), "the start view is damaged (CRC-32C mismatch)");
+  // Another size, resealed.
+  edited = image;
+  putLe(edited, edited.size() - kRouteStartViewBytes, 32, 2);
+  EXPECT_EQ(refusal(resealed(edited)), "the start view is 32x48 where this divsd reads 64x48");
+  // Flagged, but the section cut off; and a section without the flag.
+  edited.assign(image.begin(), image.end() - static_cast<std::ptrdiff_t>(kRouteStartViewBytes));
+  EXPECT_NE(refusal(edited).find("truncated"), std::string::npos);
+  edited = image;
+  putLe(edited, kFlagsAt, 0x0, 4);
+  EXPECT_NE(refusal(resealed(edited)).find("unexpected bytes after its last block"),
+            std::string::npos);
+}
+
 TEST(RouteFile, NewerVersionIsRefusedByNumber) {
   std::vector<std::uint8_t> image = encodeRoute(makeRoute(10), makeMeta());
   putLe(image, kVersionAt, 2, 2);
@@ -273,8 +346,8 @@ TEST(RouteFile, NewerVersionIsRefusedByNumber) {
 
 TEST(RouteFile, UnknownFlagsAreRefused) {
   std::vector<std::uint8_t> image = encodeRoute(makeRoute(10), makeMeta());
-  putLe(image, kFlagsAt, 0x3, 4);
-  EXPECT_NE(refusal(resealed(image)).find("unknown flags 0x2"), std::string::npos);
+  putLe(image, kFlagsAt, 0x5, 4);
+  EXPECT_NE(refusal(resealed(image)).find("unknown flags 0x4"), std::string::npos);
   putLe(image, kFlagsAt, 0x0, 4);
   std::string error;
   const auto loaded = decodeRoute(resealed(image), &error);

@@ -17,3 +17,14 @@ add_executable(test_nav_stages test_stages_threaded.cpp)
 target_link_libraries(test_nav_stages PRIVATE divsnav_nav divsnav_pipeline divsnav_warnings
                       GTest::gtest_main Threads::Threads)
 gtest_discover_tests(test_nav_stages PROPERTIES LABELS nav DISCOVERY_TIMEOUT 60)
+
+# The start check (issue 13): the comparison on synthetic views, and on the simulator's
+# pictures of the shipped scenarios around their routes' starts.
+add_executable(test_nav_start_view test_start_view.cpp)
+target_link_libraries(test_nav_start_view PRIVATE divsnav_nav divsnav_warnings GTest::gtest_main)
+gtest_discover_tests(test_nav_start_view PROPERTIES LABELS nav DISCOVERY_TIMEOUT 60)
+add_executable(test_nav_start_view_sim test_start_view_sim.cpp)
+target_link_libraries(test_nav_start_view_sim PRIVATE divsnav_sim_robot divsnav_nav
+                      divsnav_warnings GTest::gtest_main)
+target_compile_definitions(test_nav_start_view_sim PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_nav_start_view_sim PROPERTIES LABELS nav TIMEOUT 120 DISCOVERY_TIMEOUT 60)

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "divsnav/nav/route.h"
+#include "divsnav/nav/start_view.h"
 
 namespace divsnav::daemon {
 
@@ -22,6 +23,10 @@ struct RouteMeta {
   int camera_width_px = 0;           ///< must equal the route's params().width
   int camera_height_px = 0;          ///< must equal the route's params().height
   double camera_hfov_deg = 0.0;      ///< horizontal field of view, [1, 179] degrees
+  /// What the camera saw where the teach started (nav::StartView, of camera_hfov_deg), which
+  /// `replay start` checks the robot's position against; empty (not valid()) in files written
+  /// before divsd kept it, and then the start is not checked. Its timestamp is not stored.
+  nav::StartView start_view;
 
   /// \brief Focal length of the centred pinhole, pixels: (width / 2) / tan(hfov / 2).
   [[nodiscard]] double focal_px() const;
@@ -45,6 +50,10 @@ inline constexpr std::uint32_t kRouteFramesPerBlock = 64;
 /// \brief Largest route file decodeRoute() accepts, bytes (about 2.3 million frames).
 inline constexpr std::size_t kMaxRouteFileBytes = 512u << 20;
 
+/// \brief Bytes of the start view's section at the end of a route file (3080: 0.0045 of the
+/// 256 bytes per frame of a 10 m route of 667 frames, a one-off record).
+inline constexpr std::size_t kRouteStartViewBytes = 2 + 2 + nav::kStartViewPixels + 4;
+
 /// \brief Bytes of one frame record in a file of \a bins change bins and \a ground_bins ground
 /// bins: 225 at d = 50, g = 32 (the file then needs ≤ 256 bytes per selected frame).
 [[nodiscard]] std::size_t routeRecordBytes(int bins, int ground_bins);
@@ -64,7 +73,11 @@ inline constexpr std::size_t kMaxRouteFileBytes = 512u << 20;
 /// record size, frames per block, creation time, length, camera size and intrinsics, then every
 /// core::DivsParams and core::GroundParams parameter by name, as their forEach…Param()
 /// descriptors list them, then a CRC-32C of the header), then blocks of up to
-/// kRouteFramesPerBlock frame records, each block with its index, frame count and CRC-32C.
+/// kRouteFramesPerBlock frame records, each block with its index, frame count and CRC-32C;
+/// then, when meta.start_view is valid (header flag 2, kRouteStartViewBytes), the start view:
+/// its width and height (u16 each), its pixels row by row, a CRC-32C of the section. A file
+/// without flag 2 (every file written before the start view existed) is the same version 1;
+/// a divsd from before refuses one with it ("unknown flags 0x2 (written by a newer divsd?)").
 /// Requires routeEncodeError(route, meta) to be std::nullopt (otherwise decodeRoute() refuses
 /// the result). Not real-time safe (allocates).
 [[nodiscard]] std::vector<std::uint8_t> encodeRoute(const nav::Route& route, const RouteMeta& meta);

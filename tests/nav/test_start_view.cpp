@@ -1,0 +1,186 @@
+// The start view and its comparison (issue 13), on synthetic pictures: a pinhole camera inside
+// a textured cylinder, so that turning the camera by X degrees moves the texture by X degrees.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "divsnav/nav/start_view.h"
+
+namespace divsnav::nav {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kWidth = 640;
+constexpr int kHeight = 480;
+constexpr double kHfov_deg = 60.0;
+
+/// A 360° panorama: grey as a sum of products of sinusoids in azimuth (whole periods around
+/// the circle) and in image row, from a seed.
+class Panorama {
+ public:
+  explicit Panorama(unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (auto& w : waves_) {
+      w = Wave{std::floor(4.0 + 40.0 * u(rng)), 1.0 + 8.0 * u(rng), 2.0 * kPi * u(rng),
+               2.0 * kPi * u(rng), 8.0 + 12.0 * u(rng)};
+    }
+  }
+  /// The camera's frame with its optical axis at azimuth \a heading_deg (+ = left).
+  [[nodiscard]] std::vector<std::uint8_t> frame(double heading_deg) const {
+    std::vector<std::uint8_t> pixels(static_cast<std::size_t>(kWidth) * kHeight);
+    const double focal = 0.5 * kWidth / std::tan(0.5 * kHfov_deg * kPi / 180.0);
+    for (int x = 0; x < kWidth; ++x) {
+      // Column x looks at azimuth heading − atan((x + 0.5 − cx) / f) (image right = world right).
+      const double azimuth_rad =
+          (heading_deg * kPi / 180.0) - std::atan((x + 0.5 - 0.5 * kWidth) / focal);
+      std::array<double, kWaves> column{};
+      for (std::size_t k = 0; k < kWaves; ++k) {
+        column[k] = std::sin(waves_[k].cycles_around * azimuth_rad + waves_[k].phase);
+      }
+      for (int y = 0; y < kHeight; ++y) {
+        double g = 128.0;
+        for (std::size_t k = 0; k < kWaves; ++k) {
+          const Wave& w = waves_[k];
+          g += w.amplitude * column[k] *
+               std::sin(2.0 * kPi * w.cycles_down * y / kHeight + w.row_phase);
+        }
+        pixels[static_cast<std::size_t>(y) * kWidth + static_cast<std::size_t>(x)] =
+            static_cast<std::uint8_t>(std::clamp(g, 0.0, 255.0));
+      }
+    }
+    return pixels;
+  }
+
+ private:
+  static constexpr std::size_t kWaves = 12;
+  struct Wave {
+    double cycles_around;  // whole periods in 360°
+    double cycles_down;    // periods over the image height
+    double phase;
+    double row_phase;
+    double amplitude;  // grey levels
+  };
+  std::array<Wave, kWaves> waves_{};
+};
+
+StartView viewOf(const std::vector<std::uint8_t>& pixels) {
+  StartView v;
+  const core::ImageView image{pixels.data(), kWidth, kHeight, kWidth};
+  EXPECT_TRUE(makeStartView(image, kHfov_deg, 7, v));
+  return v;
+}
+
+TEST(StartView, IsTheFramesMeanPerAzimuthCell) {
+  // GIVEN a frame of one grey level
+  const std::vector<std::uint8_t> grey(static_cast<std::size_t>(kWidth) * kHeight, 77);
+  // WHEN it becomes a start view
+  const StartView v = viewOf(grey);
+  // THEN it is valid, every cell has that level, and it carries the time and field of view
+  ASSERT_TRUE(v.valid());
+  EXPECT_EQ(v.timestamp_ns, 7);
+  EXPECT_DOUBLE_EQ(v.hfov_deg, kHfov_deg);
+  for (const std::uint8_t p : v.pixels) {
+    ASSERT_EQ(p, 77);
+  }
+}
+
+TEST(StartView, RefusesFramesItCannotSummarise) {
+  StartView v;
+  const std::vector<std::uint8_t> small(32 * 24, 0);
+  EXPECT_FALSE(makeStartView(core::ImageView{small.data(), 32, 24, 32}, kHfov_deg, 0, v));
+  EXPECT_FALSE(makeStartView(core::ImageView{}, kHfov_deg, 0, v));
+  const std::vector<std::uint8_t> frame(static_cast<std::size_t>(kWidth) * kHeight, 0);
+  EXPECT_FALSE(makeStartView(core::ImageView{frame.data(), kWidth, kHeight, kWidth}, 0.0, 0, v));
+  EXPECT_FALSE(v.valid());
+}
+
+TEST(StartView, TheSameViewMatchesWithNoOffset) {
+  // GIVEN the start view and the same picture again
+  const Panorama world(1);
+  const StartView start = viewOf(world.frame(0.0));
+  // WHEN they are compared
+  const StartMatch m = matchStartView(start, viewOf(world.frame(0.0)), 30.0);
+  // THEN they match perfectly at no offset, and the start is accepted
+  ASSERT_TRUE(m.valid);
+  EXPECT_NEAR(m.score, 1.0, 1e-9);
+  EXPECT_NEAR(m.heading_offset_deg, 0.0, 0.05);
+  EXPECT_FALSE(startRefusal(m, StartCheckParams{}).has_value());
+}
+
+TEST(StartView, ATurnedViewGivesTheTurnAsItsOffset) {
+  const Panorama world(2);
+  const StartView start = viewOf(world.frame(0.0));
+  const StartCheckParams params;
+  for (const double turn_deg : {-25.0, -12.5, -7.0, -2.0, 1.0, 4.5, 10.0, 17.0, 25.0}) {
+    // GIVEN the camera turned left by turn_deg (right when negative)
+    // WHEN its view is compared with the start's
+    const StartMatch m = matchStartView(start, viewOf(world.frame(turn_deg)), params.search_deg);
+    // THEN the offset is the turn, within a fifth of a view column (0.94°), and the score high
+    ASSERT_TRUE(m.valid);
+    EXPECT_NEAR(m.heading_offset_deg, turn_deg, 0.3) << turn_deg;
+    EXPECT_GT(m.score, 0.9) << turn_deg;
+    // AND it starts up to max_heading, and is refused beyond, naming the offset and the side
+    const auto refusal = startRefusal(m, params);
+    if (std::abs(turn_deg) <= params.max_heading_deg - 0.5) {
+      EXPECT_FALSE(refusal.has_value()) << turn_deg << ": " << *refusal;
+    } else {
+      ASSERT_TRUE(refusal.has_value()) << turn_deg;
+      EXPECT_EQ(*refusal, std::string("heading 25\u00b0 ") + (turn_deg > 0 ? "left" : "right") +
+                              " of the route's start (at most 20\u00b0)");
+    }
+  }
+}
+
+TEST(StartView, AnUnrelatedViewIsRefused) {
+  // GIVEN the start view of one place and the view of another
+  const StartView start = viewOf(Panorama(3).frame(0.0));
+  for (unsigned seed = 10; seed < 16; ++seed) {
+    const StartMatch m = matchStartView(start, viewOf(Panorama(seed).frame(0.0)), 30.0);
+    // THEN the best match is poor and the start is refused with the score in its reason
+    ASSERT_TRUE(m.valid);
+    EXPECT_LT(m.score, 0.6) << seed;
+    const auto refusal = startRefusal(m, StartCheckParams{});
+    ASSERT_TRUE(refusal.has_value());
+    EXPECT_EQ(refusal->rfind("not at the route's start: the view matches at best ", 0), 0u)
+        << *refusal;
+    EXPECT_NE(refusal->find("(needs 0.85)"), std::string::npos) << *refusal;
+  }
+}
+
+TEST(StartView, ABlankCameraOrAMissingViewCannotBeChecked) {
+  const StartView start = viewOf(Panorama(4).frame(0.0));
+  const std::vector<std::uint8_t> black(static_cast<std::size_t>(kWidth) * kHeight, 3);
+  StartMatch m = matchStartView(start, viewOf(black), 30.0);
+  EXPECT_FALSE(m.valid);
+  EXPECT_EQ(startRefusal(m, StartCheckParams{}).value_or(""),
+            "cannot check the start: the camera's view is blank (covered, dark or stalled)");
+  m = matchStartView(start, StartView{}, 30.0);
+  EXPECT_FALSE(m.valid);
+  EXPECT_TRUE(startRefusal(m, StartCheckParams{}).has_value());
+  StartView other_lens = viewOf(Panorama(4).frame(0.0));
+  other_lens.hfov_deg = 90.0;
+  EXPECT_FALSE(matchStartView(start, other_lens, 30.0).valid);
+}
+
+TEST(StartCheckParams, DefaultsAreValidAndRangesAreChecked) {
+  StartCheckParams p;
+  EXPECT_FALSE(validate(p, 60.0).has_value());
+  p.min_score = 1.5;
+  EXPECT_EQ(validate(p, 60.0).value_or(""), "start_check.min_score = 1.5 is outside [-1, 1] ");
+  p = StartCheckParams{};
+  p.max_heading_deg = 35.0;
+  EXPECT_EQ(validate(p, 60.0).value_or(""),
+            "start_check.search must be at least start_check.max_heading");
+  p = StartCheckParams{};
+  EXPECT_TRUE(validate(p, 50.0).has_value());  // search 30 > half of 50
+}
+
+}  // namespace
+}  // namespace divsnav::nav

@@ -1,0 +1,153 @@
+// The start check on the simulator's pictures (issue 13): the start view taught at the route's
+// start under the teach conditions, compared with the view from placements around it under the
+// replay conditions (light, gamma, removed objects) of the shipped scenarios. The starts the
+// paper's grid uses (±10°, ±0.25 m) must pass; far off, turned away or elsewhere must not.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "divsnav/nav/nav_types.h"
+#include "divsnav/nav/start_view.h"
+#include "divsnav/sim/closed_loop.h"
+#include "divsnav/sim/renderer.h"
+#include "divsnav/sim/scenario.h"
+
+namespace divsnav::nav {
+namespace {
+
+constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
+
+struct Placement {
+  double heading_deg = 0.0;  ///< + = left
+  double lateral_m = 0.0;    ///< + = left
+  double along_m = 0.0;      ///< + = ahead along the route
+};
+
+/// A scenario's world rendered at placements relative to its route's start.
+class SimViews {
+ public:
+  explicit SimViews(const std::string& file) {
+    std::string error;
+    auto scenario = sim::loadScenario(std::string(DIVSNAV_SOURCE_DIR) + "/" + file, &error);
+    if (!scenario) {
+      ADD_FAILURE() << error;
+      return;
+    }
+    scenario_ = *scenario;
+    auto world = sim::ClosedLoop::makeWorld(scenario_, &error);
+    if (!world) {
+      ADD_FAILURE() << error;
+      return;
+    }
+    ok_ = teach_.configure(*world, scenario_.camera, scenario_.teach_conditions, &error) &&
+          replay_.configure(*world, scenario_.camera, scenario_.replay_conditions, &error);
+    EXPECT_TRUE(ok_) << error;
+    pixels_.resize(static_cast<std::size_t>(scenario_.camera.width) *
+                   static_cast<std::size_t>(scenario_.camera.height));
+  }
+  [[nodiscard]] bool ok() const { return ok_; }
+
+  /// The view from \a p, under the teach (\a teach) or the replay conditions.
+  StartView view(const Placement& p, bool teach) {
+    const msg::Pose2 pose =
+        compose(msg::Pose2{}, msg::Pose2{p.along_m, p.lateral_m, p.heading_deg * kRadPerDeg});
+    sim::Renderer& r = teach ? teach_ : replay_;
+    StartView v;
+    EXPECT_TRUE(r.render(pose, teach ? 0.0 : 100.0, pixels_));
+    core::ImageView image{pixels_.data(), scenario_.camera.width, scenario_.camera.height,
+                          scenario_.camera.width};
+    EXPECT_TRUE(makeStartView(image, scenario_.camera.hfov_deg, 0, v));
+    return v;
+  }
+
+ private:
+  sim::Scenario scenario_;
+  sim::Renderer teach_;
+  sim::Renderer replay_;
+  std::vector<std::uint8_t> pixels_;
+  bool ok_ = false;
+};
+
+const std::vector<const char*> kScenarios = {
+    "tests/daemon/scenarios/short_corridor.toml", "config/scenarios/corridor_demo.toml",
+    "config/scenarios/parking_lateral.toml", "config/scenarios/entrance_heading.toml"};
+
+std::string describe(const Placement& p, const StartMatch& m) {
+  char line[160];
+  std::snprintf(line, sizeof line,
+                "heading %+6.1f deg lateral %+5.2f m along %+5.1f m: score %.3f (runner-up %.3f) "
+                "offset %+6.2f deg",
+                p.heading_deg, p.lateral_m, p.along_m, m.score, m.runner_up_score,
+                m.heading_offset_deg);
+  return line;
+}
+
+TEST(StartViewSim, TheGridsStartsPassWithTheirHeadingMeasured) {
+  const StartCheckParams params;
+  const std::vector<Placement> near = {
+      {0, 0},      {10, 0},     {-10, 0}, {0, 0.25},    {0, -0.25}, {10, 0.25}, {-10, -0.25},
+      {10, -0.25}, {-10, 0.25}, {5, 0.1}, {0, 0, 0.15}, {15, 0},    {-15, 0},   {0, 0, -0.15}};
+  for (const char* file : kScenarios) {
+    SimViews views(file);
+    ASSERT_TRUE(views.ok());
+    const StartView start = views.view({}, true);
+    for (const Placement& p : near) {
+      const StartMatch m = matchStartView(start, views.view(p, false), params.search_deg);
+      std::printf("%s  %s\n", file, describe(p, m).c_str());
+      EXPECT_FALSE(startRefusal(m, params).has_value())
+          << file << ": " << describe(p, m) << ": " << startRefusal(m, params).value_or("");
+      if (p.lateral_m == 0.0) {
+        // GIVEN an in-place turn THEN the offset is the turn (the views' columns are uniform in
+        // azimuth), within a column (~0.94° at 60°).
+        EXPECT_NEAR(m.heading_offset_deg, p.heading_deg, 1.0) << file << ": " << describe(p, m);
+      } else {
+        EXPECT_NEAR(m.heading_offset_deg, p.heading_deg, 6.0) << file << ": " << describe(p, m);
+      }
+    }
+  }
+}
+
+TEST(StartViewSim, FarOffOrTurnedAwayIsRefused) {
+  const StartCheckParams params;
+  // Turned beyond what the law steers out, facing back, 2 or 3 m to a side, or turned and a
+  // metre off.
+  const std::vector<Placement> far = {{60, 0},   {-60, 0},  {90, 0},    {-90, 0},  {180, 0},
+                                      {35, 0},   {-35, 0},  {0, 2.0},   {0, -2.0}, {0, 3.0},
+                                      {0, -3.0}, {30, 1.0}, {-30, -1.0}};
+  for (const char* file : kScenarios) {
+    SimViews views(file);
+    ASSERT_TRUE(views.ok());
+    const StartView start = views.view({}, true);
+    for (const Placement& p : far) {
+      const StartMatch m = matchStartView(start, views.view(p, false), params.search_deg);
+      std::printf("%s  %s\n", file, describe(p, m).c_str());
+      EXPECT_TRUE(startRefusal(m, params).has_value()) << file << ": " << describe(p, m);
+    }
+  }
+}
+
+/// Not asserted: what the check cannot reliably tell (printed for the record). Along the
+/// route the view changes by scale only, and the simulated corridor repeats every 6 m: a robot
+/// put down further along the taught line may pass as at its start (the car park 1–6 m on
+/// scores 0.87–0.97).
+TEST(StartViewSim, WhatItCannotTellIsPrinted) {
+  const StartCheckParams params;
+  const std::vector<Placement> cases = {{0, 0, 1.0}, {0, 0, 3.0}, {0, 0, -3.0}, {0, 0, 6.0}};
+  for (const char* file : kScenarios) {
+    SimViews views(file);
+    ASSERT_TRUE(views.ok());
+    const StartView start = views.view({}, true);
+    for (const Placement& p : cases) {
+      const StartMatch m = matchStartView(start, views.view(p, false), params.search_deg);
+      std::printf("%s  %s  %s\n", file, describe(p, m).c_str(),
+                  startRefusal(m, params) ? "refused" : "passes");
+    }
+  }
+}
+
+}  // namespace
+}  // namespace divsnav::nav
