@@ -111,6 +111,13 @@ std::optional<std::string> routeOrLatest(const json& value) {
   return routeName(value);
 }
 
+std::optional<std::string> boolean(const json& value) {
+  if (value.is_boolean()) {
+    return std::nullopt;
+  }
+  return "must be true or false";
+}
+
 std::optional<std::string> absolutePath(const json& value) {
   if (!value.is_string()) {
     return "must be a string";
@@ -234,7 +241,7 @@ std::optional<ControlError> validateArgs(Command cmd, const json& args) {
     case Command::kTeachStart:
       return checkArgs(cmd, args, {{"name", false, routeName}});
     case Command::kReplayStart:
-      return checkArgs(cmd, args, {{"route", false, routeOrLatest}});
+      return checkArgs(cmd, args, {{"route", false, routeOrLatest}, {"force", false, boolean}});
     case Command::kRoutesShow:
     case Command::kRoutesDelete:
       return checkArgs(cmd, args, {{"name", true, routeName}});

@@ -178,6 +178,10 @@ std::optional<std::string> DaemonImpl::start() {
                                      25'000'000)) {
     return *e;
   }
+  if (auto e = nav::validate(settings_.start_check, settings_.camera_hfov_deg)) {
+    return *e;
+  }
+  estimation_.setStartViews(settings_.camera_hfov_deg);
   for (nav::Route& slot : slots_) {
     slot.reserve(settings_.max_route_frames, settings_.divs.bins, settings_.nav.ground.bins);
   }

@@ -8,6 +8,7 @@
 
 #include "daemon_messages.h"
 #include "divsnav/hardware/button.h"
+#include "divsnav/nav/start_view.h"
 #include "divsnav/pipeline/latest_slot.h"
 #include "divsnav/pipeline/spsc_ring.h"
 #include "doorbell.h"
@@ -56,6 +57,11 @@ struct Channels {
   // command loop → control: events to log and act on; the status of every tick.
   pipeline::SpscRing<DaemonEvent, 256> events;
   pipeline::LatestSlot<StatusSnapshot> status;
+
+  // estimation → control: the start view of the newest camera frame while neither teaching nor
+  // replaying (timestamp: its receive time, the daemon's clock), which `replay start` compares
+  // with the route's start view.
+  pipeline::LatestSlot<nav::StartView> current_view;
 
   // button → control.
   pipeline::SpscRing<hw::ButtonEvent, 16> buttons;

@@ -271,6 +271,11 @@ void forEachTable(Config& c, TableVisitor&& table) {
         [&c](auto&& visit) { forEachSafetyKey(c, visit); });
   table("routes", "The route store (STATE_DIR/routes/NAME.divsroute).",
         [&c](auto&& visit) { forEachRoutesKey(c, visit); });
+  table("start_check",
+        "Before a replay: the camera's view against the route's start view (kept with every\n"
+        "route taught since); a robot not at the route's start is refused, not driven off. A\n"
+        "route taught before has no start view: its start is not checked (logged).",
+        [&c](auto&& visit) { nav::forEachStartCheckParam(c.start_check, visit); });
   table("autostart", "Replay at boot.", [&c](auto&& visit) { forEachAutostartKey(c, visit); });
   table("log", "Logging (to the journal under systemd, else to the console).",
         [&c](auto&& visit) { forEachLogKey(c, visit); });
@@ -432,6 +437,9 @@ std::optional<Violation> checkRules(const DaemonConfig& c) {
   }
   if (auto error = nav::validate(c.nav)) {
     return Violation{*error, {"control"}};
+  }
+  if (auto error = nav::validate(c.start_check, c.nav.ground.camera_hfov_deg)) {
+    return Violation{*error, {"start_check.search", "start_check.max_heading", "camera.hfov_deg"}};
   }
   if (c.nav.ground.bins != 0 && c.nav.ground.bins <= c.divs.correlation_window) {
     return Violation{"control.ground_bins = " + std::to_string(c.nav.ground.bins) +
@@ -657,10 +665,13 @@ bool operator==(const DaemonConfig& a, const DaemonConfig& b) {
   const auto nav = [](const DaemonConfig& c) {
     return valuesOf([&c](auto&& visit) { nav::forEachNavParam(c.nav, visit); });
   };
+  const auto start_check = [](const DaemonConfig& c) {
+    return valuesOf([&c](auto&& visit) { nav::forEachStartCheckParam(c.start_check, visit); });
+  };
   return divs(a) == divs(b) && nav(a) == nav(b) && a.nav.ground == b.nav.ground &&
          a.camera == b.camera && a.can == b.can && a.button == b.button && a.led == b.led &&
          a.loop == b.loop && a.safety == b.safety && a.routes == b.routes &&
-         a.autostart == b.autostart && a.log == b.log;
+         a.autostart == b.autostart && a.log == b.log && start_check(a) == start_check(b);
 }
 
 namespace {

@@ -131,6 +131,7 @@ daemon::DaemonSettings settingsFrom(const daemon::DaemonConfig& c) {
   s.realtime.button = c.loop.button_priority;
   s.max_route_frames = daemon::routeCapacityFrames(c);
   s.checkpoint_m = c.routes.checkpoint_m;
+  s.start_check = c.start_check;
   s.led_slow_blink_hz = c.led.slow_blink_hz;
   s.led_fast_blink_hz = c.led.fast_blink_hz;
   s.flight_log.enabled = c.log.flight_recorder;

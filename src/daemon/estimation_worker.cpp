@@ -43,6 +43,7 @@ void EstimationWorker::handle(const EstimationCommand& c, std::int64_t now_ns) {
     case Kind::kStartTeach:
       recorder_.start(c.origin);
       teaching_ = true;
+      want_start_view_ = start_view_hfov_deg_ > 0.0;
       sink_.begin(c.name, now_ns);
       return;
     case Kind::kStopTeach:
@@ -76,16 +77,27 @@ void EstimationWorker::handle(const EstimationCommand& c, std::int64_t now_ns) {
 }
 
 void EstimationWorker::process(const PooledFrame& frame, std::int64_t now_ns) {
-  const nav::OdometryLookup lookup = history_.at(frame.timestamp_ns);
-  if (!lookup.valid()) {
-    ++frames_without_odometry_;
-    return;
-  }
   core::ImageView view;
   view.data = pool_.pixels[frame.slot].data();
   view.width = pool_.width;
   view.height = pool_.height;
   view.stride_bytes = pool_.width;
+  // Start views: the teach's first frame (where the route starts), and while idle the newest
+  // frame (what `replay start` compares with it). Not while replaying: no cost on its path.
+  if (start_view_hfov_deg_ > 0.0 && (want_start_view_ || (!teaching_ && !replaying_)) &&
+      nav::makeStartView(view, start_view_hfov_deg_, frame.received_ns, view_)) {
+    if (want_start_view_) {
+      want_start_view_ = false;
+      sink_.startView(view_);
+    } else {
+      (void)channels_.current_view.write(view_);
+    }
+  }
+  const nav::OdometryLookup lookup = history_.at(frame.timestamp_ns);
+  if (!lookup.valid()) {
+    ++frames_without_odometry_;
+    return;
+  }
   const nav::FrameInput input =
       nav::makeFrameInput(view, frame.timestamp_ns, lookup.odometry, frame.sequence);
   if (teaching_) {

@@ -15,6 +15,7 @@
 #include "divsnav/nav/nav_params.h"
 #include "divsnav/nav/odometry_history.h"
 #include "divsnav/nav/route.h"
+#include "divsnav/nav/start_view.h"
 #include "divsnav/nav/teach_recorder.h"
 
 namespace divsnav::daemon {
@@ -25,6 +26,9 @@ class TeachSink {
  public:
   virtual ~TeachSink() = default;
   virtual void begin(const RouteName& name, std::int64_t now_ns) = 0;
+  /// \brief The start view of the teach begun last (its first camera frame), before its first
+  /// frame(). Default: dropped.
+  virtual void startView(const nav::StartView& view) { (void)view; }
   /// \brief Profile entry \a profile_index of \a route was just recorded (with its vector, if
   /// any).
   virtual void frame(const nav::Route& route, std::size_t profile_index) = 0;
@@ -71,6 +75,10 @@ class EstimationWorker {
   /// change images keep every \a change_image_step-th pixel (0: none). After configure(),
   /// before run() (allocates).
   void setFlightLog(log::FlightRecordQueue* queue, int change_image_step);
+  /// \brief Makes start views (nav::StartView) of a camera of field of view \a hfov_deg: the
+  /// teach's first frame's for the TeachSink, and while idle every frame's for
+  /// Channels::current_view. 0 (the default): none. Before run().
+  void setStartViews(double hfov_deg) { start_view_hfov_deg_ = hfov_deg; }
   void run();
 
   /// \brief Frames given up because the odometry at their capture time was unknown.
@@ -97,6 +105,9 @@ class EstimationWorker {
   std::uint64_t feedback_version_ = 0;
   std::uint64_t frames_without_odometry_ = 0;
   log::FlightRecordQueue* log_ = nullptr;
+  double start_view_hfov_deg_ = 0.0;
+  bool want_start_view_ = false;  // teaching: the next frame's start view goes to the sink
+  nav::StartView view_;           // scratch, 3 KB (not on the stack)
 };
 
 }  // namespace divsnav::daemon

@@ -24,8 +24,24 @@ void RouteRecorder::begin(const RouteName& name, std::int64_t now_ns) {
   RecorderItem item;
   item.kind = RecorderItem::Kind::kBegin;
   item.name = name;
+  item.teach = ++begun_;
   item.time_ns = now_ns;
   push(item);
+}
+
+void RouteRecorder::startView(const nav::StartView& view) {
+  NumberedStartView numbered;
+  numbered.teach = begun_;
+  numbered.view = view;
+  (void)start_view_.write(numbered);
+}
+
+void RouteRecorder::takeStartView() {
+  if (!writing_ || have_start_view_ || start_view_.read(taken_) == 0 || taken_.teach != teach_) {
+    return;
+  }
+  writer_.setStartView(taken_.view);
+  have_start_view_ = true;
 }
 
 void RouteRecorder::frame(const nav::Route& route, std::size_t profile_index) {
@@ -50,6 +66,8 @@ void RouteRecorder::handle(const RecorderItem& item) {
         writer_.abandon();
       }
       name_ = item.name.data();
+      teach_ = item.teach;
+      have_start_view_ = false;
       RouteMeta meta = meta_template_;
       meta.created_unix_ns = common::realtimeNowNs();
       meta.complete = false;
@@ -67,6 +85,7 @@ void RouteRecorder::handle(const RecorderItem& item) {
       if (!writing_) {
         return;
       }
+      takeStartView();
       if (!writer_.add(item.record)) {
         lost_.fetch_add(1, std::memory_order_relaxed);  // the route is full: saved incomplete
         return;
@@ -79,6 +98,7 @@ void RouteRecorder::handle(const RecorderItem& item) {
       // Every end gives an outcome (the control thread waits for it), written or not.
       std::optional<std::string> error;
       const bool complete = item.complete && lost() == lost_at_begin_;
+      takeStartView();
       if (writing_) {
         error = complete ? writer_.finish() : writer_.checkpoint();
       } else {

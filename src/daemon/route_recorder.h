@@ -9,6 +9,8 @@
 #include "daemon_messages.h"
 #include "divsnav/daemon/route_store.h"
 #include "divsnav/nav/route.h"
+#include "divsnav/nav/start_view.h"
+#include "divsnav/pipeline/latest_slot.h"
 #include "divsnav/pipeline/spsc_ring.h"
 #include "doorbell.h"
 #include "estimation_worker.h"
@@ -20,9 +22,16 @@ struct RecorderItem {
   enum class Kind : std::uint8_t { kBegin, kFrame, kEnd };
   Kind kind = Kind::kFrame;
   RouteName name{};                ///< kBegin
+  std::uint64_t teach = 0;         ///< kBegin: the teach's number (pairs it with its start view)
   bool complete = true;            ///< kEnd: false when interrupted
   std::int64_t time_ns = 0;        ///< kBegin, kEnd: the daemon clock
   nav::RouteFrameRecord record{};  ///< kFrame
+};
+
+/// \brief A teach's start view, estimation thread → recorder thread (3 KB: not through the ring).
+struct NumberedStartView {
+  std::uint64_t teach = 0;  ///< RecorderItem::teach of the teach it belongs to
+  nav::StartView view;
 };
 
 /// \brief The outcome of the last teach, as the control thread reports it.
@@ -51,6 +60,7 @@ class RouteRecorder final : public TeachSink {
 
   // TeachSink (estimation thread).
   void begin(const RouteName& name, std::int64_t now_ns) override;
+  void startView(const nav::StartView& view) override;
   void frame(const nav::Route& route, std::size_t profile_index) override;
   void end(bool complete, std::int64_t now_ns) override;
 
@@ -67,11 +77,18 @@ class RouteRecorder final : public TeachSink {
  private:
   void push(const RecorderItem& item);
   void handle(const RecorderItem& item);
+  // Gives the current teach its start view once the estimation thread has published it.
+  void takeStartView();
 
   nav::RouteParams params_;
   RouteMeta meta_template_;
   RouteCheckpointWriter writer_;
   pipeline::SpscRing<RecorderItem, 2048> ring_;
+  pipeline::LatestSlot<NumberedStartView> start_view_;
+  std::uint64_t begun_ = 0;       // estimation thread: teaches begun
+  std::uint64_t teach_ = 0;       // recorder thread: the teach being written
+  bool have_start_view_ = false;  // recorder thread: the current teach has its start view
+  NumberedStartView taken_;       // recorder thread: scratch
   Doorbell bell_;
   std::atomic<std::uint64_t> lost_{0};
   std::atomic<std::uint64_t> heartbeat_{0};

@@ -168,7 +168,63 @@ ControlReply Supervisor::teachStop() {
       {"route", o.name}, {"length_m", o.length_m}, {"frames", o.frames}, {"complete", o.complete}});
 }
 
-ControlReply Supervisor::replayStart(const std::string& route) {
+std::optional<std::string> Supervisor::checkStart(const std::string& name,
+                                                  const LoadedRoute& loaded, bool force,
+                                                  json& result) {
+  result = nullptr;
+  const nav::StartCheckParams& params = settings_.start_check;
+  if (!params.enabled) {
+    return std::nullopt;
+  }
+  if (!loaded.meta.start_view.valid()) {
+    spdlog::warn(
+        "start check: route '{}' has no start view (taught by a divsd from before it kept one): "
+        "its start is not checked",
+        name);
+    return std::nullopt;
+  }
+  // A frame taken after this request: not one from before a `sim place` or a push.
+  const std::int64_t asked_ns = clock_.nowNs();
+  const std::int64_t give_up_ns = asked_ns + static_cast<std::int64_t>(params.frame_wait_s * 1e9);
+  nav::StartView current;
+  bool fresh = false;
+  for (;;) {
+    fresh = channels_.current_view.read(current) != 0 && current.valid() &&
+            current.timestamp_ns >= asked_ns;
+    if (fresh || clock_.nowNs() > give_up_ns) {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  if (!fresh) {
+    return fmt::format("cannot check the start: no camera frame in {:.1f} s", params.frame_wait_s);
+  }
+  const nav::StartMatch match =
+      nav::matchStartView(loaded.meta.start_view, current, params.search_deg);
+  if (match.valid) {
+    result = json{{"score", match.score},
+                  {"heading_offset_deg", match.heading_offset_deg},
+                  {"min_score", params.min_score},
+                  {"max_heading_deg", params.max_heading_deg},
+                  {"forced", force}};
+  }
+  std::optional<std::string> why = nav::startRefusal(match, params);
+  if (why && force) {
+    spdlog::warn("start check of route '{}' overridden (--force): {}", name, *why);
+    return std::nullopt;
+  }
+  if (why) {
+    spdlog::warn("start check of route '{}': {}", name, *why);
+    return why;
+  }
+  spdlog::info(
+      "start check of route '{}': the view matches {:.2f} (needs {:.2f}), heading {:+.1f} "
+      "deg",
+      name, match.score, params.min_score, match.heading_offset_deg);
+  return std::nullopt;
+}
+
+ControlReply Supervisor::replayStart(const std::string& route, bool force) {
   const StatusSnapshot s = snapshot();
   if (s.mode != Mode::kIdle) {
     return refused(std::string("cannot replay: the daemon is ") + toStr(msg::toString(s.mode)));
@@ -200,6 +256,10 @@ ControlReply Supervisor::replayStart(const std::string& route) {
   if (const char* why = nav::incompatibility(loaded->route.params(), current)) {
     return refused("cannot replay '" + name + "': " + why);
   }
+  json start_check;
+  if (std::optional<std::string> why = checkStart(name, *loaded, force, start_check)) {
+    return refused("cannot replay '" + name + "': " + *why);
+  }
   // Alternate the two slots: the one the last replay used may still be read by the
   // estimation thread until it has taken the stop; the other is free.
   const int slot = next_slot_;
@@ -214,8 +274,9 @@ ControlReply Supervisor::replayStart(const std::string& route) {
   logRoute(msg::RouteEvent::Kind::kReplayStarted, name, replayed.profileSize(), replayed.length_m(),
            loaded->meta.complete);
   spdlog::info("replaying route '{}' ({:.2f} m)", name, replayed.length_m());
-  return okReplyWith(
-      json{{"route", name}, {"route_length_m", slots_[static_cast<std::size_t>(slot)].length_m()}});
+  return okReplyWith(json{{"route", name},
+                          {"route_length_m", slots_[static_cast<std::size_t>(slot)].length_m()},
+                          {"start_check", start_check}});
 }
 
 ControlReply Supervisor::simple(ModeRequest::Kind kind) {
@@ -398,7 +459,8 @@ ControlReply Supervisor::handle(const ControlRequest& request) {
     case Command::kTeachStop:
       return teachStop();
     case Command::kReplayStart:
-      return replayStart(text("route"));
+      return replayStart(text("route"), args.contains("force") && args.at("force").is_boolean() &&
+                                            args.at("force").get<bool>());
     case Command::kReplayStop:
       return simple(ModeRequest::Kind::kStopReplay);
     case Command::kPause:
@@ -612,8 +674,9 @@ void Supervisor::pollAutostart() {
       // Devices may still be coming up at boot: retry while a fault or missing odometry is the
       // reason, for two minutes; anything else (no such route) ends the autostart.
       const std::string why = failure(reply);
-      const bool transient =
-          why.find("fault") != std::string::npos || why.find("odometry") != std::string::npos;
+      const bool transient = why.find("fault") != std::string::npos ||
+                             why.find("odometry") != std::string::npos ||
+                             why.find("no camera frame") != std::string::npos;
       if (!transient || now > autostart_give_up_ns_) {
         spdlog::error("autostart: {}", why);
         autostart_ = Autostart::kDone;

@@ -51,7 +51,13 @@ class Supervisor final : public ControlHandler {
   ModeReply ask(ModeRequest::Kind kind, int route_slot = -1, const std::string& name = "");
   ControlReply teachStart(std::string name);
   ControlReply teachStop();
-  ControlReply replayStart(const std::string& route);
+  ControlReply replayStart(const std::string& route, bool force = false);
+  // The start check (nav::StartView): null when the replay of \a loaded (named \a name) may
+  // start, with \a result its figures (null: not checked); else why not (one line). Waits up
+  // to start_check.frame_wait for a camera frame taken after the call (control thread only;
+  // the command loop keeps the robot at zero meanwhile).
+  std::optional<std::string> checkStart(const std::string& name, const LoadedRoute& loaded,
+                                        bool force, nlohmann::json& result);
   ControlReply simple(ModeRequest::Kind kind);
   ControlReply routesList() const;
   ControlReply routesShow(const std::string& name) const;

@@ -96,6 +96,11 @@ DaemonConfig nonDefaults() {
   c.safety.zero_command_deadline_ms = 60;
   c.routes.checkpoint_m = 0.5;
   c.routes.max_route_length_m = 1200.0;
+  c.start_check.enabled = false;
+  c.start_check.min_score = 0.7;
+  c.start_check.max_heading_deg = 12.5;
+  c.start_check.search_deg = 25.0;
+  c.start_check.frame_wait_s = 2.5;
   c.autostart.enabled = true;
   c.autostart.route = "corridor_2";
   c.autostart.delay_s = 12.5;
@@ -154,8 +159,8 @@ TEST(DaemonConfigFile, EveryShippedKeyHasACommentWithItsKind) {
     previous = line;
   }
   // AND there are as many keys as the config has fields (13 divs, 32 control, 9 camera, 8 can,
-  // 6 button, 6 led, 7 loop, 5 safety, 2 routes, 4 autostart, 8 log)
-  EXPECT_EQ(keys, 13 + 32 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 4 + 8);
+  // 6 button, 6 led, 7 loop, 5 safety, 2 routes, 5 start_check, 4 autostart, 8 log)
+  EXPECT_EQ(keys, 13 + 32 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 5 + 4 + 8);
 }
 
 TEST(DaemonConfigPrint, DefaultsParseBackAsTheDefaults) {
@@ -192,6 +197,7 @@ TEST(DaemonConfigPrint, EveryFieldOfTheDaemonTablesIsPrinted) {
       [&](DaemonConfig& c) { c.loop = changed.loop; },
       [&](DaemonConfig& c) { c.safety = changed.safety; },
       [&](DaemonConfig& c) { c.routes = changed.routes; },
+      [&](DaemonConfig& c) { c.start_check = changed.start_check; },
       [&](DaemonConfig& c) { c.autostart = changed.autostart; },
       [&](DaemonConfig& c) { c.log = changed.log; },
   };
@@ -398,6 +404,11 @@ TEST(DaemonConfigParse, CrossFieldRulesPointAtTheFirstKeyPresent) {
            Case{"[button]\nchip = \"\"\n", "t.toml:2: button.chip must not be empty"},
            Case{"[control]\nmode = \"continuous\"\nstabilize = false\ncorrection_turn_rate = 0.2\n",
                 "t.toml:1: control.correction_turn_rate must be below"},
+           Case{"[start_check]\nmax_heading = 35.0\n",
+                "t.toml:2: start_check.search must be at least start_check.max_heading"},
+           Case{"[camera]\nhfov_deg = 40.0\n",
+                "t.toml:2: start_check.search = 30.0 deg exceeds half the camera's field of view "
+                "(20.0 deg)"},
        }) {
     const std::string error = errorOf(c.text);
     EXPECT_EQ(error.rfind(c.prefix, 0), 0U) << c.text << "\n→ " << error;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -193,6 +194,77 @@ TEST(DivsdSim, EveryFaultMidReplayStopsWithin100msAndRecovers) {
     EXPECT_EQ(d.ctl({"resume"}).exit_code, 0);
     ASSERT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "idle"; }, 120s)) << d.log();
   }
+}
+
+/// Issue 13, "start off the route, or refuse": `replay start` compares the camera's view with
+/// the route's start view. Far off the start it refuses (exit 2, one line, the reason) and the
+/// robot stays where it was put; at the start, and at the paper's grid offsets, it starts.
+TEST(DivsdSim, ReplayStartRefusesARobotThatIsNotAtTheRoutesStart) {
+  DivsdProcess d(scratch("start-check"));
+  ASSERT_TRUE(d.start(
+      {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+      << d.log();
+  const std::string name = teach(d);
+  ASSERT_FALSE(name.empty());
+  struct Far {
+    double heading_deg;
+    double lateral_m;
+  };
+  for (const Far far :
+       {Far{60.0, 0.0}, Far{-90.0, 0.0}, Far{0.0, 3.0}, Far{180.0, 0.0}, Far{25.0, 0.0}}) {
+    SCOPED_TRACE(std::to_string(far.heading_deg) + " deg, " + std::to_string(far.lateral_m) + " m");
+    // GIVEN the robot put down far from the route's start
+    place(d, far.heading_deg, far.lateral_m);
+    // WHEN a replay is asked for
+    const CommandResult r = d.ctl({"replay", "start", "latest"});
+    std::printf("placed %+.0f deg, %+.2f m: %s", far.heading_deg, far.lateral_m, r.err.c_str());
+    // THEN it is refused with one line that says why
+    EXPECT_EQ(r.exit_code, 2) << r.out;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find("cannot replay '" + name + "': "), std::string::npos) << r.err;
+    EXPECT_TRUE(r.err.find("not at the route's start: the view matches at best ") !=
+                    std::string::npos ||
+                r.err.find("of the route's start (at most 20") != std::string::npos)
+        << r.err;
+    // AND the robot did not move: idle, still where it was put
+    std::this_thread::sleep_for(500ms);
+    const json s = d.status();
+    EXPECT_EQ(s["mode"], "idle") << s.dump();
+    EXPECT_TRUE(s["route"].is_null()) << s.dump();
+    EXPECT_NEAR(std::abs(s["sim"]["heading_error_deg"].get<double>()), std::abs(far.heading_deg),
+                0.5)
+        << s.dump();
+    EXPECT_NEAR(std::abs(s["sim"]["lateral_error_m"].get<double>()), far.lateral_m, 0.05)
+        << s.dump();
+  }
+  // GIVEN the robot at one of the paper's grid starts, then at the start itself
+  for (const Far near : {Far{-10.0, 0.25}, Far{0.0, 0.0}}) {
+    place(d, near.heading_deg, near.lateral_m);
+    // WHEN a replay is asked for THEN it starts, and says how well the view matched
+    const CommandResult r = d.ctl({"replay", "start", "latest", "--json"});
+    std::printf("placed %+.0f deg, %+.2f m: %s", near.heading_deg, near.lateral_m, r.out.c_str());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json reply = json::parse(r.out, nullptr, false);
+    ASSERT_TRUE(reply.is_object() && reply["start_check"].is_object()) << r.out;
+    EXPECT_GE(reply["start_check"]["score"].get<double>(), 0.85) << r.out;
+    EXPECT_NEAR(reply["start_check"]["heading_offset_deg"].get<double>(), near.heading_deg, 4.0)
+        << r.out;
+    EXPECT_TRUE(d.waitFor(
+        [](const json& s) { return s["mode"] == "replaying" && s["progress_m"] > 0.2; }, 30s))
+        << d.log();
+    ASSERT_EQ(d.ctl({"replay", "stop"}).exit_code, 0);
+    ASSERT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "idle"; }, 10s));
+  }
+  // GIVEN far off again WHEN the replay is forced THEN it starts (the override is logged)
+  place(d, 60.0, 0.0);
+  const CommandResult forced = d.ctl({"replay", "start", "latest", "--force", "--json"});
+  ASSERT_EQ(forced.exit_code, 0) << forced.err;
+  EXPECT_EQ(json::parse(forced.out)["start_check"]["forced"], true) << forced.out;
+  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "replaying"; }, 10s));
+  ASSERT_EQ(d.ctl({"replay", "stop"}).exit_code, 0);
+  EXPECT_NE(d.log().find("overridden (--force)"), std::string::npos);
+  d.kill(SIGTERM);
+  EXPECT_EQ(d.wait(), 0) << d.log();
 }
 
 TEST(DivsdSim, SigkillDuringATeachKeepsEarlierRoutesAndTheInterruptedOneIncomplete) {

@@ -2,7 +2,7 @@
 //
 //   divsctl [--socket PATH] [--timeout S] CMD ...
 //     status [--json]              teach start [NAME]     teach stop
-//     replay start [NAME|latest]   replay stop            pause   resume   recover
+//     replay start [NAME|latest] [--force] [--json]   replay stop   pause   resume   recover
 //     routes list [--json]         routes show NAME [--json]      routes delete NAME
 //     dump-log --out FILE.mcap [--since S]
 //     sim button short|long        sim fault KIND --for SECONDS
@@ -257,6 +257,11 @@ int main(int argc, char** argv) {
   auto* replay = app.add_subcommand("replay", "drive a taught route")->require_subcommand(1);
   auto* replay_start = replay->add_subcommand("start", "start replaying (default: latest)");
   replay_start->add_option("ROUTE", replay_route, "route name, or latest");
+  jsonFlag(replay_start);
+  bool replay_force = false;
+  replay_start->add_flag("--force", replay_force,
+                         "start even when the robot does not seem to be at the route's start "
+                         "(the start check's refusal is logged, not obeyed)");
   on(replay_start, daemon::Command::kReplayStart, Output::kAction);
   on(replay->add_subcommand("stop", "stop replaying"), daemon::Command::kReplayStop,
      Output::kAction);
@@ -332,6 +337,9 @@ int main(int argc, char** argv) {
     case daemon::Command::kReplayStart:
       if (!replay_route.empty()) {
         args["route"] = replay_route;
+      }
+      if (replay_force) {
+        args["force"] = true;
       }
       break;
     case daemon::Command::kRoutesShow:

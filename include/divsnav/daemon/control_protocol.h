@@ -59,7 +59,8 @@ struct ControlError {
 /// - kStatus "status", kTeachStop "teach.stop", kReplayStop "replay.stop", kPause "pause",
 ///   kResume "resume", kRecover "recover", kRoutesList "routes.list": no arguments.
 /// - kTeachStart "teach.start": `name?` (string, a route name: routeNameError()).
-/// - kReplayStart "replay.start": `route?` (string: a route name or "latest").
+/// - kReplayStart "replay.start": `route?` (string: a route name or "latest"), `force?` (bool:
+///   start even where the start check refuses; logged).
 /// - kRoutesShow "routes.show", kRoutesDelete "routes.delete": `name` (string, a route name).
 /// - kDumpLog "dump-log": `out` (string, an absolute path, the .mcap file to write),
 ///   `since_s?` (number >= 0: only the last since_s seconds).

@@ -21,6 +21,7 @@
 #include "divsnav/hardware/status_led.h"
 #include "divsnav/msg/geometry.h"
 #include "divsnav/nav/nav_params.h"
+#include "divsnav/nav/start_view.h"
 
 namespace divsnav::daemon {
 
@@ -63,6 +64,7 @@ struct DaemonSettings {
   RealtimeSettings realtime;
   std::size_t max_route_frames = 40'000;  ///< selected frames a teach can hold
   double checkpoint_m = 1.0;              ///< teach checkpoint interval, metres
+  nav::StartCheckParams start_check;      ///< `replay start`'s check of the route's start
   double led_slow_blink_hz = 1.0;
   double led_fast_blink_hz = 5.0;
   /// The flight recorder (MCAP segments in LOGS_DIR).

@@ -15,6 +15,7 @@
 #include "divsnav/hardware/v4l2_camera.h"
 #include "divsnav/msg/geometry.h"
 #include "divsnav/nav/nav_params.h"
+#include "divsnav/nav/start_view.h"
 
 namespace divsnav::daemon {
 
@@ -168,7 +169,8 @@ struct LogConfig {
 ///
 /// Tables: [divs] and [control] are the method's parameters, the same tables as in divs-sim
 /// scenarios (copy them between the two); [camera], [can], [button], [led], [loop], [safety],
-/// [routes], [autostart], [log] the daemon's. A plain value; thread safety: none needed.
+/// [routes], [start_check], [autostart], [log] the daemon's. A plain value; thread safety: none
+/// needed.
 struct DaemonConfig {
   core::DivsParams divs;  ///< [divs]: core::forEachParam
   /// [control]: nav::forEachNavParam, except the camera mount (nav.ground.camera_height_m,
@@ -181,6 +183,9 @@ struct DaemonConfig {
   LoopConfig loop;
   SafetyConfig safety;
   RoutesConfig routes;
+  /// [start_check]: nav::forEachStartCheckParam — when `replay start` refuses a robot that is
+  /// not at the route's start.
+  nav::StartCheckParams start_check;
   AutostartConfig autostart;
   LogConfig log;
 };

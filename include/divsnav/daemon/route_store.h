@@ -143,6 +143,9 @@ class RouteCheckpointWriter {
   /// teaching, when the route is full (max_frames), or the record does not fit the route.
   /// No allocation.
   [[nodiscard]] bool add(const nav::RouteFrameRecord& frame);
+  /// \brief The teach's start view (RouteMeta::start_view), saved with every checkpoint from
+  /// now on.
+  void setStartView(const nav::StartView& view) { meta_.start_view = view; }
 
   /// \brief True when teaching, frames were added since the last save, and \a distance_m (the
   /// travelled distance on the route's scale, as RouteFrameRecord::distance_m) is at least

@@ -81,8 +81,8 @@ struct StartCheckParams {
 template <typename Params, typename Visitor>
 void forEachStartCheckParam(Params& params, Visitor&& visit) {
   visit(core::ParamInfo::boolean("enabled",
-                                 "compare the camera's view with the route's start view before a "
-                                 "replay; refuse when the robot is not at the start"),
+                                 "check the camera's view against the route's start view before a "
+                                 "replay"),
         params.enabled);
   visit(core::ParamInfo::real("min_score", "", -1.0, 1.0,
                               "least match score (normalized cross-correlation) of the views"),
@@ -91,8 +91,8 @@ void forEachStartCheckParam(Params& params, Visitor&& visit) {
                               "largest heading offset from the route's start a replay starts with"),
         params.max_heading_deg);
   visit(core::ParamInfo::real("search", "deg", 1.0, 90.0,
-                              "views compared over shifts up to this either way; at least "
-                              "max_heading, at most half the camera's field of view"),
+                              "views compared over turns up to this either way (>= max_heading, "
+                              "<= half the field of view)"),
         params.search_deg);
   visit(core::ParamInfo::real("frame_wait", "s", 0.05, 30.0,
                               "wait for a camera frame taken after the replay request"),
