@@ -63,7 +63,7 @@ target_compile_definitions(test_divsd_sim PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_
                            DIVSNAV_NODE="${DIVSNAV_NODE_PROGRAM}"
                            DIVSNAV_NODE_DIR="${CMAKE_BINARY_DIR}/node"
                            DIVSNAV_FLIGHT_LOG_CHECK="${PROJECT_SOURCE_DIR}/tests/log/check_flight_log.cjs")
-target_link_libraries(test_divsd_sim PRIVATE divsnav_daemon_control divsnav_warnings
+target_link_libraries(test_divsd_sim PRIVATE divsnav_daemon_control divsnav_route_store divsnav_warnings
                                              nlohmann_json::nlohmann_json GTest::gtest_main)
 add_dependencies(test_divsd_sim divsd divsctl)
 # Alone (RUN_SERIAL): their 100 ms safety deadlines are timed on a loaded machine otherwise.

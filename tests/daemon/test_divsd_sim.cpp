@@ -15,6 +15,7 @@
 #include "control_test_client.h"
 #include "divsd_process.h"
 #include "divsnav/daemon/control_protocol.h"
+#include "divsnav/daemon/route_file.h"
 #include "flight_log_check.h"
 #include "request_fuzzer.h"
 
@@ -263,6 +264,27 @@ TEST(DivsdSim, ReplayStartRefusesARobotThatIsNotAtTheRoutesStart) {
   EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "replaying"; }, 10s));
   ASSERT_EQ(d.ctl({"replay", "stop"}).exit_code, 0);
   EXPECT_NE(d.log().find("overridden (--force)"), std::string::npos);
+  ASSERT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "idle"; }, 10s));
+
+  // GIVEN the route file as a divsd from before the start view wrote it (the same route,
+  // without the view) WHEN replayed from far off THEN it starts unchecked, with a warning
+  const std::filesystem::path file = d.dir() / "routes" / (name + ".divsroute");
+  const std::string bytes = readBytes(file);
+  std::string error;
+  auto loaded = daemon::decodeRoute(
+      std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), &error);
+  ASSERT_TRUE(loaded) << error;
+  ASSERT_TRUE(loaded->meta.start_view.valid()) << "divsd keeps the teach's start view";
+  loaded->meta.start_view = nav::StartView{};
+  const std::vector<std::uint8_t> old = daemon::encodeRoute(loaded->route, loaded->meta);
+  std::ofstream(file, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(old.data()), static_cast<std::streamsize>(old.size()));
+  place(d, 60.0, 0.0);
+  const CommandResult unchecked = d.ctl({"replay", "start", "latest", "--json"});
+  ASSERT_EQ(unchecked.exit_code, 0) << unchecked.err;
+  EXPECT_TRUE(json::parse(unchecked.out)["start_check"].is_null()) << unchecked.out;
+  EXPECT_NE(d.log().find("has no start view"), std::string::npos);
+  ASSERT_EQ(d.ctl({"replay", "stop"}).exit_code, 0);
   d.kill(SIGTERM);
   EXPECT_EQ(d.wait(), 0) << d.log();
 }
