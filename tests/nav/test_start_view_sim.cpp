@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -15,6 +16,7 @@
 #include "divsnav/sim/closed_loop.h"
 #include "divsnav/sim/renderer.h"
 #include "divsnav/sim/scenario.h"
+#include "divsnav/sim/sweep_conditions.h"
 
 namespace divsnav::nav {
 namespace {
@@ -30,7 +32,8 @@ struct Placement {
 /// A scenario's world rendered at placements relative to its route's start.
 class SimViews {
  public:
-  explicit SimViews(const std::string& file) {
+  /// \a condition: a divs-sim sweep condition applied to the replay ("": none).
+  explicit SimViews(const std::string& file, std::string_view condition = "") {
     std::string error;
     auto scenario = sim::loadScenario(std::string(DIVSNAV_SOURCE_DIR) + "/" + file, &error);
     if (!scenario) {
@@ -38,6 +41,14 @@ class SimViews {
       return;
     }
     scenario_ = *scenario;
+    if (!condition.empty()) {
+      const sim::SweepCondition* c = sim::findSweepCondition(condition);
+      if (c == nullptr) {
+        ADD_FAILURE() << "no sweep condition " << condition;
+        return;
+      }
+      sim::applySweepCondition(*c, scenario_);
+    }
     auto world = sim::ClosedLoop::makeWorld(scenario_, &error);
     if (!world) {
       ADD_FAILURE() << error;
@@ -106,6 +117,56 @@ TEST(StartViewSim, TheGridsStartsPassWithTheirHeadingMeasured) {
         EXPECT_NEAR(m.heading_offset_deg, p.heading_deg, 1.0) << file << ": " << describe(p, m);
       } else {
         EXPECT_NEAR(m.heading_offset_deg, p.heading_deg, 6.0) << file << ": " << describe(p, m);
+      }
+    }
+  }
+}
+
+/// The worst score of the grid's four corners (±10°, ±0.25 m) under the sweep condition
+/// \a condition, in \a file's world; each corner's refusal (if any) in \a refusals.
+double worstCorner(const char* file, const char* condition, std::vector<std::string>& refusals) {
+  const StartCheckParams params;
+  SimViews views(file, condition);
+  EXPECT_TRUE(views.ok());
+  const StartView start = views.view({}, true);
+  double worst = 1.0;
+  for (const Placement& p :
+       {Placement{10, 0.25}, Placement{-10, -0.25}, Placement{10, -0.25}, Placement{-10, 0.25}}) {
+    const StartMatch m = matchStartView(start, views.view(p, false), params.search_deg);
+    worst = std::min(worst, m.score);
+    if (startRefusal(m, params)) {
+      refusals.push_back(std::string(condition) + ", " + file + ": " + describe(p, m));
+    }
+  }
+  std::printf("%-8s %s: the grid's corners score at least %.3f\n", condition, file, worst);
+  return worst;
+}
+
+TEST(StartViewSim, TheGridsCornersPassUnderDimLightRemovedObjectsAndNoise) {
+  // GIVEN the replay under the benchmark sweep's conditions dim (gain 0.5, gamma 0.7), removed
+  // (a fifth of the objects gone) and noise (σ 4 grey levels) THEN the grid's corners start
+  for (const char* condition : {"dim", "removed", "noise"}) {
+    for (const char* file : kScenarios) {
+      std::vector<std::string> refusals;
+      (void)worstCorner(file, condition, refusals);
+      for (const std::string& r : refusals) {
+        ADD_FAILURE() << r;
+      }
+    }
+  }
+}
+
+/// Not asserted, printed for the record: where the check errs on the side of refusing.
+/// "bright" (gain 2, gamma 1.4: much of the picture saturates) leaves the entrance's corners
+/// at 0.83–0.85, just below min_score; "moving" (people crossing) refuses whenever one stands
+/// in the view (corners down to 0.18): retry once the view is clear, or --force.
+TEST(StartViewSim, BrightLightAndPeopleInViewArePrinted) {
+  for (const char* condition : {"bright", "moving"}) {
+    for (const char* file : kScenarios) {
+      std::vector<std::string> refusals;
+      (void)worstCorner(file, condition, refusals);
+      for (const std::string& r : refusals) {
+        std::printf("  refused: %s\n", r.c_str());
       }
     }
   }
