@@ -62,12 +62,14 @@ void check(const std::vector<std::uint8_t>& image) {
       std::abort();  // finite, non-decreasing distances
     }
   }
-  // A decoded route writes back into a file that decodes to the same frames.
+  // A decoded route writes back into a file that decodes to the same frames (and start view).
   std::string again_error;
   const auto again = decodeRoute(divsnav::daemon::encodeRoute(route, loaded->meta), &again_error);
   if (!again || again->route.profileSize() != route.profileSize() ||
       again->meta.complete != loaded->meta.complete ||
-      again->meta.created_unix_ns != loaded->meta.created_unix_ns) {
+      again->meta.created_unix_ns != loaded->meta.created_unix_ns ||
+      again->meta.start_view.valid() != loaded->meta.start_view.valid() ||
+      again->meta.start_view.pixels != loaded->meta.start_view.pixels) {
     std::abort();
   }
   for (std::size_t i = 0; i < route.profileSize(); ++i) {
