@@ -310,6 +310,7 @@ ControlReply Supervisor::routesShow(const std::string& name) const {
   json j = routeJson(*info);
   j["vectors"] = route.vectorCount();
   j["bytes_per_frame"] = route.bytesPerFrame();
+  j["start_view"] = loaded->meta.start_view.valid();  // false: its start is not checked
   j["camera"] = json{{"width", route.params().width},
                      {"height", route.params().height},
                      {"hfov_deg", loaded->meta.camera_hfov_deg}};

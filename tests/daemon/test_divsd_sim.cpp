@@ -207,6 +207,9 @@ TEST(DivsdSim, ReplayStartRefusesARobotThatIsNotAtTheRoutesStart) {
       << d.log();
   const std::string name = teach(d);
   ASSERT_FALSE(name.empty());
+  const CommandResult show = d.ctl({"routes", "show", name, "--json"});
+  ASSERT_EQ(show.exit_code, 0) << show.err;
+  EXPECT_EQ(json::parse(show.out)["start_view"], true) << show.out;
   struct Far {
     double heading_deg;
     double lateral_m;
