@@ -300,9 +300,9 @@ void EstimationStage::push(const FrameInput& frame, const ProfileCursor::Sample&
   // drift estimate) and the floor's (grid, floor stream). They share no state; the runner may
   // run them at the same time.
   struct ImagePiece {
-    EstimationStage* stage;
-    const core::ImageView* image;
-    double delta_rad;
+    EstimationStage* stage = nullptr;
+    const core::ImageView* image = nullptr;
+    double delta_rad = 0.0;
     core::StepPosition position;
     core::DriftResult result;
   } image_piece{this, &frame.image, wrapAngle(offset_rad - anchor_offset_rad_), {}, {}};

@@ -18,7 +18,7 @@ std::optional<std::string> validate(const NavParams& params) {
         error = "control." + std::string(info.name) + " has an unknown value";
       }
     } else if constexpr (!std::is_same_v<Value, bool>) {
-      const double v = static_cast<double>(value);
+      const auto v = static_cast<double>(value);
       if (!(v >= info.min && v <= info.max)) {
         std::ostringstream out;
         out << "control." << info.name << " = " << v << " is outside [" << info.min << ", "

@@ -186,12 +186,13 @@ std::size_t Route::bytesPerFrame() const {
 
 msg::Pose2 Route::pose(std::size_t i) const {
   const PoseCommand& e = profile_pose_command_[i];
-  return msg::Pose2{e.x_m, e.y_m, e.theta_rad};
+  return msg::Pose2{static_cast<double>(e.x_m), static_cast<double>(e.y_m),
+                    static_cast<double>(e.theta_rad)};
 }
 
 msg::Twist Route::command(std::size_t i) const {
   const PoseCommand& e = profile_pose_command_[i];
-  return msg::Twist{e.linear_mps, e.angular_radps};
+  return msg::Twist{static_cast<double>(e.linear_mps), static_cast<double>(e.angular_radps)};
 }
 
 core::TeachRoute Route::teachRoute() const {

@@ -1,9 +1,12 @@
 #include "divsnav/nav/start_view.h"
 
 #include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <sstream>
+#include <string>
+#include <system_error>
 #include <type_traits>
 
 namespace divsnav::nav {
@@ -34,7 +37,7 @@ double viewStd(const StartView& view) {
     sum += p;
     sum_sq += static_cast<double>(p) * p;
   }
-  const double n = static_cast<double>(view.pixels.size());
+  const auto n = static_cast<double>(view.pixels.size());
   const double mean = sum / n;
   return std::sqrt(std::max(0.0, sum_sq / n - mean * mean));
 }
@@ -80,8 +83,8 @@ double correlationAt(const Detail& start, const Detail& current, int shift) {
     const float* a = start.data() + static_cast<std::size_t>(row) * kStartViewWidth;
     const float* b = current.data() + static_cast<std::size_t>(row) * kStartViewWidth;
     for (int c = first; c < last; ++c) {
-      const double x = a[c];
-      const double y = b[c + shift];
+      const auto x = static_cast<double>(a[c]);
+      const auto y = static_cast<double>(b[c + shift]);
       sa += x;
       sb += y;
       saa += x * x;
@@ -100,9 +103,10 @@ double correlationAt(const Detail& start, const Detail& current, int shift) {
 }
 
 std::string fixed(double v, int decimals) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, v);
-  return buffer;
+  std::array<char, 64> buffer{};
+  const std::to_chars_result r = std::to_chars(buffer.data(), buffer.data() + buffer.size(), v,
+                                               std::chars_format::fixed, decimals);
+  return r.ec == std::errc{} ? std::string(buffer.data(), r.ptr) : std::string("?");
 }
 
 }  // namespace
@@ -162,7 +166,7 @@ std::optional<std::string> validate(const StartCheckParams& params, double hfov_
     if (error || std::is_same_v<Value, bool>) {
       return;
     }
-    const double v = static_cast<double>(value);
+    const auto v = static_cast<double>(value);
     if (!(v >= info.min && v <= info.max)) {
       std::ostringstream out;
       out << "start_check." << info.name << " = " << v << " is outside [" << info.min << ", "
@@ -216,12 +220,17 @@ StartMatch matchStartView(const StartView& start, const StartView& current, doub
   int best = 0;
   for (int s = -max_shift; s <= max_shift; ++s) {
     const double c = correlationAt(a, b, s);
-    score[static_cast<std::size_t>(s + max_shift)] = c;
-    if (s == -max_shift || c > score[static_cast<std::size_t>(best + max_shift)]) {
+    const int slot = s + max_shift;
+    const int best_slot = best + max_shift;
+    score[static_cast<std::size_t>(slot)] = c;
+    if (s == -max_shift || c > score[static_cast<std::size_t>(best_slot)]) {
       best = s;
     }
   }
-  const auto at = [&](int s) { return score[static_cast<std::size_t>(s + max_shift)]; };
+  const auto at = [&](int s) {
+    const int slot = s + max_shift;
+    return score[static_cast<std::size_t>(slot)];
+  };
   double runner_up = -1.0;
   for (int s = -max_shift; s <= max_shift; ++s) {
     if (std::abs(s - best) >= kRunnerUpDistance_columns) {
