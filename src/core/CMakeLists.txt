@@ -13,7 +13,8 @@ add_library(divsnav_core STATIC
   column_remap.cpp
   ground_lateral_estimator.cpp
   change_vector_codec.cpp
-  drift_filter.cpp)
+  drift_filter.cpp
+  distance_scale.cpp)
 target_include_directories(divsnav_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(divsnav_core PRIVATE divsnav_warnings)
 set_target_properties(divsnav_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

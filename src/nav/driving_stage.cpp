@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <span>
 
 #include "divsnav/core/units.h"
 
@@ -61,6 +62,8 @@ std::optional<std::string> DrivingStage::configure(const core::DivsParams& divs,
   divs_ = divs;
   nav_ = nav;
   filter_steers_ = nav.mode == ControlMode::kContinuous && nav.drift_filter;
+  scales_distance_ = divs.correspondence == core::CorrespondenceMode::kVisual &&
+                     nav.mode != ControlMode::kOpenLoop;
   stop();
   return std::nullopt;
 }
@@ -85,6 +88,16 @@ void DrivingStage::start(const Route* route, const msg::Odometry& origin, bool g
   filter_.reset(filter_params_);
   filter_offset_rad_ = 0.0;
   filter_state_ = msg::DriftFilterState{};
+  distance_scale_.reset();
+  route_distance_m_ = 0.0;
+  // Visual correspondence scales the distance on a route without bends only: through a bend
+  // the teach paused in, the matches jump (vectors on either side of the pause) and a lateral
+  // offset becomes an along-track one (y · the bend's angle) that is no distance error; fed
+  // back into the search window, the scale ran away there (the curved corridor 0.22 m off).
+  scales_route_ = scales_distance_;
+  for (std::size_t i = 0; scales_route_ && i < route->profileSize(); ++i) {
+    scales_route_ = std::abs(route->command(i).angular_radps) <= nav_.pause_turn_rate_radps;
+  }
   publishFilter(msg::FilterVerdict::kNone, msg::FilterVerdict::kNone);
   publish(origin.timestamp_ns);
 }
@@ -140,6 +153,7 @@ const msg::DrivingFeedback& DrivingStage::step(const msg::DriftEstimate& estimat
     countLostLock();  // a flat shift vector counts as a lost lock, like a low confidence
   }
   if (estimate.status == msg::EstimateStatus::kEstimate) {
+    scaleDistance(estimate);
     switch (nav_.mode) {
       case ControlMode::kOpenLoop:
         break;
@@ -160,6 +174,16 @@ const msg::DrivingFeedback& DrivingStage::step(const msg::DriftEstimate& estimat
   }
   publish(now_ns);
   return feedback_;
+}
+
+void DrivingStage::scaleDistance(const msg::DriftEstimate& estimate) {
+  const std::span<const double> taught = route_->vectorDistance_m();
+  if (!scales_route_ || estimate.teach_index >= taught.size() ||
+      estimate.confidence < std::max(nav_.min_confidence, nav_.track_confidence)) {
+    return;
+  }
+  (void)distance_scale_.offer(estimate.distance_m, taught[estimate.teach_index]);
+  feedback_.distance_scale = distance_scale_.scale();
 }
 
 void DrivingStage::steerToEstimate(const msg::DriftEstimate& estimate) {
@@ -343,7 +367,12 @@ double DrivingStage::steer(double offset_rad, double ds_m) {
 DrivingStage::ProfileCommand DrivingStage::profileCommand(const msg::Odometry& odometry) {
   ProfileCommand result;
   msg::Twist& out = result.out;
-  const double distance_m = odometry.distance_m - origin_.distance_m;
+  double distance_m = odometry.distance_m - origin_.distance_m;
+  if (scales_route_) {
+    // Along the route: odometry's distance scaled by visual correspondence, never backwards.
+    route_distance_m_ = std::max(route_distance_m_, distance_m * feedback_.distance_scale);
+    distance_m = route_distance_m_;
+  }
   if (distance_m >= route_->length_m()) {
     state_ = DrivingState::kFinished;
     correction_turn_radps_ = 0.0;

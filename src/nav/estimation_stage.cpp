@@ -11,6 +11,9 @@ namespace divsnav::nav {
 namespace {
 
 using core::kRadPerDeg;
+// A replay frame this many selected frames from the teach vectors on either side of a stretch
+// the teach recorded none for still belongs to them (inTeachGap()).
+constexpr double kTeachGapMarginFrames = 5.0;
 
 msg::EstimateStatus toStatus(core::DriftStatus status) {
   switch (status) {
@@ -98,6 +101,8 @@ bool EstimationStage::start(const Route* route, const msg::Odometry& origin) {
   start_refusal_ = nullptr;
   route_ = route;
   cursor_.reset(route);
+  gap_cursor_ = 0;
+  route_distance_m_ = 0.0;
   origin_ = origin;
   feedback_ = msg::DrivingFeedback{};
   feedback_.running = true;
@@ -140,6 +145,31 @@ bool EstimationStage::turning(double taught_turn_radps) const {
   // Stabilised frames do not see the correction turns; raw ones do.
   return std::abs(taught_turn_radps) > nav_.pause_turn_rate_radps ||
          (!stabilizing_ && std::abs(feedback_.correction_turn_radps) > nav_.pause_turn_rate_radps);
+}
+
+bool EstimationStage::inTeachGap(double distance_m) {
+  const std::span<const double> taught = route_->vectorDistance_m();
+  const std::size_t n = taught.size();
+  if (gap_cursor_ >= n || taught[gap_cursor_] > distance_m) {
+    gap_cursor_ = 0;  // behind the cursor (never in a forward replay): from the start
+  }
+  while (gap_cursor_ + 1 < n && taught[gap_cursor_ + 1] <= distance_m) {
+    ++gap_cursor_;
+  }
+  if (gap_cursor_ + 1 >= n || taught[gap_cursor_] >= distance_m) {
+    return false;  // before the first vector (the teach's own filling) or past the last
+  }
+  // Consecutive vectors lie one selected frame apart; a restarted teach stream needs w frames
+  // before its next vector. Half of that tells the two apart.
+  const double q = divs_.selection_distance_m;
+  const double gap_m = taught[gap_cursor_ + 1] - taught[gap_cursor_];
+  if (gap_m <= std::max(0.5 * divs_.window_frames, 3.0) * q) {
+    return false;
+  }
+  // Within a few selected frames of the vectors on either side it is still their stretch.
+  const double margin_m = kTeachGapMarginFrames * q;
+  return distance_m > taught[gap_cursor_] + margin_m &&
+         distance_m < taught[gap_cursor_ + 1] - margin_m;
 }
 
 core::ImageView EstimationStage::stabilize(const core::ImageView& frame, double delta_rad) {
@@ -265,7 +295,9 @@ bool EstimationStage::admit(const FrameInput& frame, msg::DriftEstimate& out,
     out.use = msg::FrameUse::kDiscardedManeuver;  // frames taken while manoeuvring (Fig. 6)
     return false;
   }
-  taught = cursor_.at(distance_m);
+  // Along the route, as the driving stage maps the odometry distance (never backwards).
+  route_distance_m_ = std::max(route_distance_m_, routeDistance_m(feedback_, distance_m));
+  taught = cursor_.at(route_distance_m_);
   if (turning(taught.command.angular_radps)) {
     state_ = EstimationState::kPaused;
     out.use = msg::FrameUse::kDiscardedTurn;
@@ -298,7 +330,7 @@ void EstimationStage::push(const FrameInput& frame, const ProfileCursor::Sample&
   } image_piece{this, &frame.image, wrapAngle(offset_rad - anchor_offset_rad_), {}, {}};
   image_piece.position.index = out.selection_index;
   image_piece.position.time_s = profileTimeAt_s(feedback_, frame.odometry.timestamp_ns);
-  image_piece.position.distance_m = out.distance_m;
+  image_piece.position.distance_m = route_distance_m_;
   struct GroundPiece {
     EstimationStage* stage;
     const core::ImageView* image;
@@ -324,6 +356,15 @@ void EstimationStage::push(const FrameInput& frame, const ProfileCursor::Sample&
   const bool ground_ready = ground_piece.ready;
   const core::DriftResult& result = image_piece.result;
   out.use = msg::FrameUse::kPushed;
+  if (result.status != core::DriftStatus::kRefused && inTeachGap(route_distance_m_)) {
+    // The teach paused here (a turn by its command or its encoders, where the replay's taught
+    // turn rate may stay below the threshold) and refilled its stream: its nearest vector is
+    // from another stretch, and a shift against it says nothing. No estimate, as if this
+    // stream were filling; the frame still fills it, as the teach's frames after its pause
+    // filled the vector that ends it.
+    out.status = msg::EstimateStatus::kFilling;
+    return;
+  }
   fillEstimate(result, out);
   judgeConfidence(result, ds_m);
   out.low_confidence = low_confidence_;

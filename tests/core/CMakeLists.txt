@@ -10,7 +10,8 @@ add_executable(test_core
   test_drift_estimator.cpp
   test_ground.cpp
   test_column_remap.cpp
-  test_drift_filter.cpp)
+  test_drift_filter.cpp
+  test_distance_scale.cpp)
 target_link_libraries(test_core PRIVATE divsnav_core divsnav_eval divsnav_warnings opencv_core opencv_imgproc
                       GTest::gtest_main)
 gtest_discover_tests(test_core PROPERTIES LABELS core DISCOVERY_TIMEOUT 60)

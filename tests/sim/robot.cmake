@@ -81,3 +81,13 @@ add_executable(test_sim_devices ${CMAKE_CURRENT_LIST_DIR}/test_sim_devices.cpp)
 target_link_libraries(test_sim_devices PRIVATE divsnav_sim_devices divsnav_hw_clock
                       divsnav_warnings GTest::gtest_main)
 gtest_discover_tests(test_sim_devices PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
+
+# Bends, a self-crossing loop and visual correspondence under wheel error (issue 13): the
+# scenario files themselves at 640 × 480, a few seconds each.
+add_executable(test_sim_closed_loop_curves ${CMAKE_CURRENT_LIST_DIR}/test_closed_loop_curves.cpp)
+target_link_libraries(test_sim_closed_loop_curves PRIVATE divsnav_sim_robot divsnav_warnings
+                      GTest::gtest_main)
+target_compile_definitions(test_sim_closed_loop_curves PRIVATE
+  DIVSNAV_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/config/scenarios")
+gtest_discover_tests(test_sim_closed_loop_curves PROPERTIES LABELS sim TIMEOUT 120
+                     DISCOVERY_TIMEOUT 60)

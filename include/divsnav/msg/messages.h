@@ -34,7 +34,9 @@ struct Odometry {
 
 /// \brief Outcome of an estimate, per selected frame that reached the estimator.
 enum class EstimateStatus : std::uint8_t {
-  kFilling,     ///< the DiVS stream holds fewer than w binary images since the last time zero
+  /// The DiVS stream holds fewer than w binary images since the last time zero, or the teach
+  /// recorded no change vector here (it paused and refilled: EstimationStage) — no estimate.
+  kFilling,
   kNoEstimate,  ///< a shift vector came out, but a flat one (or an all-zero difference)
   kEstimate,    ///< a drift estimate
 };
@@ -120,6 +122,10 @@ struct DrivingFeedback {
   std::int64_t profile_clock_since_ns = 0;
   bool profile_clock_running = false;  ///< false until the first command
   DriftFilterState filter;             ///< continuous mode's drift filter after the last estimate
+  /// Metres along the taught route per metre of replay odometry: visual correspondence's
+  /// estimate of the odometry's distance error (core::DistanceScale); exactly 1 otherwise.
+  /// Distance along the route = odometry distance since the start × this.
+  double distance_scale = 1.0;
 };
 
 /// \brief Who a velocity command came from.

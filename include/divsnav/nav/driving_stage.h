@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "divsnav/core/distance_scale.h"
 #include "divsnav/core/drift_filter.h"
 #include "divsnav/core/params.h"
 #include "divsnav/msg/messages.h"
@@ -17,6 +18,14 @@ namespace divsnav::nav {
 /// the command that set it): time along the taught profile, seconds.
 [[nodiscard]] double profileTimeAt_s(const msg::DrivingFeedback& feedback,
                                      std::int64_t timestamp_ns);
+
+/// \brief Distance along the taught route, metres, for \a odometry_m metres of odometry since
+/// the replay start, as \a feedback maps them: × distance_scale (exactly \a odometry_m
+/// without visual correspondence).
+[[nodiscard]] inline double routeDistance_m(const msg::DrivingFeedback& feedback,
+                                            double odometry_m) {
+  return odometry_m * feedback.distance_scale;
+}
 
 /// \brief Phase of the driving stage.
 enum class DrivingState : std::uint8_t {
@@ -54,6 +63,14 @@ enum class DrivingState : std::uint8_t {
 ///   −atan(y / lateral_lookahead) − ψ relative to the current heading (bounded like the target
 ///   above), and the heading offset target it publishes (the floor grid's reference) is the
 ///   believed taught heading, θ_odom − ψ. Its state and verdicts are DrivingFeedback::filter.
+/// With visual correspondence (paper and continuous mode), each estimate at least
+/// track_confidence offers its matched teach vector's distance to core::DistanceScale, and
+/// the profile, the route's end and DrivingFeedback::distance_scale go by the distance along
+/// the route it gives (odometry distance × scale): a replay whose wheels are larger than the
+/// nominal ones stops where the teach ended, not 5 % beyond it. Only on a route whose taught
+/// turn rate never exceeds pause_turn_rate (no bend the estimation pauses in: there the
+/// matches jump and the scale, fed back into the visual search, ran away). Other
+/// correspondences drive by odometry distance alone (the scale stays exactly 1).
 /// The estimation stage learns what it needs only from feedback() (msg::DrivingFeedback): the
 /// time-zero epoch, whether frames are discarded, the heading target, the correction turn
 /// rate and the profile clock of time correspondence (commanded progress along the profile:
@@ -98,6 +115,8 @@ class DrivingStage {
   [[nodiscard]] int maneuverCount() const { return maneuver_count_; }
   /// \brief Lost locks that asked for a time zero (continuous mode) since start().
   [[nodiscard]] int reacquireCount() const { return reacquire_count_; }
+  /// \brief Route metres per odometry metre (visual correspondence; 1 otherwise).
+  [[nodiscard]] double distanceScale() const { return feedback_.distance_scale; }
   /// \brief The clock of time correspondence at the last command: seconds along the profile.
   [[nodiscard]] double profileTime_s() const { return feedback_.profile_time_s; }
 
@@ -113,6 +132,8 @@ class DrivingStage {
   [[nodiscard]] double steer(double offset_rad, double ds_m);
   void startManeuver(const msg::Pose2& now, double delta_theta_deg, double delta_y_m);
   void steerToEstimate(const msg::DriftEstimate& estimate);
+  // Visual correspondence: the estimate's teach distance into the distance scale.
+  void scaleDistance(const msg::DriftEstimate& estimate);
   // Continuous mode with the drift filter: the estimate's readings into the filter.
   void filterEstimate(const msg::DriftEstimate& estimate);
   // Continuous mode with the drift filter: odometry prediction and the turn rate it steers.
@@ -144,6 +165,11 @@ class DrivingStage {
   double last_distance_m_ = 0.0;
   bool lateral_locked_ = false;  // the first confident estimate has set lateral_m_
   double lateral_m_ = 0.0;       // dead-reckoned lateral drift, + = left, metres
+
+  bool scales_distance_ = false;  // visual correspondence, paper or continuous mode
+  bool scales_route_ = false;     // ... and a route with no turn above pause_turn_rate
+  core::DistanceScale distance_scale_;
+  double route_distance_m_ = 0.0;  // distance along the route at the last command (monotonic)
 
   bool filter_steers_ = false;  // continuous mode with NavParams::drift_filter
   core::DriftFilterParams filter_params_;

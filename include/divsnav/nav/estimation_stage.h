@@ -114,6 +114,11 @@ class EstimationStage {
   // What a time zero restarts besides the estimator: selection, floor, heading window, anchor.
   void restartStream();
   [[nodiscard]] bool turning(double taught_turn_radps) const;
+  // True when the teach recorded no change vector around \a distance_m along the route: the
+  // vectors before and after it lie further apart than half a stream (w/2 selected frames:
+  // the teach paused and refilled between them) and distance_m is more than a few selected
+  // frames from both. Monotonic cursor: amortised O(1) for non-decreasing distances.
+  [[nodiscard]] bool inTeachGap(double distance_m);
   [[nodiscard]] core::ImageView stabilize(const core::ImageView& frame, double delta_rad);
   // Pushes the frame into the window of heading offsets; returns the estimate's reference.
   [[nodiscard]] double pushOffset(double offset_rad);
@@ -141,6 +146,10 @@ class EstimationStage {
   const Route* route_ = nullptr;
   const char* start_refusal_ = nullptr;
   ProfileCursor cursor_;
+  std::size_t gap_cursor_ = 0;  // teach vector at or before the last inTeachGap() distance
+  // Distance along the route of the last selected frame: odometry's, times the driving
+  // stage's distance scale (visual correspondence).
+  double route_distance_m_ = 0.0;
   msg::Odometry origin_;
   msg::DrivingFeedback feedback_;
   std::uint32_t applied_epoch_ = 0;
