@@ -10,6 +10,8 @@
 #include <immintrin.h>
 #endif
 
+#include <algorithm>
+#include <limits>
 #include <string_view>
 
 namespace divsnav::core {
@@ -50,14 +52,22 @@ std::uint32_t pairSumPortable(const std::uint8_t* above, const std::uint8_t* bel
   return pairSumLoop(above, below, n);
 }
 
-// The footprint loop around an inlined pair sum (\a PairSum: the level's).
-template <std::uint32_t (*PairSum)(const std::uint8_t*, const std::uint8_t*, std::size_t,
-                                   std::size_t)>
+// A cell's value from the sum over its footprint of \a columns columns on two rows: the mean
+// as a multiplication (an integer division per cell would cost more than the rest of the
+// pass), rounded, at most 255.
+[[gnu::always_inline]] inline std::uint8_t footprintMean(std::uint32_t sum, int columns,
+                                                         const float* reciprocal) {
+  const float mean = static_cast<float>(sum) * reciprocal[2 * static_cast<std::ptrdiff_t>(columns)];
+  return static_cast<std::uint8_t>(mean + 0.5F < 255.0F ? mean + 0.5F : 255.0F);
+}
+
+// The portable level's footprint loop.
 [[gnu::always_inline]] inline void footprintMeansLoop(const FootprintCells& footprints,
                                                       const std::uint8_t* frame,
-                                                      std::ptrdiff_t stride_bytes, int width,
+                                                      std::ptrdiff_t stride_bytes,
                                                       const float* reciprocal,
                                                       std::uint8_t* outside, std::uint8_t* out) {
+  // Direct sums: each footprint's bytes are read and added.
   for (std::size_t i = 0; i < footprints.cells; ++i) {
     const int row = footprints.row[i];
     if (row < 0) {
@@ -70,21 +80,17 @@ template <std::uint32_t (*PairSum)(const std::uint8_t*, const std::uint8_t*, std
     const int end = footprints.end[i];
     const std::uint8_t* below = frame + row * stride_bytes + begin;
     const std::uint32_t sum =
-        PairSum(below - stride_bytes, below, static_cast<std::size_t>(end - begin),
-                static_cast<std::size_t>(width - begin));
-    // The mean as a multiplication: an integer division per cell would cost more than the
-    // rest of this pass.
-    const float mean =
-        static_cast<float>(sum) * reciprocal[2 * static_cast<std::ptrdiff_t>(end - begin)];
-    out[i] = static_cast<std::uint8_t>(mean + 0.5F < 255.0F ? mean + 0.5F : 255.0F);
+        pairSumLoop(below - stride_bytes, below, static_cast<std::size_t>(end - begin));
+    out[i] = footprintMean(sum, end - begin, reciprocal);
   }
 }
 
-void footprintMeansPortable(const FootprintCells& footprints, const std::uint8_t* frame,
-                            std::ptrdiff_t stride_bytes, int width, const float* reciprocal,
-                            std::uint8_t* outside, std::uint8_t* out) {
-  footprintMeansLoop<pairSumPortable>(footprints, frame, stride_bytes, width, reciprocal, outside,
-                                      out);
+// The portable level sums every footprint directly: a running sum is a serial chain the
+// compiler cannot vectorise, and scalar prefix sums cost more than the direct sums they save.
+void footprintMeansPortable(const FootprintCells& footprints, const FootprintPrefix& /*scratch*/,
+                            const std::uint8_t* frame, std::ptrdiff_t stride_bytes, int /*width*/,
+                            const float* reciprocal, std::uint8_t* outside, std::uint8_t* out) {
+  footprintMeansLoop(footprints, frame, stride_bytes, reciprocal, outside, out);
 }
 
 void differencePortable(const std::uint8_t* current, std::uint8_t* previous, std::uint8_t* d,
@@ -157,11 +163,234 @@ alignas(64) constexpr std::uint8_t kPrefixMask[64] = {
   return static_cast<std::uint32_t>(_mm_cvtsi128_si64(total)) + tail;
 }
 
-// flatten: the pair sum is inlined here, in the AVX2 context (the loop template could not).
+// Lane-wise arithmetic through GCC's vector types (the compiler picks vpaddw, vpminsd, …;
+// clang-tidy cannot place its portability diagnostic on the intrinsics that spell them, so no
+// NOLINT can silence it).
+using U16x16 = std::uint16_t __attribute__((vector_size(32)));
+using I32x8 = std::int32_t __attribute__((vector_size(32)));
+using F32x8 = float __attribute__((vector_size(32)));
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256i add16(__m256i a, __m256i b) {
+  return __builtin_bit_cast(__m256i, __builtin_bit_cast(U16x16, a) + __builtin_bit_cast(U16x16, b));
+}
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256i add32(__m256i a, __m256i b) {
+  return __builtin_bit_cast(__m256i, __builtin_bit_cast(I32x8, a) + __builtin_bit_cast(I32x8, b));
+}
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256i sub32(__m256i a, __m256i b) {
+  return __builtin_bit_cast(__m256i, __builtin_bit_cast(I32x8, a) - __builtin_bit_cast(I32x8, b));
+}
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256i min32(__m256i a, __m256i b) {
+  const auto x = __builtin_bit_cast(I32x8, a);
+  const auto y = __builtin_bit_cast(I32x8, b);
+  return __builtin_bit_cast(__m256i, x < y ? x : y);
+}
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256i max32(__m256i a, __m256i b) {
+  const auto x = __builtin_bit_cast(I32x8, a);
+  const auto y = __builtin_bit_cast(I32x8, b);
+  return __builtin_bit_cast(__m256i, x > y ? x : y);
+}
+
+// Running sums of two image rows, 16 columns at a time: prefix[u] = Σ_{c<u} (above[c] +
+// below[c]) modulo 2¹⁶ for u ≤ width. A scan within each 128-bit lane by three shifted adds,
+// the low lane's total added to the high lane, then the total of the columns before.
+//
+// The frame comes from memory (a camera's DMA'd buffer), and the hardware prefetcher starts
+// late on a new pair of 640-byte rows: the four rows after \a below (the next two pairs the
+// grid's rows use, nearer the robot) are prefetched while this pair is summed.
+[[gnu::target("avx2")]] void pairPrefixAvx2(const std::uint8_t* above, const std::uint8_t* below,
+                                            std::ptrdiff_t stride_bytes, int width, int rows_after,
+                                            std::uint16_t* prefix) {
+  // Within each 128-bit lane: byte pairs 14–15 (element 7) everywhere; 6–7 (element 3).
+  const __m256i element7 =
+      _mm256_setr_epi8(14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14,
+                       15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15);
+  const __m256i element3 = _mm256_setr_epi8(6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6,
+                                            7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7);
+  prefix[0] = 0;
+  __m256i carry = _mm256_setzero_si256();  // the sum of every column before, in each element
+  int i = 0;
+  for (; i + 16 <= width; i += 16) {
+    if ((i & 63) == 0) {
+      for (int ahead = 1; ahead <= 4 && ahead <= rows_after; ++ahead) {
+        _mm_prefetch(reinterpret_cast<const char*>(below + ahead * stride_bytes + i), _MM_HINT_T0);
+      }
+    }
+    __m256i x =
+        add16(_mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(above + i))),
+              _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(below + i))));
+    x = add16(x, _mm256_slli_si256(x, 2));
+    x = add16(x, _mm256_slli_si256(x, 4));
+    x = add16(x, _mm256_slli_si256(x, 8));
+    // High lane += the low lane's total (0x08: low half zero, high half the low lane).
+    x = add16(x, _mm256_shuffle_epi8(_mm256_permute2x128_si256(x, x, 0x08), element7));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(prefix + 1 + i), add16(x, carry));
+    // The block's total (element 15) is broadcast from the block alone, so that the chain from
+    // one block to the next is a single add.
+    carry = add16(carry, _mm256_shuffle_epi8(_mm256_permute4x64_epi64(x, 0xFF), element3));
+  }
+  std::uint16_t sum = prefix[i];
+  for (; i < width; ++i) {
+    sum = static_cast<std::uint16_t>(sum + above[i] + below[i]);
+    prefix[i + 1] = sum;
+  }
+}
+
+// The widest footprint a 16-bit running sum adds exactly: 2 · 255 · 128 < 2¹⁶.
+constexpr int kMaxPrefixFootprint = 128;
+
+// The smallest and the largest of 8 integers.
+[[gnu::target("avx2"), gnu::always_inline]] inline int horizontalMin(__m256i x) {
+  x = min32(x, _mm256_permute2x128_si256(x, x, 0x01));
+  x = min32(x, _mm256_shuffle_epi32(x, 0x4E));
+  x = min32(x, _mm256_shuffle_epi32(x, 0xB1));
+  return _mm256_cvtsi256_si32(x);
+}
+[[gnu::target("avx2"), gnu::always_inline]] inline int horizontalMax(__m256i x) {
+  x = max32(x, _mm256_permute2x128_si256(x, x, 0x01));
+  x = max32(x, _mm256_shuffle_epi32(x, 0x4E));
+  x = max32(x, _mm256_shuffle_epi32(x, 0xB1));
+  return _mm256_cvtsi256_si32(x);
+}
+// 8 32-bit lanes as 8 bytes in lane order: values 0 … 255 (kMask false) or masks 0 / −1,
+// which become 0x00 / 0xFF (kMask true; an unsigned pack would saturate −1 to 0).
+template <bool kMask>
+[[gnu::target("avx2"), gnu::always_inline]] inline std::uint64_t laneBytes(__m256i x) {
+  const __m256i words = _mm256_packs_epi32(x, x);  // per 128-bit lane: its 4 words twice
+  const __m256i bytes =
+      kMask ? _mm256_packs_epi16(words, words) : _mm256_packus_epi16(words, words);
+  const auto low = static_cast<std::uint32_t>(_mm256_cvtsi256_si32(bytes));
+  const auto high = static_cast<std::uint32_t>(_mm256_extract_epi32(bytes, 4));
+  return low | (static_cast<std::uint64_t>(high) << 32);
+}
+
+// One cell the scalar way (the tail of the cells, and footprints wider than running sums add
+// exactly): the pair's running sums if they fit, else a direct sum.
+[[gnu::target("avx2"), gnu::always_inline]] inline void footprintCellAvx2(
+    std::size_t i, const FootprintCells& footprints, const FootprintPrefix& scratch,
+    const std::uint8_t* frame, std::ptrdiff_t stride_bytes, int width, const float* reciprocal,
+    std::uint8_t* outside, std::uint8_t* out) {
+  const int row = footprints.row[i];
+  if (row < 0) {
+    outside[i] = 1;
+  }
+  if (outside[i] != 0) {
+    return;
+  }
+  const int begin = footprints.begin[i];
+  const int end = footprints.end[i];
+  const std::uint8_t* below = frame + row * stride_bytes;
+  std::uint32_t sum = 0;
+  if (end - begin <= kMaxPrefixFootprint) {
+    const auto slot = static_cast<std::size_t>(row - scratch.first_row - 1);
+    std::uint16_t* prefix = scratch.prefix + slot * scratch.pitch;
+    if (scratch.stamps[slot] != scratch.stamp) {
+      pairPrefixAvx2(below - stride_bytes, below, stride_bytes, width, scratch.height - 1 - row,
+                     prefix);
+      scratch.stamps[slot] = scratch.stamp;
+    }
+    sum = static_cast<std::uint16_t>(prefix[end] - prefix[begin]);
+  } else {
+    sum =
+        pairSumAvx2(below - stride_bytes + begin, below + begin,
+                    static_cast<std::size_t>(end - begin), static_cast<std::size_t>(width - begin));
+  }
+  out[i] = footprintMean(sum, end - begin, reciprocal);
+}
+
+// Footprint sums as differences of running sums of their two rows, computed once a frame for
+// each pair of rows a footprint uses (a grid row's cells share one pair, or a few when the
+// robot is yawed), then 8 cells at a time: their two running sums and their reciprocal
+// gathered, the mean in the same float operations as footprintMean(). A footprint wider than
+// 16-bit running sums add exactly (rare: few, wide bins) is summed directly. Integer sums and
+// the same float operations either way, so the grid is the portable level's to the bit.
+// flatten: the running and direct sums are inlined here, in the AVX2 context.
 [[gnu::target("avx2"), gnu::flatten]] void footprintMeansAvx2(
-    const FootprintCells& footprints, const std::uint8_t* frame, std::ptrdiff_t stride_bytes,
-    int width, const float* reciprocal, std::uint8_t* outside, std::uint8_t* out) {
-  footprintMeansLoop<pairSumAvx2>(footprints, frame, stride_bytes, width, reciprocal, outside, out);
+    const FootprintCells& footprints, const FootprintPrefix& scratch, const std::uint8_t* frame,
+    std::ptrdiff_t stride_bytes, int width, const float* reciprocal, std::uint8_t* outside,
+    std::uint8_t* out) {
+  const std::size_t cells = footprints.cells;
+  const __m256i first_slot_row = _mm256_set1_epi32(scratch.first_row + 1);
+  const __m256i pitch = _mm256_set1_epi32(static_cast<int>(scratch.pitch));
+  const __m256i widest = _mm256_set1_epi32(kMaxPrefixFootprint);
+  const __m256i low16 = _mm256_set1_epi32(0xFFFF);
+  const __m256i minus_one = _mm256_set1_epi32(-1);
+  const F32x8 half = {0.5F, 0.5F, 0.5F, 0.5F, 0.5F, 0.5F, 0.5F, 0.5F};
+  const F32x8 most = {255.0F, 255.0F, 255.0F, 255.0F, 255.0F, 255.0F, 255.0F, 255.0F};
+  const __m256i most_rows = _mm256_set1_epi32(std::numeric_limits<int>::max());
+  // The running sums are read as 32-bit words at 16-bit positions (the pitch leaves room for
+  // the upper half of the last).
+  const auto* prefix_words = reinterpret_cast<const int*>(scratch.prefix);
+  std::size_t i = 0;
+  for (; i + 8 <= cells; i += 8) {
+    const __m256i row = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(footprints.row + i));
+    const __m256i begin =
+        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(footprints.begin + i));
+    const __m256i end = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(footprints.end + i));
+    std::uint64_t outside_bytes = 0;
+    __builtin_memcpy(&outside_bytes, outside + i, 8);
+    // A cell is outside when its row is −1 now or its flag is set; the rest are summed here
+    // unless too wide.
+    const __m256i was_outside = _mm256_cmpgt_epi32(
+        _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(static_cast<long long>(outside_bytes))),
+        _mm256_setzero_si256());
+    const __m256i is_outside =
+        _mm256_or_si256(was_outside, _mm256_cmpgt_epi32(_mm256_setzero_si256(), row));
+    const __m256i columns = sub32(end, begin);
+    const __m256i wide = _mm256_cmpgt_epi32(columns, widest);
+    const __m256i summed = _mm256_andnot_si256(_mm256_or_si256(is_outside, wide), minus_one);
+    const auto summed_bits = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(summed)));
+    if (summed_bits != 0) {
+      // The running sums these cells need, computed if this frame has not yet: the pairs of
+      // the lowest to the highest row among them (usually one).
+      const int lowest = horizontalMin(_mm256_blendv_epi8(most_rows, row, summed));
+      const int highest = horizontalMax(_mm256_blendv_epi8(minus_one, row, summed));
+      for (int v = lowest; v <= highest; ++v) {
+        const auto slot = static_cast<std::size_t>(v - scratch.first_row - 1);
+        if (scratch.stamps[slot] != scratch.stamp) {
+          const std::uint8_t* below = frame + v * stride_bytes;
+          pairPrefixAvx2(below - stride_bytes, below, stride_bytes, width, scratch.height - 1 - v,
+                         scratch.prefix + slot * scratch.pitch);
+          scratch.stamps[slot] = scratch.stamp;
+        }
+      }
+    }
+    // Lanes not summed read position 0 (a valid address) and are discarded below.
+    const __m256i base =
+        _mm256_and_si256(summed, _mm256_mullo_epi32(sub32(row, first_slot_row), pitch));
+    const __m256i at_end = _mm256_and_si256(summed, add32(base, end));
+    const __m256i at_begin = _mm256_and_si256(summed, add32(base, begin));
+    const __m256i sum_end = _mm256_i32gather_epi32(prefix_words, at_end, 2);
+    const __m256i sum_begin = _mm256_i32gather_epi32(prefix_words, at_begin, 2);
+    const __m256i sum = _mm256_and_si256(sub32(sum_end, sum_begin), low16);
+    const __m256i reciprocal_at = _mm256_and_si256(summed, add32(columns, columns));
+    const __m256 scale = _mm256_i32gather_ps(reciprocal, reciprocal_at, 4);
+    // footprintMean()'s operations: one rounding each, then x < 255 ? x : 255.
+    const F32x8 rounded =
+        __builtin_bit_cast(F32x8, _mm256_cvtepi32_ps(sum)) * __builtin_bit_cast(F32x8, scale) +
+        half;
+    const __m256i value =
+        _mm256_cvttps_epi32(__builtin_bit_cast(__m256, rounded < most ? rounded : most));
+    // The cells summed here take their value, an outside cell is marked (and keeps its
+    // value), 8 bytes at a time; a too-wide footprint is summed on its own below.
+    const std::uint64_t summed_mask = laneBytes<true>(summed);
+    std::uint64_t values = laneBytes<false>(value);
+    std::uint64_t old_values = 0;
+    __builtin_memcpy(&old_values, out + i, 8);
+    values = (values & summed_mask) | (old_values & ~summed_mask);
+    __builtin_memcpy(out + i, &values, 8);
+    const std::uint64_t outside_now = laneBytes<true>(is_outside) & 0x0101010101010101ULL;
+    __builtin_memcpy(outside + i, &outside_now, 8);
+    auto wide_bits = static_cast<unsigned>(
+        _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_andnot_si256(is_outside, wide))));
+    while (wide_bits != 0) {
+      const auto k = static_cast<std::size_t>(__builtin_ctz(wide_bits));
+      wide_bits &= wide_bits - 1;
+      footprintCellAvx2(i + k, footprints, scratch, frame, stride_bytes, width, reciprocal, outside,
+                        out);
+    }
+  }
+  for (; i < cells; ++i) {
+    footprintCellAvx2(i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
+  }
 }
 // NOLINTEND(portability-simd-intrinsics)
 #endif

@@ -15,6 +15,21 @@ struct FootprintCells {
   std::size_t cells;
 };
 
+/// \brief Scratch of the levels that sum footprints by prefix sums (internal): for each image
+/// row v of first_row + 1 … height − 1, the running sums of rows v − 1 and v,
+/// prefix[(v − first_row − 1) · pitch + u] = Σ_{c<u} (I[v−1][c] + I[v][c]) modulo 2¹⁶ for
+/// u ≤ width (pitch ≥ width + 1), computed when a footprint first needs them in a frame:
+/// stamps[v − first_row − 1] == stamp says they are this frame's. The caller gives every frame a
+/// new non-zero stamp (and clears the stamps when it wraps).
+struct FootprintPrefix {
+  std::uint16_t* prefix;
+  std::uint32_t* stamps;
+  std::uint32_t stamp;
+  std::size_t pitch;
+  int first_row;
+  int height;  ///< the frame's rows
+};
+
 /// \brief The per-pixel kernels of DivsStream and GroundProfile, one set per SimdLevel
 /// (internal).
 struct DifferenceKernels {
@@ -34,10 +49,11 @@ struct DifferenceKernels {
   /// for each cell i < cells, a footprint row[i] < 0 marks it outside (outside[i] = 1); a cell
   /// outside since the time zero keeps out[i]; any other gets out[i] = min(255, mean + ½)
   /// (float), mean = Σ of the two rows row[i] − 1, row[i] over columns begin[i] … end[i] − 1
-  /// times reciprocal[2·(end[i] − begin[i])].
-  void (*footprint_means)(const FootprintCells& footprints, const std::uint8_t* frame,
-                          std::ptrdiff_t stride_bytes, int width, const float* reciprocal,
-                          std::uint8_t* outside, std::uint8_t* out);
+  /// times reciprocal[2·(end[i] − begin[i])]. Every footprint row must be > scratch.first_row
+  /// (the portable level does not use \a scratch).
+  void (*footprint_means)(const FootprintCells& footprints, const FootprintPrefix& scratch,
+                          const std::uint8_t* frame, std::ptrdiff_t stride_bytes, int width,
+                          const float* reciprocal, std::uint8_t* outside, std::uint8_t* out);
 };
 
 /// \brief The kernels of \a level, which must be supported (simdLevelSupported()).

@@ -208,6 +208,14 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   edge_u_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
   edge_v_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
   edge_keep_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
+  // Rows first_row_ + 1 … height − 1 may hold a footprint's lower row; a pitch of whole
+  // 32-byte lines keeps each row's sums aligned, and leaves at least one sum unused after the
+  // last (the AVX2 level reads them as 32-bit words).
+  prefix_pitch_ = (static_cast<std::size_t>(width) + 2 + 15) / 16 * 16;
+  const auto prefix_rows = static_cast<std::size_t>(std::max(0, height - first_row_ - 1));
+  pair_prefix_.assign(prefix_rows * prefix_pitch_, 0);
+  prefix_stamps_.assign(prefix_rows, 0);
+  prefix_stamp_ = 0;
   reciprocal_.assign(2 * (static_cast<std::size_t>(width) + 1), 0.0F);
   for (std::size_t n = 1; n < reciprocal_.size(); ++n) {
     reciprocal_[n] = 1.0F / static_cast<float>(n);
@@ -263,15 +271,22 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
   // 2. Each cell is the mean of its footprint. Point samples would alias the floor texture,
   // whose pixels near the robot are ten times finer than a cell: an offset that is not a whole
   // number of cells would then look like different floor altogether. A cell outside the frame
-  // keeps the value it had until the next time zero. The footprint is summed directly: a
-  // footprint is two rows of a few to a few dozen pixels, summed 32 bytes at a time where the
-  // CPU has AVX2 (the stream's SIMD level), where prefix sums of the rows were a serial add and
-  // a 4-byte store per pixel.
+  // keeps the value it had until the next time zero. Where the CPU has AVX2 (the stream's SIMD
+  // level) a footprint's sum is the difference of two 16-bit running sums of its row pair,
+  // computed 16 columns at a time once a frame for each pair used; the portable level sums
+  // each footprint directly. The same integer sums either way.
   const FootprintCells footprints{footprint_row_.data(), footprint_begin_.data(),
                                   footprint_end_.data(), grid_.size()};
+  if (++prefix_stamp_ == 0) {  // wrapped: no stamp may claim an old frame's sums
+    std::fill(prefix_stamps_.begin(), prefix_stamps_.end(), 0U);
+    prefix_stamp_ = 1;
+  }
+  const FootprintPrefix scratch{pair_prefix_.data(), prefix_stamps_.data(),
+                                prefix_stamp_,       prefix_pitch_,
+                                first_row_,          height_};
   differenceKernels(stream_.simdLevel())
-      .footprint_means(footprints, frame.data, frame.stride_bytes, width_, reciprocal_.data(),
-                       outside_.data(), grid_.data());
+      .footprint_means(footprints, scratch, frame.data, frame.stride_bytes, width_,
+                       reciprocal_.data(), outside_.data(), grid_.data());
 }
 
 bool GroundProfile::push(const ImageView& frame, double yaw_rad) {

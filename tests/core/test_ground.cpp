@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "divsnav/core/change_vector_codec.h"
@@ -125,43 +126,58 @@ TEST(GroundProfile, AYawingCameraCreatesNoChangeAtTheEdgeOfTheVisibleFloor) {
 }
 
 TEST(GroundProfile, EverySimdLevelSamplesTheSameGrid) {
-  // GIVEN textured frames (every level, fine detail) and a robot yawing a little differently
-  // each frame, so that footprints of every width and position occur, up to the frame's right
-  // edge (where fewer than 32 bytes are left to read)
+  // GIVEN textured frames (every level, fine detail) in a buffer whose rows are longer than the
+  // frame's, and a robot yawing differently each frame — a little, so that footprints of every
+  // width and position occur up to the frame's right edge, and up to 8.6°, so that one grid
+  // row's cells lie on many image rows — with the default grid and with a grid of few wide bins
+  // (footprints of 160 columns near the robot, wider than 16-bit running sums can add; the third
+  // frame is bright enough that such a sum would overflow)
+  constexpr int kStride = 704;
   std::vector<std::vector<std::uint8_t>> frames;
   std::uint32_t state = 12345;
   for (int k = 0; k < 3; ++k) {
-    std::vector<std::uint8_t> frame(640 * 480);
+    std::vector<std::uint8_t> frame(static_cast<std::size_t>(kStride) * 480);
     for (auto& p : frame) {
       state = state * 1664525U + 1013904223U;
-      p = static_cast<std::uint8_t>(state >> 24);
+      p = static_cast<std::uint8_t>(k < 2 ? state >> 24 : 200 + (state >> 24) % 56);
     }
     frames.push_back(frame);
   }
-  GroundProfile portable;
-  ASSERT_FALSE(portable.configure(GroundParams{}, DivsParams{}, 640, 480).has_value());
-  ASSERT_TRUE(portable.setSimdLevel(SimdLevel::kPortable));
-  for (const SimdLevel level : {SimdLevel::kAvx2, SimdLevel::kAvx512}) {
-    if (!simdLevelSupported(level)) {
-      continue;
-    }
-    GroundProfile fast;
-    ASSERT_FALSE(fast.configure(GroundParams{}, DivsParams{}, 640, 480).has_value());
-    ASSERT_TRUE(fast.setSimdLevel(level));
-    portable.reset();
-    for (int k = 0; k < 40; ++k) {
-      const ImageView view{frames[static_cast<std::size_t>(k % 3)].data(), 640, 480, 640};
-      const double yaw_rad = 0.002 * (k % 11) - 0.01;
-      const bool a = portable.push(view, yaw_rad);
-      const bool b = fast.push(view, yaw_rad);
-      // THEN grid, readiness and vector are identical
-      ASSERT_EQ(a, b) << toString(level) << " " << k;
-      ASSERT_TRUE(std::equal(portable.grid().begin(), portable.grid().end(), fast.grid().begin()))
-          << toString(level) << " " << k;
-      if (a) {
-        ASSERT_TRUE(
-            std::equal(portable.vector().begin(), portable.vector().end(), fast.vector().begin()))
-            << toString(level) << " " << k;
+  GroundParams wide;
+  wide.bins = 6;
+  wide.half_width_m = 1.0;
+  for (const GroundParams& params : {GroundParams{}, wide}) {
+    for (const double yaw_step_rad : {0.002, 0.03}) {
+      GroundProfile portable;
+      ASSERT_FALSE(portable.configure(params, DivsParams{}, 640, 480).has_value());
+      ASSERT_TRUE(portable.setSimdLevel(SimdLevel::kPortable));
+      for (const SimdLevel level : {SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+        if (!simdLevelSupported(level)) {
+          continue;
+        }
+        GroundProfile fast;
+        ASSERT_FALSE(fast.configure(params, DivsParams{}, 640, 480).has_value());
+        ASSERT_TRUE(fast.setSimdLevel(level));
+        portable.reset();
+        for (int k = 0; k < 40; ++k) {
+          const ImageView view{frames[static_cast<std::size_t>(k % 3)].data(), 640, 480, kStride};
+          const double yaw_rad = yaw_step_rad * ((k % 11) - 5);
+          const bool a = portable.push(view, yaw_rad);
+          const bool b = fast.push(view, yaw_rad);
+          // THEN grid, readiness and vector are identical
+          const std::string where = std::string(toString(level)) + " bins " +
+                                    std::to_string(params.bins) + " yaw " +
+                                    std::to_string(yaw_rad) + " frame " + std::to_string(k);
+          ASSERT_EQ(a, b) << where;
+          ASSERT_TRUE(
+              std::equal(portable.grid().begin(), portable.grid().end(), fast.grid().begin()))
+              << where;
+          if (a) {
+            ASSERT_TRUE(std::equal(portable.vector().begin(), portable.vector().end(),
+                                   fast.vector().begin()))
+                << where;
+          }
+        }
       }
     }
   }

@@ -238,6 +238,31 @@ void replayStep(benchmark::State& state, int width, int height, bool with_floor)
   setFrameCounters(state, width, height);
 }
 
+// GroundGrid: the floor profile's own per-frame work — the grid's projection at a changing yaw,
+// its footprint sums and its stream (core::GroundProfile::push()) — at the default SIMD level
+// (\a portable: the portable level). Part of every continuous-mode replay step.
+void groundGrid(benchmark::State& state, int width, int height, bool portable) {
+  const CameraFrames& frames = pool(width, height);
+  divsnav::core::GroundProfile ground;
+  if (auto error = ground.configure(divsnav::core::GroundParams{}, divsnav::core::DivsParams{},
+                                    width, height)) {
+    state.SkipWithError(error->c_str());
+    return;
+  }
+  if (portable) {
+    (void)ground.setSimdLevel(divsnav::core::SimdLevel::kPortable);
+  }
+  std::size_t i = 0;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(ground.push(frames.view(i), 0.001 * static_cast<double>(k % 7)));
+    i = i + 1 == frames.size() ? 0 : i + 1;
+    ++k;
+  }
+  setFrameCounters(state, width, height);
+  state.counters["cells"] = static_cast<double>(ground.gridWidth() * ground.gridHeight());
+}
+
 // The taught drive: straight along x at 0.3 m/s, one frame a little over q apart, so that every
 // frame is selected; the k-th frame is the pool's k-th. \a theta_rad is the odometry heading.
 constexpr double kSpeed_mps = 0.3;
@@ -587,6 +612,8 @@ int main(int argc, char** argv) {
     }
     add("Update", update, false);
     add("UpdatePortable", update, true);
+    add("GroundGrid", groundGrid, false);
+    add("GroundGridPortable", groundGrid, true);
     add("ReplayStep", replayStep, false);
     add("ReplayStepWithFloor", replayStep, true);
     add("ReplayStepOpenLoop", replayMode, ReplayMode::kOpenLoop);

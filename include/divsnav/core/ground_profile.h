@@ -149,8 +149,14 @@ class GroundProfile {
   int first_row_ = 0;           // first image row a footprint may cover
   std::vector<double> edge_u_;  // per cell edge of the grid row being projected
   std::vector<double> edge_v_;
-  std::vector<double> edge_keep_;      // 1: the edge is in front of the camera, 0: not
-  std::vector<float> reciprocal_;      // 1 / n for the pixel counts of a footprint
+  std::vector<double> edge_keep_;  // 1: the edge is in front of the camera, 0: not
+  std::vector<float> reciprocal_;  // 1 / n for the pixel counts of a footprint
+  // Running sums of image row pairs (footprint sums at the AVX2 levels): one pitch-wide row
+  // per image row below first_row_, a frame stamp each (see FootprintPrefix).
+  std::vector<std::uint16_t> pair_prefix_;
+  std::vector<std::uint32_t> prefix_stamps_;
+  std::uint32_t prefix_stamp_ = 0;
+  std::size_t prefix_pitch_ = 0;
   std::vector<std::uint8_t> outside_;  // per grid cell: outside the frame since the time zero
   DivsStream stream_;
   // Calibration of effective_distance_m_.
