@@ -30,6 +30,12 @@ std::optional<std::string> DriftEstimator::configure(const DivsParams& params, i
   shift_vector_.assign(static_cast<std::size_t>(estimator_.shiftVectorSize()), 0.0);
   candidate_vector_.assign(shift_vector_.size(), 0.0);
   visual_index_ = 0;
+  // Every candidate of one search in its own slot: at most 2·visual_window + 1 of them.
+  estimator_.configureTeachCache(params.correspondence == CorrespondenceMode::kVisual
+                                     ? 2 * static_cast<std::size_t>(params.visual_window_vectors) +
+                                           2
+                                     : 0);
+  cached_route_ = nullptr;
   pair_counts_.resize(shift_vector_.size());
   teach_scratch_.assign(static_cast<std::size_t>(params.bins), 0.0F);
   for (int i = 0; i < estimator_.shiftVectorSize(); ++i) {
@@ -81,8 +87,17 @@ DriftResult DriftEstimator::step(const ImageView& frame, const ColumnRemap* rema
     const std::size_t last = std::min(route.size() - 1, std::max(first, expected + window));
     double best_peak = 0.0;
     estimator_.setReplay(stream_.changeVector());  // one replay vector, many teach vectors
+    const void* route_data = !route.vectors.empty() ? static_cast<const void*>(route.vectors.data())
+                                                    : static_cast<const void*>(route.codes.data());
+    if (route_data != cached_route_) {
+      estimator_.clearTeachCache();
+      cached_route_ = route_data;
+    }
     for (std::size_t i = first; i <= last; ++i) {
-      estimator_.estimateAgainstReplay(route.vector(i, teach_scratch_), candidate_vector_);
+      if (!estimator_.teachCached(i)) {
+        estimator_.cacheTeach(i, route.vector(i, teach_scratch_));
+      }
+      estimator_.estimateAgainstCachedTeach(i, candidate_vector_);
       const double peak = *std::max_element(candidate_vector_.begin(), candidate_vector_.end());
       if (i == first || peak > best_peak) {
         best_peak = peak;
@@ -122,6 +137,7 @@ void DriftEstimator::restart() {
   timeZero();
   correspondence_.reset();
   visual_index_ = 0;
+  estimator_.clearTeachCache();  // the next replay's route may sit where this one did
 }
 
 }  // namespace divsnav::core

@@ -74,27 +74,51 @@ void ShiftEstimator::setReplay(std::span<const ChangeValue> replay) {
 
 namespace {
 
-// S[j − k] += Σ_i u_k,i · r_j,i over every teach window k and replay window j. c_j is computed
-// for every j at once, each sum in the order i = 0 … e−1: the vectorised loop runs over j, so
-// every c_j sees exactly the operations of a scalar dot product (no contraction into FMA:
-// -std=c++20 means -ffp-contract=off) and the result does not depend on the vector width.
+// S[j − k] += Σ_i u_k,i · r_j,i over every teach window k and replay window j. Each c_j is
+// summed in the order i = 0 … e−1 from 0, then added to S: exactly the operations of a scalar
+// dot product (no contraction into FMA: -std=c++20 means -ffp-contract=off), so the result does
+// not depend on the vector width. Eight c_j at a time stay in registers across the e terms (a
+// c array in memory would cost a load and a store per term).
 [[gnu::always_inline]] inline void correlateWindows(const double* teach_windows, int teach_count,
                                                     const double* __restrict by_element,
-                                                    int replay_count, int e, double* __restrict c,
+                                                    int replay_count, int e, double* /*c*/,
                                                     double* __restrict shift_vector, int d) {
+  // GCC's generic vectors (4 doubles: two SSE2 or NEON registers, one AVX2 register), loaded
+  // and stored unaligned: GCC does not keep a plain 8-value accumulator array in registers.
+  using Double4 = double __attribute__((vector_size(32)));
+  constexpr int kBlock = 8;
   for (int k = 0; k < teach_count; ++k) {
     const double* u = teach_windows + static_cast<std::ptrdiff_t>(k) * e;
-    std::fill(c, c + replay_count, 0.0);
-    for (int i = 0; i < e; ++i) {
-      const double ui = u[i];
-      const double* r = by_element + static_cast<std::ptrdiff_t>(i) * replay_count;
-      for (int j = 0; j < replay_count; ++j) {
-        c[j] += ui * r[j];
-      }
-    }
     double* row = shift_vector + (d - 1 - k);  // S[j − k] lives at j − k + d − 1
-    for (int j = 0; j < replay_count; ++j) {
-      row[j] += c[j];
+    int j0 = 0;
+    for (; j0 + kBlock <= replay_count; j0 += kBlock) {
+      Double4 low = {0.0, 0.0, 0.0, 0.0};
+      Double4 high = low;
+      for (int i = 0; i < e; ++i) {
+        const double ui = u[i];
+        const double* r = by_element + static_cast<std::ptrdiff_t>(i) * replay_count + j0;
+        Double4 r_low;
+        Double4 r_high;
+        __builtin_memcpy(&r_low, r, sizeof r_low);
+        __builtin_memcpy(&r_high, r + 4, sizeof r_high);
+        low += ui * r_low;
+        high += ui * r_high;
+      }
+      Double4 row_low;
+      Double4 row_high;
+      __builtin_memcpy(&row_low, row + j0, sizeof row_low);
+      __builtin_memcpy(&row_high, row + j0 + 4, sizeof row_high);
+      row_low += low;
+      row_high += high;
+      __builtin_memcpy(row + j0, &row_low, sizeof row_low);
+      __builtin_memcpy(row + j0 + 4, &row_high, sizeof row_high);
+    }
+    for (int j = j0; j < replay_count; ++j) {
+      double acc = 0.0;
+      for (int i = 0; i < e; ++i) {
+        acc += u[i] * by_element[static_cast<std::ptrdiff_t>(i) * replay_count + j];
+      }
+      row[j] += acc;
     }
   }
 }
@@ -124,21 +148,49 @@ bool ShiftEstimator::setSimdLevel(SimdLevel level) {
 
 void ShiftEstimator::estimateAgainstReplay(std::span<const ChangeValue> teach,
                                            std::span<double> shift_vector) {
+  normalizeWindows(teach, bins_ - window_, teach_windows_.data());  // k = 0 … d−e−1
+  correlate(teach_windows_.data(), shift_vector);
+}
+
+void ShiftEstimator::correlate(const double* teach_windows, std::span<double> shift_vector) {
   const int d = bins_;
   const int e = window_;
   const int teach_count = d - e;       // k = 0 … d−e−1
   const int replay_count = d - e + 1;  // j = 0 … d−e
-  normalizeWindows(teach, teach_count, teach_windows_.data());
   std::fill(shift_vector.begin(), shift_vector.end(), 0.0);
 #if defined(__x86_64__)
   if (simd_level_ != SimdLevel::kPortable) {
-    correlateAvx2(teach_windows_.data(), teach_count, replay_by_element_.data(), replay_count, e,
+    correlateAvx2(teach_windows, teach_count, replay_by_element_.data(), replay_count, e,
                   correlations_.data(), shift_vector.data(), d);
     return;
   }
 #endif
-  correlatePortable(teach_windows_.data(), teach_count, replay_by_element_.data(), replay_count, e,
+  correlatePortable(teach_windows, teach_count, replay_by_element_.data(), replay_count, e,
                     correlations_.data(), shift_vector.data(), d);
+}
+
+void ShiftEstimator::configureTeachCache(std::size_t slots) {
+  cached_windows_.assign(slots * teach_windows_.size(), 0.0);
+  cached_keys_.assign(slots, kNoKey);
+}
+
+bool ShiftEstimator::teachCached(std::size_t key) const {
+  return !cached_keys_.empty() && cached_keys_[key % cached_keys_.size()] == key;
+}
+
+void ShiftEstimator::cacheTeach(std::size_t key, std::span<const ChangeValue> teach) {
+  const std::size_t slot = key % cached_keys_.size();
+  normalizeWindows(teach, bins_ - window_, cached_windows_.data() + slot * teach_windows_.size());
+  cached_keys_[slot] = key;
+}
+
+void ShiftEstimator::estimateAgainstCachedTeach(std::size_t key, std::span<double> shift_vector) {
+  const std::size_t slot = key % cached_keys_.size();
+  correlate(cached_windows_.data() + slot * teach_windows_.size(), shift_vector);
+}
+
+void ShiftEstimator::clearTeachCache() {
+  std::fill(cached_keys_.begin(), cached_keys_.end(), kNoKey);
 }
 
 int ShiftEstimator::pairCount(int shift_columns) const {

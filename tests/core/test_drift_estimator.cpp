@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <span>
 #include <vector>
 
 #include "divsnav/core/drift_estimator.h"
@@ -108,6 +110,44 @@ TEST(DriftEstimator, VisualCorrespondenceNeverMovesBackwards) {
     EXPECT_GE(matches[i].second, matches[i - 1].second);
   }
   EXPECT_EQ(matches.back().second, teach.time.size() - 1);
+}
+
+TEST(DriftEstimator, TheVisualSearchNeverUsesAnotherRoutesTeachVectors) {
+  // GIVEN two routes taught in different corridors, and a visual replay that steps against the
+  // first and then, without a restart, against the second
+  const eval::CorridorScene first_scene(31);
+  const eval::CorridorScene second_scene(35);
+  DivsParams p;
+  p.window_frames = 10;
+  const Recorded first = teachRun(p, first_scene, 60);
+  const Recorded second = teachRun(p, second_scene, 60);
+  p.correspondence = CorrespondenceMode::kVisual;
+  DriftEstimator estimator;
+  ASSERT_FALSE(estimator.configure(p, kWidth, kHeight).has_value());
+  ShiftEstimator reference;
+  ASSERT_FALSE(reference.configure(p.bins, p.correlation_window).has_value());
+  std::vector<double> expected(static_cast<std::size_t>(reference.shiftVectorSize()));
+  int checked = 0;
+  for (int k = 0; k < 50; ++k) {
+    const Recorded& taught = k < 25 ? first : second;
+    const TeachRoute route = taught.route(p.bins);
+    const cv::Mat frame = second_scene.render(kStep * k, 0.0, 0.0, kWidth, kHeight);
+    const DriftResult r = estimator.step(viewOf(frame), {0, 0.05 * k, kStep * k}, route);
+    if (!r.valid() || k < 25) {
+      continue;
+    }
+    // THEN each shift vector is the one of the chosen teach vector of the route stepped
+    // against, computed afresh (the first route's cached windows would give another)
+    const std::span<const ChangeValue> teach_vector(
+        taught.vectors.data() + r.teach_index * static_cast<std::size_t>(p.bins),
+        static_cast<std::size_t>(p.bins));
+    reference.estimate(teach_vector, estimator.stream().changeVector(), expected);
+    ASSERT_EQ(estimator.shiftVector().size(), expected.size());
+    EXPECT_TRUE(std::equal(expected.begin(), expected.end(), estimator.shiftVector().begin()))
+        << "frame " << k;
+    ++checked;
+  }
+  EXPECT_GT(checked, 10);
 }
 
 }  // namespace

@@ -148,6 +148,54 @@ TEST(ShiftEstimator, EverySimdLevelGivesTheScalarDotProductsBitForBit) {
   }
 }
 
+TEST(ShiftEstimator, CachedTeachWindowsGiveTheSameShiftVectorsAndAreEvictedByKey) {
+  // GIVEN six random teach vectors, one replay vector and a cache of three slots
+  constexpr int kBins = 50;
+  constexpr int kWindow = 5;
+  std::uint32_t state = 7;
+  const auto next = [&state] {
+    state = state * 1664525U + 1013904223U;
+    return static_cast<ChangeValue>((state >> 16) % 300) * 0.1F;
+  };
+  std::vector<std::vector<ChangeValue>> teach(6, std::vector<ChangeValue>(kBins));
+  std::vector<ChangeValue> replay(kBins);
+  for (auto& vector : teach) {
+    for (auto& v : vector) {
+      v = next();
+    }
+  }
+  for (auto& v : replay) {
+    v = next();
+  }
+  ShiftEstimator estimator;
+  ASSERT_FALSE(estimator.configure(kBins, kWindow).has_value());
+  estimator.configureTeachCache(3);
+  estimator.setReplay(replay);
+  std::vector<double> expected(static_cast<std::size_t>(estimator.shiftVectorSize()));
+  std::vector<double> cached(expected.size());
+  for (std::size_t key = 0; key < teach.size(); ++key) {
+    EXPECT_FALSE(estimator.teachCached(key)) << key;
+    estimator.cacheTeach(key, teach[key]);
+    // THEN a cached teach vector gives estimateAgainstReplay()'s shift vector, bit for bit
+    ASSERT_TRUE(estimator.teachCached(key));
+    estimator.estimateAgainstReplay(teach[key], expected);
+    estimator.estimateAgainstCachedTeach(key, cached);
+    ASSERT_EQ(std::memcmp(cached.data(), expected.data(), cached.size() * sizeof(double)), 0)
+        << key;
+    // AND key k evicts key k − 3 (the same slot) only
+    if (key >= 3) {
+      EXPECT_FALSE(estimator.teachCached(key - 3)) << key;
+    }
+  }
+  EXPECT_TRUE(estimator.teachCached(3));
+  EXPECT_TRUE(estimator.teachCached(5));
+  // AND clearing forgets every one
+  estimator.clearTeachCache();
+  for (std::size_t key = 0; key < teach.size(); ++key) {
+    EXPECT_FALSE(estimator.teachCached(key)) << key;
+  }
+}
+
 TEST(ShiftEstimator, RejectsImpossibleWindows) {
   ShiftEstimator estimator;
   EXPECT_TRUE(estimator.configure(5, 5).has_value());

@@ -56,7 +56,8 @@ struct DriftResult {
 /// exactly as the paper chains them. With visual correspondence the teach vector is chosen
 /// within ±visual_window vectors of the position the travelled distance expects (eq. 13),
 /// never behind the last match, as the one whose shift vector peaks highest against the replay
-/// vector; it costs one WINC per candidate. Without odometry, callers pass the frame count as
+/// vector; it costs one WINC per candidate (each teach vector's windows are normalised once,
+/// while it stays a candidate). Without odometry, callers pass the frame count as
 /// distance on both steps. timeZero() resets the stream, selector and (optionally)
 /// nothing else: the correspondence clamp survives a time zero because the robot does not
 /// move backwards along the route.
@@ -103,6 +104,8 @@ class DriftEstimator {
   std::vector<ChangeValue> teach_scratch_;  // a decoded teach vector
   std::vector<int> pair_counts_;
   std::size_t visual_index_ = 0;
+  // The route whose teach windows the visual search has cached (its vectors' or codes' data).
+  const void* cached_route_ = nullptr;
 };
 
 }  // namespace divsnav::core

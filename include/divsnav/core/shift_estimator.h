@@ -37,6 +37,21 @@ class ShiftEstimator {
   void setReplay(std::span<const ChangeValue> replay);
   void estimateAgainstReplay(std::span<const ChangeValue> teach, std::span<double> shift_vector);
 
+  /// \brief A cache of normalised teach windows for the visual search, whose candidates move
+  /// by about one teach vector a frame: up to \a slots teach vectors, each under the caller's
+  /// key (its index on the route), key k in slot k mod slots. Allocates; 0 slots: no cache.
+  void configureTeachCache(std::size_t slots);
+  /// \brief True when \a key's windows are in the cache.
+  [[nodiscard]] bool teachCached(std::size_t key) const;
+  /// \brief Normalises \a teach's windows into \a key's slot (evicting what was there).
+  /// Needs a cache (configureTeachCache()). Real-time safe.
+  void cacheTeach(std::size_t key, std::span<const ChangeValue> teach);
+  /// \brief estimateAgainstReplay() for the teach vector cached under \a key (teachCached()),
+  /// bit for bit: the windows are the ones it would normalise.
+  void estimateAgainstCachedTeach(std::size_t key, std::span<double> shift_vector);
+  /// \brief Forgets every cached teach vector (another route, or a new replay). Real-time safe.
+  void clearTeachCache();
+
   /// \brief Runs the correlations at \a level (defaultSimdLevel() until called): the same
   /// shift vector at every level. \return false, and no change, when this CPU cannot run it.
   bool setSimdLevel(SimdLevel level);
@@ -63,6 +78,12 @@ class ShiftEstimator {
   // that one teach window meets all replay windows in vector operations over j.
   std::vector<double> replay_by_element_;
   std::vector<double> correlations_;  // d − e + 1: one teach window against every replay one
+  // Correlates \a teach_windows ((d − e) × e, normalised) with the replay windows.
+  void correlate(const double* teach_windows, std::span<double> shift_vector);
+  // The teach window cache: slots × (d − e) × e values, and each slot's key (kNoKey: empty).
+  static constexpr std::size_t kNoKey = static_cast<std::size_t>(-1);
+  std::vector<double> cached_windows_;
+  std::vector<std::size_t> cached_keys_;
 };
 
 }  // namespace divsnav::core
