@@ -1,8 +1,11 @@
 find_package(benchmark REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 add_executable(divs-bench main.cpp camera_frames.cpp floor_pass.cpp)
-target_link_libraries(divs-bench PRIVATE divsnav_nav divsnav_core divsnav_warnings
-                      benchmark::benchmark opencv_core opencv_imgproc)
+# The daemon's second estimation thread (ParallelWorker, internal to src/daemon) for
+# ReplayStepContinuousTwoThreads, which times onFrame() as divsd runs it.
+target_include_directories(divs-bench PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon)
+target_link_libraries(divs-bench PRIVATE divsnav_nav divsnav_core divsnav_daemon_core
+                      divsnav_warnings benchmark::benchmark opencv_core opencv_imgproc)
 install(TARGETS divs-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The synthetic flight log (a teach and an hour-long replay at divsd's rates, through the

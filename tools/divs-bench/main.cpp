@@ -27,6 +27,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -38,6 +39,7 @@
 #include <random>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "camera_frames.h"
@@ -51,6 +53,7 @@
 #include "divsnav/nav/route.h"
 #include "divsnav/nav/teach_recorder.h"
 #include "floor_pass.h"
+#include "parallel_worker.h"
 
 namespace {
 
@@ -313,7 +316,7 @@ enum class ReplayMode { kOpenLoop, kPaper, kContinuous, kVisual };
 // stabilisation remap and the floor grid's yaw change every frame. At the end of the route a
 // new replay starts (w blind frames per lap of thousands). Counters: the fraction of frames
 // that gave an estimate and a floor comparison.
-void replayMode(benchmark::State& state, int width, int height, ReplayMode mode) {
+void replayMode(benchmark::State& state, int width, int height, ReplayMode mode, bool two_threads) {
   const CameraFrames& frames = pool(width, height);
   const divsnav::nav::Route& route = taughtRoute(width, height);
   divsnav::core::DivsParams divs;
@@ -342,6 +345,21 @@ void replayMode(benchmark::State& state, int width, int height, ReplayMode mode)
     state.SkipWithError("the taught route cannot be replayed");
     return;
   }
+  // Two threads: the floor's piece on the daemon's second estimation thread.
+  divsnav::daemon::ParallelWorker worker;
+  std::atomic<bool> stop{false};
+  std::thread second;
+  if (two_threads) {
+    second = std::thread([&] { worker.run(stop); });
+    controller.setParallelRunner(&worker);
+  }
+  const auto join = [&] {
+    if (second.joinable()) {
+      stop.store(true);
+      worker.wake();
+      second.join();
+    }
+  };
   const std::size_t lap = frames.size() - 1;  // stops one frame before the route's end
   std::size_t k = 0;
   std::int64_t estimates = 0;
@@ -358,10 +376,12 @@ void replayMode(benchmark::State& state, int width, int height, ReplayMode mode)
       k = 0;
       if (!controller.start(&route, divsnav::msg::Odometry{})) {
         state.SkipWithError("the taught route cannot be replayed again");
+        join();
         return;
       }
     }
   }
+  join();
   setFrameCounters(state, width, height);
   state.counters["estimates"] =
       benchmark::Counter(static_cast<double>(estimates), benchmark::Counter::kAvgIterations);
@@ -490,11 +510,15 @@ class RatioReporter : public benchmark::BenchmarkReporter {
         continue;
       }
       const std::string name = run.run_name.str();
+      // Wall-clock time for the benchmarks that use more than one thread.
+      const double seconds = name.find("TwoThreads") != std::string::npos
+                                 ? run.GetAdjustedRealTime()
+                                 : run.GetAdjustedCPUTime();
       if (run.run_type == Run::RT_Aggregate && run.aggregate_name == "median") {
-        seconds_[name] = run.GetAdjustedCPUTime();
+        seconds_[name] = seconds;
         medians_.insert(name);
       } else if (run.run_type == Run::RT_Iteration && medians_.count(name) == 0) {
-        seconds_[name] = run.GetAdjustedCPUTime();
+        seconds_[name] = seconds;
       }
     }
     inner_->ReportRuns(runs);
@@ -519,6 +543,11 @@ class RatioReporter : public benchmark::BenchmarkReporter {
       ratio(step, "Floor/640x480", 1.44);
       ratio(step, "Update/640x480", 1.2);
     }
+    // The daemon's latency per frame on two cores (wall clock, the floor's piece beside the
+    // image's): informative, not a target (the floor is one thread's work).
+    ratio("ReplayStepContinuousTwoThreads/640x480", "Floor/640x480", 0.0);
+    ratio("ReplayStepVisualTwoThreads/640x480", "Floor/640x480", 0.0);
+    ratio("GroundGrid/640x480", "Update/640x480", 0.0);
     ratio("FromScratch/640x480", "Update/640x480", 0.0);
     ratio("OpenCvRunningSum/640x480", "Update/640x480", 0.0);
     ratio("FromScratch/640x480", "ReplayStepVisual/640x480", 0.0);
@@ -555,7 +584,7 @@ class RatioReporter : public benchmark::BenchmarkReporter {
       return;
     }
     if (target > 0) {
-      std::fprintf(stderr, "ratio %s / %s = %.3f (target <= %.1f: %s)\n", a.c_str(), b.c_str(),
+      std::fprintf(stderr, "ratio %s / %s = %.3f (target <= %.2f: %s)\n", a.c_str(), b.c_str(),
                    ta / tb, target, ta / tb <= target ? "met" : "MISSED");
     } else {
       std::fprintf(stderr, "ratio %s / %s = %.3f\n", a.c_str(), b.c_str(), ta / tb);
@@ -596,7 +625,7 @@ int main(int argc, char** argv) {
     const auto add = [&](const char* name, auto function, auto... args) {
       std::string full = name;
       full += tag;
-      benchmark::RegisterBenchmark(full.c_str(), function, s.width, s.height, args...);
+      return benchmark::RegisterBenchmark(full.c_str(), function, s.width, s.height, args...);
     };
     if (!floorFormsAgree(s.width, s.height)) {
       return 1;
@@ -616,10 +645,13 @@ int main(int argc, char** argv) {
     add("GroundGridPortable", groundGrid, true);
     add("ReplayStep", replayStep, false);
     add("ReplayStepWithFloor", replayStep, true);
-    add("ReplayStepOpenLoop", replayMode, ReplayMode::kOpenLoop);
-    add("ReplayStepPaper", replayMode, ReplayMode::kPaper);
-    add("ReplayStepContinuous", replayMode, ReplayMode::kContinuous);
-    add("ReplayStepVisual", replayMode, ReplayMode::kVisual);
+    add("ReplayStepOpenLoop", replayMode, ReplayMode::kOpenLoop, false);
+    add("ReplayStepPaper", replayMode, ReplayMode::kPaper, false);
+    add("ReplayStepContinuous", replayMode, ReplayMode::kContinuous, false);
+    add("ReplayStepVisual", replayMode, ReplayMode::kVisual, false);
+    // Wall-clock time (its CPU time would count one thread of two).
+    add("ReplayStepContinuousTwoThreads", replayMode, ReplayMode::kContinuous, true)->UseRealTime();
+    add("ReplayStepVisualTwoThreads", replayMode, ReplayMode::kVisual, true)->UseRealTime();
     add("ReplayCommand", replayCommand);
     add("OpenCvRunningSum", openCvRunningSum);
     add("FromScratch", fromScratch);

@@ -122,6 +122,9 @@ class ReplayController {
   [[nodiscard]] const core::DriftEstimator& estimator() const { return estimation_.estimator(); }
   /// \brief EstimationStage::sampleChangeImage() (after configure(); allocates).
   void sampleChangeImage(int step) { estimation_.sampleChangeImage(step); }
+  /// \brief EstimationStage::setParallelRunner(): the floor's piece of onFrame() on \a runner's
+  /// second thread, as the daemon runs it (nullptr: both pieces on the caller's thread).
+  void setParallelRunner(ParallelRunner* runner) { estimation_.setParallelRunner(runner); }
   [[nodiscard]] const core::GroundProfile& ground() const { return estimation_.ground(); }
   /// \brief True when the floor's look-ahead offset steers (continuous mode, a weight above 0,
   /// a ground profile configured and a route that carries ground vectors).
