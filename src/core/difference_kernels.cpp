@@ -61,27 +61,36 @@ std::uint32_t pairSumPortable(const std::uint8_t* above, const std::uint8_t* bel
   return static_cast<std::uint8_t>(mean + 0.5F < 255.0F ? mean + 0.5F : 255.0F);
 }
 
-// The portable level's footprint loop.
+// One cell of the footprint pass: a footprint row < 0 marks it outside; a cell outside since
+// the time zero keeps its value; any other takes the mean of \a sum(row, begin, end), its
+// footprint's sum (the level's way of summing).
+template <typename Sum>
+[[gnu::always_inline]] inline void footprintCell(std::size_t i, const FootprintCells& footprints,
+                                                 const float* reciprocal, std::uint8_t* outside,
+                                                 std::uint8_t* out, Sum&& sum) {
+  const int row = footprints.row[i];
+  if (row < 0) {
+    outside[i] = 1;
+  }
+  if (outside[i] != 0) {
+    return;
+  }
+  const int begin = footprints.begin[i];
+  const int end = footprints.end[i];
+  out[i] = footprintMean(sum(row, begin, end), end - begin, reciprocal);
+}
+
+// The portable level's footprint loop: direct sums, each footprint's bytes read and added.
 [[gnu::always_inline]] inline void footprintMeansLoop(const FootprintCells& footprints,
                                                       const std::uint8_t* frame,
                                                       std::ptrdiff_t stride_bytes,
                                                       const float* reciprocal,
                                                       std::uint8_t* outside, std::uint8_t* out) {
-  // Direct sums: each footprint's bytes are read and added.
   for (std::size_t i = 0; i < footprints.cells; ++i) {
-    const int row = footprints.row[i];
-    if (row < 0) {
-      outside[i] = 1;
-    }
-    if (outside[i] != 0) {
-      continue;
-    }
-    const int begin = footprints.begin[i];
-    const int end = footprints.end[i];
-    const std::uint8_t* below = frame + row * stride_bytes + begin;
-    const std::uint32_t sum =
-        pairSumLoop(below - stride_bytes, below, static_cast<std::size_t>(end - begin));
-    out[i] = footprintMean(sum, end - begin, reciprocal);
+    footprintCell(i, footprints, reciprocal, outside, out, [&](int row, int begin, int end) {
+      const std::uint8_t* below = frame + row * stride_bytes + begin;
+      return pairSumLoop(below - stride_bytes, below, static_cast<std::size_t>(end - begin));
+    });
   }
 }
 
@@ -268,18 +277,13 @@ template <bool kMask>
     std::size_t i, const FootprintCells& footprints, const FootprintPrefix& scratch,
     const std::uint8_t* frame, std::ptrdiff_t stride_bytes, int width, const float* reciprocal,
     std::uint8_t* outside, std::uint8_t* out) {
-  const int row = footprints.row[i];
-  if (row < 0) {
-    outside[i] = 1;
-  }
-  if (outside[i] != 0) {
-    return;
-  }
-  const int begin = footprints.begin[i];
-  const int end = footprints.end[i];
-  const std::uint8_t* below = frame + row * stride_bytes;
-  std::uint32_t sum = 0;
-  if (end - begin <= kMaxPrefixFootprint) {
+  footprintCell(i, footprints, reciprocal, outside, out, [&](int row, int begin, int end) {
+    const std::uint8_t* below = frame + row * stride_bytes;
+    if (end - begin > kMaxPrefixFootprint) {
+      return pairSumAvx2(below - stride_bytes + begin, below + begin,
+                         static_cast<std::size_t>(end - begin),
+                         static_cast<std::size_t>(width - begin));
+    }
     const auto slot = static_cast<std::size_t>(row - scratch.first_row - 1);
     std::uint16_t* prefix = scratch.prefix + slot * scratch.pitch;
     if (scratch.stamps[slot] != scratch.stamp) {
@@ -287,13 +291,8 @@ template <bool kMask>
                      prefix);
       scratch.stamps[slot] = scratch.stamp;
     }
-    sum = static_cast<std::uint16_t>(prefix[end] - prefix[begin]);
-  } else {
-    sum =
-        pairSumAvx2(below - stride_bytes + begin, below + begin,
-                    static_cast<std::size_t>(end - begin), static_cast<std::size_t>(width - begin));
-  }
-  out[i] = footprintMean(sum, end - begin, reciprocal);
+    return static_cast<std::uint32_t>(static_cast<std::uint16_t>(prefix[end] - prefix[begin]));
+  });
 }
 
 // Footprint sums as differences of running sums of their two rows, computed once a frame for
