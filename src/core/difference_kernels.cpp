@@ -177,15 +177,17 @@ alignas(64) constexpr std::uint8_t kPrefixMask[64] = {
 // NOLINT can silence it).
 using U16x16 = std::uint16_t __attribute__((vector_size(32)));
 using I32x8 = std::int32_t __attribute__((vector_size(32)));
+using U32x8 = std::uint32_t __attribute__((vector_size(32)));
 using F32x8 = float __attribute__((vector_size(32)));
 [[gnu::target("avx2"), gnu::always_inline]] inline __m256i add16(__m256i a, __m256i b) {
   return __builtin_bit_cast(__m256i, __builtin_bit_cast(U16x16, a) + __builtin_bit_cast(U16x16, b));
 }
+// Modulo 2³² (unsigned lanes: the gathered running sums' upper halves are arbitrary).
 [[gnu::target("avx2"), gnu::always_inline]] inline __m256i add32(__m256i a, __m256i b) {
-  return __builtin_bit_cast(__m256i, __builtin_bit_cast(I32x8, a) + __builtin_bit_cast(I32x8, b));
+  return __builtin_bit_cast(__m256i, __builtin_bit_cast(U32x8, a) + __builtin_bit_cast(U32x8, b));
 }
 [[gnu::target("avx2"), gnu::always_inline]] inline __m256i sub32(__m256i a, __m256i b) {
-  return __builtin_bit_cast(__m256i, __builtin_bit_cast(I32x8, a) - __builtin_bit_cast(I32x8, b));
+  return __builtin_bit_cast(__m256i, __builtin_bit_cast(U32x8, a) - __builtin_bit_cast(U32x8, b));
 }
 [[gnu::target("avx2"), gnu::always_inline]] inline __m256i min32(__m256i a, __m256i b) {
   const auto x = __builtin_bit_cast(I32x8, a);
