@@ -440,18 +440,6 @@ void CommandLoop::freezeForTest() {
   }
 }
 
-std::int64_t CommandLoop::wakeDeadlineNs(std::int64_t deadline_ns) const {
-  const std::int64_t wake_ns = clock_.monotonicDeadlineNs(deadline_ns);
-  const std::int64_t mono_ns = common::monotonicNowNs();
-  if (wake_ns > mono_ns || clock_.nowNs() >= deadline_ns) {
-    return wake_ns;
-  }
-  // The deadline's wall time has passed but the clock has not reached it: a simulated clock
-  // held back by a world that cannot keep up. Waiting until a past time would return at once
-  // and spin at this thread's real-time priority — on the CPU the world needs to catch up.
-  return mono_ns + kHeldClockPollNs;
-}
-
 void CommandLoop::run() {
   std::int64_t deadline_ns = clock_.nowNs();
   faults_.start(deadline_ns);
@@ -496,7 +484,7 @@ void CommandLoop::run() {
       wake_late_ns_ = -1;
       sendCommand(now_ns);
     }
-    (void)channels_.command_bell.waitUntil(seen, wakeDeadlineNs(deadline_ns));
+    (void)channels_.command_bell.waitUntil(seen, clock_.wakeDeadlineNs(deadline_ns));
   }
   // Leaving: the robot stops.
   command_ = msg::VelocityCommand{clock_.nowNs(), {}, msg::CommandSource::kSafety};

@@ -69,15 +69,7 @@ class CommandLoop {
   /// timing, the CAN frames it sends); nullptr: none. Before run().
   void setFlightLog(log::FlightRecordQueue* queue);
 
-  /// \brief How often the loop looks again at a clock that lags behind its deadline's wall
-  /// time (a simulated clock held back by its world), wall ns.
-  static constexpr std::int64_t kHeldClockPollNs = 100'000;
-
  private:
-  /// \brief The CLOCK_MONOTONIC time to wait until for \a deadline_ns on the loop's clock:
-  /// its wall time, or kHeldClockPollNs from now when that has passed and the clock has not
-  /// reached the deadline — never a time in the past while there is still time to wait.
-  [[nodiscard]] std::int64_t wakeDeadlineNs(std::int64_t deadline_ns) const;
   void handleRequest(const ModeRequest& request, std::int64_t now_ns);
   void handleEstimation(const EstimationOutput& output, std::int64_t now_ns);
   void reply(const ModeRequest& request, bool ok, const char* reason);

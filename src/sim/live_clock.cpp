@@ -54,12 +54,7 @@ std::int64_t LiveClock::wallDeadlineNs(std::int64_t sim_ns) const {
 
 void LiveClock::sleepUntil(std::int64_t deadline_ns) {
   while (nowNs() < deadline_ns) {
-    std::int64_t wall = wallDeadlineNs(deadline_ns);
-    const std::int64_t mono = common::monotonicNowNs();
-    if (wall <= mono) {
-      wall = mono + kStallPollNs;  // the world holds the clock back: look again soon
-    }
-    sleepUntilWall(wall);
+    sleepUntilWall(wakeDeadlineNs(deadline_ns));  // soon again while the world holds it back
   }
 }
 

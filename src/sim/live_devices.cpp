@@ -38,11 +38,7 @@ hw::Status waitFor(const LiveClock& clock, WaitWord& word, int timeout_ms, TryOn
       if (clock.nowNs() >= deadline_ns) {
         return hw::Status::kTimeout;
       }
-      wall_ns = clock.wallDeadlineNs(deadline_ns);
-      const std::int64_t mono_ns = common::monotonicNowNs();
-      if (wall_ns <= mono_ns) {
-        wall_ns = mono_ns + LiveClock::kStallPollNs;  // the world holds the clock back
-      }
+      wall_ns = clock.wakeDeadlineNs(deadline_ns);  // soon again while the world holds it back
     }
     word.wait(seen, wall_ns);
   }

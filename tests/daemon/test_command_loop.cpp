@@ -313,7 +313,7 @@ TEST(CommandLoop, WaitsRatherThanSpinsWhileItsClockIsHeldBack) {
   // One look per kHeldClockPollNs, a few µs each: a small share of one CPU. Waiting until the
   // past deadline's wall time instead returns at once, and the loop spins: all of it.
   EXPECT_LT(busy_ns, 200'000'000 / 4) << looks << " looks";
-  EXPECT_LE(looks, 200'000'000 / CommandLoop::kHeldClockPollNs + 100);
+  EXPECT_LE(looks, 200'000'000 / hw::Clock::kHeldClockPollNs + 100);
   EXPECT_GE(looks, 10U);
   // The clock never reached the first period's end: one tick at the start, and the last
   // zero set-point when the loop ends.

@@ -34,6 +34,46 @@ TEST(MonotonicClock, SleepUntilDoesNotReturnBeforeTheDeadline) {
   }
 }
 
+// A simulated clock whose now and deadline mapping a test sets: a deadline's wall time is
+// \a wall_offset_ns after it.
+class HeldClock final : public divsnav::hw::Clock {
+ public:
+  std::int64_t now_ns = 0;
+  std::int64_t wall_offset_ns = 0;
+  [[nodiscard]] std::int64_t nowNs() const override { return now_ns; }
+  void sleepUntil(std::int64_t /*deadline_ns*/) override {}
+  [[nodiscard]] std::int64_t monotonicDeadlineNs(std::int64_t deadline_ns) const override {
+    return deadline_ns + wall_offset_ns;
+  }
+};
+
+TEST(Clock, AWaitOnAHeldBackClockLooksAgainSoonInsteadOfAtAPastTime) {
+  HeldClock clock;
+  const std::int64_t mono_ns = divsnav::common::monotonicNowNs();
+  // GIVEN a deadline whose wall time is a second in the past while the clock has not reached it
+  clock.now_ns = 1'000;
+  clock.wall_offset_ns = mono_ns - 1'000'000'000 - 2'000;
+  const std::int64_t wake_ns = clock.wakeDeadlineNs(2'000);
+  // THEN the wait ends kHeldClockPollNs from now, not at the past wall time (which would spin)
+  const std::int64_t after_ns = divsnav::common::monotonicNowNs();
+  EXPECT_GE(wake_ns, mono_ns + divsnav::hw::Clock::kHeldClockPollNs);
+  EXPECT_LE(wake_ns, after_ns + divsnav::hw::Clock::kHeldClockPollNs);
+  // WHEN the clock has reached the deadline THEN its wall time is returned, past or not
+  clock.now_ns = 2'000;
+  EXPECT_EQ(clock.wakeDeadlineNs(2'000), 2'000 + clock.wall_offset_ns);
+  // AND a deadline whose wall time is still ahead is returned as it is
+  clock.now_ns = 1'000;
+  clock.wall_offset_ns = mono_ns + 1'000'000'000;
+  EXPECT_EQ(clock.wakeDeadlineNs(2'000), 2'000 + clock.wall_offset_ns);
+}
+
+TEST(MonotonicClock, WakesAtTheDeadlineItself) {
+  const MonotonicClock clock;
+  const std::int64_t now_ns = clock.nowNs();
+  EXPECT_EQ(clock.wakeDeadlineNs(now_ns + 5'000'000), now_ns + 5'000'000);
+  EXPECT_EQ(clock.wakeDeadlineNs(now_ns - 5'000'000), now_ns - 5'000'000);  // passed: reached
+}
+
 TEST(MonotonicClock, ADeadlineInThePastReturns) {
   MonotonicClock clock;
   clock.sleepUntil(clock.nowNs() - 1'000'000);

@@ -2,6 +2,8 @@
 
 #include <cstdint>
 
+#include "divsnav/common/clock.h"
+
 namespace divsnav::hw {
 
 /// \brief The time base a loop runs on: CLOCK_MONOTONIC on the robot (MonotonicClock),
@@ -21,6 +23,24 @@ class Clock {
   /// clock (a futex, poll()) with one of its deadlines.
   [[nodiscard]] virtual std::int64_t monotonicDeadlineNs(std::int64_t deadline_ns) const {
     return deadline_ns;
+  }
+
+  /// \brief How often a waiter looks again while a simulated clock is held back, ns.
+  static constexpr std::int64_t kHeldClockPollNs = 100'000;
+  /// \brief The CLOCK_MONOTONIC time to wake at, for a wait until \a deadline_ns on something
+  /// else than this clock: monotonicDeadlineNs(), or kHeldClockPollNs from now when that has
+  /// passed while nowNs() has not reached the deadline — a simulated clock held back by a world
+  /// that cannot keep up, where waiting until a past time would return at once and spin (at a
+  /// real-time priority, on the CPU the world needs to catch up). After the wait, look at
+  /// nowNs() and wait again if it is still before the deadline. On CLOCK_MONOTONIC itself it is
+  /// always monotonicDeadlineNs(). Real-time safe.
+  [[nodiscard]] std::int64_t wakeDeadlineNs(std::int64_t deadline_ns) const {
+    const std::int64_t wake_ns = monotonicDeadlineNs(deadline_ns);
+    const std::int64_t mono_ns = common::monotonicNowNs();
+    if (wake_ns > mono_ns || nowNs() >= deadline_ns) {
+      return wake_ns;
+    }
+    return mono_ns + kHeldClockPollNs;
   }
 };
 

@@ -37,8 +37,6 @@ class LiveClock final : public hw::Clock {
  public:
   /// \brief nowNs() at construction, nanoseconds.
   static constexpr std::int64_t kStartNs = 1'000'000'000;
-  /// \brief How often a sleeper looks again while the world holds the clock back, wall ns.
-  static constexpr std::int64_t kStallPollNs = 100'000;
 
   /// \brief Starts the clock now at \a speed × wall time (\a speed > 0; the caller validates).
   explicit LiveClock(double speed);
@@ -53,7 +51,8 @@ class LiveClock final : public hw::Clock {
   /// mapping, for a caller's own wakeable waits (eventfd, futex, condition variable with
   /// CLOCK_MONOTONIC). The mapping only ever moves later: after such a wait, check nowNs()
   /// and wait again from a fresh wallDeadlineNs() when it has not reached the deadline yet
-  /// (it is in the past while the world holds the clock back: wait kStallPollNs then).
+  /// (it is in the past while the world holds the clock back: hw::Clock::wakeDeadlineNs() then
+  /// waits kHeldClockPollNs).
   [[nodiscard]] std::int64_t wallDeadlineNs(std::int64_t sim_ns) const;
   /// \brief hw::Clock's name for wallDeadlineNs() (what a futex or poll() wait needs).
   [[nodiscard]] std::int64_t monotonicDeadlineNs(std::int64_t deadline_ns) const override {
