@@ -38,6 +38,8 @@ constexpr std::string_view kDriftFilter =
     R"("heading_rad":{"type":"number","description":"heading error, + = turned left"},)"
     R"("lateral_m":{"type":"number","description":"lateral offset, + = left of the path"},)"
     R"("heading_std_rad":{"type":"number"},"lateral_std_m":{"type":"number"},)"
+    R"("bias_rad_per_m":{"type":"number","description":"odometry heading drift, rad/m, + = left"},)"
+    R"("bias_std_rad_per_m":{"type":"number"},)"
     R"("shift":{"type":"string","description":"none|accepted|rejected"},)"
     R"("ground":{"type":"string","description":"none|accepted|rejected"},)"
     R"("shift_mahalanobis2":{"type":"number"},"ground_mahalanobis2":{"type":"number"}}})";
@@ -113,6 +115,7 @@ const Channels& channels() {
             prop("delta_y_m", num("m, + = left of the path")) +
             prop("distance_m", num("since the replay start, m")) +
             prop("pose", std::string(kPose)) + prop("reference_offset_rad", num("rad")) +
+            prop("reference_distance_m", num("mean distance of the change image's frames, m")) +
             prop("ground_valid", boolean("")) +
             prop("ground_lateral_m", num("look-ahead lateral offset, m, + = left")) +
             prop("ground_confidence", num("0..1")) + prop("ground_reference_rad", num("rad")) +
@@ -245,6 +248,8 @@ nlohmann::json filterState(const msg::DriftFilterState& f) {
           {"lateral_m", f.lateral_m},
           {"heading_std_rad", f.heading_std_rad},
           {"lateral_std_m", f.lateral_std_m},
+          {"bias_rad_per_m", f.bias_rad_per_m},
+          {"bias_std_rad_per_m", f.bias_std_rad_per_m},
           {"shift", spell(f.shift)},
           {"ground", spell(f.ground)},
           {"shift_mahalanobis2", f.shift_mahalanobis2},
@@ -325,6 +330,7 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
            {"distance_m", m.distance_m},
            {"pose", pose(m.pose)},
            {"reference_offset_rad", m.reference_offset_rad},
+           {"reference_distance_m", m.reference_distance_m},
            {"ground_valid", m.ground_valid},
            {"ground_lateral_m", m.ground_lateral_m},
            {"ground_confidence", m.ground_confidence},

@@ -53,6 +53,8 @@ std::optional<std::string> DrivingStage::configure(const core::DivsParams& divs,
   filter.shift_std_rad = nav.filter_shift_std_deg * kRadPerDeg;
   filter.ground_std_m = nav.filter_ground_std_m;
   filter.heading_process_std_rad = nav.filter_heading_process_deg * kRadPerDeg;
+  filter.initial_bias_std_rad_per_m = nav.filter_bias_std_deg_per_m * kRadPerDeg;
+  filter.bias_process_std_rad_per_m = nav.filter_bias_process_deg_per_m * kRadPerDeg;
   filter.gate_sigma = nav.filter_gate_sigma;
   if (auto error = core::validate(filter)) {
     return error;
@@ -87,6 +89,7 @@ void DrivingStage::start(const Route* route, const msg::Odometry& origin, bool g
   lateral_m_ = 0.0;
   filter_.reset(filter_params_);
   filter_offset_rad_ = 0.0;
+  filter_distance_m_ = 0.0;
   filter_state_ = msg::DriftFilterState{};
   distance_scale_.reset();
   route_distance_m_ = 0.0;
@@ -127,6 +130,8 @@ void DrivingStage::publishFilter(msg::FilterVerdict shift, msg::FilterVerdict gr
   filter_state_.lateral_m = filter_.lateral_m();
   filter_state_.heading_std_rad = filter_.headingStd_rad();
   filter_state_.lateral_std_m = filter_.lateralStd_m();
+  filter_state_.bias_rad_per_m = filter_.bias_rad_per_m();
+  filter_state_.bias_std_rad_per_m = filter_.biasStd_rad_per_m();
   filter_state_.shift = shift;
   filter_state_.ground = ground;
 }
@@ -231,6 +236,9 @@ void DrivingStage::filterEstimate(const msg::DriftEstimate& estimate) {
   // Both readings are taken in reference headings (odometry, relative to the taught heading):
   // the filter reads them relative to the current one.
   const auto verdict = [](core::FilterVerdict v) { return static_cast<msg::FilterVerdict>(v); };
+  // The readings' frames lie this far back from the filter's last prediction: the heading
+  // drift b has turned the robot by b·lever since them.
+  const double lever_m = std::max(0.0, filter_distance_m_ - estimate.reference_distance_m);
   msg::FilterVerdict ground = msg::FilterVerdict::kNone;
   msg::FilterVerdict shift = msg::FilterVerdict::kNone;
   filter_state_.ground_mahalanobis2 = 0.0;
@@ -239,7 +247,7 @@ void DrivingStage::filterEstimate(const msg::DriftEstimate& estimate) {
       estimate.ground_lookahead_m > 0.0) {
     ground = verdict(filter_.updateGround(estimate.ground_lateral_m, estimate.ground_lookahead_m,
                                           estimate.ground_reference_rad - filter_offset_rad_,
-                                          estimate.ground_confidence));
+                                          estimate.ground_confidence, lever_m));
     filter_state_.ground_mahalanobis2 = filter_.lastMahalanobis2();
   }
   const double usable_confidence = std::max(nav_.min_confidence, nav_.track_confidence);
@@ -257,7 +265,7 @@ void DrivingStage::filterEstimate(const msg::DriftEstimate& estimate) {
       std::abs(shift_deg) <= divs_.heading_limit_deg) {
     shift = verdict(filter_.updateShift(shift_deg * kRadPerDeg,
                                         estimate.reference_offset_rad - filter_offset_rad_,
-                                        estimate.confidence));
+                                        estimate.confidence, lever_m));
     filter_state_.shift_mahalanobis2 = filter_.lastMahalanobis2();
   }
   // The believed taught heading in odometry's frame (the floor grid's reference heading).
@@ -266,9 +274,11 @@ void DrivingStage::filterEstimate(const msg::DriftEstimate& estimate) {
   publishFilter(shift, ground);
 }
 
-double DrivingStage::steerFilter(double offset_rad, double ds_m) {
+double DrivingStage::steerFilter(double offset_rad, double ds_m, double odometry_distance_m,
+                                 double speed_mps) {
   filter_.predict(ds_m, offset_rad - filter_offset_rad_);
   filter_offset_rad_ = offset_rad;
+  filter_distance_m_ = odometry_distance_m;
   publishFilter(filter_state_.shift, filter_state_.ground);
   // Aim at the heading that makes the lateral offset decay over the lookahead, then turn
   // towards it; the target never leaves the taught heading (by odometry) by more than the bound.
@@ -281,8 +291,10 @@ double DrivingStage::steerFilter(double offset_rad, double ds_m) {
                                         nav_.max_heading_offset_deg * kRadPerDeg);
   heading_offset_rad_ =
       clampAbs(offset_rad - filter_.heading_rad(), nav_.max_heading_offset_deg * kRadPerDeg);
-  return clampAbs(nav_.heading_gain_per_s * (target_offset - offset_rad),
-                  nav_.correction_turn_rate_radps);
+  // The heading drift b turns the robot by b·v unseen: turn that much the other way.
+  return clampAbs(
+      nav_.heading_gain_per_s * (target_offset - offset_rad) - filter_.bias_rad_per_m() * speed_mps,
+      nav_.correction_turn_rate_radps);
 }
 
 void DrivingStage::startManeuver(const msg::Pose2& now, double delta_theta_deg, double delta_y_m) {
@@ -398,7 +410,16 @@ DrivingStage::ProfileCommand DrivingStage::profileCommand(const msg::Odometry& o
     const double offset = wrapAngle(pose.theta_rad - taught.pose.theta_rad);
     const double ds = std::max(0.0, distance_m - last_distance_m_);
     last_distance_m_ = distance_m;
-    correction_turn_radps_ = filter_steers_ ? steerFilter(offset, ds) : steer(offset, ds);
+    if (filter_steers_) {
+      // b is learnt on straights (in a bend an along-track error reads as drift); carried
+      // through bends.
+      filter_.setBiasLearning(std::abs(taught.command.angular_radps) <=
+                              nav_.filter_bias_turn_rate_radps);
+      correction_turn_radps_ =
+          steerFilter(offset, ds, odometry.distance_m - origin_.distance_m, speed_mps);
+    } else {
+      correction_turn_radps_ = steer(offset, ds);
+    }
     out.angular_radps += correction_turn_radps_;
   } else {
     correction_turn_radps_ = 0.0;

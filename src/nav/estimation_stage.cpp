@@ -62,6 +62,7 @@ std::optional<std::string> EstimationStage::configure(const core::DivsParams& di
   height_ = height;
   selector_ = core::FrameSelector(divs.selection_distance_m);
   window_offset_rad_.assign(static_cast<std::size_t>(divs.window_frames) + 1, 0.0);
+  window_distance_m_.assign(window_offset_rad_.size(), 0.0);
   if (auto error = ground_.configure(nav.ground, divs, width, height)) {
     return error;
   }
@@ -196,6 +197,17 @@ const core::ColumnRemap& EstimationStage::stabilize(double delta_rad) {
   return remap_;
 }
 
+double EstimationStage::pushDistance(double distance_m) {
+  // Called before pushOffset() moves the ring's head: the same slot and count.
+  window_distance_m_[static_cast<std::size_t>(window_head_)] = distance_m;
+  const int count = std::min(window_count_ + 1, static_cast<int>(window_distance_m_.size()));
+  double mean = 0.0;
+  for (int i = 0; i < count; ++i) {
+    mean += window_distance_m_[static_cast<std::size_t>(i)];
+  }
+  return mean / count;
+}
+
 double EstimationStage::pushOffset(double offset_rad) {
   const int ring = static_cast<int>(window_offset_rad_.size());
   window_offset_rad_[static_cast<std::size_t>(window_head_)] = offset_rad;
@@ -326,6 +338,7 @@ void EstimationStage::push(const FrameInput& frame, const ProfileCursor::Sample&
     anchor_offset_rad_ = offset_rad;
     anchor_pending_ = false;
   }
+  out.reference_distance_m = pushDistance(out.distance_m);
   out.reference_offset_rad = pushOffset(offset_rad);
 
   // The two independent pieces of the step: the camera image's (stabilisation, DiVS update,

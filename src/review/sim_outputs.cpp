@@ -72,7 +72,7 @@ bool writeEstimatesCsv(const std::string& path, const std::vector<EstimateRow>& 
       "pairing,t,distance,teach_index,shift,confidence,delta_theta_deg,delta_y_m,maneuver,"
       "ground_lateral_m,ground_confidence,heading_target_deg,filter_heading_deg,filter_lateral_m,"
       "filter_heading_std_deg,filter_lateral_std_m,filter_shift,filter_ground,true_heading_deg,"
-      "true_lateral_m\n";
+      "true_lateral_m,filter_bias_deg_per_m,filter_bias_std_deg_per_m\n";
   const auto verdict = [](msg::FilterVerdict v) {
     return v == msg::FilterVerdict::kAccepted   ? "accepted"
            : v == msg::FilterVerdict::kRejected ? "rejected"
@@ -84,13 +84,15 @@ bool writeEstimatesCsv(const std::string& path, const std::vector<EstimateRow>& 
     const EstimateRow& e = estimates[i];
     std::snprintf(
         line, sizeof line,
-        "%zu,%.3f,%.4f,%zu,%d,%.4f,%.3f,%.4f,%d,%s,%.4f,%.3f,%.3f,%.4f,%.3f,%.4f,%s,%s,%.3f,%.4f\n",
+        "%zu,%.3f,%.4f,%zu,%d,%.4f,%.3f,%.4f,%d,%s,%.4f,%.3f,%.3f,%.4f,%.3f,%.4f,%s,%s,%.3f,%.4f,"
+        "%.4f,%.4f\n",
         i, e.t_s, e.estimate.distance_m, e.estimate.teach_index, e.estimate.shift_columns,
         e.estimate.confidence, e.estimate.delta_theta_deg, e.estimate.delta_y_m, e.maneuver ? 1 : 0,
         e.estimate.ground_valid ? std::to_string(e.estimate.ground_lateral_m).c_str() : "",
         e.estimate.ground_confidence, e.heading_target_deg, e.filter.heading_rad * kDegPerRad,
         e.filter.lateral_m, e.filter.heading_std_rad * kDegPerRad, e.filter.lateral_std_m,
-        verdict(e.filter.shift), verdict(e.filter.ground), e.true_heading_deg, e.true_lateral_m);
+        verdict(e.filter.shift), verdict(e.filter.ground), e.true_heading_deg, e.true_lateral_m,
+        e.filter.bias_rad_per_m * kDegPerRad, e.filter.bias_std_rad_per_m * kDegPerRad);
     out += line;
   }
   return writeAtomically(path, out, error);

@@ -91,17 +91,24 @@ namespace divsnav::core {
 namespace {
 
 TEST(Allocations, DriftFilterAllocatesNothing) {
-  // GIVEN a drift filter WHEN it resets, predicts and takes measurements THEN nothing allocates
-  DriftFilter filter;
-  const auto before = test::allocations();
-  filter.reset(DriftFilterParams{});
-  for (int k = 0; k < 1000; ++k) {
-    filter.predict(0.015, 0.0001 * k);
-    (void)filter.updateShift(0.01, 0.001, 0.5);
-    (void)filter.updateGround(0.02, 2.5, -0.001, 0.5);
+  // GIVEN a drift filter, with and without the heading-drift state, WHEN it resets, predicts
+  // and takes measurements (bias learning on and off) THEN nothing allocates
+  DriftFilterParams with_bias;
+  with_bias.initial_bias_std_rad_per_m = 0.02;
+  with_bias.bias_process_std_rad_per_m = 0.0002;
+  for (const DriftFilterParams& params : {DriftFilterParams{}, with_bias}) {
+    DriftFilter filter;
+    const auto before = test::allocations();
+    filter.reset(params);
+    for (int k = 0; k < 1000; ++k) {
+      filter.setBiasLearning(k % 200 < 150);
+      filter.predict(0.015, 0.0001 * k);
+      (void)filter.updateShift(0.01, 0.001, 0.5, 0.2);
+      (void)filter.updateGround(0.02, 2.5, -0.001, 0.5, 0.2);
+    }
+    EXPECT_EQ(test::allocations() - before, 0U);
+    EXPECT_GT(filter.accepted(), 0U);
   }
-  EXPECT_EQ(test::allocations() - before, 0U);
-  EXPECT_GT(filter.accepted(), 0U);
 }
 
 }  // namespace

@@ -251,6 +251,118 @@ TEST(DriftFilter, IsDeterministic) {
   EXPECT_EQ(a.covariance(), b.covariance());
 }
 
+// A filter with the bias state: the odometry's heading-drift rate b.
+DriftFilterParams withBias() {
+  DriftFilterParams p;
+  p.initial_bias_std_rad_per_m = 1.0 * kDeg;
+  p.bias_process_std_rad_per_m = 0.01 * kDeg;
+  return p;
+}
+
+TEST(DriftFilter, LearnsTheOdometrysHeadingDriftAndCarriesItWhenReadingsStop) {
+  // GIVEN a robot whose unequal wheels turn it 1.43°/m left (a 1 % radius difference on a
+  // 0.4 m track) while odometry reports a straight line, and two filters, one with the bias
+  // state and one without
+  constexpr double kBias = 0.025;  // rad/m, the truth
+  DriftFilter biased;
+  biased.reset(withBias());
+  DriftFilter plain;
+  const DriftFilterParams& p = biased.params();
+  Truth truth{0.0, 0.0};
+  std::mt19937 rng(11);
+  std::normal_distribution<double> shift_noise(0.0, p.shift_std_rad / 0.5);
+  std::normal_distribution<double> ground_noise(0.0, p.ground_std_m / 0.5);
+  // WHEN it drives 9 m with a shift and a floor reading every 1.5 cm, steered back now and
+  // then (odometry sees the correction turns: ψ drops by them in truth and filters alike)
+  for (int k = 0; k < 600; ++k) {
+    double turn = 0.0;
+    if (k % 40 == 39) {
+      turn = -biased.heading_rad();
+    }
+    truth.psi_rad += turn + kBias * 0.015;
+    truth.drive(0.015);
+    for (DriftFilter* f : {&biased, &plain}) {
+      f->predict(0.015, turn);
+      const double shift = truth.shift(p) + shift_noise(rng);
+      const double ground = truth.ground() + ground_noise(rng);
+      (void)f->updateShift(shift, 0.0, 0.5);
+      (void)f->updateGround(ground, kLookahead_m, 0.0, 0.5);
+    }
+  }
+  // THEN the bias state holds the drift rate within a fifth of it (the heading's random walk
+  // explains part of the drift), and is much more certain of it than at the start
+  EXPECT_NEAR(biased.bias_rad_per_m(), kBias, kBias / 5.0);
+  EXPECT_LT(biased.biasStd_rad_per_m(), 0.5 * p.initial_bias_std_rad_per_m);
+  EXPECT_EQ(plain.bias_rad_per_m(), 0.0);
+  // WHEN the readings stop (a blind bend) for 3 m
+  for (int k = 0; k < 200; ++k) {
+    truth.psi_rad += kBias * 0.015;
+    truth.drive(0.015);
+    biased.predict(0.015, 0.0);
+    plain.predict(0.015, 0.0);
+  }
+  // THEN the filter with the bias state has carried the heading with it (the truth turned
+  // 4.3° more), the one without has not
+  EXPECT_NEAR(biased.heading_rad(), truth.psi_rad, 1.0 * kDeg);
+  EXPECT_GT(std::abs(plain.heading_rad() - truth.psi_rad), 3.0 * kDeg);
+  EXPECT_LT(std::abs(biased.lateral_m() - truth.y_m), std::abs(plain.lateral_m() - truth.y_m));
+  // AND honest about it: the error within three of its standard deviations
+  EXPECT_LT(std::abs(biased.heading_rad() - truth.psi_rad), 3.0 * biased.headingStd_rad());
+}
+
+TEST(DriftFilter, WithoutBiasLearningAReadingLeavesTheDriftRateAlone) {
+  // GIVEN a filter with the bias state that has driven 1 m
+  DriftFilter filter;
+  filter.reset(withBias());
+  filter.predict(1.0, 0.0);
+  const double bias = filter.bias_rad_per_m();
+  const double bias_std = filter.biasStd_rad_per_m();
+  // WHEN bias learning is off (a bend) and a reading says the heading is 3° left
+  filter.setBiasLearning(false);
+  EXPECT_EQ(filter.updateShift(3.0 * kDeg, 0.0, 1.0), FilterVerdict::kAccepted);
+  // THEN ψ moved, b and its variance did not
+  EXPECT_GT(filter.heading_rad(), 1.0 * kDeg);
+  EXPECT_EQ(filter.bias_rad_per_m(), bias);
+  EXPECT_EQ(filter.biasStd_rad_per_m(), bias_std);
+  // WHEN learning is on again, the same reading moves b too (ψ and b are correlated by the
+  // metre driven)
+  filter.setBiasLearning(true);
+  EXPECT_EQ(filter.updateShift(3.0 * kDeg, 0.0, 1.0), FilterVerdict::kAccepted);
+  EXPECT_GT(filter.bias_rad_per_m(), bias);
+  EXPECT_LT(filter.biasStd_rad_per_m(), bias_std);
+}
+
+TEST(DriftFilter, AReadingFromFramesFurtherBackSeesLessOfTheDrift) {
+  // GIVEN a filter that has learnt a drift of 2°/m left (readings of a truth that drifts so)
+  DriftFilter learnt;
+  learnt.reset(withBias());
+  Truth truth{0.0, 0.0};
+  for (int k = 0; k < 400; ++k) {
+    truth.psi_rad += 2.0 * kDeg * 0.015;
+    truth.drive(0.015);
+    learnt.predict(0.015, 0.0);
+    (void)learnt.updateShift(truth.shift(learnt.params()), 0.0, 1.0);
+    (void)learnt.updateGround(truth.ground(), kLookahead_m, 0.0, 1.0);
+  }
+  ASSERT_GT(learnt.bias_rad_per_m(), 1.0 * kDeg);
+  // WHEN two copies read the heading they hold now, one from frames taken now, the other from
+  // frames 0.5 m back (the drift has turned the robot b·0.5 further left since them)
+  // (the shift also reads k·y of the lateral offset)
+  const double held =
+      learnt.heading_rad() + learnt.params().shift_lateral_rad_per_m * learnt.lateral_m();
+  DriftFilter now = learnt;
+  DriftFilter back = learnt;
+  EXPECT_EQ(now.updateShift(held, 0.0, 1.0, 0.0), FilterVerdict::kAccepted);
+  const double now_mahalanobis2 = now.lastMahalanobis2();
+  EXPECT_EQ(back.updateShift(held, 0.0, 1.0, 0.5), FilterVerdict::kAccepted);
+  // THEN the first confirms the state (no innovation); the second expected a reading b·0.5
+  // lower, so it takes the heading now to be further left
+  EXPECT_NEAR(now.heading_rad(), learnt.heading_rad(), 1e-9);
+  EXPECT_LT(now_mahalanobis2, 1e-12);
+  EXPECT_GT(back.lastMahalanobis2(), 0.1);
+  EXPECT_GT(back.heading_rad(), now.heading_rad());
+}
+
 TEST(DriftFilter, ValidateRefusesBadParameters) {
   EXPECT_FALSE(validate(DriftFilterParams{}).has_value());
   const auto bad = [](auto change) {
@@ -265,6 +377,9 @@ TEST(DriftFilter, ValidateRefusesBadParameters) {
   EXPECT_TRUE(bad([](DriftFilterParams& p) { p.min_confidence = 0.0; }));
   EXPECT_TRUE(bad([](DriftFilterParams& p) { p.gate_sigma = 0.0; }));
   EXPECT_TRUE(bad([](DriftFilterParams& p) { p.reset_after_rejections = 0; }));
+  EXPECT_TRUE(bad([](DriftFilterParams& p) { p.initial_bias_std_rad_per_m = -0.01; }));
+  EXPECT_TRUE(bad([](DriftFilterParams& p) { p.bias_process_std_rad_per_m = INFINITY; }));
+  EXPECT_FALSE(validate(withBias()).has_value());
 }
 
 }  // namespace

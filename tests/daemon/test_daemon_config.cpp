@@ -158,9 +158,9 @@ TEST(DaemonConfigFile, EveryShippedKeyHasACommentWithItsKind) {
     }
     previous = line;
   }
-  // AND there are as many keys as the config has fields (13 divs, 32 control, 9 camera, 8 can,
+  // AND there are as many keys as the config has fields (13 divs, 35 control, 9 camera, 8 can,
   // 6 button, 6 led, 7 loop, 5 safety, 2 routes, 5 start_check, 4 autostart, 8 log)
-  EXPECT_EQ(keys, 13 + 32 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 5 + 4 + 8);
+  EXPECT_EQ(keys, 13 + 35 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 5 + 4 + 8);
 }
 
 TEST(DaemonConfigPrint, DefaultsParseBackAsTheDefaults) {
@@ -260,7 +260,7 @@ TEST(DaemonConfigPrint, EveryMethodParameterRoundTripsThroughItsTable) {
     }
   };
   EXPECT_EQ(check([](DaemonConfig& c, auto&& visit) { core::forEachParam(c.divs, visit); }), 13);
-  EXPECT_EQ(check([](DaemonConfig& c, auto&& visit) { nav::forEachNavParam(c.nav, visit); }), 36);
+  EXPECT_EQ(check([](DaemonConfig& c, auto&& visit) { nav::forEachNavParam(c.nav, visit); }), 39);
 }
 
 TEST(DaemonConfigPrint, ScenarioMethodTablesCopyIntoTheDaemonConfig) {

@@ -162,6 +162,9 @@ TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
   estimate.filter.shift = msg::FilterVerdict::kRejected;
   estimate.filter.ground = msg::FilterVerdict::kAccepted;
   estimate.filter.shift_mahalanobis2 = 16.5;
+  estimate.filter.bias_rad_per_m = 0.0125;
+  estimate.filter.bias_std_rad_per_m = 0.00390625;
+  estimate.reference_distance_m = 2.75;
   ASSERT_TRUE(queue.push(estimate));
   ASSERT_TRUE(
       queue.push(msg::VelocityCommand{3'000, msg::Twist{0.3, -0.1}, msg::CommandSource::kSafety}));
@@ -245,6 +248,9 @@ TEST(FlightLogFile, EveryRecordTypeIsOneJsonMessageOnItsChannelWithItsSchema) {
   EXPECT_EQ(est["filter"]["shift"], "rejected");
   EXPECT_EQ(est["filter"]["ground"], "accepted");
   EXPECT_EQ(est["filter"]["shift_mahalanobis2"], 16.5);
+  EXPECT_EQ(est["filter"]["bias_rad_per_m"], 0.0125);
+  EXPECT_EQ(est["filter"]["bias_std_rad_per_m"], 0.00390625);
+  EXPECT_EQ(est["reference_distance_m"], 2.75);
   EXPECT_EQ(r.by_topic.at("/control/velocity_command")[0]["source"], "safety");
   EXPECT_EQ(r.by_topic.at("/control/wheel_setpoint")[0]["right_radps"], 3.5);
   EXPECT_EQ(r.by_topic.at("/daemon/mode")[0]["to"], "replaying");

@@ -89,33 +89,70 @@ void expectFollowedEverywhereWithin(const std::string& name, double max_lateral_
 }
 
 TEST(ClosedLoopCurves, TheCurvedCorridorStaysWithinTenCentimetresEverywhere) {
-  expectFollowedEverywhereWithin("curved_corridor", 0.10);  // seeds 1–8: 0.047 … 0.082
+  expectFollowedEverywhereWithin("curved_corridor", 0.10);  // seeds 1–8: 0.034 … 0.067
 }
 
-// The car-park S: seeds 1–8 give 0.082 … 0.162 m (0.39 m at seed 1 before the replay waited
-// where the teach paused). Outdoors the lateral offset is barely observed (far scenery), and
-// in its blind second bend the wheel difference turns the robot 0.7°/m unseen.
-TEST(ClosedLoopCurves, TheParkingSCurveStaysWithinFifteenCentimetresEverywhere) {
-  expectFollowedEverywhereWithin("parking_s_curve", 0.15);
-}
-
-// Issue 13's target, not met yet (seed 1: 0.13 m): see the test above.
-TEST(ClosedLoopCurves, DISABLED_TheParkingSCurveStaysWithinTenCentimetresEverywhere) {
+// The car-park S: seeds 1–8 give 0.045 … 0.100 m (0.082 … 0.162 before the drift filter
+// learnt the odometry's heading-drift rate: in its blind second bend the wheel difference
+// turns the robot 0.7°/m unseen; 0.39 m at seed 1 before the replay waited where the teach
+// paused).
+TEST(ClosedLoopCurves, TheParkingSCurveStaysWithinTenCentimetresEverywhere) {
   expectFollowedEverywhereWithin("parking_s_curve", 0.10);
 }
 
-// The self-crossing loop: seeds 1–8 give 0.092 … 0.190 m. A lateral offset y going into a
-// bend of angle A becomes an along-track one of y·A (a copy of the taught arc, shifted): 4 cm
-// into the 270° loop puts the robot ≈ 0.2 m ahead of its travelled distance, so it turns
-// 0.2 m past the loop's end (≈ 6° at 0.5 rad/m) until the camera sees it; it ends ≈ 0.26 m
-// beyond the taught end (all seeds).
-TEST(ClosedLoopCurves, TheSelfCrossingParkingLoopStaysWithinTwentyCentimetresEverywhere) {
-  expectFollowedEverywhereWithin("parking_loop", 0.20);
+// The self-crossing loop: seeds 1–8 give 0.040 … 0.060 m (0.092 … 0.190 before the drift
+// filter carried the heading-drift rate learnt on the first straight through the blind 270°
+// bend).
+TEST(ClosedLoopCurves, TheSelfCrossingParkingLoopStaysWithinTenCentimetresEverywhere) {
+  expectFollowedEverywhereWithin("parking_loop", 0.10);
 }
 
-// Issue 13's target, not met yet (seed 1: 0.106 m): see the test above.
-TEST(ClosedLoopCurves, DISABLED_TheSelfCrossingParkingLoopStaysWithinTenCentimetresEverywhere) {
-  expectFollowedEverywhereWithin("parking_loop", 0.10);
+TEST(ClosedLoopCurves, TheDriftRateLearntBeforeTheLoopCarriesItThroughItsBlindBend) {
+  // GIVEN the self-crossing loop (5 m, a blind 270° bend, 5 m) with its 0.5 % larger right
+  // wheel: the robot turns left (difference / track) per metre that odometry does not see
+  const Replayed learnt = runScenario("parking_loop");
+  const Replayed plain = runScenario("parking_loop", [](Scenario& s) {
+    s.nav.filter_bias_std_deg_per_m = 0.0;  // the drift filter without the drift-rate state
+    s.nav.filter_bias_process_deg_per_m = 0.0;
+  });
+  ASSERT_TRUE(learnt.replay.has_value());
+  ASSERT_TRUE(plain.replay.has_value());
+  std::string error;
+  const std::optional<Scenario> s =
+      loadScenario(std::string(DIVSNAV_SCENARIO_DIR) + "/parking_loop.toml", &error);
+  ASSERT_TRUE(s.has_value()) << error;
+  constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+  const double truth_deg_per_m =
+      s->replay_wheel_radius_difference / s->robot.geometry.track_width_m * kDegPerRad;
+  ASSERT_GT(truth_deg_per_m, 0.5);
+  // WHEN it drives into the bend: the last estimate before the estimation pauses there
+  const std::vector<EstimateRow>& rows = learnt.replay->estimates;
+  std::size_t last_before_bend = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    if (rows[i].estimate.distance_m - rows[i - 1].estimate.distance_m > 3.0) {
+      last_before_bend = i - 1;
+      break;
+    }
+  }
+  ASSERT_GT(last_before_bend, 0U) << "no blind stretch found";
+  // THEN the filter has learnt the drift rate from the first straight, within half of it
+  const double bias_deg_per_m = rows[last_before_bend].filter.bias_rad_per_m * kDegPerRad;
+  EXPECT_NEAR(bias_deg_per_m, truth_deg_per_m, 0.5 * truth_deg_per_m);
+  EXPECT_GT(rows[last_before_bend].filter.bias_std_rad_per_m, 0.0);
+  // AND carried through the bend it keeps the robot closer to the path than the filter
+  // without it, within the issue's 0.10 m everywhere
+  EXPECT_TRUE(learnt.metrics.completed);
+  EXPECT_LT(learnt.metrics.max_lateral_error_m, plain.metrics.max_lateral_error_m);
+  EXPECT_LE(learnt.metrics.max_lateral_error_m, 0.10);
+  // AND every reading's frames lay behind the robot, within a change image's few decimetres
+  for (const EstimateRow& row : rows) {
+    EXPECT_GE(row.estimate.distance_m - row.estimate.reference_distance_m, 0.0);
+    EXPECT_LE(row.estimate.distance_m - row.estimate.reference_distance_m, 0.6);
+  }
+  // AND without the state the filter publishes none
+  for (const EstimateRow& row : plain.replay->estimates) {
+    ASSERT_EQ(row.filter.bias_rad_per_m, 0.0);
+  }
 }
 
 TEST(ClosedLoopCurves, EstimationPausesInTheBendAndResumesAfterIt) {

@@ -67,6 +67,9 @@ struct DriftFilterState {
   double lateral_m = 0.0;        ///< y: lateral offset, + = left of the path
   double heading_std_rad = 0.0;  ///< standard deviation of ψ
   double lateral_std_m = 0.0;    ///< standard deviation of y
+  /// b: the odometry's heading-drift rate (turn per metre it does not see, + = left), rad/m
+  double bias_rad_per_m = 0.0;
+  double bias_std_rad_per_m = 0.0;              ///< standard deviation of b, rad/m
   FilterVerdict shift = FilterVerdict::kNone;   ///< the image shift's verdict
   FilterVerdict ground = FilterVerdict::kNone;  ///< the floor's verdict
   double shift_mahalanobis2 = 0.0;   ///< the shift's innovation² / its variance (when offered)
@@ -94,6 +97,9 @@ struct DriftEstimate {
   /// Heading (odometry − taught) the estimate is relative to: the stabilisation anchor, or the
   /// mean over the frames in the change image. Radians.
   double reference_offset_rad = 0.0;
+  /// Mean odometry distance since the replay start of the frames in the change image (where
+  /// its readings were taken), metres.
+  double reference_distance_m = 0.0;
   bool ground_valid = false;          ///< a floor comparison came with the estimate
   double ground_lateral_m = 0.0;      ///< its look-ahead lateral offset L = y + X_g·ψ, + = left
   double ground_confidence = 0.0;     ///< its confidence, 0 … 1

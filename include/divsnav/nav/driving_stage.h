@@ -55,14 +55,15 @@ enum class DrivingState : std::uint8_t {
 ///   NavParams::reacquire_estimates unusable estimates in a row (low confidence or flat) are a
 ///   lost lock: a time zero is asked.
 ///   With NavParams::drift_filter (the default) all of that steering is replaced by
-///   core::DriftFilter over (heading error ψ, lateral offset y): odometry predicts it at every
-///   command, each estimate offers it the shift g_θ·s (at least filter_shift_confidence and
-///   track_confidence, and within the law's range: |g_θ·s| ≤ heading_limit, beyond which it
-///   is typically parallax) and the floor's L (at least ground_confidence), each read in its
-///   reference heading and gated by its innovation; the heading loop aims at
-///   −atan(y / lateral_lookahead) − ψ relative to the current heading (bounded like the target
-///   above), and the heading offset target it publishes (the floor grid's reference) is the
-///   believed taught heading, θ_odom − ψ. Its state and verdicts are DrivingFeedback::filter.
+///   core::DriftFilter over (heading error ψ, lateral offset y, odometry heading-drift rate b):
+///   odometry predicts it at every command, each estimate offers it the shift g_θ·s (at least
+///   filter_shift_confidence and track_confidence, and within the law's range: |g_θ·s| ≤
+///   heading_limit, beyond which it is typically parallax) and the floor's L (at least
+///   ground_confidence), each read in its reference heading and gated by its innovation; the
+///   heading loop aims at −atan(y / lateral_lookahead) − ψ relative to the current heading (bounded
+///   like the target above), minus the turn b·v that the drift adds unseen, and the heading offset
+///   target it publishes (the floor grid's reference) is the believed taught heading, θ_odom − ψ.
+///   Its state and verdicts are DrivingFeedback::filter.
 /// With visual correspondence (paper and continuous mode), each estimate at least
 /// track_confidence offers its matched teach vector's distance to core::DistanceScale, and
 /// the profile, the route's end and DrivingFeedback::distance_scale go by the distance along
@@ -136,8 +137,10 @@ class DrivingStage {
   void scaleDistance(const msg::DriftEstimate& estimate);
   // Continuous mode with the drift filter: the estimate's readings into the filter.
   void filterEstimate(const msg::DriftEstimate& estimate);
-  // Continuous mode with the drift filter: odometry prediction and the turn rate it steers.
-  [[nodiscard]] double steerFilter(double offset_rad, double ds_m);
+  // Continuous mode with the drift filter: odometry prediction over ds_m (at odometry distance
+  // odometry_distance_m since the start, driving at speed_mps) and the turn rate it steers.
+  [[nodiscard]] double steerFilter(double offset_rad, double ds_m, double odometry_distance_m,
+                                   double speed_mps);
   // The filter's state (and the last readings' verdicts) into the published feedback.
   void publishFilter(msg::FilterVerdict shift, msg::FilterVerdict ground);
   void countLostLock();
@@ -175,6 +178,7 @@ class DrivingStage {
   core::DriftFilterParams filter_params_;
   core::DriftFilter filter_;
   double filter_offset_rad_ = 0.0;  // θ_odom − θ_taught at the filter's last prediction
+  double filter_distance_m_ = 0.0;  // odometry distance since the start at that prediction
   msg::DriftFilterState filter_state_;
 };
 

@@ -123,6 +123,9 @@ class EstimationStage {
   [[nodiscard]] const core::ColumnRemap& stabilize(double delta_rad);
   // Pushes the frame into the window of heading offsets; returns the estimate's reference.
   [[nodiscard]] double pushOffset(double offset_rad);
+  // The odometry distance of the frame into the ring beside its offset; the mean distance of
+  // the frames in the ring (where the estimate's readings were taken), metres.
+  [[nodiscard]] double pushDistance(double distance_m);
   // Feeds the floor stream; true when its vector is ready to compare.
   [[nodiscard]] bool pushGround(const core::ImageView& frame, double offset_rad);
   // Updates the low-confidence fault with one pushed frame of \a ds_m metres.
@@ -164,6 +167,7 @@ class EstimationStage {
   // Odometry heading, relative to the taught heading at the same distance, of the frames
   // pushed since the last time zero (ring of w + 1 entries).
   std::vector<double> window_offset_rad_;
+  std::vector<double> window_distance_m_;  // their odometry distances since the replay start
   int window_head_ = 0;
   int window_count_ = 0;
 

@@ -103,6 +103,15 @@ struct NavParams {
   /// Drift filter: heading random walk per √metre driven, degrees (odometry heading error:
   /// 0.5 let a 1 % wheel-radius difference's systematic drift lag into a 0.1–0.3 m offset).
   double filter_heading_process_deg = 2.0;
+  /// Drift filter: σ of the odometry's heading-drift rate b at the start, degrees per metre
+  /// (a 1 % left/right wheel-radius difference on a 0.4 m track turns the robot ≈ 1.4°/m that
+  /// odometry does not see); 0 together with filter_bias_process: no bias state.
+  double filter_bias_std_deg_per_m = 1.0;
+  /// Drift filter: b's random walk per √metre driven, degrees per metre.
+  double filter_bias_process_deg_per_m = 0.01;
+  /// Drift filter: b is learnt only while the taught turn rate is at most this, rad/s (in a
+  /// bend an along-track error reads as heading drift); elsewhere it is carried.
+  double filter_bias_turn_rate_radps = 0.02;
   /// Drift filter: a reading whose innovation exceeds this many standard deviations is
   /// rejected.
   double filter_gate_sigma = 3.0;
@@ -199,6 +208,15 @@ void forEachNavParam(Params& params, Visitor&& visit) {
   visit(core::ParamInfo::real("filter_heading_process", "deg", 0.0, 10.0,
                               "drift filter: heading random walk per square-root metre"),
         params.filter_heading_process_deg);
+  visit(core::ParamInfo::real("filter_bias_std", "deg/m", 0.0, 20.0,
+                              "drift filter: initial sigma of the odometry heading-drift rate"),
+        params.filter_bias_std_deg_per_m);
+  visit(core::ParamInfo::real("filter_bias_process", "deg/m", 0.0, 5.0,
+                              "drift filter: heading-drift rate random walk per square-root metre"),
+        params.filter_bias_process_deg_per_m);
+  visit(core::ParamInfo::real("filter_bias_turn_rate", "rad/s", 0.0, 10.0,
+                              "drift filter: the drift rate is learnt up to this taught turn rate"),
+        params.filter_bias_turn_rate_radps);
   visit(core::ParamInfo::real("filter_gate", "sigma", 0.5, 100.0,
                               "drift filter: Mahalanobis gate of each reading"),
         params.filter_gate_sigma);
