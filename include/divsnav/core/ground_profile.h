@@ -20,7 +20,7 @@ struct GroundParams {
   int bins = 32;                  ///< lateral bins of the ground vector; 0 = no ground profile
   double half_width_m = 0.8;      ///< the grid spans lateral positions ±half_width_m
   double far_m = 6.0;             ///< farthest ground distance in the grid, metres
-  double max_offset_m = 1.0;      ///< largest lateral offset the comparison searches, metres
+  double max_offset_m = 0.5;      ///< largest lateral offset the comparison searches, metres
   double camera_height_m = 0.5;   ///< height of the camera's centre above a flat floor
   double camera_pitch_deg = 0.0;  ///< downward tilt of the optical axis, degrees
   double camera_hfov_deg = 60.0;  ///< horizontal field of view, degrees (centred pinhole)
