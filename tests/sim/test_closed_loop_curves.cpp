@@ -89,18 +89,19 @@ void expectFollowedEverywhereWithin(const std::string& name, double max_lateral_
 }
 
 TEST(ClosedLoopCurves, TheCurvedCorridorStaysWithinTenCentimetresEverywhere) {
-  expectFollowedEverywhereWithin("curved_corridor", 0.10);  // seeds 1–8: 0.034 … 0.067
+  expectFollowedEverywhereWithin("curved_corridor", 0.10);  // seeds 1–8: 0.034 … 0.057
 }
 
-// The car-park S: seeds 1–8 give 0.045 … 0.100 m (0.082 … 0.162 before the drift filter
-// learnt the odometry's heading-drift rate: in its blind second bend the wheel difference
-// turns the robot 0.7°/m unseen; 0.39 m at seed 1 before the replay waited where the teach
-// paused).
+// The car-park S: seeds 1–8 give 0.034 … 0.088 m but seed 6, 0.119 (it enters the blind
+// second bend 2.5° off in heading: the outdoor shift's error). 0.082 … 0.162 before the filter
+// learnt the odometry's heading-drift rate (in the blind second bend the wheel difference
+// turns the robot 0.7°/m unseen); 0.39 m at seed 1 before the replay waited where the teach
+// paused.
 TEST(ClosedLoopCurves, TheParkingSCurveStaysWithinTenCentimetresEverywhere) {
   expectFollowedEverywhereWithin("parking_s_curve", 0.10);
 }
 
-// The self-crossing loop: seeds 1–8 give 0.040 … 0.060 m (0.092 … 0.190 before the drift
+// The self-crossing loop: seeds 1–8 give 0.044 … 0.060 m (0.092 … 0.190 before the drift
 // filter carried the heading-drift rate learnt on the first straight through the blind 270°
 // bend).
 TEST(ClosedLoopCurves, TheSelfCrossingParkingLoopStaysWithinTenCentimetresEverywhere) {
