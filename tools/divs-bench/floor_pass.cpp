@@ -21,6 +21,17 @@ namespace {
 constexpr std::size_t kChunk = 2048;  // bytes of |a − b| per buffer fill (L1-resident)
 
 template <int K>
+void sumInto(const std::uint32_t (*sub)[256], std::uint32_t* histogram) {
+  for (int v = 0; v < 256; ++v) {
+    std::uint32_t sum = 0;
+    for (int k = 0; k < K; ++k) {
+      sum += sub[k][v];
+    }
+    histogram[v] += sum;
+  }
+}
+
+template <int K>
 void fused(const std::uint8_t* a, const std::uint8_t* b, std::size_t pixels,
            std::uint32_t* histogram) {
   alignas(64) std::uint32_t sub[K][256] = {};
@@ -35,18 +46,13 @@ void fused(const std::uint8_t* a, const std::uint8_t* b, std::size_t pixels,
   for (; i < pixels; ++i) {
     ++sub[0][a[i] > b[i] ? a[i] - b[i] : b[i] - a[i]];
   }
-  for (int v = 0; v < 256; ++v) {
-    std::uint32_t sum = 0;
-    for (int k = 0; k < K; ++k) {
-      sum += sub[k][v];
-    }
-    histogram[v] += sum;
-  }
+  sumInto<K>(sub, histogram);
 }
 
-// |a − b| of n bytes: a plain loop the compiler vectorises (for the target it is compiled for).
-inline void absDiff(const std::uint8_t* __restrict a, const std::uint8_t* __restrict b,
-                    std::uint8_t* __restrict d, std::size_t n) {
+// |a − b| of n bytes: a plain loop the compiler vectorises (for the target it is inlined into).
+[[gnu::always_inline]] inline void absDiff(const std::uint8_t* __restrict a,
+                                           const std::uint8_t* __restrict b,
+                                           std::uint8_t* __restrict d, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     d[i] = static_cast<std::uint8_t>(a[i] > b[i] ? a[i] - b[i] : b[i] - a[i]);
   }
@@ -81,20 +87,11 @@ inline void scatterWords(const std::uint8_t* d, std::size_t n, std::uint32_t (*s
   }
 }
 
-template <int K>
-void sumInto(const std::uint32_t (*sub)[256], std::uint32_t* histogram) {
-  for (int v = 0; v < 256; ++v) {
-    std::uint32_t sum = 0;
-    for (int k = 0; k < K; ++k) {
-      sum += sub[k][v];
-    }
-    histogram[v] += sum;
-  }
-}
-
+// Inlined into each caller (always_inline), so that its |a − b| pass is compiled for the
+// caller's target: the baseline forms below, and Word8Avx2 / Word8Avx512.
 template <int K, bool kWords>
-void chunked(const std::uint8_t* a, const std::uint8_t* b, std::size_t pixels,
-             std::uint32_t* histogram) {
+[[gnu::always_inline]] inline void chunked(const std::uint8_t* a, const std::uint8_t* b,
+                                           std::size_t pixels, std::uint32_t* histogram) {
   alignas(64) std::uint32_t sub[K][256] = {};
   alignas(64) std::uint8_t d[kChunk];
   for (std::size_t i = 0; i < pixels; i += kChunk) {
@@ -112,28 +109,14 @@ void chunked(const std::uint8_t* a, const std::uint8_t* b, std::size_t pixels,
 #if defined(__x86_64__)
 __attribute__((target("avx2"))) void word8Avx2(const std::uint8_t* a, const std::uint8_t* b,
                                                std::size_t pixels, std::uint32_t* histogram) {
-  alignas(64) std::uint32_t sub[8][256] = {};
-  alignas(64) std::uint8_t d[kChunk];
-  for (std::size_t i = 0; i < pixels; i += kChunk) {
-    const std::size_t n = pixels - i < kChunk ? pixels - i : kChunk;
-    absDiff(a + i, b + i, d, n);
-    scatterWords<8>(d, n, sub);
-  }
-  sumInto<8>(sub, histogram);
+  chunked<8, true>(a, b, pixels, histogram);
 }
 
 __attribute__((target("avx512f,avx512bw"))) void word8Avx512(const std::uint8_t* a,
                                                              const std::uint8_t* b,
                                                              std::size_t pixels,
                                                              std::uint32_t* histogram) {
-  alignas(64) std::uint32_t sub[8][256] = {};
-  alignas(64) std::uint8_t d[kChunk];
-  for (std::size_t i = 0; i < pixels; i += kChunk) {
-    const std::size_t n = pixels - i < kChunk ? pixels - i : kChunk;
-    absDiff(a + i, b + i, d, n);
-    scatterWords<8>(d, n, sub);
-  }
-  sumInto<8>(sub, histogram);
+  chunked<8, true>(a, b, pixels, histogram);
 }
 #endif
 
