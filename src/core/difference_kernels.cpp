@@ -273,6 +273,23 @@ template <bool kMask>
   return low | (static_cast<std::uint64_t>(high) << 32);
 }
 
+// The running sums of the row pair whose lower row is \a v (rows v − 1 and v), computed now
+// unless this frame already has them. Not always_inline: the scalar cell's sum (a lambda,
+// outside the AVX2 context) calls it too; footprintMeansAvx2's flatten inlines it there.
+[[gnu::target("avx2")]] const std::uint16_t* pairPrefixOf(int v, const FootprintPrefix& scratch,
+                                                          const std::uint8_t* frame,
+                                                          std::ptrdiff_t stride_bytes, int width) {
+  const auto slot = static_cast<std::size_t>(v - scratch.first_row - 1);
+  std::uint16_t* prefix = scratch.prefix + slot * scratch.pitch;
+  if (scratch.stamps[slot] != scratch.stamp) {
+    const std::uint8_t* below = frame + v * stride_bytes;
+    pairPrefixAvx2(below - stride_bytes, below, stride_bytes, width, scratch.height - 1 - v,
+                   prefix);
+    scratch.stamps[slot] = scratch.stamp;
+  }
+  return prefix;
+}
+
 // One cell the scalar way (the tail of the cells, and footprints wider than running sums add
 // exactly): the pair's running sums if they fit, else a direct sum.
 [[gnu::target("avx2"), gnu::always_inline]] inline void footprintCellAvx2(
@@ -286,13 +303,7 @@ template <bool kMask>
                          static_cast<std::size_t>(end - begin),
                          static_cast<std::size_t>(width - begin));
     }
-    const auto slot = static_cast<std::size_t>(row - scratch.first_row - 1);
-    std::uint16_t* prefix = scratch.prefix + slot * scratch.pitch;
-    if (scratch.stamps[slot] != scratch.stamp) {
-      pairPrefixAvx2(below - stride_bytes, below, stride_bytes, width, scratch.height - 1 - row,
-                     prefix);
-      scratch.stamps[slot] = scratch.stamp;
-    }
+    const std::uint16_t* prefix = pairPrefixOf(row, scratch, frame, stride_bytes, width);
     return static_cast<std::uint32_t>(static_cast<std::uint16_t>(prefix[end] - prefix[begin]));
   });
 }
@@ -345,13 +356,7 @@ template <bool kMask>
       const int lowest = horizontalMin(_mm256_blendv_epi8(most_rows, row, summed));
       const int highest = horizontalMax(_mm256_blendv_epi8(minus_one, row, summed));
       for (int v = lowest; v <= highest; ++v) {
-        const auto slot = static_cast<std::size_t>(v - scratch.first_row - 1);
-        if (scratch.stamps[slot] != scratch.stamp) {
-          const std::uint8_t* below = frame + v * stride_bytes;
-          pairPrefixAvx2(below - stride_bytes, below, stride_bytes, width, scratch.height - 1 - v,
-                         scratch.prefix + slot * scratch.pitch);
-          scratch.stamps[slot] = scratch.stamp;
-        }
+        (void)pairPrefixOf(v, scratch, frame, stride_bytes, width);
       }
     }
     // Lanes not summed read position 0 (a valid address) and are discarded below.
