@@ -398,6 +398,155 @@ template <bool kMask>
     footprintCellAvx2(i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
   }
 }
+
+// The AVX-512 level's footprint pass: the same sums and float operations as the AVX2 level's,
+// 32 columns a step in the running sums and 16 cells a step in the means (masked stores, so
+// a cell that keeps its value is not written at all).
+using U16x32 = std::uint16_t __attribute__((vector_size(64)));
+using U32x16 = std::uint32_t __attribute__((vector_size(64)));
+using I32x16 = std::int32_t __attribute__((vector_size(64)));
+using F32x16 = float __attribute__((vector_size(64)));
+#define DIVSNAV_AVX512 gnu::target("avx512f,avx512bw,avx512vl,avx512dq")
+[[DIVSNAV_AVX512, gnu::always_inline]] inline __m512i add16x32(__m512i a, __m512i b) {
+  return __builtin_bit_cast(__m512i, __builtin_bit_cast(U16x32, a) + __builtin_bit_cast(U16x32, b));
+}
+[[DIVSNAV_AVX512, gnu::always_inline]] inline __m512i add32x16(__m512i a, __m512i b) {
+  return __builtin_bit_cast(__m512i, __builtin_bit_cast(U32x16, a) + __builtin_bit_cast(U32x16, b));
+}
+[[DIVSNAV_AVX512, gnu::always_inline]] inline __m512i sub32x16(__m512i a, __m512i b) {
+  return __builtin_bit_cast(__m512i, __builtin_bit_cast(U32x16, a) - __builtin_bit_cast(U32x16, b));
+}
+
+// pairPrefixAvx2()'s running sums, 32 columns at a time: the scan within each 128-bit lane by
+// three shifted adds, then the totals of the lanes before (a scan over the four lanes' totals,
+// shifted up one lane), then the total of the columns before.
+[[DIVSNAV_AVX512]] void pairPrefixAvx512(const std::uint8_t* above, const std::uint8_t* below,
+                                         std::ptrdiff_t stride_bytes, int width, int rows_after,
+                                         std::uint16_t* prefix) {
+  const __m512i element7 = _mm512_set1_epi16(0x0F0E);  // bytes 14, 15 of each lane, repeated
+  const __m512i element31 = _mm512_set1_epi16(31);     // the last of 32 words
+  prefix[0] = 0;
+  __m512i carry = _mm512_setzero_si512();  // the sum of every column before, in each element
+  int i = 0;
+  for (; i + 32 <= width; i += 32) {
+    if ((i & 63) == 0) {
+      for (int ahead = 1; ahead <= 4 && ahead <= rows_after; ++ahead) {
+        _mm_prefetch(reinterpret_cast<const char*>(below + ahead * stride_bytes + i), _MM_HINT_T0);
+      }
+    }
+    __m512i x = add16x32(
+        _mm512_cvtepu8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(above + i))),
+        _mm512_cvtepu8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(below + i))));
+    x = add16x32(x, _mm512_bslli_epi128(x, 2));
+    x = add16x32(x, _mm512_bslli_epi128(x, 4));
+    x = add16x32(x, _mm512_bslli_epi128(x, 8));
+    // Each lane's total in all its words, moved up one lane (lane 0: zero), then scanned over
+    // the lanes: lane k gets the totals of lanes 0 … k − 1.
+    const __m512i totals = _mm512_shuffle_epi8(x, element7);
+    // (The zero-masked forms, here and below: GCC 12's unmasked ones read an undefined vector,
+    // which -Wmaybe-uninitialized reports.)
+    __m512i before = _mm512_maskz_alignr_epi64(0xFC, totals, totals, 6);
+    before = add16x32(before, _mm512_maskz_alignr_epi64(0xFC, before, before, 6));
+    before = add16x32(before, _mm512_maskz_alignr_epi64(0xF0, before, before, 4));
+    x = add16x32(x, before);
+    _mm512_storeu_si512(prefix + 1 + i, add16x32(x, carry));
+    carry = add16x32(carry, _mm512_permutexvar_epi16(element31, x));
+  }
+  std::uint16_t sum = prefix[i];
+  for (; i < width; ++i) {
+    sum = static_cast<std::uint16_t>(sum + above[i] + below[i]);
+    prefix[i + 1] = sum;
+  }
+}
+
+// pairPrefixOf() with the AVX-512 running sums (the same values: the frame's stamps say which
+// pairs either level has already summed).
+[[DIVSNAV_AVX512]] const std::uint16_t* pairPrefixOfAvx512(int v, const FootprintPrefix& scratch,
+                                                           const std::uint8_t* frame,
+                                                           std::ptrdiff_t stride_bytes, int width) {
+  const auto slot = static_cast<std::size_t>(v - scratch.first_row - 1);
+  std::uint16_t* prefix = scratch.prefix + slot * scratch.pitch;
+  if (scratch.stamps[slot] != scratch.stamp) {
+    const std::uint8_t* below = frame + v * stride_bytes;
+    pairPrefixAvx512(below - stride_bytes, below, stride_bytes, width, scratch.height - 1 - v,
+                     prefix);
+    scratch.stamps[slot] = scratch.stamp;
+  }
+  return prefix;
+}
+
+// footprintMeansAvx2() 16 cells at a time. The reciprocal of a footprint's pixel count is
+// divided out (1 / n, correctly rounded: the table's value to the bit) rather than gathered.
+[[DIVSNAV_AVX512]] void footprintMeansAvx512(const FootprintCells& footprints,
+                                             const FootprintPrefix& scratch,
+                                             const std::uint8_t* frame, std::ptrdiff_t stride_bytes,
+                                             int width, const float* reciprocal,
+                                             std::uint8_t* outside, std::uint8_t* out) {
+  const std::size_t cells = footprints.cells;
+  const I32x16 first_slot_row = I32x16{} + (scratch.first_row + 1);
+  const I32x16 pitch = I32x16{} + static_cast<int>(scratch.pitch);
+  const __m512i widest = _mm512_set1_epi32(kMaxPrefixFootprint);
+  const U32x16 low16 = U32x16{} + 0xFFFFU;
+  const F32x16 one = F32x16{} + 1.0F;
+  const F32x16 half = F32x16{} + 0.5F;
+  const F32x16 most = F32x16{} + 255.0F;
+  const auto* prefix_words = reinterpret_cast<const int*>(scratch.prefix);
+  std::size_t i = 0;
+  for (; i + 16 <= cells; i += 16) {
+    const __m512i row = _mm512_loadu_si512(footprints.row + i);
+    const __m512i begin = _mm512_loadu_si512(footprints.begin + i);
+    const __m512i end = _mm512_loadu_si512(footprints.end + i);
+    const __m128i outside_bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(outside + i));
+    const __mmask16 is_outside = _mm_test_epi8_mask(outside_bytes, outside_bytes) |
+                                 _mm512_cmplt_epi32_mask(row, _mm512_setzero_si512());
+    const __m512i columns = sub32x16(end, begin);
+    const __mmask16 wide = _mm512_cmpgt_epi32_mask(columns, widest);
+    const auto summed = static_cast<__mmask16>(~(is_outside | wide));
+    if (summed != 0) {
+      const __m512i lows =
+          _mm512_mask_mov_epi32(_mm512_set1_epi32(std::numeric_limits<int>::max()), summed, row);
+      const __m512i highs = _mm512_mask_mov_epi32(_mm512_set1_epi32(-1), summed, row);
+      const int lowest = horizontalMin(min32(_mm512_maskz_extracti64x4_epi64(0xF, lows, 0),
+                                             _mm512_maskz_extracti64x4_epi64(0xF, lows, 1)));
+      const int highest = horizontalMax(max32(_mm512_maskz_extracti64x4_epi64(0xF, highs, 0),
+                                              _mm512_maskz_extracti64x4_epi64(0xF, highs, 1)));
+      for (int v = lowest; v <= highest; ++v) {
+        (void)pairPrefixOfAvx512(v, scratch, frame, stride_bytes, width);
+      }
+    }
+    const __m512i base =
+        __builtin_bit_cast(__m512i, (__builtin_bit_cast(I32x16, row) - first_slot_row) * pitch);
+    const __m512i sum_end = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), summed,
+                                                        add32x16(base, end), prefix_words, 2);
+    const __m512i sum_begin = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), summed,
+                                                          add32x16(base, begin), prefix_words, 2);
+    const U32x16 sum = __builtin_bit_cast(U32x16, sub32x16(sum_end, sum_begin)) & low16;
+    // footprintMean()'s operations: one rounding each, then x < 255 ? x : 255. Lanes not
+    // summed divide by a count of their own and are not stored.
+    // (Conversions as vector casts: GCC 12's unmasked conversion intrinsics read an undefined
+    // vector, which -Wmaybe-uninitialized reports. The same instructions.)
+    const auto count = __builtin_bit_cast(I32x16, columns);
+    const F32x16 scale = one / __builtin_convertvector(count + count, F32x16);
+    const F32x16 rounded =
+        __builtin_convertvector(__builtin_bit_cast(I32x16, sum), F32x16) * scale + half;
+    const __m512i value = __builtin_bit_cast(
+        __m512i, __builtin_convertvector(rounded < most ? rounded : most, I32x16));
+    _mm512_mask_cvtepi32_storeu_epi8(out + i, summed, value);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(outside + i),
+                     _mm_maskz_mov_epi8(is_outside, _mm_set1_epi8(1)));
+    auto wide_bits = static_cast<unsigned>(wide) & ~static_cast<unsigned>(is_outside);
+    while (wide_bits != 0) {
+      const auto k = static_cast<std::size_t>(__builtin_ctz(wide_bits));
+      wide_bits &= wide_bits - 1;
+      footprintCellAvx2(i + k, footprints, scratch, frame, stride_bytes, width, reciprocal, outside,
+                        out);
+    }
+  }
+  for (; i < cells; ++i) {
+    footprintCellAvx2(i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
+  }
+}
+#undef DIVSNAV_AVX512
 // NOLINTEND(portability-simd-intrinsics)
 #endif
 
@@ -407,7 +556,7 @@ constexpr DifferenceKernels kPortable{differencePortable, countAbovePortable, pa
 constexpr DifferenceKernels kAvx2{differenceAvx2, countAboveAvx2, pairSumAvx2, footprintMeansAvx2};
 // psadbw at 256 bits suffices for footprints of a few dozen pixels.
 constexpr DifferenceKernels kAvx512{differenceAvx512, countAboveAvx512, pairSumAvx2,
-                                    footprintMeansAvx2};
+                                    footprintMeansAvx512};
 #endif
 
 struct CpuLevels {
@@ -467,6 +616,10 @@ bool simdLevelSupported(SimdLevel level) {
 
 SimdLevel defaultSimdLevel() {
   return simdLevelSupported(SimdLevel::kAvx2) ? SimdLevel::kAvx2 : SimdLevel::kPortable;
+}
+
+SimdLevel widestSimdLevel() {
+  return simdLevelSupported(SimdLevel::kAvx512) ? SimdLevel::kAvx512 : defaultSimdLevel();
 }
 
 const DifferenceKernels& differenceKernels(SimdLevel level) {

@@ -117,6 +117,16 @@ void projectFootprintsPortable(const Projection& p) {
 [[gnu::target("avx2")]] void projectFootprintsAvx2(const Projection& p) {
   projectFootprints(p);
 }
+// 512-bit vectors: GCC prefers 256-bit ones even where AVX-512 is enabled, unless told (clang,
+// which only analyses this file, has no such target option).
+#if defined(__clang__)
+[[gnu::target("avx512f,avx512dq,avx512vl,avx512bw")]]
+#else
+[[gnu::target("avx512f,avx512dq,avx512vl,avx512bw,prefer-vector-width=512")]]
+#endif
+void projectFootprintsAvx512(const Projection& p) {
+  projectFootprints(p);
+}
 #endif
 
 }  // namespace
@@ -131,6 +141,10 @@ std::optional<std::string> validate(const GroundParams& params) {
     }
   });
   return error;
+}
+
+GroundProfile::GroundProfile() {
+  (void)stream_.setSimdLevel(widestSimdLevel());  // always supported
 }
 
 std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
@@ -259,7 +273,9 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
                               footprint_begin_.data(),
                               footprint_end_.data()};
 #if defined(__x86_64__)
-  if (stream_.simdLevel() != SimdLevel::kPortable) {
+  if (stream_.simdLevel() == SimdLevel::kAvx512) {
+    projectFootprintsAvx512(projection);
+  } else if (stream_.simdLevel() == SimdLevel::kAvx2) {
     projectFootprintsAvx2(projection);
   } else {
     projectFootprintsPortable(projection);

@@ -125,6 +125,25 @@ TEST(GroundProfile, AYawingCameraCreatesNoChangeAtTheEdgeOfTheVisibleFloor) {
   EXPECT_GT(inside, 48);
 }
 
+TEST(GroundProfile, StartsAtTheWidestLevelThisCpuRuns) {
+  // GIVEN this CPU's levels
+  const SimdLevel widest = widestSimdLevel();
+  ASSERT_TRUE(simdLevelSupported(widest));
+  if (simdLevelSupported(SimdLevel::kAvx512)) {
+    EXPECT_EQ(widest, SimdLevel::kAvx512);
+  }
+  // WHEN a ground profile is made and configured THEN it runs at the widest (the stream's
+  // default may be narrower), and a level set before configure() is kept
+  GroundProfile ground;
+  EXPECT_EQ(ground.simdLevel(), widest);
+  ASSERT_FALSE(ground.configure(GroundParams{}, DivsParams{}, 640, 480).has_value());
+  EXPECT_EQ(ground.simdLevel(), widest);
+  GroundProfile portable;
+  ASSERT_TRUE(portable.setSimdLevel(SimdLevel::kPortable));
+  ASSERT_FALSE(portable.configure(GroundParams{}, DivsParams{}, 640, 480).has_value());
+  EXPECT_EQ(portable.simdLevel(), SimdLevel::kPortable);
+}
+
 TEST(GroundProfile, EverySimdLevelSamplesTheSameGrid) {
   // GIVEN textured frames (every level, fine detail) in a buffer whose rows are longer than the
   // frame's, and a robot yawing differently each frame — a little, so that footprints of every

@@ -88,6 +88,8 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
 /// reset() are real-time safe (no allocation, no I/O). Not thread-safe.
 class GroundProfile {
  public:
+  /// \brief Unconfigured, at widestSimdLevel().
+  GroundProfile();
   /// \brief Prepares for \a width × \a height frames. \return std::nullopt or why not.
   [[nodiscard]] std::optional<std::string> configure(const GroundParams& ground,
                                                      const DivsParams& divs, int width, int height);
@@ -101,9 +103,11 @@ class GroundProfile {
   bool push(const ImageView& frame, double yaw_rad);
   /// \brief A time zero: every earlier frame is forgotten. Real-time safe.
   void reset();
-  /// \brief Runs the per-pixel kernels (footprint sums, the stream's) at \a level: the same
-  /// results at every level. \return false, and no change, when this CPU cannot run it.
+  /// \brief Runs the per-pixel kernels (projection, footprint sums, the stream's) at \a level
+  /// (at first widestSimdLevel()): the same results at every level. \return false, and no
+  /// change, when this CPU cannot run it.
   bool setSimdLevel(SimdLevel level) { return stream_.setSimdLevel(level); }
+  [[nodiscard]] SimdLevel simdLevel() const { return stream_.simdLevel(); }
 
   [[nodiscard]] bool enabled() const { return bins_ > 0; }
   [[nodiscard]] bool ready() const { return enabled() && stream_.ready(); }

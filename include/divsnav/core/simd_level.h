@@ -27,4 +27,10 @@ bool simdLevelSupported(SimdLevel level);
 /// faster than AVX2 (divs-bench's UpdateAvx512), the scatter into histograms being scalar.
 SimdLevel defaultSimdLevel();
 
+/// \brief The widest level this CPU runs: kAvx512 where it has AVX-512F and BW, else
+/// defaultSimdLevel(). GroundProfile starts with it: its running sums, gathers and projection
+/// are vector work that 512-bit registers halve (divs-bench's GroundGrid), where the stream's
+/// update is a byte scatter into histograms that they do not speed up.
+SimdLevel widestSimdLevel();
+
 }  // namespace divsnav::core
