@@ -31,6 +31,11 @@ target_compile_options(divsnav_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align -Wnull-dereference
   -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
   $<$<BOOL:${DIVSNAV_WERROR}>:-Werror>)
+# No fused multiply-adds the source does not spell: GCC contracts a·b + c into an FMA wherever
+# the target has one (AVX-512 and AVX2+FMA functions, every aarch64 build), even in ISO C++
+# mode, and an FMA rounds once where the source rounds twice. The core's results must not
+# depend on the SIMD level or the architecture (every level is tested bit-exact).
+add_compile_options(-ffp-contract=off)
 if(DIVSNAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

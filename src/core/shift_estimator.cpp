@@ -16,8 +16,13 @@ std::optional<std::string> ShiftEstimator::configure(int bins, int window) {
                         0.0);
   replay_windows_.assign(
       static_cast<std::size_t>(bins - window + 1) * static_cast<std::size_t>(window), 0.0);
-  replay_by_element_.assign(replay_windows_.size(), 0.0);
-  correlations_.assign(static_cast<std::size_t>(bins) - static_cast<std::size_t>(window) + 1, 0.0);
+  const int replay_count = bins - window + 1;
+  padded_count_ = (replay_count + kCorrelationBlock - 1) / kCorrelationBlock * kCorrelationBlock;
+  replay_by_element_.assign(
+      static_cast<std::size_t>(padded_count_) * static_cast<std::size_t>(window), 0.0);
+  // Index j − k + d − 1 for k ≥ 0 and j < padded_count_.
+  shift_sums_.assign(static_cast<std::size_t>(std::max(2 * bins - 1, padded_count_ + bins - 1)),
+                     0.0);
   return std::nullopt;
 }
 
@@ -64,75 +69,80 @@ void ShiftEstimator::setReplay(std::span<const ChangeValue> replay) {
   const int replay_count = bins_ - e + 1;  // j = 0 … d−e
   normalizeWindows(replay, replay_count, replay_windows_.data());
   const auto count = static_cast<std::size_t>(replay_count);
+  const auto padded = static_cast<std::size_t>(padded_count_);
   const auto length = static_cast<std::size_t>(e);
   for (std::size_t j = 0; j < count; ++j) {
     for (std::size_t i = 0; i < length; ++i) {
-      replay_by_element_[i * count + j] = replay_windows_[j * length + i];
+      replay_by_element_[i * padded + j] = replay_windows_[j * length + i];
     }
-  }
+  }  // the padding (j ≥ count) stays zero from configure()
 }
 
 namespace {
 
 // S[j − k] += Σ_i u_k,i · r_j,i over every teach window k and replay window j. Each c_j is
 // summed in the order i = 0 … e−1 from 0, then added to S: exactly the operations of a scalar
-// dot product (no contraction into FMA: -std=c++20 means -ffp-contract=off), so the result does
-// not depend on the vector width. Eight c_j at a time stay in registers across the e terms (a
-// c array in memory would cost a load and a store per term).
+// dot product (no contraction into FMA: the build passes -ffp-contract=off), so the result does
+// not depend on the vector width. Two vectors of c_j at a time stay in registers across the e
+// terms (a c array in memory would cost a load and a store per term). \a padded_count is a
+// multiple of two vectors: the padding's zero windows add +0.0 to sums that are never −0.0
+// (they start at +0.0), so they change nothing.
+template <typename Vector>
 [[gnu::always_inline]] inline void correlateWindows(const double* teach_windows, int teach_count,
                                                     const double* __restrict by_element,
-                                                    int replay_count, int e, double* /*c*/,
-                                                    double* __restrict shift_vector, int d) {
-  // GCC's generic vectors (4 doubles: two SSE2 or NEON registers, one AVX2 register), loaded
-  // and stored unaligned: GCC does not keep a plain 8-value accumulator array in registers.
-  using Double4 = double __attribute__((vector_size(32)));
-  constexpr int kBlock = 8;
+                                                    int padded_count, int e,
+                                                    double* __restrict shift_sums, int d) {
+  constexpr int kLanes = sizeof(Vector) / sizeof(double);
   for (int k = 0; k < teach_count; ++k) {
     const double* u = teach_windows + static_cast<std::ptrdiff_t>(k) * e;
-    double* row = shift_vector + (d - 1 - k);  // S[j − k] lives at j − k + d − 1
-    int j0 = 0;
-    for (; j0 + kBlock <= replay_count; j0 += kBlock) {
-      Double4 low = {0.0, 0.0, 0.0, 0.0};
-      Double4 high = low;
+    double* row = shift_sums + (d - 1 - k);  // S[j − k] lives at j − k + d − 1
+    for (int j0 = 0; j0 < padded_count; j0 += 2 * kLanes) {
+      Vector low = {};
+      Vector high = {};
       for (int i = 0; i < e; ++i) {
         const double ui = u[i];
-        const double* r = by_element + static_cast<std::ptrdiff_t>(i) * replay_count + j0;
-        Double4 r_low;
-        Double4 r_high;
+        const double* r = by_element + static_cast<std::ptrdiff_t>(i) * padded_count + j0;
+        Vector r_low;
+        Vector r_high;
         __builtin_memcpy(&r_low, r, sizeof r_low);
-        __builtin_memcpy(&r_high, r + 4, sizeof r_high);
+        __builtin_memcpy(&r_high, r + kLanes, sizeof r_high);
         low += ui * r_low;
         high += ui * r_high;
       }
-      Double4 row_low;
-      Double4 row_high;
+      Vector row_low;
+      Vector row_high;
       __builtin_memcpy(&row_low, row + j0, sizeof row_low);
-      __builtin_memcpy(&row_high, row + j0 + 4, sizeof row_high);
+      __builtin_memcpy(&row_high, row + j0 + kLanes, sizeof row_high);
       row_low += low;
       row_high += high;
       __builtin_memcpy(row + j0, &row_low, sizeof row_low);
-      __builtin_memcpy(row + j0 + 4, &row_high, sizeof row_high);
-    }
-    for (int j = j0; j < replay_count; ++j) {
-      double acc = 0.0;
-      for (int i = 0; i < e; ++i) {
-        acc += u[i] * by_element[static_cast<std::ptrdiff_t>(i) * replay_count + j];
-      }
-      row[j] += acc;
+      __builtin_memcpy(row + j0 + kLanes, &row_high, sizeof row_high);
     }
   }
 }
 
+// GCC's generic vectors, loaded and stored unaligned (GCC does not keep a plain accumulator
+// array in registers): 4 doubles are two SSE2 or NEON registers, one AVX2 register; 8 doubles
+// one AVX-512 register.
+using Double4 = double __attribute__((vector_size(32)));
+using Double8 = double __attribute__((vector_size(64)));
+static_assert(ShiftEstimator::kCorrelationBlock % (2 * 8) == 0);
+
 void correlatePortable(const double* teach_windows, int teach_count, const double* by_element,
-                       int replay_count, int e, double* c, double* shift_vector, int d) {
-  correlateWindows(teach_windows, teach_count, by_element, replay_count, e, c, shift_vector, d);
+                       int padded_count, int e, double* shift_sums, int d) {
+  correlateWindows<Double4>(teach_windows, teach_count, by_element, padded_count, e, shift_sums, d);
 }
 
 #if defined(__x86_64__)
 [[gnu::target("avx2")]] void correlateAvx2(const double* teach_windows, int teach_count,
-                                           const double* by_element, int replay_count, int e,
-                                           double* c, double* shift_vector, int d) {
-  correlateWindows(teach_windows, teach_count, by_element, replay_count, e, c, shift_vector, d);
+                                           const double* by_element, int padded_count, int e,
+                                           double* shift_sums, int d) {
+  correlateWindows<Double4>(teach_windows, teach_count, by_element, padded_count, e, shift_sums, d);
+}
+[[gnu::target("avx512f")]] void correlateAvx512(const double* teach_windows, int teach_count,
+                                                const double* by_element, int padded_count, int e,
+                                                double* shift_sums, int d) {
+  correlateWindows<Double8>(teach_windows, teach_count, by_element, padded_count, e, shift_sums, d);
 }
 #endif
 
@@ -155,18 +165,24 @@ void ShiftEstimator::estimateAgainstReplay(std::span<const ChangeValue> teach,
 void ShiftEstimator::correlate(const double* teach_windows, std::span<double> shift_vector) {
   const int d = bins_;
   const int e = window_;
-  const int teach_count = d - e;       // k = 0 … d−e−1
-  const int replay_count = d - e + 1;  // j = 0 … d−e
-  std::fill(shift_vector.begin(), shift_vector.end(), 0.0);
+  const int teach_count = d - e;  // k = 0 … d−e−1
+  std::fill(shift_sums_.begin(), shift_sums_.end(), 0.0);
+  const double* by_element = replay_by_element_.data();
+  double* sums = shift_sums_.data();
 #if defined(__x86_64__)
-  if (simd_level_ != SimdLevel::kPortable) {
-    correlateAvx2(teach_windows, teach_count, replay_by_element_.data(), replay_count, e,
-                  correlations_.data(), shift_vector.data(), d);
-    return;
+  if (simd_level_ == SimdLevel::kAvx512) {
+    correlateAvx512(teach_windows, teach_count, by_element, padded_count_, e, sums, d);
+  } else if (simd_level_ == SimdLevel::kAvx2) {
+    correlateAvx2(teach_windows, teach_count, by_element, padded_count_, e, sums, d);
+  } else {
+    correlatePortable(teach_windows, teach_count, by_element, padded_count_, e, sums, d);
   }
+#else
+  correlatePortable(teach_windows, teach_count, by_element, padded_count_, e, sums, d);
 #endif
-  correlatePortable(teach_windows, teach_count, replay_by_element_.data(), replay_count, e,
-                    correlations_.data(), shift_vector.data(), d);
+  // 2d − 1 values (the padding's entries past them are zero).
+  std::copy_n(shift_sums_.begin(), std::min(shift_vector.size(), shift_sums_.size()),
+              shift_vector.begin());
 }
 
 void ShiftEstimator::configureTeachCache(std::size_t slots) {

@@ -119,7 +119,10 @@ TEST(ShiftEstimator, EverySimdLevelGivesTheScalarDotProductsBitForBit) {
     state = state * 1664525U + 1013904223U;
     return static_cast<ChangeValue>((state >> 16) % 200) * 0.25F;
   };
-  for (const auto& [d, e] : {std::pair{64, 5}, std::pair{50, 2}, std::pair{37, 9}}) {
+  // (d − e + 1 replay windows: 60, 49, 29 with padding to the next 16; 32 and 2 with none and
+  // almost all)
+  for (const auto& [d, e] :
+       {std::pair{64, 5}, std::pair{50, 2}, std::pair{37, 9}, std::pair{36, 5}, std::pair{3, 2}}) {
     std::vector<ChangeValue> teach(static_cast<std::size_t>(d));
     std::vector<ChangeValue> replay(static_cast<std::size_t>(d));
     for (int k = 0; k < d; ++k) {

@@ -22,6 +22,9 @@ namespace divsnav::core {
 /// configure() allocates; estimate() is real-time safe. Not thread-safe.
 class ShiftEstimator {
  public:
+  /// \brief Replay windows are correlated this many at a time (two AVX-512 vectors).
+  static constexpr int kCorrelationBlock = 16;
+
   /// \brief Prepares for vectors of \a bins values and windows of \a window values.
   [[nodiscard]] std::optional<std::string> configure(int bins, int window);
 
@@ -52,9 +55,10 @@ class ShiftEstimator {
   /// \brief Forgets every cached teach vector (another route, or a new replay). Real-time safe.
   void clearTeachCache();
 
-  /// \brief Runs the correlations at \a level (defaultSimdLevel() until called): the same
+  /// \brief Runs the correlations at \a level (widestSimdLevel() until called): the same
   /// shift vector at every level. \return false, and no change, when this CPU cannot run it.
   bool setSimdLevel(SimdLevel level);
+  [[nodiscard]] SimdLevel simdLevel() const { return simd_level_; }
 
   /// \brief Number of (k, j) window pairs that contribute to S[s]; 0 for unreachable s.
   [[nodiscard]] int pairCount(int shift_columns) const;
@@ -71,13 +75,18 @@ class ShiftEstimator {
 
   int bins_ = 0;
   int window_ = 0;
-  SimdLevel simd_level_ = defaultSimdLevel();
+  SimdLevel simd_level_ = widestSimdLevel();
   std::vector<double> teach_windows_;   // (d − e) × e
   std::vector<double> replay_windows_;  // (d − e + 1) × e
-  // The replay windows transposed, e × (d − e + 1): element i of every window j in a row, so
-  // that one teach window meets all replay windows in vector operations over j.
+  // The replay windows transposed, e × padded_count_: element i of every window j in a row, so
+  // that one teach window meets all replay windows in vector operations over j. The rows are
+  // padded with zero windows to a whole number of vector blocks: a zero window adds +0.0, which
+  // changes no sum, so no window is left to a scalar tail.
+  int padded_count_ = 0;
   std::vector<double> replay_by_element_;
-  std::vector<double> correlations_;  // d − e + 1: one teach window against every replay one
+  // The shift vector as correlate() sums it: index s + d − 1, with room for the padding's
+  // (zero) entries past 2d − 1.
+  std::vector<double> shift_sums_;
   // Correlates \a teach_windows ((d − e) × e, normalised) with the replay windows.
   void correlate(const double* teach_windows, std::span<double> shift_vector);
   // The teach window cache: slots × (d − e) × e values, and each slot's key (kNoKey: empty).

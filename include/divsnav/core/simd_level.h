@@ -28,9 +28,10 @@ bool simdLevelSupported(SimdLevel level);
 SimdLevel defaultSimdLevel();
 
 /// \brief The widest level this CPU runs: kAvx512 where it has AVX-512F and BW, else
-/// defaultSimdLevel(). GroundProfile starts with it: its running sums, gathers and projection
-/// are vector work that 512-bit registers halve (divs-bench's GroundGrid), where the stream's
-/// update is a byte scatter into histograms that they do not speed up.
+/// defaultSimdLevel(). GroundProfile and ShiftEstimator start with it: the floor grid's running
+/// sums, gathers and projection and WINC's dot products are vector work that 512-bit registers
+/// halve (divs-bench's GroundGrid, ReplayStepVisual), where the stream's update is a byte
+/// scatter into histograms that they do not speed up.
 SimdLevel widestSimdLevel();
 
 }  // namespace divsnav::core
