@@ -273,21 +273,33 @@ template <bool kMask>
   return low | (static_cast<std::uint64_t>(high) << 32);
 }
 
-// The running sums of the row pair whose lower row is \a v (rows v − 1 and v), computed now
-// unless this frame already has them. Not always_inline: the scalar cell's sum (a lambda,
-// outside the AVX2 context) calls it too; footprintMeansAvx2's flatten inlines it there.
-[[gnu::target("avx2")]] const std::uint16_t* pairPrefixOf(int v, const FootprintPrefix& scratch,
-                                                          const std::uint8_t* frame,
-                                                          std::ptrdiff_t stride_bytes, int width) {
+// The running sums of the row pair whose lower row is \a v (rows v − 1 and v), computed now by
+// \a kPairPrefix unless this frame already has them (by either level: the same values).
+using PairPrefix = void (*)(const std::uint8_t* above, const std::uint8_t* below,
+                            std::ptrdiff_t stride_bytes, int width, int rows_after,
+                            std::uint16_t* prefix);
+template <PairPrefix kPairPrefix>
+[[gnu::always_inline]] inline const std::uint16_t* stampedPairPrefix(int v,
+                                                                     const FootprintPrefix& scratch,
+                                                                     const std::uint8_t* frame,
+                                                                     std::ptrdiff_t stride_bytes,
+                                                                     int width) {
   const auto slot = static_cast<std::size_t>(v - scratch.first_row - 1);
   std::uint16_t* prefix = scratch.prefix + slot * scratch.pitch;
   if (scratch.stamps[slot] != scratch.stamp) {
     const std::uint8_t* below = frame + v * stride_bytes;
-    pairPrefixAvx2(below - stride_bytes, below, stride_bytes, width, scratch.height - 1 - v,
-                   prefix);
+    kPairPrefix(below - stride_bytes, below, stride_bytes, width, scratch.height - 1 - v, prefix);
     scratch.stamps[slot] = scratch.stamp;
   }
   return prefix;
+}
+
+// The AVX2 level's. Not always_inline: the scalar cell's sum (a lambda, outside the AVX2
+// context) calls it too; footprintMeansAvx2's flatten inlines it there.
+[[gnu::target("avx2")]] const std::uint16_t* pairPrefixOf(int v, const FootprintPrefix& scratch,
+                                                          const std::uint8_t* frame,
+                                                          std::ptrdiff_t stride_bytes, int width) {
+  return stampedPairPrefix<pairPrefixAvx2>(v, scratch, frame, stride_bytes, width);
 }
 
 // One cell the scalar way (the tail of the cells, and footprints wider than running sums add
@@ -459,22 +471,6 @@ using F32x16 = float __attribute__((vector_size(64)));
   }
 }
 
-// pairPrefixOf() with the AVX-512 running sums (the same values: the frame's stamps say which
-// pairs either level has already summed).
-[[DIVSNAV_AVX512]] const std::uint16_t* pairPrefixOfAvx512(int v, const FootprintPrefix& scratch,
-                                                           const std::uint8_t* frame,
-                                                           std::ptrdiff_t stride_bytes, int width) {
-  const auto slot = static_cast<std::size_t>(v - scratch.first_row - 1);
-  std::uint16_t* prefix = scratch.prefix + slot * scratch.pitch;
-  if (scratch.stamps[slot] != scratch.stamp) {
-    const std::uint8_t* below = frame + v * stride_bytes;
-    pairPrefixAvx512(below - stride_bytes, below, stride_bytes, width, scratch.height - 1 - v,
-                     prefix);
-    scratch.stamps[slot] = scratch.stamp;
-  }
-  return prefix;
-}
-
 // footprintMeansAvx2() 16 cells at a time. The reciprocal of a footprint's pixel count is
 // divided out (1 / n, correctly rounded: the table's value to the bit) rather than gathered.
 [[DIVSNAV_AVX512]] void footprintMeansAvx512(const FootprintCells& footprints,
@@ -511,7 +507,7 @@ using F32x16 = float __attribute__((vector_size(64)));
       const int highest = horizontalMax(max32(_mm512_maskz_extracti64x4_epi64(0xF, highs, 0),
                                               _mm512_maskz_extracti64x4_epi64(0xF, highs, 1)));
       for (int v = lowest; v <= highest; ++v) {
-        (void)pairPrefixOfAvx512(v, scratch, frame, stride_bytes, width);
+        (void)stampedPairPrefix<pairPrefixAvx512>(v, scratch, frame, stride_bytes, width);
       }
     }
     const __m512i base =
