@@ -71,8 +71,9 @@ std::optional<std::string> AtomicFileWriter::open(const fs::path& path) {
     return "cannot write '" + path.string() + "': not a file name";
   }
   temporary_ = temporaryFor(path);
-  int fd;
+  int fd = -1;
   do {
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): open(2) is variadic for its mode.
     fd = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
   } while (fd < 0 && errno == EINTR);
   if (fd < 0) {
@@ -125,6 +126,7 @@ std::optional<std::string> AtomicFileWriter::commit() {
   }
   // The rename itself is durable only once the directory is.
   const fs::path directory = directoryOf(target_);
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): open(2) is variadic for its mode.
   const int dir_fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dir_fd < 0) {
     return failure(target_, "replaced, but opening its directory to fsync it", errno);

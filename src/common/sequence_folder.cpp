@@ -4,7 +4,6 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -236,9 +235,12 @@ SequenceWriter::~SequenceWriter() {
 }
 
 std::string SequenceWriter::frameName(std::size_t index) {
-  char name[32];
-  std::snprintf(name, sizeof name, "frame_%06zu.png", index);
-  return name;
+  // frame_%06zu.png: at least six digits, zero-padded.
+  std::string digits = std::to_string(index);
+  if (digits.size() < 6) {
+    digits.insert(0, 6 - digits.size(), '0');
+  }
+  return "frame_" + digits + ".png";
 }
 
 bool SequenceWriter::open(const fs::path& folder, std::string* error) {
@@ -330,7 +332,9 @@ bool SequenceWriter::write(const core::ImageView& gray, const OdometryRow& odome
              (folder_ / frameName(rows_.size())).string() + ": not written: the frame is empty");
     return false;
   }
-  // A header over the borrowed pixels; imwrite only reads them.
+  // A header over the borrowed pixels; imwrite only reads them. cv::Mat has no constructor
+  // over const data, so the const is cast away for the header only.
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-const-cast): cv::Mat takes void* data.
   const cv::Mat image(gray.height, gray.width, CV_8UC1, const_cast<std::uint8_t*>(gray.data),
                       static_cast<std::size_t>(gray.stride_bytes));
   return write(image, odometry, error);

@@ -433,7 +433,7 @@ void CommandLoop::publishStatus(std::int64_t now_ns) {
   channels_.status.write(s);
 }
 
-void CommandLoop::freezeForTest() {
+void CommandLoop::freezeForTest() const {
   // Stuck as a deadlocked step would be: no heartbeat, no set-point, no reply, until the stop.
   while (!channels_.stop.load(std::memory_order_acquire)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -61,6 +61,9 @@ class CommandLoop {
               const std::array<const nav::Route*, 2>& routes);
   CommandLoop(const CommandLoop&) = delete;
   CommandLoop& operator=(const CommandLoop&) = delete;
+  ~CommandLoop() = default;
+  CommandLoop(CommandLoop&&) = delete;
+  CommandLoop& operator=(CommandLoop&&) = delete;
 
   [[nodiscard]] std::optional<std::string> configure(const CommandLoopConfig& config);
   /// \brief Runs until channels.stop, then sends a last zero set-point.
@@ -87,7 +90,7 @@ class CommandLoop {
   void evaluateFaults(std::int64_t now_ns);
   void sendCommand(std::int64_t now_ns);
   void publishStatus(std::int64_t now_ns);
-  void freezeForTest();
+  void freezeForTest() const;
   void postEvent(const DaemonEvent& event);
   [[nodiscard]] bool odometryValid() const { return link_.odometry_samples >= 2; }
 

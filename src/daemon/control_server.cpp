@@ -19,7 +19,7 @@ namespace divsnav::daemon {
 namespace {
 
 // Bytes read from one client per round, so that one busy client cannot starve the others.
-constexpr std::size_t kReadChunkBytes = 16 * 1024;
+constexpr std::size_t kReadChunkBytes = std::size_t{16} * 1024;
 constexpr int kReadChunksPerRound = 4;
 // Connections accepted per round.
 constexpr int kAcceptsPerRound = 16;
@@ -153,7 +153,7 @@ std::optional<std::string> ControlServer::adopt(int fd) {
     }
     return "control socket: already listening";
   }
-  auto fail = [fd](std::string message) -> std::optional<std::string> {
+  auto fail = [fd](const std::string& message) -> std::optional<std::string> {
     if (fd >= 0) {
       ::close(fd);
     }
@@ -175,9 +175,12 @@ std::optional<std::string> ControlServer::adopt(int fd) {
   if (::getsockopt(fd, SOL_SOCKET, SO_ACCEPTCONN, &value, &length) != 0 || value == 0) {
     return fail("not listening");
   }
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): fcntl(2) is a variadic C API.
   const int flags = ::fcntl(fd, F_GETFL);
-  if (flags < 0 || ::fcntl(fd, F_SETFL, flags | O_NONBLOCK) != 0 ||
-      ::fcntl(fd, F_SETFD, FD_CLOEXEC) != 0) {
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): fcntl(2) is a variadic C API.
+  const bool non_blocking = flags >= 0 && ::fcntl(fd, F_SETFL, flags | O_NONBLOCK) == 0;
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): fcntl(2) is a variadic C API.
+  if (!non_blocking || ::fcntl(fd, F_SETFD, FD_CLOEXEC) != 0) {
     return fail("cannot make it non-blocking: " + errnoText(errno));
   }
   if (auto error = startEventFd()) {
@@ -416,7 +419,7 @@ void ControlServer::processLines(Client& client) {
   }
 }
 
-void ControlServer::queue(Client& client, std::string line) {
+void ControlServer::queue(Client& client, const std::string& line) {
   if (client.fd < 0) {
     return;
   }

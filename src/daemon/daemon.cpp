@@ -42,8 +42,13 @@ nav::RouteParams routeParams(const DaemonSettings& s) {
 }  // namespace
 
 /// Everything divsd owns, in the order it is built; threads last, so they stop first.
+// NOLINTNEXTLINE(clang-analyzer-optin.performance.Padding): members in construction order.
 class DaemonImpl {
  public:
+  DaemonImpl(const DaemonImpl&) = delete;
+  DaemonImpl& operator=(const DaemonImpl&) = delete;
+  DaemonImpl(DaemonImpl&&) = delete;
+  DaemonImpl& operator=(DaemonImpl&&) = delete;
   DaemonImpl(DaemonSettings settings, DaemonPaths paths, DaemonDevices devices)
       : settings_(std::move(settings)),
         paths_(std::move(paths)),
@@ -52,7 +57,7 @@ class DaemonImpl {
         recorder_(store_, routeParams(settings_), settings_.camera_hfov_deg, settings_.checkpoint_m,
                   settings_.max_route_frames),
         sender_(*devices.bus, settings_.link, settings_.geometry),
-        routes_{&slots_[0], &slots_[1]},
+        routes_{slots_.data(), &slots_[1]},
         command_(channels_, *devices.clock, sender_, routes_),
         estimation_(channels_, *devices.clock, pool_, routes_, recorder_),
         supervisor_(settings_, channels_, *devices.clock, store_, recorder_, slots_, health_,

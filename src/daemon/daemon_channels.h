@@ -27,6 +27,8 @@ struct PooledFrame {
 
 inline constexpr std::size_t kFramePoolSize = 4;
 
+// Grouped by hand-off, not by size: the padding is the rings' cache-line alignment.
+// NOLINTNEXTLINE(clang-analyzer-optin.performance.Padding): see above.
 struct Channels {
   // capture → estimation: filled pool slots; estimation → capture: slots to refill.
   pipeline::SpscRing<PooledFrame, kFramePoolSize> frames;

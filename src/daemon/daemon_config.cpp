@@ -9,6 +9,7 @@
 #include <initializer_list>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -21,6 +22,8 @@
 namespace divsnav::daemon {
 
 namespace {
+
+constexpr std::string_view kHexDigits = "0123456789abcdef";
 
 using core::ParamInfo;
 
@@ -368,7 +371,11 @@ void readTables(const toml::table& root, DaemonConfig& c, config::Diagnostics& d
       return;
     }
     if (table == nullptr) {
-      diagnostics.fail(line, name + " must be a table ([" + name + "])");
+      std::string message = name;
+      message += " must be a table ([";
+      message += name;
+      message += "])";
+      diagnostics.fail(line, message);
       return;
     }
     readTable(*table, name, c, diagnostics);
@@ -580,9 +587,9 @@ std::string tomlString(std::string_view text) {
         break;
       default:
         if (u < 0x20 || u == 0x7f) {
-          std::array<char, 8> escape{};
-          std::snprintf(escape.data(), escape.size(), "\\u%04x", static_cast<unsigned>(u));
-          out += escape.data();
+          out += "\\u00";  // \u%04x of a control character
+          out += kHexDigits[u >> 4U];
+          out += kHexDigits[u & 0xFU];
         } else {
           out.push_back(ch);
         }
@@ -707,9 +714,9 @@ std::optional<toml::table> parseDocument(std::string_view text, config::Diagnost
     for (const char ch : e.description()) {
       const auto u = static_cast<unsigned char>(ch);
       if (u < 0x20 || u == 0x7f) {
-        std::array<char, 8> escape{};
-        std::snprintf(escape.data(), escape.size(), "\\x%02x", static_cast<unsigned>(u));
-        description += escape.data();
+        description += "\\x";  // \x%02x
+        description += kHexDigits[u >> 4U];
+        description += kHexDigits[u & 0xFU];
       } else {
         description.push_back(ch);
       }

@@ -19,7 +19,7 @@ std::filesystem::path pick(const std::string& option, const char* variable, cons
     const std::string_view list(value);
     const std::string_view first = list.substr(0, list.find(':'));
     if (!first.empty()) {
-      return std::filesystem::path(std::string(first));
+      return {std::string(first)};
     }
   }
   return fallback;

@@ -53,7 +53,7 @@ std::string configPath(const std::string& option) {
   if (const char* dir = std::getenv("CONFIGURATION_DIRECTORY"); dir != nullptr && *dir != '\0') {
     std::string first(dir);
     first = first.substr(0, first.find(':'));
-    const std::string path = first + "/divsd.toml";
+    std::string path = first + "/divsd.toml";
     if (std::filesystem::exists(path)) {
       return path;
     }
@@ -204,9 +204,7 @@ class SignalWatcher {
   std::thread thread_;
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{"divsd: teach a route once, replay it with a webcam and wheel encoders"};
   std::string config_file;
   std::string check_file;
@@ -322,4 +320,19 @@ int main(int argc, char** argv) {
     sim_robot->robot->stop();
   }
   return status;
+}
+
+}  // namespace
+
+// The edge: an exception run() lets through (CLI11, std::bad_alloc) becomes one logged line and
+// exit status 1 rather than std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "divsd: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "divsd: unknown exception\n";
+  }
+  return kExitStartFailed;
 }

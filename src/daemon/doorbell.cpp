@@ -35,6 +35,7 @@ std::uint32_t* word(std::atomic<std::uint32_t>& a) {
 
 void Doorbell::ring() {
   count_.fetch_add(1, std::memory_order_acq_rel);
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): syscall(2); glibc has no futex().
   (void)syscall(SYS_futex, word(count_), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
 }
 
@@ -52,6 +53,7 @@ bool Doorbell::waitUntil(std::uint32_t seen, std::int64_t deadline_ns) {
       return true;
     }
     // FUTEX_WAIT_BITSET takes an absolute CLOCK_MONOTONIC deadline (no FUTEX_CLOCK_REALTIME).
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): syscall(2); glibc has no futex().
     const long r = syscall(SYS_futex, word(count_), FUTEX_WAIT_BITSET_PRIVATE, seen, &deadline,
                            nullptr, FUTEX_BITSET_MATCH_ANY);
     if (r == 0) {

@@ -25,6 +25,11 @@ namespace divsnav::daemon {
 class TeachSink {
  public:
   virtual ~TeachSink() = default;
+  TeachSink() = default;
+  TeachSink(const TeachSink&) = delete;
+  TeachSink& operator=(const TeachSink&) = delete;
+  TeachSink(TeachSink&&) = delete;
+  TeachSink& operator=(TeachSink&&) = delete;
   virtual void begin(const RouteName& name, std::int64_t now_ns) = 0;
   /// \brief The start view of the teach begun last (its first camera frame), before its first
   /// frame(). Default: dropped.
@@ -61,6 +66,9 @@ class EstimationWorker {
                    const std::array<const nav::Route*, 2>& routes, TeachSink& sink);
   EstimationWorker(const EstimationWorker&) = delete;
   EstimationWorker& operator=(const EstimationWorker&) = delete;
+  ~EstimationWorker() = default;
+  EstimationWorker(EstimationWorker&&) = delete;
+  EstimationWorker& operator=(EstimationWorker&&) = delete;
 
   /// \param[in] max_frames route capacity in selected frames
   [[nodiscard]] std::optional<std::string> configure(const core::DivsParams& divs,

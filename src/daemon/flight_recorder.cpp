@@ -2,8 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <array>
+#include <charconv>
 #include <chrono>
 #include <cstring>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -43,8 +46,11 @@ namespace {
 
 // The route record as a metadata record: the segments of a run say which route it was.
 log::McapStringMap routeMetadata(const msg::RouteEvent& r) {
-  char length[32];
-  (void)std::snprintf(length, sizeof length, "%.3f", r.length_m);
+  // printf's %.3f, which std::to_chars with a precision is specified to equal.
+  std::array<char, 400> buffer{};
+  const std::to_chars_result written = std::to_chars(buffer.data(), buffer.data() + buffer.size(),
+                                                     r.length_m, std::chars_format::fixed, 3);
+  const std::string length(buffer.data(), written.ec == std::errc{} ? written.ptr : buffer.data());
   return {{"event", std::string(msg::toString(r.kind))},
           {"route", std::string(r.route, strnlen(r.route, sizeof r.route))},
           {"frames", std::to_string(r.frames)},

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <ranges>
 #include <system_error>
 #include <utility>
 
@@ -46,6 +47,8 @@ class FdGuard {
   }
   FdGuard(const FdGuard&) = delete;
   FdGuard& operator=(const FdGuard&) = delete;
+  FdGuard(FdGuard&&) = delete;
+  FdGuard& operator=(FdGuard&&) = delete;
   [[nodiscard]] int get() const { return fd_; }
   int release() { return std::exchange(fd_, -1); }
 
@@ -54,6 +57,7 @@ class FdGuard {
 };
 
 std::optional<std::string> fsyncDirectory(const fs::path& dir) {
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): open(2) is variadic for its mode.
   const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) {
     return "opening " + dir.string() + " to fsync it: " + reason(errno);
@@ -131,7 +135,7 @@ std::string isoUtc(std::int64_t unix_ns) {
   }
   char buffer[32];
   const std::size_t n = std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return std::string(buffer, n);
+  return {buffer, n};
 }
 
 RouteStore::RouteStore(fs::path routes_dir) : dir_(std::move(routes_dir)) {}
@@ -166,9 +170,9 @@ std::optional<std::string> RouteStore::open() {
       break;
     }
   }
-  for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
-    if (::mkdir(it->c_str(), kDirectoryMode) != 0 && errno != EEXIST) {
-      return "cannot create the routes directory " + it->string() + ": " + reason(errno);
+  for (const fs::path& dir : std::ranges::reverse_view(missing)) {
+    if (::mkdir(dir.c_str(), kDirectoryMode) != 0 && errno != EEXIST) {
+      return "cannot create the routes directory " + dir.string() + ": " + reason(errno);
     }
   }
   if (!missing.empty() && ::chmod(dir_.c_str(), kDirectoryMode) != 0) {
@@ -210,8 +214,9 @@ std::optional<LoadedRoute> RouteStore::read(std::string_view name, std::string* 
   };
   // O_NOFOLLOW: a symbolic link is refused, whatever it points at; O_NONBLOCK: a FIFO planted
   // under a route's name does not hang the reader (fstat refuses it next).
-  int fd;
+  int fd = -1;
   do {
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): open(2) is variadic for its mode.
     fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
   } while (fd < 0 && errno == EINTR);
   if (fd < 0) {

@@ -36,6 +36,8 @@ class ServiceMonitor {
   ~ServiceMonitor();
   ServiceMonitor(const ServiceMonitor&) = delete;
   ServiceMonitor& operator=(const ServiceMonitor&) = delete;
+  ServiceMonitor(ServiceMonitor&&) = delete;
+  ServiceMonitor& operator=(ServiceMonitor&&) = delete;
 
   /// \brief Reads systemd's environment and, with WatchdogSec=, arms the watchdog and starts its
   /// thread (after the loops' threads started).

@@ -24,7 +24,7 @@ constexpr std::array<msg::FaultKind, 5> kAllFaults = {
     msg::FaultKind::kBusOff, msg::FaultKind::kLowConfidence};
 
 ControlReply okReplyWith(json result) {
-  return ControlReply(std::move(result));
+  return {std::move(result)};
 }
 
 bool succeeded(const ControlReply& reply) {
@@ -46,8 +46,8 @@ std::string defaultRouteName() {
   std::tm tm{};
   gmtime_r(&now, &tm);
   char buffer[32];
-  std::strftime(buffer, sizeof buffer, "route-%Y%m%d-%H%M%S", &tm);
-  return buffer;
+  const std::size_t n = std::strftime(buffer, sizeof buffer, "route-%Y%m%d-%H%M%S", &tm);
+  return {buffer, n};
 }
 
 json routeJson(const RouteInfo& r) {
@@ -60,10 +60,10 @@ json routeJson(const RouteInfo& r) {
 
 }  // namespace
 
-Supervisor::Supervisor(const DaemonSettings& settings, Channels& channels, hw::Clock& clock,
+Supervisor::Supervisor(DaemonSettings settings, Channels& channels, hw::Clock& clock,
                        RouteStore& store, RouteRecorder& recorder, std::array<nav::Route, 2>& slots,
                        DeviceHealthSet& devices, SimControl* sim, FlightRecorder* flight)
-    : settings_(settings),
+    : settings_(std::move(settings)),
       channels_(channels),
       clock_(clock),
       store_(store),
@@ -91,7 +91,7 @@ void Supervisor::begin() {
 
 StatusSnapshot Supervisor::snapshot() const {
   StatusSnapshot s;
-  (void)const_cast<Channels&>(channels_).status.read(s);
+  (void)channels_.status.read(s);
   return s;
 }
 

@@ -31,9 +31,9 @@ struct DeviceHealthSet {
 /// allocate, log and do I/O (route files). One thread (the control thread) calls everything.
 class Supervisor final : public ControlHandler {
  public:
-  Supervisor(const DaemonSettings& settings, Channels& channels, hw::Clock& clock,
-             RouteStore& store, RouteRecorder& recorder, std::array<nav::Route, 2>& slots,
-             DeviceHealthSet& devices, SimControl* sim, FlightRecorder* flight = nullptr);
+  Supervisor(DaemonSettings settings, Channels& channels, hw::Clock& clock, RouteStore& store,
+             RouteRecorder& recorder, std::array<nav::Route, 2>& slots, DeviceHealthSet& devices,
+             SimControl* sim, FlightRecorder* flight = nullptr);
 
   /// \brief Starts the autostart timer (when configured).
   void begin();
@@ -59,8 +59,8 @@ class Supervisor final : public ControlHandler {
   std::optional<std::string> checkStart(const std::string& name, const LoadedRoute& loaded,
                                         bool force, nlohmann::json& result);
   ControlReply simple(ModeRequest::Kind kind);
-  ControlReply routesList() const;
-  ControlReply routesShow(const std::string& name) const;
+  [[nodiscard]] ControlReply routesList() const;
+  [[nodiscard]] ControlReply routesShow(const std::string& name) const;
   ControlReply routesDelete(const std::string& name);
   ControlReply dumpLog(const ControlRequest& request);
   // The flight recorder's record of a mode change or fault (control thread's queue).

@@ -17,7 +17,7 @@ void SystemdNotifier::init() {
       sd_watchdog_enabled(0, &usec) > 0 ? static_cast<std::int64_t>(usec) * 1000 : 0;
 }
 
-void SystemdNotifier::send(const std::string& message) {
+void SystemdNotifier::send(const std::string& message) const {
   if (notifying_) {
     (void)sd_notify(0, message.c_str());
   }

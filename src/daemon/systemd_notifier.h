@@ -22,6 +22,9 @@ class SystemdNotifier {
   SystemdNotifier() = default;
   SystemdNotifier(const SystemdNotifier&) = delete;
   SystemdNotifier& operator=(const SystemdNotifier&) = delete;
+  ~SystemdNotifier() = default;
+  SystemdNotifier(SystemdNotifier&&) = delete;
+  SystemdNotifier& operator=(SystemdNotifier&&) = delete;
 
   /// \brief Reads $NOTIFY_SOCKET and the watchdog's $WATCHDOG_USEC / $WATCHDOG_PID (left set:
   /// nothing divsd starts reads them). Call once, before the other calls.
@@ -41,7 +44,7 @@ class SystemdNotifier {
   void watchdogPing();
 
  private:
-  void send(const std::string& message);
+  void send(const std::string& message) const;
 
   bool notifying_ = false;
   std::int64_t watchdog_timeout_ns_ = 0;

@@ -13,8 +13,9 @@ void Debouncer::reset(bool pressed, std::int64_t now_ns) {
 std::optional<ButtonEvent> Debouncer::edge(bool pressed, std::int64_t timestamp_ns) {
   // A level that was already stable before this edge settles first.
   std::optional<ButtonEvent> event = poll(timestamp_ns);
-  if (pressed == raw_pressed_)
+  if (pressed == raw_pressed_) {
     return event;  // a repeated level (a missed edge): no change
+  }
   raw_pressed_ = pressed;
   if (!active_) {
     active_ = true;
@@ -25,29 +26,33 @@ std::optional<ButtonEvent> Debouncer::edge(bool pressed, std::int64_t timestamp_
 }
 
 std::optional<ButtonEvent> Debouncer::poll(std::int64_t now_ns) {
-  if (!active_ || now_ns - last_edge_ns_ < config_.settle_ns)
+  if (!active_ || now_ns - last_edge_ns_ < config_.settle_ns) {
     return std::nullopt;
+  }
   return settle();
 }
 
 std::optional<std::int64_t> Debouncer::nextDeadline() const {
-  if (!active_)
+  if (!active_) {
     return std::nullopt;
+  }
   return last_edge_ns_ + config_.settle_ns;
 }
 
 std::optional<ButtonEvent> Debouncer::settle() {
   active_ = false;
-  if (raw_pressed_ == stable_pressed_)
+  if (raw_pressed_ == stable_pressed_) {
     return std::nullopt;  // a glitch that bounced back
+  }
   stable_pressed_ = raw_pressed_;
   if (stable_pressed_) {
     press_ns_ = burst_start_ns_;
     press_known_ = true;
     return std::nullopt;
   }
-  if (!press_known_)
+  if (!press_known_) {
     return std::nullopt;  // held since before reset()
+  }
   press_known_ = false;
   ButtonEvent event;
   event.timestamp_ns = press_ns_;

@@ -53,8 +53,9 @@ Status GpioButton::configure() {
   }
   try {
     auto found = findGpioLine(config_.line_name, config_.chip, config_.line_offset);
-    if (auto* why = std::get_if<std::string>(&found))
+    if (auto* why = std::get_if<std::string>(&found)) {
       return fail(Status::kError, *why);
+    }
     gpiod::line line = std::get<gpiod::line>(std::move(found));
     chip_name_ = line.get_chip().name();
     offset_ = line.offset();
@@ -69,10 +70,12 @@ Status GpioButton::configure() {
 }
 
 Status GpioButton::activate() {
-  if (lifecycle_ == Lifecycle::kActive)
+  if (lifecycle_ == Lifecycle::kActive) {
     return Status::kOk;
-  if (lifecycle_ != Lifecycle::kInactive)
+  }
+  if (lifecycle_ != Lifecycle::kInactive) {
     return fail(Status::kError, "activate() before configure()");
+  }
   try {
     // Physical levels are requested (no FLAG_ACTIVE_LOW): the polarity is applied here, the
     // same way for the sampled level and for the edges.
@@ -97,7 +100,7 @@ int GpioButton::edgePending(int timeout_ms) {
   // line_bulk (a std::vector) on every call. A hung-up fd counts as pending: event_read()
   // then throws ENODEV, which read() reports as kDisconnected.
   pollfd p{line_->fd, POLLIN | POLLPRI, 0};
-  int r;
+  int r = -1;
   do {
     r = ::poll(&p, 1, timeout_ms);
   } while (r < 0 && errno == EINTR);
@@ -105,8 +108,9 @@ int GpioButton::edgePending(int timeout_ms) {
 }
 
 Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
-  if (lifecycle_ != Lifecycle::kActive)
+  if (lifecycle_ != Lifecycle::kActive) {
     return fail(Status::kError, "read() while not active");
+  }
   const std::int64_t deadline_ns =
       common::monotonicNowNs() + static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000;
   try {
@@ -114,7 +118,7 @@ Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
       // The clock first, then the edges already queued: those happened before now_ns, so
       // the debouncer must see them before it may settle a level at now_ns.
       const std::int64_t now_ns = common::monotonicNowNs();
-      int pending;
+      int pending = 0;
       while ((pending = edgePending(0)) > 0) {
         const gpiod::line_event edge = line_->line.event_read();
         ++raw_edges_;
@@ -125,14 +129,16 @@ Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
           return Status::kOk;
         }
       }
-      if (pending < 0)
+      if (pending < 0) {
         return fail(Status::kError, std::string("poll: ") + std::strerror(-pending));
+      }
       // Before a level settles, check it against the line itself: the v1 uAPI can merge two
       // edges that come close together into one event (its threaded handler reads the level
       // to tell rising from falling), which would leave the debouncer on the wrong level.
       if (auto settle = debouncer_.nextDeadline(); settle && *settle <= now_ns) {
         gpiohandle_data data{};  // the event fd answers this ioctl; no allocation, unlike
                                  // gpiod::line::get_value()
+        // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): ioctl(2) is a variadic C API.
         if (::ioctl(line_->fd, GPIOHANDLE_GET_LINE_VALUES_IOCTL, &data) < 0) {
           const int e = errno;
           return fail(e == ENODEV ? Status::kDisconnected : Status::kError,
@@ -152,16 +158,19 @@ Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
         event = *done;
         return Status::kOk;
       }
-      if (now_ns >= deadline_ns)
+      if (now_ns >= deadline_ns) {
         return Status::kTimeout;
+      }
       // Sleep until the next edge, the pending level's settle time or the caller's deadline.
       std::int64_t wake_ns = deadline_ns;
-      if (auto settle = debouncer_.nextDeadline())
+      if (auto settle = debouncer_.nextDeadline()) {
         wake_ns = std::min(wake_ns, *settle);
+      }
       const std::int64_t wait_ns = std::max<std::int64_t>(wake_ns - now_ns, 0);
       pending = edgePending(static_cast<int>((wait_ns + 999'999) / 1'000'000));
-      if (pending < 0)
+      if (pending < 0) {
         return fail(Status::kError, std::string("poll: ") + std::strerror(-pending));
+      }
     }
   } catch (const std::system_error& e) {
     return fail(isGone(e) ? Status::kDisconnected : Status::kError, e.what());
@@ -171,8 +180,9 @@ Status GpioButton::read(ButtonEvent& event, int timeout_ms) {
 }
 
 Status GpioButton::deactivate() {
-  if (lifecycle_ != Lifecycle::kActive)
+  if (lifecycle_ != Lifecycle::kActive) {
     return Status::kOk;
+  }
   lifecycle_ = Lifecycle::kInactive;
   try {
     line_->line.release();
@@ -183,8 +193,9 @@ Status GpioButton::deactivate() {
 }
 
 void GpioButton::cleanup() {
-  if (lifecycle_ == Lifecycle::kActive)
+  if (lifecycle_ == Lifecycle::kActive) {
     (void)deactivate();
+  }
   line_.reset();
   lifecycle_ = Lifecycle::kUnconfigured;
 }

@@ -10,8 +10,9 @@ namespace {
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 
 [[nodiscard]] std::int64_t periodNs(double hz, double fallback_hz) {
-  if (std::isnan(hz))
+  if (std::isnan(hz)) {
     hz = fallback_hz;
+  }
   hz = std::clamp(hz, LedPattern::kMinRateHz, LedPattern::kMaxRateHz);
   return std::max<std::int64_t>(std::llround(static_cast<double>(kNsPerS) / hz), 2);
 }
@@ -22,8 +23,9 @@ LedPattern::LedPattern(double slow_hz, double fast_hz)
     : slow_period_ns_(periodNs(slow_hz, 1.0)), fast_period_ns_(periodNs(fast_hz, 5.0)) {}
 
 void LedPattern::set(LedMode mode, std::int64_t now_ns) {
-  if (mode == mode_)
+  if (mode == mode_) {
     return;
+  }
   mode_ = mode;
   start_ns_ = now_ns;
 }
@@ -52,19 +54,22 @@ std::int64_t LedPattern::offsetNs(std::int64_t now_ns, std::int64_t period_ns) c
 }
 
 bool LedPattern::level(std::int64_t now_ns) const {
-  if (mode_ == LedMode::kOn)
+  if (mode_ == LedMode::kOn) {
     return true;
+  }
   const Phase p = phase();
-  if (p.period_ns == 0)
+  if (p.period_ns == 0) {
     return false;
+  }
   return offsetNs(now_ns, p.period_ns) < p.on_ns;
 }
 
 std::int64_t LedPattern::nextChangeNs(std::int64_t now_ns) const {
   constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
   const Phase p = phase();
-  if (p.period_ns == 0)
+  if (p.period_ns == 0) {
     return kNever;
+  }
   const std::int64_t offset = offsetNs(now_ns, p.period_ns);
   const std::int64_t wait_ns = offset < p.on_ns ? p.on_ns - offset : p.period_ns - offset;
   return now_ns > kNever - wait_ns ? kNever : now_ns + wait_ns;

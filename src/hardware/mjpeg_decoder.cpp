@@ -7,13 +7,15 @@
 namespace divsnav::hw {
 
 MjpegDecoder::~MjpegDecoder() {
-  if (handle_ != nullptr)
+  if (handle_ != nullptr) {
     tjDestroy(handle_);
+  }
 }
 
 bool MjpegDecoder::init() {
-  if (handle_ != nullptr)
+  if (handle_ != nullptr) {
     return true;
+  }
   handle_ = tjInitDecompress();
   if (handle_ == nullptr) {
     error_ = std::string("tjInitDecompress: ") + tjGetErrorStr2(nullptr);
@@ -52,8 +54,9 @@ bool MjpegDecoder::decode(const std::uint8_t* data, std::size_t size_bytes, int 
   }
   int width = 0;
   int height = 0;
-  if (!readSize(data, size_bytes, width, height))
+  if (!readSize(data, size_bytes, width, height)) {
     return false;
+  }
   const tjscalingfactor factor{1, scale_denominator};
   const int scaled_width = TJSCALED(width, factor);
   const int scaled_height = TJSCALED(height, factor);
@@ -69,8 +72,9 @@ bool MjpegDecoder::decode(const std::uint8_t* data, std::size_t size_bytes, int 
                     static_cast<int>(dst_stride_bytes), scaled_height, TJPF_GRAY,
                     TJFLAG_FASTDCT | TJFLAG_NOREALLOC) != 0) {
     // Corrupt data still fills the image as far as it goes; a warning is not a failure.
-    if (tjGetErrorCode(handle_) == TJERR_WARNING)
+    if (tjGetErrorCode(handle_) == TJERR_WARNING) {
       return true;
+    }
     error_ = std::string("JPEG decode: ") + tjGetErrorStr2(handle_);
     return false;
   }

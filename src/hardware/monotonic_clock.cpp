@@ -1,6 +1,5 @@
-#include <time.h>
-
 #include <cerrno>
+#include <ctime>
 
 #include "divsnav/common/clock.h"
 #include "divsnav/hardware/clock.h"

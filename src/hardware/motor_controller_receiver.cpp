@@ -55,8 +55,9 @@ void MotorControllerReceiver::handle(const CanFrame& frame) {
       bus_off_ = true;
       bus_off_ns_ = frame.timestamp_ns;
     }
-    if ((frame.id & CAN_ERR_RESTARTED) != 0)
+    if ((frame.id & CAN_ERR_RESTARTED) != 0) {
       bus_off_ = false;
+    }
     return;
   }
   if (frame.extended || frame.id > 0x7FF) {
@@ -68,23 +69,26 @@ void MotorControllerReceiver::handle(const CanFrame& frame) {
     return;
   }
   // Anything decodable from our node proves the bus works again after a bus-off.
-  if (bus_off_ && frame.timestamp_ns > bus_off_ns_)
+  if (bus_off_ && frame.timestamp_ns > bus_off_ns_) {
     bus_off_ = false;
+  }
 
   const std::uint8_t* d = frame.data.data();
   switch (divsnav_can_command_of(frame.id)) {
     case DIVSNAV_CAN_CMD_HEARTBEAT: {
       divsnav_can_heartbeat m{};
-      if (!divsnav_can_unpack_heartbeat(&m, d, frame.dlc))
+      if (!divsnav_can_unpack_heartbeat(&m, d, frame.dlc)) {
         break;
+      }
       status_ = {m.error_bits, m.state, m.alive_counter, m.command_age_ms, frame.timestamp_ns};
       ++stats_.heartbeats;
       return;
     }
     case DIVSNAV_CAN_CMD_ENCODER_POSITIONS: {
       divsnav_can_encoder_positions m{};
-      if (!divsnav_can_unpack_encoder_positions(&m, d, frame.dlc))
+      if (!divsnav_can_unpack_encoder_positions(&m, d, frame.dlc)) {
         break;
+      }
       ++stats_.encoder_positions;
       last_encoder_ns_ = frame.timestamp_ns;
       if (sample_count_ == kSampleRing) {
@@ -99,8 +103,9 @@ void MotorControllerReceiver::handle(const CanFrame& frame) {
     }
     case DIVSNAV_CAN_CMD_ENCODER_VELOCITIES: {
       divsnav_can_encoder_velocities m{};
-      if (!divsnav_can_unpack_encoder_velocities(&m, d, frame.dlc))
+      if (!divsnav_can_unpack_encoder_velocities(&m, d, frame.dlc)) {
         break;
+      }
       ++stats_.encoder_velocities;
       if (have_velocity_counter_) {
         const auto expected = static_cast<std::uint8_t>(velocities_.sample_counter + 1);
@@ -114,8 +119,9 @@ void MotorControllerReceiver::handle(const CanFrame& frame) {
     }
     case DIVSNAV_CAN_CMD_SET_WHEEL_VELOCITY: {
       divsnav_can_set_wheel_velocity m{};
-      if (!divsnav_can_unpack_set_wheel_velocity(&m, d, frame.dlc))
+      if (!divsnav_can_unpack_set_wheel_velocity(&m, d, frame.dlc)) {
         break;
+      }
       ++stats_.observed_setpoints;
       observed_setpoint_.timestamp_ns = frame.timestamp_ns;
       observed_setpoint_.wheel_speed_radps = {static_cast<double>(m.left_rad_s),
@@ -136,8 +142,9 @@ void MotorControllerReceiver::handle(const CanFrame& frame) {
 }
 
 bool MotorControllerReceiver::popEncoderSample(EncoderSample& sample) {
-  if (sample_count_ == 0)
+  if (sample_count_ == 0) {
     return false;
+  }
   sample = samples_[sample_head_];
   sample_head_ = (sample_head_ + 1) % kSampleRing;
   --sample_count_;
@@ -145,10 +152,12 @@ bool MotorControllerReceiver::popEncoderSample(EncoderSample& sample) {
 }
 
 MotorControllerHealth MotorControllerReceiver::health(std::int64_t now_ns) const {
-  if (bus_off_)
+  if (bus_off_) {
     return MotorControllerHealth::kBusOff;
-  if (status_.timestamp_ns == 0)
+  }
+  if (status_.timestamp_ns == 0) {
     return MotorControllerHealth::kNeverHeard;
+  }
   if (now_ns - status_.timestamp_ns > config_.heartbeat_timeout_ns) {
     return MotorControllerHealth::kHeartbeatLost;
   }

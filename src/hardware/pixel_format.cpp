@@ -50,8 +50,9 @@ std::optional<PixelFormat> choosePixelFormat(std::span<const std::uint32_t> offe
     const bool found = std::any_of(offered.begin(), offered.end(), [wanted](std::uint32_t code) {
       return pixelFormatFromFourcc(code) == wanted;
     });
-    if (found)
+    if (found) {
       return wanted;
+    }
   }
   return std::nullopt;
 }
@@ -61,20 +62,23 @@ void yuyvToGray(const std::uint8_t* src, std::ptrdiff_t src_stride_bytes, std::u
   for (int y = 0; y < height; ++y) {
     const std::uint8_t* s = src + y * src_stride_bytes;
     std::uint8_t* d = dst + y * dst_stride_bytes;
-    for (int x = 0; x < width; ++x)
-      d[x] = s[2 * x];
+    for (int x = 0; x < width; ++x) {
+      d[x] = s[2 * static_cast<std::ptrdiff_t>(x)];
+    }
   }
 }
 
 int mjpegScaleDenominator(int width, int height, int wanted_width, int wanted_height) {
-  if (wanted_width <= 0 || wanted_height <= 0)
+  if (wanted_width <= 0 || wanted_height <= 0) {
     return 1;
+  }
   for (int denominator : {8, 4, 2}) {
     // libturbojpeg rounds scaled sizes up (TJSCALED).
     const int w = (width + denominator - 1) / denominator;
     const int h = (height + denominator - 1) / denominator;
-    if (w >= wanted_width && h >= wanted_height)
+    if (w >= wanted_width && h >= wanted_height) {
       return denominator;
+    }
   }
   return 1;
 }

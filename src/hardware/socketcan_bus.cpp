@@ -39,8 +39,9 @@ std::int64_t monotonicMinusRealtimeNs() {
       best_span = r2 - r1;
       offset = m - (r1 + (r2 - r1) / 2);
     }
-    if (best_span < 20'000)
+    if (best_span < 20'000) {
       break;  // 20 µs: good enough, the usual case on the first try
+    }
   }
   return offset;
 }
@@ -70,17 +71,20 @@ Status SocketCanBus::failWrite(Status status, const char* what, int err) {
   return failInto(write_error_, status, what, err);
 }
 
-Status SocketCanBus::failInto(std::string& into, Status status, const char* what, int err) {
+Status SocketCanBus::failInto(std::string& into, Status status, const char* what, int err) const {
   char text[kErrorCapacity];
   char reason[96] = "";
   if (err != 0) {
     // GNU strerror_r: returns a pointer to a static or to \a reason; no allocation.
     const char* r = strerror_r(err, reason, sizeof reason);
-    std::snprintf(text, sizeof text, "socketcan %.*s: %s: %s", IFNAMSIZ, config_.interface.c_str(),
-                  what, r);
+    // A truncated message is intended: the text fits kErrorCapacity, without allocating.
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): snprintf into a fixed buffer.
+    (void)std::snprintf(text, sizeof text, "socketcan %.*s: %s: %s", IFNAMSIZ,
+                        config_.interface.c_str(), what, r);
   } else {
-    std::snprintf(text, sizeof text, "socketcan %.*s: %s", IFNAMSIZ, config_.interface.c_str(),
-                  what);
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): snprintf into a fixed buffer.
+    (void)std::snprintf(text, sizeof text, "socketcan %.*s: %s", IFNAMSIZ,
+                        config_.interface.c_str(), what);
   }
   into.assign(text);
   return status;
@@ -111,8 +115,9 @@ void SocketCanBus::dropPending() {
 }
 
 void SocketCanBus::closeSocket() {
-  if (fd_ >= 0)
+  if (fd_ >= 0) {
     ::close(fd_);
+  }
   fd_ = -1;
   connected_ = false;
 }
@@ -125,23 +130,32 @@ Status SocketCanBus::openSocket() {
     return fail(Status::kError, "too many receive filters (at most 16)", 0);
   }
   const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC | SOCK_NONBLOCK, CAN_RAW);
-  if (fd < 0)
+  if (fd < 0) {
     return fail(Status::kError, "socket(PF_CAN)", errno);
+  }
   // Closes the new socket on every failure below (the installed one is left alone).
   struct Closer {
+    explicit Closer(int to_close) : fd(to_close) {}
+    Closer(const Closer&) = delete;
+    Closer& operator=(const Closer&) = delete;
+    Closer(Closer&&) = delete;
+    Closer& operator=(Closer&&) = delete;
     int fd;
     ~Closer() {
-      if (fd >= 0)
+      if (fd >= 0) {
         ::close(fd);
+      }
     }
   } guard{fd};
 
   ifreq ifr{};
   std::memcpy(ifr.ifr_name, config_.interface.c_str(), config_.interface.size());
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): ioctl(2) is a variadic C API.
   if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) {
     const int err = errno;
     return fail(err == ENODEV ? Status::kDisconnected : Status::kError, "no such interface", err);
   }
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-union-access): kernel ABI union, no variant.
   const int ifindex = ifr.ifr_ifindex;
 
   if (!config_.filters.empty()) {
@@ -212,14 +226,18 @@ bool SocketCanBus::interfaceUp(int fd) const {
   ifreq ifr{};
   std::memcpy(ifr.ifr_name, config_.interface.c_str(),
               std::min(config_.interface.size(), std::size_t{IFNAMSIZ - 1}));
-  if (::ioctl(fd, SIOCGIFFLAGS, &ifr) < 0)
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): ioctl(2) is a variadic C API.
+  if (::ioctl(fd, SIOCGIFFLAGS, &ifr) < 0) {
     return false;
+  }
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-union-access): kernel ABI union, no variant.
   return (ifr.ifr_flags & IFF_UP) != 0;
 }
 
 Status SocketCanBus::configure() {
-  if (lifecycle_ == Lifecycle::kActive)
+  if (lifecycle_ == Lifecycle::kActive) {
     return fail(Status::kError, "configure while active", 0);
+  }
   closeSocket();
   adopted_ = false;
   pending_count_ = 0;
@@ -260,8 +278,9 @@ Status SocketCanBus::activate() {
 }
 
 Status SocketCanBus::deactivate() {
-  if (lifecycle_ != Lifecycle::kActive)
+  if (lifecycle_ != Lifecycle::kActive) {
     return fail(Status::kError, "deactivate while inactive", 0);
+  }
   stats_.tx_dropped += pending_count_;
   pending_count_ = 0;
   lifecycle_ = Lifecycle::kInactive;
@@ -275,23 +294,28 @@ void SocketCanBus::cleanup() {
 }
 
 Status SocketCanBus::ensureConnected() {
-  if (connected_)
+  if (connected_) {
     return Status::kOk;
-  if (adopted_)
+  }
+  if (adopted_) {
     return fail(Status::kDisconnected, "adopted socket disconnected", 0);
+  }
   const std::int64_t now = common::monotonicNowNs();
-  if (now < next_reopen_ns_)
+  if (now < next_reopen_ns_) {
     return Status::kDisconnected;
+  }
   next_reopen_ns_ = now + static_cast<std::int64_t>(config_.reopen_interval_ms) * 1'000'000;
-  if (openSocket() != Status::kOk)
+  if (openSocket() != Status::kOk) {
     return Status::kDisconnected;
+  }
   ++stats_.reopens;
   return Status::kOk;
 }
 
 Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
-  if (lifecycle_ != Lifecycle::kActive)
+  if (lifecycle_ != Lifecycle::kActive) {
     return fail(Status::kError, "read while not active", 0);
+  }
   if (write_saw_disconnect_.exchange(false, std::memory_order_relaxed) && connected_) {
     (void)disconnected("send failed: interface down or gone", 0);
   }
@@ -302,14 +326,16 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
         common::monotonicNowNs() + static_cast<std::int64_t>(std::max(timeout_ms, 0)) * 1'000'000;
     for (;;) {
       const std::int64_t now = common::monotonicNowNs();
-      if (now >= deadline)
+      if (now >= deadline) {
         return Status::kDisconnected;
+      }
       const std::int64_t wake = std::min(deadline, std::max(next_reopen_ns_, now));
       const timespec ts{static_cast<time_t>(wake / 1'000'000'000),
                         static_cast<long>(wake % 1'000'000'000)};
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-      if (ensureConnected() == Status::kOk)
+      if (ensureConnected() == Status::kOk) {
         break;
+      }
     }
     timeout_ms = static_cast<int>(
         std::max<std::int64_t>(0, (deadline - common::monotonicNowNs()) / 1'000'000));
@@ -317,12 +343,14 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
   pollfd pfd{fd_, POLLIN, 0};
   const int ready = ::poll(&pfd, 1, std::max(timeout_ms, 0));
   if (ready < 0) {
-    if (errno == EINTR)
+    if (errno == EINTR) {
       return Status::kTimeout;
+    }
     return fail(Status::kError, "poll", errno);
   }
-  if (ready == 0)
+  if (ready == 0) {
     return Status::kTimeout;
+  }
 
   can_frame cf{};
   iovec iov{&cf, sizeof cf};
@@ -336,14 +364,17 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
   const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
   if (n < 0) {
     const int err = errno;
-    if (err == EAGAIN || err == EWOULDBLOCK || err == EINTR)
+    if (err == EAGAIN || err == EWOULDBLOCK || err == EINTR) {
       return Status::kTimeout;
-    if (isDisconnect(err))
+    }
+    if (isDisconnect(err)) {
       return disconnected("receive", err);
+    }
     return fail(Status::kError, "receive", err);
   }
-  if (n == 0 && adopted_)
+  if (n == 0 && adopted_) {
     return disconnected("peer closed the socket", 0);
+  }
   if (static_cast<std::size_t>(n) != sizeof cf || (msg.msg_flags & MSG_TRUNC) != 0) {
     return fail(Status::kError, "receive: not a classic CAN frame", 0);
   }
@@ -372,16 +403,19 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
 
   frame = CanFrame{};
   frame.timestamp_ns = stamp_ns;
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-union-access): kernel ABI union, no variant.
   frame.dlc = std::min<std::uint8_t>(cf.len, 8);
   std::copy(cf.data, cf.data + frame.dlc, frame.data.begin());
   if ((cf.can_id & CAN_ERR_FLAG) != 0) {
     frame.error = true;
     frame.id = cf.can_id & CAN_ERR_MASK;
     ++stats_.rx_error_frames;
-    if ((frame.id & CAN_ERR_BUSOFF) != 0)
+    if ((frame.id & CAN_ERR_BUSOFF) != 0) {
       ++stats_.bus_off;
-    if ((frame.id & CAN_ERR_CRTL) != 0)
+    }
+    if ((frame.id & CAN_ERR_CRTL) != 0) {
       ++stats_.controller_problems;
+    }
   } else {
     frame.extended = (cf.can_id & CAN_EFF_FLAG) != 0;
     frame.id = cf.can_id & (frame.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
@@ -393,6 +427,7 @@ Status SocketCanBus::read(CanFrame& frame, int timeout_ms) {
 Status SocketCanBus::sendNow(const CanFrame& frame) {
   can_frame cf{};
   cf.can_id = frame.extended ? (frame.id & CAN_EFF_MASK) | CAN_EFF_FLAG : frame.id & CAN_SFF_MASK;
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-union-access): kernel ABI union, no variant.
   cf.len = frame.dlc;
   std::copy(frame.data.begin(), frame.data.begin() + frame.dlc, cf.data);
   if (::send(fd_, &cf, sizeof cf, MSG_DONTWAIT | MSG_NOSIGNAL) == static_cast<ssize_t>(sizeof cf)) {
@@ -400,10 +435,12 @@ Status SocketCanBus::sendNow(const CanFrame& frame) {
     return Status::kOk;
   }
   const int err = errno;
-  if (err == ENOBUFS || err == EAGAIN || err == EWOULDBLOCK)
+  if (err == ENOBUFS || err == EAGAIN || err == EWOULDBLOCK) {
     return Status::kTimeout;
-  if (isDisconnect(err))
+  }
+  if (isDisconnect(err)) {
     return writeDisconnected("send", err);
+  }
   return failWrite(Status::kError, "send", err);
 }
 
@@ -412,12 +449,14 @@ Status SocketCanBus::flushPending() {
   Status s = Status::kOk;
   while (sent < pending_count_) {
     s = sendNow(pending_[sent]);
-    if (s != Status::kOk)
+    if (s != Status::kOk) {
       break;
+    }
     ++sent;
   }
-  if (s == Status::kDisconnected)
+  if (s == Status::kDisconnected) {
     return s;  // pending already dropped
+  }
   if (sent > 0) {
     std::move(pending_.begin() + static_cast<std::ptrdiff_t>(sent),
               pending_.begin() + static_cast<std::ptrdiff_t>(pending_count_), pending_.begin());
@@ -434,16 +473,18 @@ bool SocketCanBus::keep(const CanFrame& frame) {
       return true;
     }
   }
-  if (pending_count_ == kPendingSlots)
+  if (pending_count_ == kPendingSlots) {
     return false;
+  }
   pending_[pending_count_++] = frame;
   ++stats_.tx_deferred;
   return true;
 }
 
 Status SocketCanBus::write(const CanFrame& frame) {
-  if (lifecycle_ != Lifecycle::kActive)
+  if (lifecycle_ != Lifecycle::kActive) {
     return failWrite(Status::kError, "write while not active", 0);
+  }
   if (frame.error || frame.dlc > 8 || frame.id > (frame.extended ? CAN_EFF_MASK : CAN_SFF_MASK)) {
     return failWrite(Status::kError, "write: invalid frame (error flag, DLC > 8 or id too large)",
                      0);
@@ -456,21 +497,25 @@ Status SocketCanBus::write(const CanFrame& frame) {
   }
   if (pending_count_ > 0) {
     const Status s = flushPending();
-    if (s == Status::kDisconnected)
+    if (s == Status::kDisconnected) {
       return s;
+    }
   }
   if (pending_count_ > 0) {
     // Still backed up: keep this one too (or replace the older frame of the same id).
-    if (keep(frame))
+    if (keep(frame)) {
       return Status::kOk;
+    }
     ++stats_.tx_dropped;
     return failWrite(Status::kError, "transmit queue full, frame dropped", 0);
   }
   const Status s = sendNow(frame);
-  if (s != Status::kTimeout)
+  if (s != Status::kTimeout) {
     return s;
-  if (keep(frame))
+  }
+  if (keep(frame)) {
     return Status::kOk;
+  }
   ++stats_.tx_dropped;
   return failWrite(Status::kError, "transmit queue full, frame dropped", 0);
 }

@@ -22,8 +22,9 @@ namespace {
 
 /// ioctl() that retries on EINTR. \return 0, or the errno value.
 [[nodiscard]] int xioctl(int fd, unsigned long request, void* arg) {
-  int r;
+  int r = -1;
   do {
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): ioctl(2) is a variadic C API.
     r = ::ioctl(fd, request, arg);
   } while (r < 0 && errno == EINTR);
   return r < 0 ? errno : 0;
@@ -76,8 +77,9 @@ Status V4l2Camera::configure() {
     return fail(Status::kError, "invalid width, height, fps or empty format list", 0);
   }
   const Status status = open();
-  if (status != Status::kOk)
+  if (status != Status::kOk) {
     return status;
+  }
   lifecycle_ = Lifecycle::kInactive;
   return Status::kOk;
 }
@@ -86,15 +88,19 @@ Status V4l2Camera::open() {
   // Any step may fail part-way: the buffers mapped and the fd opened so far go again on the way
   // out, so that every failure below is a plain return.
   ScopeExit undo([this] { release(); });
-  if (const Status s = openDevice(); s != Status::kOk)
+  if (const Status s = openDevice(); s != Status::kOk) {
     return s;
-  if (const Status s = negotiateFormat(); s != Status::kOk)
+  }
+  if (const Status s = negotiateFormat(); s != Status::kOk) {
     return s;
+  }
   negotiateFrameInterval();
-  if (const Status s = mapBuffers(); s != Status::kOk)
+  if (const Status s = mapBuffers(); s != Status::kOk) {
     return s;
-  if (const Status s = prepareConversion(); s != Status::kOk)
+  }
+  if (const Status s = prepareConversion(); s != Status::kOk) {
     return s;
+  }
   undo.release();
   return Status::kOk;
 }
@@ -105,8 +111,11 @@ Status V4l2Camera::openDevice() {
   // by-id names are symlinks; resolve them at every open so a replugged camera is found again.
   if (char* real = ::realpath(path.c_str(), nullptr); real != nullptr) {
     device_path_ = real;
-    std::free(real);  // NOLINT: realpath() allocates with malloc
+    // realpath() allocates its result with malloc: free() is how it is given back.
+    // NOLINTNEXTLINE(cppcoreguidelines-no-malloc,cppcoreguidelines-owning-memory)
+    std::free(real);
   }
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): open(2) is variadic for its mode.
   fd_.reset(::open(device_path_.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC));
   if (!fd_.valid()) {
     const int e = errno;
@@ -131,21 +140,25 @@ Status V4l2Camera::negotiateFormat() {
   std::size_t offered_count = 0;
   for (v4l2_fmtdesc desc{}; offered_count < offered.size(); ++desc.index) {
     desc.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    if (xioctl(fd_.get(), VIDIOC_ENUM_FMT, &desc) != 0)
+    if (xioctl(fd_.get(), VIDIOC_ENUM_FMT, &desc) != 0) {
       break;
+    }
     offered[offered_count++] = desc.pixelformat;
   }
 
   // The first preferred format the driver both offers and accepts at S_FMT.
   for (PixelFormat wanted : config_.formats) {
     const PixelFormat one[] = {wanted};
-    if (!choosePixelFormat(std::span(offered.data(), offered_count), one))
+    if (!choosePixelFormat(std::span(offered.data(), offered_count), one)) {
       continue;
+    }
     bool chosen = false;
-    if (const Status s = tryFormat(wanted, chosen); s != Status::kOk)
+    if (const Status s = tryFormat(wanted, chosen); s != Status::kOk) {
       return s;
-    if (chosen)
+    }
+    if (chosen) {
       return Status::kOk;
+    }
   }
   return fail(Status::kError, "offers none of the configured pixel formats", 0);
 }
@@ -154,25 +167,29 @@ Status V4l2Camera::tryFormat(PixelFormat wanted, bool& chosen) {
   chosen = false;
   v4l2_format fmt{};
   fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  fmt.fmt.pix.width = static_cast<std::uint32_t>(config_.width);
-  fmt.fmt.pix.height = static_cast<std::uint32_t>(config_.height);
-  fmt.fmt.pix.pixelformat = fourcc(wanted);
-  fmt.fmt.pix.field = V4L2_FIELD_NONE;
+  // The kernel's ABI is a union selected by fmt.type; capture uses its pix member.
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-union-access): V4L2 ABI union, no variant.
+  v4l2_pix_format& pix = fmt.fmt.pix;
+  pix.width = static_cast<std::uint32_t>(config_.width);
+  pix.height = static_cast<std::uint32_t>(config_.height);
+  pix.pixelformat = fourcc(wanted);
+  pix.field = V4L2_FIELD_NONE;
   if (int e = xioctl(fd_.get(), VIDIOC_S_FMT, &fmt); e != 0) {
-    if (isGoneErrno(e) || e == EBUSY)
+    if (isGoneErrno(e) || e == EBUSY) {
       return fail(errorStatus(e), "VIDIOC_S_FMT", e);
+    }
     return Status::kOk;  // refused: try the next format
   }
-  if (pixelFormatFromFourcc(fmt.fmt.pix.pixelformat) != wanted || fmt.fmt.pix.width == 0 ||
-      fmt.fmt.pix.height == 0 || fmt.fmt.pix.width > 16384 || fmt.fmt.pix.height > 16384) {
+  if (pixelFormatFromFourcc(pix.pixelformat) != wanted || pix.width == 0 || pix.height == 0 ||
+      pix.width > 16384 || pix.height > 16384) {
     return Status::kOk;
   }
-  const int w = static_cast<int>(fmt.fmt.pix.width);
-  const int h = static_cast<int>(fmt.fmt.pix.height);
-  const std::uint32_t min_bpl =
-      static_cast<std::uint32_t>(wanted == PixelFormat::kYuyv ? 2 * w : w);
-  if (wanted != PixelFormat::kMjpeg && fmt.fmt.pix.bytesperline < min_bpl)
+  const int w = static_cast<int>(pix.width);
+  const int h = static_cast<int>(pix.height);
+  const auto min_bpl = static_cast<std::uint32_t>(wanted == PixelFormat::kYuyv ? 2 * w : w);
+  if (wanted != PixelFormat::kMjpeg && pix.bytesperline < min_bpl) {
     return Status::kOk;
+  }
   int out_w = w;
   int out_h = h;
   int denominator = 1;
@@ -189,7 +206,7 @@ Status V4l2Camera::tryFormat(PixelFormat wanted, bool& chosen) {
   format_ = wanted;
   cap_width_ = w;
   cap_height_ = h;
-  bytes_per_line_ = fmt.fmt.pix.bytesperline;
+  bytes_per_line_ = pix.bytesperline;
   out_width_ = out_w;
   out_height_ = out_h;
   scale_denominator_ = denominator;
@@ -203,11 +220,13 @@ void V4l2Camera::negotiateFrameInterval() {
   v4l2_streamparm parm{};
   parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   if (xioctl(fd_.get(), VIDIOC_G_PARM, &parm) == 0) {
-    if (config_.fps > 0 && (parm.parm.capture.capability & V4L2_CAP_TIMEPERFRAME) != 0) {
-      parm.parm.capture.timeperframe = {1, static_cast<std::uint32_t>(config_.fps)};
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-union-access): V4L2 ABI union, no variant.
+    v4l2_captureparm& capture = parm.parm.capture;
+    if (config_.fps > 0 && (capture.capability & V4L2_CAP_TIMEPERFRAME) != 0) {
+      capture.timeperframe = {1, static_cast<std::uint32_t>(config_.fps)};
       (void)xioctl(fd_.get(), VIDIOC_S_PARM, &parm);  // the driver picks the nearest it supports
     }
-    const v4l2_fract t = parm.parm.capture.timeperframe;
+    const v4l2_fract t = capture.timeperframe;
     if (t.denominator != 0) {
       frame_interval_ns_ = static_cast<std::int64_t>(t.numerator) * 1'000'000'000 / t.denominator;
     }
@@ -234,6 +253,7 @@ Status V4l2Camera::mapBuffers() {
     if (int e = xioctl(fd_.get(), VIDIOC_QUERYBUF, &vb); e != 0) {
       return fail(errorStatus(e), "VIDIOC_QUERYBUF", e);
     }
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-union-access): kernel ABI union, no variant.
     void* p = ::mmap(nullptr, vb.length, PROT_READ, MAP_SHARED, fd_.get(), vb.m.offset);
     if (p == MAP_FAILED) {
       const int e = errno;
@@ -263,8 +283,9 @@ Status V4l2Camera::prepareConversion() {
 void V4l2Camera::release() {
   for (int i = 0; i < buffer_count_; ++i) {
     Buffer& b = buffers_[static_cast<std::size_t>(i)];
-    if (b.data != nullptr)
+    if (b.data != nullptr) {
       ::munmap(b.data, b.length);
+    }
     b = {};
   }
   buffer_count_ = 0;
@@ -292,14 +313,16 @@ Status V4l2Camera::startStreaming() {
 }
 
 Status V4l2Camera::activate() {
-  if (lifecycle_ == Lifecycle::kActive)
+  if (lifecycle_ == Lifecycle::kActive) {
     return Status::kOk;
+  }
   if (lifecycle_ != Lifecycle::kInactive) {
     return fail(Status::kError, "activate() before configure()", 0);
   }
   if (!fd_.valid()) {  // went away while inactive
-    if (const Status s = open(); s != Status::kOk)
+    if (const Status s = open(); s != Status::kOk) {
       return s;
+    }
   }
   const Status s = startStreaming();
   if (s == Status::kDisconnected) {
@@ -307,8 +330,9 @@ Status V4l2Camera::activate() {
     lifecycle_ = Lifecycle::kActive;
     return s;
   }
-  if (s != Status::kOk)
+  if (s != Status::kOk) {
     return s;
+  }
   lifecycle_ = Lifecycle::kActive;
   disconnected_ = false;
   return Status::kOk;
@@ -325,8 +349,9 @@ Status V4l2Camera::tryReopen(int timeout_ms) {
   const std::string path = devicePathOf(config_.device);
   if (::access(path.c_str(), F_OK) == 0) {
     Status s = open();
-    if (s == Status::kOk)
+    if (s == Status::kOk) {
       s = startStreaming();
+    }
     if (s == Status::kOk) {
       disconnected_ = false;
       ++stats_.reopens;
@@ -335,14 +360,16 @@ Status V4l2Camera::tryReopen(int timeout_ms) {
     release();
     disconnected_ = true;
   }
-  if (timeout_ms > 0)
+  if (timeout_ms > 0) {
     ::poll(nullptr, 0, timeout_ms);  // pace a caller that loops on read()
+  }
   return fail(Status::kDisconnected, "device gone", 0);
 }
 
 int V4l2Camera::requeueHeld() {
-  if (held_index_ < 0)
+  if (held_index_ < 0) {
     return 0;
+  }
   v4l2_buffer vb{};
   vb.index = static_cast<std::uint32_t>(held_index_);
   vb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -362,11 +389,13 @@ Status V4l2Camera::readInto(CameraFrame& frame, int timeout_ms, std::span<std::u
 }
 
 Status V4l2Camera::readFrame(CameraFrame& frame, int timeout_ms, std::uint8_t* out) {
-  if (lifecycle_ != Lifecycle::kActive)
+  if (lifecycle_ != Lifecycle::kActive) {
     return fail(Status::kError, "read() while not active", 0);
+  }
   if (disconnected_) {
-    if (const Status s = tryReopen(timeout_ms); s != Status::kOk)
+    if (const Status s = tryReopen(timeout_ms); s != Status::kOk) {
       return s;
+    }
   }
   if (int e = requeueHeld(); e != 0) {
     return isGoneErrno(e) ? deviceGone(e) : fail(Status::kError, "VIDIOC_QBUF", e);
@@ -380,8 +409,9 @@ Status V4l2Camera::readFrame(CameraFrame& frame, int timeout_ms, std::uint8_t* o
     pollfd p{fd_.get(), POLLIN, 0};
     const int r = ::poll(&p, 1, wait_ms);
     if (r < 0) {
-      if (errno == EINTR)
+      if (errno == EINTR) {
         continue;
+      }
       return fail(Status::kError, "poll", errno);
     }
     if (r == 0) {
@@ -392,12 +422,15 @@ Status V4l2Camera::readFrame(CameraFrame& frame, int timeout_ms, std::uint8_t* o
     vb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     vb.memory = V4L2_MEMORY_MMAP;
     if (int e = xioctl(fd_.get(), VIDIOC_DQBUF, &vb); e != 0) {
-      if (isGoneErrno(e))
+      if (isGoneErrno(e)) {
         return deviceGone(e);
-      if (e == EAGAIN && (p.revents & (POLLERR | POLLHUP)) == 0)
+      }
+      if (e == EAGAIN && (p.revents & (POLLERR | POLLHUP)) == 0) {
         continue;
-      if (e == EAGAIN)
+      }
+      if (e == EAGAIN) {
         return fail(Status::kError, "poll reports an error", 0);
+      }
       return fail(Status::kError, "VIDIOC_DQBUF", e);
     }
     if (vb.index >= static_cast<std::uint32_t>(buffer_count_)) {
@@ -467,8 +500,9 @@ Status V4l2Camera::readFrame(CameraFrame& frame, int timeout_ms, std::uint8_t* o
         return isGoneErrno(e) ? deviceGone(e) : fail(Status::kError, "VIDIOC_QBUF", e);
       }
     }
-    if (!usable)
+    if (!usable) {
       continue;
+    }
 
     if ((vb.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
       frame.timestamp_ns = static_cast<std::int64_t>(vb.timestamp.tv_sec) * 1'000'000'000 +
@@ -483,8 +517,9 @@ Status V4l2Camera::readFrame(CameraFrame& frame, int timeout_ms, std::uint8_t* o
 }
 
 Status V4l2Camera::deactivate() {
-  if (lifecycle_ != Lifecycle::kActive)
+  if (lifecycle_ != Lifecycle::kActive) {
     return Status::kOk;
+  }
   lifecycle_ = Lifecycle::kInactive;
   held_index_ = -1;
   if (disconnected_ || !fd_.valid()) {
@@ -504,8 +539,9 @@ Status V4l2Camera::deactivate() {
 }
 
 void V4l2Camera::cleanup() {
-  if (lifecycle_ == Lifecycle::kActive)
+  if (lifecycle_ == Lifecycle::kActive) {
     (void)deactivate();
+  }
   release();
   disconnected_ = false;
   lifecycle_ = Lifecycle::kUnconfigured;

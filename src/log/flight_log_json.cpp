@@ -302,15 +302,17 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
   switch (type) {
     case RecordType::kOdometry: {
       msg::Odometry m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns}, {"distance_m", m.distance_m}, {"pose", pose(m.pose)}};
       return true;
     }
     case RecordType::kDriftEstimate: {
       msg::DriftEstimate m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"selection_index", m.selection_index},
            {"time_zero_epoch", m.time_zero_epoch},
@@ -335,8 +337,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kVelocityCommand: {
       msg::VelocityCommand m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"linear_mps", m.twist.linear_mps},
            {"angular_radps", m.twist.angular_radps},
@@ -345,8 +348,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kWheelSetpoint: {
       msg::WheelSetpoint m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"left_radps", m.wheel_speed_radps.left},
            {"right_radps", m.wheel_speed_radps.right}};
@@ -354,8 +358,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kModeChange: {
       msg::ModeChange m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"from", msg::toString(m.from)},
            {"to", msg::toString(m.to)},
@@ -364,8 +369,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kFault: {
       msg::Fault m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       const std::string kind(msg::toString(m.kind));
       const std::string reason = text(m.reason, sizeof(m.reason));
       j = {{"timestamp", foxgloveTime(m.timestamp_ns)},
@@ -381,8 +387,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kLoopTiming: {
       msg::LoopTiming m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"wake_late_us", static_cast<double>(m.wake_late_ns) * 1e-3},
            {"capture_to_command_us", static_cast<double>(m.capture_to_command_ns) * 1e-3},
@@ -392,8 +399,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kCanFrame: {
       msg::CanFrameRecord m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       nlohmann::json data = nlohmann::json::array();
       for (std::uint8_t i = 0; i < m.dlc && i < 8; ++i) {
         data.push_back(m.data[i]);
@@ -408,8 +416,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kGroundTruth: {
       msg::GroundTruth m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"phase", m.replay ? "replay" : "teach"},
            {"pose", pose(m.pose)},
@@ -420,8 +429,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kRouteEvent: {
       msg::RouteEvent m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"event", msg::toString(m.kind)},
            {"route", text(m.route, sizeof(m.route))},
@@ -444,11 +454,13 @@ template <typename Value>
 bool encodeVector(std::int64_t timestamp_ns, std::span<const std::byte> payload,
                   nlohmann::json& j) {
   VectorRecord head;
-  if (payload.size() < sizeof(VectorRecord))
+  if (payload.size() < sizeof(VectorRecord)) {
     return false;
+  }
   std::memcpy(&head, payload.data(), sizeof(VectorRecord));
-  if (payload.size() != sizeof(VectorRecord) + head.count * sizeof(Value))
+  if (payload.size() != sizeof(VectorRecord) + head.count * sizeof(Value)) {
     return false;
+  }
   nlohmann::json values = nlohmann::json::array();
   const std::byte* p = payload.data() + sizeof(VectorRecord);
   for (std::uint32_t i = 0; i < head.count; ++i) {
@@ -497,21 +509,25 @@ bool encodeRecord(std::span<const std::byte> record, JpegEncoder& jpeg, RecordTy
   switch (header.type) {
     case RecordType::kChangeVector:
     case RecordType::kFloorVector:
-      if (!encodeVector<float>(header.timestamp_ns, payload, j))
+      if (!encodeVector<float>(header.timestamp_ns, payload, j)) {
         return false;
+      }
       break;
     case RecordType::kShiftVector:
-      if (!encodeVector<double>(header.timestamp_ns, payload, j))
+      if (!encodeVector<double>(header.timestamp_ns, payload, j)) {
         return false;
+      }
       break;
     case RecordType::kFrameThumbnail: {
       ImageRecord head;
-      if (payload.size() < sizeof(ImageRecord))
+      if (payload.size() < sizeof(ImageRecord)) {
         return false;
+      }
       std::memcpy(&head, payload.data(), sizeof(ImageRecord));
       const std::size_t pixels = std::size_t{head.width_px} * head.height_px;
-      if (pixels == 0 || payload.size() != sizeof(ImageRecord) + pixels)
+      if (pixels == 0 || payload.size() != sizeof(ImageRecord) + pixels) {
         return false;
+      }
       std::string data;
       if (!jpeg.encode(reinterpret_cast<const std::uint8_t*>(payload.data() + sizeof(ImageRecord)),
                        head.width_px, head.height_px, 80, data)) {
@@ -528,13 +544,15 @@ bool encodeRecord(std::span<const std::byte> record, JpegEncoder& jpeg, RecordTy
     }
     case RecordType::kChangeImage: {
       ChangeImageRecord head;
-      if (payload.size() < sizeof(ChangeImageRecord))
+      if (payload.size() < sizeof(ChangeImageRecord)) {
         return false;
+      }
       std::memcpy(&head, payload.data(), sizeof(ChangeImageRecord));
       const std::size_t pixels = std::size_t{head.width_px} * head.height_px;
       if (pixels == 0 || head.window_frames == 0 ||
-          payload.size() != sizeof(ChangeImageRecord) + pixels)
+          payload.size() != sizeof(ChangeImageRecord) + pixels) {
         return false;
+      }
       // C = count / w as mono8: 255 where every one of the last w binary images changed.
       std::string gray(pixels, '\0');
       const auto* counts =
@@ -558,8 +576,9 @@ bool encodeRecord(std::span<const std::byte> record, JpegEncoder& jpeg, RecordTy
       break;
     }
     default:
-      if (!encodeMessage(header.type, payload, j))
+      if (!encodeMessage(header.type, payload, j)) {
         return false;
+      }
       break;
   }
   json = j.dump();

@@ -81,7 +81,9 @@ struct McapReader::State {
   std::vector<mcap::Unit> units;
   std::size_t chunk_count = 0;
 
-  std::string problem(const std::string& what) const { return path.string() + ": " + what; }
+  [[nodiscard]] std::string problem(const std::string& what) const {
+    return path.string() + ": " + what;
+  }
 
   /// Reads \a n bytes at \a at into \a out (resized); a short read is a truncated file.
   std::optional<std::string> readAt(std::uint64_t at, std::uint64_t n,

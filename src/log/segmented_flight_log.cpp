@@ -37,6 +37,7 @@ std::optional<std::uint64_t> segmentNumber(const fs::path& path, std::string_vie
 
 // fsync of a directory (its entries: a rename), best effort.
 void syncDirectory(const fs::path& dir) {
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): open(2) is variadic for its mode.
   const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd >= 0) {
     (void)::fsync(fd);
@@ -81,9 +82,9 @@ struct SegmentedFlightLog::State {
   }
 
   bool openSegment(std::int64_t now_ns) {
-    char number[16];
-    (void)std::snprintf(number, sizeof number, "%08llu",
-                        static_cast<unsigned long long>(next_number % 100'000'000));
+    // Eight digits, zero-padded (%08llu of the number modulo 10^8).
+    std::string number = std::to_string(next_number % 100'000'000);
+    number.insert(0, 8 - number.size(), '0');
     const std::string stem = std::string(kPrefix) + number + "-" + utcFileStamp();
     open_path = options.directory / (stem + std::string(kOpen));
     ++next_number;

@@ -142,11 +142,11 @@ class Loader {
       fault(log_ns, j);
     } else if (topic == "/daemon/loop_timing") {
       ++out_.loop_ticks;
-      const double c = field<double>(j, "capture_to_command_us", 0.0);
+      const auto c = field<double>(j, "capture_to_command_us", 0.0);
       if (c > 0.0) {
         out_.capture_to_command_us.push_back(static_cast<float>(c));
       }
-      const double late = field<double>(j, "wake_late_us", kNaN);
+      const auto late = field<double>(j, "wake_late_us", kNaN);
       if (std::isfinite(late) && late >= 0.0) {  // < 0: a send between periods, not a wake-up
         out_.wake_late_us.push_back(static_cast<float>(late));
       }
@@ -248,9 +248,9 @@ class Loader {
   }
 
   void mode(std::int64_t log_ns, const nlohmann::json& j) {
-    const std::string from = field<std::string>(j, "from", "");
-    const std::string to = field<std::string>(j, "to", "");
-    const std::string reason = field<std::string>(j, "reason", "");
+    const auto from = field<std::string>(j, "from", "");
+    const auto to = field<std::string>(j, "to", "");
+    const auto reason = field<std::string>(j, "reason", "");
     if (!out_.modes.empty()) {
       out_.modes.back().end_ns = log_ns;
     } else if (!from.empty() && log_ns > out_.start_ns) {
@@ -287,7 +287,7 @@ class Loader {
     }
     Segment& seg = out_.segments[static_cast<std::size_t>(current_)];
     const PlanarPose p = poseOf(j.value("pose", nlohmann::json()));
-    const double d = field<double>(j, "distance_m", 0.0);
+    const auto d = field<double>(j, "distance_m", 0.0);
     if (!origin_set_) {
       origin_ = p;
       origin_distance_m_ = d;
@@ -341,7 +341,7 @@ class Loader {
       return;
     }
     Segment& seg = segmentFor(Segment::Kind::kTeach, log_ns);
-    const std::int64_t ts = field<std::int64_t>(j, "timestamp_ns", 0);
+    const auto ts = field<std::int64_t>(j, "timestamp_ns", 0);
     seg.change_vector_ns.push_back(ts);
     seg.change_vector_teach_index.push_back(field<int>(j, "teach_index", 0));
   }
@@ -417,7 +417,7 @@ class Loader {
   }
 
   void fault(std::int64_t log_ns, const nlohmann::json& j) {
-    const std::string kind = field<std::string>(j, "kind", "?");
+    const auto kind = field<std::string>(j, "kind", "?");
     const bool active = field<bool>(j, "active", false);
     FaultSpan* open_span = nullptr;
     for (FaultSpan& f : out_.faults) {
@@ -525,7 +525,7 @@ std::optional<std::string> loadFlightLog(const std::filesystem::path& path, Flig
           // Most of a log's bytes are these images' base64 "data": the JSON parser would
           // read them a character at a time, and most are not kept. Cut the string out
           // (base64 holds no quote or escape) and parse the rest.
-          const std::size_t key = text.find("\"data\":\"");
+          const std::size_t key = text.find(R"("data":")");
           const std::size_t begin = key == std::string_view::npos ? key : key + 8;
           const std::size_t end = begin == std::string_view::npos ? begin : text.find('"', begin);
           if (end != std::string_view::npos) {
@@ -537,7 +537,7 @@ std::optional<std::string> loadFlightLog(const std::filesystem::path& path, Flig
             j = nlohmann::json::parse(text, nullptr, false);
           }
         } else if (topic == "/divs/change_vector" &&
-                   text.find("\"phase\":\"replay\"") != std::string_view::npos) {
+                   text.find(R"("phase":"replay")") != std::string_view::npos) {
           return true;  // counted only: the report uses the teach's change vectors
         } else {
           j = nlohmann::json::parse(text, nullptr, false);
@@ -594,7 +594,7 @@ double percentile(std::vector<float> values, double p) {
   const double rank = std::ceil(std::clamp(p, 0.0, 1.0) * static_cast<double>(values.size()));
   const std::size_t index =
       std::min(values.size() - 1, static_cast<std::size_t>(std::max(1.0, rank)) - 1);
-  return values[index];
+  return static_cast<double>(values[index]);
 }
 
 }  // namespace divsnav::review

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <map>
 #include <optional>
 #include <string_view>
+#include <system_error>
 #include <vector>
 
 #include "divsnav/log/base64.h"
@@ -28,9 +30,12 @@ std::string replayColor(int number) {
 }
 
 std::string num(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
+  // printf's %.*f, which std::to_chars with a precision is specified to equal.
+  std::array<char, 400> buf{};
+  const std::to_chars_result r =
+      std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed, decimals);
+  std::string s(buf.data(), r.ec == std::errc{} ? r.ptr : buf.data());
+  return s;
 }
 
 std::string segmentName(const Segment& s) {
@@ -48,7 +53,7 @@ std::vector<const Segment*> replays(const FlightLogData& d) {
 }
 
 std::string figure(const std::string& id, const std::string& title, const std::string& body) {
-  return "<section class=\"figure\" id=\"" + id + "\">\n<h2>" + escapeXml(title) + "</h2>\n" +
+  return R"(<section class="figure" id=")" + id + "\">\n<h2>" + escapeXml(title) + "</h2>\n" +
          (body.empty() ? "<p class=\"empty\">No data for this figure in the log.</p>\n" : body) +
          "</section>\n";
 }
@@ -65,7 +70,8 @@ std::string pathsFigure(const FlightLogData& d) {
     if (s.odometry.empty()) {
       continue;
     }
-    std::vector<double> x, y;
+    std::vector<double> x;
+    std::vector<double> y;
     for (const OdometrySample& o : s.odometry) {
       x.push_back(o.pose.x_m);
       y.push_back(o.pose.y_m);
@@ -87,7 +93,8 @@ std::string pathsFigure(const FlightLogData& d) {
     if (s.ground_truth.empty()) {
       continue;
     }
-    std::vector<double> x, y;
+    std::vector<double> x;
+    std::vector<double> y;
     for (const GroundTruthSample& g : s.ground_truth) {
       x.push_back(g.pose.x_m);
       y.push_back(g.pose.y_m);
@@ -108,7 +115,9 @@ std::string pathsFigure(const FlightLogData& d) {
 std::string shiftFigure(const FlightLogData& d) {
   std::string body;
   for (const Segment* s : replays(d)) {
-    std::vector<double> x, shift, conf;
+    std::vector<double> x;
+    std::vector<double> shift;
+    std::vector<double> conf;
     for (const EstimateSample& e : s->estimates) {
       if (e.is_estimate) {
         x.push_back(e.distance_m);
@@ -138,7 +147,8 @@ std::string shiftFigure(const FlightLogData& d) {
 std::string likelihoodFigure(const FlightLogData& d) {
   std::string body;
   for (const Segment* s : replays(d)) {
-    std::vector<double> sx, sy;
+    std::vector<double> sx;
+    std::vector<double> sy;
     for (const EstimateSample& e : s->estimates) {
       if (e.is_estimate && std::isfinite(e.distance_m)) {
         sx.push_back(e.distance_m);
@@ -196,7 +206,7 @@ std::string img(const ThumbnailSample* t, const std::string& alt) {
   if (t == nullptr || t->jpeg_base64.empty()) {
     return missing("no thumbnail");
   }
-  return "<img class=\"frame\" alt=\"" + escapeXml(alt) + "\" src=\"data:image/jpeg;base64," +
+  return R"(<img class="frame" alt=")" + escapeXml(alt) + "\" src=\"data:image/jpeg;base64," +
          t->jpeg_base64 + "\">";
 }
 
@@ -216,7 +226,7 @@ std::string changeImg(const ChangeImageSample* c, const std::string& alt, log::J
   if (!jpeg.encode(pixels->data(), c->width_px, c->height_px, 90, b64)) {
     return missing("change image not encodable");
   }
-  return "<img class=\"change\" alt=\"" + escapeXml(alt) + "\" src=\"data:image/jpeg;base64," +
+  return R"(<img class="change" alt=")" + escapeXml(alt) + "\" src=\"data:image/jpeg;base64," +
          b64 + "\">";
 }
 
@@ -232,7 +242,8 @@ struct Pairing {
 /// About 8 pairings evenly spaced along \a s: estimates whose frame has a change image logged,
 /// else whose frame has a thumbnail, else any estimate; without estimates, its change images.
 std::vector<Pairing> chosenPairings(const Segment& s) {
-  std::vector<std::int64_t> with_change, with_thumb;
+  std::vector<std::int64_t> with_change;
+  std::vector<std::int64_t> with_thumb;
   for (const ChangeImageSample& c : s.change_images) {
     with_change.push_back(c.timestamp_ns);
   }
@@ -287,7 +298,11 @@ std::string thumbnailFigure(const FlightLogData& d) {
     const bool frames = !s->thumbnails.empty() || (teach != nullptr && !teach->thumbnails.empty());
     const bool changes =
         !s->change_images.empty() || (teach != nullptr && !teach->change_images.empty());
-    std::string replay_row, teach_row, replay_change_row, teach_change_row, caption_row;
+    std::string replay_row;
+    std::string teach_row;
+    std::string replay_change_row;
+    std::string teach_change_row;
+    std::string caption_row;
     for (const Pairing& p : pairings) {
       const ThumbnailSample* rt = nearestInTime(s->thumbnails, p.timestamp_ns);
       const ThumbnailSample* tt = nullptr;
@@ -333,16 +348,21 @@ std::string thumbnailFigure(const FlightLogData& d) {
               (teach->route.empty() ? std::string() : " (route " + escapeXml(teach->route) + ")") +
               ".</p>\n";
     }
-    body += "<table class=\"thumbs\" id=\"fig-thumbnails-" + n + "\">\n";
+    body += R"(<table class="thumbs" id="fig-thumbnails-)" + n + "\">\n";
     if (frames) {
-      body += "<tr class=\"replay-frame\"><th>replay " + n + " frame</th>" + replay_row +
-              "</tr>\n<tr class=\"teach-frame\"><th>teach frame</th>" + teach_row + "</tr>\n";
+      body += "<tr class=\"replay-frame\"><th>replay " + n + " frame</th>";
+      body += replay_row;
+      body += "</tr>\n<tr class=\"teach-frame\"><th>teach frame</th>";
+      body += teach_row;
+      body += "</tr>\n";
     }
     if (changes) {
-      body += "<tr class=\"replay-change\"><th>replay " + n +
-              " change image<br>(white: change)</th>" + replay_change_row +
-              "</tr>\n<tr class=\"teach-change\"><th>nearest teach change image</th>" +
-              teach_change_row + "</tr>\n";
+      body +=
+          "<tr class=\"replay-change\"><th>replay " + n + " change image<br>(white: change)</th>";
+      body += replay_change_row;
+      body += "</tr>\n<tr class=\"teach-change\"><th>nearest teach change image</th>";
+      body += teach_change_row;
+      body += "</tr>\n";
     }
     body += "<tr class=\"caption\"><th>replay distance, shift, teach vector</th>" + caption_row +
             "</tr>\n</table>\n";
@@ -365,13 +385,17 @@ std::string commandsFigure(const FlightLogData& d) {
   std::string body;
   for (const Segment* s : replays(d)) {
     const std::string n = std::to_string(s->number);
-    std::vector<double> cx, cv, cw;
+    std::vector<double> cx;
+    std::vector<double> cv;
+    std::vector<double> cw;
     for (const CommandSample& c : s->commands) {
       cx.push_back(c.distance_m);
       cv.push_back(c.linear_mps);
       cw.push_back(c.angular_radps);
     }
-    std::vector<double> ex, et, ey;
+    std::vector<double> ex;
+    std::vector<double> et;
+    std::vector<double> ey;
     for (const EstimateSample& e : s->estimates) {
       if (e.is_estimate) {
         ex.push_back(e.distance_m);
@@ -444,7 +468,7 @@ std::string timelineFigure(const FlightLogData& d) {
   const int height = 120 + 26 * static_cast<int>(kinds.size() + (routes ? 1 : 0));
   SvgPlot p(PlotFrame{720, height, 110, 16, 28, 44, "Modes, route events and faults",
                       "time since log start (s)", ""});
-  const double t0 = static_cast<double>(d.start_ns);
+  const auto t0 = static_cast<double>(d.start_ns);
   const double duration_s = (static_cast<double>(d.end_ns) - t0) / kNsPerS;
   p.setXRange(niceRange({0.0, duration_s}, 6));
   p.setYRange({-static_cast<double>(kinds.size()) - 0.5, routes ? 1.5 : 0.5});
@@ -508,7 +532,7 @@ std::vector<std::pair<std::string, std::string>> tomlParameters(const std::strin
     }
     std::string line = text.substr(start, end - start);
     start = end + 1;
-    const auto trim = [](std::string v) {
+    const auto trim = [](const std::string& v) {
       const std::size_t a = v.find_first_not_of(" \t\r");
       const std::size_t b = v.find_last_not_of(" \t\r");
       return a == std::string::npos ? std::string() : v.substr(a, b - a + 1);
@@ -536,7 +560,12 @@ std::vector<std::pair<std::string, std::string>> tomlParameters(const std::strin
     } else if (const std::size_t hash = value.find('#'); hash != std::string::npos) {
       value = trim(value.substr(0, hash));
     }
-    out.emplace_back(table.empty() ? key : table + "." + key, value);
+    std::string full_key = table;
+    if (!full_key.empty()) {
+      full_key += '.';
+    }
+    full_key += key;
+    out.emplace_back(std::move(full_key), value);
   }
   return out;
 }
@@ -561,7 +590,10 @@ std::string summary(const FlightLogData& d) {
   for (const auto& [name, map] : d.metadata) {
     for (const auto& [key, value] : map) {
       if (value.find('\n') == std::string::npos) {
-        s += row(name + "." + key, value);
+        std::string full_key = name;
+        full_key += '.';
+        full_key += key;
+        s += row(full_key, value);
       }
     }
   }
@@ -572,7 +604,7 @@ std::string summary(const FlightLogData& d) {
     const std::string idp = (seg.kind == Segment::Kind::kTeach ? "teach-" : "replay-") +
                             std::to_string(seg.number) + "-";
     const double distance = seg.odometry.empty() ? 0.0 : seg.odometry.back().distance_m;
-    s += "<tr class=\"segment\"><th colspan=\"2\">" + escapeXml(prefix) +
+    s += R"(<tr class="segment"><th colspan="2">)" + escapeXml(prefix) +
          (seg.started_in_log ? "" : " (started before the log)") + "</th></tr>\n";
     s += row(prefix + ": start", num(static_cast<double>(seg.start_ns - d.start_ns) / kNsPerS, 2) +
                                      " s after the log start");
@@ -626,7 +658,7 @@ std::string summary(const FlightLogData& d) {
     }
   }
   if (!d.capture_to_command_us.empty()) {
-    s += "<tr class=\"segment\"><th colspan=\"2\">loop timing (" + std::to_string(d.loop_ticks) +
+    s += R"(<tr class="segment"><th colspan="2">loop timing ()" + std::to_string(d.loop_ticks) +
          " ticks)</th></tr>\n";
     s += row("capture → command p50", num(percentile(d.capture_to_command_us, 0.5), 0) + " µs");
     s += row("capture → command p99", num(percentile(d.capture_to_command_us, 0.99), 0) + " µs");
@@ -659,7 +691,12 @@ std::string summary(const FlightLogData& d) {
     for (const auto& m : d.route_metadata) {
       std::string text;
       for (const auto& [k, v] : m) {
-        text += (text.empty() ? "" : ", ") + k + " = " + v;
+        if (!text.empty()) {
+          text += ", ";
+        }
+        text += k;
+        text += " = ";
+        text += v;
       }
       s += row("route", text);
     }
@@ -685,8 +722,11 @@ std::string summary(const FlightLogData& d) {
   for (const auto& [name, map] : d.metadata) {
     for (const auto& [key, value] : map) {
       if (value.find('\n') != std::string::npos) {
-        s += "<details><summary>" + escapeXml(name + ": " + key) + "</summary><pre>" +
-             escapeXml(value) + "</pre></details>\n";
+        std::string title = name;
+        title += ": ";
+        title += key;
+        s += "<details><summary>" + escapeXml(title) + "</summary><pre>" + escapeXml(value) +
+             "</pre></details>\n";
       }
     }
   }

@@ -53,14 +53,16 @@ bool writePathCsv(const std::string& path, const ReplayResult& replay, std::stri
       "lateral_error_m,heading_error_deg\n";
   char line[512];
   for (const sim::PathRow& r : replay.rows) {
-    std::snprintf(line, sizeof line,
-                  "%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%.3f,%.4f,%.4f,%.4f,"
-                  "%.4f,%s,%.5f,%.4f\n",
-                  r.t_s, r.teach.x_m, r.teach.y_m, r.teach.theta_rad, r.truth.x_m, r.truth.y_m,
-                  r.truth.theta_rad, r.odometry.x_m, r.odometry.y_m, r.odometry.theta_rad,
-                  r.distance_m, r.shift_columns, r.delta_theta_deg, r.delta_y_m, r.confidence,
-                  r.command.linear_mps, r.command.angular_radps, nav::toString(r.state),
-                  r.lateral_error_m, r.heading_error_deg);
+    // A CSV row in printf formats (GCC 12 has no std::format); a row fits the buffer.
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): snprintf is the formatter here.
+    (void)std::snprintf(
+        line, sizeof line,
+        "%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%.3f,%.4f,%.4f,%.4f,"
+        "%.4f,%s,%.5f,%.4f\n",
+        r.t_s, r.teach.x_m, r.teach.y_m, r.teach.theta_rad, r.truth.x_m, r.truth.y_m,
+        r.truth.theta_rad, r.odometry.x_m, r.odometry.y_m, r.odometry.theta_rad, r.distance_m,
+        r.shift_columns, r.delta_theta_deg, r.delta_y_m, r.confidence, r.command.linear_mps,
+        r.command.angular_radps, nav::toString(r.state), r.lateral_error_m, r.heading_error_deg);
     out += line;
   }
   return writeAtomically(path, out, error);
@@ -82,7 +84,9 @@ bool writeEstimatesCsv(const std::string& path, const std::vector<EstimateRow>& 
   char line[512];
   for (std::size_t i = 0; i < estimates.size(); ++i) {
     const EstimateRow& e = estimates[i];
-    std::snprintf(
+    // A CSV row in printf formats (GCC 12 has no std::format); a row fits the buffer.
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): snprintf is the formatter here.
+    (void)std::snprintf(
         line, sizeof line,
         "%zu,%.3f,%.4f,%zu,%d,%.4f,%.3f,%.4f,%d,%s,%.4f,%.3f,%.3f,%.4f,%.3f,%.4f,%s,%s,%.3f,%.4f\n",
         i, e.t_s, e.estimate.distance_m, e.estimate.teach_index, e.estimate.shift_columns,
@@ -101,14 +105,18 @@ bool plotPaths(const std::string& path, const TeachResult& teach,
   SvgPlot plot(PlotFrame{1100, 600, 72, 24, 32, 48,
                          "Paths from above (Fig. 12): teach dashed, replays solid, odometry thin",
                          "x (m)", "y (m, exaggerated)"});
-  std::vector<double> x, y;
+  std::vector<double> x;
+  std::vector<double> y;
   for (const msg::Pose2& p : teach.true_path) {
     x.push_back(p.x_m);
     y.push_back(p.y_m);
   }
   plot.addLine("teach (true)", std::move(x), std::move(y), "#000", 2.0, true);
   for (std::size_t i = 0; i < replays.size(); ++i) {
-    std::vector<double> tx, ty, ox, oy;
+    std::vector<double> tx;
+    std::vector<double> ty;
+    std::vector<double> ox;
+    std::vector<double> oy;
     for (const sim::PathRow& r : replays[i].replay->rows) {
       tx.push_back(r.truth.x_m);
       ty.push_back(r.truth.y_m);
@@ -129,7 +137,10 @@ bool plotShifts(const std::string& path, const std::vector<EstimateSeries>& seri
                          "Shift estimate per pairing (Fig. 8); s > 0: replay content to the right",
                          "change image pairing", "shift s (columns)"});
   for (std::size_t i = 0; i < series.size(); ++i) {
-    std::vector<double> k, s, mk, ms;
+    std::vector<double> k;
+    std::vector<double> s;
+    std::vector<double> mk;
+    std::vector<double> ms;
     for (std::size_t j = 0; j < series[i].rows->size(); ++j) {
       const EstimateRow& r = (*series[i].rows)[j];
       k.push_back(static_cast<double>(j));
@@ -151,7 +162,8 @@ bool plotShifts(const std::string& path, const std::vector<EstimateSeries>& seri
 bool plotLikelihood(const std::string& path, const std::vector<EstimateRow>& rows,
                     std::string* error) {
   std::vector<ShiftSample> vectors;
-  std::vector<double> sx, sy;
+  std::vector<double> sx;
+  std::vector<double> sy;
   for (const EstimateRow& r : rows) {
     ShiftSample v;
     v.distance_m = r.estimate.distance_m;

@@ -3,9 +3,12 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <system_error>
 
 #include "divsnav/log/base64.h"
 
@@ -40,9 +43,11 @@ AxisRange widenDegenerate(AxisRange r) {
 }
 
 std::string fmt(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  std::string s(buf);
+  // printf's %.*f, which std::to_chars with a precision is specified to equal.
+  std::array<char, 400> buf{};
+  const std::to_chars_result r =
+      std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed, decimals);
+  std::string s(buf.data(), r.ec == std::errc{} ? r.ptr : buf.data());
   if (s == "-0" || s.rfind("-0.", 0) == 0) {
     // "-0.00" → "0.00": a tick at zero never shows a sign.
     bool zero = true;
@@ -92,7 +97,12 @@ std::vector<double> niceTicks(AxisRange range, int target_count) {
   const double step = niceStep((r.max - r.min) / std::max(1, target_count));
   std::vector<double> ticks;
   const double eps = step * 1e-6;
-  for (double k = std::ceil((r.min - eps) / step); k * step <= r.max + eps; k += 1.0) {
+  const double first = std::ceil((r.min - eps) / step);
+  for (int i = 0;; ++i) {
+    const double k = first + static_cast<double>(i);  // exact: integer-valued doubles
+    if (!(k * step <= r.max + eps)) {                 // also ends on NaN
+      break;
+    }
     ticks.push_back(k * step + 0.0);  // -0 → +0
     if (ticks.size() > 1000) {
       break;
@@ -212,7 +222,11 @@ double SvgPlot::pixelY(double y) const {
 }
 
 std::string SvgPlot::render(const std::string& id) const {
-  const auto [xr, yr] = ranges();
+  // Named copies, not a structured binding: lambdas capture these (clang 14 cannot capture
+  // a structured binding, so clang-tidy could not parse this file).
+  const std::pair<AxisRange, AxisRange> both = ranges();
+  const AxisRange xr = both.first;
+  const AxisRange yr = both.second;
   const double left = frame_.margin_left_px;
   const double top = frame_.margin_top_px;
   const double right = frame_.width_px - frame_.margin_right_px;
@@ -226,18 +240,18 @@ std::string SvgPlot::render(const std::string& id) const {
   const std::string clip = id + "-clip";
 
   std::string s;
-  s += "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"" + escapeXml(id) + "\" width=\"" +
+  s += R"(<svg xmlns="http://www.w3.org/2000/svg" id=")" + escapeXml(id) + "\" width=\"" +
        std::to_string(frame_.width_px) + "\" height=\"" + std::to_string(frame_.height_px) +
        "\" viewBox=\"0 0 " + std::to_string(frame_.width_px) + " " +
        std::to_string(frame_.height_px) + "\" font-family=\"sans-serif\" font-size=\"11\">\n";
   s += "<defs><clipPath id=\"" + clip + "\"><rect x=\"" + px(left) + "\" y=\"" + px(top) +
        "\" width=\"" + px(right - left) + "\" height=\"" + px(bottom - top) +
        "\"/></clipPath></defs>\n";
-  s += "<rect x=\"0\" y=\"0\" width=\"" + std::to_string(frame_.width_px) + "\" height=\"" +
+  s += R"(<rect x="0" y="0" width=")" + std::to_string(frame_.width_px) + "\" height=\"" +
        std::to_string(frame_.height_px) + "\" fill=\"white\"/>\n";
   if (!frame_.title.empty()) {
-    s += "<text x=\"" + px(0.5 * frame_.width_px) + "\" y=\"16\" text-anchor=\"middle\" " +
-         "font-size=\"13\" font-weight=\"bold\">" + escapeXml(frame_.title) + "</text>\n";
+    s += "<text x=\"" + px(0.5 * frame_.width_px) + R"(" y="16" text-anchor="middle" )" +
+         R"(font-size="13" font-weight="bold">)" + escapeXml(frame_.title) + "</text>\n";
   }
   // Grid and ticks.
   const std::vector<double> xt = niceTicks(xr, 6);
@@ -261,16 +275,16 @@ std::string SvgPlot::render(const std::string& id) const {
   }
   s += "</g>\n<g class=\"tick-labels\" fill=\"#333\">\n";
   for (double t : xt) {
-    s += "<text x=\"" + px(mapX(t)) + "\" y=\"" + px(bottom + 14) + "\" text-anchor=\"middle\">" +
+    s += "<text x=\"" + px(mapX(t)) + "\" y=\"" + px(bottom + 14) + R"(" text-anchor="middle">)" +
          fmt(t, decimalsFor(xstep)) + "</text>\n";
   }
   for (const auto& [t, label] : ylabels) {
-    s += "<text x=\"" + px(left - 5) + "\" y=\"" + px(mapY(t) + 4) + "\" text-anchor=\"end\">" +
+    s += "<text x=\"" + px(left - 5) + "\" y=\"" + px(mapY(t) + 4) + R"(" text-anchor="end">)" +
          escapeXml(label) + "</text>\n";
   }
   s += "</g>\n";
   // Data layers, clipped to the plot area.
-  s += "<g class=\"data\" clip-path=\"url(#" + clip + ")\">\n";
+  s += R"(<g class="data" clip-path="url(#)" + clip + ")\">\n";
   if (heat_map_ && heat_map_->rows > 0 && heat_map_->columns > 0) {
     const std::vector<std::uint8_t> png =
         encodeGrayPng(heat_map_->values, heat_map_->rows, heat_map_->columns);
@@ -279,7 +293,7 @@ std::string SvgPlot::render(const std::string& id) const {
       const double x1 = mapX(heat_map_->x.max);
       const double y0 = mapY(heat_map_->y.max);
       const double y1 = mapY(heat_map_->y.min);
-      s += "<image class=\"heat-map\" x=\"" + px(x0) + "\" y=\"" + px(y0) + "\" width=\"" +
+      s += R"(<image class="heat-map" x=")" + px(x0) + "\" y=\"" + px(y0) + "\" width=\"" +
            px(x1 - x0) + "\" height=\"" + px(y1 - y0) +
            "\" preserveAspectRatio=\"none\" style=\"image-rendering:pixelated\" "
            "href=\"data:image/png;base64," +
@@ -300,8 +314,8 @@ std::string SvgPlot::render(const std::string& id) const {
       }
       case Layer::Kind::kPoints: {
         s += "<g fill=\"" + escapeXml(layer.color) + "\">";
-        double last_x = NAN;
-        double last_y = NAN;
+        double last_x = std::numeric_limits<double>::quiet_NaN();
+        double last_y = std::numeric_limits<double>::quiet_NaN();
         for (std::size_t i = 0; i < layer.x.size() && i < layer.y.size(); ++i) {
           if (std::isfinite(layer.x[i]) && std::isfinite(layer.y[i])) {
             const double cx = mapX(layer.x[i]);
@@ -320,18 +334,18 @@ std::string SvgPlot::render(const std::string& id) const {
       }
       case Layer::Kind::kLine: {
         std::string points;
-        double last_x = NAN;
-        double last_y = NAN;
+        double last_x = std::numeric_limits<double>::quiet_NaN();
+        double last_y = std::numeric_limits<double>::quiet_NaN();
         std::string pending;  // a skipped point, emitted when the run ends
         auto flush = [&] {
           if (!pending.empty()) {
             points += ' ' + pending;
             pending.clear();
           }
-          last_x = NAN;
-          last_y = NAN;
+          last_x = std::numeric_limits<double>::quiet_NaN();
+          last_y = std::numeric_limits<double>::quiet_NaN();
           if (!points.empty()) {
-            s += "<polyline fill=\"none\" stroke=\"" + escapeXml(layer.color) +
+            s += R"(<polyline fill="none" stroke=")" + escapeXml(layer.color) +
                  "\" stroke-width=\"" + px(layer.size_px) + "\"" +
                  (layer.dashed ? " stroke-dasharray=\"5,3\"" : "") + " points=\"" + points +
                  "\"/>\n";
@@ -367,7 +381,7 @@ std::string SvgPlot::render(const std::string& id) const {
        "\" height=\"" + px(bottom - top) + "\" fill=\"none\" stroke=\"#333\"/>\n";
   // Axis labels.
   s += "<text x=\"" + px(0.5 * (left + right)) + "\" y=\"" + px(frame_.height_px - 10.0) +
-       "\" text-anchor=\"middle\">" + escapeXml(frame_.x_label) + "</text>\n";
+       R"(" text-anchor="middle">)" + escapeXml(frame_.x_label) + "</text>\n";
   s += "<text transform=\"translate(14," + px(0.5 * (top + bottom)) +
        ") rotate(-90)\" text-anchor=\"middle\">" + escapeXml(frame_.y_label) + "</text>\n";
   // Legend, top right inside the plot area.
@@ -379,12 +393,12 @@ std::string SvgPlot::render(const std::string& id) const {
     const double lw = 28.0 + 6.2 * static_cast<double>(longest);
     const double lx = right - lw - 6.0;
     double ly = top + 6.0;
-    s += "<g class=\"legend\"><rect x=\"" + px(lx) + "\" y=\"" + px(ly) + "\" width=\"" + px(lw) +
+    s += R"(<g class="legend"><rect x=")" + px(lx) + "\" y=\"" + px(ly) + "\" width=\"" + px(lw) +
          "\" height=\"" + px(6.0 + 15.0 * static_cast<double>(legend_.size())) +
          "\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#999\"/>\n";
     for (const auto& [label, color] : legend_) {
       ly += 15.0;
-      s += "<rect x=\"" + px(lx + 5) + "\" y=\"" + px(ly - 8) + "\" width=\"14\" height=\"6\" " +
+      s += "<rect x=\"" + px(lx + 5) + "\" y=\"" + px(ly - 8) + R"(" width="14" height="6" )" +
            "fill=\"" + escapeXml(color) + "\"/><text x=\"" + px(lx + 23) + "\" y=\"" + px(ly) +
            "\">" + escapeXml(label) + "</text>\n";
     }

@@ -12,8 +12,8 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -21,6 +21,7 @@
 #include <streambuf>
 #include <string>
 #include <string_view>
+#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -48,6 +49,20 @@ struct Failure {
   throw Failure{message};
 }
 
+/// printf's %.*f (%+.*f when \a plus): std::to_chars with a precision is specified to equal it.
+std::string fixed(double value, int decimals, bool plus = false) {
+  std::array<char, 400> buffer{};
+  const std::to_chars_result written = std::to_chars(buffer.data(), buffer.data() + buffer.size(),
+                                                     value, std::chars_format::fixed, decimals);
+  std::string text(buffer.data(), written.ec == std::errc{} ? written.ptr : buffer.data());
+  return plus && !std::signbit(value) ? "+" + text : text;
+}
+
+/// printf's %+d.
+std::string signedInt(int value) {
+  return value >= 0 ? "+" + std::to_string(value) : std::to_string(value);
+}
+
 /// An output file that appears only when complete (DESIGN.md §6: write, fsync, rename, fsync
 /// the directory, by common::AtomicFileWriter). Written through out(), a std::ostream whose
 /// buffer goes to the writer's temporary file 64 KiB at a time; a run that fails before
@@ -62,6 +77,9 @@ class AtomicCsv {
   }
   AtomicCsv(const AtomicCsv&) = delete;
   AtomicCsv& operator=(const AtomicCsv&) = delete;
+  ~AtomicCsv() = default;
+  AtomicCsv(AtomicCsv&&) = delete;
+  AtomicCsv& operator=(AtomicCsv&&) = delete;
   std::ostream& out() { return out_; }
   void commit() {
     out_.flush();
@@ -83,7 +101,7 @@ class AtomicCsv {
     explicit WriterBuffer(divsnav::common::AtomicFileWriter& writer) : writer_(writer) {
       setp(chars_.data(), chars_.data() + chars_.size());
     }
-    const std::optional<std::string>& error() const { return error_; }
+    [[nodiscard]] const std::optional<std::string>& error() const { return error_; }
 
    protected:
     int_type overflow(int_type ch) override {
@@ -113,7 +131,7 @@ class AtomicCsv {
     }
 
     divsnav::common::AtomicFileWriter& writer_;
-    std::array<char, 64 * 1024> chars_{};
+    std::array<char, std::size_t{64} * 1024> chars_{};
     std::optional<std::string> error_;
   };
 
@@ -137,7 +155,7 @@ class Progress {
     const std::size_t tenth = done * 10 / total_;
     if (tenth != last_tenth_) {
       last_tenth_ = tenth;
-      std::fprintf(stderr, "divs-eval: %s %zu/%zu frames\n", what_.c_str(), done, total_);
+      std::cerr << "divs-eval: " << what_ << ' ' << done << '/' << total_ << " frames\n";
     }
   }
 
@@ -177,8 +195,8 @@ void forEachSelectedFrame(const divsnav::common::SequenceReader& sequence, const
            std::to_string(image->rows) + " differs from the sequence's " +
            std::to_string(size.width) + "x" + std::to_string(size.height));
     }
-    double time_s = static_cast<double>(i);
-    double distance_m = static_cast<double>(i);
+    auto time_s = static_cast<double>(i);
+    auto distance_m = static_cast<double>(i);
     if (sequence.hasOdometry()) {
       time_s = sequence.odometry()[i].time_s - sequence.odometry().front().time_s;
       distance_m = sequence.odometry()[i].distance_m - sequence.odometry().front().distance_m;
@@ -242,8 +260,8 @@ int runVectors(const fs::path& folder, const fs::path& csv_path, const DivsParam
     }
   });
   csv.commit();
-  std::printf("divs-eval: %zu change vectors from %zu frames written to %s\n", rows,
-              sequence.frames().size(), csv_path.c_str());
+  std::cout << "divs-eval: " << rows << " change vectors from " << sequence.frames().size()
+            << " frames written to " << csv_path.string() << '\n';
   return 0;
 }
 
@@ -342,13 +360,11 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
   csv.commit();
   if (shifts.empty()) {
     if (no_estimates > 0) {
-      std::printf(
-          "divs-eval: no estimate: all %zu shift vectors written to %s are flat (a "
-          "frozen or blank camera?)\n",
-          no_estimates, csv_path.c_str());
+      std::cout << "divs-eval: no estimate: all " << no_estimates << " shift vectors written to "
+                << csv_path.string() << " are flat (a frozen or blank camera?)\n";
     } else {
-      std::printf("divs-eval: no estimate (the replay has fewer than w + 1 = %d selected frames)\n",
-                  params.window_frames + 1);
+      std::cout << "divs-eval: no estimate (the replay has fewer than w + 1 = "
+                << params.window_frames + 1 << " selected frames)\n";
     }
     return 0;
   }
@@ -357,11 +373,12 @@ int runShift(const fs::path& teach_folder, const fs::path& replay_folder, const 
                    sorted.end());
   const int median = sorted[sorted.size() / 2];
   const auto drift = divsnav::core::driftFromShift(median, params);
-  std::printf(
-      "divs-eval: %zu estimates written to %s; median shift %+d columns "
-      "(delta_theta %+.1f deg, delta_y %+.2f m), mean confidence %.2f; %zu flat (no estimate)\n",
-      shifts.size(), csv_path.c_str(), median, drift.delta_theta_deg, drift.delta_y_m,
-      confidence_sum / static_cast<double>(shifts.size()), no_estimates);
+  std::cout << "divs-eval: " << shifts.size() << " estimates written to " << csv_path.string()
+            << "; median shift " << signedInt(median) << " columns (delta_theta "
+            << fixed(drift.delta_theta_deg, 1, true) << " deg, delta_y "
+            << fixed(drift.delta_y_m, 2, true) << " m), mean confidence "
+            << fixed(confidence_sum / static_cast<double>(shifts.size()), 2) << "; " << no_estimates
+            << " flat (no estimate)\n";
   return 0;
 }
 
@@ -397,16 +414,14 @@ int runSynth(const fs::path& out, int shift_columns, int frames, int width, int 
   if (!teach.close(&error) || !replay.close(&error)) {
     fail(error);
   }
-  std::printf(
-      "divs-eval: wrote %d teach and %d replay frames (%dx%d, replay shifted %+d columns"
-      " = %+d px, gain %.2f) to %s\n",
-      frames, frames, width, height, shift_columns, shift_px, gain, out.c_str());
+  std::cout << "divs-eval: wrote " << frames << " teach and " << frames << " replay frames ("
+            << width << 'x' << height << ", replay shifted " << signedInt(shift_columns)
+            << " columns = " << signedInt(shift_px) << " px, gain " << fixed(gain, 2) << ") to "
+            << out.string() << '\n';
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{"divs-eval: offline DiVS evaluation on sequence folders"};
   app.require_subcommand(1);
   DivsParams params;
@@ -486,10 +501,23 @@ int main(int argc, char** argv) {
     }
     return runSynth(synth_out, shift_columns, frames, width, height, gain, params);
   } catch (const Failure& failure) {
-    std::fprintf(stderr, "divs-eval: error: %s\n", failure.message.c_str());
+    std::cerr << "divs-eval: error: " << failure.message << '\n';
     return kBadInput;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "divs-eval: error: %s\n", e.what());
+    std::cerr << "divs-eval: error: " << e.what() << '\n';
     return kBadInput;
   }
+}
+
+}  // namespace
+
+// The edge: run() turns its own errors into exit status 2; anything it still lets through
+// becomes one line and exit status 1 rather than std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (...) {
+    std::cerr << "divs-eval: unknown exception\n";
+  }
+  return 1;
 }

@@ -28,8 +28,8 @@ class CorridorScene {
   }
 
   /// \brief Renders the view from (x_m, lateral_m, yaw_rad) into a width × height gray image.
-  cv::Mat render(double x_m, double lateral_m, double yaw_rad, int width, int height,
-                 double hfov_deg = 60.0) const {
+  [[nodiscard]] cv::Mat render(double x_m, double lateral_m, double yaw_rad, int width, int height,
+                               double hfov_deg = 60.0) const {
     cv::Mat image(height, width, CV_8UC1);
     const double f = 0.5 * width / std::tan(hfov_deg * M_PI / 360.0);
     const double cx = 0.5 * (width - 1);
@@ -55,7 +55,7 @@ class CorridorScene {
   static constexpr double kEnd = 40.0;
   static constexpr int kCells = 4096;
 
-  double texture(double a, double b, int surface) const {
+  [[nodiscard]] double texture(double a, double b, int surface) const {
     // Cells of 0.25 m × 0.25 m with a value each, plus thin dark frames (edges at many scales).
     const double sa = a / 0.25;
     const double sb = b / 0.25;
@@ -72,7 +72,8 @@ class CorridorScene {
     return frame ? 45.0 : cells_[hash];
   }
 
-  double shade(double x0, double y0, double z0, double dx, double dy, double dz) const {
+  [[nodiscard]] double shade(double x0, double y0, double z0, double dx, double dy,
+                             double dz) const {
     double t_best = 1e30;
     int surface = -1;
     auto consider = [&](double t, int s) {
@@ -81,18 +82,24 @@ class CorridorScene {
         surface = s;
       }
     };
-    if (dy > 1e-12)
+    if (dy > 1e-12) {
       consider((kHalfWidth - y0) / dy, 0);
-    if (dy < -1e-12)
+    }
+    if (dy < -1e-12) {
       consider((-kHalfWidth - y0) / dy, 1);
-    if (dz > 1e-12)
+    }
+    if (dz > 1e-12) {
       consider((kHeight - z0) / dz, 2);
-    if (dz < -1e-12)
+    }
+    if (dz < -1e-12) {
       consider((0.0 - z0) / dz, 3);
-    if (dx > 1e-12)
+    }
+    if (dx > 1e-12) {
       consider((kEnd - x0) / dx, 4);
-    if (surface < 0)
+    }
+    if (surface < 0) {
       return 80.0;
+    }
     const double hx = x0 + t_best * dx;
     const double hy = y0 + t_best * dy;
     const double hz = z0 + t_best * dz;

@@ -16,16 +16,16 @@
 // and CLI11 headers only: the region ends before any of this file's code.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wnull-dereference"
-#include <signal.h>
-
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <string>
 #include <vector>
 #pragma GCC diagnostic pop
 #include <algorithm>
 #include <atomic>
-#include <cstdio>
 #include <ctime>
+#include <iomanip>
+#include <iostream>
 
 #include "divsnav/common/clock.h"
 #include "divsnav/hardware/socketcan_bus.h"
@@ -36,7 +36,7 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 
-void onSignal(int) {
+void onSignal(int /*signal_number*/) {
   g_stop = true;
 }
 
@@ -57,9 +57,7 @@ const char* stateName(std::uint8_t state) {
   }
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{"Run the divsnav motor-controller firmware model on a SocketCAN interface."};
   std::string interface = "vcan0";
   int node_id = DIVSNAV_CAN_DEFAULT_NODE_ID;
@@ -86,7 +84,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "divs-fwsim: %s\n", e.what());
+    std::cerr << "divs-fwsim: " << e.what() << '\n';
     return 2;
   }
   fw.node_id = static_cast<std::uint8_t>(node_id);
@@ -97,14 +95,14 @@ int main(int argc, char** argv) {
   bus_config.error_frames = false;
   divsnav::hw::SocketCanBus bus(bus_config);
   if (bus.configure() != divsnav::hw::Status::kOk || bus.activate() != divsnav::hw::Status::kOk) {
-    std::fprintf(stderr, "divs-fwsim: %s\n", bus.lastError().c_str());
+    std::cerr << "divs-fwsim: " << bus.lastError() << '\n';
     return 2;
   }
 
   struct sigaction sa {};
   sa.sa_handler = onSignal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  (void)sigaction(SIGINT, &sa, nullptr);
+  (void)sigaction(SIGTERM, &sa, nullptr);
 
   divsnav::firmware::FirmwareModel model(fw);
   const std::int64_t tick_ns = 1'000'000;
@@ -116,7 +114,7 @@ int main(int argc, char** argv) {
   std::uint8_t last_state = 0xFF;
   std::uint64_t bus_failures = 0;
   if (verbose) {
-    std::fprintf(stderr, "divs-fwsim: node %d on %s\n", node_id, interface.c_str());
+    std::cerr << "divs-fwsim: node " << node_id << " on " << interface << '\n';
   }
 
   // Advances the model to \a t_ns (CLOCK_MONOTONIC) and sends what it transmitted.
@@ -127,8 +125,9 @@ int main(int argc, char** argv) {
     }
     divsnav::hw::CanFrame out;
     while (model.popTransmit(out)) {
-      if (bus.write(out) == divsnav::hw::Status::kError)
+      if (bus.write(out) == divsnav::hw::Status::kError) {
         ++bus_failures;
+      }
     }
   };
 
@@ -147,8 +146,9 @@ int main(int argc, char** argv) {
         model.receive(frame);
         continue;
       }
-      if (s == divsnav::hw::Status::kError)
+      if (s == divsnav::hw::Status::kError) {
         ++bus_failures;
+      }
       break;
     }
     const timespec ts{static_cast<time_t>(next_tick / 1'000'000'000),
@@ -158,20 +158,37 @@ int main(int argc, char** argv) {
     advanceTo(now);
     next_tick = std::max(next_tick + tick_ns, now);
     if (bus_failures > 1000) {
-      std::fprintf(stderr, "divs-fwsim: bus keeps failing: %s\n", bus.lastError().c_str());
+      std::cerr << "divs-fwsim: bus keeps failing: " << bus.lastError() << '\n';
       return 1;
     }
     if (verbose && model.state() != last_state) {
       last_state = model.state();
-      std::fprintf(stderr, "divs-fwsim: state %s, errors 0x%02x\n", stateName(last_state),
-                   static_cast<unsigned>(model.errorBits()));
+      std::cerr << "divs-fwsim: state " << stateName(last_state) << ", errors 0x" << std::hex
+                << std::setw(2) << std::setfill('0') << static_cast<unsigned>(model.errorBits())
+                << std::dec << std::setfill(' ') << '\n';
     }
     if (verbose && now >= next_report) {
       next_report += 1'000'000'000;
-      std::fprintf(stderr, "divs-fwsim: wheels %.3f / %.3f rad/s, %.3f / %.3f rad\n",
-                   model.wheelVelocity().left, model.wheelVelocity().right, model.wheelAngle().left,
-                   model.wheelAngle().right);
+      std::cerr << std::fixed << std::setprecision(3) << "divs-fwsim: wheels "
+                << model.wheelVelocity().left << " / " << model.wheelVelocity().right << " rad/s, "
+                << model.wheelAngle().left << " / " << model.wheelAngle().right << " rad"
+                << std::defaultfloat << '\n';
     }
   }
   return 0;
+}
+
+}  // namespace
+
+// The edge: an exception run() lets through (CLI11, std::bad_alloc) becomes one line and exit
+// status 1 rather than std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "divs-fwsim: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "divs-fwsim: unknown exception\n";
+  }
+  return 1;
 }

@@ -10,7 +10,6 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -50,11 +49,10 @@ std::optional<std::string> checkOutputDir(const std::filesystem::path& dir) {
   return std::nullopt;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{"divs-report: the review report (index.html) of a divsnav flight log"};
-  std::string input, out;
+  std::string input;
+  std::string out;
   app.add_option("log", input, "flight log (LOG.mcap) or a divs-sim run --out folder")->required();
   app.add_option("--out", out, "output folder (index.html is written there)")->required();
   std::string progress_mode = "auto";
@@ -108,8 +106,8 @@ int main(int argc, char** argv) {
       const int quarter = static_cast<int>(fraction * 4.0);
       if (quarter > quarters_told && now - start >= quiet_for) {
         quarters_told = quarter;
-        std::fprintf(stderr, "divs-report: read %d%% (%llu of %llu messages)\n", 25 * quarter,
-                     static_cast<unsigned long long>(read), static_cast<unsigned long long>(total));
+        std::cerr << "divs-report: read " << 25 * quarter << "% (" << read << " of " << total
+                  << " messages)\n";
       }
       return;
     }
@@ -120,15 +118,13 @@ int main(int argc, char** argv) {
     drew = true;
     constexpr int kWidth = 30;
     const int filled = static_cast<int>(fraction * kWidth);
-    std::fprintf(stderr, "\rreading [%s%s] %llu/%llu messages", std::string(filled, '#').c_str(),
-                 std::string(kWidth - filled, ' ').c_str(), static_cast<unsigned long long>(read),
-                 static_cast<unsigned long long>(total));
-    std::fflush(stderr);
+    std::cerr << "\rreading [" << std::string(filled, '#') << std::string(kWidth - filled, ' ')
+              << "] " << read << '/' << total << " messages" << std::flush;
   };
   divsnav::review::FlightLogData data;
   const auto error = divsnav::review::loadFlightLog(log_path, data, progress);
   if (drew) {
-    std::fputc('\n', stderr);
+    std::cerr << '\n';
   }
   if (error) {
     return fail(*error);
@@ -143,9 +139,23 @@ int main(int argc, char** argv) {
   const auto ms = [](auto d) {
     return std::chrono::duration_cast<std::chrono::milliseconds>(d).count();
   };
-  std::printf("wrote %s (%llu messages; read %lld ms, report %lld ms, %zu bytes)\n",
-              index.string().c_str(), static_cast<unsigned long long>(data.message_count),
-              static_cast<long long>(ms(read_done - start)),
-              static_cast<long long>(ms(end - read_done)), html.size());
+  std::cout << "wrote " << index.string() << " (" << data.message_count << " messages; read "
+            << ms(read_done - start) << " ms, report " << ms(end - read_done) << " ms, "
+            << html.size() << " bytes)\n";
   return 0;
+}
+
+}  // namespace
+
+// The edge: an exception run() lets through (CLI11, std::bad_alloc) becomes one line and exit
+// status 1 rather than std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "divs-report: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "divs-report: unknown exception\n";
+  }
+  return 1;
 }

@@ -1,9 +1,11 @@
 #include "human_output.h"
 
 #include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <string_view>
+#include <system_error>
 #include <vector>
 
 namespace divsnav::divsctl {
@@ -44,9 +46,11 @@ std::string number(const json& object, std::string_view key, int decimals) {
   if (!std::isfinite(x)) {
     return "?";
   }
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, x);
-  return buffer;
+  // printf's %.*f, which std::to_chars with a precision is specified to equal.
+  std::array<char, 400> buffer{};
+  const std::to_chars_result written = std::to_chars(buffer.data(), buffer.data() + buffer.size(),
+                                                     x, std::chars_format::fixed, decimals);
+  return {buffer.data(), written.ec == std::errc{} ? written.ptr : buffer.data()};
 }
 
 const json* member(const json& object, std::string_view key) {

@@ -28,14 +28,18 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <iostream>
 #include <optional>
+#include <system_error>
 #include <thread>
 
 #include "divsnav/daemon/control_protocol.h"
@@ -55,7 +59,7 @@ constexpr int kExitNoDaemon = 3;
 using Clock = std::chrono::steady_clock;
 
 int fail(int status, const std::string& message) {
-  std::fprintf(stderr, "divsctl: %s\n", message.c_str());
+  std::cerr << "divsctl: " << message << '\n';
   return status;
 }
 
@@ -88,8 +92,13 @@ Exchange exchange(const std::filesystem::path& path, const std::string& request,
                   Clock::time_point deadline, double timeout_s) {
   Exchange result;
   const std::string where = path.string();
-  char seconds[32];
-  std::snprintf(seconds, sizeof(seconds), "%g", timeout_s);
+  // printf's %g, which std::to_chars with chars_format::general and precision 6 equals.
+  std::array<char, 64> seconds_text{};
+  const std::to_chars_result written =
+      std::to_chars(seconds_text.data(), seconds_text.data() + seconds_text.size(), timeout_s,
+                    std::chars_format::general, 6);
+  const std::string seconds(seconds_text.data(),
+                            written.ec == std::errc{} ? written.ptr : seconds_text.data());
   auto noDaemon = [&](const std::string& why) {
     result.status = kExitNoDaemon;
     result.message = "no daemon answering on " + where + ": " + why;
@@ -111,8 +120,13 @@ Exchange exchange(const std::filesystem::path& path, const std::string& request,
     return noDaemon(std::strerror(errno));
   }
   struct Closer {
-    int fd;
+    explicit Closer(int to_close) : fd(to_close) {}
+    Closer(const Closer&) = delete;
+    Closer& operator=(const Closer&) = delete;
+    Closer(Closer&&) = delete;
+    Closer& operator=(Closer&&) = delete;
     ~Closer() { ::close(fd); }
+    int fd;
   } closer{fd};
   // A Unix socket connects at once or fails; EAGAIN means the daemon's backlog is full.
   while (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0) {
@@ -211,9 +225,7 @@ std::string usageError(CLI::App& app, const CLI::ParseError& e) {
 // What to do once the reply is in.
 enum class Output { kAction, kStatus, kRouteList, kObject };
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{"Control divsd, the teach-and-replay navigation daemon, over its Unix socket."};
   app.fallthrough();  // --socket, --timeout also after the command
   app.require_subcommand(1);
@@ -371,7 +383,7 @@ int main(int argc, char** argv) {
       break;
   }
 
-  const std::int64_t id = static_cast<std::int64_t>(::getpid());
+  const auto id = static_cast<std::int64_t>(::getpid());
   const std::string request = daemon::requestLine(id, *command, args);
   // The daemon checks again; checking here says what is wrong even with no daemon around.
   const auto local = daemon::parseRequest(request);
@@ -425,4 +437,19 @@ int main(int argc, char** argv) {
     return fail(kExitBadReply, "cannot write the output");
   }
   return kExitOk;
+}
+
+}  // namespace
+
+// The edge: an exception run() lets through (CLI11, std::bad_alloc) becomes one line and exit
+// status 1 rather than std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "divsctl: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "divsctl: unknown exception\n";
+  }
+  return 1;
 }

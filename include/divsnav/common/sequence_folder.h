@@ -93,6 +93,8 @@ class SequenceWriter {
   ~SequenceWriter();
   SequenceWriter(const SequenceWriter&) = delete;
   SequenceWriter& operator=(const SequenceWriter&) = delete;
+  SequenceWriter(SequenceWriter&&) = delete;
+  SequenceWriter& operator=(SequenceWriter&&) = delete;
 
   /// \brief Creates \a folder if needed. A sequence written there before in this naming scheme
   /// (frame_NNNNNN.png and odometry.csv) is replaced; a folder holding other frames is refused

@@ -28,7 +28,7 @@ inline constexpr int kProtocolVersion = 1;
 inline constexpr std::size_t kMaxRequestBytes = 4096;
 /// \brief Longest reply line sent, in bytes, with its '\n'. A result that would not fit is
 /// replaced by an `internal` error.
-inline constexpr std::size_t kMaxReplyBytes = 1024 * 1024;
+inline constexpr std::size_t kMaxReplyBytes = std::size_t{1024} * 1024;
 
 /// \brief Why a request did not succeed; the wire spelling is errorCodeName().
 enum class ErrorCode {

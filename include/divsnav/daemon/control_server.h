@@ -23,6 +23,11 @@ namespace divsnav::daemon {
 class ControlHandler {
  public:
   virtual ~ControlHandler() = default;
+  ControlHandler() = default;
+  ControlHandler(const ControlHandler&) = delete;
+  ControlHandler& operator=(const ControlHandler&) = delete;
+  ControlHandler(ControlHandler&&) = delete;
+  ControlHandler& operator=(ControlHandler&&) = delete;
   /// \brief The result (any JSON, usually an object) or the error to send back for \a request.
   virtual ControlReply handle(const ControlRequest& request) = 0;
 };
@@ -59,6 +64,8 @@ class ControlServer {
   ~ControlServer();
   ControlServer(const ControlServer&) = delete;
   ControlServer& operator=(const ControlServer&) = delete;
+  ControlServer(ControlServer&&) = delete;
+  ControlServer& operator=(ControlServer&&) = delete;
 
   /// \brief Creates the socket at \a path (normally RUNTIME_DIR/divsd.sock), mode \a mode,
   /// and listens. An existing socket file that a server answers on is left alone: the error
@@ -115,9 +122,9 @@ class ControlServer {
   void acceptClients();
   void readClient(Client& client);
   void processLines(Client& client);
-  void queue(Client& client, std::string line);
+  void queue(Client& client, const std::string& line);
   void flush(Client& client);
-  void drop(Client& client);
+  static void drop(Client& client);
 
   ControlHandler& handler_;
   ControlServerOptions options_;

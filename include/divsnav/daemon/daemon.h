@@ -112,6 +112,8 @@ class Daemon {
   ~Daemon();
   Daemon(const Daemon&) = delete;
   Daemon& operator=(const Daemon&) = delete;
+  Daemon(Daemon&&) = delete;
+  Daemon& operator=(Daemon&&) = delete;
 
   /// \return why the daemon cannot start, or std::nullopt.
   [[nodiscard]] std::optional<std::string> start();

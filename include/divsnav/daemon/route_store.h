@@ -129,6 +129,9 @@ class RouteCheckpointWriter {
                         double checkpoint_interval_m = 1.0);
   RouteCheckpointWriter(const RouteCheckpointWriter&) = delete;
   RouteCheckpointWriter& operator=(const RouteCheckpointWriter&) = delete;
+  ~RouteCheckpointWriter() = default;
+  RouteCheckpointWriter(RouteCheckpointWriter&&) = delete;
+  RouteCheckpointWriter& operator=(RouteCheckpointWriter&&) = delete;
 
   /// \brief Starts route \a name taught with \a params and \a meta (meta.created_unix_ns 0:
   /// now, from the realtime clock; meta.complete is ignored). Refused: a teach under way, a

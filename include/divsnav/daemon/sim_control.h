@@ -21,6 +21,11 @@ class SimControl {
   };
 
   virtual ~SimControl() = default;
+  SimControl() = default;
+  SimControl(const SimControl&) = delete;
+  SimControl& operator=(const SimControl&) = delete;
+  SimControl(SimControl&&) = delete;
+  SimControl& operator=(SimControl&&) = delete;
   /// \brief Presses the simulated teach button. \return why not, or std::nullopt.
   virtual std::optional<std::string> pressButton(bool long_press) = 0;
   /// \brief Injects \a kind (camera_stale, odometry_stale, heartbeat_lost, bus_off,

@@ -23,7 +23,12 @@ struct ButtonEvent {
 /// Lifecycle as Lifecycle; read() is real-time safe.
 class Button {
  public:
+  Button() = default;
   virtual ~Button() = default;
+  Button(const Button&) = delete;
+  Button& operator=(const Button&) = delete;
+  Button(Button&&) = delete;
+  Button& operator=(Button&&) = delete;
   [[nodiscard]] virtual Status configure() = 0;
   [[nodiscard]] virtual Status activate() = 0;
   /// \brief Waits up to \a timeout_ms for the next debounced press.

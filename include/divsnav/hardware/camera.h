@@ -13,9 +13,9 @@ namespace divsnav::hw {
 
 /// \brief One captured grayscale frame, borrowed from the camera.
 struct CameraFrame {
-  core::ImageView image;      ///< 8-bit gray; valid until the next read() or deactivate()
-  std::int64_t timestamp_ns;  ///< capture time, CLOCK_MONOTONIC, nanoseconds
-  std::uint64_t sequence;     ///< driver frame counter; gaps mean dropped frames
+  core::ImageView image;          ///< 8-bit gray; valid until the next read() or deactivate()
+  std::int64_t timestamp_ns = 0;  ///< capture time, CLOCK_MONOTONIC, nanoseconds
+  std::uint64_t sequence = 0;     ///< driver frame counter; gaps mean dropped frames
 };
 
 /// \brief A source of grayscale frames: a V4L2 webcam on the robot, a rendered world in the
@@ -26,7 +26,12 @@ struct CameraFrame {
 /// closes. read() is real-time safe in every backend (no allocation after activate()).
 class Camera {
  public:
+  Camera() = default;
   virtual ~Camera() = default;
+  Camera(const Camera&) = delete;
+  Camera& operator=(const Camera&) = delete;
+  Camera(Camera&&) = delete;
+  Camera& operator=(Camera&&) = delete;
   [[nodiscard]] virtual Status configure() = 0;
   [[nodiscard]] virtual Status activate() = 0;
   /// \brief Waits up to \a timeout_ms for a frame. kTimeout on a stall, kDisconnected on unplug.

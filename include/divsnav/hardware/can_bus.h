@@ -26,7 +26,12 @@ struct CanFrame {
 /// thread (the lockstep simulator). Lifecycle calls never run concurrently with anything.
 class CanBus {
  public:
+  CanBus() = default;
   virtual ~CanBus() = default;
+  CanBus(const CanBus&) = delete;
+  CanBus& operator=(const CanBus&) = delete;
+  CanBus(CanBus&&) = delete;
+  CanBus& operator=(CanBus&&) = delete;
   [[nodiscard]] virtual Status configure() = 0;
   [[nodiscard]] virtual Status activate() = 0;
   /// \brief Waits up to \a timeout_ms for a frame (0: poll).

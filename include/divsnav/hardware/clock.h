@@ -9,7 +9,12 @@ namespace divsnav::hw {
 /// as every message's timestamp_ns.
 class Clock {
  public:
+  Clock() = default;
   virtual ~Clock() = default;
+  Clock(const Clock&) = delete;
+  Clock& operator=(const Clock&) = delete;
+  Clock(Clock&&) = delete;
+  Clock& operator=(Clock&&) = delete;
   /// \brief Now, nanoseconds. Never goes backwards. Real-time safe.
   [[nodiscard]] virtual std::int64_t nowNs() const = 0;
   /// \brief Returns once nowNs() ≥ \a deadline_ns (at once when it already is). Each

@@ -39,6 +39,8 @@ class GpioButton final : public Button {
   ~GpioButton() override;
   GpioButton(const GpioButton&) = delete;
   GpioButton& operator=(const GpioButton&) = delete;
+  GpioButton(GpioButton&&) = delete;
+  GpioButton& operator=(GpioButton&&) = delete;
 
   [[nodiscard]] Status configure() override;
   [[nodiscard]] Status activate() override;

@@ -20,6 +20,8 @@ class MjpegDecoder {
   ~MjpegDecoder();
   MjpegDecoder(const MjpegDecoder&) = delete;
   MjpegDecoder& operator=(const MjpegDecoder&) = delete;
+  MjpegDecoder(MjpegDecoder&&) = delete;
+  MjpegDecoder& operator=(MjpegDecoder&&) = delete;
 
   /// \brief Creates the libturbojpeg decompressor. \return false on failure (lastError()).
   [[nodiscard]] bool init();

@@ -97,6 +97,9 @@ class MotorControllerReceiver {
   MotorControllerReceiver(CanBus& bus, const MotorControllerConfig& config);
   MotorControllerReceiver(const MotorControllerReceiver&) = delete;
   MotorControllerReceiver& operator=(const MotorControllerReceiver&) = delete;
+  ~MotorControllerReceiver() = default;
+  MotorControllerReceiver(MotorControllerReceiver&&) = delete;
+  MotorControllerReceiver& operator=(MotorControllerReceiver&&) = delete;
 
   /// \brief Reads and handles frames: waits up to \a timeout_ms for the first, then takes
   /// what is already queued, at most \a max_frames in all. Real-time safe.

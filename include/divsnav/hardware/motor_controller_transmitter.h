@@ -27,6 +27,9 @@ class MotorControllerTransmitter {
   MotorControllerTransmitter(CanBus& bus, const MotorControllerConfig& config);
   MotorControllerTransmitter(const MotorControllerTransmitter&) = delete;
   MotorControllerTransmitter& operator=(const MotorControllerTransmitter&) = delete;
+  ~MotorControllerTransmitter() = default;
+  MotorControllerTransmitter(MotorControllerTransmitter&&) = delete;
+  MotorControllerTransmitter& operator=(MotorControllerTransmitter&&) = delete;
 
   /// \brief SET_WHEEL_VELOCITY, rad/s per wheel (saturated to ±32.767 rad/s). Real-time safe.
   [[nodiscard]] Status sendWheelVelocity(const msg::WheelPair& wheel_speed_radps);

@@ -29,6 +29,9 @@ class OdometryReceiver {
                    const nav::WheelOdometryConfig& odometry);
   OdometryReceiver(const OdometryReceiver&) = delete;
   OdometryReceiver& operator=(const OdometryReceiver&) = delete;
+  ~OdometryReceiver() = default;
+  OdometryReceiver(OdometryReceiver&&) = delete;
+  OdometryReceiver& operator=(OdometryReceiver&&) = delete;
 
   /// \brief Handles the frames the bus holds (waiting up to \a timeout_ms for the first, then
   /// taking every one already queued) and turns every encoder sample into odometry, pushed

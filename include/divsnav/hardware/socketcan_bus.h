@@ -110,6 +110,8 @@ class SocketCanBus final : public CanBus {
   ~SocketCanBus() override;
   SocketCanBus(const SocketCanBus&) = delete;
   SocketCanBus& operator=(const SocketCanBus&) = delete;
+  SocketCanBus(SocketCanBus&&) = delete;
+  SocketCanBus& operator=(SocketCanBus&&) = delete;
 
   [[nodiscard]] Status configure() override;
   [[nodiscard]] Status activate() override;
@@ -139,7 +141,7 @@ class SocketCanBus final : public CanBus {
   void closeSocket();
   [[nodiscard]] Status fail(Status status, const char* what, int err);
   [[nodiscard]] Status failWrite(Status status, const char* what, int err);
-  [[nodiscard]] Status failInto(std::string& into, Status status, const char* what, int err);
+  [[nodiscard]] Status failInto(std::string& into, Status status, const char* what, int err) const;
   [[nodiscard]] Status disconnected(const char* what, int err);
   [[nodiscard]] Status writeDisconnected(const char* what, int err);
   void dropPending();

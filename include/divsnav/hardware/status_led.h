@@ -45,6 +45,8 @@ class StatusLed {
   ~StatusLed();
   StatusLed(const StatusLed&) = delete;
   StatusLed& operator=(const StatusLed&) = delete;
+  StatusLed(StatusLed&&) = delete;
+  StatusLed& operator=(StatusLed&&) = delete;
 
   /// \brief Finds the line (unconfigured → inactive). Not real-time safe.
   [[nodiscard]] Status configure();

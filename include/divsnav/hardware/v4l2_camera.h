@@ -63,6 +63,8 @@ class V4l2Camera final : public Camera {
   ~V4l2Camera() override;
   V4l2Camera(const V4l2Camera&) = delete;
   V4l2Camera& operator=(const V4l2Camera&) = delete;
+  V4l2Camera(V4l2Camera&&) = delete;
+  V4l2Camera& operator=(V4l2Camera&&) = delete;
 
   /// \brief Opens the device, negotiates format, size and frame interval, maps the buffers.
   /// kDisconnected when the node is missing or went away, kError otherwise (lastError() says

@@ -23,6 +23,9 @@ class WheelCommandSender {
                      const msg::RobotGeometry& geometry);
   WheelCommandSender(const WheelCommandSender&) = delete;
   WheelCommandSender& operator=(const WheelCommandSender&) = delete;
+  ~WheelCommandSender() = default;
+  WheelCommandSender(WheelCommandSender&&) = delete;
+  WheelCommandSender& operator=(WheelCommandSender&&) = delete;
 
   /// \brief Sends the wheel set-point that realises \a command; \a now_ns (CLOCK_MONOTONIC or
   /// simulated time) stamps it. Real-time safe.

@@ -43,8 +43,8 @@ class FlightLogFile {
  public:
   FlightLogFile();
   ~FlightLogFile();
-  FlightLogFile(FlightLogFile&&) noexcept;
-  FlightLogFile& operator=(FlightLogFile&&) noexcept;
+  FlightLogFile(FlightLogFile&& other) noexcept;
+  FlightLogFile& operator=(FlightLogFile&& other) noexcept;
   FlightLogFile(const FlightLogFile&) = delete;
   FlightLogFile& operator=(const FlightLogFile&) = delete;
 
@@ -127,6 +127,8 @@ class SegmentedFlightLog {
   ~SegmentedFlightLog();
   SegmentedFlightLog(const SegmentedFlightLog&) = delete;
   SegmentedFlightLog& operator=(const SegmentedFlightLog&) = delete;
+  SegmentedFlightLog(SegmentedFlightLog&&) = delete;
+  SegmentedFlightLog& operator=(SegmentedFlightLog&&) = delete;
 
   /// \brief Creates the directory if need be, takes over the segments a crash left open
   /// (finalized ones are renamed *.mcap, the others, unreadable, removed), and starts.

@@ -15,6 +15,8 @@ class JpegEncoder {
   ~JpegEncoder();
   JpegEncoder(const JpegEncoder&) = delete;
   JpegEncoder& operator=(const JpegEncoder&) = delete;
+  JpegEncoder(JpegEncoder&&) = delete;
+  JpegEncoder& operator=(JpegEncoder&&) = delete;
   /// \brief Compresses \a pixels (width × height, packed mono8) at \a quality (1 … 100) and
   /// returns the JPEG file as base64. \return false when libturbojpeg failed.
   [[nodiscard]] bool encode(const std::uint8_t* pixels, int width, int height, int quality,

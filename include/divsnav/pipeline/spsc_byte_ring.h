@@ -25,6 +25,8 @@ namespace divsnav::pipeline {
 ///
 /// Memory ordering as SpscRing: a release store of the write index publishes a record, a
 /// release store of the read index frees its space.
+/// The two indices sit on cache lines of their own: no false sharing between the threads.
+// NOLINTNEXTLINE(clang-analyzer-optin.performance.Padding): the cache-line separation.
 class SpscByteRing {
  public:
   /// \param[in] capacity_bytes the buffer's size, rounded up to a multiple of 8; at least 64.
