@@ -183,7 +183,7 @@ std::optional<std::string> pressKind(const json& value) {
       return std::nullopt;
     }
   }
-  return "must be \"short\" or \"long\"";
+  return R"(must be "short" or "long")";
 }
 
 std::optional<std::string> faultKind(const json& value) {
@@ -505,7 +505,7 @@ std::variant<ParsedReply, std::string> parseReply(std::string_view line) {
     const auto message = error->find("message");
     if (code == error->end() || !code->is_string() || message == error->end() ||
         !message->is_string()) {
-      return std::string("reply's \"error\" lacks a string \"code\" or \"message\"");
+      return std::string(R"(reply's "error" lacks a string "code" or "message")");
     }
     // A code from a newer daemon is still an error the user must see.
     const auto known = errorCodeFromName(code->get_ref<const std::string&>());

@@ -9,7 +9,6 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
-#include <ranges>
 #include <system_error>
 #include <utility>
 
@@ -170,7 +169,8 @@ std::optional<std::string> RouteStore::open() {
       break;
     }
   }
-  for (const fs::path& dir : std::ranges::reverse_view(missing)) {
+  for (std::size_t i = missing.size(); i-- > 0;) {  // outermost first
+    const fs::path& dir = missing[i];
     if (::mkdir(dir.c_str(), kDirectoryMode) != 0 && errno != EEXIST) {
       return "cannot create the routes directory " + dir.string() + ": " + reason(errno);
     }

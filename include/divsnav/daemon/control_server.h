@@ -123,7 +123,7 @@ class ControlServer {
   void readClient(Client& client);
   void processLines(Client& client);
   void queue(Client& client, const std::string& line);
-  void flush(Client& client);
+  static void flush(Client& client);
   static void drop(Client& client);
 
   ControlHandler& handler_;
