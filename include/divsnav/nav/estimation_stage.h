@@ -62,6 +62,9 @@ class EstimationStage {
   EstimationStage() = default;
   EstimationStage(const EstimationStage&) = delete;
   EstimationStage& operator=(const EstimationStage&) = delete;
+  EstimationStage(EstimationStage&&) = delete;
+  EstimationStage& operator=(EstimationStage&&) = delete;
+  ~EstimationStage() = default;
 
   /// \brief Runs the image's and the floor's pieces of each step through \a runner (at the
   /// same time, where it can; the results are the same bit for bit), or one after the other on

@@ -16,6 +16,11 @@ namespace divsnav::nav {
 class ParallelRunner {
  public:
   using Task = void (*)(void* context);
+  ParallelRunner() = default;
+  ParallelRunner(const ParallelRunner&) = delete;
+  ParallelRunner& operator=(const ParallelRunner&) = delete;
+  ParallelRunner(ParallelRunner&&) = delete;
+  ParallelRunner& operator=(ParallelRunner&&) = delete;
   virtual ~ParallelRunner() = default;
   /// \brief Runs a(a_context) and b(b_context); returns when both have returned.
   virtual void runBoth(Task a, void* a_context, Task b, void* b_context) = 0;

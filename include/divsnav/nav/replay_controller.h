@@ -77,6 +77,9 @@ class ReplayController {
   ReplayController() = default;
   ReplayController(const ReplayController&) = delete;
   ReplayController& operator=(const ReplayController&) = delete;
+  ReplayController(ReplayController&&) = delete;
+  ReplayController& operator=(ReplayController&&) = delete;
+  ~ReplayController() = default;
 
   /// \brief Prepares for \a width × \a height frames. \return std::nullopt or why not.
   [[nodiscard]] std::optional<std::string> configure(const core::DivsParams& divs,
