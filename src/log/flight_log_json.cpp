@@ -307,15 +307,17 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
   switch (type) {
     case RecordType::kOdometry: {
       msg::Odometry m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns}, {"distance_m", m.distance_m}, {"pose", pose(m.pose)}};
       return true;
     }
     case RecordType::kDriftEstimate: {
       msg::DriftEstimate m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"selection_index", m.selection_index},
            {"time_zero_epoch", m.time_zero_epoch},
@@ -341,8 +343,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kVelocityCommand: {
       msg::VelocityCommand m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"linear_mps", m.twist.linear_mps},
            {"angular_radps", m.twist.angular_radps},
@@ -351,8 +354,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kWheelSetpoint: {
       msg::WheelSetpoint m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"left_radps", m.wheel_speed_radps.left},
            {"right_radps", m.wheel_speed_radps.right}};
@@ -360,8 +364,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kModeChange: {
       msg::ModeChange m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"from", msg::toString(m.from)},
            {"to", msg::toString(m.to)},
@@ -370,8 +375,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kFault: {
       msg::Fault m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       const std::string kind(msg::toString(m.kind));
       const std::string reason = text(m.reason, sizeof(m.reason));
       j = {{"timestamp", foxgloveTime(m.timestamp_ns)},
@@ -387,8 +393,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kLoopTiming: {
       msg::LoopTiming m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"wake_late_us", static_cast<double>(m.wake_late_ns) * 1e-3},
            {"capture_to_command_us", static_cast<double>(m.capture_to_command_ns) * 1e-3},
@@ -398,8 +405,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kCanFrame: {
       msg::CanFrameRecord m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       nlohmann::json data = nlohmann::json::array();
       for (std::uint8_t i = 0; i < m.dlc && i < 8; ++i) {
         data.push_back(m.data[i]);
@@ -414,8 +422,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kGroundTruth: {
       msg::GroundTruth m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"phase", m.replay ? "replay" : "teach"},
            {"pose", pose(m.pose)},
@@ -426,8 +435,9 @@ bool encodeMessage(RecordType type, std::span<const std::byte> payload, nlohmann
     }
     case RecordType::kRouteEvent: {
       msg::RouteEvent m;
-      if (!load(payload, m))
+      if (!load(payload, m)) {
         return false;
+      }
       j = {{"timestamp_ns", m.timestamp_ns},
            {"event", msg::toString(m.kind)},
            {"route", text(m.route, sizeof(m.route))},
@@ -450,11 +460,13 @@ template <typename Value>
 bool encodeVector(std::int64_t timestamp_ns, std::span<const std::byte> payload,
                   nlohmann::json& j) {
   VectorRecord head;
-  if (payload.size() < sizeof(VectorRecord))
+  if (payload.size() < sizeof(VectorRecord)) {
     return false;
+  }
   std::memcpy(&head, payload.data(), sizeof(VectorRecord));
-  if (payload.size() != sizeof(VectorRecord) + head.count * sizeof(Value))
+  if (payload.size() != sizeof(VectorRecord) + head.count * sizeof(Value)) {
     return false;
+  }
   nlohmann::json values = nlohmann::json::array();
   const std::byte* p = payload.data() + sizeof(VectorRecord);
   for (std::uint32_t i = 0; i < head.count; ++i) {
@@ -503,21 +515,25 @@ bool encodeRecord(std::span<const std::byte> record, JpegEncoder& jpeg, RecordTy
   switch (header.type) {
     case RecordType::kChangeVector:
     case RecordType::kFloorVector:
-      if (!encodeVector<float>(header.timestamp_ns, payload, j))
+      if (!encodeVector<float>(header.timestamp_ns, payload, j)) {
         return false;
+      }
       break;
     case RecordType::kShiftVector:
-      if (!encodeVector<double>(header.timestamp_ns, payload, j))
+      if (!encodeVector<double>(header.timestamp_ns, payload, j)) {
         return false;
+      }
       break;
     case RecordType::kFrameThumbnail: {
       ImageRecord head;
-      if (payload.size() < sizeof(ImageRecord))
+      if (payload.size() < sizeof(ImageRecord)) {
         return false;
+      }
       std::memcpy(&head, payload.data(), sizeof(ImageRecord));
       const std::size_t pixels = std::size_t{head.width_px} * head.height_px;
-      if (pixels == 0 || payload.size() != sizeof(ImageRecord) + pixels)
+      if (pixels == 0 || payload.size() != sizeof(ImageRecord) + pixels) {
         return false;
+      }
       std::string data;
       if (!jpeg.encode(reinterpret_cast<const std::uint8_t*>(payload.data() + sizeof(ImageRecord)),
                        head.width_px, head.height_px, 80, data)) {
@@ -534,13 +550,15 @@ bool encodeRecord(std::span<const std::byte> record, JpegEncoder& jpeg, RecordTy
     }
     case RecordType::kChangeImage: {
       ChangeImageRecord head;
-      if (payload.size() < sizeof(ChangeImageRecord))
+      if (payload.size() < sizeof(ChangeImageRecord)) {
         return false;
+      }
       std::memcpy(&head, payload.data(), sizeof(ChangeImageRecord));
       const std::size_t pixels = std::size_t{head.width_px} * head.height_px;
       if (pixels == 0 || head.window_frames == 0 ||
-          payload.size() != sizeof(ChangeImageRecord) + pixels)
+          payload.size() != sizeof(ChangeImageRecord) + pixels) {
         return false;
+      }
       // C = count / w as mono8: 255 where every one of the last w binary images changed.
       std::string gray(pixels, '\0');
       const auto* counts =
@@ -564,8 +582,9 @@ bool encodeRecord(std::span<const std::byte> record, JpegEncoder& jpeg, RecordTy
       break;
     }
     default:
-      if (!encodeMessage(header.type, payload, j))
+      if (!encodeMessage(header.type, payload, j)) {
         return false;
+      }
       break;
   }
   json = j.dump();

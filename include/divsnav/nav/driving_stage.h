@@ -87,6 +87,9 @@ class DrivingStage {
   DrivingStage() = default;
   DrivingStage(const DrivingStage&) = delete;
   DrivingStage& operator=(const DrivingStage&) = delete;
+  DrivingStage(DrivingStage&&) = delete;
+  DrivingStage& operator=(DrivingStage&&) = delete;
+  ~DrivingStage() = default;
 
   /// \brief Takes the parameters. \return std::nullopt or why they are invalid.
   [[nodiscard]] std::optional<std::string> configure(const core::DivsParams& divs,

@@ -96,6 +96,7 @@ class Route {
   Route& operator=(const Route&) = delete;
   Route(Route&&) = default;
   Route& operator=(Route&&) = default;
+  ~Route() = default;
 
   /// \brief Allocates room for \a max_frames selected frames of \a bins-value change vectors
   /// and \a ground_bins-value ground vectors (0: none) and empties the route. Not real-time

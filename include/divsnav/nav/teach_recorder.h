@@ -58,6 +58,9 @@ class TeachRecorder {
   TeachRecorder() = default;
   TeachRecorder(const TeachRecorder&) = delete;
   TeachRecorder& operator=(const TeachRecorder&) = delete;
+  TeachRecorder(TeachRecorder&&) = delete;
+  TeachRecorder& operator=(TeachRecorder&&) = delete;
+  ~TeachRecorder() = default;
 
   /// \brief Prepares for \a width × \a height frames and routes of up to \a max_frames
   /// selected frames. \return std::nullopt on success, otherwise why not.
