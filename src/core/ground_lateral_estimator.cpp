@@ -18,6 +18,8 @@ std::optional<std::string> GroundLateralEstimator::configure(int bins, int windo
   bin_width_m_ = bin_width_m;
   max_shift_bins_ =
       std::clamp(static_cast<int>(std::ceil(max_offset_m / bin_width_m)), 1, bins - window);
+  max_centre_bins_ = std::min(max_shift_bins_, bins - window - max_shift_bins_);
+  centre_bins_ = 0;
   shift_vector_.assign(static_cast<std::size_t>(winc_.shiftVectorSize()), 0.0);
   pair_counts_.resize(shift_vector_.size());
   for (int i = 0; i < winc_.shiftVectorSize(); ++i) {
@@ -27,8 +29,10 @@ std::optional<std::string> GroundLateralEstimator::configure(int bins, int windo
 }
 
 GroundLateral GroundLateralEstimator::estimate(std::span<const ChangeValue> teach,
-                                               std::span<const ChangeValue> replay) {
+                                               std::span<const ChangeValue> replay,
+                                               double centre_m) {
   GroundLateral out;
+  centre_bins_ = 0;
   const auto bins = static_cast<std::size_t>(winc_.bins());
   if (bins == 0 || teach.size() != bins || replay.size() != bins) {
     return out;
@@ -39,20 +43,30 @@ GroundLateral GroundLateralEstimator::estimate(std::span<const ChangeValue> teac
     const int index = s + centre;
     return shift_vector_[static_cast<std::size_t>(index)];
   };
+  // ±max_shift around 0 and around the centre: one range, as |centre| ≤ max_shift. A NaN or
+  // infinite centre searches around 0 alone.
+  const double centre_bins = centre_m / bin_width_m_;
+  if (std::isfinite(centre_bins)) {
+    centre_bins_ =
+        static_cast<int>(std::lround(std::clamp(centre_bins, -static_cast<double>(max_centre_bins_),
+                                                static_cast<double>(max_centre_bins_))));
+  }
+  const int lowest = std::min(0, centre_bins_) - max_shift_bins_;
+  const int highest = std::max(0, centre_bins_) + max_shift_bins_;
   int best = 0;
-  for (int s = -max_shift_bins_; s <= max_shift_bins_; ++s) {
+  for (int s = lowest; s <= highest; ++s) {
     if (at(s) > at(best)) {
       best = s;
     }
   }
   double rival = -1e300;
-  for (int s = -max_shift_bins_; s <= max_shift_bins_; ++s) {
+  for (int s = lowest; s <= highest; ++s) {
     if (std::abs(s - best) > 2) {
       rival = std::max(rival, at(s));
     }
   }
   double fraction = 0.0;
-  if (std::abs(best) < max_shift_bins_) {
+  if (best > lowest && best < highest) {
     const double left = at(best - 1);
     const double peak = at(best);
     const double right = at(best + 1);

@@ -42,6 +42,14 @@ void fillEstimate(const core::DriftResult& result, msg::DriftEstimate& out) {
   out.delta_y_m = result.drift.delta_y_m;
 }
 
+double expectedGroundLateral_m(const msg::DrivingFeedback& feedback, double reference_rad,
+                               double lookahead_m) {
+  // The filter's floor model z = y + X_g·(ψ + a), a = reference − the odometry offset of its
+  // last prediction, whose ψ that offset minus the believed taught heading (the target) is.
+  return feedback.filter.lateral_m +
+         lookahead_m * (reference_rad - feedback.heading_offset_target_rad);
+}
+
 std::optional<std::string> EstimationStage::configure(const core::DivsParams& divs,
                                                       const NavParams& nav, int width, int height) {
   configured_ = false;
@@ -58,6 +66,7 @@ std::optional<std::string> EstimationStage::configure(const core::DivsParams& di
   divs_ = divs;
   nav_ = nav;
   stabilizing_ = nav.mode == ControlMode::kContinuous && nav.stabilize;
+  centres_ground_ = nav.mode == ControlMode::kContinuous && nav.drift_filter;
   width_ = width;
   height_ = height;
   selector_ = core::FrameSelector(divs.selection_distance_m);
@@ -256,12 +265,19 @@ void EstimationStage::judgeConfidence(const core::DriftResult& result, double ds
   }
 }
 
+double EstimationStage::groundSearchCentre_m() const {
+  return centres_ground_ ? expectedGroundLateral_m(feedback_, ground_reference_rad_,
+                                                   ground_.effectiveDistance_m())
+                         : 0.0;
+}
+
 void EstimationStage::compareGround(std::size_t teach_index, msg::DriftEstimate& out) {
   if (teach_index >= route_->vectorCount()) {
     return;
   }
   route_->groundVector(teach_index, ground_teach_);
-  const core::GroundLateral ground = ground_estimator_.estimate(ground_teach_, ground_.vector());
+  const core::GroundLateral ground =
+      ground_estimator_.estimate(ground_teach_, ground_.vector(), groundSearchCentre_m());
   out.ground_valid = ground.valid;
   out.ground_lateral_m = ground.lateral_m;
   out.ground_confidence = ground.confidence;

@@ -227,6 +227,68 @@ TEST(GroundLateralEstimator, ReadsAFractionalShiftInMetres) {
   EXPECT_FALSE(estimator.estimate(std::vector<ChangeValue>(31), replay).valid);
 }
 
+TEST(GroundLateralEstimator, ReadsAnOffsetBeyondItsSearchWhenCentredNearIt) {
+  // GIVEN a 32-bin profile (5 cm bins), its copy moved 9.4 bins (0.47 m) to the right, and an
+  // estimator that searches ±0.3 m (6 bins)
+  const auto profile = [](double x) {
+    return 10.0 + 6.0 * std::exp(-0.5 * (x - 8.0) * (x - 8.0) / 4.0) +
+           4.0 * std::exp(-0.5 * (x - 15.0) * (x - 15.0) / 2.0) +
+           5.0 * std::exp(-0.5 * (x - 24.0) * (x - 24.0) / 3.0);
+  };
+  std::vector<ChangeValue> teach(32);
+  std::vector<ChangeValue> replay(32);
+  for (int j = 0; j < 32; ++j) {
+    teach[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j));
+    replay[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j - 9.4));
+  }
+  GroundLateralEstimator estimator;
+  ASSERT_FALSE(estimator.configure(32, 5, 0.05, 0.3).has_value());
+  // WHEN compared around 0 alone THEN the offset is out of reach: no reading beyond 0.3 m
+  const GroundLateral around_zero = estimator.estimate(teach, replay);
+  EXPECT_EQ(estimator.searchCentre_bins(), 0);
+  EXPECT_LE(std::abs(around_zero.lateral_m), 0.3 + 1e-9);
+  // WHEN the search is also centred where the offset is expected (0.4 m) THEN it is read
+  const GroundLateral centred = estimator.estimate(teach, replay, 0.4);
+  EXPECT_EQ(estimator.searchCentre_bins(), 6);  // 8 bins, bounded by the search's 6
+  ASSERT_TRUE(centred.valid);
+  EXPECT_NEAR(centred.lateral_m, 0.47, 0.01);
+  EXPECT_GT(centred.confidence, 0.0);
+  // AND the mirror case reads the other way around a mirrored centre
+  EXPECT_NEAR(estimator.estimate(replay, teach, -0.4).lateral_m, -0.47, 0.01);
+}
+
+TEST(GroundLateralEstimator, AWrongCentreNeverHidesAnOffsetNearZero) {
+  // GIVEN a profile and its copy moved 2.4 bins (0.12 m) to the right, ±0.3 m searched
+  const auto profile = [](double x) {
+    return 10.0 + 6.0 * std::exp(-0.5 * (x - 12.0) * (x - 12.0) / 4.0) +
+           4.0 * std::exp(-0.5 * (x - 21.0) * (x - 21.0) / 2.0);
+  };
+  std::vector<ChangeValue> teach(32);
+  std::vector<ChangeValue> replay(32);
+  for (int j = 0; j < 32; ++j) {
+    teach[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j));
+    replay[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j - 2.4));
+  }
+  GroundLateralEstimator estimator;
+  ASSERT_FALSE(estimator.configure(32, 5, 0.05, 0.3).has_value());
+  const GroundLateral plain = estimator.estimate(teach, replay);
+  EXPECT_NEAR(plain.lateral_m, 0.12, 0.01);
+  for (const double centre_m : {-0.3, -5.0, 0.3, 7.0}) {
+    // WHEN the centre is wrong, even far beyond the range THEN the offset near 0 is still read
+    // (the centre bounded to the search's 6 bins)
+    const GroundLateral centred = estimator.estimate(teach, replay, centre_m);
+    EXPECT_EQ(std::abs(estimator.searchCentre_bins()), 6) << centre_m;
+    EXPECT_NEAR(centred.lateral_m, 0.12, 0.01) << centre_m;
+  }
+  // AND a centre that rounds to 0 bins, or is not a number, is exactly the search around 0
+  for (const double centre_m : {0.02, -0.02, std::nan("")}) {
+    const GroundLateral same = estimator.estimate(teach, replay, centre_m);
+    EXPECT_EQ(estimator.searchCentre_bins(), 0) << centre_m;
+    EXPECT_EQ(same.lateral_m, plain.lateral_m) << centre_m;
+    EXPECT_EQ(same.confidence, plain.confidence) << centre_m;
+  }
+}
+
 TEST(ChangeVectorCodec, KeepsEveryValueWithinHalfACodeAndZerosExact) {
   const std::vector<ChangeValue> v = {0.0F, 0.001F, 17.25F, 3071.96F, 1e-7F};
   std::vector<std::uint16_t> codes(v.size());

@@ -522,3 +522,101 @@ TEST(ReplayController, IndexAndTimeCorrespondenceAdvanceAsDistanceDoes) {
 
 }  // namespace
 }  // namespace divsnav::nav
+
+namespace divsnav::nav {
+namespace {
+
+// A continuous replay steered by the drift filter after 0.5 m driven 4° left of the taught
+// heading (by odometry) and one confident shift reading of 2° (the filter now believes the
+// taught heading lies between the two: a heading target that is not 0).
+struct FilteredDrive {
+  DrivingStage driving;
+  msg::Odometry odometry;
+  std::int64_t now_ns = 0;
+
+  ::testing::AssertionResult start(const Route& route) {
+    core::DivsParams divs;
+    divs.window_frames = 8;
+    NavParams nav;
+    nav.mode = ControlMode::kContinuous;
+    if (auto error = driving.configure(divs, nav)) {
+      return ::testing::AssertionFailure() << *error;
+    }
+    driving.start(&route, msg::Odometry{}, true);
+    for (int i = 1; i <= 50; ++i) {
+      now_ns = i * 10'000'000;
+      odometry.timestamp_ns = now_ns;
+      odometry.distance_m = 0.01 * i;
+      odometry.pose = {0.01 * i, 0.0, 4.0 * kDeg};
+      (void)driving.step(odometry, now_ns);
+    }
+    msg::DriftEstimate shift = estimateHere();
+    shift.shift_columns = 2;  // 2° at the default gain
+    shift.confidence = 1.0;
+    (void)driving.step(shift, now_ns);
+    return ::testing::AssertionSuccess();
+  }
+
+  // An estimate from frames taken here (no lever), read in the current odometry heading, with
+  // neither a usable shift nor a floor reading.
+  [[nodiscard]] msg::DriftEstimate estimateHere() const {
+    msg::DriftEstimate e;
+    e.timestamp_ns = now_ns;
+    e.use = msg::FrameUse::kPushed;
+    e.status = msg::EstimateStatus::kEstimate;
+    e.distance_m = odometry.distance_m;
+    e.reference_distance_m = odometry.distance_m;
+    e.reference_offset_rad = 4.0 * kDeg;
+    e.pose = odometry.pose;
+    return e;
+  }
+
+  // The filter's verdict and Mahalanobis distance of a confident floor reading of
+  // \a lateral_m, read \a lookahead_m ahead in the reference heading \a reference_rad.
+  std::pair<msg::FilterVerdict, double> offerGround(double lateral_m, double reference_rad,
+                                                    double lookahead_m) {
+    msg::DriftEstimate e = estimateHere();
+    e.ground_valid = true;
+    e.ground_confidence = 1.0;
+    e.ground_lateral_m = lateral_m;
+    e.ground_reference_rad = reference_rad;
+    e.ground_lookahead_m = lookahead_m;
+    const msg::DrivingFeedback& feedback = driving.step(e, now_ns);
+    return {feedback.filter.ground, feedback.filter.ground_mahalanobis2};
+  }
+};
+
+TEST(EstimationStage, TheFloorSearchCentresWhereTheDriftFilterExpectsTheFloor) {
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  NavParams nav;
+  nav.mode = ControlMode::kContinuous;
+  const Route route = teachStraight(divs, nav, 300, noTurn);
+  constexpr double kLookahead_m = 2.5;
+  for (const double reference_deg : {-3.0, 0.0, 5.0}) {
+    // GIVEN the drift filter off the path, in heading and to the side
+    FilteredDrive drive;
+    ASSERT_TRUE(drive.start(route));
+    const msg::DrivingFeedback feedback = drive.driving.feedback();
+    ASSERT_GT(feedback.filter.lateral_m, 0.01);
+    ASSERT_GT(std::abs(feedback.heading_offset_target_rad), 0.5 * kDeg);
+    // WHEN the floor grid is read in a reference heading and the estimation stage says where
+    // the filter expects its L
+    const double reference_rad = reference_deg * kDeg;
+    const double expected_m = expectedGroundLateral_m(feedback, reference_rad, kLookahead_m);
+    // THEN that is the filter's own prediction: a reading there has no innovation
+    const auto [verdict, mahalanobis2] = drive.offerGround(expected_m, reference_rad, kLookahead_m);
+    EXPECT_EQ(verdict, msg::FilterVerdict::kAccepted) << reference_deg;
+    EXPECT_LT(mahalanobis2, 1e-12) << reference_deg;
+    // AND 5 cm beside it (either way) has one
+    for (const double miss_m : {-0.05, 0.05}) {
+      FilteredDrive other;
+      ASSERT_TRUE(other.start(route));
+      EXPECT_GT(other.offerGround(expected_m + miss_m, reference_rad, kLookahead_m).second, 1e-3)
+          << reference_deg;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace divsnav::nav

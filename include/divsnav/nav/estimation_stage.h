@@ -26,6 +26,15 @@ namespace divsnav::nav {
 /// confidence, Δθ, Δy; the rest left as they are in \a out).
 void fillEstimate(const core::DriftResult& result, msg::DriftEstimate& out);
 
+/// \brief Where continuous mode's drift filter (\a feedback's filter state and heading target)
+/// expects the floor's look-ahead lateral offset L of a grid read in the reference heading
+/// \a reference_rad (odometry − taught, radians) \a lookahead_m ahead: L = y + X_g·ψ_ref, with
+/// ψ_ref = reference − the taught heading the filter believes (heading_offset_target_rad).
+/// Metres, + = left. The drift b·l since the filter's last prediction (millimetres of L) is
+/// left out.
+[[nodiscard]] double expectedGroundLateral_m(const msg::DrivingFeedback& feedback,
+                                             double reference_rad, double lookahead_m);
+
 /// \brief Phase of the estimation stage.
 enum class EstimationState : std::uint8_t {
   kIdle,      ///< no replay running
@@ -130,6 +139,9 @@ class EstimationStage {
   [[nodiscard]] bool pushGround(const core::ImageView& frame, double offset_rad);
   // Updates the low-confidence fault with one pushed frame of \a ds_m metres.
   void judgeConfidence(const core::DriftResult& result, double ds_m);
+  // Where the drift filter expects the floor's L (expectedGroundLateral_m()), metres: the floor
+  // comparison searches around it as well as around 0. 0 when the filter does not steer.
+  [[nodiscard]] double groundSearchCentre_m() const;
   void compareGround(std::size_t teach_index, msg::DriftEstimate& out);
 
   core::DivsParams divs_;
@@ -146,6 +158,7 @@ class EstimationStage {
   bool ground_active_ = false;
   bool ground_pending_ = true;         // the ground stream restarts at the next frame
   double ground_reference_rad_ = 0.0;  // heading offset the floor grid is read in
+  bool centres_ground_ = false;        // the floor search centres on the drift filter's L as well
 
   const Route* route_ = nullptr;
   const char* start_refusal_ = nullptr;
