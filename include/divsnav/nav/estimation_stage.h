@@ -160,8 +160,8 @@ class EstimationStage {
   std::vector<core::ChangeValue> ground_teach_;  // decoded teach ground vector
   bool ground_active_ = false;
   bool ground_pending_ = true;         // the ground stream restarts at the next frame
-  double ground_reference_rad_ = 0.0;  // heading offset the floor grid is read in
   bool centres_ground_ = false;        // the floor search centres on the drift filter's L as well
+  double ground_reference_rad_ = 0.0;  // heading offset the floor grid is read in
 
   const Route* route_ = nullptr;
   const char* start_refusal_ = nullptr;
