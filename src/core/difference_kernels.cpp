@@ -320,6 +320,20 @@ template <PairPrefix kPairPrefix>
   });
 }
 
+// The cells first + k for every bit k set in \a bits, the scalar way (footprints too wide for
+// the running sums).
+[[gnu::target("avx2"), gnu::always_inline]] inline void footprintCellsAvx2(
+    unsigned bits, std::size_t first, const FootprintCells& footprints,
+    const FootprintPrefix& scratch, const std::uint8_t* frame, std::ptrdiff_t stride_bytes,
+    int width, const float* reciprocal, std::uint8_t* outside, std::uint8_t* out) {
+  while (bits != 0) {
+    const auto k = static_cast<std::size_t>(__builtin_ctz(bits));
+    bits &= bits - 1;
+    footprintCellAvx2(first + k, footprints, scratch, frame, stride_bytes, width, reciprocal,
+                      outside, out);
+  }
+}
+
 // Footprint sums as differences of running sums of their two rows, computed once a frame for
 // each pair of rows a footprint uses (a grid row's cells share one pair, or a few when the
 // robot is yawed), then 8 cells at a time: their two running sums and their reciprocal
@@ -397,14 +411,10 @@ template <PairPrefix kPairPrefix>
     __builtin_memcpy(out + i, &values, 8);
     const std::uint64_t outside_now = laneBytes<true>(is_outside) & 0x0101010101010101ULL;
     __builtin_memcpy(outside + i, &outside_now, 8);
-    auto wide_bits = static_cast<unsigned>(
-        _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_andnot_si256(is_outside, wide))));
-    while (wide_bits != 0) {
-      const auto k = static_cast<std::size_t>(__builtin_ctz(wide_bits));
-      wide_bits &= wide_bits - 1;
-      footprintCellAvx2(i + k, footprints, scratch, frame, stride_bytes, width, reciprocal, outside,
-                        out);
-    }
+    footprintCellsAvx2(
+        static_cast<unsigned>(
+            _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_andnot_si256(is_outside, wide)))),
+        i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
   }
   for (; i < cells; ++i) {
     footprintCellAvx2(i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
@@ -530,13 +540,8 @@ using F32x16 = float __attribute__((vector_size(64)));
     _mm512_mask_cvtepi32_storeu_epi8(out + i, summed, value);
     _mm_storeu_si128(reinterpret_cast<__m128i*>(outside + i),
                      _mm_maskz_mov_epi8(is_outside, _mm_set1_epi8(1)));
-    auto wide_bits = static_cast<unsigned>(wide) & ~static_cast<unsigned>(is_outside);
-    while (wide_bits != 0) {
-      const auto k = static_cast<std::size_t>(__builtin_ctz(wide_bits));
-      wide_bits &= wide_bits - 1;
-      footprintCellAvx2(i + k, footprints, scratch, frame, stride_bytes, width, reciprocal, outside,
-                        out);
-    }
+    footprintCellsAvx2(static_cast<unsigned>(wide) & ~static_cast<unsigned>(is_outside), i,
+                       footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
   }
   for (; i < cells; ++i) {
     footprintCellAvx2(i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
