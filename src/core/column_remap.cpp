@@ -3,6 +3,10 @@
 #include <cstddef>
 #include <cstring>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 namespace divsnav::core {
 
 void ColumnRemap::configure(int width, int height) {
@@ -51,7 +55,21 @@ bool ColumnRemap::setMap(std::span<const int> source) {
   return true;
 }
 
+bool ColumnRemap::setSimdLevel(SimdLevel level) {
+  if (!simdLevelSupported(level)) {
+    return false;
+  }
+  simd_level_ = level;
+  return true;
+}
+
 void ColumnRemap::remapRow(const std::uint8_t* in, std::uint8_t* out) const {
+#if defined(__x86_64__)
+  if (simd_level_ != SimdLevel::kPortable) {
+    remapRowAvx2(in, out);
+    return;
+  }
+#endif
   const int* source = source_.data();
   for (int i = 0; i < run_count_; ++i) {
     const Run& run = runs_[static_cast<std::size_t>(i)];
@@ -72,6 +90,79 @@ void ColumnRemap::remapRow(const std::uint8_t* in, std::uint8_t* out) const {
     }
   }
 }
+
+#if defined(__x86_64__)
+// NOLINTBEGIN(portability-simd-intrinsics): a copy of 16 … 640 bytes whose length is only known
+// at run time; inline moves, the last one overlapping the one before (a copy may be repeated).
+namespace {
+
+[[gnu::target("avx2"), gnu::always_inline]] inline void copyAvx2(const std::uint8_t* from,
+                                                                 std::uint8_t* to,
+                                                                 std::size_t length) {
+  if (length >= 32) {
+    std::size_t k = 0;
+    for (; k + 32 <= length; k += 32) {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + k),
+                          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + k)));
+    }
+    if (k < length) {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + length - 32),
+                          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + length - 32)));
+    }
+  } else if (length >= 16) {
+    const __m128i head = _mm_loadu_si128(reinterpret_cast<const __m128i*>(from));
+    const __m128i tail = _mm_loadu_si128(reinterpret_cast<const __m128i*>(from + length - 16));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(to), head);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(to + length - 16), tail);
+  } else {
+    for (std::size_t k = 0; k < length; ++k) {
+      to[k] = from[k];
+    }
+  }
+}
+
+[[gnu::target("avx2"), gnu::always_inline]] inline void blackAvx2(std::uint8_t* to,
+                                                                  std::size_t length) {
+  const __m256i zero = _mm256_setzero_si256();
+  if (length >= 32) {
+    std::size_t k = 0;
+    for (; k + 32 <= length; k += 32) {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + k), zero);
+    }
+    if (k < length) {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + length - 32), zero);
+    }
+  } else {
+    for (std::size_t k = 0; k < length; ++k) {
+      to[k] = 0;
+    }
+  }
+}
+
+}  // namespace
+
+void ColumnRemap::remapRowAvx2(const std::uint8_t* in, std::uint8_t* out) const {
+  const int* source = source_.data();
+  for (int i = 0; i < run_count_; ++i) {
+    const Run& run = runs_[static_cast<std::size_t>(i)];
+    const auto length = static_cast<std::size_t>(run.length);
+    switch (run.kind) {
+      case RunKind::kCopy:
+        copyAvx2(in + run.source, out + run.begin, length);
+        break;
+      case RunKind::kBlack:
+        blackAvx2(out + run.begin, length);
+        break;
+      case RunKind::kGather:
+        for (int u = run.begin; u < run.begin + run.length; ++u) {
+          out[u] = in[source[u]];
+        }
+        break;
+    }
+  }
+}
+// NOLINTEND(portability-simd-intrinsics)
+#endif
 
 ImageView ColumnRemap::apply(const ImageView& frame) {
   if (!frame.valid() || frame.width != width_ || frame.height != height_) {

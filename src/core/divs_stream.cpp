@@ -11,6 +11,19 @@
 namespace divsnav::core {
 namespace {
 
+// Rows ahead of the one being differenced that DivsStream::push() asks the cache for. The frame
+// comes from memory (a camera's DMA'd buffer); with the hardware prefetcher alone the loads
+// stall at each new line, most of all the remap's copies, which have no other work to overlap
+// with (divs-bench's UpdateStabilised and Update measure both paths).
+constexpr int kPrefetchRows = 4;
+
+// Asks the cache for one row of \a width bytes (a hint: no effect on any result).
+void prefetchRow(const std::uint8_t* row, int width) {
+  for (int c = 0; c < width; c += 64) {
+    __builtin_prefetch(row + c);
+  }
+}
+
 // Bytes of D histogrammed per run of the scatter loop: a few rows, well within L1.
 constexpr int kBlockBytes = 2048;
 
@@ -171,7 +184,13 @@ bool DivsStream::push(const ImageView& frame, const ColumnRemap* remap) {
   // Row r of the (remapped) current frame.
   const auto current_row = [&](int r) -> const std::uint8_t* {
     if (row_remap == nullptr) {
+      if (r + kPrefetchRows < height_) {
+        prefetchRow(current + (r + kPrefetchRows) * stride, width_);
+      }
       return current + r * stride;
+    }
+    if (r + kPrefetchRows < frame.height) {
+      prefetchRow(frame.row(r + kPrefetchRows), frame.width);
     }
     row_remap->remapRow(frame.row(r), remapped_row_.data());
     return remapped_row_.data();

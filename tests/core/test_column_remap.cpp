@@ -51,17 +51,28 @@ std::vector<int> yawMap(double delta_rad) {
   return source;
 }
 
+// At every SIMD level this CPU runs (the copies differ by level; the rows may not).
 void expectRemapIsTheGather(const std::vector<int>& source, std::uint32_t seed) {
-  ColumnRemap remap;
-  remap.configure(kWidth, kHeight);
-  ASSERT_TRUE(remap.setMap(source));
   const std::vector<std::uint8_t> frame = noiseFrame(seed);
-  const ImageView out = remap.apply(ImageView{frame.data(), kWidth, kHeight, kStride});
-  ASSERT_TRUE(out.valid());
-  ASSERT_EQ(out.stride_bytes, kWidth);
   const std::vector<std::uint8_t> expected = gathered(frame, source);
-  const std::vector<std::uint8_t> got(out.data, out.data + expected.size());
-  EXPECT_EQ(got, expected);
+  for (const SimdLevel level : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+    ColumnRemap remap;
+    if (!remap.setSimdLevel(level)) {
+      continue;
+    }
+    SCOPED_TRACE(toString(level));
+    remap.configure(kWidth, kHeight);
+    ASSERT_TRUE(remap.setMap(source));
+    // The output buffer is reused: a level that wrote too little would show last time's bytes.
+    (void)remap.apply(ImageView{frame.data(), kWidth, kHeight, kStride});
+    const std::vector<std::uint8_t> other = noiseFrame(seed + 1);
+    (void)remap.apply(ImageView{other.data(), kWidth, kHeight, kStride});
+    const ImageView out = remap.apply(ImageView{frame.data(), kWidth, kHeight, kStride});
+    ASSERT_TRUE(out.valid());
+    ASSERT_EQ(out.stride_bytes, kWidth);
+    const std::vector<std::uint8_t> got(out.data, out.data + expected.size());
+    EXPECT_EQ(got, expected);
+  }
 }
 
 TEST(ColumnRemap, TheIdentityIsOneCopiedRun) {
@@ -121,6 +132,37 @@ TEST(ColumnRemap, ArbitraryMapsEqualThePixelGather) {
     }
     SCOPED_TRACE(trial);
     expectRemapIsTheGather(source, static_cast<std::uint32_t>(trial));
+  }
+}
+
+TEST(ColumnRemap, RunsOfEveryLengthEqualThePixelGather) {
+  // Copied and black runs of every length from 1 to 70 (the vector copies' whole steps, the
+  // overlapping last step and the short forms), each followed by a gathered column.
+  for (int length = 1; length <= 70; ++length) {
+    std::vector<int> source(kWidth);
+    int u = 0;
+    int piece = 0;
+    while (u < kWidth) {
+      const bool black = piece % 3 == 2;
+      const int start = (piece * 37) % (kWidth - length);
+      for (int i = 0; i < length && u < kWidth; ++i, ++u) {
+        source[static_cast<std::size_t>(u)] = black ? -1 : start + i;
+      }
+      if (u < kWidth) {
+        source[static_cast<std::size_t>(u++)] = (piece * 11) % kWidth;
+      }
+      ++piece;
+    }
+    SCOPED_TRACE(length);
+    expectRemapIsTheGather(source, static_cast<std::uint32_t>(length + 300));
+  }
+}
+
+TEST(ColumnRemap, StartsAtTheDefaultLevelAndRefusesOnesThisCpuCannotRun) {
+  ColumnRemap remap;
+  EXPECT_EQ(remap.simdLevel(), defaultSimdLevel());
+  for (const SimdLevel level : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+    EXPECT_EQ(remap.setSimdLevel(level), simdLevelSupported(level));
   }
 }
 

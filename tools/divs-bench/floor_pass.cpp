@@ -11,6 +11,9 @@
 //    one load per 8 pixels instead of 8.
 //  - Word8Avx2 / Word8Avx512: Word8 with its vector pass compiled for AVX2 / AVX-512BW, where
 //    the CPU has them (chosen at run time).
+//  - …Prefetch: the same, asking the cache for the next chunk of both frames while this one
+//    is histogrammed (the frames come from memory; the hardware prefetcher alone lets the
+//    vector pass stall at each new line).
 #include "floor_pass.h"
 
 #include <cstring>
@@ -89,13 +92,19 @@ inline void scatterWords(const std::uint8_t* d, std::size_t n, std::uint32_t (*s
 
 // Inlined into each caller (always_inline), so that its |a − b| pass is compiled for the
 // caller's target: the baseline forms below, and Word8Avx2 / Word8Avx512.
-template <int K, bool kWords>
+template <int K, bool kWords, bool kPrefetch = false>
 [[gnu::always_inline]] inline void chunked(const std::uint8_t* a, const std::uint8_t* b,
                                            std::size_t pixels, std::uint32_t* histogram) {
   alignas(64) std::uint32_t sub[K][256] = {};
   alignas(64) std::uint8_t d[kChunk];
   for (std::size_t i = 0; i < pixels; i += kChunk) {
     const std::size_t n = pixels - i < kChunk ? pixels - i : kChunk;
+    if constexpr (kPrefetch) {
+      for (std::size_t p = i + kChunk; p < i + 2 * kChunk && p < pixels; p += 64) {
+        __builtin_prefetch(a + p);
+        __builtin_prefetch(b + p);
+      }
+    }
     absDiff(a + i, b + i, d, n);
     if constexpr (kWords) {
       scatterWords<K>(d, n, sub);
@@ -112,6 +121,12 @@ __attribute__((target("avx2"))) void word8Avx2(const std::uint8_t* a, const std:
   chunked<8, true>(a, b, pixels, histogram);
 }
 
+__attribute__((target("avx2"))) void word8Avx2Prefetch(const std::uint8_t* a, const std::uint8_t* b,
+                                                       std::size_t pixels,
+                                                       std::uint32_t* histogram) {
+  chunked<8, true, true>(a, b, pixels, histogram);
+}
+
 __attribute__((target("avx512f,avx512bw"))) void word8Avx512(const std::uint8_t* a,
                                                              const std::uint8_t* b,
                                                              std::size_t pixels,
@@ -121,10 +136,17 @@ __attribute__((target("avx512f,avx512bw"))) void word8Avx512(const std::uint8_t*
 #endif
 
 FloorFormInfo g_forms[] = {
-    {"Fused4", fused<4>},        {"Fused8", fused<8>},        {"Row4", chunked<4, false>},
-    {"Row8", chunked<8, false>}, {"Word4", chunked<4, true>}, {"Word8", chunked<8, true>},
+    {"Fused4", fused<4>},
+    {"Fused8", fused<8>},
+    {"Row4", chunked<4, false>},
+    {"Row8", chunked<8, false>},
+    {"Word4", chunked<4, true>},
+    {"Word8", chunked<8, true>},
 #if defined(__x86_64__)
-    {"Word8Avx2", nullptr},      {"Word8Avx512", nullptr},
+    {"Word8Prefetch", chunked<8, true, true>},
+    {"Word8Avx2", nullptr},
+    {"Word8Avx512", nullptr},
+    {"Word8Avx2Prefetch", nullptr},
 #endif
 };
 
@@ -133,10 +155,11 @@ FloorFormInfo g_forms[] = {
 const FloorFormInfo* floorForms(std::size_t& count) {
 #if defined(__x86_64__)
   __builtin_cpu_init();
-  g_forms[6].form = __builtin_cpu_supports("avx2") ? word8Avx2 : nullptr;
-  g_forms[7].form = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw")
+  g_forms[7].form = __builtin_cpu_supports("avx2") ? word8Avx2 : nullptr;
+  g_forms[8].form = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw")
                         ? word8Avx512
                         : nullptr;
+  g_forms[9].form = __builtin_cpu_supports("avx2") ? word8Avx2Prefetch : nullptr;
 #endif
   count = sizeof(g_forms) / sizeof(g_forms[0]);
   return g_forms;

@@ -34,6 +34,7 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <numbers>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -43,6 +44,7 @@
 #include <vector>
 
 #include "camera_frames.h"
+#include "divsnav/core/column_remap.h"
 #include "divsnav/core/divs_stream.h"
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/ground_lateral_estimator.h"
@@ -163,6 +165,43 @@ void update(benchmark::State& state, int width, int height, bool portable) {
   }
   for (auto _ : state) {
     benchmark::DoNotOptimize(stream.push(frames.view(i)));
+    i = i + 1 == frames.size() ? 0 : i + 1;
+  }
+  benchmark::DoNotOptimize(stream.changeVector().data());
+  setFrameCounters(state, width, height);
+}
+
+// UpdateStabilised: the update of a stabilised frame, DivsStream::push(frame, remap), the frame
+// turned about the camera's vertical axis by a yaw that changes every frame (0 … 0.34°, as
+// ReplayStepContinuous's odometry wobbles), the map set once a frame as the estimation stage
+// sets it. Its excess over Update is the stabilisation's cost.
+void updateStabilised(benchmark::State& state, int width, int height) {
+  const CameraFrames& frames = pool(width, height);
+  divsnav::core::DivsStream stream;
+  if (auto error = stream.configure(divsnav::core::DivsParams{}, width, height)) {
+    state.SkipWithError(error->c_str());
+    return;
+  }
+  divsnav::core::ColumnRemap remap;
+  remap.configure(width, height);
+  const double focal_px = 0.5 * width / std::tan(0.5 * 60.0 * std::numbers::pi / 180.0);
+  std::vector<std::vector<int>> maps(7, std::vector<int>(static_cast<std::size_t>(width)));
+  for (std::size_t m = 0; m < maps.size(); ++m) {
+    const double t = std::tan(0.001 * static_cast<double>(m));
+    for (int u = 0; u < width; ++u) {
+      const double x = (u + 0.5 - 0.5 * width) / focal_px;
+      maps[m][static_cast<std::size_t>(u)] =
+          static_cast<int>(std::floor(0.5 * width + focal_px * (x + t) / (1.0 - x * t)));
+    }
+  }
+  std::size_t i = 0;
+  for (; i < 40; ++i) {
+    (void)remap.setMap(maps[i % maps.size()]);
+    stream.push(frames.view(i), remap);
+  }
+  for (auto _ : state) {
+    (void)remap.setMap(maps[i % maps.size()]);
+    benchmark::DoNotOptimize(stream.push(frames.view(i), remap));
     i = i + 1 == frames.size() ? 0 : i + 1;
   }
   benchmark::DoNotOptimize(stream.changeVector().data());
@@ -641,6 +680,7 @@ int main(int argc, char** argv) {
     }
     add("Update", update, false);
     add("UpdatePortable", update, true);
+    add("UpdateStabilised", updateStabilised);
     add("GroundGrid", groundGrid, false);
     add("GroundGridPortable", groundGrid, true);
     add("ReplayStep", replayStep, false);

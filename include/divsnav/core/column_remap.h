@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "divsnav/core/image_view.h"
+#include "divsnav/core/simd_level.h"
 
 namespace divsnav::core {
 
@@ -17,6 +18,10 @@ namespace divsnav::core {
 /// so setMap() splits it once per frame into runs that apply() copies with memcpy, and only
 /// the columns between runs (where the turn stretches or squeezes the image) are gathered one
 /// by one. The output is exactly the per-pixel gather's.
+///
+/// The copies are inline vector moves at the AVX2 levels (a library memcpy call per run of a
+/// few hundred bytes costs more than the copy; divs-bench's UpdateStabilised), memcpy at the
+/// portable level.
 ///
 /// Real-time safe after configure(): setMap() and apply() do not allocate.
 class ColumnRemap {
@@ -42,6 +47,11 @@ class ColumnRemap {
   [[nodiscard]] int width() const { return width_; }
   [[nodiscard]] int height() const { return height_; }
 
+  /// \brief Copies at \a level (at first defaultSimdLevel()): the same rows at every level.
+  /// \return false, and no change, when this CPU cannot run it.
+  bool setSimdLevel(SimdLevel level);
+  [[nodiscard]] SimdLevel simdLevel() const { return simd_level_; }
+
   /// \brief The runs of the current map, for tests and benchmarks: copied runs (at least
   /// kMinCopyRun columns), black runs and gathered runs.
   [[nodiscard]] int runCount() const { return run_count_; }
@@ -58,6 +68,11 @@ class ColumnRemap {
     int source = 0;  // kCopy: the input column of `begin`
   };
 
+#if defined(__x86_64__)
+  [[gnu::target("avx2")]] void remapRowAvx2(const std::uint8_t* in, std::uint8_t* out) const;
+#endif
+
+  SimdLevel simd_level_ = defaultSimdLevel();
   int width_ = 0;
   int height_ = 0;
   std::vector<int> source_;  // the map, negative for black
