@@ -30,11 +30,33 @@ namespace {
   }
 }
 
-[[gnu::always_inline]] inline void countAboveLoop(const std::uint8_t* __restrict d, std::size_t n,
+// A block of columns is counted over up to 255 rows at a time in 8-bit counters (a compare
+// and a byte add per pixel, 32 or 64 a vector), then added to the 16-bit counts: half the
+// work of widening every row's comparison to 16 bits.
+constexpr std::size_t kCountColumns = 256;
+constexpr std::size_t kCountRows = 255;
+[[gnu::always_inline]] inline void countAboveLoop(const std::uint8_t* __restrict d,
+                                                  std::size_t width, std::size_t rows,
                                                   std::uint8_t threshold,
                                                   std::uint16_t* __restrict counts) {
-  for (std::size_t i = 0; i < n; ++i) {
-    counts[i] = static_cast<std::uint16_t>(counts[i] + (d[i] > threshold ? 1 : 0));
+  alignas(64) std::uint8_t block[kCountColumns];
+  for (std::size_t c0 = 0; c0 < width; c0 += kCountColumns) {
+    const std::size_t n = std::min(kCountColumns, width - c0);
+    for (std::size_t r0 = 0; r0 < rows; r0 += kCountRows) {
+      const std::size_t r1 = std::min(rows, r0 + kCountRows);
+      for (std::size_t c = 0; c < n; ++c) {
+        block[c] = 0;
+      }
+      for (std::size_t r = r0; r < r1; ++r) {
+        const std::uint8_t* __restrict row = d + r * width + c0;
+        for (std::size_t c = 0; c < n; ++c) {
+          block[c] = static_cast<std::uint8_t>(block[c] + (row[c] > threshold ? 1 : 0));
+        }
+      }
+      for (std::size_t c = 0; c < n; ++c) {
+        counts[c0 + c] = static_cast<std::uint16_t>(counts[c0 + c] + block[c]);
+      }
+    }
   }
 }
 
@@ -106,9 +128,9 @@ void differencePortable(const std::uint8_t* current, std::uint8_t* previous, std
                         std::size_t n) {
   differenceLoop(current, previous, d, n);
 }
-void countAbovePortable(const std::uint8_t* d, std::size_t n, std::uint8_t threshold,
-                        std::uint16_t* counts) {
-  countAboveLoop(d, n, threshold, counts);
+void countAbovePortable(const std::uint8_t* d, std::size_t width, std::size_t rows,
+                        std::uint8_t threshold, std::uint16_t* counts) {
+  countAboveLoop(d, width, rows, threshold, counts);
 }
 
 #if defined(__x86_64__)
@@ -116,19 +138,20 @@ void countAbovePortable(const std::uint8_t* d, std::size_t n, std::uint8_t thres
                                             std::uint8_t* d, std::size_t n) {
   differenceLoop(current, previous, d, n);
 }
-[[gnu::target("avx2")]] void countAboveAvx2(const std::uint8_t* d, std::size_t n,
-                                            std::uint8_t threshold, std::uint16_t* counts) {
-  countAboveLoop(d, n, threshold, counts);
+[[gnu::target("avx2")]] void countAboveAvx2(const std::uint8_t* d, std::size_t width,
+                                            std::size_t rows, std::uint8_t threshold,
+                                            std::uint16_t* counts) {
+  countAboveLoop(d, width, rows, threshold, counts);
 }
 [[gnu::target("avx512f,avx512bw")]] void differenceAvx512(const std::uint8_t* current,
                                                           std::uint8_t* previous, std::uint8_t* d,
                                                           std::size_t n) {
   differenceLoop(current, previous, d, n);
 }
-[[gnu::target("avx512f,avx512bw")]] void countAboveAvx512(const std::uint8_t* d, std::size_t n,
-                                                          std::uint8_t threshold,
+[[gnu::target("avx512f,avx512bw")]] void countAboveAvx512(const std::uint8_t* d, std::size_t width,
+                                                          std::size_t rows, std::uint8_t threshold,
                                                           std::uint16_t* counts) {
-  countAboveLoop(d, n, threshold, counts);
+  countAboveLoop(d, width, rows, threshold, counts);
 }
 
 // Intrinsics here: psadbw has no portable spelling, and GCC does not turn a byte-sum loop of

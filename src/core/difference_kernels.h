@@ -37,10 +37,10 @@ struct DifferenceKernels {
   /// ranges may not overlap.
   void (*difference)(const std::uint8_t* current, std::uint8_t* previous, std::uint8_t* d,
                      std::size_t n);
-  /// counts[i] += (d[i] > threshold ? 1 : 0) for i < n. No overflow check: the caller adds at
-  /// most 65 535 rows.
-  void (*count_above)(const std::uint8_t* d, std::size_t n, std::uint8_t threshold,
-                      std::uint16_t* counts);
+  /// counts[c] += the number of rows r < rows with d[r·width + c] > threshold, for c < width.
+  /// No overflow check: the caller adds at most 65 535 rows.
+  void (*count_above)(const std::uint8_t* d, std::size_t width, std::size_t rows,
+                      std::uint8_t threshold, std::uint16_t* counts);
   /// Σ_{i<n} (above[i] + below[i]): a ground-grid cell's footprint on two image rows. Reads
   /// at most max(n, readable) bytes from each row; \a readable ≥ n is how many are there.
   std::uint32_t (*pair_sum)(const std::uint8_t* above, const std::uint8_t* below, std::size_t n,

@@ -253,10 +253,8 @@ bool DivsStream::push(const ImageView& frame, const ColumnRemap* remap) {
   // cache-resident D), then each bin's columns summed. Nothing is above T = 255.
   std::fill(column_counts_.begin(), column_counts_.end(), std::uint16_t{0});
   if (!empty) {
-    for (int r = 0; r < upper_rows_; ++r) {
-      kernels_->count_above(difference_.data() + static_cast<std::size_t>(r) * width, width,
-                            threshold, column_counts_.data());
-    }
+    kernels_->count_above(difference_.data(), width, static_cast<std::size_t>(upper_rows_),
+                          threshold, column_counts_.data());
   }
   std::uint32_t* slot = ring_.data() + static_cast<std::size_t>(ring_head_) * bins_;
   for (int j = 0; j < bins_; ++j) {

@@ -48,12 +48,55 @@ TEST_P(DifferenceKernelsAt, EqualScalarArithmeticAtEveryLength) {
       for (std::size_t i = 0; i <= n; ++i) {
         counts[i] = static_cast<std::uint16_t>(i * 257);
       }
-      kernels.count_above(d.data() + 3, n, static_cast<std::uint8_t>(threshold), counts.data());
+      kernels.count_above(d.data() + 3, n, 1, static_cast<std::uint8_t>(threshold), counts.data());
       for (std::size_t i = 0; i < n; ++i) {
         ASSERT_EQ(counts[i], static_cast<std::uint16_t>(i * 257 + (d[i + 3] > threshold ? 1 : 0)))
             << n << " " << i << " T=" << threshold;
       }
       ASSERT_EQ(counts[n], static_cast<std::uint16_t>(n * 257)) << "wrote past the range";
+    }
+  }
+}
+
+TEST_P(DifferenceKernelsAt, CountsAboveEqualScalarCountsOverManyRows) {
+  const SimdLevel level = GetParam();
+  if (!simdLevelSupported(level)) {
+    GTEST_SKIP() << "this CPU has no " << toString(level);
+  }
+  const DifferenceKernels& kernels = differenceKernels(level);
+  std::mt19937 rng(13);
+  // Widths around the vectors and the 256-column blocks; row counts around the 255 rows an
+  // 8-bit counter holds (a column above the threshold in every row is the worst case).
+  for (const std::size_t width :
+       {std::size_t{1}, std::size_t{31}, std::size_t{64}, std::size_t{255}, std::size_t{256},
+        std::size_t{257}, std::size_t{640}}) {
+    for (const std::size_t rows : {std::size_t{0}, std::size_t{1}, std::size_t{254},
+                                   std::size_t{255}, std::size_t{256}, std::size_t{600}}) {
+      // GIVEN D with every level, and some columns above any threshold below 255 in every row
+      std::uniform_int_distribution<int> byte(0, 255);
+      std::vector<std::uint8_t> d(width * rows);
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        d[i] = (i % width) % 7 == 3 ? std::uint8_t{255} : static_cast<std::uint8_t>(byte(rng));
+      }
+      for (const int threshold : {0, 100, 254, 255}) {
+        std::vector<std::uint16_t> counts(width + 1);
+        std::vector<std::uint16_t> expected(width + 1);
+        for (std::size_t c = 0; c <= width; ++c) {
+          counts[c] = static_cast<std::uint16_t>(c * 31 + 5);
+          expected[c] = counts[c];
+        }
+        for (std::size_t r = 0; r < rows; ++r) {
+          for (std::size_t c = 0; c < width; ++c) {
+            expected[c] =
+                static_cast<std::uint16_t>(expected[c] + (d[r * width + c] > threshold ? 1 : 0));
+          }
+        }
+        // WHEN counted
+        kernels.count_above(d.data(), width, rows, static_cast<std::uint8_t>(threshold),
+                            counts.data());
+        // THEN every column's count is the scalar one, and nothing past the width changed
+        ASSERT_EQ(counts, expected) << width << "x" << rows << " T=" << threshold;
+      }
     }
   }
 }
