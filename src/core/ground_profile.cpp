@@ -337,10 +337,12 @@ GroundLateral GroundProfile::readVirtualYaw(double sign) {
       if (row[c] == 0) {
         continue;
       }
+      // floor() as truncation less one below zero: std::floor is a libm call on baseline
+      // x86-64, and this runs for every changed cell (|position| is within a few bins).
       const double position = start + 0.5 * c;
-      const double lower = std::floor(position);
-      const double weight = position - lower;
-      const int bin = static_cast<int>(lower);
+      const auto truncated = static_cast<int>(position);
+      const int bin = truncated - (position < truncated ? 1 : 0);
+      const double weight = position - bin;
       const int next = bin + 1;
       const double count = row[c];
       if (bin >= 0 && bin <= last_bin) {

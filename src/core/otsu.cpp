@@ -37,6 +37,13 @@ std::uint8_t otsuThreshold(const Histogram256& histogram) {
     mu1 *= q1;
     q1 += p_i;
     const double q2 = 1.0 - q1;
+    // q1 never decreases (a sum of non-negative terms, rounded monotonically), so once q2 is
+    // below the guard every later level is skipped too, and none can be chosen: the levels past
+    // the histogram's last populated one (most of them, for the small levels a difference
+    // image holds) cost nothing. The same level as OpenCV's loop, which runs them all.
+    if (q2 < kEpsilon) {
+      break;
+    }
     if (std::min(q1, q2) < kEpsilon || std::max(q1, q2) > 1.0 - kEpsilon) {
       continue;
     }

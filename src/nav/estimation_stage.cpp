@@ -190,17 +190,27 @@ const core::ColumnRemap& EstimationStage::stabilize(double delta_rad) {
   // Column u sees the ray at angle a_u = atan(x_u), x_u = (u + ½ − c) / f; turned by δ it is
   // seen at column c + f·tan(a_u + δ) = c + f·(x_u + tan δ) / (1 − x_u·tan δ): one tan a frame
   // instead of an atan and a tan per column. Rays turned to or past ±90° are seen by no column.
+  //
+  // Without a branch, so that it vectorises: every column is computed, the ones no ray reaches
+  // are told by −1. The source is clamped into [−1, width] before it becomes an integer (an
+  // out-of-range conversion is undefined), which changes none of the columns inside, and
+  // floored as truncation less one below zero (std::floor is a libm call on baseline x86-64).
   const double c = 0.5 * width_;
   const bool turnable = std::abs(delta_rad) < 0.5 * std::numbers::pi - 1e-3;
   const double t = turnable ? std::tan(delta_rad) : 0.0;
+  const double f = focal_px_;
+  const double width = width_;
+  const double* __restrict tangent = column_tangent_.data();
+  int* __restrict out = source_column_.data();
   for (int u = 0; u < width_; ++u) {
-    const double x = column_tangent_[static_cast<std::size_t>(u)];
+    const double x = tangent[u];
     const double denominator = 1.0 - x * t;
-    int source = -1;
-    if (turnable && denominator > 1e-3) {
-      source = static_cast<int>(std::floor(c + focal_px_ * (x + t) / denominator));
-    }
-    source_column_[static_cast<std::size_t>(u)] = source >= 0 && source < width_ ? source : -1;
+    const bool seen = turnable & (denominator > 1e-3);
+    const double at = c + f * (x + t) / (seen ? denominator : 1.0);
+    const double clamped = seen ? std::min(std::max(at, -1.0), width) : -1.0;
+    const auto truncated = static_cast<int>(clamped);
+    const int source = truncated - (clamped < truncated ? 1 : 0);
+    out[u] = source >= 0 && source < width_ ? source : -1;
   }
   (void)remap_.setMap(source_column_);  // sized at configure(): never refused
   return remap_;
