@@ -63,6 +63,14 @@ bool ColumnRemap::setSimdLevel(SimdLevel level) {
   return true;
 }
 
+void ColumnRemap::gatherRun(const Run& run, const int* source, const std::uint8_t* in,
+                            std::uint8_t* out) {
+  // Gathered runs hold no black column (black columns form their own runs).
+  for (int u = run.begin; u < run.begin + run.length; ++u) {
+    out[u] = in[source[u]];
+  }
+}
+
 void ColumnRemap::remapRow(const std::uint8_t* in, std::uint8_t* out) const {
 #if defined(__x86_64__)
   if (simd_level_ != SimdLevel::kPortable) {
@@ -82,10 +90,7 @@ void ColumnRemap::remapRow(const std::uint8_t* in, std::uint8_t* out) const {
         std::memset(out + run.begin, 0, length);
         break;
       case RunKind::kGather:
-        // Gathered runs hold no black column (black columns form their own runs).
-        for (int u = run.begin; u < run.begin + run.length; ++u) {
-          out[u] = in[source[u]];
-        }
+        gatherRun(run, source, in, out);
         break;
     }
   }
@@ -154,9 +159,7 @@ void ColumnRemap::remapRowAvx2(const std::uint8_t* in, std::uint8_t* out) const 
         blackAvx2(out + run.begin, length);
         break;
       case RunKind::kGather:
-        for (int u = run.begin; u < run.begin + run.length; ++u) {
-          out[u] = in[source[u]];
-        }
+        gatherRun(run, source, in, out);
         break;
     }
   }

@@ -68,6 +68,9 @@ class ColumnRemap {
     int source = 0;  // kCopy: the input column of `begin`
   };
 
+  // The columns of a gathered run, one by one (every level's way).
+  static void gatherRun(const Run& run, const int* source, const std::uint8_t* in,
+                        std::uint8_t* out);
 #if defined(__x86_64__)
   [[gnu::target("avx2")]] void remapRowAvx2(const std::uint8_t* in, std::uint8_t* out) const;
 #endif
