@@ -96,6 +96,38 @@ void ColumnRemap::remapRow(const std::uint8_t* in, std::uint8_t* out) const {
   }
 }
 
+namespace {
+
+// d = |a − b| of bytes, then b = a: the difference kernels' operation on one pixel.
+[[gnu::always_inline]] inline void differencePixel(std::uint8_t a, std::uint8_t& previous,
+                                                   std::uint8_t& d) {
+  const std::uint8_t b = previous;
+  d = static_cast<std::uint8_t>(a > b ? a - b : b - a);
+  previous = a;
+}
+
+}  // namespace
+
+void ColumnRemap::differenceRow(const std::uint8_t* in, std::uint8_t* previous,
+                                std::uint8_t* d) const {
+#if defined(__x86_64__)
+  if (simd_level_ != SimdLevel::kPortable) {
+    differenceRowAvx2(in, previous, d);
+    return;
+  }
+#endif
+  const int* source = source_.data();
+  for (int i = 0; i < run_count_; ++i) {
+    const Run& run = runs_[static_cast<std::size_t>(i)];
+    for (int u = run.begin; u < run.begin + run.length; ++u) {
+      const std::uint8_t a = run.kind == RunKind::kCopy    ? in[run.source + (u - run.begin)]
+                             : run.kind == RunKind::kBlack ? std::uint8_t{0}
+                                                           : in[source[u]];
+      differencePixel(a, previous[u], d[u]);
+    }
+  }
+}
+
 #if defined(__x86_64__)
 // NOLINTBEGIN(portability-simd-intrinsics): a copy of 16 … 640 bytes whose length is only known
 // at run time; inline moves, the last one overlapping the one before (a copy may be repeated).
@@ -144,7 +176,77 @@ namespace {
   }
 }
 
+// |a − b| of unsigned bytes.
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256i absDiffAvx2(__m256i a, __m256i b) {
+  return _mm256_or_si256(_mm256_subs_epu8(a, b), _mm256_subs_epu8(b, a));
+}
+[[gnu::target("avx2"), gnu::always_inline]] inline __m128i absDiffSse(__m128i a, __m128i b) {
+  return _mm_or_si128(_mm_subs_epu8(a, b), _mm_subs_epu8(b, a));
+}
+
+// differencePixel() over \a length ≥ 16 pixels whose current values are \a from[0 … length):
+// 32 at a time, the last step overlapping the one before. The last step's inputs are loaded
+// before anything is stored, so the overlapped pixels get the same d and previous as the whole
+// steps gave them (previous has been overwritten there by then).
+[[gnu::target("avx2"), gnu::always_inline]] inline void differenceRunAvx2(const std::uint8_t* from,
+                                                                          std::uint8_t* previous,
+                                                                          std::uint8_t* d,
+                                                                          std::size_t length) {
+  if (length >= 32) {
+    const __m256i last_in =
+        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + length - 32));
+    const __m256i last_previous =
+        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(previous + length - 32));
+    std::size_t k = 0;
+    for (; k + 32 <= length; k += 32) {
+      const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + k));
+      const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(previous + k));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(d + k), absDiffAvx2(a, b));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(previous + k), a);
+    }
+    if (k < length) {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(d + length - 32),
+                          absDiffAvx2(last_in, last_previous));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(previous + length - 32), last_in);
+    }
+  } else {
+    const __m128i first_in = _mm_loadu_si128(reinterpret_cast<const __m128i*>(from));
+    const __m128i first_previous = _mm_loadu_si128(reinterpret_cast<const __m128i*>(previous));
+    const __m128i last_in = _mm_loadu_si128(reinterpret_cast<const __m128i*>(from + length - 16));
+    const __m128i last_previous =
+        _mm_loadu_si128(reinterpret_cast<const __m128i*>(previous + length - 16));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(d), absDiffSse(first_in, first_previous));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(previous), first_in);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(d + length - 16),
+                     absDiffSse(last_in, last_previous));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(previous + length - 16), last_in);
+  }
+}
+
 }  // namespace
+
+void ColumnRemap::differenceRowAvx2(const std::uint8_t* in, std::uint8_t* previous,
+                                    std::uint8_t* d) const {
+  const int* source = source_.data();
+  for (int i = 0; i < run_count_; ++i) {
+    const Run& run = runs_[static_cast<std::size_t>(i)];
+    const auto length = static_cast<std::size_t>(run.length);
+    switch (run.kind) {
+      case RunKind::kCopy:  // at least kMinCopyRun = 16 columns
+        differenceRunAvx2(in + run.source, previous + run.begin, d + run.begin, length);
+        break;
+      case RunKind::kBlack:  // |0 − b| = b, then 0
+        copyAvx2(previous + run.begin, d + run.begin, length);
+        blackAvx2(previous + run.begin, length);
+        break;
+      case RunKind::kGather:
+        for (int u = run.begin; u < run.begin + run.length; ++u) {
+          differencePixel(in[source[u]], previous[u], d[u]);
+        }
+        break;
+    }
+  }
+}
 
 void ColumnRemap::remapRowAvx2(const std::uint8_t* in, std::uint8_t* out) const {
   const int* source = source_.data();

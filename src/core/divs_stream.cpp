@@ -221,7 +221,14 @@ bool DivsStream::push(const ImageView& frame, const ColumnRemap* remap) {
         difference_.data() + static_cast<std::size_t>(kept ? r0 : upper_rows_) * width;
     for (int r = r0; r < r1; ++r) {
       std::uint8_t* d = block + static_cast<std::size_t>(r - r0) * width;
-      kernels_->difference(current_row(r), previous_.data() + r * width, d, width);
+      if (row_remap != nullptr) {  // remapped and differenced in one pass
+        if (r + kPrefetchRows < frame.height) {
+          prefetchRow(frame.row(r + kPrefetchRows), frame.width);
+        }
+        row_remap->differenceRow(frame.row(r), previous_.data() + r * width, d);
+      } else {
+        kernels_->difference(current_row(r), previous_.data() + r * width, d, width);
+      }
       if (sample_step_ > 0 && r % sample_step_ == 0) {
         std::uint8_t* out = sampled_difference_.data() +
                             static_cast<std::size_t>(r / sample_step_) * sampled_width_;

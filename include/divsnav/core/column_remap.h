@@ -44,6 +44,13 @@ class ColumnRemap {
   /// row, for a consumer that takes the frame row by row (DivsStream::push()) without the
   /// whole remapped frame going through memory.
   void remapRow(const std::uint8_t* in, std::uint8_t* out) const;
+
+  /// \brief The difference of the remapped row \a in with \a previous, without the remapped
+  /// row going through memory: d[u] = |r[u] − previous[u]|, then previous[u] = r[u], for u <
+  /// width(), where r is what remapRow(in, r) writes. What DivsStream::push() does with each
+  /// remapped row, in one pass over the frame's row. \a previous and \a d hold width() bytes;
+  /// none of the three may overlap.
+  void differenceRow(const std::uint8_t* in, std::uint8_t* previous, std::uint8_t* d) const;
   [[nodiscard]] int width() const { return width_; }
   [[nodiscard]] int height() const { return height_; }
 
@@ -73,6 +80,8 @@ class ColumnRemap {
                         std::uint8_t* out);
 #if defined(__x86_64__)
   [[gnu::target("avx2")]] void remapRowAvx2(const std::uint8_t* in, std::uint8_t* out) const;
+  [[gnu::target("avx2")]] void differenceRowAvx2(const std::uint8_t* in, std::uint8_t* previous,
+                                                 std::uint8_t* d) const;
 #endif
 
   SimdLevel simd_level_ = defaultSimdLevel();
