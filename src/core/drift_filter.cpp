@@ -137,6 +137,14 @@ FilterVerdict DriftFilter::update(const double (&h)[3], double offset, double z,
   return FilterVerdict::kAccepted;
 }
 
+FilterVerdict DriftFilter::updateHeading(double heading_rad, double std_rad) {
+  if (!positiveFinite(std_rad) || !std::isfinite(heading_rad)) {
+    return FilterVerdict::kNone;
+  }
+  const double h[3] = {1.0, 0.0, 0.0};
+  return update(h, 0.0, heading_rad, std_rad * std_rad);
+}
+
 FilterVerdict DriftFilter::updateShift(double shift_rad, double reference_rad, double confidence,
                                        double lever_m) {
   const double c = std::clamp(confidence, params_.min_confidence, 1.0);

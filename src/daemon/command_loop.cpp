@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <thread>
 
 #include "divsnav/common/clock.h"
@@ -236,7 +237,10 @@ void CommandLoop::handleEstimation(const EstimationOutput& out, std::int64_t now
         return;
       }
       route_slot_ = pending_request_.route_slot;
-      driving_.start(routes_[route_slot_], origin_, out.ground_steers);
+      driving_.start(routes_[route_slot_], origin_, out.ground_steers,
+                     pending_request_.has_start_heading
+                         ? std::optional<double>(pending_request_.start_heading_rad)
+                         : std::nullopt);
       channels_.feedback.write(driving_.feedback());
       replay_started_ = true;
       progress_m_ = 0.0;

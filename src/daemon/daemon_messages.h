@@ -34,9 +34,13 @@ struct ModeRequest {
     kShutdown,  ///< SIGTERM: stop the robot, end a teach as interrupted, then idle
   };
   std::uint64_t id = 0;
+  /// kStartReplay with has_start_heading: the start check's heading offset (+ = turned left of
+  /// the route's start heading), radians, for the drift filter (nav::DrivingStage::start()).
+  double start_heading_rad = 0.0;
   Kind kind = Kind::kStopReplay;
-  int route_slot = -1;  ///< kStartReplay: the loaded route
-  RouteName name{};     ///< kStartTeach: the new route's name
+  bool has_start_heading = false;  ///< kStartReplay: the start check measured the heading
+  int route_slot = -1;             ///< kStartReplay: the loaded route
+  RouteName name{};                ///< kStartTeach: the new route's name
 };
 
 /// \brief Command loop → control thread: the answer to one ModeRequest.

@@ -95,11 +95,14 @@ StatusSnapshot Supervisor::snapshot() const {
   return s;
 }
 
-ModeReply Supervisor::ask(ModeRequest::Kind kind, int route_slot, const std::string& name) {
+ModeReply Supervisor::ask(ModeRequest::Kind kind, int route_slot, const std::string& name,
+                          std::optional<double> start_heading_rad) {
   ModeRequest r;
   r.id = ++next_id_;
   r.kind = kind;
   r.route_slot = route_slot;
+  r.has_start_heading = start_heading_rad.has_value();
+  r.start_heading_rad = start_heading_rad.value_or(0.0);
   r.name = makeRouteName(name.c_str());
   ModeReply reply;
   reply.reason = "the command loop did not answer";
@@ -170,8 +173,10 @@ ControlReply Supervisor::teachStop() {
 
 std::optional<std::string> Supervisor::checkStart(const std::string& name,
                                                   const LoadedRoute& loaded, bool force,
-                                                  json& result) {
+                                                  json& result,
+                                                  std::optional<double>& heading_rad) {
   result = nullptr;
+  heading_rad.reset();
   const nav::StartCheckParams& params = settings_.start_check;
   if (!params.enabled) {
     return std::nullopt;
@@ -208,9 +213,13 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
                   {"max_heading_deg", params.max_heading_deg},
                   {"forced", force}};
   }
+  // The heading the views measured, for the drift filter (nav::startHeading_rad()): also when a
+  // low score is overridden, as long as it reaches heading_min_score.
+  const std::optional<double> measured_rad = nav::startHeading_rad(match, params);
   std::optional<std::string> why = nav::startRefusal(match, params);
   if (why && force) {
     spdlog::warn("start check of route '{}' overridden (--force): {}", name, *why);
+    heading_rad = measured_rad;
     return std::nullopt;
   }
   if (why) {
@@ -221,6 +230,7 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
       "start check of route '{}': the view matches {:.2f} (needs {:.2f}), heading {:+.1f} "
       "deg",
       name, match.score, params.min_score, match.heading_offset_deg);
+  heading_rad = measured_rad;
   return std::nullopt;
 }
 
@@ -257,7 +267,9 @@ ControlReply Supervisor::replayStart(const std::string& route, bool force) {
     return refused("cannot replay '" + name + "': " + why);
   }
   json start_check;
-  if (std::optional<std::string> why = checkStart(name, *loaded, force, start_check)) {
+  std::optional<double> start_heading_rad;
+  if (std::optional<std::string> why =
+          checkStart(name, *loaded, force, start_check, start_heading_rad)) {
     return refused("cannot replay '" + name + "': " + *why);
   }
   // Alternate the two slots: the one the last replay used may still be read by the
@@ -266,7 +278,7 @@ ControlReply Supervisor::replayStart(const std::string& route, bool force) {
   next_slot_ = 1 - next_slot_;
   slots_[static_cast<std::size_t>(slot)] = std::move(loaded->route);
   slot_names_[static_cast<std::size_t>(slot)] = name;
-  const ModeReply reply = ask(ModeRequest::Kind::kStartReplay, slot);
+  const ModeReply reply = ask(ModeRequest::Kind::kStartReplay, slot, "", start_heading_rad);
   if (!reply.ok) {
     return refused(std::string("cannot replay '") + name + "': " + reply.reason);
   }

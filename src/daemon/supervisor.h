@@ -48,16 +48,20 @@ class Supervisor final : public ControlHandler {
 
  private:
   // Sends a mode request and waits for the command loop's answer.
-  ModeReply ask(ModeRequest::Kind kind, int route_slot = -1, const std::string& name = "");
+  ModeReply ask(ModeRequest::Kind kind, int route_slot = -1, const std::string& name = "",
+                std::optional<double> start_heading_rad = std::nullopt);
   ControlReply teachStart(std::string name);
   ControlReply teachStop();
   ControlReply replayStart(const std::string& route, bool force = false);
   // The start check (nav::StartView): null when the replay of \a loaded (named \a name) may
-  // start, with \a result its figures (null: not checked); else why not (one line). Waits up
-  // to start_check.frame_wait for a camera frame taken after the call (control thread only;
-  // the command loop keeps the robot at zero meanwhile).
+  // start, with \a result its figures (null: not checked) and \a heading_rad the heading
+  // offset it measured, radians (nav::startHeading_rad(); none when not checked; also set when
+  // a refusal is overridden); else why not (one line). Waits
+  // up to start_check.frame_wait for a camera frame taken after the call (control thread only; the
+  // command loop keeps the robot at zero meanwhile).
   std::optional<std::string> checkStart(const std::string& name, const LoadedRoute& loaded,
-                                        bool force, nlohmann::json& result);
+                                        bool force, nlohmann::json& result,
+                                        std::optional<double>& heading_rad);
   ControlReply simple(ModeRequest::Kind kind);
   [[nodiscard]] ControlReply routesList() const;
   [[nodiscard]] ControlReply routesShow(const std::string& name) const;

@@ -70,7 +70,8 @@ std::optional<std::string> DrivingStage::configure(const core::DivsParams& divs,
   return std::nullopt;
 }
 
-void DrivingStage::start(const Route* route, const msg::Odometry& origin, bool ground_steers) {
+void DrivingStage::start(const Route* route, const msg::Odometry& origin, bool ground_steers,
+                         std::optional<double> start_heading_rad) {
   route_ = route;
   cursor_.reset(route);
   origin_ = origin;
@@ -100,6 +101,13 @@ void DrivingStage::start(const Route* route, const msg::Odometry& origin, bool g
   scales_route_ = scales_distance_;
   for (std::size_t i = 0; scales_route_ && i < route->profileSize(); ++i) {
     scales_route_ = std::abs(route->command(i).angular_radps) <= nav_.pause_turn_rate_radps;
+  }
+  if (filter_steers_ && start_heading_rad && nav_.filter_start_heading_std_deg > 0.0) {
+    // The start check's heading: a reading of ψ before the first metre, so the first floor and
+    // shift readings are judged against the heading the robot has, not against ψ ≈ 0.
+    (void)filter_.updateHeading(*start_heading_rad, nav_.filter_start_heading_std_deg * kRadPerDeg);
+    heading_offset_rad_ =
+        clampAbs(-filter_.heading_rad(), nav_.max_heading_offset_deg * kRadPerDeg);
   }
   publishFilter(msg::FilterVerdict::kNone, msg::FilterVerdict::kNone);
   publish(origin.timestamp_ns);

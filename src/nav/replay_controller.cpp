@@ -54,13 +54,14 @@ std::optional<std::string> ReplayController::configure(const core::DivsParams& d
   return driving_.configure(divs, nav);
 }
 
-bool ReplayController::start(const Route* route, const msg::Odometry& origin) {
+bool ReplayController::start(const Route* route, const msg::Odometry& origin,
+                             std::optional<double> start_heading_rad) {
   started_ = false;
   driving_.stop();
   if (!estimation_.start(route, origin)) {
     return false;
   }
-  driving_.start(route, origin, estimation_.groundSteers());
+  driving_.start(route, origin, estimation_.groundSteers(), start_heading_rad);
   started_ = true;
   return true;
 }

@@ -255,6 +255,14 @@ StartMatch matchStartView(const StartView& start, const StartView& current, doub
   return m;
 }
 
+std::optional<double> startHeading_rad(const StartMatch& match, const StartCheckParams& params) {
+  if (!match.valid || !(match.score >= params.heading_min_score) ||
+      !(std::abs(match.heading_offset_deg) <= params.max_heading_deg)) {
+    return std::nullopt;
+  }
+  return match.heading_offset_deg * kRadPerDeg;
+}
+
 std::optional<std::string> startRefusal(const StartMatch& match, const StartCheckParams& params) {
   if (!match.valid) {
     return std::string("cannot check the start: ") +

@@ -13,6 +13,7 @@
 #include "divsnav/hardware/odometry_receiver.h"
 #include "divsnav/hardware/wheel_command_sender.h"
 #include "divsnav/nav/odometry_history.h"
+#include "divsnav/nav/start_view.h"
 #include "divsnav/nav/teach_recorder.h"
 #include "divsnav/sim/renderer.h"
 #include "divsnav/sim/robot_model.h"
@@ -34,6 +35,34 @@ constexpr std::size_t kOdometryHistorySamples = 64;
 // A frame may be this much newer than the newest encoder sample (one encoder period and a
 // margin); later than that, its odometry is stale and the frame is not used.
 constexpr std::int64_t kOdometryMaxHold_ns = 25'000'000;
+
+/// The start check as divsd runs it before a replay (Supervisor): the route's start view (the
+/// teach camera's at the teach's start pose) against the replay camera's view at \a start. Its
+/// heading offset for the drift filter, radians (nav::startHeading_rad() with the default
+/// start_check: also where divsd would refuse for a low score, as a forced start uses it).
+std::optional<double> startCheckHeading_rad(const Scenario& s, const World& world,
+                                            const msg::Pose2& teach_start, Renderer& replay,
+                                            const msg::Pose2& start, double time_s) {
+  Renderer teach;
+  std::string error;
+  if (!teach.configure(world, s.camera, s.teach_conditions, &error)) {
+    return std::nullopt;
+  }
+  std::vector<std::uint8_t> pixels(static_cast<std::size_t>(s.camera.width) *
+                                   static_cast<std::size_t>(s.camera.height));
+  const core::ImageView image{pixels.data(), s.camera.width, s.camera.height, s.camera.width};
+  nav::StartView taught;
+  nav::StartView current;
+  if (!teach.render(teach_start, 0.0, pixels) ||
+      !nav::makeStartView(image, s.camera.hfov_deg, 0, taught) ||
+      !replay.render(start, time_s, pixels) ||
+      !nav::makeStartView(image, s.camera.hfov_deg, 0, current)) {
+    return std::nullopt;
+  }
+  const nav::StartCheckParams params;
+  const nav::StartMatch match = nav::matchStartView(taught, current, params.search_deg);
+  return nav::startHeading_rad(match, params);
+}
 
 /// Everything one traversal needs: the simulated parts (bus, robot with firmware, renderer,
 /// camera) and the host side exactly as the daemon runs it (hw::OdometryReceiver,
@@ -422,7 +451,9 @@ std::optional<ReplayResult> ClosedLoop::replay(const Scenario& s, const World& w
     }
     const msg::Odometry odo = rig.odometry;
     if (!started) {
-      if (!controller.start(&teach.route, odo)) {
+      const std::optional<double> start_heading = startCheckHeading_rad(
+          s, world, teach.start_pose, rig.renderer, rig.robot.pose(), rig.timeS());
+      if (!controller.start(&teach.route, odo, start_heading)) {
         *error = std::string("replay: the taught route cannot be replayed: ") +
                  controller.startRefusal();
         return std::nullopt;

@@ -363,6 +363,35 @@ TEST(DriftFilter, AReadingFromFramesFurtherBackSeesLessOfTheDrift) {
   EXPECT_GT(back.heading_rad(), now.heading_rad());
 }
 
+TEST(DriftFilter, AHeadingReadingAtTheStartKeepsAWrongFirstFloorReadingOffTheHeading) {
+  // GIVEN a replay that starts 10° right of the taught heading, the start check having read
+  // that from the route's start view
+  DriftFilter seeded;
+  const DriftFilter plain;
+  // WHEN the filter takes the start check's heading with σ 2°
+  EXPECT_EQ(seeded.updateHeading(-10.0 * kDeg, 2.0 * kDeg), FilterVerdict::kAccepted);
+  // THEN it believes that heading (its prior of ~11° weighs little), sure of it to within the
+  // reading's σ, and y is untouched
+  EXPECT_NEAR(seeded.heading_rad(), -10.0 * kDeg, 0.5 * kDeg);
+  EXPECT_LT(seeded.headingStd_rad(), 2.0 * kDeg);
+  EXPECT_LT(seeded.headingStd_rad(), 0.2 * plain.headingStd_rad());
+  EXPECT_EQ(seeded.lateral_m(), 0.0);
+  EXPECT_EQ(seeded.lateralStd_m(), plain.lateralStd_m());
+  // AND a first floor reading from a wrong peak that says the robot is on the path (L = 0;
+  // 2.5 m ahead at −10° the truth is −0.44 m) moves the heading by under a degree and a half:
+  // the lateral offset, less known at the start, takes most of it
+  EXPECT_EQ(seeded.updateGround(0.0, kLookahead_m, 0.0, 1.0), FilterVerdict::kAccepted);
+  EXPECT_NEAR(seeded.heading_rad(), -10.0 * kDeg, 1.5 * kDeg);
+  // AND a reading without a usable σ or value is not offered at all
+  DriftFilter other;
+  EXPECT_EQ(other.updateHeading(-10.0 * kDeg, 0.0), FilterVerdict::kNone);
+  EXPECT_EQ(other.updateHeading(-10.0 * kDeg, -1.0), FilterVerdict::kNone);
+  EXPECT_EQ(other.updateHeading(NAN, 2.0 * kDeg), FilterVerdict::kNone);
+  EXPECT_EQ(other.heading_rad(), 0.0);
+  EXPECT_EQ(other.headingStd_rad(), plain.headingStd_rad());
+  EXPECT_EQ(other.accepted() + other.rejected(), 0U);
+}
+
 TEST(DriftFilter, ValidateRefusesBadParameters) {
   EXPECT_FALSE(validate(DriftFilterParams{}).has_value());
   const auto bad = [](auto change) {

@@ -14,8 +14,10 @@
 
 #include "command_loop.h"
 #include "divsnav/common/clock.h"
+#include "divsnav/core/units.h"
 #include "divsnav/hardware/clock.h"
 #include "divsnav_can.h"
+#include "route_test_util.h"
 
 namespace divsnav::daemon {
 namespace {
@@ -67,11 +69,14 @@ class RecordingBus final : public hw::CanBus {
 /// told otherwise.
 class CommandLoopHarness {
  public:
-  explicit CommandLoopHarness(bool auto_recover = true)
-      : sender_(bus_, hw::MotorControllerConfig{}, msg::RobotGeometry{}),
+  explicit CommandLoopHarness(bool auto_recover = true, const nav::NavParams& nav = {},
+                              const nav::Route* route = nullptr)
+      : routes_{route, nullptr},
+        sender_(bus_, hw::MotorControllerConfig{}, msg::RobotGeometry{}),
         loop_(channels_, clock_, sender_, routes_) {
     CommandLoopConfig config;
     config.auto_recover = auto_recover;
+    config.nav = nav;
     config.limits.startup_grace_ns = 200'000'000;
     EXPECT_EQ(loop_.configure(config), std::nullopt);
     feeder_ = std::thread([this] { feed(); });
@@ -87,11 +92,27 @@ class CommandLoopHarness {
 
   ModeReply request(ModeRequest::Kind kind, const char* name = "") {
     ModeRequest r;
-    r.id = ++next_id_;
     r.kind = kind;
     r.name = makeRouteName(name);
+    return request(r);
+  }
+  /// Sends \a r (its id set here); with \a answer_start also answers a replay start as the
+  /// estimation thread does once it has taken the route.
+  ModeReply request(ModeRequest r, bool answer_start = false) {
+    r.id = ++next_id_;
     EXPECT_TRUE(channels_.requests.tryPush(r));
     channels_.command_bell.ring();
+    if (answer_start) {
+      EstimationCommand c;
+      for (int i = 0; i < 1000 && !channels_.estimation_commands.tryPop(c); ++i) {
+        std::this_thread::sleep_for(1ms);
+      }
+      EXPECT_EQ(c.kind, EstimationCommand::Kind::kStartReplay);
+      EstimationOutput started;
+      started.kind = EstimationOutput::Kind::kReplayStarted;
+      EXPECT_TRUE(channels_.estimates.tryPush(started));
+      channels_.command_bell.ring();
+    }
     ModeReply reply;
     for (int i = 0; i < 1000; ++i) {
       if (channels_.replies.tryPop(reply)) {
@@ -117,6 +138,12 @@ class CommandLoopHarness {
       std::this_thread::sleep_for(2ms);
     }
     return false;
+  }
+  /// The driving stage's latest feedback (what the estimation thread reads).
+  msg::DrivingFeedback feedback() {
+    msg::DrivingFeedback f;
+    (void)channels_.feedback.read(f);
+    return f;
   }
   std::vector<EstimationCommand> estimationCommands() {
     std::vector<EstimationCommand> out;
@@ -154,8 +181,8 @@ class CommandLoopHarness {
     }
   }
 
-  Channels channels_;
   std::array<const nav::Route*, 2> routes_{};
+  Channels channels_;
   hw::WheelCommandSender sender_;
   CommandLoop loop_;
   std::uint64_t next_id_ = 0;
@@ -258,6 +285,44 @@ TEST(CommandLoop, RecoveryOnCommandWaitsForTheCauseAndTheCommand) {
   const ModeReply r = h.request(ModeRequest::Kind::kRecover);
   ASSERT_TRUE(r.ok) << r.reason;
   EXPECT_EQ(r.mode, Mode::kIdle);
+}
+
+TEST(CommandLoop, AReplayStartsWithTheStartChecksHeadingInTheDriftFilter) {
+  // GIVEN continuous mode steered by the drift filter, which takes the start check's heading
+  // as its first reading (σ 2°), and a route
+  nav::NavParams nav;
+  nav.mode = nav::ControlMode::kContinuous;
+  nav.filter_start_heading_std_deg = 2.0;
+  const nav::Route route = test::makeRoute(40);
+  for (const bool checked : {true, false}) {
+    SCOPED_TRACE(checked ? "checked" : "unchecked");
+    CommandLoopHarness h(true, nav, &route);
+    std::this_thread::sleep_for(100ms);  // the feeder has published odometry
+    // WHEN a replay starts that the start check found 10° right of the route's start heading
+    // (the control thread's request carries it), or one the check did not measure
+    ModeRequest r;
+    r.kind = ModeRequest::Kind::kStartReplay;
+    r.route_slot = 0;
+    r.has_start_heading = checked;
+    r.start_heading_rad = -10.0 * core::kRadPerDeg;
+    const ModeReply reply = h.request(r, true);
+    ASSERT_TRUE(reply.ok) << reply.reason;
+    EXPECT_EQ(reply.mode, Mode::kReplaying);
+    // THEN the driving stage's filter starts from that heading (and the floor's reference with
+    // it), or from ψ = 0 when unmeasured
+    const msg::DrivingFeedback f = h.feedback();
+    EXPECT_TRUE(f.running);
+    if (checked) {
+      EXPECT_NEAR(f.filter.heading_rad, -10.0 * core::kRadPerDeg, 0.5 * core::kRadPerDeg);
+      EXPECT_LT(f.filter.heading_std_rad, 2.0 * core::kRadPerDeg);
+      EXPECT_NEAR(f.heading_offset_target_rad, -f.filter.heading_rad, 1e-12);
+    } else {
+      EXPECT_EQ(f.filter.heading_rad, 0.0);
+      EXPECT_EQ(f.heading_offset_target_rad, 0.0);
+    }
+    const ModeReply stop = h.request(ModeRequest::Kind::kStopReplay);
+    EXPECT_TRUE(stop.ok) << stop.reason;
+  }
 }
 
 TEST(CommandLoop, StartsNothingWithoutOdometry) {

@@ -99,6 +99,7 @@ DaemonConfig nonDefaults() {
   c.start_check.enabled = false;
   c.start_check.min_score = 0.7;
   c.start_check.max_heading_deg = 12.5;
+  c.start_check.heading_min_score = 0.5;
   c.start_check.search_deg = 25.0;
   c.start_check.frame_wait_s = 2.5;
   c.autostart.enabled = true;
@@ -158,9 +159,9 @@ TEST(DaemonConfigFile, EveryShippedKeyHasACommentWithItsKind) {
     }
     previous = line;
   }
-  // AND there are as many keys as the config has fields (13 divs, 35 control, 9 camera, 8 can,
-  // 6 button, 6 led, 7 loop, 5 safety, 2 routes, 5 start_check, 4 autostart, 8 log)
-  EXPECT_EQ(keys, 13 + 35 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 5 + 4 + 8);
+  // AND there are as many keys as the config has fields (13 divs, 36 control, 9 camera, 8 can,
+  // 6 button, 6 led, 7 loop, 5 safety, 2 routes, 6 start_check, 4 autostart, 8 log)
+  EXPECT_EQ(keys, 13 + 36 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 6 + 4 + 8);
 }
 
 TEST(DaemonConfigPrint, DefaultsParseBackAsTheDefaults) {
@@ -260,7 +261,7 @@ TEST(DaemonConfigPrint, EveryMethodParameterRoundTripsThroughItsTable) {
     }
   };
   EXPECT_EQ(check([](DaemonConfig& c, auto&& visit) { core::forEachParam(c.divs, visit); }), 13);
-  EXPECT_EQ(check([](DaemonConfig& c, auto&& visit) { nav::forEachNavParam(c.nav, visit); }), 39);
+  EXPECT_EQ(check([](DaemonConfig& c, auto&& visit) { nav::forEachNavParam(c.nav, visit); }), 40);
 }
 
 TEST(DaemonConfigPrint, ScenarioMethodTablesCopyIntoTheDaemonConfig) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -616,6 +617,59 @@ TEST(EstimationStage, TheFloorSearchCentresWhereTheDriftFilterExpectsTheFloor) {
           << reference_deg;
     }
   }
+}
+
+}  // namespace
+}  // namespace divsnav::nav
+
+namespace divsnav::nav {
+namespace {
+
+// The filter's state right after a start with the start check's heading \a start_heading_rad
+// (none: no start check), in \a mode with control.filter_start_heading = \a std_deg.
+msg::DrivingFeedback afterStart(ControlMode mode, double std_deg,
+                                std::optional<double> start_heading_rad) {
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  NavParams nav;
+  nav.mode = mode;
+  nav.filter_start_heading_std_deg = std_deg;
+  const Route route = teachStraight(divs, nav, 300, noTurn);
+  DrivingStage driving;
+  if (auto error = driving.configure(divs, nav)) {
+    ADD_FAILURE() << *error;
+    return {};
+  }
+  driving.start(&route, msg::Odometry{}, true, start_heading_rad);
+  return driving.feedback();
+}
+
+TEST(DrivingStage, TheStartChecksHeadingIsTheDriftFiltersFirstReading) {
+  // GIVEN a replay that the start check found turned 10° right of the route's start heading
+  const double start_heading_rad = -10.0 * kDeg;
+  // WHEN continuous mode starts with that heading as a reading of σ 2°
+  const msg::DrivingFeedback seeded = afterStart(ControlMode::kContinuous, 2.0, start_heading_rad);
+  // THEN the drift filter believes it before the first metre, sure of it to about the reading's
+  // σ, and the taught heading it steers to (and reads the floor in) lies 10° left of the
+  // robot's
+  EXPECT_NEAR(seeded.filter.heading_rad, start_heading_rad, 0.5 * kDeg);
+  EXPECT_LT(seeded.filter.heading_std_rad, 2.0 * kDeg);
+  EXPECT_NEAR(seeded.heading_offset_target_rad, -seeded.filter.heading_rad, 1e-12);
+  EXPECT_EQ(seeded.filter.lateral_m, 0.0);
+  // AND without a start check, or with the reading switched off, it starts at ψ = 0 with its
+  // wide prior
+  for (const msg::DrivingFeedback& plain :
+       {afterStart(ControlMode::kContinuous, 2.0, std::nullopt),
+        afterStart(ControlMode::kContinuous, 0.0, start_heading_rad)}) {
+    EXPECT_EQ(plain.filter.heading_rad, 0.0);
+    EXPECT_GT(plain.filter.heading_std_rad, 10.0 * kDeg);
+    EXPECT_EQ(plain.heading_offset_target_rad, 0.0);
+  }
+  // AND paper mode ignores it: no filter state, the taught heading as the target
+  const msg::DrivingFeedback paper = afterStart(ControlMode::kPaper, 2.0, start_heading_rad);
+  EXPECT_EQ(paper.filter.heading_rad, 0.0);
+  EXPECT_EQ(paper.filter.heading_std_rad, 0.0);
+  EXPECT_EQ(paper.heading_offset_target_rad, 0.0);
 }
 
 }  // namespace

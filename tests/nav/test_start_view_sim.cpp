@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -208,6 +209,64 @@ TEST(StartViewSim, WhatItCannotTellIsPrinted) {
                   startRefusal(m, params) ? "refused" : "passes");
     }
   }
+}
+
+/// The drift filter's first reading (control.filter_start_heading) is the start check's heading
+/// whenever startHeading_rad() gives one, also for starts forced past a low score. Under the
+/// sweep's moving objects (people crossing the start view) the views' best shift is sometimes
+/// a wrong peak 9–19° off, scoring at most 0.31 (right ones from 0.25): heading_min_score keeps
+/// those from the filter.
+TEST(StartViewSim, UnderMovingObjectsTheHeadingGivenToTheFilterIsRight) {
+  const StartCheckParams params;
+  int given = 0;
+  int starts = 0;
+  for (const char* preset : {"corridor", "entrance", "parking"}) {
+    for (int seed = 1; seed <= 8; ++seed) {
+      // GIVEN the sweep's world (its defaults, this preset and seed) and its moving objects
+      std::string error;
+      auto scenario = sim::parseScenario(std::string("[world]\npreset = \"") + preset +
+                                             "\"\nseed = " + std::to_string(seed) + "\n",
+                                         "<sweep>", &error);
+      ASSERT_TRUE(scenario) << error;
+      sim::Scenario s = *scenario;
+      sim::applySweepCondition(*sim::findSweepCondition("moving"), s);
+      auto world = sim::ClosedLoop::makeWorld(s, &error);
+      ASSERT_TRUE(world) << error;
+      sim::Renderer teach;
+      sim::Renderer replay;
+      ASSERT_TRUE(teach.configure(*world, s.camera, s.teach_conditions, &error)) << error;
+      ASSERT_TRUE(replay.configure(*world, s.camera, s.replay_conditions, &error)) << error;
+      std::vector<std::uint8_t> pixels(static_cast<std::size_t>(s.camera.width) *
+                                       static_cast<std::size_t>(s.camera.height));
+      const core::ImageView image{pixels.data(), s.camera.width, s.camera.height, s.camera.width};
+      StartView start;
+      ASSERT_TRUE(teach.render(msg::Pose2{}, 0.0, pixels));
+      ASSERT_TRUE(makeStartView(image, s.camera.hfov_deg, 0, start));
+      // WHEN the replay stands at each of the grid's starts, as divs-sim starts it (0.02 s in)
+      for (const Placement p : std::vector<Placement>{
+               {-10, 0}, {-5, 0}, {-2, 0}, {2, 0}, {5, 0}, {10, 0}, {0, -0.25}, {0, 0.25}}) {
+        StartView current;
+        ASSERT_TRUE(
+            replay.render(msg::Pose2{0.0, p.lateral_m, p.heading_deg * kRadPerDeg}, 0.02, pixels));
+        ASSERT_TRUE(makeStartView(image, s.camera.hfov_deg, 0, current));
+        const StartMatch m = matchStartView(start, current, params.search_deg);
+        const std::optional<double> heading_rad = startHeading_rad(m, params);
+        ++starts;
+        if (!heading_rad) {
+          continue;
+        }
+        ++given;
+        // THEN any heading given is the start's: within 3° turned in place (a person in the
+        // view shifts the peak by up to 2.4°), within the parallax of a quarter metre aside
+        EXPECT_NEAR(*heading_rad, p.heading_deg * kRadPerDeg,
+                    (p.lateral_m == 0.0 ? 3.0 : 6.0) * kRadPerDeg)
+            << preset << " seed " << seed << ": " << describe(p, m);
+      }
+    }
+  }
+  // AND most starts still give one (of 192: 149 at the time of writing)
+  std::printf("moving: %d of %d starts give the drift filter a heading\n", given, starts);
+  EXPECT_GE(given, starts * 2 / 3);
 }
 
 }  // namespace

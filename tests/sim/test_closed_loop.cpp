@@ -10,11 +10,14 @@
 #include <string>
 
 #include "closed_loop_fixture.h"
+#include "divsnav/core/units.h"
 #include "divsnav/sim/closed_loop.h"
 #include "divsnav/sim/scenario.h"
 
 namespace divsnav::sim {
 namespace {
+
+using core::kDegPerRad;
 
 struct Outcome {
   RunMetrics metrics;
@@ -152,6 +155,39 @@ TEST(ClosedLoop, TheDriftFilterBringsIssue13sSeed3CorridorCaseOntoThePath) {
   EXPECT_GT(ground_offered, 50);
   EXPECT_GT(ground_accepted, ground_offered / 2);
   EXPECT_LT(worst_late_error_m, 0.08);
+}
+
+TEST(ClosedLoop, TheStartChecksHeadingBringsIssue13sCarParkStartsOntoThePath) {
+  // GIVEN issue 13's two nominal misses of the drift filter at the full 640 × 480: the car park,
+  // world seed 2 started 10° right and seed 7 started 10° left. Started at ψ = 0 (σ ~11°), the
+  // filter took the first floor readings from wrong peaks (L beyond 0.5 m out) and ended 1.7 m
+  // and 2.7 m off.
+  struct Case {
+    int seed;
+    double heading_deg;
+  };
+  for (const Case c : {Case{2, -10.0}, Case{7, 10.0}}) {
+    SCOPED_TRACE("seed " + std::to_string(c.seed));
+    const test::Traversal t = test::teachAndReplay(
+        "[world]\npreset = \"parking\"\nseed = " + std::to_string(c.seed) +
+        "\n[replay]\ninitial_heading_offset_deg = " + std::to_string(c.heading_deg) +
+        "\n[control]\nmode = \"continuous\"\n");
+    ASSERT_TRUE(t.replay.has_value());
+    const auto first_estimate = std::find_if(
+        t.replay->estimates.begin(), t.replay->estimates.end(),
+        [](const EstimateRow& r) { return r.estimate.status == msg::EstimateStatus::kEstimate; });
+    ASSERT_NE(first_estimate, t.replay->estimates.end());
+    // THEN the start check's heading is the filter's first reading: the robot turns back to the
+    // taught heading during the blind start (without it, still 10° off at the first estimate,
+    // 0.5 m on), and the filter's heading then is the true one within 2°
+    const EstimateRow& first = *first_estimate;
+    EXPECT_LT(std::abs(first.true_heading_deg), 3.0);
+    EXPECT_NEAR(first.filter.heading_rad * kDegPerRad, first.true_heading_deg, 2.0);
+    // AND the replay ends within the issue's nominal target: 0.05 m and 1°
+    EXPECT_TRUE(t.metrics.completed);
+    EXPECT_LE(std::abs(t.metrics.final_lateral_error_m), 0.05);
+    EXPECT_LE(std::abs(t.metrics.final_heading_error_deg), 1.0);
+  }
 }
 
 TEST(ClosedLoop, TheFloorHalvesALateralOffsetOutdoors) {

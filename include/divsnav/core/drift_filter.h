@@ -95,6 +95,11 @@ class DriftFilter {
   /// heading relative to the taught one changed by \a heading_change_rad.
   void predict(double distance_m, double heading_change_rad);
 
+  /// \brief A direct reading of ψ, \a heading_rad with standard deviation \a std_rad (> 0;
+  /// otherwise nothing is offered and kNone returned): the start check's heading offset, read
+  /// from the route's start view before the replay moves.
+  FilterVerdict updateHeading(double heading_rad, double std_rad);
+
   /// \brief The image shift read as a heading \a shift_rad (+ = the robot turned left) in a
   /// reference heading \a reference_rad from the current one, with \a confidence (0 … 1),
   /// from frames \a lever_m metres back (≥ 0; see the class: the drift b·l since them).

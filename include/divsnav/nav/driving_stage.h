@@ -96,7 +96,12 @@ class DrivingStage {
                                                      const NavParams& nav);
   /// \brief Begins driving \a route (borrowed, not empty) from \a origin. \a ground_steers:
   /// the estimation stage's EstimationStage::groundSteers() for the same start.
-  void start(const Route* route, const msg::Odometry& origin, bool ground_steers);
+  /// \a start_heading_rad: the robot's heading relative to the route's start heading as the
+  /// start check measured it (+ = turned left; nav::StartMatch::heading_offset_deg), or none.
+  /// When the drift filter steers and control.filter_start_heading is positive, the filter
+  /// takes it as a reading of ψ with that standard deviation; otherwise it is ignored.
+  void start(const Route* route, const msg::Odometry& origin, bool ground_steers,
+             std::optional<double> start_heading_rad = std::nullopt);
   /// \brief Ends the replay: the command is zero until the next start().
   void stop();
 

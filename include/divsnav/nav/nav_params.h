@@ -112,6 +112,11 @@ struct NavParams {
   /// Drift filter: b is learnt only while the taught turn rate is at most this, rad/s (in a
   /// bend an along-track error reads as heading drift); elsewhere it is carried.
   double filter_bias_turn_rate_radps = 0.02;
+  /// Drift filter: σ of the start check's heading offset (the route's start view against the
+  /// camera's, before the replay moves) as a reading of the heading error ψ at the start,
+  /// degrees; 0: the filter starts at ψ = 0 whatever the start check measured. The check reads
+  /// an in-place turn to within a column (~1°), with a ±0.25 m offset's parallax within ~6°.
+  double filter_start_heading_std_deg = 2.0;
   /// Drift filter: a reading whose innovation exceeds this many standard deviations is
   /// rejected.
   double filter_gate_sigma = 3.0;
@@ -217,6 +222,10 @@ void forEachNavParam(Params& params, Visitor&& visit) {
   visit(core::ParamInfo::real("filter_bias_turn_rate", "rad/s", 0.0, 10.0,
                               "drift filter: the drift rate is learnt up to this taught turn rate"),
         params.filter_bias_turn_rate_radps);
+  visit(core::ParamInfo::real("filter_start_heading", "deg", 0.0, 30.0,
+                              "drift filter: sigma of the start check's heading as a reading of "
+                              "the heading at the start (0: not used)"),
+        params.filter_start_heading_std_deg);
   visit(core::ParamInfo::real("filter_gate", "sigma", 0.5, 100.0,
                               "drift filter: Mahalanobis gate of each reading"),
         params.filter_gate_sigma);

@@ -87,8 +87,10 @@ class ReplayController {
 
   /// \brief Begins replaying \a route (borrowed; must outlive the replay and not be empty,
   /// taught with compatible parameters: nav::incompatibility()) from \a origin.
+  /// \a start_heading_rad: the start check's heading offset (see DrivingStage::start()).
   /// \return false when the route cannot be replayed; startRefusal() says why.
-  [[nodiscard]] bool start(const Route* route, const msg::Odometry& origin);
+  [[nodiscard]] bool start(const Route* route, const msg::Odometry& origin,
+                           std::optional<double> start_heading_rad = std::nullopt);
   /// \brief Why the last start() refused (a static sentence), or nullptr after a start.
   [[nodiscard]] const char* startRefusal() const { return estimation_.startRefusal(); }
 

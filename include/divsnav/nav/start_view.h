@@ -67,6 +67,11 @@ struct StartCheckParams {
   /// law steers out (the paper's grid starts within ±10°; continuous mode's heading target is
   /// bounded by control.max_heading_offset, the paper's manoeuvre by divs.heading_limit per step).
   double max_heading_deg = 20.0;
+  /// Least match score at which the measured heading offset is handed to the drift filter
+  /// (control.filter_start_heading), −1 … 1; also when a start below min_score is forced.
+  /// Under the sweep's moving objects (tests/nav/test_start_view_sim.cpp) wrong peaks, 9–19°
+  /// off, scored up to 0.31 and right ones from 0.25; from 0.35 on none was wrong.
+  double heading_min_score = 0.35;
   /// The views are compared over shifts up to this heading either way, degrees; beyond it a
   /// view does not match. Larger than max_heading so that a larger offset is named as one; at
   /// most half the field of view (the views must share half their columns).
@@ -90,6 +95,10 @@ void forEachStartCheckParam(Params& params, Visitor&& visit) {
   visit(core::ParamInfo::real("max_heading", "deg", 0.0, 90.0,
                               "largest heading offset from the route's start a replay starts with"),
         params.max_heading_deg);
+  visit(core::ParamInfo::real("heading_min_score", "", -1.0, 1.0,
+                              "least match score at which the drift filter takes the measured "
+                              "heading"),
+        params.heading_min_score);
   visit(core::ParamInfo::real("search", "deg", 1.0, 90.0,
                               "views compared over turns up to this either way (>= max_heading, "
                               "<= half the field of view)"),
@@ -133,5 +142,12 @@ struct StartMatch {
 /// or "heading 35° off the route's start (at most 20°)").
 [[nodiscard]] std::optional<std::string> startRefusal(const StartMatch& match,
                                                       const StartCheckParams& params);
+
+/// \brief The heading offset of \a match the drift filter may take as its first reading,
+/// radians (+ = turned left of the route's start): when the match is valid, scores at least
+/// heading_min_score and lies within max_heading; std::nullopt otherwise. Independent of
+/// startRefusal(): a start forced past a low score (a person in the view) still gives it.
+[[nodiscard]] std::optional<double> startHeading_rad(const StartMatch& match,
+                                                     const StartCheckParams& params);
 
 }  // namespace divsnav::nav
