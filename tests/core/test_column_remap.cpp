@@ -52,10 +52,10 @@ std::vector<int> yawMap(double delta_rad) {
   return source;
 }
 
-// At every SIMD level this CPU runs (the copies differ by level; the rows may not).
-void expectRemapIsTheGather(const std::vector<int>& source, std::uint32_t seed) {
-  const std::vector<std::uint8_t> frame = noiseFrame(seed);
-  const std::vector<std::uint8_t> expected = gathered(frame, source);
+// Calls check(remap) with a remap of \a source at every SIMD level this CPU runs (the copies
+// differ by level; the rows may not).
+template <typename Check>
+void atEveryLevel(const std::vector<int>& source, Check&& check) {
   for (const SimdLevel level : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
     ColumnRemap remap;
     if (!remap.setSimdLevel(level)) {
@@ -64,6 +64,14 @@ void expectRemapIsTheGather(const std::vector<int>& source, std::uint32_t seed) 
     SCOPED_TRACE(toString(level));
     remap.configure(kWidth, kHeight);
     ASSERT_TRUE(remap.setMap(source));
+    check(remap);
+  }
+}
+
+void expectRemapIsTheGather(const std::vector<int>& source, std::uint32_t seed) {
+  const std::vector<std::uint8_t> frame = noiseFrame(seed);
+  const std::vector<std::uint8_t> expected = gathered(frame, source);
+  atEveryLevel(source, [&](ColumnRemap& remap) {
     // The output buffer is reused: a level that wrote too little would show last time's bytes.
     (void)remap.apply(ImageView{frame.data(), kWidth, kHeight, kStride});
     const std::vector<std::uint8_t> other = noiseFrame(seed + 1);
@@ -73,7 +81,32 @@ void expectRemapIsTheGather(const std::vector<int>& source, std::uint32_t seed) 
     ASSERT_EQ(out.stride_bytes, kWidth);
     const std::vector<std::uint8_t> got(out.data, out.data + expected.size());
     EXPECT_EQ(got, expected);
-  }
+  });
+}
+
+// differenceRow() at every level against remapRow() and the scalar difference, on \a source.
+void expectDifferenceRowIsRemapThenDifference(const std::vector<int>& source, std::uint32_t seed) {
+  const std::vector<std::uint8_t> frame = noiseFrame(seed);
+  const std::vector<std::uint8_t> before = noiseFrame(seed + 7);  // the previous frame's rows
+  atEveryLevel(source, [&](const ColumnRemap& remap) {
+    for (int y = 0; y < kHeight; ++y) {
+      const std::uint8_t* in = frame.data() + static_cast<std::ptrdiff_t>(y) * kStride;
+      std::vector<std::uint8_t> remapped(kWidth);
+      remap.remapRow(in, remapped.data());
+      std::vector<std::uint8_t> previous(before.begin() + y * kStride,
+                                         before.begin() + y * kStride + kWidth);
+      std::vector<std::uint8_t> expected_d(kWidth);
+      for (int u = 0; u < kWidth; ++u) {
+        const int a = remapped[static_cast<std::size_t>(u)];
+        const int b = previous[static_cast<std::size_t>(u)];
+        expected_d[static_cast<std::size_t>(u)] = static_cast<std::uint8_t>(std::abs(a - b));
+      }
+      std::vector<std::uint8_t> d(kWidth, 0xAB);
+      remap.differenceRow(in, previous.data(), d.data());
+      ASSERT_EQ(d, expected_d) << "row " << y;
+      ASSERT_EQ(previous, remapped) << "row " << y;  // the previous row became the remapped one
+    }
+  });
 }
 
 TEST(ColumnRemap, TheIdentityIsOneCopiedRun) {
@@ -99,11 +132,13 @@ TEST(ColumnRemap, ShiftsBlackenTheColumnsThatLeaveTheFrame) {
   }
 }
 
-TEST(ColumnRemap, YawMapsOfEveryTurnEqualThePixelGather) {
+TEST(ColumnRemap, YawMapsOfEveryTurnEqualThePixelGatherAndItsDifference) {
   for (const double deg : {0.0, 0.05, -0.3, 1.0, -2.5, 5.0, -12.0, 29.0, -45.0, 80.0}) {
     SCOPED_TRACE(deg);
     expectRemapIsTheGather(yawMap(deg * std::numbers::pi / 180.0),
                            static_cast<std::uint32_t>(deg * 100 + 5000));
+    expectDifferenceRowIsRemapThenDifference(yawMap(deg * std::numbers::pi / 180.0),
+                                             static_cast<std::uint32_t>(deg * 100 + 7000));
   }
 }
 
@@ -136,38 +171,6 @@ TEST(ColumnRemap, ArbitraryMapsEqualThePixelGather) {
   }
 }
 
-// differenceRow() at every level against remapRow() and the scalar difference, on \a source.
-void expectDifferenceRowIsRemapThenDifference(const std::vector<int>& source, std::uint32_t seed) {
-  const std::vector<std::uint8_t> frame = noiseFrame(seed);
-  const std::vector<std::uint8_t> before = noiseFrame(seed + 7);  // the previous frame's rows
-  for (const SimdLevel level : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
-    ColumnRemap remap;
-    if (!remap.setSimdLevel(level)) {
-      continue;
-    }
-    SCOPED_TRACE(toString(level));
-    remap.configure(kWidth, kHeight);
-    ASSERT_TRUE(remap.setMap(source));
-    for (int y = 0; y < kHeight; ++y) {
-      const std::uint8_t* in = frame.data() + static_cast<std::ptrdiff_t>(y) * kStride;
-      std::vector<std::uint8_t> remapped(kWidth);
-      remap.remapRow(in, remapped.data());
-      std::vector<std::uint8_t> previous(before.begin() + y * kStride,
-                                         before.begin() + y * kStride + kWidth);
-      std::vector<std::uint8_t> expected_d(kWidth);
-      for (int u = 0; u < kWidth; ++u) {
-        const int a = remapped[static_cast<std::size_t>(u)];
-        const int b = previous[static_cast<std::size_t>(u)];
-        expected_d[static_cast<std::size_t>(u)] = static_cast<std::uint8_t>(std::abs(a - b));
-      }
-      std::vector<std::uint8_t> d(kWidth, 0xAB);
-      remap.differenceRow(in, previous.data(), d.data());
-      ASSERT_EQ(d, expected_d) << "row " << y;
-      ASSERT_EQ(previous, remapped) << "row " << y;  // the previous row became the remapped one
-    }
-  }
-}
-
 TEST(ColumnRemap, RunsOfEveryLengthEqualThePixelGather) {
   // Copied and black runs of every length from 1 to 70 (the vector copies' whole steps, the
   // overlapping last step and the short forms), each followed by a gathered column.
@@ -189,14 +192,6 @@ TEST(ColumnRemap, RunsOfEveryLengthEqualThePixelGather) {
     SCOPED_TRACE(length);
     expectRemapIsTheGather(source, static_cast<std::uint32_t>(length + 300));
     expectDifferenceRowIsRemapThenDifference(source, static_cast<std::uint32_t>(length + 900));
-  }
-}
-
-TEST(ColumnRemap, DifferenceRowIsTheRemappedRowsDifferenceForEveryTurn) {
-  for (const double deg : {0.0, 0.05, -0.3, 1.0, -2.5, 5.0, -12.0, 29.0, -45.0, 80.0}) {
-    SCOPED_TRACE(deg);
-    expectDifferenceRowIsRemapThenDifference(yawMap(deg * std::numbers::pi / 180.0),
-                                             static_cast<std::uint32_t>(deg * 100 + 7000));
   }
 }
 
