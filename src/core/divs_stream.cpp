@@ -164,8 +164,9 @@ bool DivsStream::push(const ImageView& frame, const ColumnRemap* remap) {
   }
   const std::uint8_t* current = frame.data;
   std::ptrdiff_t stride = frame.stride_bytes;
-  // The remapped rows: each written into an L1-resident row as it is needed, or, before a
-  // downscale (which reads several input rows at once), the whole remapped frame.
+  // The remapped rows: each differenced from the frame's row by the remap itself
+  // (ColumnRemap::differenceRow(); the first frame's are written into an L1-resident row), or,
+  // before a downscale (which reads several input rows at once), the whole remapped frame.
   const ColumnRemap* row_remap = remap;
   if (downscale_ > 1) {
     ImageView input = frame;
@@ -181,18 +182,21 @@ bool DivsStream::push(const ImageView& frame, const ColumnRemap* remap) {
     row_remap = nullptr;
   }
   const auto width = static_cast<std::size_t>(width_);
+  // Row r of the input (with a row remap, the frame itself: it is never downscaled), the rows
+  // kPrefetchRows ahead asked for.
+  const auto input_row = [&](int r) {
+    if (r + kPrefetchRows < height_) {
+      prefetchRow(current + (r + kPrefetchRows) * stride, width_);
+    }
+    return current + r * stride;
+  };
   // Row r of the (remapped) current frame.
   const auto current_row = [&](int r) -> const std::uint8_t* {
+    const std::uint8_t* in = input_row(r);
     if (row_remap == nullptr) {
-      if (r + kPrefetchRows < height_) {
-        prefetchRow(current + (r + kPrefetchRows) * stride, width_);
-      }
-      return current + r * stride;
+      return in;
     }
-    if (r + kPrefetchRows < frame.height) {
-      prefetchRow(frame.row(r + kPrefetchRows), frame.width);
-    }
-    row_remap->remapRow(frame.row(r), remapped_row_.data());
+    row_remap->remapRow(in, remapped_row_.data());
     return remapped_row_.data();
   };
 
@@ -222,12 +226,9 @@ bool DivsStream::push(const ImageView& frame, const ColumnRemap* remap) {
     for (int r = r0; r < r1; ++r) {
       std::uint8_t* d = block + static_cast<std::size_t>(r - r0) * width;
       if (row_remap != nullptr) {  // remapped and differenced in one pass
-        if (r + kPrefetchRows < frame.height) {
-          prefetchRow(frame.row(r + kPrefetchRows), frame.width);
-        }
-        row_remap->differenceRow(frame.row(r), previous_.data() + r * width, d);
+        row_remap->differenceRow(input_row(r), previous_.data() + r * width, d);
       } else {
-        kernels_->difference(current_row(r), previous_.data() + r * width, d, width);
+        kernels_->difference(input_row(r), previous_.data() + r * width, d, width);
       }
       if (sample_step_ > 0 && r % sample_step_ == 0) {
         std::uint8_t* out = sampled_difference_.data() +
