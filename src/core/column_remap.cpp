@@ -3,6 +3,8 @@
 #include <cstddef>
 #include <cstring>
 
+#include "difference_kernels.h"
+
 #if defined(__x86_64__)
 #include <immintrin.h>
 #endif
@@ -116,14 +118,25 @@ void ColumnRemap::differenceRow(const std::uint8_t* in, std::uint8_t* previous,
     return;
   }
 #endif
+  // The portable difference kernel over each copied run (what the stream runs on a row).
+  const DifferenceKernels& kernels = differenceKernels(SimdLevel::kPortable);
   const int* source = source_.data();
   for (int i = 0; i < run_count_; ++i) {
     const Run& run = runs_[static_cast<std::size_t>(i)];
-    for (int u = run.begin; u < run.begin + run.length; ++u) {
-      const std::uint8_t a = run.kind == RunKind::kCopy    ? in[run.source + (u - run.begin)]
-                             : run.kind == RunKind::kBlack ? std::uint8_t{0}
-                                                           : in[source[u]];
-      differencePixel(a, previous[u], d[u]);
+    const auto length = static_cast<std::size_t>(run.length);
+    switch (run.kind) {
+      case RunKind::kCopy:
+        kernels.difference(in + run.source, previous + run.begin, d + run.begin, length);
+        break;
+      case RunKind::kBlack:  // |0 − b| = b, then 0
+        std::memcpy(d + run.begin, previous + run.begin, length);
+        std::memset(previous + run.begin, 0, length);
+        break;
+      case RunKind::kGather:
+        for (int u = run.begin; u < run.begin + run.length; ++u) {
+          differencePixel(in[source[u]], previous[u], d[u]);
+        }
+        break;
     }
   }
 }
