@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "difference_kernels.h"
+#include "divsnav/core/floor_to_int.h"
 #include "divsnav/core/units.h"
 
 namespace divsnav::core {
@@ -337,11 +338,9 @@ GroundLateral GroundProfile::readVirtualYaw(double sign) {
       if (row[c] == 0) {
         continue;
       }
-      // floor() as truncation less one below zero: std::floor is a libm call on baseline
-      // x86-64, and this runs for every changed cell (|position| is within a few bins).
+      // floorToInt(): this runs for every changed cell (|position| is within a few bins).
       const double position = start + 0.5 * c;
-      const auto truncated = static_cast<int>(position);
-      const int bin = truncated - (position < truncated ? 1 : 0);
+      const int bin = floorToInt(position);
       const double weight = position - bin;
       const int next = bin + 1;
       const double count = row[c];

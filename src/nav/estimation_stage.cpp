@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "divsnav/core/floor_to_int.h"
 #include "divsnav/core/units.h"
 
 namespace divsnav::nav {
@@ -194,7 +195,7 @@ const core::ColumnRemap& EstimationStage::stabilize(double delta_rad) {
   // Without a branch, so that it vectorises: every column is computed, the ones no ray reaches
   // are told by −1. The source is clamped into [−1, width] before it becomes an integer (an
   // out-of-range conversion is undefined), which changes none of the columns inside, and
-  // floored as truncation less one below zero (std::floor is a libm call on baseline x86-64).
+  // floored by core::floorToInt().
   const double c = 0.5 * width_;
   const bool turnable = std::abs(delta_rad) < 0.5 * std::numbers::pi - 1e-3;
   const double t = turnable ? std::tan(delta_rad) : 0.0;
@@ -208,8 +209,7 @@ const core::ColumnRemap& EstimationStage::stabilize(double delta_rad) {
     const bool seen = turnable & (denominator > 1e-3);
     const double at = c + f * (x + t) / (seen ? denominator : 1.0);
     const double clamped = seen ? std::min(std::max(at, -1.0), width) : -1.0;
-    const auto truncated = static_cast<int>(clamped);
-    const int source = truncated - (clamped < truncated ? 1 : 0);
+    const int source = core::floorToInt(clamped);
     out[u] = source >= 0 && source < width_ ? source : -1;
   }
   (void)remap_.setMap(source_column_);  // sized at configure(): never refused

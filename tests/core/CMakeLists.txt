@@ -12,7 +12,8 @@ add_executable(test_core
   test_column_remap.cpp
   test_drift_filter.cpp
   test_difference_kernels.cpp
-  test_distance_scale.cpp)
+  test_distance_scale.cpp
+  test_floor_to_int.cpp)
 target_link_libraries(test_core PRIVATE divsnav_core divsnav_eval divsnav_warnings opencv_core opencv_imgproc
                       GTest::gtest_main)
 # The SIMD kernels' internal header (tested at every level the CPU has).
