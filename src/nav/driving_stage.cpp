@@ -106,8 +106,7 @@ void DrivingStage::start(const Route* route, const msg::Odometry& origin, bool g
     // The start check's heading: a reading of ψ before the first metre, so the first floor and
     // shift readings are judged against the heading the robot has, not against ψ ≈ 0.
     (void)filter_.updateHeading(*start_heading_rad, nav_.filter_start_heading_std_deg * kRadPerDeg);
-    heading_offset_rad_ =
-        clampAbs(-filter_.heading_rad(), nav_.max_heading_offset_deg * kRadPerDeg);
+    heading_offset_rad_ = believedTaughtOffset_rad(filter_offset_rad_);
   }
   publishFilter(msg::FilterVerdict::kNone, msg::FilterVerdict::kNone);
   publish(origin.timestamp_ns);
@@ -277,9 +276,12 @@ void DrivingStage::filterEstimate(const msg::DriftEstimate& estimate) {
     filter_state_.shift_mahalanobis2 = filter_.lastMahalanobis2();
   }
   // The believed taught heading in odometry's frame (the floor grid's reference heading).
-  heading_offset_rad_ = clampAbs(filter_offset_rad_ - filter_.heading_rad(),
-                                 nav_.max_heading_offset_deg * kRadPerDeg);
+  heading_offset_rad_ = believedTaughtOffset_rad(filter_offset_rad_);
   publishFilter(shift, ground);
+}
+
+double DrivingStage::believedTaughtOffset_rad(double offset_rad) const {
+  return clampAbs(offset_rad - filter_.heading_rad(), nav_.max_heading_offset_deg * kRadPerDeg);
 }
 
 double DrivingStage::steerFilter(double offset_rad, double ds_m, double odometry_distance_m,
@@ -297,8 +299,7 @@ double DrivingStage::steerFilter(double offset_rad, double ds_m, double odometry
   }
   const double target_offset = clampAbs(offset_rad - filter_.heading_rad() + wanted_rad,
                                         nav_.max_heading_offset_deg * kRadPerDeg);
-  heading_offset_rad_ =
-      clampAbs(offset_rad - filter_.heading_rad(), nav_.max_heading_offset_deg * kRadPerDeg);
+  heading_offset_rad_ = believedTaughtOffset_rad(offset_rad);
   // The heading drift b turns the robot by b·v unseen: turn that much the other way.
   return clampAbs(
       nav_.heading_gain_per_s * (target_offset - offset_rad) - filter_.bias_rad_per_m() * speed_mps,

@@ -149,6 +149,9 @@ class DrivingStage {
   // odometry_distance_m since the start, driving at speed_mps) and the turn rate it steers.
   [[nodiscard]] double steerFilter(double offset_rad, double ds_m, double odometry_distance_m,
                                    double speed_mps);
+  // Continuous mode with the drift filter: the taught heading it believes in odometry's frame,
+  // \a offset_rad (θ_odom − θ_taught at its last prediction) − ψ, within max_heading_offset.
+  [[nodiscard]] double believedTaughtOffset_rad(double offset_rad) const;
   // The filter's state (and the last readings' verdicts) into the published feedback.
   void publishFilter(msg::FilterVerdict shift, msg::FilterVerdict ground);
   void countLostLock();
