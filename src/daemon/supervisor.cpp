@@ -215,11 +215,10 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
   }
   // The heading the views measured, for the drift filter (nav::startHeading_rad()): also when a
   // low score is overridden, as long as it reaches heading_min_score.
-  const std::optional<double> measured_rad = nav::startHeading_rad(match, params);
+  heading_rad = nav::startHeading_rad(match, params);
   std::optional<std::string> why = nav::startRefusal(match, params);
   if (why && force) {
     spdlog::warn("start check of route '{}' overridden (--force): {}", name, *why);
-    heading_rad = measured_rad;
     return std::nullopt;
   }
   if (why) {
@@ -230,7 +229,6 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
       "start check of route '{}': the view matches {:.2f} (needs {:.2f}), heading {:+.1f} "
       "deg",
       name, match.score, params.min_score, match.heading_offset_deg);
-  heading_rad = measured_rad;
   return std::nullopt;
 }
 

@@ -55,10 +55,10 @@ class Supervisor final : public ControlHandler {
   ControlReply replayStart(const std::string& route, bool force = false);
   // The start check (nav::StartView): null when the replay of \a loaded (named \a name) may
   // start, with \a result its figures (null: not checked) and \a heading_rad the heading
-  // offset it measured, radians (nav::startHeading_rad(); none when not checked; also set when
-  // a refusal is overridden); else why not (one line). Waits
-  // up to start_check.frame_wait for a camera frame taken after the call (control thread only; the
-  // command loop keeps the robot at zero meanwhile).
+  // offset it measured, radians (nav::startHeading_rad(); none when not checked; also when a
+  // refusal is overridden); else why not (one line). Waits up to start_check.frame_wait for a
+  // camera frame taken after the call (control thread only; the command loop keeps the robot
+  // at zero meanwhile).
   std::optional<std::string> checkStart(const std::string& name, const LoadedRoute& loaded,
                                         bool force, nlohmann::json& result,
                                         std::optional<double>& heading_rad);
