@@ -34,7 +34,6 @@
 #include <cstring>
 #include <map>
 #include <memory>
-#include <numbers>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -49,6 +48,7 @@
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/ground_lateral_estimator.h"
 #include "divsnav/core/ground_profile.h"
+#include "divsnav/core/units.h"
 #include "divsnav/nav/nav_params.h"
 #include "divsnav/nav/nav_types.h"
 #include "divsnav/nav/replay_controller.h"
@@ -148,7 +148,11 @@ bool floorFormsAgree(int width, int height) {
 }
 
 // Update: DivsStream::push — difference, Otsu, binary image, change-vector ring update.
-void update(benchmark::State& state, int width, int height, bool portable) {
+// UpdateStabilised: the same of a stabilised frame, DivsStream::push(frame, remap), the frame
+// turned about the camera's vertical axis by a yaw that changes every frame (0 … 0.34°, as
+// ReplayStepContinuous's odometry wobbles), the map set once a frame as the estimation stage
+// sets it. Its excess over Update is the stabilisation's cost.
+void update(benchmark::State& state, int width, int height, bool portable, bool stabilised) {
   const CameraFrames& frames = pool(width, height);
   divsnav::core::DivsStream stream;
   if (auto error = stream.configure(divsnav::core::DivsParams{}, width, height)) {
@@ -159,32 +163,9 @@ void update(benchmark::State& state, int width, int height, bool portable) {
     (void)stream.setSimdLevel(divsnav::core::SimdLevel::kPortable);
   }
   state.SetLabel(divsnav::core::toString(stream.simdLevel()));
-  std::size_t i = 0;
-  for (; i < 40; ++i) {
-    stream.push(frames.view(i));
-  }
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(stream.push(frames.view(i)));
-    i = i + 1 == frames.size() ? 0 : i + 1;
-  }
-  benchmark::DoNotOptimize(stream.changeVector().data());
-  setFrameCounters(state, width, height);
-}
-
-// UpdateStabilised: the update of a stabilised frame, DivsStream::push(frame, remap), the frame
-// turned about the camera's vertical axis by a yaw that changes every frame (0 … 0.34°, as
-// ReplayStepContinuous's odometry wobbles), the map set once a frame as the estimation stage
-// sets it. Its excess over Update is the stabilisation's cost.
-void updateStabilised(benchmark::State& state, int width, int height) {
-  const CameraFrames& frames = pool(width, height);
-  divsnav::core::DivsStream stream;
-  if (auto error = stream.configure(divsnav::core::DivsParams{}, width, height)) {
-    state.SkipWithError(error->c_str());
-    return;
-  }
   divsnav::core::ColumnRemap remap;
   remap.configure(width, height);
-  const double focal_px = 0.5 * width / std::tan(0.5 * 60.0 * std::numbers::pi / 180.0);
+  const double focal_px = 0.5 * width / std::tan(0.5 * 60.0 * divsnav::core::kRadPerDeg);
   std::vector<std::vector<int>> maps(7, std::vector<int>(static_cast<std::size_t>(width)));
   for (std::size_t m = 0; m < maps.size(); ++m) {
     const double t = std::tan(0.001 * static_cast<double>(m));
@@ -194,14 +175,19 @@ void updateStabilised(benchmark::State& state, int width, int height) {
           static_cast<int>(std::floor(0.5 * width + focal_px * (x + t) / (1.0 - x * t)));
     }
   }
+  const auto push = [&](std::size_t k) {
+    if (!stabilised) {
+      return stream.push(frames.view(k));
+    }
+    (void)remap.setMap(maps[k % maps.size()]);
+    return stream.push(frames.view(k), remap);
+  };
   std::size_t i = 0;
   for (; i < 40; ++i) {
-    (void)remap.setMap(maps[i % maps.size()]);
-    stream.push(frames.view(i), remap);
+    push(i);
   }
   for (auto _ : state) {
-    (void)remap.setMap(maps[i % maps.size()]);
-    benchmark::DoNotOptimize(stream.push(frames.view(i), remap));
+    benchmark::DoNotOptimize(push(i));
     i = i + 1 == frames.size() ? 0 : i + 1;
   }
   benchmark::DoNotOptimize(stream.changeVector().data());
@@ -678,9 +664,9 @@ int main(int argc, char** argv) {
         add(name.c_str(), floorPass, form[f].form);
       }
     }
-    add("Update", update, false);
-    add("UpdatePortable", update, true);
-    add("UpdateStabilised", updateStabilised);
+    add("Update", update, false, false);
+    add("UpdatePortable", update, true, false);
+    add("UpdateStabilised", update, false, true);
     add("GroundGrid", groundGrid, false);
     add("GroundGridPortable", groundGrid, true);
     add("ReplayStep", replayStep, false);
