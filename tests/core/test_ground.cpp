@@ -202,18 +202,31 @@ TEST(GroundProfile, EverySimdLevelSamplesTheSameGrid) {
   }
 }
 
+// A smooth 32-bin ground vector: two bumps, at bins 12 and 21.
+double twoBumps(double x) {
+  return 10.0 + 6.0 * std::exp(-0.5 * (x - 12.0) * (x - 12.0) / 4.0) +
+         4.0 * std::exp(-0.5 * (x - 21.0) * (x - 21.0) / 2.0);
+}
+
+// A teach vector of 32 bins sampled from \a profile, and its replay copy moved \a shift_bins to
+// the right (replay[j] = profile(j − shift_bins)).
+struct ProfilePair {
+  std::vector<ChangeValue> teach;
+  std::vector<ChangeValue> replay;
+};
+template <typename Profile>
+ProfilePair shiftedProfile(Profile&& profile, double shift_bins) {
+  ProfilePair pair{std::vector<ChangeValue>(32), std::vector<ChangeValue>(32)};
+  for (int j = 0; j < 32; ++j) {
+    pair.teach[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j));
+    pair.replay[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j - shift_bins));
+  }
+  return pair;
+}
+
 TEST(GroundLateralEstimator, ReadsAFractionalShiftInMetres) {
   // GIVEN a smooth 32-bin profile and its copy moved 2.4 bins to the right (5 cm bins)
-  const auto profile = [](double x) {
-    return 10.0 + 6.0 * std::exp(-0.5 * (x - 12.0) * (x - 12.0) / 4.0) +
-           4.0 * std::exp(-0.5 * (x - 21.0) * (x - 21.0) / 2.0);
-  };
-  std::vector<ChangeValue> teach(32);
-  std::vector<ChangeValue> replay(32);
-  for (int j = 0; j < 32; ++j) {
-    teach[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j));
-    replay[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j - 2.4));
-  }
+  const auto [teach, replay] = shiftedProfile(twoBumps, 2.4);
   GroundLateralEstimator estimator;
   ASSERT_FALSE(estimator.configure(32, 5, 0.05, 0.5).has_value());
   // WHEN compared THEN the robot is 0.12 m left (content to the right), to a fifth of a bin
@@ -235,12 +248,7 @@ TEST(GroundLateralEstimator, ReadsAnOffsetBeyondItsSearchWhenCentredNearIt) {
            4.0 * std::exp(-0.5 * (x - 15.0) * (x - 15.0) / 2.0) +
            5.0 * std::exp(-0.5 * (x - 24.0) * (x - 24.0) / 3.0);
   };
-  std::vector<ChangeValue> teach(32);
-  std::vector<ChangeValue> replay(32);
-  for (int j = 0; j < 32; ++j) {
-    teach[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j));
-    replay[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j - 9.4));
-  }
+  const auto [teach, replay] = shiftedProfile(profile, 9.4);
   GroundLateralEstimator estimator;
   ASSERT_FALSE(estimator.configure(32, 5, 0.05, 0.3).has_value());
   // WHEN compared around 0 alone THEN the offset is out of reach: no reading beyond 0.3 m
@@ -259,16 +267,7 @@ TEST(GroundLateralEstimator, ReadsAnOffsetBeyondItsSearchWhenCentredNearIt) {
 
 TEST(GroundLateralEstimator, AWrongCentreNeverHidesAnOffsetNearZero) {
   // GIVEN a profile and its copy moved 2.4 bins (0.12 m) to the right, ±0.3 m searched
-  const auto profile = [](double x) {
-    return 10.0 + 6.0 * std::exp(-0.5 * (x - 12.0) * (x - 12.0) / 4.0) +
-           4.0 * std::exp(-0.5 * (x - 21.0) * (x - 21.0) / 2.0);
-  };
-  std::vector<ChangeValue> teach(32);
-  std::vector<ChangeValue> replay(32);
-  for (int j = 0; j < 32; ++j) {
-    teach[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j));
-    replay[static_cast<std::size_t>(j)] = static_cast<ChangeValue>(profile(j - 2.4));
-  }
+  const auto [teach, replay] = shiftedProfile(twoBumps, 2.4);
   GroundLateralEstimator estimator;
   ASSERT_FALSE(estimator.configure(32, 5, 0.05, 0.3).has_value());
   const GroundLateral plain = estimator.estimate(teach, replay);
