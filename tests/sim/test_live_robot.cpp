@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <linux/can/error.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "divsnav/common/clock.h"
 #include "divsnav/common/cpu_affinity.h"
@@ -589,19 +591,20 @@ TEST(LiveRobot, ReadersWakeWithinAMillisecondOfTheWorld) {
   ASSERT_EQ(bus.configure(), hw::Status::kOk);
   ASSERT_EQ(bus.activate(), hw::Status::kOk);
   hw::CanFrame frame;
-  int frames = 0;
-  double worst_delay_ms = 0.0;
+  std::vector<double> delays_ms;
+  delays_ms.reserve(1000);
   const double end = wallS() + 0.3;
   while (wallS() < end) {
     ASSERT_EQ(bus.read(frame, 100), hw::Status::kOk);
     // How long after its (simulated = wall at K = 1) send time the reader had it.
-    const double delay_ms = static_cast<double>(robot->clock().nowNs() - frame.timestamp_ns) * 1e-6;
-    worst_delay_ms = std::max(worst_delay_ms, delay_ms);
-    ++frames;
+    delays_ms.push_back(static_cast<double>(robot->clock().nowNs() - frame.timestamp_ns) * 1e-6);
   }
-  EXPECT_GT(frames, 40);
-  // The world step (1 ms) plus its wake-up; generous for a loaded machine.
-  EXPECT_LT(worst_delay_ms, 15.0);
+  EXPECT_GT(delays_ms.size(), 40U);
+  // The world step (1 ms) plus its wake-up. The median, not the worst: on a loaded machine (or
+  // under TSan) any thread may be preempted for tens of milliseconds now and then, while a
+  // reader that polled instead of waking would be late by half its period on most frames.
+  std::sort(delays_ms.begin(), delays_ms.end());
+  EXPECT_LT(delays_ms[delays_ms.size() / 2], 3.0);
 }
 
 }  // namespace
