@@ -490,9 +490,12 @@ TEST(DivsdSim, TheFlightRecorderLogsATeachAndAReplayAndDumpsThemToOneFile) {
   ASSERT_FALSE(route.empty());
   const json end = replay(d, 0.0, 0.0);
   EXPECT_EQ(end["mode"], "idle") << end.dump();
-  // A fault while idle (raised, then cleared: auto recovery).
+  // A fault while idle (raised, then cleared: auto recovery). Seen by its record, which stays:
+  // the fault mode itself lasts a fraction of a second, which a status poll may miss on a
+  // loaded machine.
+  ASSERT_TRUE(d.status()["last_fault"].is_null());
   ASSERT_EQ(d.ctl({"sim", "fault", "heartbeat_lost", "--for", "0.5"}).exit_code, 0);
-  EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "fault"; }, 10s));
+  EXPECT_TRUE(d.waitFor([](const json& s) { return !s["last_fault"].is_null(); }, 10s));
   EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "idle"; }, 20s)) << d.log();
   const json status = d.status();
   ASSERT_TRUE(status["log"].is_object()) << status.dump();
