@@ -7,7 +7,9 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <span>
 #include <thread>
+#include <vector>
 
 #include "divsnav/common/clock.h"
 #include "divsnav/core/units.h"
@@ -204,13 +206,43 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
   if (!fresh) {
     return fmt::format("cannot check the start: no camera frame in {:.1f} s", params.frame_wait_s);
   }
-  const nav::StartMatch match =
-      nav::matchStartView(loaded.meta.start_view, current, params.search_deg);
+  nav::StartMatch match = nav::matchStartView(loaded.meta.start_view, current, params.search_deg);
+  int views = 1;
+  if (nav::startCheckWantsMoreViews(match, params)) {
+    // More views while the robot stands (the command loop keeps it at zero), each at least
+    // view_interval after the one before, and their per-pixel median against the start view:
+    // a person walking through the first view is not a reason to refuse.
+    std::vector<nav::StartView> seen(static_cast<std::size_t>(params.views));
+    seen[0] = current;
+    std::size_t taken = 1;
+    const auto interval_ns = static_cast<std::int64_t>(params.view_interval_s * 1e9);
+    const std::int64_t views_until_ns = clock_.nowNs() +
+                                        interval_ns * static_cast<std::int64_t>(seen.size() - 1) +
+                                        static_cast<std::int64_t>(params.frame_wait_s * 1e9);
+    nav::StartView next;
+    while (taken < seen.size() && clock_.nowNs() <= views_until_ns) {
+      if (channels_.current_view.read(next) != 0 && next.valid() &&
+          next.timestamp_ns > seen[taken - 1].timestamp_ns &&
+          next.timestamp_ns - seen[taken - 1].timestamp_ns >= interval_ns) {
+        seen[taken++] = next;
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    }
+    taken -= taken % 2 == 0 ? 1 : 0;  // the median of an odd number of views
+    nav::StartView median;
+    if (taken > 1 &&
+        nav::medianStartView(std::span<const nav::StartView>(seen.data(), taken), median)) {
+      match = nav::matchStartView(loaded.meta.start_view, median, params.search_deg);
+      views = static_cast<int>(taken);
+    }
+  }
   if (match.valid) {
     result = json{{"score", match.score},
                   {"heading_offset_deg", match.heading_offset_deg},
                   {"min_score", params.min_score},
                   {"max_heading_deg", params.max_heading_deg},
+                  {"views", views},
                   {"forced", force}};
   }
   // The heading the views measured, for the drift filter (nav::startHeading_rad()): also when a
@@ -226,9 +258,9 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
     return why;
   }
   spdlog::info(
-      "start check of route '{}': the view matches {:.2f} (needs {:.2f}), heading {:+.1f} "
-      "deg",
-      name, match.score, params.min_score, match.heading_offset_deg);
+      "start check of route '{}': the view matches {:.2f} (needs {:.2f}; {} view{}), heading "
+      "{:+.1f} deg",
+      name, match.score, params.min_score, views, views == 1 ? "" : "s", match.heading_offset_deg);
   return std::nullopt;
 }
 

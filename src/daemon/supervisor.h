@@ -57,8 +57,9 @@ class Supervisor final : public ControlHandler {
   // start, with \a result its figures (null: not checked) and \a heading_rad the heading
   // offset it measured, radians (nav::startHeading_rad(); none when not checked; also when a
   // refusal is overridden); else why not (one line). Waits up to start_check.frame_wait for a
-  // camera frame taken after the call (control thread only; the command loop keeps the robot
-  // at zero meanwhile).
+  // camera frame taken after the call and, when that view falls short of min_score, for
+  // start_check.views − 1 more view_interval apart, whose median it judges instead (control
+  // thread only; the command loop keeps the robot at zero meanwhile).
   std::optional<std::string> checkStart(const std::string& name, const LoadedRoute& loaded,
                                         bool force, nlohmann::json& result,
                                         std::optional<double>& heading_rad);

@@ -180,11 +180,41 @@ std::optional<std::string> validate(const StartCheckParams& params, double hfov_
   if (params.search_deg < params.max_heading_deg) {
     return "start_check.search must be at least start_check.max_heading";
   }
+  if (params.views % 2 == 0) {
+    return "start_check.views = " + std::to_string(params.views) +
+           " must be odd (the median of an odd number of views)";
+  }
   if (params.search_deg > 0.5 * hfov_deg) {
     return "start_check.search = " + fixed(params.search_deg, 1) +
            " deg exceeds half the camera's field of view (" + fixed(0.5 * hfov_deg, 1) + " deg)";
   }
   return std::nullopt;
+}
+
+bool medianStartView(std::span<const StartView> views, StartView& out) {
+  if (views.empty() || views.size() > kMaxMedianViews || views.size() % 2 == 0) {
+    return false;
+  }
+  for (const StartView& view : views) {
+    if (!view.valid() || view.hfov_deg != views.front().hfov_deg) {
+      return false;
+    }
+  }
+  const std::size_t middle = views.size() / 2;
+  std::array<std::uint8_t, kMaxMedianViews> values{};
+  for (std::size_t i = 0; i < kStartViewPixels; ++i) {
+    for (std::size_t k = 0; k < views.size(); ++k) {
+      values[k] = views[k].pixels[i];
+    }
+    std::uint8_t* const first = values.data();
+    std::nth_element(first, first + middle, first + views.size());
+    out.pixels[i] = values[middle];
+  }
+  out.timestamp_ns = views.back().timestamp_ns;
+  out.hfov_deg = views.front().hfov_deg;
+  out.width = views.front().width;
+  out.height = views.front().height;
+  return true;
 }
 
 StartMatch matchStartView(const StartView& start, const StartView& current, double search_deg) {
@@ -261,6 +291,10 @@ std::optional<double> startHeading_rad(const StartMatch& match, const StartCheck
     return std::nullopt;
   }
   return match.heading_offset_deg * kRadPerDeg;
+}
+
+bool startCheckWantsMoreViews(const StartMatch& first, const StartCheckParams& params) {
+  return params.views > 1 && !(first.valid && first.score >= params.min_score);
 }
 
 std::optional<std::string> startRefusal(const StartMatch& match, const StartCheckParams& params) {

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <vector>
 
 #include "divsnav/common/sequence_folder.h"
 #include "divsnav/core/drift_estimator.h"
@@ -40,6 +41,8 @@ constexpr std::int64_t kOdometryMaxHold_ns = 25'000'000;
 /// teach camera's at the teach's start pose) against the replay camera's view at \a start. Its
 /// heading offset for the drift filter, radians (nav::startHeading_rad() with the default
 /// start_check: also where divsd would refuse for a low score, as a forced start uses it).
+/// A first view below min_score is followed by more, as divsd takes them: the robot stands at
+/// \a start while the world moves on (people walk), and the check compares their median.
 std::optional<double> startCheckHeading_rad(const Scenario& s, const World& world,
                                             const msg::Pose2& teach_start, Renderer& replay,
                                             const msg::Pose2& start, double time_s) {
@@ -60,7 +63,23 @@ std::optional<double> startCheckHeading_rad(const Scenario& s, const World& worl
     return std::nullopt;
   }
   const nav::StartCheckParams params;
-  const nav::StartMatch match = nav::matchStartView(taught, current, params.search_deg);
+  nav::StartMatch match = nav::matchStartView(taught, current, params.search_deg);
+  if (nav::startCheckWantsMoreViews(match, params)) {
+    // As divsd: more views while the robot stands, view_interval apart, and their median.
+    std::vector<nav::StartView> seen{current};
+    for (int k = 1; k < params.views; ++k) {
+      if (!replay.render(start, time_s + params.view_interval_s * k, pixels) ||
+          !nav::makeStartView(image, s.camera.hfov_deg, 0, current)) {
+        return std::nullopt;
+      }
+      seen.push_back(current);
+    }
+    nav::StartView median;
+    if (!nav::medianStartView(seen, median)) {
+      return std::nullopt;
+    }
+    match = nav::matchStartView(taught, median, params.search_deg);
+  }
   return nav::startHeading_rad(match, params);
 }
 

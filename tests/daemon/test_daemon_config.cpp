@@ -160,8 +160,8 @@ TEST(DaemonConfigFile, EveryShippedKeyHasACommentWithItsKind) {
     previous = line;
   }
   // AND there are as many keys as the config has fields (13 divs, 36 control, 9 camera, 8 can,
-  // 6 button, 6 led, 7 loop, 5 safety, 2 routes, 6 start_check, 4 autostart, 8 log)
-  EXPECT_EQ(keys, 13 + 36 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 6 + 4 + 8);
+  // 6 button, 6 led, 7 loop, 5 safety, 2 routes, 8 start_check, 4 autostart, 8 log)
+  EXPECT_EQ(keys, 13 + 36 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 8 + 4 + 8);
 }
 
 TEST(DaemonConfigPrint, DefaultsParseBackAsTheDefaults) {

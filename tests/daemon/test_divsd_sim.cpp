@@ -17,6 +17,7 @@
 #include "divsd_process.h"
 #include "divsnav/daemon/control_protocol.h"
 #include "divsnav/daemon/route_file.h"
+#include "divsnav/nav/start_view.h"
 #include "flight_log_check.h"
 #include "request_fuzzer.h"
 
@@ -252,6 +253,7 @@ TEST(DivsdSim, ReplayStartRefusesARobotThatIsNotAtTheRoutesStart) {
     const json reply = json::parse(r.out, nullptr, false);
     ASSERT_TRUE(reply.is_object() && reply["start_check"].is_object()) << r.out;
     EXPECT_GE(reply["start_check"]["score"].get<double>(), 0.85) << r.out;
+    EXPECT_EQ(reply["start_check"]["views"], 1) << r.out;  // the first view was enough
     EXPECT_NEAR(reply["start_check"]["heading_offset_deg"].get<double>(), near.heading_deg, 4.0)
         << r.out;
     EXPECT_TRUE(d.waitFor(
@@ -265,6 +267,10 @@ TEST(DivsdSim, ReplayStartRefusesARobotThatIsNotAtTheRoutesStart) {
   const CommandResult forced = d.ctl({"replay", "start", "latest", "--force", "--json"});
   ASSERT_EQ(forced.exit_code, 0) << forced.err;
   EXPECT_EQ(json::parse(forced.out)["start_check"]["forced"], true) << forced.out;
+  // (after a first view far below min_score, the median of start_check.views views, each a
+  // distinct camera frame view_interval after the one before)
+  EXPECT_EQ(json::parse(forced.out)["start_check"]["views"], nav::StartCheckParams{}.views)
+      << forced.out;
   EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "replaying"; }, 10s));
   ASSERT_EQ(d.ctl({"replay", "stop"}).exit_code, 0);
   EXPECT_NE(d.log().find("overridden (--force)"), std::string::npos);

@@ -180,6 +180,83 @@ TEST(StartCheckParams, DefaultsAreValidAndRangesAreChecked) {
             "start_check.search must be at least start_check.max_heading");
   p = StartCheckParams{};
   EXPECT_TRUE(validate(p, 50.0).has_value());  // search 30 > half of 50
+  p = StartCheckParams{};
+  p.views = 4;
+  EXPECT_EQ(validate(p, 60.0).value_or(""),
+            "start_check.views = 4 must be odd (the median of an odd number of views)");
+  p.views = 17;
+  EXPECT_EQ(validate(p, 60.0).value_or(""), "start_check.views = 17 is outside [1, 15] ");
+}
+
+TEST(StartView, TheMedianOfFiveViewsLosesWhatCrossedTwoOfThem) {
+  // GIVEN five views of a standing camera, a dark figure in front of it in two of them, at
+  // two places, and in a third a bright one
+  const Panorama world(11);
+  const std::vector<std::uint8_t> clear = world.frame(0.0);
+  std::vector<std::vector<std::uint8_t>> frames(5, clear);
+  const auto figure = [&](std::vector<std::uint8_t>& f, int x0, std::uint8_t grey) {
+    for (int y = 100; y < 480; ++y) {
+      for (int x = x0; x < x0 + 120; ++x) {
+        f[static_cast<std::size_t>(y) * kWidth + static_cast<std::size_t>(x)] = grey;
+      }
+    }
+  };
+  figure(frames[1], 100, 20);
+  figure(frames[3], 160, 20);
+  figure(frames[4], 400, 250);
+  std::vector<StartView> views;
+  for (const auto& f : frames) {
+    views.push_back(viewOf(f));
+  }
+  // WHEN combined
+  StartView median;
+  ASSERT_TRUE(medianStartView(views, median));
+  // THEN it is the clear view, pixel for pixel, with the views' field of view and the last
+  // timestamp
+  const StartView expected = viewOf(clear);
+  EXPECT_EQ(median.pixels, expected.pixels);
+  EXPECT_EQ(median.hfov_deg, kHfov_deg);
+  EXPECT_EQ(median.timestamp_ns, views.back().timestamp_ns);
+  // AND it matches the start where the view with the figure in it scores less
+  const StartCheckParams params;
+  EXPECT_GT(matchStartView(expected, median, params.search_deg).score, 0.99);
+  EXPECT_LT(matchStartView(expected, views[1], params.search_deg).score,
+            matchStartView(expected, median, params.search_deg).score - 0.05);
+}
+
+TEST(StartView, TheMedianNeedsAnOddNumberOfValidViewsOfOneFieldOfView) {
+  const Panorama world(12);
+  const StartView v = viewOf(world.frame(0.0));
+  StartView out;
+  out.timestamp_ns = 99;
+  EXPECT_FALSE(medianStartView(std::vector<StartView>{}, out));
+  EXPECT_FALSE(medianStartView(std::vector<StartView>(2, v), out));
+  EXPECT_FALSE(medianStartView(std::vector<StartView>(kMaxMedianViews + 2, v), out));
+  std::vector<StartView> mixed(3, v);
+  mixed[1].hfov_deg = 50.0;
+  EXPECT_FALSE(medianStartView(mixed, out));
+  std::vector<StartView> with_empty(3, v);
+  with_empty[2] = StartView{};
+  EXPECT_FALSE(medianStartView(with_empty, out));
+  EXPECT_EQ(out.timestamp_ns, 99);  // untouched
+  ASSERT_TRUE(medianStartView(std::vector<StartView>(1, v), out));
+  EXPECT_EQ(out.pixels, v.pixels);
+  ASSERT_TRUE(medianStartView(std::vector<StartView>(kMaxMedianViews, v), out));
+  EXPECT_EQ(out.pixels, v.pixels);
+}
+
+TEST(StartCheckParams, MoreViewsAreTakenOnlyWhenTheFirstDoesNotReachMinScore) {
+  StartCheckParams params;
+  StartMatch first;
+  EXPECT_TRUE(startCheckWantsMoreViews(first, params));  // no comparison
+  first.valid = true;
+  first.score = params.min_score - 0.01;
+  EXPECT_TRUE(startCheckWantsMoreViews(first, params));
+  first.score = params.min_score;
+  EXPECT_FALSE(startCheckWantsMoreViews(first, params));
+  first.score = params.min_score - 0.5;
+  params.views = 1;
+  EXPECT_FALSE(startCheckWantsMoreViews(first, params));
 }
 
 }  // namespace

@@ -159,8 +159,10 @@ TEST(StartViewSim, TheGridsCornersPassUnderDimLightRemovedObjectsAndNoise) {
 
 /// Not asserted, printed for the record: where the check errs on the side of refusing.
 /// "bright" (gain 2, gamma 1.4: much of the picture saturates) leaves the entrance's corners
-/// at 0.83–0.85, just below min_score; "moving" (people crossing) refuses whenever one stands
-/// in the view (corners down to 0.18): retry once the view is clear, or --force.
+/// at 0.83–0.85, just below min_score; "moving" (people crossing) scores down to 0.18 at the
+/// corners whenever one stands in the view: divsd then compares the median of more views
+/// (UnderMovingObjectsTheHeadingGivenToTheFilterIsRight), or retry once the view is clear, or
+/// --force.
 TEST(StartViewSim, BrightLightAndPeopleInViewArePrinted) {
   for (const char* condition : {"bright", "moving"}) {
     for (const char* file : kScenarios) {
@@ -211,15 +213,11 @@ TEST(StartViewSim, WhatItCannotTellIsPrinted) {
   }
 }
 
-/// The drift filter's first reading (control.filter_start_heading) is the start check's heading
-/// whenever startHeading_rad() gives one, also for starts forced past a low score. Under the
-/// sweep's moving objects (people crossing the start view) the views' best shift is sometimes
-/// a wrong peak 9–19° off, scoring at most 0.31 (right ones from 0.25): heading_min_score keeps
-/// those from the filter.
-TEST(StartViewSim, UnderMovingObjectsTheHeadingGivenToTheFilterIsRight) {
-  const StartCheckParams params;
-  int given = 0;
-  int starts = 0;
+/// The start check at each start of the sweep's grid (corridor, entrance, parking × seeds 1–8 ×
+/// ±2/5/10°, ±0.25 m) under its moving objects (people crossing the start view), as divs-sim
+/// starts it: \a check(placement, taught view, the replay's view at time t) for each.
+template <typename Check>
+void forEachMovingStart(Check&& check) {
   for (const char* preset : {"corridor", "entrance", "parking"}) {
     for (int seed = 1; seed <= 8; ++seed) {
       // GIVEN the sweep's world (its defaults, this preset and seed) and its moving objects
@@ -242,31 +240,75 @@ TEST(StartViewSim, UnderMovingObjectsTheHeadingGivenToTheFilterIsRight) {
       StartView start;
       ASSERT_TRUE(teach.render(msg::Pose2{}, 0.0, pixels));
       ASSERT_TRUE(makeStartView(image, s.camera.hfov_deg, 0, start));
-      // WHEN the replay stands at each of the grid's starts, as divs-sim starts it (0.02 s in)
       for (const Placement p : std::vector<Placement>{
                {-10, 0}, {-5, 0}, {-2, 0}, {2, 0}, {5, 0}, {10, 0}, {0, -0.25}, {0, 0.25}}) {
-        StartView current;
-        ASSERT_TRUE(
-            replay.render(msg::Pose2{0.0, p.lateral_m, p.heading_deg * kRadPerDeg}, 0.02, pixels));
-        ASSERT_TRUE(makeStartView(image, s.camera.hfov_deg, 0, current));
-        const StartMatch m = matchStartView(start, current, params.search_deg);
-        const std::optional<double> heading_rad = startHeading_rad(m, params);
-        ++starts;
-        if (!heading_rad) {
-          continue;
-        }
-        ++given;
-        // THEN any heading given is the start's: within 3° turned in place (a person in the
-        // view shifts the peak by up to 2.4°), within the parallax of a quarter metre aside
-        EXPECT_NEAR(*heading_rad, p.heading_deg * kRadPerDeg,
-                    (p.lateral_m == 0.0 ? 3.0 : 6.0) * kRadPerDeg)
-            << preset << " seed " << seed << ": " << describe(p, m);
+        const auto view_at = [&](double time_s) {
+          StartView current;
+          EXPECT_TRUE(replay.render(msg::Pose2{0.0, p.lateral_m, p.heading_deg * kRadPerDeg},
+                                    time_s, pixels));
+          EXPECT_TRUE(makeStartView(image, s.camera.hfov_deg, 0, current));
+          return current;
+        };
+        check(std::string(preset) + " seed " + std::to_string(seed), p, start, view_at);
       }
     }
   }
-  // AND most starts still give one (of 192: 149 at the time of writing)
-  std::printf("moving: %d of %d starts give the drift filter a heading\n", given, starts);
+}
+
+/// The drift filter's first reading (control.filter_start_heading) is the start check's heading
+/// whenever startHeading_rad() gives one, also for starts forced past a low score. Under the
+/// sweep's moving objects (people crossing the start view) the first view's best shift is
+/// sometimes a wrong peak 9–19° off, scoring at most 0.31 (right ones from 0.25):
+/// heading_min_score keeps those from the filter. The median of start_check.views views
+/// (what divsd compares when the first falls short of min_score) has the people gone.
+TEST(StartViewSim, UnderMovingObjectsTheHeadingGivenToTheFilterIsRight) {
+  const StartCheckParams params;
+  int given = 0;
+  int starts = 0;
+  int median_given = 0;
+  int passed = 0;
+  int median_passed = 0;
+  forEachMovingStart([&](const std::string& where, const Placement& p, const StartView& start,
+                         const auto& view_at) {
+    // WHEN the replay stands at the start, as divs-sim starts it (0.02 s in)
+    const StartMatch m = matchStartView(start, view_at(0.02), params.search_deg);
+    // THEN any heading given is the start's: within 3° turned in place (a person in the
+    // view shifts the peak by up to 2.4°), within the parallax of a quarter metre aside
+    const double tolerance_rad = (p.lateral_m == 0.0 ? 3.0 : 6.0) * kRadPerDeg;
+    ++starts;
+    passed += startRefusal(m, params) ? 0 : 1;
+    if (const std::optional<double> heading_rad = startHeading_rad(m, params)) {
+      ++given;
+      EXPECT_NEAR(*heading_rad, p.heading_deg * kRadPerDeg, tolerance_rad)
+          << where << ": " << describe(p, m);
+    }
+    // AND the same for the median of the views divsd takes when the first falls short
+    // (start_check.views, view_interval apart)
+    std::vector<StartView> seen;
+    for (int k = 0; k < params.views; ++k) {
+      seen.push_back(view_at(0.02 + params.view_interval_s * k));
+    }
+    StartView median;
+    ASSERT_TRUE(medianStartView(seen, median));
+    const StartMatch mm = matchStartView(start, median, params.search_deg);
+    median_passed += startRefusal(mm, params) ? 0 : 1;
+    if (const std::optional<double> heading_rad = startHeading_rad(mm, params)) {
+      ++median_given;
+      EXPECT_NEAR(*heading_rad, p.heading_deg * kRadPerDeg, tolerance_rad)
+          << where << " (median): " << describe(p, mm);
+    }
+    std::printf("%s %s | median %s\n", where.c_str(), describe(p, m).c_str(),
+                describe(p, mm).c_str());
+  });
+  // AND most starts still give one from the first view (of 192: 149 at the time of writing,
+  // none passing), nearly all from the median (190, 122 passing: people walking past)
+  std::printf(
+      "moving: %d of %d starts give the drift filter a heading, %d pass; the median of "
+      "%d views: %d, %d pass\n",
+      given, starts, passed, params.views, median_given, median_passed);
   EXPECT_GE(given, starts * 2 / 3);
+  EXPECT_GE(median_given, starts * 9 / 10);
+  EXPECT_GE(median_passed, starts / 2);
 }
 
 }  // namespace

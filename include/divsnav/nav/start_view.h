@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "divsnav/core/image_view.h"
@@ -52,6 +53,16 @@ struct StartView {
 [[nodiscard]] bool makeStartView(const core::ImageView& image, double hfov_deg,
                                  std::int64_t timestamp_ns, StartView& out);
 
+/// \brief Most views medianStartView() combines.
+inline constexpr std::size_t kMaxMedianViews = 15;
+
+/// \brief The per-pixel median of \a views (an odd number, 1 … kMaxMedianViews, of one camera
+/// standing still): what moves through some of them (a person walking past) is gone where it
+/// covered fewer than half. \a out takes the field of view and the last view's timestamp.
+/// \return false (\a out untouched) for an even or out-of-range count, or views that are not
+/// all valid and of the same field of view. Real-time safe.
+[[nodiscard]] bool medianStartView(std::span<const StartView> views, StartView& out);
+
 /// \brief When a replay may start: how close the current view must be to the route's start view.
 /// Each field is declared once here with its unit; forEachStartCheckParam() lists them.
 struct StartCheckParams {
@@ -78,6 +89,13 @@ struct StartCheckParams {
   double search_deg = 30.0;
   /// How long `replay start` waits for a camera frame taken after the request, seconds.
   double frame_wait_s = 1.0;
+  /// Views the check compares as one when the first does not reach min_score: their
+  /// per-pixel median (medianStartView()), an odd number; 1: the first view only. People
+  /// walking through the view are gone where they covered fewer than half of them.
+  int views = 5;
+  /// Least time between two of those views, seconds (a person walking at 1.3 m/s crosses a
+  /// metre of corridor in views × view_interval).
+  double view_interval_s = 0.2;
 };
 
 /// \brief Calls visit(const core::ParamInfo&, bool&|double&) for every parameter of \a params,
@@ -106,6 +124,12 @@ void forEachStartCheckParam(Params& params, Visitor&& visit) {
   visit(core::ParamInfo::real("frame_wait", "s", 0.05, 30.0,
                               "wait for a camera frame taken after the replay request"),
         params.frame_wait_s);
+  visit(core::ParamInfo::integer("views", "", 1, static_cast<int>(kMaxMedianViews),
+                                 "views compared as their per-pixel median when the first does "
+                                 "not reach min_score (odd; 1: the first only)"),
+        params.views);
+  visit(core::ParamInfo::real("view_interval", "s", 0.0, 5.0, "least time between those views"),
+        params.view_interval_s);
 }
 
 /// \brief Checks \a params alone and against the camera's field of view \a hfov_deg;
@@ -136,6 +160,12 @@ struct StartMatch {
 /// is below 2 grey levels). Not on the real-time path (about 0.4 ms at 30°); no allocation.
 [[nodiscard]] StartMatch matchStartView(const StartView& start, const StartView& current,
                                         double search_deg);
+
+/// \brief Whether the start check takes params.views − 1 more views after \a first and
+/// compares their median with the start view instead: when params.views > 1 and \a first
+/// did not reach min_score (or was no comparison).
+[[nodiscard]] bool startCheckWantsMoreViews(const StartMatch& first,
+                                            const StartCheckParams& params);
 
 /// \brief The start check's verdict: std::nullopt when a replay may start from \a match, else
 /// the one-line reason ("not at the route's start: the view matches at best 0.31 (needs 0.60)"
