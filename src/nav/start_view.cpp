@@ -184,6 +184,12 @@ std::optional<std::string> validate(const StartCheckParams& params, double hfov_
     return "start_check.views = " + std::to_string(params.views) +
            " must be odd (the median of an odd number of views)";
   }
+  // The control thread answers nothing else while it waits for the views.
+  if ((params.views - 1) * params.view_interval_s > kMaxExtraViewsWait_s) {
+    return "start_check.views = " + std::to_string(params.views) + " at view_interval " +
+           fixed(params.view_interval_s, 2) + " s would take more than " +
+           fixed(kMaxExtraViewsWait_s, 0) + " s (divsd answers no other request meanwhile)";
+  }
   if (params.search_deg > 0.5 * hfov_deg) {
     return "start_check.search = " + fixed(params.search_deg, 1) +
            " deg exceeds half the camera's field of view (" + fixed(0.5 * hfov_deg, 1) + " deg)";

@@ -186,6 +186,13 @@ TEST(StartCheckParams, DefaultsAreValidAndRangesAreChecked) {
             "start_check.views = 4 must be odd (the median of an odd number of views)");
   p.views = 17;
   EXPECT_EQ(validate(p, 60.0).value_or(""), "start_check.views = 17 is outside [1, 15] ");
+  p.views = 15;
+  p.view_interval_s = 0.2;
+  EXPECT_FALSE(validate(p, 60.0).has_value());  // 2.8 s
+  p.view_interval_s = 0.25;
+  EXPECT_EQ(validate(p, 60.0).value_or(""),
+            "start_check.views = 15 at view_interval 0.25 s would take more than 3 s (divsd "
+            "answers no other request meanwhile)");
 }
 
 TEST(StartView, TheMedianOfFiveViewsLosesWhatCrossedTwoOfThem) {

@@ -55,6 +55,10 @@ struct StartView {
 
 /// \brief Most views medianStartView() combines.
 inline constexpr std::size_t kMaxMedianViews = 15;
+/// \brief Longest the start check may spend on its views after the first,
+/// (views − 1) × view_interval, seconds: divsd's control thread answers nothing else meanwhile
+/// (divsctl waits 5 s for a reply).
+inline constexpr double kMaxExtraViewsWait_s = 3.0;
 
 /// \brief The per-pixel median of \a views (an odd number, 1 … kMaxMedianViews, of one camera
 /// standing still): what moves through some of them (a person walking past) is gone where it
