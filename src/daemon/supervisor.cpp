@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -190,44 +191,42 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
         name);
     return std::nullopt;
   }
+  // The camera's view once one taken at or after \a after_ns is there (true), or false past
+  // \a until_ns.
+  const auto viewFrom = [this](std::int64_t after_ns, std::int64_t until_ns, nav::StartView& out) {
+    for (;;) {
+      if (channels_.current_view.read(out) != 0 && out.valid() && out.timestamp_ns >= after_ns) {
+        return true;
+      }
+      if (clock_.nowNs() > until_ns) {
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  };
   // A frame taken after this request: not one from before a `sim place` or a push.
   const std::int64_t asked_ns = clock_.nowNs();
-  const std::int64_t give_up_ns = asked_ns + static_cast<std::int64_t>(params.frame_wait_s * 1e9);
+  const auto frame_wait_ns = static_cast<std::int64_t>(params.frame_wait_s * 1e9);
   nav::StartView current;
-  bool fresh = false;
-  for (;;) {
-    fresh = channels_.current_view.read(current) != 0 && current.valid() &&
-            current.timestamp_ns >= asked_ns;
-    if (fresh || clock_.nowNs() > give_up_ns) {
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  if (!fresh) {
+  if (!viewFrom(asked_ns, asked_ns + frame_wait_ns, current)) {
     return fmt::format("cannot check the start: no camera frame in {:.1f} s", params.frame_wait_s);
   }
   nav::StartMatch match = nav::matchStartView(loaded.meta.start_view, current, params.search_deg);
   int views = 1;
   if (nav::startCheckWantsMoreViews(match, params)) {
-    // More views while the robot stands (the command loop keeps it at zero), each at least
-    // view_interval after the one before, and their per-pixel median against the start view:
-    // a person walking through the first view is not a reason to refuse.
+    // More views while the robot stands (the command loop keeps it at zero), each a later
+    // frame at least view_interval after the one before, and their per-pixel median against
+    // the start view: a person walking through the first view is not a reason to refuse.
     std::vector<nav::StartView> seen(static_cast<std::size_t>(params.views));
     seen[0] = current;
     std::size_t taken = 1;
-    const auto interval_ns = static_cast<std::int64_t>(params.view_interval_s * 1e9);
-    const std::int64_t views_until_ns = clock_.nowNs() +
-                                        interval_ns * static_cast<std::int64_t>(seen.size() - 1) +
-                                        static_cast<std::int64_t>(params.frame_wait_s * 1e9);
-    nav::StartView next;
-    while (taken < seen.size() && clock_.nowNs() <= views_until_ns) {
-      if (channels_.current_view.read(next) != 0 && next.valid() &&
-          next.timestamp_ns > seen[taken - 1].timestamp_ns &&
-          next.timestamp_ns - seen[taken - 1].timestamp_ns >= interval_ns) {
-        seen[taken++] = next;
-      } else {
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-      }
+    const std::int64_t step_ns =
+        std::max<std::int64_t>(1, static_cast<std::int64_t>(params.view_interval_s * 1e9));
+    const std::int64_t views_until_ns =
+        clock_.nowNs() + step_ns * static_cast<std::int64_t>(seen.size() - 1) + frame_wait_ns;
+    while (taken < seen.size() &&
+           viewFrom(seen[taken - 1].timestamp_ns + step_ns, views_until_ns, seen[taken])) {
+      ++taken;
     }
     taken -= taken % 2 == 0 ? 1 : 0;  // the median of an odd number of views
     nav::StartView median;
