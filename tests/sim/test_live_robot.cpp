@@ -337,8 +337,10 @@ TEST(LiveRobot, TheLiveTeachMatchesDivsSimsTeach) {
 }
 
 TEST(LiveRobot, CameraFramesArriveAtTheFrameRate) {
-  // GIVEN the capture thread on the camera
-  std::unique_ptr<LiveRobot> robot = startRobot(smallScenario(), 5.0);
+  // GIVEN the capture thread on the camera, the world at K = 1: a frame every 33 ms of wall
+  // time (at K = 5, every 6.7 ms, one preemption of the capture thread on a loaded machine
+  // dropped a frame in a clean-clone CI rehearsal)
+  std::unique_ptr<LiveRobot> robot = startRobot(smallScenario(), 1.0);
   ASSERT_TRUE(robot);
   Capture capture(*robot);
   EXPECT_EQ(robot->camera().width(), 160);
