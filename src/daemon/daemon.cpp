@@ -6,6 +6,7 @@
 #include <array>
 #include <atomic>
 #include <filesystem>
+#include <future>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -124,7 +125,12 @@ template <typename F>
 std::thread DaemonImpl::makeThread(const char* name, int priority, bool time_critical, F&& body) {
   const bool realtime = settings_.realtime.enabled && priority > 0;
   const int cpu = time_critical ? settings_.realtime.time_critical_cpu : -1;
-  return std::thread([name, priority, realtime, cpu, body = std::forward<F>(body)]() mutable {
+  // The thread is named, pinned and scheduled before this returns: once start() has returned
+  // (and the control socket answers) every thread is what it will be, not still "divsd".
+  std::promise<void> configured;
+  std::future<void> ready = configured.get_future();
+  std::thread thread([name, priority, realtime, cpu, configured = std::move(configured),
+                      body = std::forward<F>(body)]() mutable {
     if (cpu >= 0 && !common::pinCurrentThread(cpu)) {
       spdlog::warn("thread {}: cannot pin it to CPU {}", name, cpu);
     }
@@ -137,9 +143,12 @@ std::thread DaemonImpl::makeThread(const char* name, int priority, bool time_cri
     } else {
       nameThread(name);
     }
+    std::promise<void>(std::move(configured)).set_value();  // before the thread counts as real-time
     markRealtimeThread();
     body();
   });
+  ready.wait();
+  return thread;
 }
 
 std::optional<std::string> DaemonImpl::start() {

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cmath>
+#include <future>
 #include <mutex>
 #include <system_error>
 #include <thread>
@@ -639,13 +640,19 @@ std::optional<std::string> LiveRobot::start() {
   s.clock.bindWorld(s.world_ns, s.lead_ns);
   s.publishTruth(s.world_ns);
   try {
-    s.thread = std::thread([this] {
+    // Named and pinned before start() returns, so that whoever looks at the threads next sees
+    // the world thread as it runs.
+    std::promise<void> configured;
+    std::future<void> ready = configured.get_future();
+    s.thread = std::thread([this, configured = std::move(configured)]() mutable {
       (void)pthread_setname_np(pthread_self(), kWorldThreadName);
       if (state_->options.world_cpu >= 0) {
         (void)common::pinCurrentThread(state_->options.world_cpu);
       }
+      configured.set_value();
       run();
     });
+    ready.wait();
   } catch (const std::system_error& e) {
     s.clock.unbindWorld();
     return std::string("cannot start the world thread: ") + e.what();
