@@ -35,6 +35,7 @@ std::optional<std::string> DriftEstimator::configure(const DivsParams& params, i
                                      ? 2 * static_cast<std::size_t>(params.visual_window_vectors) +
                                            2
                                      : 0);
+  screened_peaks_.assign(2 * static_cast<std::size_t>(params.visual_window_vectors) + 1, 0.0);
   cached_route_ = nullptr;
   pair_counts_.resize(shift_vector_.size());
   teach_scratch_.assign(static_cast<std::size_t>(params.bins), 0.0F);
@@ -93,13 +94,31 @@ DriftResult DriftEstimator::step(const ImageView& frame, const ColumnRemap* rema
       estimator_.clearTeachCache();
       cached_route_ = route_data;
     }
+    // Screened first: each candidate's peak in float, within screenErrorBound() of its exact
+    // peak. Only the candidates within twice that of the best screened peak can have the
+    // largest exact peak (the exact best's screened peak is at most one bound below its exact
+    // peak, which is at least the screened best's exact peak, itself at most one bound below
+    // the screened best): those alone get the exact shift vector, in the route's order, and
+    // the choice is the one the exact search of every candidate makes, bit for bit.
+    double best_screened = 0.0;
     for (std::size_t i = first; i <= last; ++i) {
       if (!estimator_.teachCached(i)) {
         estimator_.cacheTeach(i, route.vector(i, teach_scratch_));
       }
+      const double screened = estimator_.screenAgainstCachedTeach(i);
+      screened_peaks_[i - first] = screened;
+      best_screened = i == first ? screened : std::max(best_screened, screened);
+    }
+    const double contender = best_screened - 2.0 * estimator_.screenErrorBound();
+    bool chosen = false;
+    for (std::size_t i = first; i <= last; ++i) {
+      if (!(screened_peaks_[i - first] >= contender)) {
+        continue;
+      }
       estimator_.estimateAgainstCachedTeach(i, candidate_vector_);
       const double peak = *std::max_element(candidate_vector_.begin(), candidate_vector_.end());
-      if (i == first || peak > best_peak) {
+      if (!chosen || peak > best_peak) {
+        chosen = true;
         best_peak = peak;
         visual_index_ = i;
         shift_vector_.swap(candidate_vector_);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 namespace divsnav::core {
 
@@ -23,6 +24,30 @@ std::optional<std::string> ShiftEstimator::configure(int bins, int window) {
   // Index j − k + d − 1 for k ≥ 0 and j < padded_count_.
   shift_sums_.assign(static_cast<std::size_t>(std::max(2 * bins - 1, padded_count_ + bins - 1)),
                      0.0);
+  // The screen's rows: kCorrelationBlock zero windows on either side of the replay windows.
+  // (A whole number of blocks, plus one block of zeros the shifted copies read past the end.)
+  screen_stride_ =
+      (replay_count + 3 * kCorrelationBlock - 1) / kCorrelationBlock * kCorrelationBlock;
+  screen_by_element_.assign(
+      static_cast<std::size_t>(screen_stride_) * static_cast<std::size_t>(window) +
+          kCorrelationBlock,
+      0.0F);
+  // kCorrelationBlock copies of those rows, copy m shifted left by m, each 64-byte aligned
+  // (the slack before the first lets it start on a 64-byte boundary).
+  screen_copies_.assign(
+      static_cast<std::size_t>(kCorrelationBlock) * screen_by_element_.size() + kCorrelationBlock,
+      0.0F);
+  screen_sums_.assign(static_cast<std::size_t>(2 * bins - 1) + kCorrelationBlock, 0.0F);
+  // |S_float[s] − S[s]| ≤ γ_n · Σ_k,i |u_k,i · r_k+s,i| with n = e + (d − e) + 2 roundings
+  // (both inputs, the product, e − 1 + d − e sums) and u = 2⁻²⁴ (Higham, Accuracy and
+  // Stability of Numerical Algorithms, §3.1); by Cauchy–Schwarz the sum of |products| is at
+  // most the number of window pairs, d − e, as every window has norm ≤ 1 (1 + a few double
+  // roundings, hence the 1.01). The double sums' own error (u = 2⁻⁵³) is covered by the
+  // 1e-9 per pair. A max over s moves by no more than the largest of its terms' errors.
+  const double unit = std::ldexp(1.0, -24);
+  const auto n = static_cast<double>(bins + 2);
+  const auto pairs = static_cast<double>(bins - window);
+  screen_error_bound_ = (n * unit / (1.0 - n * unit) * 1.01 + 1e-9) * pairs;
   return std::nullopt;
 }
 
@@ -75,7 +100,34 @@ void ShiftEstimator::setReplay(std::span<const ChangeValue> replay) {
     for (std::size_t i = 0; i < length; ++i) {
       replay_by_element_[i * padded + j] = replay_windows_[j * length + i];
     }
-  }  // the padding (j ≥ count) stays zero from configure()
+  }                             // the padding (j ≥ count) stays zero from configure()
+  if (!cached_keys_.empty()) {  // the visual search screens its candidates
+    const auto stride = static_cast<std::size_t>(screen_stride_);
+    for (std::size_t i = 0; i < length; ++i) {
+      for (std::size_t j = 0; j < count; ++j) {
+        screen_by_element_[i * stride + kCorrelationBlock + j] =
+            static_cast<float>(replay_windows_[j * length + i]);
+      }
+    }  // the padding on either side stays zero from configure()
+    // The shifted copies: the unaligned block of the rows at offset 16q + m is the aligned
+    // block at 16q of copy m (an unaligned 64-byte load spans two cache lines, and nearly all
+    // the screen's loads would be such).
+    const std::size_t size = screen_by_element_.size();
+    float* copies = alignedScreenCopies();
+    for (std::size_t m = 0; m < kCorrelationBlock; ++m) {
+      const float* from = screen_by_element_.data() + m;
+      float* to = copies + m * size;
+      for (std::size_t x = 0; x + m < size; ++x) {
+        to[x] = from[x];
+      }
+    }
+  }
+}
+
+float* ShiftEstimator::alignedScreenCopies() {
+  const auto address = reinterpret_cast<std::uintptr_t>(screen_copies_.data());
+  const std::uintptr_t misalignment = address % 64;
+  return screen_copies_.data() + (misalignment == 0 ? 0 : (64 - misalignment) / sizeof(float));
 }
 
 namespace {
@@ -146,6 +198,89 @@ void correlatePortable(const double* teach_windows, int teach_count, const doubl
 }
 #endif
 
+// The screen: S[s] = Σ_k Σ_i u_k,i · r_k+s,i in float, a vector of consecutive shifts s at a
+// time, its sums in a register over every teach window k that reaches one of its shifts. A lane
+// whose replay window k + s lies outside 0 … count−1 reads the rows' zero padding. Only the
+// largest S is used, within the bound screenErrorBound() states, so the order of the sums is
+// free; the loop over i is unrolled for the usual window lengths. The rows are read from the
+// shifted copy in which the block is aligned (\a copies: kCorrelationBlock copies of
+// \a copy_size values, copy m shifted left by m).
+template <typename Vector, int kWindow>
+[[gnu::always_inline]] inline void screenWindows(const float* teach_windows, int teach_count,
+                                                 const float* __restrict copies, int copy_size,
+                                                 int row_stride, int replay_count, int e_run,
+                                                 float* __restrict sums, int d) {
+  const int e = kWindow > 0 ? kWindow : e_run;
+  constexpr int kLanes = sizeof(Vector) / sizeof(float);
+  constexpr int kCopies = ShiftEstimator::kCorrelationBlock;
+  static_assert(kLanes <= kCopies);
+  for (int s0 = 1 - teach_count; s0 < replay_count; s0 += kLanes) {
+    const int k_first = std::max(0, 1 - kLanes - s0);
+    const int k_last = std::min(teach_count - 1, replay_count - 1 - s0);
+    Vector sum = {};
+    for (int k = k_first; k <= k_last; ++k) {
+      const float* u = teach_windows + static_cast<std::ptrdiff_t>(k) * e;
+      // Replay window k + s0 sits at offset kCopies + k + s0 of a row: aligned in copy m.
+      const int offset = kCopies + k + s0;
+      const int m = offset % kCopies;
+      const float* r = copies + static_cast<std::ptrdiff_t>(m) * copy_size + (offset - m);
+      Vector r_i;
+      __builtin_memcpy(&r_i, r, sizeof r_i);
+      Vector c = u[0] * r_i;
+      for (int i = 1; i < e; ++i) {
+        __builtin_memcpy(&r_i, r + static_cast<std::ptrdiff_t>(i) * row_stride, sizeof r_i);
+        c += u[i] * r_i;
+      }
+      sum += c;
+    }
+    __builtin_memcpy(sums + (s0 + d - 1), &sum, sizeof sum);
+  }
+}
+
+struct ScreenArgs {
+  const float* teach_windows;
+  int teach_count;
+  const float* copies;
+  int copy_size;
+  int row_stride;
+  int replay_count;
+  int e;
+  float* sums;
+  int d;
+};
+
+// screenWindows() with the loop over i unrolled for e = kWindow … 8, and not past that.
+template <typename Vector, int kWindow = 3>
+[[gnu::always_inline]] inline void screenAnyWindow(const ScreenArgs& a) {
+  if constexpr (kWindow <= 8) {
+    if (a.e == kWindow) {
+      screenWindows<Vector, kWindow>(a.teach_windows, a.teach_count, a.copies, a.copy_size,
+                                     a.row_stride, a.replay_count, a.e, a.sums, a.d);
+      return;
+    }
+    screenAnyWindow<Vector, kWindow + 1>(a);
+  } else {
+    screenWindows<Vector, 0>(a.teach_windows, a.teach_count, a.copies, a.copy_size, a.row_stride,
+                             a.replay_count, a.e, a.sums, a.d);
+  }
+}
+
+using Float8 = float __attribute__((vector_size(32)));
+using Float16 = float __attribute__((vector_size(64)));
+
+void screenPortable(const ScreenArgs& a) {
+  screenAnyWindow<Float8>(a);
+}
+
+#if defined(__x86_64__)
+[[gnu::target("avx2")]] void screenAvx2(const ScreenArgs& a) {
+  screenAnyWindow<Float8>(a);
+}
+[[gnu::target("avx512f")]] void screenAvx512(const ScreenArgs& a) {
+  screenAnyWindow<Float16>(a);
+}
+#endif
+
 }  // namespace
 
 bool ShiftEstimator::setSimdLevel(SimdLevel level) {
@@ -187,6 +322,7 @@ void ShiftEstimator::correlate(const double* teach_windows, std::span<double> sh
 
 void ShiftEstimator::configureTeachCache(std::size_t slots) {
   cached_windows_.assign(slots * teach_windows_.size(), 0.0);
+  cached_screen_windows_.assign(slots * teach_windows_.size(), 0.0F);
   cached_keys_.assign(slots, kNoKey);
 }
 
@@ -196,8 +332,45 @@ bool ShiftEstimator::teachCached(std::size_t key) const {
 
 void ShiftEstimator::cacheTeach(std::size_t key, std::span<const ChangeValue> teach) {
   const std::size_t slot = key % cached_keys_.size();
-  normalizeWindows(teach, bins_ - window_, cached_windows_.data() + slot * teach_windows_.size());
+  const std::size_t size = teach_windows_.size();
+  const double* windows = cached_windows_.data() + slot * size;
+  normalizeWindows(teach, bins_ - window_, cached_windows_.data() + slot * size);
+  float* screen = cached_screen_windows_.data() + slot * size;
+  for (std::size_t i = 0; i < size; ++i) {
+    screen[i] = static_cast<float>(windows[i]);
+  }
   cached_keys_[slot] = key;
+}
+
+double ShiftEstimator::screenAgainstCachedTeach(std::size_t key) {
+  const std::size_t slot = key % cached_keys_.size();
+  const float* windows = cached_screen_windows_.data() + slot * teach_windows_.size();
+  const int d = bins_;
+  const int e = window_;
+  const ScreenArgs args{windows,
+                        d - e,
+                        alignedScreenCopies(),
+                        static_cast<int>(screen_by_element_.size()),
+                        screen_stride_,
+                        d - e + 1,
+                        e,
+                        screen_sums_.data(),  // below s = −(d−e−1): zero
+                        d};
+#if defined(__x86_64__)
+  if (simd_level_ == SimdLevel::kAvx512) {
+    screenAvx512(args);
+  } else if (simd_level_ == SimdLevel::kAvx2) {
+    screenAvx2(args);
+  } else {
+    screenPortable(args);
+  }
+#else
+  screenPortable(args);
+#endif
+  // Over the 2d − 1 entries, as the caller's maximum over a shift vector runs (the
+  // unreachable ones are 0 in both).
+  return static_cast<double>(
+      *std::max_element(screen_sums_.begin(), screen_sums_.begin() + (2 * d - 1)));
 }
 
 void ShiftEstimator::estimateAgainstCachedTeach(std::size_t key, std::span<double> shift_vector) {

@@ -150,5 +150,81 @@ TEST(DriftEstimator, TheVisualSearchNeverUsesAnotherRoutesTeachVectors) {
   EXPECT_GT(checked, 10);
 }
 
+TEST(DriftEstimator, TheScreenedVisualSearchChoosesWhatAnExactSearchOfEveryCandidateChooses) {
+  // GIVEN a route whose every teach vector comes three times at one place: twice exactly (the
+  // exact peaks tie: the first must win) and once with one bin 1e-6 larger (the exact peaks
+  // differ far below the float screen's resolution: the exact comparison must decide)
+  const eval::CorridorScene scene(33);
+  DivsParams p;
+  p.window_frames = 10;
+  const Recorded teach = teachRun(p, scene, 70);
+  const auto d = static_cast<std::size_t>(p.bins);
+  Recorded tripled;
+  for (std::size_t i = 0; i < teach.time.size(); ++i) {
+    for (int copy = 0; copy < 3; ++copy) {
+      tripled.time.push_back(teach.time[i]);
+      tripled.distance.push_back(teach.distance[i]);
+      const auto first = teach.vectors.begin() + static_cast<std::ptrdiff_t>(i * d);
+      tripled.vectors.insert(tripled.vectors.end(), first, first + static_cast<std::ptrdiff_t>(d));
+      if (copy == 2) {
+        tripled.vectors[tripled.vectors.size() - d + 7] *= 1.0F + 1e-6F;
+      }
+    }
+  }
+  const TeachRoute route = tripled.route(p.bins);
+  p.correspondence = CorrespondenceMode::kVisual;
+  DriftEstimator estimator;
+  ASSERT_FALSE(estimator.configure(p, kWidth, kHeight).has_value());
+  ShiftEstimator reference;
+  ASSERT_FALSE(reference.configure(p.bins, p.correlation_window).has_value());
+  Correspondence expected_position(CorrespondenceMode::kDistance);
+  std::vector<double> shift(static_cast<std::size_t>(reference.shiftVectorSize()));
+  std::size_t last_match = 0;
+  int ties = 0;
+  int near_ties = 0;
+  int checked = 0;
+  for (int k = 0; k < 60; ++k) {
+    // WHEN replayed along the taught corridor, a little to one side
+    const cv::Mat frame = scene.render(kStep * k, 0.02, 0.01, kWidth, kHeight);
+    const StepPosition position{0, 0.05 * k, kStep * k};
+    const std::size_t expected = expected_position.match(route.track, position);
+    const DriftResult r = estimator.step(viewOf(frame), position, route);
+    if (!r.valid()) {
+      continue;
+    }
+    // THEN the chosen teach vector is the first of the search window with the largest exact
+    // peak, every candidate computed exactly
+    const auto window = static_cast<std::size_t>(p.visual_window_vectors);
+    const std::size_t first =
+        std::min(std::max(last_match, expected > window ? expected - window : 0), route.size() - 1);
+    const std::size_t last = std::min(route.size() - 1, std::max(first, expected + window));
+    std::size_t best = first;
+    double best_peak = 0.0;
+    std::vector<double> peaks;
+    for (std::size_t i = first; i <= last; ++i) {
+      reference.estimate(std::span<const ChangeValue>(tripled.vectors.data() + i * d, d),
+                         estimator.stream().changeVector(), shift);
+      const double peak = *std::max_element(shift.begin(), shift.end());
+      peaks.push_back(peak);
+      if (i == first || peak > best_peak) {
+        best_peak = peak;
+        best = i;
+      }
+    }
+    ASSERT_EQ(r.teach_index, best) << "frame " << k;
+    last_match = best;
+    ++checked;
+    std::sort(peaks.begin(), peaks.end());
+    const double second = peaks.size() > 1 ? peaks[peaks.size() - 2] : -1.0;
+    ties += second == best_peak ? 1 : 0;
+    near_ties += second != best_peak && best_peak - second < 1e-4 ? 1 : 0;
+  }
+  EXPECT_GT(checked, 30);
+  // AND both kinds of contest were decided (a tie between the exact copies of the best and, when
+  // the perturbed copy is best, a near-tie with them)
+  EXPECT_GT(ties, 0);
+  EXPECT_GT(near_ties, 0);
+}
+
 }  // namespace
 }  // namespace divsnav::core

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -197,6 +198,58 @@ TEST(ShiftEstimator, CachedTeachWindowsGiveTheSameShiftVectorsAndAreEvictedByKey
   for (std::size_t key = 0; key < teach.size(); ++key) {
     EXPECT_FALSE(estimator.teachCached(key)) << key;
   }
+}
+
+TEST(ShiftEstimator, TheScreenIsWithinItsBoundOfTheExactPeakAtEveryLevel) {
+  // GIVEN random change vectors (with flat stretches, and with a large common level under
+  // small changes, whose normalised windows carry the rounding of the mean) of several sizes,
+  // window lengths unrolled (3 … 8) and not (2, 9)
+  std::uint32_t state = 5;
+  const auto next = [&state] {
+    state = state * 1664525U + 1013904223U;
+    return static_cast<ChangeValue>((state >> 16) % 200) * 0.25F;
+  };
+  int cases = 0;
+  for (const auto& [d, e] : {std::pair{50, 5}, std::pair{64, 5}, std::pair{37, 9}, std::pair{36, 3},
+                             std::pair{50, 8}, std::pair{3, 2}}) {
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<ChangeValue> teach(static_cast<std::size_t>(d));
+      std::vector<ChangeValue> replay(static_cast<std::size_t>(d));
+      const float level = trial % 4 == 3 ? 4000.0F : 0.0F;
+      for (int k = 0; k < d; ++k) {
+        teach[static_cast<std::size_t>(k)] = level + (k % 11 < 2 ? 1.0F : next());
+        replay[static_cast<std::size_t>(k)] =
+            level +
+            (trial % 2 == 0 ? teach[static_cast<std::size_t>((k + 3) % d)] - level : next());
+      }
+      for (const SimdLevel simd : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+        ShiftEstimator estimator;
+        ASSERT_FALSE(estimator.configure(d, e).has_value());
+        if (!estimator.setSimdLevel(simd)) {
+          continue;  // this CPU has no such level
+        }
+        estimator.configureTeachCache(2);
+        estimator.cacheTeach(1, teach);
+        estimator.setReplay(replay);
+        // WHEN screened, and computed exactly
+        const double screened = estimator.screenAgainstCachedTeach(1);
+        std::vector<double> exact(static_cast<std::size_t>(estimator.shiftVectorSize()));
+        estimator.estimateAgainstCachedTeach(1, exact);
+        const double peak = *std::max_element(exact.begin(), exact.end());
+        // THEN the screened peak is the exact one within the stated bound
+        ASSERT_LE(std::abs(screened - peak), estimator.screenErrorBound())
+            << toString(simd) << " d=" << d << " e=" << e << " trial " << trial;
+        ++cases;
+      }
+    }
+  }
+  EXPECT_GE(cases, 6 * 20);
+  // AND the bound is small enough to rule most candidates out (peaks are sums of up to d − e
+  // correlations in [−1, 1])
+  ShiftEstimator estimator;
+  ASSERT_FALSE(estimator.configure(50, 5).has_value());
+  EXPECT_LT(estimator.screenErrorBound(), 2e-4);
+  EXPECT_GT(estimator.screenErrorBound(), 0.0);
 }
 
 TEST(ShiftEstimator, RejectsImpossibleWindows) {

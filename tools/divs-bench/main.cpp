@@ -48,6 +48,7 @@
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/ground_lateral_estimator.h"
 #include "divsnav/core/ground_profile.h"
+#include "divsnav/core/shift_estimator.h"
 #include "divsnav/core/units.h"
 #include "divsnav/nav/nav_params.h"
 #include "divsnav/nav/nav_types.h"
@@ -453,6 +454,49 @@ void replayCommand(benchmark::State& state, int width, int height) {
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// Winc: one WINC shift vector (eq. 9) at the default d and e, a teach vector whose windows
+// are normalised already (the visual search's cache) against the frame's replay vector: the
+// cost of each candidate of a visual search, and of the one comparison of the other modes.
+// The vectors are two of the benchmark's camera frames' change vectors, 8 frames apart.
+// WincScreen: the float screen of the same pair (its peak alone), which the visual search runs
+// on every candidate before the exact shift vector of the few that may be best.
+void winc(benchmark::State& state, bool screen) {
+  const divsnav::core::DivsParams params;
+  divsnav::core::ShiftEstimator estimator;
+  if (auto error = estimator.configure(params.bins, params.correlation_window)) {
+    state.SkipWithError(error->c_str());
+    return;
+  }
+  const CameraFrames& frames = pool(640, 480);
+  const auto changeVector = [&](std::size_t first) {
+    divsnav::core::DivsStream stream;
+    (void)stream.configure(params, 640, 480);
+    for (std::size_t k = first; k <= first + static_cast<std::size_t>(params.window_frames); ++k) {
+      (void)stream.push(frames.view(k));
+    }
+    return std::vector<divsnav::core::ChangeValue>(stream.changeVector().begin(),
+                                                   stream.changeVector().end());
+  };
+  const std::vector<divsnav::core::ChangeValue> teach = changeVector(0);
+  const std::vector<divsnav::core::ChangeValue> replay = changeVector(8);
+  estimator.configureTeachCache(1);
+  estimator.cacheTeach(0, teach);
+  estimator.setReplay(replay);
+  std::vector<double> shift_vector(static_cast<std::size_t>(estimator.shiftVectorSize()));
+  for (auto _ : state) {
+    if (screen) {
+      benchmark::DoNotOptimize(estimator.screenAgainstCachedTeach(0));
+    } else {
+      estimator.estimateAgainstCachedTeach(0, shift_vector);
+      benchmark::DoNotOptimize(shift_vector.data());
+      benchmark::ClobberMemory();
+    }
+  }
+  state.counters["ns_per_vector"] =
+      benchmark::Counter(1e-9 * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 // FromScratch: the published implementation's way — every frame, the w differences of the last
 // w + 1 frames are recomputed, each Otsu-thresholded, averaged into the change image, and the
 // change vector summed from it (OpenCV, as Cight does it).
@@ -681,6 +725,14 @@ int main(int argc, char** argv) {
     add("ReplayCommand", replayCommand);
     add("OpenCvRunningSum", openCvRunningSum);
     add("FromScratch", fromScratch);
+  }
+  {
+    std::string size = "/";
+    size += std::to_string(divsnav::core::DivsParams{}.bins);
+    size += 'x';
+    size += std::to_string(divsnav::core::DivsParams{}.correlation_window);
+    benchmark::RegisterBenchmark(("Winc" + size).c_str(), winc, false);
+    benchmark::RegisterBenchmark(("WincScreen" + size).c_str(), winc, true);
   }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) {

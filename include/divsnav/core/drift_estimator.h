@@ -101,6 +101,7 @@ class DriftEstimator {
   ShiftSelector selector_;
   std::vector<double> shift_vector_;
   std::vector<double> candidate_vector_;    // visual correspondence scratch
+  std::vector<double> screened_peaks_;      // the visual search's screened peak per candidate
   std::vector<ChangeValue> teach_scratch_;  // a decoded teach vector
   std::vector<int> pair_counts_;
   std::size_t visual_index_ = 0;

@@ -52,6 +52,13 @@ class ShiftEstimator {
   /// \brief estimateAgainstReplay() for the teach vector cached under \a key (teachCached()),
   /// bit for bit: the windows are the ones it would normalise.
   void estimateAgainstCachedTeach(std::size_t key, std::span<double> shift_vector);
+  /// \brief The visual search's screen: the largest entry of the shift vector
+  /// estimateAgainstCachedTeach(\a key) would give, computed in float, within
+  /// screenErrorBound() of it. Needs setReplay() after configureTeachCache(). Real-time safe.
+  [[nodiscard]] double screenAgainstCachedTeach(std::size_t key);
+  /// \brief A rigorous bound on |screenAgainstCachedTeach(k) − max of the exact shift vector|
+  /// (from the float rounding of every product and sum; ~1.4e-4 at d = 50, e = 5).
+  [[nodiscard]] double screenErrorBound() const { return screen_error_bound_; }
   /// \brief Forgets every cached teach vector (another route, or a new replay). Real-time safe.
   void clearTeachCache();
 
@@ -93,6 +100,19 @@ class ShiftEstimator {
   static constexpr std::size_t kNoKey = static_cast<std::size_t>(-1);
   std::vector<double> cached_windows_;
   std::vector<std::size_t> cached_keys_;
+  // The screen (visual search): the cached windows and the replay windows in float, the
+  // replay's transposed into e rows of screen_stride_ with kCorrelationBlock zero windows on
+  // either side (a block of shifts reaching past the first or last window reads zeros), and
+  // the float shift sums, index s + d − 1 (room for the last block past 2d − 1).
+  std::vector<float> cached_screen_windows_;
+  int screen_stride_ = 0;
+  std::vector<float> screen_by_element_;
+  // kCorrelationBlock copies of screen_by_element_, copy m its values shifted left by m, each
+  // copy 64-byte aligned from alignedScreenCopies() on.
+  std::vector<float> screen_copies_;
+  float* alignedScreenCopies();
+  std::vector<float> screen_sums_;
+  double screen_error_bound_ = 0.0;
 };
 
 }  // namespace divsnav::core
