@@ -5,6 +5,14 @@
 #include <cstdint>
 
 namespace divsnav::core {
+namespace {
+// The screen's shifted copies of the replay rows, at each SIMD level (defined below).
+void shiftedCopiesPortable(const float* from, std::size_t size, float* to);
+#if defined(__x86_64__)
+void shiftedCopiesAvx2(const float* from, std::size_t size, float* to);
+void shiftedCopiesAvx512(const float* from, std::size_t size, float* to);
+#endif
+}  // namespace
 
 std::optional<std::string> ShiftEstimator::configure(int bins, int window) {
   if (bins < 2 || window < 2 || window >= bins) {
@@ -28,16 +36,16 @@ std::optional<std::string> ShiftEstimator::configure(int bins, int window) {
   // (A whole number of blocks, plus one block of zeros the shifted copies read past the end.)
   screen_stride_ =
       (replay_count + 3 * kCorrelationBlock - 1) / kCorrelationBlock * kCorrelationBlock;
+  screen_copy_size_ = screen_stride_ * window + kCorrelationBlock;
+  // (Two more blocks of zeros: the copy shifted furthest reads a block past the end.)
   screen_by_element_.assign(
-      static_cast<std::size_t>(screen_stride_) * static_cast<std::size_t>(window) +
-          kCorrelationBlock,
-      0.0F);
+      static_cast<std::size_t>(screen_copy_size_) + std::size_t{2} * kCorrelationBlock, 0.0F);
   // kCorrelationBlock copies of those rows, copy m shifted left by m, each 64-byte aligned
   // (the slack before the first lets it start on a 64-byte boundary).
   screen_copies_.assign(
-      static_cast<std::size_t>(kCorrelationBlock) * screen_by_element_.size() + kCorrelationBlock,
+      static_cast<std::size_t>(kCorrelationBlock) * static_cast<std::size_t>(screen_copy_size_) +
+          kCorrelationBlock,
       0.0F);
-  screen_sums_.assign(static_cast<std::size_t>(2 * bins - 1) + kCorrelationBlock, 0.0F);
   // |S_float[s] − S[s]| ≤ γ_n · Σ_k,i |u_k,i · r_k+s,i| with n = e + (d − e) + 2 roundings
   // (both inputs, the product, e − 1 + d − e sums) and u = 2⁻²⁴ (Higham, Accuracy and
   // Stability of Numerical Algorithms, §3.1); by Cauchy–Schwarz the sum of |products| is at
@@ -112,15 +120,18 @@ void ShiftEstimator::setReplay(std::span<const ChangeValue> replay) {
     // The shifted copies: the unaligned block of the rows at offset 16q + m is the aligned
     // block at 16q of copy m (an unaligned 64-byte load spans two cache lines, and nearly all
     // the screen's loads would be such).
-    const std::size_t size = screen_by_element_.size();
-    float* copies = alignedScreenCopies();
-    for (std::size_t m = 0; m < kCorrelationBlock; ++m) {
-      const float* from = screen_by_element_.data() + m;
-      float* to = copies + m * size;
-      for (std::size_t x = 0; x + m < size; ++x) {
-        to[x] = from[x];
-      }
+    const auto size = static_cast<std::size_t>(screen_copy_size_);
+#if defined(__x86_64__)
+    if (simd_level_ == SimdLevel::kAvx512) {
+      shiftedCopiesAvx512(screen_by_element_.data(), size, alignedScreenCopies());
+    } else if (simd_level_ == SimdLevel::kAvx2) {
+      shiftedCopiesAvx2(screen_by_element_.data(), size, alignedScreenCopies());
+    } else {
+      shiftedCopiesPortable(screen_by_element_.data(), size, alignedScreenCopies());
     }
+#else
+    shiftedCopiesPortable(screen_by_element_.data(), size, alignedScreenCopies());
+#endif
   }
 }
 
@@ -204,16 +215,17 @@ void correlatePortable(const double* teach_windows, int teach_count, const doubl
 // largest S is used, within the bound screenErrorBound() states, so the order of the sums is
 // free; the loop over i is unrolled for the usual window lengths. The rows are read from the
 // shifted copy in which the block is aligned (\a copies: kCorrelationBlock copies of
-// \a copy_size values, copy m shifted left by m).
+// \a copy_size values, copy m shifted left by m). \return the largest S, or 0 if larger (the
+// shift vector's unreachable entries are 0: its maximum is never below it).
 template <typename Vector, int kWindow>
-[[gnu::always_inline]] inline void screenWindows(const float* teach_windows, int teach_count,
-                                                 const float* __restrict copies, int copy_size,
-                                                 int row_stride, int replay_count, int e_run,
-                                                 float* __restrict sums, int d) {
+[[gnu::always_inline]] inline float screenWindows(const float* teach_windows, int teach_count,
+                                                  const float* __restrict copies, int copy_size,
+                                                  int row_stride, int replay_count, int e_run) {
   const int e = kWindow > 0 ? kWindow : e_run;
   constexpr int kLanes = sizeof(Vector) / sizeof(float);
   constexpr int kCopies = ShiftEstimator::kCorrelationBlock;
   static_assert(kLanes <= kCopies);
+  Vector largest = {};
   for (int s0 = 1 - teach_count; s0 < replay_count; s0 += kLanes) {
     const int k_first = std::max(0, 1 - kLanes - s0);
     const int k_last = std::min(teach_count - 1, replay_count - 1 - s0);
@@ -233,8 +245,13 @@ template <typename Vector, int kWindow>
       }
       sum += c;
     }
-    __builtin_memcpy(sums + (s0 + d - 1), &sum, sizeof sum);
+    largest = sum > largest ? sum : largest;
   }
+  float peak = 0.0F;
+  for (int lane = 0; lane < kLanes; ++lane) {
+    peak = std::max(peak, largest[lane]);
+  }
+  return peak;
 }
 
 struct ScreenArgs {
@@ -245,39 +262,62 @@ struct ScreenArgs {
   int row_stride;
   int replay_count;
   int e;
-  float* sums;
-  int d;
 };
 
 // screenWindows() with the loop over i unrolled for e = kWindow … 8, and not past that.
 template <typename Vector, int kWindow = 3>
-[[gnu::always_inline]] inline void screenAnyWindow(const ScreenArgs& a) {
+[[gnu::always_inline]] inline float screenAnyWindow(const ScreenArgs& a) {
   if constexpr (kWindow <= 8) {
     if (a.e == kWindow) {
-      screenWindows<Vector, kWindow>(a.teach_windows, a.teach_count, a.copies, a.copy_size,
-                                     a.row_stride, a.replay_count, a.e, a.sums, a.d);
-      return;
+      return screenWindows<Vector, kWindow>(a.teach_windows, a.teach_count, a.copies, a.copy_size,
+                                            a.row_stride, a.replay_count, a.e);
     }
-    screenAnyWindow<Vector, kWindow + 1>(a);
+    return screenAnyWindow<Vector, kWindow + 1>(a);
   } else {
-    screenWindows<Vector, 0>(a.teach_windows, a.teach_count, a.copies, a.copy_size, a.row_stride,
-                             a.replay_count, a.e, a.sums, a.d);
+    return screenWindows<Vector, 0>(a.teach_windows, a.teach_count, a.copies, a.copy_size,
+                                    a.row_stride, a.replay_count, a.e);
+  }
+}
+
+// kCorrelationBlock copies of \a size values (a multiple of kCorrelationBlock) of \a from,
+// copy m from from[m] on, into \a to (64-byte aligned). \a from holds size + 2 ·
+// kCorrelationBlock values.
+template <typename Vector>
+[[gnu::always_inline]] inline void shiftedCopies(const float* __restrict from, std::size_t size,
+                                                 float* __restrict to) {
+  constexpr std::size_t kLanes = sizeof(Vector) / sizeof(float);
+  for (std::size_t m = 0; m < ShiftEstimator::kCorrelationBlock; ++m) {
+    for (std::size_t x = 0; x < size; x += kLanes) {
+      Vector v;
+      __builtin_memcpy(&v, from + m + x, sizeof v);
+      __builtin_memcpy(to + m * size + x, &v, sizeof v);
+    }
   }
 }
 
 using Float8 = float __attribute__((vector_size(32)));
 using Float16 = float __attribute__((vector_size(64)));
 
-void screenPortable(const ScreenArgs& a) {
-  screenAnyWindow<Float8>(a);
+float screenPortable(const ScreenArgs& a) {
+  return screenAnyWindow<Float8>(a);
+}
+void shiftedCopiesPortable(const float* from, std::size_t size, float* to) {
+  shiftedCopies<Float8>(from, size, to);
 }
 
 #if defined(__x86_64__)
-[[gnu::target("avx2")]] void screenAvx2(const ScreenArgs& a) {
-  screenAnyWindow<Float8>(a);
+[[gnu::target("avx2")]] float screenAvx2(const ScreenArgs& a) {
+  return screenAnyWindow<Float8>(a);
 }
-[[gnu::target("avx512f")]] void screenAvx512(const ScreenArgs& a) {
-  screenAnyWindow<Float16>(a);
+[[gnu::target("avx2")]] void shiftedCopiesAvx2(const float* from, std::size_t size, float* to) {
+  shiftedCopies<Float8>(from, size, to);
+}
+[[gnu::target("avx512f")]] float screenAvx512(const ScreenArgs& a) {
+  return screenAnyWindow<Float16>(a);
+}
+[[gnu::target("avx512f")]] void shiftedCopiesAvx512(const float* from, std::size_t size,
+                                                    float* to) {
+  shiftedCopies<Float16>(from, size, to);
 }
 #endif
 
@@ -347,30 +387,21 @@ double ShiftEstimator::screenAgainstCachedTeach(std::size_t key) {
   const float* windows = cached_screen_windows_.data() + slot * teach_windows_.size();
   const int d = bins_;
   const int e = window_;
-  const ScreenArgs args{windows,
-                        d - e,
-                        alignedScreenCopies(),
-                        static_cast<int>(screen_by_element_.size()),
-                        screen_stride_,
-                        d - e + 1,
-                        e,
-                        screen_sums_.data(),  // below s = −(d−e−1): zero
-                        d};
+  const ScreenArgs args{windows,   d - e, alignedScreenCopies(), screen_copy_size_, screen_stride_,
+                        d - e + 1, e};
+  float peak = 0.0F;
 #if defined(__x86_64__)
   if (simd_level_ == SimdLevel::kAvx512) {
-    screenAvx512(args);
+    peak = screenAvx512(args);
   } else if (simd_level_ == SimdLevel::kAvx2) {
-    screenAvx2(args);
+    peak = screenAvx2(args);
   } else {
-    screenPortable(args);
+    peak = screenPortable(args);
   }
 #else
-  screenPortable(args);
+  peak = screenPortable(args);
 #endif
-  // Over the 2d − 1 entries, as the caller's maximum over a shift vector runs (the
-  // unreachable ones are 0 in both).
-  return static_cast<double>(
-      *std::max_element(screen_sums_.begin(), screen_sums_.begin() + (2 * d - 1)));
+  return static_cast<double>(peak);
 }
 
 void ShiftEstimator::estimateAgainstCachedTeach(std::size_t key, std::span<double> shift_vector) {

@@ -102,8 +102,7 @@ class ShiftEstimator {
   std::vector<std::size_t> cached_keys_;
   // The screen (visual search): the cached windows and the replay windows in float, the
   // replay's transposed into e rows of screen_stride_ with kCorrelationBlock zero windows on
-  // either side (a block of shifts reaching past the first or last window reads zeros), and
-  // the float shift sums, index s + d − 1 (room for the last block past 2d − 1).
+  // either side (a block of shifts reaching past the first or last window reads zeros).
   std::vector<float> cached_screen_windows_;
   int screen_stride_ = 0;
   std::vector<float> screen_by_element_;
@@ -111,7 +110,7 @@ class ShiftEstimator {
   // copy 64-byte aligned from alignedScreenCopies() on.
   std::vector<float> screen_copies_;
   float* alignedScreenCopies();
-  std::vector<float> screen_sums_;
+  int screen_copy_size_ = 0;  // values in each shifted copy (the rows and a block of zeros)
   double screen_error_bound_ = 0.0;
 };
 
