@@ -373,8 +373,8 @@ bool ShiftEstimator::teachCached(std::size_t key) const {
 void ShiftEstimator::cacheTeach(std::size_t key, std::span<const ChangeValue> teach) {
   const std::size_t slot = key % cached_keys_.size();
   const std::size_t size = teach_windows_.size();
-  const double* windows = cached_windows_.data() + slot * size;
-  normalizeWindows(teach, bins_ - window_, cached_windows_.data() + slot * size);
+  double* windows = cached_windows_.data() + slot * size;
+  normalizeWindows(teach, bins_ - window_, windows);
   float* screen = cached_screen_windows_.data() + slot * size;
   for (std::size_t i = 0; i < size; ++i) {
     screen[i] = static_cast<float>(windows[i]);

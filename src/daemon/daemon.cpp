@@ -6,7 +6,6 @@
 #include <array>
 #include <atomic>
 #include <filesystem>
-#include <future>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -16,6 +15,7 @@
 #include "device_threads.h"
 #include "divsnav/common/clock.h"
 #include "divsnav/common/cpu_affinity.h"
+#include "divsnav/common/thread_start.h"
 #include "divsnav/daemon/control_server.h"
 #include "divsnav/daemon/route_store.h"
 #include "divsnav/hardware/wheel_command_sender.h"
@@ -125,30 +125,27 @@ template <typename F>
 std::thread DaemonImpl::makeThread(const char* name, int priority, bool time_critical, F&& body) {
   const bool realtime = settings_.realtime.enabled && priority > 0;
   const int cpu = time_critical ? settings_.realtime.time_critical_cpu : -1;
-  // The thread is named, pinned and scheduled before this returns: once start() has returned
-  // (and the control socket answers) every thread is what it will be, not still "divsd".
-  std::promise<void> configured;
-  std::future<void> ready = configured.get_future();
-  std::thread thread([name, priority, realtime, cpu, configured = std::move(configured),
-                      body = std::forward<F>(body)]() mutable {
-    if (cpu >= 0 && !common::pinCurrentThread(cpu)) {
-      spdlog::warn("thread {}: cannot pin it to CPU {}", name, cpu);
-    }
-    if (realtime) {
-      const std::string warning = makeRealtime(name, priority);
-      if (!warning.empty()) {
-        // Before the loop starts: a log call here is not on the real-time path.
-        spdlog::warn("{}", warning);
-      }
-    } else {
-      nameThread(name);
-    }
-    std::promise<void>(std::move(configured)).set_value();  // before the thread counts as real-time
-    markRealtimeThread();
-    body();
-  });
-  ready.wait();
-  return thread;
+  // Named, pinned and scheduled before this returns: once start() has returned (and the
+  // control socket answers) every thread is what it will be, not still "divsd".
+  return common::startThread(
+      [name, priority, realtime, cpu] {
+        if (cpu >= 0 && !common::pinCurrentThread(cpu)) {
+          spdlog::warn("thread {}: cannot pin it to CPU {}", name, cpu);
+        }
+        if (realtime) {
+          const std::string warning = makeRealtime(name, priority);
+          if (!warning.empty()) {
+            // Before the loop starts: a log call here is not on the real-time path.
+            spdlog::warn("{}", warning);
+          }
+        } else {
+          nameThread(name);
+        }
+      },
+      [body = std::forward<F>(body)]() mutable {
+        markRealtimeThread();  // after the set-up's hand-over, which allocates
+        body();
+      });
 }
 
 std::optional<std::string> DaemonImpl::start() {
@@ -216,10 +213,8 @@ std::optional<std::string> DaemonImpl::start() {
     spdlog::warn("could not set the firmware's command timeout: {}",
                  devices_.bus->lastWriteError());
   }
-  recorder_thread_ = std::thread([this] {
-    nameThread("divsd-recorder");
-    recorder_.run(recorder_stop_);
-  });
+  recorder_thread_ = common::startThread([] { nameThread("divsd-recorder"); },
+                                         [this] { recorder_.run(recorder_stop_); });
   openFlightLog();
   const RealtimeSettings& rt = settings_.realtime;
   spawn("divsd-command", rt.command, true, [this] { command_.run(); });
@@ -246,10 +241,9 @@ std::optional<std::string> DaemonImpl::start() {
           [this] { runButton(channels_, *devices_.button, health_.button); });
   }
   if (devices_.led != nullptr) {
-    led_thread_ = std::thread([this] {
-      nameThread("divsd-led");
-      runStatusLed(channels_, *devices_.led, led_pattern_, led_health_);
-    });
+    led_thread_ = common::startThread(
+        [] { nameThread("divsd-led"); },
+        [this] { runStatusLed(channels_, *devices_.led, led_pattern_, led_health_); });
   }
   supervisor_.begin();
   service_.begin(common::monotonicNowNs());
@@ -287,10 +281,8 @@ void DaemonImpl::openFlightLog() {
   estimation_.setFlightLog(&flight_.estimationQueue(),
                            f.change_image_every > 0 ? f.change_image_step : 0);
   command_.setFlightLog(&flight_.commandQueue());
-  flight_thread_ = std::thread([this] {
-    nameThread("divsd-log");
-    flight_.run(flight_stop_, *devices_.clock);
-  });
+  flight_thread_ = common::startThread([] { nameThread("divsd-log"); },
+                                       [this] { flight_.run(flight_stop_, *devices_.clock); });
   spdlog::info("flight recorder: {}", paths_.logs_dir.string());
 }
 

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "divsnav/common/clock.h"
+#include "divsnav/common/thread_start.h"
 #include "realtime.h"
 
 namespace divsnav::daemon {
@@ -55,10 +56,7 @@ void ServiceMonitor::begin(std::int64_t now_ns) {
   watchdog_.start(notifier_.watchdogTimeoutNs() / 4, now_ns);
   spdlog::info("watchdog: {:.1f} s; pinged while every loop makes progress",
                static_cast<double>(notifier_.watchdogTimeoutNs()) * 1e-9);
-  thread_ = std::thread([this] {
-    nameThread("divsd-watchdog");
-    runWatchdog();
-  });
+  thread_ = common::startThread([] { nameThread("divsd-watchdog"); }, [this] { runWatchdog(); });
 }
 
 ServiceMonitor::~ServiceMonitor() {

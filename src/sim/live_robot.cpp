@@ -9,7 +9,6 @@
 #include <atomic>
 #include <cerrno>
 #include <cmath>
-#include <future>
 #include <mutex>
 #include <system_error>
 #include <thread>
@@ -17,6 +16,7 @@
 
 #include "divsnav/common/clock.h"
 #include "divsnav/common/cpu_affinity.h"
+#include "divsnav/common/thread_start.h"
 #include "divsnav/core/units.h"
 #include "divsnav/hardware/motor_controller_receiver.h"
 #include "divsnav/hardware/wheel_command_sender.h"
@@ -642,17 +642,14 @@ std::optional<std::string> LiveRobot::start() {
   try {
     // Named and pinned before start() returns, so that whoever looks at the threads next sees
     // the world thread as it runs.
-    std::promise<void> configured;
-    std::future<void> ready = configured.get_future();
-    s.thread = std::thread([this, configured = std::move(configured)]() mutable {
-      (void)pthread_setname_np(pthread_self(), kWorldThreadName);
-      if (state_->options.world_cpu >= 0) {
-        (void)common::pinCurrentThread(state_->options.world_cpu);
-      }
-      configured.set_value();
-      run();
-    });
-    ready.wait();
+    s.thread = common::startThread(
+        [this] {
+          (void)pthread_setname_np(pthread_self(), kWorldThreadName);
+          if (state_->options.world_cpu >= 0) {
+            (void)common::pinCurrentThread(state_->options.world_cpu);
+          }
+        },
+        [this] { run(); });
   } catch (const std::system_error& e) {
     s.clock.unbindWorld();
     return std::string("cannot start the world thread: ") + e.what();

@@ -387,6 +387,10 @@ TEST(DivsdSim, TheWorldAndTheTimeCriticalThreadsShareOneCpu) {
     ASSERT_TRUE(cpus.count(name)) << name;
     EXPECT_EQ(cpus.at(name), world) << name;
   }
+  // AND every other thread is named by the time the control socket answers
+  for (const char* name : {"divsd-estimate2", "divsd-recorder", "divsd-log"}) {
+    EXPECT_TRUE(cpus.count(name)) << name;
+  }
   // Estimation is not: its two pieces use two CPUs.
   ASSERT_TRUE(cpus.count("divsd-estimate"));
   EXPECT_NE(cpus.at("divsd-estimate"), world);
