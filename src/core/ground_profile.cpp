@@ -174,6 +174,7 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   const double pitch = ground.camera_pitch_deg * kRadPerDeg;
   // Every second image row from the bottom up, while the floor it sees is within far_m. Rows
   // at or past the vertical (a steep pitch with a tall field of view) see no floor ahead.
+  int farthest_row = height;  // image row of the farthest grid row
   for (int v = height - 1; v >= 0; v -= 2) {
     const double depression = std::atan((v + 0.5 - 0.5 * height) / focal_px_) + pitch;
     if (depression > kMaxDepression_rad) {
@@ -187,6 +188,7 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
       break;
     }
     row_distance_m_.push_back(ground.camera_forward_m + distance);
+    farthest_row = v;
   }
   std::reverse(row_distance_m_.begin(), row_distance_m_.end());  // far rows first
   if (row_distance_m_.size() < 2) {
@@ -219,7 +221,7 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
     return error;
   }
   // The farthest grid row's image row, less a margin for yaw, pitch and the two-row footprint.
-  first_row_ = std::max(0, height - 2 * grid_height_ - 32);
+  first_row_ = std::max(0, farthest_row - 33);
   edge_u_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
   edge_v_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
   edge_keep_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);

@@ -77,6 +77,16 @@ TEST(GroundProfile, RowsLookingPastTheVerticalAreNotUsed) {
   // AND frames are sampled without touching memory outside them (the sanitizer build checks)
   std::vector<std::uint8_t> frame(640 * 480, 90);
   EXPECT_FALSE(profile.push(ImageView{frame.data(), 640, 480, 640}, 0.1));
+  // AND the farthest rows are sampled too, though the rows below them that look past the
+  // vertical are not grid rows: a uniform frame gives their middle cells its value (a cell that
+  // was never sampled stays 0)
+  EXPECT_FALSE(profile.push(ImageView{frame.data(), 640, 480, 640}, 0.0));
+  const auto width = static_cast<std::size_t>(profile.gridWidth());
+  for (const std::size_t row : {std::size_t{0}, std::size_t{1}}) {
+    for (std::size_t c = width / 2 - 4; c < width / 2 + 4; ++c) {
+      EXPECT_EQ(profile.grid()[row * width + c], 90) << "grid row " << row << ", cell " << c;
+    }
+  }
 }
 
 TEST(GroundProfile, DistancesAreFromTheTurningCentre) {
