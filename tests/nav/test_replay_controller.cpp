@@ -674,3 +674,46 @@ TEST(DrivingStage, TheStartChecksHeadingIsTheDriftFiltersFirstReading) {
 
 }  // namespace
 }  // namespace divsnav::nav
+
+namespace divsnav::nav {
+namespace {
+
+TEST(ReplayController, AReplayOfTheTeachsOwnFramesPairsEveryVectorWithItsOwn) {
+  for (const ControlMode control : {ControlMode::kOpenLoop, ControlMode::kContinuous}) {
+    for (const core::CorrespondenceMode mode :
+         {core::CorrespondenceMode::kDistance, core::CorrespondenceMode::kVisual}) {
+      // GIVEN a taught straight route of 300 frames, every one selected
+      core::DivsParams divs = smallWindow();
+      divs.correspondence = mode;
+      NavParams nav;
+      nav.mode = control;
+      const Route route = teachStraight(divs, nav, 300, noTurn);
+      ASSERT_GT(route.vectorCount(), 250u);
+      ReplayController controller;
+      ASSERT_TRUE(test::configureAndStart(controller, divs, nav, route));
+      // WHEN the replay sees the very frames the teach saw, at the very same odometry
+      test::SyntheticSequence sequence;
+      std::size_t estimates = 0;
+      for (int k = 0; k < 300; ++k) {
+        const double d = test::kFrameSpacing_m * k;
+        const msg::Odometry odometry{static_cast<std::int64_t>(d / 0.3 * 1e9), d,
+                                     msg::Pose2{d, 0.0, 0.0}};
+        const ReplayFrameInfo info = controller.onFrame(sequence.frame(k, 0), odometry);
+        (void)controller.command(odometry);
+        if (info.estimate) {
+          // THEN its n-th change vector (the same frames as the teach's n-th) is paired with
+          // the teach's n-th, by distance and by the vectors themselves: not one ahead or behind
+          EXPECT_EQ(info.teach_index, estimates)
+              << toString(control) << ", " << core::toString(mode) << ", frame " << k;
+          EXPECT_DOUBLE_EQ(route.vectorDistance_m()[static_cast<std::size_t>(info.teach_index)], d);
+          ++estimates;
+        }
+      }
+      EXPECT_EQ(estimates, route.vectorCount())
+          << toString(control) << ", " << core::toString(mode);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace divsnav::nav
