@@ -5,6 +5,7 @@
 #include <numbers>
 #include <span>
 
+#include "divsnav/core/shift_selector.h"
 #include "divsnav/core/units.h"
 
 namespace divsnav::nav {
@@ -61,6 +62,7 @@ std::optional<std::string> DrivingStage::configure(const core::DivsParams& divs,
   }
   filter_params_ = filter;
   filter_.reset(filter);
+  column_angle_rad_ = core::columnAngle_rad(nav.ground.camera_hfov_deg, divs.bins);
   divs_ = divs;
   nav_ = nav;
   filter_steers_ = nav.mode == ControlMode::kContinuous && nav.drift_filter;
@@ -267,12 +269,16 @@ void DrivingStage::filterEstimate(const msg::DriftEstimate& estimate) {
   // typically lateral parallax close to walls, which says nothing reliable about the heading.
   // (Measured: also accepting readings beyond it whose reference heading lies as far from the
   // current one, as odometry drifts with unequal wheels, did worse.)
-  const double shift_deg = estimate.shift_columns * divs_.heading_gain_deg_per_column;
+  const double law_deg = estimate.shift_columns * divs_.heading_gain_deg_per_column;
   if (estimate.confidence >= std::max(usable_confidence, nav_.filter_shift_confidence) &&
-      std::abs(shift_deg) <= divs_.heading_limit_deg) {
-    shift = verdict(filter_.updateShift(shift_deg * kRadPerDeg,
-                                        estimate.reference_offset_rad - filter_offset_rad_,
-                                        estimate.confidence, lever_m));
+      std::abs(law_deg) <= divs_.heading_limit_deg) {
+    // Read as the angle its columns span, not through the law's gain: g_θ = 1°/column where a
+    // column of a 60° camera's 50 spans 1.2°, which made a 5° heading error read as 4° while
+    // odometry saw 5°, and the filter took the difference for drift (b).
+    const double shift_rad = estimate.shift_columns * column_angle_rad_;
+    shift =
+        verdict(filter_.updateShift(shift_rad, estimate.reference_offset_rad - filter_offset_rad_,
+                                    estimate.confidence, lever_m));
     filter_state_.shift_mahalanobis2 = filter_.lastMahalanobis2();
   }
   // The believed taught heading in odometry's frame (the floor grid's reference heading).

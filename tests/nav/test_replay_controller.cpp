@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "divsnav/core/shift_selector.h"
 #include "divsnav/core/units.h"
 #include "divsnav/nav/replay_controller.h"
 #include "replay_fixture.h"
@@ -315,9 +316,12 @@ TEST(ReplayController, TheDriftFilterReadsTheBlindStartFromItsFirstEstimate) {
   double heading_right = 0.0;
   const auto [lateral_left, turn_plain] = afterFirstEstimate(+3, 0.0, true, &heading_left);
   const auto [lateral_right, turn_right] = afterFirstEstimate(-3, 0.0, true, &heading_right);
-  // THEN it believes the heading error the shift says (3°, most of it: the prior weighs little)
-  EXPECT_GT(heading_left, 2.0 * kDeg);
-  EXPECT_LT(heading_left, 3.5 * kDeg);
+  // THEN it believes the heading error the shift says (3 columns of 60°/50: 3.6°), most of it:
+  // the prior weighs little
+  const double shift_rad = 3 * core::columnAngle_rad(NavParams{}.ground.camera_hfov_deg, 50);
+  EXPECT_NEAR(shift_rad, 3.6 * kDeg, 1e-12);
+  EXPECT_GT(heading_left, 0.8 * shift_rad);
+  EXPECT_LT(heading_left, shift_rad);
   EXPECT_NEAR(heading_right, -heading_left, 0.2 * kDeg);
   // AND a lateral drift to the same side: at least what the heading made of the ~0.18 m driven
   // blind (the odometry prediction's coupling), plus what the shift's k·y term may explain of
@@ -528,31 +532,43 @@ namespace divsnav::nav {
 namespace {
 
 // A continuous replay steered by the drift filter after 0.5 m driven 4° left of the taught
-// heading (by odometry) and one confident shift reading of 2° (the filter now believes the
+// heading (by odometry) and one confident shift reading of 2.4° (the filter now believes the
 // taught heading lies between the two: a heading target that is not 0).
 struct FilteredDrive {
   DrivingStage driving;
   msg::Odometry odometry;
   std::int64_t now_ns = 0;
+  double heading_offset_rad = 0.0;  // odometry's heading off the taught one
 
-  ::testing::AssertionResult start(const Route& route) {
+  // Configures continuous mode for a camera of \a hfov_deg, starts, and drives 0.5 m with the
+  // odometry heading \a heading_rad off the taught one.
+  ::testing::AssertionResult drive(const Route& route, double heading_rad, double hfov_deg) {
     core::DivsParams divs;
     divs.window_frames = 8;
     NavParams nav;
     nav.mode = ControlMode::kContinuous;
+    nav.ground.camera_hfov_deg = hfov_deg;
     if (auto error = driving.configure(divs, nav)) {
       return ::testing::AssertionFailure() << *error;
     }
     driving.start(&route, msg::Odometry{}, true);
+    heading_offset_rad = heading_rad;
     for (int i = 1; i <= 50; ++i) {
       now_ns = i * 10'000'000;
       odometry.timestamp_ns = now_ns;
       odometry.distance_m = 0.01 * i;
-      odometry.pose = {0.01 * i, 0.0, 4.0 * kDeg};
+      odometry.pose = {0.01 * i, 0.0, heading_rad};
       (void)driving.step(odometry, now_ns);
     }
+    return ::testing::AssertionSuccess();
+  }
+
+  ::testing::AssertionResult start(const Route& route) {
+    if (auto driven = drive(route, 4.0 * kDeg, 60.0); !driven) {
+      return driven;
+    }
     msg::DriftEstimate shift = estimateHere();
-    shift.shift_columns = 2;  // 2° at the default gain
+    shift.shift_columns = 2;  // 2.4°: 2 of a 60° camera's 50 columns
     shift.confidence = 1.0;
     (void)driving.step(shift, now_ns);
     return ::testing::AssertionSuccess();
@@ -567,7 +583,7 @@ struct FilteredDrive {
     e.status = msg::EstimateStatus::kEstimate;
     e.distance_m = odometry.distance_m;
     e.reference_distance_m = odometry.distance_m;
-    e.reference_offset_rad = 4.0 * kDeg;
+    e.reference_offset_rad = heading_offset_rad;
     e.pose = odometry.pose;
     return e;
   }
@@ -642,6 +658,34 @@ msg::DrivingFeedback afterStart(ControlMode mode, double std_deg,
   }
   driving.start(&route, msg::Odometry{}, true, start_heading_rad);
   return driving.feedback();
+}
+
+// The drift filter's heading after one confident reading of \a shift_columns (no floor), the
+// robot on the taught heading, with a camera of \a hfov_deg.
+double headingAfterOneShift(int shift_columns, double hfov_deg) {
+  core::DivsParams divs;
+  divs.window_frames = 8;
+  const Route route = teachStraight(divs, NavParams{}, 300, noTurn);
+  FilteredDrive drive;
+  EXPECT_TRUE(drive.drive(route, 0.0, hfov_deg));
+  msg::DriftEstimate e = drive.estimateHere();
+  e.shift_columns = shift_columns;
+  e.confidence = 1.0;
+  const msg::DrivingFeedback& feedback = drive.driving.step(e, drive.now_ns);
+  EXPECT_EQ(feedback.filter.shift, msg::FilterVerdict::kAccepted);
+  return feedback.filter.heading_rad;
+}
+
+TEST(DrivingStage, TheDriftFilterReadsAShiftAsTheAngleItsColumnsSpan) {
+  // GIVEN the default 50 columns; WHEN the filter, whose prior on the heading is wide, takes
+  // one confident shift of 5 columns
+  // THEN it believes the heading the columns span: 5 · 60°/50 = 6° for a 60° camera (not the
+  // 5° the law's gain of 1°/column makes of it), 9° for a 90° one
+  const double sixty = headingAfterOneShift(5, 60.0);
+  EXPECT_NEAR(std::abs(sixty), 6.0 * kDeg, 0.1 * kDeg);
+  EXPECT_NEAR(std::abs(headingAfterOneShift(5, 90.0)), 9.0 * kDeg, 0.15 * kDeg);
+  // AND the opposite shift reads the opposite heading
+  EXPECT_DOUBLE_EQ(headingAfterOneShift(-5, 60.0), -sixty);
 }
 
 TEST(DrivingStage, TheStartChecksHeadingIsTheDriftFiltersFirstReading) {

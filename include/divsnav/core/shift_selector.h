@@ -3,6 +3,7 @@
 #include <span>
 
 #include "divsnav/core/params.h"
+#include "divsnav/core/units.h"
 
 namespace divsnav::core {
 
@@ -12,6 +13,16 @@ struct ShiftEstimate {
   int shift_columns = 0;    ///< s, change-vector columns (see ShiftEstimator for the sign)
   double confidence = 0.0;  ///< peak margin per window pair, 0 (ambiguous) … 1 (clear)
 };
+
+/// \brief The heading a shift of one change-vector column reads, radians, for a camera of
+/// horizontal field of view \a hfov_deg (> 0) whose image is binned into \a bins (> 0) columns:
+/// the angle a column spans, hfov/d (beyond the paper: the g_θ of eq. 15 is the law's gain,
+/// not this scale). In a pinhole image a column spans more near the centre than at the edges,
+/// and a turn moves the whole image by their mean: hfov/d is within 1 % of it at a 60° field of
+/// view, 5 % at 90°.
+[[nodiscard]] inline double columnAngle_rad(double hfov_deg, int bins) {
+  return hfov_deg * kRadPerDeg / bins;
+}
 
 /// \brief Shift selection over successive shift vectors (Fig. 5).
 ///
