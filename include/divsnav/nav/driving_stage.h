@@ -56,9 +56,10 @@ enum class DrivingState : std::uint8_t {
 ///   lost lock: a time zero is asked.
 ///   With NavParams::drift_filter (the default) all of that steering is replaced by
 ///   core::DriftFilter over (heading error ψ, lateral offset y, odometry heading-drift rate b):
-///   odometry predicts it at every command, each estimate offers it the shift g_θ·s (at least
-///   filter_shift_confidence and track_confidence, and within the law's range: |g_θ·s| ≤
-///   heading_limit, beyond which it is typically parallax) and the floor's L (at least
+///   odometry predicts it at every command, each estimate offers it the shift as the heading
+///   its columns span, s·hfov/d (core::columnAngle_rad(); at least filter_shift_confidence and
+///   track_confidence, and within the law's range: |g_θ·s| ≤ heading_limit, beyond which it is
+///   typically parallax) and the floor's L (at least
 ///   ground_confidence), each read in its reference heading and gated by its innovation; the
 ///   heading loop aims at −atan(y / lateral_lookahead) − ψ relative to the current heading (bounded
 ///   like the target above), minus the turn b·v that the drift adds unseen, and the heading offset
