@@ -62,7 +62,6 @@ std::optional<std::string> DrivingStage::configure(const core::DivsParams& divs,
   }
   filter_params_ = filter;
   filter_.reset(filter);
-  column_angle_rad_ = core::columnAngle_rad(nav.ground.camera_hfov_deg, divs.bins);
   divs_ = divs;
   nav_ = nav;
   filter_steers_ = nav.mode == ControlMode::kContinuous && nav.drift_filter;
@@ -275,7 +274,8 @@ void DrivingStage::filterEstimate(const msg::DriftEstimate& estimate) {
     // Read as the angle its columns span, not through the law's gain: g_θ = 1°/column where a
     // column of a 60° camera's 50 spans 1.2°, which made a 5° heading error read as 4° while
     // odometry saw 5°, and the filter took the difference for drift (b).
-    const double shift_rad = estimate.shift_columns * column_angle_rad_;
+    const double shift_rad =
+        estimate.shift_columns * core::columnAngle_rad(nav_.ground.camera_hfov_deg, divs_.bins);
     shift =
         verdict(filter_.updateShift(shift_rad, estimate.reference_offset_rad - filter_offset_rad_,
                                     estimate.confidence, lever_m));

@@ -188,7 +188,6 @@ class DrivingStage {
 
   bool filter_steers_ = false;  // continuous mode with NavParams::drift_filter
   core::DriftFilterParams filter_params_;
-  double column_angle_rad_ = 0.0;  // the heading one shift column reads (core::columnAngle_rad)
   core::DriftFilter filter_;
   double filter_offset_rad_ = 0.0;  // θ_odom − θ_taught at the filter's last prediction
   double filter_distance_m_ = 0.0;  // odometry distance since the start at that prediction
