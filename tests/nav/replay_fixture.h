@@ -20,8 +20,15 @@ namespace divsnav::nav::test {
 constexpr double kFrameSpacing_m = 0.02;  // frames 2 cm apart, every one selected (q = 1.5 cm)
 constexpr int kColumnsPerBin = 2;         // SyntheticSequence::kWidth / d
 
-/// Teaches \a frames synthetic frames along x at 0.3 m/s; \a turn(distance) gives the taught
-/// turn rate (the pose stays on x: only the commanded profile carries the turn).
+/// The odometry of the taught drive's \a k-th frame: along x at 0.3 m/s, kFrameSpacing_m apart.
+inline msg::Odometry taughtOdometry(int k) {
+  const double d = kFrameSpacing_m * k;
+  return msg::Odometry{static_cast<std::int64_t>(d / 0.3 * 1e9), d, msg::Pose2{d, 0.0, 0.0}};
+}
+
+/// Teaches \a frames synthetic frames along x at 0.3 m/s (taughtOdometry()); \a turn(distance)
+/// gives the taught turn rate (the pose stays on x: only the commanded profile carries the
+/// turn).
 template <typename Turn>
 Route teachStraight(const core::DivsParams& divs, const NavParams& nav, int frames, Turn&& turn) {
   TeachRecorder recorder;
@@ -32,9 +39,9 @@ Route teachStraight(const core::DivsParams& divs, const NavParams& nav, int fram
   SyntheticSequence sequence;
   recorder.start(msg::Odometry{});
   for (int k = 0; k < frames; ++k) {
-    const double d = kFrameSpacing_m * k;
-    msg::Odometry odo{static_cast<std::int64_t>(d / 0.3 * 1e9), d, msg::Pose2{d, 0.0, 0.0}};
-    (void)recorder.offer(sequence.frame(k, 0), odo, msg::Twist{0.3, turn(d)});
+    const msg::Odometry odometry = taughtOdometry(k);
+    (void)recorder.offer(sequence.frame(k, 0), odometry,
+                         msg::Twist{0.3, turn(odometry.distance_m)});
   }
   return recorder.takeRoute();
 }

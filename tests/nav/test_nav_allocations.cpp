@@ -102,12 +102,11 @@ TEST(NavAllocations, TeachStartAndStepAllocateNothingAfterTakingTheRoute) {
     recorder.start(msg::Odometry{});
     int vectors = 0;
     for (int k = 0; k < 100; ++k) {
-      const double d = test::kFrameSpacing_m * k;
-      const auto t_ns = static_cast<std::int64_t>(d / 0.3 * 1e9);
+      const msg::Odometry odometry = test::taughtOdometry(k);
+      const std::int64_t t_ns = odometry.timestamp_ns;
       recorder.step(
           msg::VelocityCommand{t_ns, msg::Twist{0.3, 0.0}, msg::CommandSource::kOperator});
-      const FrameInput frame = makeFrameInput(sequence.frame(k, 0), t_ns,
-                                              msg::Odometry{t_ns, d, msg::Pose2{d, 0.0, 0.0}});
+      const FrameInput frame = makeFrameInput(sequence.frame(k, 0), t_ns, odometry);
       vectors += recorder.step(frame, t_ns) == TeachFrameResult::kVector ? 1 : 0;
     }
     if (round > 0) {

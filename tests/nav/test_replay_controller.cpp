@@ -739,9 +739,7 @@ TEST(ReplayController, AReplayOfTheTeachsOwnFramesPairsEveryVectorWithItsOwn) {
       test::SyntheticSequence sequence;
       std::size_t estimates = 0;
       for (int k = 0; k < 300; ++k) {
-        const double d = test::kFrameSpacing_m * k;
-        const msg::Odometry odometry{static_cast<std::int64_t>(d / 0.3 * 1e9), d,
-                                     msg::Pose2{d, 0.0, 0.0}};
+        const msg::Odometry odometry = test::taughtOdometry(k);
         const ReplayFrameInfo info = controller.onFrame(sequence.frame(k, 0), odometry);
         (void)controller.command(odometry);
         if (info.estimate) {
@@ -749,7 +747,8 @@ TEST(ReplayController, AReplayOfTheTeachsOwnFramesPairsEveryVectorWithItsOwn) {
           // the teach's n-th, by distance and by the vectors themselves: not one ahead or behind
           EXPECT_EQ(info.teach_index, estimates)
               << toString(control) << ", " << core::toString(mode) << ", frame " << k;
-          EXPECT_DOUBLE_EQ(route.vectorDistance_m()[static_cast<std::size_t>(info.teach_index)], d);
+          EXPECT_DOUBLE_EQ(route.vectorDistance_m()[static_cast<std::size_t>(info.teach_index)],
+                           odometry.distance_m);
           ++estimates;
         }
       }
