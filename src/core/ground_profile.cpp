@@ -327,30 +327,32 @@ bool GroundProfile::push(const ImageView& frame, double yaw_rad) {
 
 GroundLateral GroundProfile::readVirtualYaw(double sign) {
   // Each grid row's change counts, moved right by its row shift (what a yaw to the left does
-  // to the floor a row sees), summed into bins with linear weights.
+  // to the floor a row sees), summed into bins with linear weights. Cell c's centre, c + 0.5
+  // cells, moved by the shift, is start + c / 2 bins (2 cells) from bin 0's centre: cells 2k
+  // and 2k + 1 of a row are at start + k and start + 0.5 + k, so each parity of cells has one
+  // weight and one first bin per row, and its sums are two shifted, scaled adds of its counts
+  // (plain loops, which vectorise, instead of a floor and two branches per cell: divs-bench's
+  // GroundGrid/640x480, which calibrates on one frame in w = 25, 25.2 → 24.6 µs a frame).
   std::fill(virtual_sums_.begin(), virtual_sums_.end(), 0.0);
   const std::span<const std::uint8_t> counts = stream_.changeCounts();
-  const int last_bin = bins_ - 1;
+  double* __restrict sums = virtual_sums_.data();
+  const int bins = bins_;
   for (int r = 0; r < grid_height_; ++r) {
-    const std::uint8_t* row =
+    const std::uint8_t* __restrict row =
         counts.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(grid_width_);
-    // Cell c's centre, c + 0.5 cells, moved by the shift, in bins (2 cells) from bin 0's centre.
     const double start = 0.5 * (0.5 + sign * row_shift_cells_[static_cast<std::size_t>(r)]) - 0.5;
-    for (int c = 0; c < grid_width_; ++c) {
-      if (row[c] == 0) {
-        continue;
+    for (int parity = 0; parity < 2; ++parity) {
+      const double position = start + 0.5 * parity;
+      const int first = floorToInt(position);  // |position| is within a few bins
+      const double weight = position - first;
+      // Cell 2k + parity adds (1 − weight) of its count to bin first + k and weight of it to
+      // bin first + k + 1, for the bins that exist.
+      const double low_weight = 1.0 - weight;
+      for (int k = std::max(0, -first); k < std::min(bins, bins - first); ++k) {
+        sums[first + k] += low_weight * row[2 * k + parity];
       }
-      // floorToInt(): this runs for every changed cell (|position| is within a few bins).
-      const double position = start + 0.5 * c;
-      const int bin = floorToInt(position);
-      const double weight = position - bin;
-      const int next = bin + 1;
-      const double count = row[c];
-      if (bin >= 0 && bin <= last_bin) {
-        virtual_sums_[static_cast<std::size_t>(bin)] += (1.0 - weight) * count;
-      }
-      if (next >= 0 && next <= last_bin) {
-        virtual_sums_[static_cast<std::size_t>(next)] += weight * count;
+      for (int k = std::max(0, -first - 1); k < std::min(bins, bins - first - 1); ++k) {
+        sums[first + k + 1] += weight * row[2 * k + parity];
       }
     }
   }
