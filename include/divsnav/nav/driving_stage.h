@@ -59,11 +59,11 @@ enum class DrivingState : std::uint8_t {
 ///   odometry predicts it at every command, each estimate offers it the shift as the heading
 ///   its columns span, s·hfov/d (core::columnAngle_rad(); at least filter_shift_confidence and
 ///   track_confidence, and within the law's range: |g_θ·s| ≤ heading_limit, beyond which it is
-///   typically parallax) and the floor's L (at least
-///   ground_confidence), each read in its reference heading and gated by its innovation; the
-///   heading loop aims at −atan(y / lateral_lookahead) − ψ relative to the current heading (bounded
-///   like the target above), minus the turn b·v that the drift adds unseen, and the heading offset
-///   target it publishes (the floor grid's reference) is the believed taught heading, θ_odom − ψ.
+///   typically parallax) and the floor's L (at least ground_confidence), each read in its
+///   reference heading and gated by its innovation; the heading loop aims at
+///   −atan(y / lateral_lookahead) − ψ relative to the current heading (bounded like the target
+///   above), minus the turn b·v that the drift adds unseen, and the heading offset target it
+///   publishes (the floor grid's reference) is the believed taught heading, θ_odom − ψ.
 ///   Its state and verdicts are DrivingFeedback::filter.
 /// With visual correspondence (paper and continuous mode), each estimate at least
 /// track_confidence offers its matched teach vector's distance to core::DistanceScale, and
