@@ -111,6 +111,66 @@ struct Projection {
   }
 }
 
+// The frame's rows first_row … out_height − 1 at 1/F scale: each source pixel the rounded mean of
+// its F × F frame pixels (integers: the same at every level).
+template <int F>
+[[gnu::always_inline]] inline void boxDownscaleRows(const ImageView& frame, int first_row,
+                                                    int out_width, int out_height,
+                                                    std::uint8_t* out) {
+  constexpr unsigned kArea = F * F;
+  for (int y = first_row; y < out_height; ++y) {
+    std::uint8_t* __restrict row = out + static_cast<std::ptrdiff_t>(y) * out_width;
+    if constexpr (F == 2) {
+      // Two rows, written out: the form GCC vectorises (a byte pair's sum is a pairwise add).
+      const std::uint8_t* __restrict above = frame.row(2 * y);
+      const std::uint8_t* __restrict below = frame.row(2 * y + 1);
+      for (std::ptrdiff_t x = 0; x < out_width; ++x) {
+        const std::ptrdiff_t i = 2 * x;
+        const unsigned sum =
+            static_cast<unsigned>(above[i]) + above[i + 1] + below[i] + below[i + 1];
+        row[x] = static_cast<std::uint8_t>((sum + 2) >> 2);
+      }
+    } else {
+      for (int x = 0; x < out_width; ++x) {
+        unsigned sum = 0;
+        for (int dy = 0; dy < F; ++dy) {
+          const std::uint8_t* in = frame.row(y * F + dy) + static_cast<std::ptrdiff_t>(F) * x;
+          for (int dx = 0; dx < F; ++dx) {
+            sum += in[dx];
+          }
+        }
+        row[x] = static_cast<std::uint8_t>((sum + kArea / 2) / kArea);
+      }
+    }
+  }
+}
+
+[[gnu::always_inline]] inline void boxDownscale(int factor, const ImageView& frame, int first_row,
+                                                int out_width, int out_height, std::uint8_t* out) {
+  switch (factor) {
+    case 2:
+      boxDownscaleRows<2>(frame, first_row, out_width, out_height, out);
+      break;
+    case 3:
+      boxDownscaleRows<3>(frame, first_row, out_width, out_height, out);
+      break;
+    default:
+      boxDownscaleRows<4>(frame, first_row, out_width, out_height, out);
+      break;
+  }
+}
+
+void boxDownscalePortable(int factor, const ImageView& frame, int first_row, int out_width,
+                          int out_height, std::uint8_t* out) {
+  boxDownscale(factor, frame, first_row, out_width, out_height, out);
+}
+#if defined(__x86_64__)
+[[gnu::target("avx2")]] void boxDownscaleAvx2(int factor, const ImageView& frame, int first_row,
+                                              int out_width, int out_height, std::uint8_t* out) {
+  boxDownscale(factor, frame, first_row, out_width, out_height, out);
+}
+#endif
+
 void projectFootprintsPortable(const Projection& p) {
   projectFootprints(p);
 }
@@ -170,13 +230,24 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   if (width <= 0 || height <= 0) {
     return "the frame size must be positive";
   }
-  focal_px_ = 0.5 * width / std::tan(0.5 * ground.camera_hfov_deg * kRadPerDeg);
+  // The grid samples the source: the frame, or its box downscale (a pinhole camera too, its
+  // focal length and centre 1/downscale of the frame's).
+  const int factor = ground.downscale;
+  source_width_ = width / factor;
+  source_height_ = height / factor;
+  if (source_width_ < 2 || source_height_ < 2) {
+    return "the frame size with ground_downscale " + std::to_string(factor) +
+           " leaves less than 2 × 2 pixels";
+  }
+  focal_px_ = 0.5 * width / std::tan(0.5 * ground.camera_hfov_deg * kRadPerDeg) / factor;
+  centre_u_px_ = 0.5 * width / factor;
+  centre_v_px_ = 0.5 * height / factor;
   const double pitch = ground.camera_pitch_deg * kRadPerDeg;
-  // Every second image row from the bottom up, while the floor it sees is within far_m. Rows
+  // Every second source row from the bottom up, while the floor it sees is within far_m. Rows
   // at or past the vertical (a steep pitch with a tall field of view) see no floor ahead.
-  int farthest_row = height;  // image row of the farthest grid row
-  for (int v = height - 1; v >= 0; v -= 2) {
-    const double depression = std::atan((v + 0.5 - 0.5 * height) / focal_px_) + pitch;
+  int farthest_row = source_height_;  // source row of the farthest grid row
+  for (int v = source_height_ - 1; v >= 0; v -= 2) {
+    const double depression = std::atan((v + 0.5 - centre_v_px_) / focal_px_) + pitch;
     if (depression > kMaxDepression_rad) {
       continue;
     }
@@ -220,20 +291,25 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
                                                     ground.max_offset_m)) {
     return error;
   }
-  // The farthest grid row's image row, less a margin for yaw, pitch and the two-row footprint.
-  first_row_ = std::max(0, farthest_row - 33);
+  // The farthest grid row's source row, less a margin for yaw, pitch and the two-row
+  // footprint (33 rows of the frame).
+  first_row_ = std::max(0, farthest_row - (32 / factor + 1));
   edge_u_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
   edge_v_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
   edge_keep_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
   // Rows first_row_ + 1 … height − 1 may hold a footprint's lower row; a pitch of whole
   // 32-byte lines keeps each row's sums aligned, and leaves at least one sum unused after the
   // last (the AVX2 level reads them as 32-bit words).
-  prefix_pitch_ = (static_cast<std::size_t>(width) + 2 + 15) / 16 * 16;
-  const auto prefix_rows = static_cast<std::size_t>(std::max(0, height - first_row_ - 1));
+  prefix_pitch_ = (static_cast<std::size_t>(source_width_) + 2 + 15) / 16 * 16;
+  const auto prefix_rows = static_cast<std::size_t>(std::max(0, source_height_ - first_row_ - 1));
   pair_prefix_.assign(prefix_rows * prefix_pitch_, 0);
   prefix_stamps_.assign(prefix_rows, 0);
   prefix_stamp_ = 0;
-  reciprocal_.assign(2 * (static_cast<std::size_t>(width) + 1), 0.0F);
+  reciprocal_.assign(2 * (static_cast<std::size_t>(source_width_) + 1), 0.0F);
+  source_.assign(factor > 1 ? static_cast<std::size_t>(source_width_) *
+                                  static_cast<std::size_t>(source_height_)
+                            : 0,
+                 0);
   for (std::size_t n = 1; n < reciprocal_.size(); ++n) {
     reciprocal_[n] = 1.0F / static_cast<float>(n);
   }
@@ -262,13 +338,13 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
                               std::sin(pitch),
                               params_.camera_height_m,
                               params_.camera_forward_m,
-                              0.5 * width_,
-                              0.5 * height_,
+                              centre_u_px_,
+                              centre_v_px_,
                               params_.half_width_m,
                               focal_px_,
-                              width_,
+                              source_width_,
                               first_row_,
-                              height_,
+                              source_height_,
                               edge_u_.data(),
                               edge_v_.data(),
                               edge_keep_.data(),
@@ -302,9 +378,9 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
   }
   const FootprintPrefix scratch{pair_prefix_.data(), prefix_stamps_.data(),
                                 prefix_stamp_,       prefix_pitch_,
-                                first_row_,          height_};
+                                first_row_,          source_height_};
   differenceKernels(stream_.simdLevel())
-      .footprint_means(footprints, scratch, frame.data, frame.stride_bytes, width_,
+      .footprint_means(footprints, scratch, frame.data, frame.stride_bytes, source_width_,
                        reciprocal_.data(), outside_.data(), grid_.data());
 }
 
@@ -312,7 +388,24 @@ bool GroundProfile::push(const ImageView& frame, double yaw_rad) {
   if (!enabled() || !frame.valid() || frame.width != width_ || frame.height != height_) {
     return false;  // refused: the stream is unchanged and nothing may be read from it now
   }
-  sampleGrid(frame, yaw_rad);
+  if (params_.downscale > 1) {
+    // Only the rows a footprint may cover (first_row_ and below) are made.
+#if defined(__x86_64__)
+    if (stream_.simdLevel() != SimdLevel::kPortable) {
+      boxDownscaleAvx2(params_.downscale, frame, first_row_, source_width_, source_height_,
+                       source_.data());
+    } else {
+      boxDownscalePortable(params_.downscale, frame, first_row_, source_width_, source_height_,
+                           source_.data());
+    }
+#else
+    boxDownscalePortable(params_.downscale, frame, first_row_, source_width_, source_height_,
+                         source_.data());
+#endif
+    sampleGrid(ImageView{source_.data(), source_width_, source_height_, source_width_}, yaw_rad);
+  } else {
+    sampleGrid(frame, yaw_rad);
+  }
   const bool is_ready =
       stream_.push(ImageView{grid_.data(), grid_width_, grid_height_, grid_width_});
   if (is_ready) {

@@ -27,6 +27,10 @@ const char* incompatibility(const RouteParams& taught, const RouteParams& replay
   if (t.otsu_region != r.otsu_region) {
     return "the Otsu region differs from the route's";
   }
+  if (taught.ground.downscale != replay.ground.downscale) {
+    return "ground_downscale (the scale the floor grid samples the frame at) differs from the "
+           "route's: set the route's value, or teach the route again";
+  }
   // The floor geometry: every parameter but the comparison's search range.
   core::GroundParams replay_ground = replay.ground;
   replay_ground.max_offset_m = taught.ground.max_offset_m;

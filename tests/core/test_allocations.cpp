@@ -10,6 +10,7 @@
 #include "divsnav/core/drift_estimator.h"
 #include "divsnav/core/drift_filter.h"
 #include "divsnav/core/frame_selector.h"
+#include "divsnav/core/ground_profile.h"
 #include "synthetic_corridor.h"
 
 namespace divsnav::core {
@@ -108,6 +109,38 @@ TEST(Allocations, DriftFilterAllocatesNothing) {
     }
     EXPECT_EQ(test::allocations() - before, 0U);
     EXPECT_GT(filter.accepted(), 0U);
+  }
+}
+
+TEST(Allocations, GroundProfileAllocatesNothingAfterConfigure) {
+  // GIVEN a ground profile on the frame itself and on its box downscale by 2 and 3, and textured
+  // frames of the camera's size
+  const eval::CorridorScene scene(4);
+  std::vector<cv::Mat> frames;
+  for (int k = 0; k < 8; ++k) {
+    frames.push_back(scene.render(0.015 * k, 0.0, 0.0, 320, 240));
+  }
+  for (const int downscale : {1, 2, 3}) {
+    GroundParams params;
+    params.downscale = downscale;
+    GroundProfile profile;
+    ASSERT_FALSE(profile.configure(params, DivsParams{}, 320, 240).has_value());
+    // WHEN it samples frames, becomes ready, calibrates and is reset THEN nothing allocates
+    const auto before = test::allocations();
+    int ready = 0;
+    for (int k = 0; k < 60; ++k) {
+      const cv::Mat& frame = frames[static_cast<std::size_t>(k % 8)];
+      ready += profile.push(ImageView{frame.data, frame.cols, frame.rows,
+                                      static_cast<std::ptrdiff_t>(frame.step)},
+                            0.002 * (k % 5))
+                   ? 1
+                   : 0;
+      if (k == 40) {
+        profile.reset();
+      }
+    }
+    EXPECT_EQ(test::allocations() - before, 0U) << "downscale " << downscale;
+    EXPECT_GT(ready, 0) << "downscale " << downscale;
   }
 }
 

@@ -15,9 +15,12 @@ namespace divsnav::core {
 namespace {
 
 TEST(GroundProfile, GridRowsSeeTheFloorOutToFarM) {
-  // GIVEN the defaults: a 640×480, 60° camera 0.5 m above the floor, level
+  // GIVEN the defaults' camera (a 640×480, 60° camera 0.5 m above the floor, level) with the
+  // grid sampling the frame itself
+  GroundParams full;
+  full.downscale = 1;
   GroundProfile profile;
-  ASSERT_FALSE(profile.configure(GroundParams{}, DivsParams{}, 640, 480).has_value());
+  ASSERT_FALSE(profile.configure(full, DivsParams{}, 640, 480).has_value());
   // THEN every second row from the bottom out to 6 m is a grid row: the bottom row (centre
   // 239.5 px below the middle) sees the floor at h·f/239.5 = 1.16 m, 6 m is h·f/6 = 46 px below
   const double f = 320.0 / std::tan(30.0 * 3.14159265358979 / 180.0);
@@ -27,6 +30,84 @@ TEST(GroundProfile, GridRowsSeeTheFloorOutToFarM) {
   // AND the look-ahead distance X_g is the mean row distance, between the nearest and 6 m
   EXPECT_GT(profile.effectiveDistance_m(), 0.5 * f / 239.5);
   EXPECT_LT(profile.effectiveDistance_m(), 6.0);
+
+  // WHEN the grid samples the frame box-downscaled by 2 (a 320×240 source, focal length f/2)
+  GroundParams halved;
+  halved.downscale = 2;
+  GroundProfile coarse;
+  ASSERT_FALSE(coarse.configure(halved, DivsParams{}, 640, 480).has_value());
+  // THEN its rows are every second source row (every fourth of the frame's): the bottom one
+  // 119.5 source pixels below the middle, out to h·(f/2)/6 = 23 below; the bins are the same
+  EXPECT_EQ(coarse.gridHeight(), static_cast<int>((119.5 - 0.5 * 0.5 * f / 6.0) / 2.0) + 1);
+  EXPECT_EQ(coarse.gridWidth(), 2 * GroundParams{}.bins);
+  EXPECT_NEAR(coarse.rowDistances_m().back(), 0.5 * 0.5 * f / 119.5, 1e-12);
+  EXPECT_NEAR(profile.rowDistances_m().back(), 0.5 * f / 239.5, 1e-12);
+}
+
+// \a frames textured frames of \a width × \a height (every level, fine detail), a fixed sequence.
+std::vector<std::vector<std::uint8_t>> texturedFrames(int frames, int width, int height) {
+  std::vector<std::vector<std::uint8_t>> out;
+  std::uint32_t state = 777;
+  for (int k = 0; k < frames; ++k) {
+    std::vector<std::uint8_t> frame(static_cast<std::size_t>(width) *
+                                    static_cast<std::size_t>(height));
+    for (auto& p : frame) {
+      state = state * 1664525U + 1013904223U;
+      p = static_cast<std::uint8_t>(state >> 24);
+    }
+    out.push_back(frame);
+  }
+  return out;
+}
+
+TEST(GroundProfile, ADownscaledSourceIsTheFramesBoxMean) {
+  // GIVEN textured 640×480 frames, and the same frames box-downscaled by 2 here: each pixel the
+  // mean of its 2 × 2, rounded half up
+  const auto frames = texturedFrames(4, 640, 480);
+  std::vector<std::vector<std::uint8_t>> halves;
+  for (const auto& frame : frames) {
+    std::vector<std::uint8_t> half(320 * 240);
+    for (int y = 0; y < 240; ++y) {
+      for (int x = 0; x < 320; ++x) {
+        const auto at = [&](int dy, int dx) {
+          return static_cast<int>(frame[static_cast<std::size_t>((2 * y + dy) * 640 + 2 * x + dx)]);
+        };
+        half[static_cast<std::size_t>(y * 320 + x)] =
+            static_cast<std::uint8_t>((at(0, 0) + at(0, 1) + at(1, 0) + at(1, 1) + 2) / 4);
+      }
+    }
+    halves.push_back(half);
+  }
+  // AND a profile that downscales the 640×480 frames itself, and one given the 320×240 ones
+  GroundParams halved;
+  halved.downscale = 2;
+  GroundParams full;
+  full.downscale = 1;
+  GroundProfile downscaling;
+  ASSERT_FALSE(downscaling.configure(halved, DivsParams{}, 640, 480).has_value());
+  GroundProfile given;
+  ASSERT_FALSE(given.configure(full, DivsParams{}, 320, 240).has_value());
+  ASSERT_EQ(downscaling.gridHeight(), given.gridHeight());
+  // WHEN both see the same frames with the robot yawing a little differently each frame
+  for (int k = 0; k < 40; ++k) {
+    const auto i = static_cast<std::size_t>(k % 4);
+    const double yaw_rad = 0.004 * ((k % 9) - 4);
+    const bool a = downscaling.push(ImageView{frames[i].data(), 640, 480, 640}, yaw_rad);
+    const bool b = given.push(ImageView{halves[i].data(), 320, 240, 320}, yaw_rad);
+    // THEN they sample the very same grid, and give the same vectors and look-ahead distance
+    ASSERT_EQ(a, b) << "frame " << k;
+    ASSERT_TRUE(
+        std::equal(downscaling.grid().begin(), downscaling.grid().end(), given.grid().begin()))
+        << "frame " << k;
+    if (a) {
+      ASSERT_TRUE(std::equal(downscaling.vector().begin(), downscaling.vector().end(),
+                             given.vector().begin()))
+          << "frame " << k;
+      EXPECT_EQ(downscaling.effectiveDistance_m(), given.effectiveDistance_m());
+    }
+  }
+  // AND a frame of the source's size is refused by the downscaling profile (not its frame)
+  EXPECT_FALSE(downscaling.push(ImageView{halves[0].data(), 320, 240, 320}, 0.0));
 }
 
 TEST(GroundProfile, RefusesGeometriesWithoutFloorAndBadParameters) {
@@ -40,6 +121,19 @@ TEST(GroundProfile, RefusesGeometriesWithoutFloorAndBadParameters) {
   GroundParams nan;
   nan.camera_height_m = std::nan("");
   EXPECT_TRUE(validate(nan).has_value());
+  // AND a downscale of the source outside 1 … 4, or one that leaves less than 2 × 2 pixels
+  for (const int factor : {0, 5}) {
+    GroundParams bad;
+    bad.downscale = factor;
+    const auto error = validate(bad);
+    ASSERT_TRUE(error.has_value()) << factor;
+    EXPECT_NE(error->find("ground_downscale"), std::string::npos) << *error;
+  }
+  GroundParams by4;
+  by4.downscale = 4;
+  const auto tiny = profile.configure(by4, DivsParams{}, 7, 480);
+  ASSERT_TRUE(tiny.has_value());
+  EXPECT_NE(tiny->find("ground_downscale 4"), std::string::npos) << *tiny;
   // AND bins = 0 switches the profile off without error; frames are then ignored
   GroundParams off;
   off.bins = 0;
@@ -53,6 +147,7 @@ TEST(GroundProfile, RowsLookingPastTheVerticalAreNotUsed) {
   // GIVEN a very wide camera pitched 60° down: its lower rows look past the vertical, where
   // h / tan(depression) is a negative distance
   GroundParams steep;
+  steep.downscale = 1;  // rows of the frame itself
   steep.camera_pitch_deg = 60.0;
   steep.camera_hfov_deg = 170.0;
   GroundProfile profile;
@@ -172,10 +267,18 @@ TEST(GroundProfile, EverySimdLevelSamplesTheSameGrid) {
     }
     frames.push_back(frame);
   }
+  GroundParams full;
+  full.downscale = 1;
   GroundParams wide;
   wide.bins = 6;
   wide.half_width_m = 1.0;
-  for (const GroundParams& params : {GroundParams{}, wide}) {
+  wide.downscale = 1;
+  // (and the source downscaled: by 2, the fast form; by 3, the general one)
+  GroundParams halved;
+  halved.downscale = 2;
+  GroundParams third;
+  third.downscale = 3;
+  for (const GroundParams& params : {full, wide, halved, third}) {
     for (const double yaw_step_rad : {0.002, 0.03}) {
       GroundProfile portable;
       ASSERT_FALSE(portable.configure(params, DivsParams{}, 640, 480).has_value());
@@ -195,7 +298,8 @@ TEST(GroundProfile, EverySimdLevelSamplesTheSameGrid) {
           const bool b = fast.push(view, yaw_rad);
           // THEN grid, readiness and vector are identical
           const std::string where = std::string(toString(level)) + " bins " +
-                                    std::to_string(params.bins) + " yaw " +
+                                    std::to_string(params.bins) + " downscale " +
+                                    std::to_string(params.downscale) + " yaw " +
                                     std::to_string(yaw_rad) + " frame " + std::to_string(k);
           ASSERT_EQ(a, b) << where;
           ASSERT_TRUE(

@@ -25,7 +25,8 @@ target_link_libraries(test_route_store PRIVATE divsnav_route_store divsnav_warni
                       GTest::gtest_main)
 gtest_discover_tests(test_route_store PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
 target_compile_definitions(test_route_store PRIVATE
-  DIVSNAV_ROUTE_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/route_file")
+  DIVSNAV_ROUTE_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/route_file"
+  DIVSNAV_LEGACY_ROUTE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/routes")
 
 # The control socket: protocol, server, and divsctl against a server in the test process.
 add_executable(test_control_protocol test_control_protocol.cpp)

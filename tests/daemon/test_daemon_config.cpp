@@ -159,9 +159,9 @@ TEST(DaemonConfigFile, EveryShippedKeyHasACommentWithItsKind) {
     }
     previous = line;
   }
-  // AND there are as many keys as the config has fields (13 divs, 36 control, 9 camera, 8 can,
+  // AND there are as many keys as the config has fields (13 divs, 37 control, 9 camera, 8 can,
   // 6 button, 6 led, 7 loop, 5 safety, 2 routes, 8 start_check, 4 autostart, 8 log)
-  EXPECT_EQ(keys, 13 + 36 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 8 + 4 + 8);
+  EXPECT_EQ(keys, 13 + 37 + 9 + 8 + 6 + 6 + 7 + 5 + 2 + 8 + 4 + 8);
 }
 
 TEST(DaemonConfigPrint, DefaultsParseBackAsTheDefaults) {
@@ -261,7 +261,7 @@ TEST(DaemonConfigPrint, EveryMethodParameterRoundTripsThroughItsTable) {
     }
   };
   EXPECT_EQ(check([](DaemonConfig& c, auto&& visit) { core::forEachParam(c.divs, visit); }), 13);
-  EXPECT_EQ(check([](DaemonConfig& c, auto&& visit) { nav::forEachNavParam(c.nav, visit); }), 40);
+  EXPECT_EQ(check([](DaemonConfig& c, auto&& visit) { nav::forEachNavParam(c.nav, visit); }), 41);
 }
 
 TEST(DaemonConfigPrint, ScenarioMethodTablesCopyIntoTheDaemonConfig) {

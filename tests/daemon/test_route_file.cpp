@@ -65,6 +65,13 @@ std::vector<std::uint8_t> resealed(std::vector<std::uint8_t> image) {
   return image;
 }
 
+/// Whether \a image stores a parameter named \a name.
+bool storesParam(const std::vector<std::uint8_t>& image, std::string_view name) {
+  std::string needle(1, static_cast<char>(name.size()));
+  needle += name;
+  return std::search(image.begin(), image.end(), needle.begin(), needle.end()) != image.end();
+}
+
 /// Offset of the value of stored parameter \a name (after its name and kind bytes).
 std::size_t paramValueAt(const std::vector<std::uint8_t>& image, std::string_view name) {
   std::string needle(1, static_cast<char>(name.size()));
@@ -446,6 +453,35 @@ TEST(RouteFile, FuzzCorpusFilesAreValidAndRoundTrip) {
     ++files;
   }
   EXPECT_GE(files, 4);
+}
+
+TEST(RouteFile, AFileFromBeforeGroundDownscaleKeepsTheFrameItself) {
+  // GIVEN a route written before the parameter ground_downscale existed (its floor grid sampled
+  // the frame itself), which stores no such parameter
+  const std::vector<std::uint8_t> image =
+      test::readBytes(std::string(DIVSNAV_LEGACY_ROUTE_DIR) +
+                      "/three_frames_d8_g6_before_ground_downscale.divsroute");
+  ASSERT_TRUE(storesParam(image, "ground.ground_bins"));
+  ASSERT_FALSE(storesParam(image, "ground.ground_downscale"));
+  // WHEN it is read
+  std::string error;
+  const auto loaded = decodeRoute(image, &error);
+  ASSERT_TRUE(loaded) << error;
+  // THEN its floor grid is the frame's, whatever today's default: a replay with a downscaled
+  // floor is refused by name rather than comparing floors sampled at two scales
+  nav::RouteParams taught = loaded->route.params();
+  EXPECT_EQ(taught.ground.downscale, 1);
+  nav::RouteParams replay = taught;
+  replay.ground.downscale = 2;
+  const char* why = nav::incompatibility(taught, replay);
+  ASSERT_NE(why, nullptr);
+  EXPECT_NE(std::string(why).find("ground_downscale"), std::string::npos) << why;
+  // AND written again, it stores the value, and reads back the same
+  const std::vector<std::uint8_t> again = encodeRoute(loaded->route, loaded->meta);
+  EXPECT_TRUE(storesParam(again, "ground.ground_downscale"));
+  const auto reread = decodeRoute(again, &error);
+  ASSERT_TRUE(reread) << error;
+  EXPECT_EQ(reread->route.params().ground.downscale, 1);
 }
 
 }  // namespace

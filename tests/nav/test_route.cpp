@@ -331,6 +331,8 @@ TEST(Route, IncompatibleTeachParametersAreNamed) {
   differs([](RouteParams& r) { r.ground.camera_pitch_deg = 5.0; }, "floor");
   differs([](RouteParams& r) { r.ground.camera_hfov_deg = 70.0; }, "floor");
   differs([](RouteParams& r) { r.ground.far_m = 4.0; }, "floor");
+  differs([](RouteParams& r) { r.ground.downscale = r.ground.downscale == 1 ? 2 : 1; },
+          "ground_downscale");
 }
 
 TEST(TeachRecorder, TurnsResetTheStreamSoNoVectorMixesATurnIn) {

@@ -25,6 +25,9 @@ struct GroundParams {
   double camera_pitch_deg = 0.0;  ///< downward tilt of the optical axis, degrees
   double camera_hfov_deg = 60.0;  ///< horizontal field of view, degrees (centred pinhole)
   double camera_forward_m = 0.0;  ///< optical centre ahead of the robot's turning centre, metres
+  /// Box downscale of the frame before the grid samples it (1: the frame itself), factor: each
+  /// source pixel the rounded mean of downscale × downscale frame pixels.
+  int downscale = 1;
   friend bool operator==(const GroundParams&, const GroundParams&) = default;
 };
 
@@ -51,6 +54,9 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
   visit(ParamInfo::real("camera_forward", "m", -2.0, 2.0,
                         "camera ahead of the robot's turning centre"),
         params.camera_forward_m);
+  visit(ParamInfo::integer("ground_downscale", "factor", 1, 4,
+                           "box downscale of the frame the floor grid samples"),
+        params.downscale);
 }
 
 /// \brief Checks \a params; std::nullopt when valid, otherwise one sentence saying why not.
@@ -58,6 +64,10 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
 
 /// \brief The Differential Visual Stream of the floor in front of the robot, binned by lateral
 /// position on the floor instead of by image column (beyond the paper).
+///
+/// Source: the frame, box-downscaled by GroundParams::downscale (each source pixel the rounded
+/// mean of downscale × downscale frame pixels; a pinhole camera whose focal length and centre
+/// are 1/downscale of the frame's). Source rows and columns are "image" rows and columns below.
 ///
 /// Grid: floor positions x forward of the robot's turning centre (camera_forward_m plus the
 /// camera's floor distance of every second image row below the horizon, out to far_m; rows
@@ -67,8 +77,9 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
 /// Each pushed frame is sampled at the grid's cells as seen by a camera whose robot is yawed
 /// \a yaw_rad to the left of the grid's reference heading about its turning centre — each cell
 /// the mean of the pixels between two image rows and across two cells' width centred on the
-/// cell — then fed to a DivsStream with the method's w and Otsu region whose bins span the
-/// whole grid: the ground vector g has bins lateral bins of 2·half_width_m/bins metres.
+/// cell: every source pixel below the farthest row is in one cell's rows — then fed to a DivsStream
+/// with the method's w and Otsu region whose bins span the whole grid: the ground vector g has bins
+/// lateral bins of 2·half_width_m/bins metres.
 ///
 /// A cell whose footprint is outside the frame in any frame since the last time zero keeps one
 /// value until the next time zero, so it never changes: a yaw that moves the edge of the
@@ -138,12 +149,17 @@ class GroundProfile {
   int height_ = 0;
   int grid_width_ = 0;
   int grid_height_ = 0;
-  double focal_px_ = 0.0;
+  int source_width_ = 0;  // the source the grid samples: the frame, or its box downscale
+  int source_height_ = 0;
+  double focal_px_ = 0.0;  // the source's pinhole: focal length and centre, source pixels
+  double centre_u_px_ = 0.0;
+  double centre_v_px_ = 0.0;
   double bin_width_m_ = 0.0;
   double effective_distance_m_ = 0.0;
   double mean_distance_m_ = 0.0;
   std::vector<double> row_distance_m_;  // floor distance of each grid row from the centre
   std::vector<std::uint8_t> grid_;
+  std::vector<std::uint8_t> source_;  // the box-downscaled frame (downscale > 1; rows ≥ first_row_)
   // Each grid cell's footprint in the current frame, recomputed every frame (separate arrays,
   // so that computing them vectorises): its lower image row (it also covers the one above),
   // -1 when outside the frame; its first image column and one past its last.
