@@ -164,6 +164,10 @@ std::optional<std::string> sinceS(const json& value) {
   return std::nullopt;
 }
 
+std::optional<std::string> timeoutS(const json& value) {
+  return numberIn(value, 0.0, kMaxReplyTimeoutS, true);
+}
+
 std::optional<std::string> forS(const json& value) {
   return numberIn(value, 0.0, kMaxSimFaultS, true);
 }
@@ -241,7 +245,10 @@ std::optional<ControlError> validateArgs(Command cmd, const json& args) {
     case Command::kTeachStart:
       return checkArgs(cmd, args, {{"name", false, routeName}});
     case Command::kReplayStart:
-      return checkArgs(cmd, args, {{"route", false, routeOrLatest}, {"force", false, boolean}});
+      return checkArgs(cmd, args,
+                       {{"route", false, routeOrLatest},
+                        {"force", false, boolean},
+                        {"timeout_s", false, timeoutS}});
     case Command::kRoutesShow:
     case Command::kRoutesDelete:
       return checkArgs(cmd, args, {{"name", true, routeName}});

@@ -174,10 +174,24 @@ ControlReply Supervisor::teachStop() {
       {"route", o.name}, {"length_m", o.length_m}, {"frames", o.frames}, {"complete", o.complete}});
 }
 
+namespace {
+
+using WallClock = std::chrono::steady_clock;
+
+// Why a replay start is refused when its client stops waiting before it could be answered.
+std::string clientGaveUp(double timeout_s) {
+  return fmt::format(
+      "the start could not be answered within the {:.1f} s the request waits (divsctl "
+      "--timeout), so it is not made",
+      timeout_s);
+}
+
+}  // namespace
+
 std::optional<std::string> Supervisor::checkStart(const std::string& name,
                                                   const LoadedRoute& loaded, bool force,
-                                                  json& result,
-                                                  std::optional<double>& heading_rad) {
+                                                  json& result, std::optional<double>& heading_rad,
+                                                  WallClock::time_point answer_by) {
   result = nullptr;
   heading_rad.reset();
   const nav::StartCheckParams& params = settings_.start_check;
@@ -192,11 +206,16 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
     return std::nullopt;
   }
   // The camera's view once one taken at or after \a after_ns is there (true), or false past
-  // \a until_ns.
-  const auto viewFrom = [this](std::int64_t after_ns, std::int64_t until_ns, nav::StartView& out) {
+  // \a until_ns (the daemon's clock) or answer_by (the wall clock the client waits by).
+  bool out_of_time = false;
+  const auto viewFrom = [&](std::int64_t after_ns, std::int64_t until_ns, nav::StartView& out) {
     for (;;) {
       if (channels_.current_view.read(out) != 0 && out.valid() && out.timestamp_ns >= after_ns) {
         return true;
+      }
+      if (WallClock::now() > answer_by) {
+        out_of_time = true;
+        return false;
       }
       if (clock_.nowNs() > until_ns) {
         return false;
@@ -209,6 +228,9 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
   const auto frame_wait_ns = static_cast<std::int64_t>(params.frame_wait_s * 1e9);
   nav::StartView current;
   if (!viewFrom(asked_ns, asked_ns + frame_wait_ns, current)) {
+    if (out_of_time) {
+      return std::string("cannot check the start in time");
+    }
     return fmt::format("cannot check the start: no camera frame in {:.1f} s", params.frame_wait_s);
   }
   nav::StartMatch match = nav::matchStartView(loaded.meta.start_view, current, params.search_deg);
@@ -227,6 +249,9 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
     while (taken < seen.size() &&
            viewFrom(seen[taken - 1].timestamp_ns + step_ns, views_until_ns, seen[taken])) {
       ++taken;
+    }
+    if (out_of_time) {
+      return std::string("cannot check the start in time");
     }
     taken -= taken % 2 == 0 ? 1 : 0;  // the median of an odd number of views
     nav::StartView median;
@@ -263,7 +288,14 @@ std::optional<std::string> Supervisor::checkStart(const std::string& name,
   return std::nullopt;
 }
 
-ControlReply Supervisor::replayStart(const std::string& route, bool force) {
+ControlReply Supervisor::replayStart(const std::string& route, bool force,
+                                     std::optional<double> timeout_s) {
+  // The reply must be on its way before the client stops waiting: a margin for sending it.
+  const WallClock::time_point answer_by =
+      timeout_s ? WallClock::now() +
+                      std::chrono::duration_cast<WallClock::duration>(std::chrono::duration<double>(
+                          *timeout_s - std::min(0.2, 0.5 * *timeout_s)))
+                : WallClock::time_point::max();
   const StatusSnapshot s = snapshot();
   if (s.mode != Mode::kIdle) {
     return refused(std::string("cannot replay: the daemon is ") + toStr(msg::toString(s.mode)));
@@ -298,8 +330,16 @@ ControlReply Supervisor::replayStart(const std::string& route, bool force) {
   json start_check;
   std::optional<double> start_heading_rad;
   if (std::optional<std::string> why =
-          checkStart(name, *loaded, force, start_check, start_heading_rad)) {
+          checkStart(name, *loaded, force, start_check, start_heading_rad, answer_by)) {
+    if (timeout_s && WallClock::now() > answer_by) {
+      why = clientGaveUp(*timeout_s);
+      spdlog::warn("replay of route '{}' not started: {}", name, *why);
+    }
     return refused("cannot replay '" + name + "': " + *why);
+  }
+  if (timeout_s && WallClock::now() > answer_by) {
+    spdlog::warn("replay of route '{}' not started: {}", name, clientGaveUp(*timeout_s));
+    return refused("cannot replay '" + name + "': " + clientGaveUp(*timeout_s));
   }
   // Alternate the two slots: the one the last replay used may still be read by the
   // estimation thread until it has taken the stop; the other is free.
@@ -501,8 +541,12 @@ ControlReply Supervisor::handle(const ControlRequest& request) {
     case Command::kTeachStop:
       return teachStop();
     case Command::kReplayStart:
-      return replayStart(text("route"), args.contains("force") && args.at("force").is_boolean() &&
-                                            args.at("force").get<bool>());
+      return replayStart(
+          text("route"),
+          args.contains("force") && args.at("force").is_boolean() && args.at("force").get<bool>(),
+          args.contains("timeout_s") && args.at("timeout_s").is_number()
+              ? std::optional<double>(args.at("timeout_s").get<double>())
+              : std::nullopt);
     case Command::kReplayStop:
       return simple(ModeRequest::Kind::kStopReplay);
     case Command::kPause:

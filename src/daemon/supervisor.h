@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -52,17 +53,22 @@ class Supervisor final : public ControlHandler {
                 std::optional<double> start_heading_rad = std::nullopt);
   ControlReply teachStart(std::string name);
   ControlReply teachStop();
-  ControlReply replayStart(const std::string& route, bool force = false);
+  // \a timeout_s: how long the client waits for the reply (none: no limit); a start that could
+  // not be answered within it is refused (the robot never drives off after its client gave up).
+  ControlReply replayStart(const std::string& route, bool force = false,
+                           std::optional<double> timeout_s = std::nullopt);
   // The start check (nav::StartView): null when the replay of \a loaded (named \a name) may
   // start, with \a result its figures (null: not checked) and \a heading_rad the heading
   // offset it measured, radians (nav::startHeading_rad(); none when not checked; also when a
   // refusal is overridden); else why not (one line). Waits up to start_check.frame_wait for a
   // camera frame taken after the call and, when that view falls short of min_score, for
   // start_check.views − 1 more view_interval apart, whose median it judges instead (control
-  // thread only; the command loop keeps the robot at zero meanwhile).
+  // thread only; the command loop keeps the robot at zero meanwhile) — but never past
+  // \a answer_by (wall clock): then why not.
   std::optional<std::string> checkStart(const std::string& name, const LoadedRoute& loaded,
                                         bool force, nlohmann::json& result,
-                                        std::optional<double>& heading_rad);
+                                        std::optional<double>& heading_rad,
+                                        std::chrono::steady_clock::time_point answer_by);
   ControlReply simple(ModeRequest::Kind kind);
   [[nodiscard]] ControlReply routesList() const;
   [[nodiscard]] ControlReply routesShow(const std::string& name) const;

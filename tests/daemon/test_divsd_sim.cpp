@@ -299,6 +299,48 @@ TEST(DivsdSim, ReplayStartRefusesARobotThatIsNotAtTheRoutesStart) {
   EXPECT_EQ(d.wait(), 0) << d.log();
 }
 
+TEST(DivsdSim, AReplayStartItsClientStoppedWaitingForIsNeverMade) {
+  // GIVEN a start check that, when the first view falls short, takes 5 views 0.75 s apart (the
+  // longest divsd allows: 3 s of the simulation's time, 0.75 s at --sim-speed 4), and a taught
+  // route
+  const std::filesystem::path dir = scratch("start-timeout");
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path config = dir / "slow-check.toml";
+  std::ofstream(config) << "[start_check]\nview_interval = 0.75\n";
+  DivsdProcess d(dir);
+  ASSERT_TRUE(
+      d.start({"--config", config.string(), "--sim",
+               scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+      << d.log();
+  const std::string name = teach(d);
+  ASSERT_FALSE(name.empty());
+  // AND the robot far off the start, so that the check wants all its views
+  place(d, 60.0, 0.0);
+  // WHEN a forced replay is asked for by a client that waits 0.3 s, less than the check takes
+  const auto asked = std::chrono::steady_clock::now();
+  const CommandResult r = d.ctl({"replay", "start", "latest", "--force", "--timeout", "0.3"});
+  const auto waited = std::chrono::steady_clock::now() - asked;
+  // THEN the daemon refuses it while the client waits, saying why (not "no daemon answering")
+  EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("within the 0.3 s the request waits"), std::string::npos) << r.err;
+  EXPECT_LT(waited, 300ms);
+  // AND no replay begins once the check would have ended: the robot stays where it was put
+  std::this_thread::sleep_for(3s);
+  const json s = d.status();
+  EXPECT_EQ(s["mode"], "idle") << s.dump();
+  EXPECT_NEAR(std::abs(s["sim"]["heading_error_deg"].get<double>()), 60.0, 0.5) << s.dump();
+  // AND a client that waits long enough gets the same start (its check took every view)
+  const CommandResult patient =
+      d.ctl({"replay", "start", "latest", "--force", "--timeout", "30", "--json"});
+  ASSERT_EQ(patient.exit_code, 0) << patient.err;
+  EXPECT_EQ(json::parse(patient.out)["start_check"]["views"], nav::StartCheckParams{}.views)
+      << patient.out;
+  ASSERT_EQ(d.ctl({"replay", "stop"}).exit_code, 0);
+  ASSERT_TRUE(d.waitFor([](const json& st) { return st["mode"] == "idle"; }, 10s));
+  d.kill(SIGTERM);
+  EXPECT_EQ(d.wait(), 0) << d.log();
+}
+
 TEST(DivsdSim, SigkillDuringATeachKeepsEarlierRoutesAndTheInterruptedOneIncomplete) {
   const std::filesystem::path dir = scratch("sigkill");
   {

@@ -353,6 +353,9 @@ int run(int argc, char** argv) {
       if (replay_force) {
         args["force"] = true;
       }
+      // The start check may wait for camera views: the daemon refuses a start it could not
+      // answer within our wait, rather than drive off after we reported no answer.
+      args["timeout_s"] = timeout_s;
       break;
     case daemon::Command::kRoutesShow:
     case daemon::Command::kRoutesDelete:

@@ -60,7 +60,9 @@ struct ControlError {
 ///   kResume "resume", kRecover "recover", kRoutesList "routes.list": no arguments.
 /// - kTeachStart "teach.start": `name?` (string, a route name: routeNameError()).
 /// - kReplayStart "replay.start": `route?` (string: a route name or "latest"), `force?` (bool:
-///   start even where the start check refuses; logged).
+///   start even where the start check refuses; logged), `timeout_s?` (number, 0 < x <=
+///   kMaxReplyTimeoutS: how long the client waits for the reply; a start that could not be
+///   answered within it is refused, so that no replay begins after its client gave up).
 /// - kRoutesShow "routes.show", kRoutesDelete "routes.delete": `name` (string, a route name).
 /// - kDumpLog "dump-log": `out` (string, an absolute path, the .mcap file to write),
 ///   `since_s?` (number >= 0: only the last since_s seconds).
@@ -96,6 +98,8 @@ inline constexpr Command kAllCommands[] = {
     Command::kSimButton,  Command::kSimFault,   Command::kSimPlace,
 };
 
+/// \brief Longest client wait `replay.start`'s `timeout_s` accepts, in seconds (an hour).
+inline constexpr double kMaxReplyTimeoutS = 3600.0;
 /// \brief Longest simulated fault `sim.fault` accepts, in seconds (one day).
 inline constexpr double kMaxSimFaultS = 86400.0;
 /// \brief Largest lateral offset `sim.place` accepts, in metres.
