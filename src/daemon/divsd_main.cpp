@@ -33,6 +33,7 @@
 #include "divsnav/hardware/socketcan_bus.h"
 #include "divsnav/hardware/status_led.h"
 #include "divsnav/hardware/v4l2_camera.h"
+#include "realtime.h"
 #include "sim_robot_devices.h"
 #include "systemd_notifier.h"
 
@@ -182,6 +183,7 @@ class SignalWatcher {
   }
   void watch(daemon::Daemon& d) {
     thread_ = std::thread([this, &d] {
+      daemon::nameThread("divsd-signals");
       int signal = 0;
       while (sigwait(&set_, &signal) == 0) {
         if (signal == SIGHUP) {

@@ -430,7 +430,7 @@ TEST(DivsdSim, TheWorldAndTheTimeCriticalThreadsShareOneCpu) {
     EXPECT_EQ(cpus.at(name), world) << name;
   }
   // AND every other thread is named by the time the control socket answers
-  for (const char* name : {"divsd-estimate2", "divsd-recorder", "divsd-log"}) {
+  for (const char* name : {"divsd-estimate2", "divsd-recorder", "divsd-log", "divsd-signals"}) {
     EXPECT_TRUE(cpus.count(name)) << name;
   }
   // Estimation is not: its two pieces use two CPUs.
