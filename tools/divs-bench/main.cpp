@@ -197,11 +197,15 @@ void update(benchmark::State& state, int width, int height, bool portable, bool 
 
 // ReplayStep: update + WINC + selection + correspondence + control law, against a 10 m route.
 // With the floor (ReplayStepWithFloor) also the ground profile's update and its comparison with
-// the teach's ground vector, as continuous mode runs them (core::GroundProfile, beyond the paper).
-void replayStep(benchmark::State& state, int width, int height, bool with_floor) {
+// the teach's ground vector, as continuous mode runs them (core::GroundProfile, beyond the paper),
+// its grid sampling the frame box-downscaled by \a ground_downscale (ReplayStepWithFloorDownscale2:
+// the option ground_downscale = 2, faster and less accurate; see the README).
+void replayStep(benchmark::State& state, int width, int height, bool with_floor,
+                int ground_downscale = 1) {
   const CameraFrames& frames = pool(width, height);
   const divsnav::core::DivsParams params;
-  const divsnav::core::GroundParams ground_params;
+  divsnav::core::GroundParams ground_params;
+  ground_params.downscale = ground_downscale;
   divsnav::core::DriftEstimator estimator;
   divsnav::core::GroundProfile ground;
   divsnav::core::GroundLateralEstimator ground_estimator;
@@ -617,6 +621,9 @@ class RatioReporter : public benchmark::BenchmarkReporter {
     ratio("ReplayStepContinuousTwoThreads/640x480", "Floor/640x480", 0.0);
     ratio("ReplayStepVisualTwoThreads/640x480", "Floor/640x480", 0.0);
     ratio("GroundGrid/640x480", "Update/640x480", 0.0);
+    // The floor on the frame downscaled by 2 (ground_downscale = 2): informative, the option
+    // costs accuracy (README).
+    ratio("ReplayStepWithFloorDownscale2/640x480", "Update/640x480", 0.0);
     ratio("FromScratch/640x480", "Update/640x480", 0.0);
     ratio("OpenCvRunningSum/640x480", "Update/640x480", 0.0);
     ratio("FromScratch/640x480", "ReplayStepVisual/640x480", 0.0);
@@ -713,8 +720,9 @@ int main(int argc, char** argv) {
     add("UpdateStabilised", update, false, true);
     add("GroundGrid", groundGrid, false);
     add("GroundGridPortable", groundGrid, true);
-    add("ReplayStep", replayStep, false);
-    add("ReplayStepWithFloor", replayStep, true);
+    add("ReplayStep", replayStep, false, 1);
+    add("ReplayStepWithFloor", replayStep, true, 1);
+    add("ReplayStepWithFloorDownscale2", replayStep, true, 2);
     add("ReplayStepOpenLoop", replayMode, ReplayMode::kOpenLoop, false);
     add("ReplayStepPaper", replayMode, ReplayMode::kPaper, false);
     add("ReplayStepContinuous", replayMode, ReplayMode::kContinuous, false);
