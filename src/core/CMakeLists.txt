@@ -3,6 +3,7 @@ add_library(divsnav_core STATIC
   params.cpp
   frame_selector.cpp
   otsu.cpp
+  box_downscale.cpp
   divs_stream.cpp
   shift_estimator.cpp
   shift_selector.cpp

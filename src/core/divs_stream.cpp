@@ -5,6 +5,7 @@
 #include <span>
 #include <vector>
 
+#include "box_downscale.h"
 #include "difference_kernels.h"
 #include "divsnav/core/column_remap.h"
 
@@ -130,21 +131,7 @@ void DivsStream::reset() {
 }
 
 const std::uint8_t* DivsStream::downscaled(const ImageView& frame) {
-  const int f = downscale_;
-  const int area = f * f;
-  for (int y = 0; y < height_; ++y) {
-    std::uint8_t* out = scaled_.data() + static_cast<std::size_t>(y) * width_;
-    for (int x = 0; x < width_; ++x) {
-      int sum = 0;
-      for (int dy = 0; dy < f; ++dy) {
-        const std::uint8_t* in = frame.row(y * f + dy) + static_cast<std::ptrdiff_t>(x) * f;
-        for (int dx = 0; dx < f; ++dx) {
-          sum += in[dx];
-        }
-      }
-      out[x] = static_cast<std::uint8_t>((sum + area / 2) / area);
-    }
-  }
+  boxDownscale(frame, downscale_, 0, width_, height_, scaled_.data());
   return scaled_.data();
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "box_downscale.h"
 #include "difference_kernels.h"
 #include "divsnav/core/floor_to_int.h"
 #include "divsnav/core/units.h"
@@ -110,66 +111,6 @@ struct Projection {
     }
   }
 }
-
-// The frame's rows first_row … out_height − 1 at 1/F scale: each source pixel the rounded mean of
-// its F × F frame pixels (integers: the same at every level).
-template <int F>
-[[gnu::always_inline]] inline void boxDownscaleRows(const ImageView& frame, int first_row,
-                                                    int out_width, int out_height,
-                                                    std::uint8_t* out) {
-  constexpr unsigned kArea = F * F;
-  for (int y = first_row; y < out_height; ++y) {
-    std::uint8_t* __restrict row = out + static_cast<std::ptrdiff_t>(y) * out_width;
-    if constexpr (F == 2) {
-      // Two rows, written out: the form GCC vectorises (a byte pair's sum is a pairwise add).
-      const std::uint8_t* __restrict above = frame.row(2 * y);
-      const std::uint8_t* __restrict below = frame.row(2 * y + 1);
-      for (std::ptrdiff_t x = 0; x < out_width; ++x) {
-        const std::ptrdiff_t i = 2 * x;
-        const unsigned sum =
-            static_cast<unsigned>(above[i]) + above[i + 1] + below[i] + below[i + 1];
-        row[x] = static_cast<std::uint8_t>((sum + 2) >> 2);
-      }
-    } else {
-      for (int x = 0; x < out_width; ++x) {
-        unsigned sum = 0;
-        for (int dy = 0; dy < F; ++dy) {
-          const std::uint8_t* in = frame.row(y * F + dy) + static_cast<std::ptrdiff_t>(F) * x;
-          for (int dx = 0; dx < F; ++dx) {
-            sum += in[dx];
-          }
-        }
-        row[x] = static_cast<std::uint8_t>((sum + kArea / 2) / kArea);
-      }
-    }
-  }
-}
-
-[[gnu::always_inline]] inline void boxDownscale(int factor, const ImageView& frame, int first_row,
-                                                int out_width, int out_height, std::uint8_t* out) {
-  switch (factor) {
-    case 2:
-      boxDownscaleRows<2>(frame, first_row, out_width, out_height, out);
-      break;
-    case 3:
-      boxDownscaleRows<3>(frame, first_row, out_width, out_height, out);
-      break;
-    default:
-      boxDownscaleRows<4>(frame, first_row, out_width, out_height, out);
-      break;
-  }
-}
-
-void boxDownscalePortable(int factor, const ImageView& frame, int first_row, int out_width,
-                          int out_height, std::uint8_t* out) {
-  boxDownscale(factor, frame, first_row, out_width, out_height, out);
-}
-#if defined(__x86_64__)
-[[gnu::target("avx2")]] void boxDownscaleAvx2(int factor, const ImageView& frame, int first_row,
-                                              int out_width, int out_height, std::uint8_t* out) {
-  boxDownscale(factor, frame, first_row, out_width, out_height, out);
-}
-#endif
 
 void projectFootprintsPortable(const Projection& p) {
   projectFootprints(p);
@@ -390,18 +331,8 @@ bool GroundProfile::push(const ImageView& frame, double yaw_rad) {
   }
   if (params_.downscale > 1) {
     // Only the rows a footprint may cover (first_row_ and below) are made.
-#if defined(__x86_64__)
-    if (stream_.simdLevel() != SimdLevel::kPortable) {
-      boxDownscaleAvx2(params_.downscale, frame, first_row_, source_width_, source_height_,
-                       source_.data());
-    } else {
-      boxDownscalePortable(params_.downscale, frame, first_row_, source_width_, source_height_,
-                           source_.data());
-    }
-#else
-    boxDownscalePortable(params_.downscale, frame, first_row_, source_width_, source_height_,
-                         source_.data());
-#endif
+    boxDownscale(frame, params_.downscale, first_row_, source_width_, source_height_,
+                 source_.data());
     sampleGrid(ImageView{source_.data(), source_width_, source_height_, source_width_}, yaw_rad);
   } else {
     sampleGrid(frame, yaw_rad);

@@ -47,6 +47,17 @@ std::string readBytes(const std::filesystem::path& path) {
   return out.str();
 }
 
+/// Starts \a d on the short corridor with the configuration \a toml, written to DIR/\a file
+/// first (\a dir: \a d's directory).
+bool startWithConfig(DivsdProcess& d, const std::filesystem::path& dir, const char* file,
+                     const char* toml) {
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path config = dir / file;
+  std::ofstream(config) << toml;
+  return d.start({"--config", config.string(), "--sim",
+                  scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed});
+}
+
 /// Teaches the scenario's route with the simulated button and stops it with divsctl once the
 /// simulated operator is done. \return the route's name.
 std::string teach(DivsdProcess& d, double min_length_m = 3.5) {
@@ -304,13 +315,8 @@ TEST(DivsdSim, AReplayStartItsClientStoppedWaitingForIsNeverMade) {
   // longest divsd allows: 3 s of the simulation's time, 0.75 s at --sim-speed 4), and a taught
   // route
   const std::filesystem::path dir = scratch("start-timeout");
-  std::filesystem::create_directories(dir);
-  const std::filesystem::path config = dir / "slow-check.toml";
-  std::ofstream(config) << "[start_check]\nview_interval = 0.75\n";
   DivsdProcess d(dir);
-  ASSERT_TRUE(
-      d.start({"--config", config.string(), "--sim",
-               scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+  ASSERT_TRUE(startWithConfig(d, dir, "slow-check.toml", "[start_check]\nview_interval = 0.75\n"))
       << d.log();
   const std::string name = teach(d);
   ASSERT_FALSE(name.empty());
@@ -470,12 +476,7 @@ TEST(DivsdSim, SigkillDuringAReplayLeavesTheRouteIntactAndTheRestartIdle) {
   {
     DivsdProcess d(dir);
     // Short flight-log segments, so that some are finalized before the kill.
-    const std::filesystem::path config = dir / "segments.toml";
-    std::ofstream(config) << "[log]\nsegment_s = 5.0\n";
-    ASSERT_TRUE(
-        d.start({"--config", config.string(), "--sim",
-                 scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
-        << d.log();
+    ASSERT_TRUE(startWithConfig(d, dir, "segments.toml", "[log]\nsegment_s = 5.0\n")) << d.log();
     const std::string name = teach(d);
     ASSERT_FALSE(name.empty());
     before = readBytes(dir / "routes" / (name + ".divsroute"));
@@ -703,12 +704,9 @@ TEST(DivsdSim, AutostartReplaysTheLatestRouteAtBoot) {
     ASSERT_EQ(d.wait(), 0);
   }
   // The simulated robot starts at the route's start again (a fresh world): autostart drives it.
-  const std::filesystem::path config = dir / "autostart.toml";
-  std::ofstream(config) << "[autostart]\nenabled = true\nroute = \"latest\"\ndelay_s = 1.0\n";
   DivsdProcess d(dir);
-  ASSERT_TRUE(
-      d.start({"--config", config.string(), "--sim",
-               scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
+  ASSERT_TRUE(startWithConfig(d, dir, "autostart.toml",
+                              "[autostart]\nenabled = true\nroute = \"latest\"\ndelay_s = 1.0\n"))
       << d.log();
   EXPECT_TRUE(d.waitFor([](const json& s) { return s["mode"] == "replaying"; }, 30s)) << d.log();
   const auto end = d.waitFor(
