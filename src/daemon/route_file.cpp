@@ -411,9 +411,8 @@ std::optional<std::string> parseHeader(std::span<const std::uint8_t> image, Head
            " px) are not a centred pinhole of the stated field of view";
   }
   // The parameters, by name: every stored one must be known and valid; one that is not stored
-  // (a file from before the parameter existed) keeps its default, or the value such files were
-  // taught with where the default has changed since: the floor grid sampled the frame itself
-  // before ground_downscale existed.
+  // (a file from before the parameter existed) keeps its default — but ground_downscale is set
+  // to what such files were taught with, the frame itself, whatever its default may become.
   h.ground.downscale = 1;
   if (param_count > kMaxParams) {
     return "the header declares " + std::to_string(param_count) + " parameters";

@@ -77,9 +77,8 @@ void forEachGroundParam(Params& params, Visitor&& visit) {
 /// Each pushed frame is sampled at the grid's cells as seen by a camera whose robot is yawed
 /// \a yaw_rad to the left of the grid's reference heading about its turning centre — each cell
 /// the mean of the pixels between two image rows and across two cells' width centred on the
-/// cell: every source pixel below the farthest row is in one cell's rows — then fed to a DivsStream
-/// with the method's w and Otsu region whose bins span the whole grid: the ground vector g has bins
-/// lateral bins of 2·half_width_m/bins metres.
+/// cell — then fed to a DivsStream with the method's w and Otsu region whose bins span the
+/// whole grid: the ground vector g has bins lateral bins of 2·half_width_m/bins metres.
 ///
 /// A cell whose footprint is outside the frame in any frame since the last time zero keeps one
 /// value until the next time zero, so it never changes: a yaw that moves the edge of the
