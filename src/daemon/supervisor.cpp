@@ -329,17 +329,16 @@ ControlReply Supervisor::replayStart(const std::string& route, bool force,
   }
   json start_check;
   std::optional<double> start_heading_rad;
-  if (std::optional<std::string> why =
-          checkStart(name, *loaded, force, start_check, start_heading_rad, answer_by)) {
-    if (timeout_s && WallClock::now() > answer_by) {
-      why = clientGaveUp(*timeout_s);
-      spdlog::warn("replay of route '{}' not started: {}", name, *why);
-    }
-    return refused("cannot replay '" + name + "': " + *why);
-  }
+  std::optional<std::string> why =
+      checkStart(name, *loaded, force, start_check, start_heading_rad, answer_by);
+  // Past the client's wait (during the check or after it) that is the reason, whatever the
+  // check said.
   if (timeout_s && WallClock::now() > answer_by) {
-    spdlog::warn("replay of route '{}' not started: {}", name, clientGaveUp(*timeout_s));
-    return refused("cannot replay '" + name + "': " + clientGaveUp(*timeout_s));
+    why = clientGaveUp(*timeout_s);
+    spdlog::warn("replay of route '{}' not started: {}", name, *why);
+  }
+  if (why) {
+    return refused("cannot replay '" + name + "': " + *why);
   }
   // Alternate the two slots: the one the last replay used may still be read by the
   // estimation thread until it has taken the stop; the other is free.
