@@ -199,7 +199,6 @@ alignas(64) constexpr std::uint8_t kPrefixMask[64] = {
 // clang-tidy cannot place its portability diagnostic on the intrinsics that spell them, so no
 // NOLINT can silence it).
 using U16x16 = std::uint16_t __attribute__((vector_size(32)));
-using I32x8 = std::int32_t __attribute__((vector_size(32)));
 using U32x8 = std::uint32_t __attribute__((vector_size(32)));
 using F32x8 = float __attribute__((vector_size(32)));
 [[gnu::target("avx2"), gnu::always_inline]] inline __m256i add16(__m256i a, __m256i b) {
@@ -212,38 +211,29 @@ using F32x8 = float __attribute__((vector_size(32)));
 [[gnu::target("avx2"), gnu::always_inline]] inline __m256i sub32(__m256i a, __m256i b) {
   return __builtin_bit_cast(__m256i, __builtin_bit_cast(U32x8, a) - __builtin_bit_cast(U32x8, b));
 }
-[[gnu::target("avx2"), gnu::always_inline]] inline __m256i min32(__m256i a, __m256i b) {
-  const auto x = __builtin_bit_cast(I32x8, a);
-  const auto y = __builtin_bit_cast(I32x8, b);
-  return __builtin_bit_cast(__m256i, x < y ? x : y);
-}
-[[gnu::target("avx2"), gnu::always_inline]] inline __m256i max32(__m256i a, __m256i b) {
-  const auto x = __builtin_bit_cast(I32x8, a);
-  const auto y = __builtin_bit_cast(I32x8, b);
-  return __builtin_bit_cast(__m256i, x > y ? x : y);
-}
-
-// Running sums of two image rows, 16 columns at a time: prefix[u] = Σ_{c<u} (above[c] +
-// below[c]) modulo 2¹⁶ for u ≤ width. A scan within each 128-bit lane by three shifted adds,
-// the low lane's total added to the high lane, then the total of the columns before.
+// Running sums of two image rows over columns [begin, end), 16 columns at a time:
+// prefix[u] = Σ_{begin≤c<u} (above[c] + below[c]) modulo 2¹⁶ for begin ≤ u ≤ end (and, where
+// the last 16 pass end, beyond it up to at most width). A scan within each 128-bit lane by
+// three shifted adds, the low lane's total added to the high lane, then the total of the
+// columns before.
 //
 // The frame comes from memory (a camera's DMA'd buffer), and the hardware prefetcher starts
 // late on a new pair of 640-byte rows: the four rows after \a below (the next two pairs the
 // grid's rows use, nearer the robot) are prefetched while this pair is summed.
 [[gnu::target("avx2")]] void pairPrefixAvx2(const std::uint8_t* above, const std::uint8_t* below,
-                                            std::ptrdiff_t stride_bytes, int width, int rows_after,
-                                            std::uint16_t* prefix) {
+                                            std::ptrdiff_t stride_bytes, int begin, int end,
+                                            int width, int rows_after, std::uint16_t* prefix) {
   // Within each 128-bit lane: byte pairs 14–15 (element 7) everywhere; 6–7 (element 3).
   const __m256i element7 =
       _mm256_setr_epi8(14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14,
                        15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15, 14, 15);
   const __m256i element3 = _mm256_setr_epi8(6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6,
                                             7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7, 6, 7);
-  prefix[0] = 0;
+  prefix[begin] = 0;
   __m256i carry = _mm256_setzero_si256();  // the sum of every column before, in each element
-  int i = 0;
-  for (; i + 16 <= width; i += 16) {
-    if ((i & 63) == 0) {
+  int i = begin;
+  for (; i < end && i + 16 <= width; i += 16) {
+    if (((i - begin) & 63) == 0) {
       for (int ahead = 1; ahead <= 4 && ahead <= rows_after; ++ahead) {
         _mm_prefetch(reinterpret_cast<const char*>(below + ahead * stride_bytes + i), _MM_HINT_T0);
       }
@@ -262,7 +252,7 @@ using F32x8 = float __attribute__((vector_size(32)));
     carry = add16(carry, _mm256_shuffle_epi8(_mm256_permute4x64_epi64(x, 0xFF), element3));
   }
   std::uint16_t sum = prefix[i];
-  for (; i < width; ++i) {
+  for (; i < end; ++i) {
     sum = static_cast<std::uint16_t>(sum + above[i] + below[i]);
     prefix[i + 1] = sum;
   }
@@ -271,19 +261,6 @@ using F32x8 = float __attribute__((vector_size(32)));
 // The widest footprint a 16-bit running sum adds exactly: 2 · 255 · 128 < 2¹⁶.
 constexpr int kMaxPrefixFootprint = 128;
 
-// The smallest and the largest of 8 integers.
-[[gnu::target("avx2"), gnu::always_inline]] inline int horizontalMin(__m256i x) {
-  x = min32(x, _mm256_permute2x128_si256(x, x, 0x01));
-  x = min32(x, _mm256_shuffle_epi32(x, 0x4E));
-  x = min32(x, _mm256_shuffle_epi32(x, 0xB1));
-  return _mm256_cvtsi256_si32(x);
-}
-[[gnu::target("avx2"), gnu::always_inline]] inline int horizontalMax(__m256i x) {
-  x = max32(x, _mm256_permute2x128_si256(x, x, 0x01));
-  x = max32(x, _mm256_shuffle_epi32(x, 0x4E));
-  x = max32(x, _mm256_shuffle_epi32(x, 0xB1));
-  return _mm256_cvtsi256_si32(x);
-}
 // 8 32-bit lanes as 8 bytes in lane order: values 0 … 255 (kMask false) or masks 0 / −1,
 // which become 0x00 / 0xFF (kMask true; an unsigned pack would saturate −1 to 0).
 template <bool kMask>
@@ -296,33 +273,26 @@ template <bool kMask>
   return low | (static_cast<std::uint64_t>(high) << 32);
 }
 
-// The running sums of the row pair whose lower row is \a v (rows v − 1 and v), computed now by
-// \a kPairPrefix unless this frame already has them (by either level: the same values).
+// The running sums of every slot with a span (FootprintPrefix), by \a kPairPrefix.
 using PairPrefix = void (*)(const std::uint8_t* above, const std::uint8_t* below,
-                            std::ptrdiff_t stride_bytes, int width, int rows_after,
-                            std::uint16_t* prefix);
+                            std::ptrdiff_t stride_bytes, int begin, int end, int width,
+                            int rows_after, std::uint16_t* prefix);
 template <PairPrefix kPairPrefix>
-[[gnu::always_inline]] inline const std::uint16_t* stampedPairPrefix(int v,
-                                                                     const FootprintPrefix& scratch,
-                                                                     const std::uint8_t* frame,
-                                                                     std::ptrdiff_t stride_bytes,
-                                                                     int width) {
-  const auto slot = static_cast<std::size_t>(v - scratch.first_row - 1);
-  std::uint16_t* prefix = scratch.prefix + slot * scratch.pitch;
-  if (scratch.stamps[slot] != scratch.stamp) {
-    const std::uint8_t* below = frame + v * stride_bytes;
-    kPairPrefix(below - stride_bytes, below, stride_bytes, width, scratch.height - 1 - v, prefix);
-    scratch.stamps[slot] = scratch.stamp;
+[[gnu::always_inline]] inline void spannedPairPrefixes(const FootprintPrefix& scratch,
+                                                       const std::uint8_t* frame,
+                                                       std::ptrdiff_t stride_bytes, int width) {
+  const int slots = scratch.height - scratch.first_row - 1;
+  for (int s = 0; s < slots; ++s) {
+    const int begin = scratch.span_begin[s];
+    const int end = scratch.span_end[s];
+    if (begin < end) {
+      const int v = scratch.first_row + 1 + s;
+      const std::uint8_t* below = frame + v * stride_bytes;
+      kPairPrefix(below - stride_bytes, below, stride_bytes, begin, end, width,
+                  scratch.height - 1 - v,
+                  scratch.prefix + static_cast<std::size_t>(s) * scratch.pitch);
+    }
   }
-  return prefix;
-}
-
-// The AVX2 level's. Not always_inline: the scalar cell's sum (a lambda, outside the AVX2
-// context) calls it too; footprintMeansAvx2's flatten inlines it there.
-[[gnu::target("avx2")]] const std::uint16_t* pairPrefixOf(int v, const FootprintPrefix& scratch,
-                                                          const std::uint8_t* frame,
-                                                          std::ptrdiff_t stride_bytes, int width) {
-  return stampedPairPrefix<pairPrefixAvx2>(v, scratch, frame, stride_bytes, width);
 }
 
 // One cell the scalar way (the tail of the cells, and footprints wider than running sums add
@@ -338,7 +308,8 @@ template <PairPrefix kPairPrefix>
                          static_cast<std::size_t>(end - begin),
                          static_cast<std::size_t>(width - begin));
     }
-    const std::uint16_t* prefix = pairPrefixOf(row, scratch, frame, stride_bytes, width);
+    const std::uint16_t* prefix =
+        scratch.prefix + static_cast<std::size_t>(row - scratch.first_row - 1) * scratch.pitch;
     return static_cast<std::uint32_t>(static_cast<std::uint16_t>(prefix[end] - prefix[begin]));
   });
 }
@@ -357,13 +328,14 @@ template <PairPrefix kPairPrefix>
   }
 }
 
-// Footprint sums as differences of running sums of their two rows, computed once a frame for
-// each pair of rows a footprint uses (a grid row's cells share one pair, or a few when the
-// robot is yawed), then 8 cells at a time: their two running sums and their reciprocal
-// gathered, the mean in the same float operations as footprintMean(). A footprint wider than
-// 16-bit running sums add exactly (rare: few, wide bins) is summed directly. Integer sums and
-// the same float operations either way, so the grid is the portable level's to the bit.
-// flatten: the running and direct sums are inlined here, in the AVX2 context.
+// Footprint sums as differences of running sums of their two rows, computed first, once a
+// frame, for each pair of rows a footprint uses (a grid row's cells share one pair, or a few
+// when the robot is yawed) across the columns the footprints on it span, then 8 cells at a time:
+// their two running sums and their reciprocal gathered, the mean in the same float operations as
+// footprintMean(). A footprint wider than 16-bit running sums add exactly (rare: few, wide bins) is
+// summed directly. Integer sums and the same float operations either way, so the grid is the
+// portable level's to the bit. flatten: the running and direct sums are inlined here, in the AVX2
+// context.
 [[gnu::target("avx2"), gnu::flatten]] void footprintMeansAvx2(
     const FootprintCells& footprints, const FootprintPrefix& scratch, const std::uint8_t* frame,
     std::ptrdiff_t stride_bytes, int width, const float* reciprocal, std::uint8_t* outside,
@@ -376,9 +348,9 @@ template <PairPrefix kPairPrefix>
   const __m256i minus_one = _mm256_set1_epi32(-1);
   const F32x8 half = {0.5F, 0.5F, 0.5F, 0.5F, 0.5F, 0.5F, 0.5F, 0.5F};
   const F32x8 most = {255.0F, 255.0F, 255.0F, 255.0F, 255.0F, 255.0F, 255.0F, 255.0F};
-  const __m256i most_rows = _mm256_set1_epi32(std::numeric_limits<int>::max());
   // The running sums are read as 32-bit words at 16-bit positions (the pitch leaves room for
   // the upper half of the last).
+  spannedPairPrefixes<pairPrefixAvx2>(scratch, frame, stride_bytes, width);
   const auto* prefix_words = reinterpret_cast<const int*>(scratch.prefix);
   std::size_t i = 0;
   for (; i + 8 <= cells; i += 8) {
@@ -398,16 +370,6 @@ template <PairPrefix kPairPrefix>
     const __m256i columns = sub32(end, begin);
     const __m256i wide = _mm256_cmpgt_epi32(columns, widest);
     const __m256i summed = _mm256_andnot_si256(_mm256_or_si256(is_outside, wide), minus_one);
-    const auto summed_bits = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(summed)));
-    if (summed_bits != 0) {
-      // The running sums these cells need, computed if this frame has not yet: the pairs of
-      // the lowest to the highest row among them (usually one).
-      const int lowest = horizontalMin(_mm256_blendv_epi8(most_rows, row, summed));
-      const int highest = horizontalMax(_mm256_blendv_epi8(minus_one, row, summed));
-      for (int v = lowest; v <= highest; ++v) {
-        (void)pairPrefixOf(v, scratch, frame, stride_bytes, width);
-      }
-    }
     // Lanes not summed read position 0 (a valid address) and are discarded below.
     const __m256i base =
         _mm256_and_si256(summed, _mm256_mullo_epi32(sub32(row, first_slot_row), pitch));
@@ -466,15 +428,15 @@ using F32x16 = float __attribute__((vector_size(64)));
 // three shifted adds, then the totals of the lanes before (a scan over the four lanes' totals,
 // shifted up one lane), then the total of the columns before.
 [[DIVSNAV_AVX512]] void pairPrefixAvx512(const std::uint8_t* above, const std::uint8_t* below,
-                                         std::ptrdiff_t stride_bytes, int width, int rows_after,
-                                         std::uint16_t* prefix) {
+                                         std::ptrdiff_t stride_bytes, int begin, int end, int width,
+                                         int rows_after, std::uint16_t* prefix) {
   const __m512i element7 = _mm512_set1_epi16(0x0F0E);  // bytes 14, 15 of each lane, repeated
   const __m512i element31 = _mm512_set1_epi16(31);     // the last of 32 words
-  prefix[0] = 0;
+  prefix[begin] = 0;
   __m512i carry = _mm512_setzero_si512();  // the sum of every column before, in each element
-  int i = 0;
-  for (; i + 32 <= width; i += 32) {
-    if ((i & 63) == 0) {
+  int i = begin;
+  for (; i < end && i + 32 <= width; i += 32) {
+    if (((i - begin) & 63) == 0) {
       for (int ahead = 1; ahead <= 4 && ahead <= rows_after; ++ahead) {
         _mm_prefetch(reinterpret_cast<const char*>(below + ahead * stride_bytes + i), _MM_HINT_T0);
       }
@@ -498,7 +460,7 @@ using F32x16 = float __attribute__((vector_size(64)));
     carry = add16x32(carry, _mm512_permutexvar_epi16(element31, x));
   }
   std::uint16_t sum = prefix[i];
-  for (; i < width; ++i) {
+  for (; i < end; ++i) {
     sum = static_cast<std::uint16_t>(sum + above[i] + below[i]);
     prefix[i + 1] = sum;
   }
@@ -519,6 +481,7 @@ using F32x16 = float __attribute__((vector_size(64)));
   const F32x16 one = F32x16{} + 1.0F;
   const F32x16 half = F32x16{} + 0.5F;
   const F32x16 most = F32x16{} + 255.0F;
+  spannedPairPrefixes<pairPrefixAvx512>(scratch, frame, stride_bytes, width);
   const auto* prefix_words = reinterpret_cast<const int*>(scratch.prefix);
   std::size_t i = 0;
   for (; i + 16 <= cells; i += 16) {
@@ -531,18 +494,6 @@ using F32x16 = float __attribute__((vector_size(64)));
     const __m512i columns = sub32x16(end, begin);
     const __mmask16 wide = _mm512_cmpgt_epi32_mask(columns, widest);
     const auto summed = static_cast<__mmask16>(~(is_outside | wide));
-    if (summed != 0) {
-      const __m512i lows =
-          _mm512_mask_mov_epi32(_mm512_set1_epi32(std::numeric_limits<int>::max()), summed, row);
-      const __m512i highs = _mm512_mask_mov_epi32(_mm512_set1_epi32(-1), summed, row);
-      const int lowest = horizontalMin(min32(_mm512_maskz_extracti64x4_epi64(0xF, lows, 0),
-                                             _mm512_maskz_extracti64x4_epi64(0xF, lows, 1)));
-      const int highest = horizontalMax(max32(_mm512_maskz_extracti64x4_epi64(0xF, highs, 0),
-                                              _mm512_maskz_extracti64x4_epi64(0xF, highs, 1)));
-      for (int v = lowest; v <= highest; ++v) {
-        (void)stampedPairPrefix<pairPrefixAvx512>(v, scratch, frame, stride_bytes, width);
-      }
-    }
     const __m512i base =
         __builtin_bit_cast(__m512i, (__builtin_bit_cast(I32x16, row) - first_slot_row) * pitch);
     const __m512i sum_end = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), summed,

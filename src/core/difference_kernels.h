@@ -15,16 +15,19 @@ struct FootprintCells {
   std::size_t cells;
 };
 
-/// \brief Scratch of the levels that sum footprints by prefix sums (internal): for each image
-/// row v of first_row + 1 … height − 1, the running sums of rows v − 1 and v,
-/// prefix[(v − first_row − 1) · pitch + u] = Σ_{c<u} (I[v−1][c] + I[v][c]) modulo 2¹⁶ for
-/// u ≤ width (pitch ≥ width + 1), computed when a footprint first needs them in a frame:
-/// stamps[v − first_row − 1] == stamp says they are this frame's. The caller gives every frame a
-/// new non-zero stamp (and clears the stamps when it wraps).
+/// \brief Scratch of the levels that sum footprints by prefix sums (internal). Image row v of
+/// first_row + 1 … height − 1 has slot s = v − first_row − 1, and a span of columns
+/// [span_begin[s], span_end[s]) that the caller sets: every footprint on rows v − 1 and v lies
+/// within it, and a slot no footprint uses has an empty span (span_begin ≥ span_end). The
+/// kernel computes the running sums of each slot with a span, over the span alone:
+/// prefix[s · pitch + u] = Σ_{span_begin[s] ≤ c < u} (I[v−1][c] + I[v][c]) modulo 2¹⁶ for
+/// span_begin[s] ≤ u ≤ span_end[s] (pitch ≥ width + 2). A footprint's sum is the difference of
+/// two of them: the columns before the span, which the far rows' footprints never reach, are
+/// not summed at all.
 struct FootprintPrefix {
   std::uint16_t* prefix;
-  std::uint32_t* stamps;
-  std::uint32_t stamp;
+  const int* span_begin;
+  const int* span_end;
   std::size_t pitch;
   int first_row;
   int height;  ///< the frame's rows
@@ -49,8 +52,8 @@ struct DifferenceKernels {
   /// for each cell i < cells, a footprint row[i] < 0 marks it outside (outside[i] = 1); a cell
   /// outside since the time zero keeps out[i]; any other gets out[i] = min(255, mean + ½)
   /// (float), mean = Σ of the two rows row[i] − 1, row[i] over columns begin[i] … end[i] − 1
-  /// times reciprocal[2·(end[i] − begin[i])]. Every footprint row must be > scratch.first_row
-  /// (the portable level does not use \a scratch).
+  /// times reciprocal[2·(end[i] − begin[i])]. Every footprint row must be > scratch.first_row,
+  /// and within its slot's span (the portable level does not use \a scratch).
   void (*footprint_means)(const FootprintCells& footprints, const FootprintPrefix& scratch,
                           const std::uint8_t* frame, std::ptrdiff_t stride_bytes, int width,
                           const float* reciprocal, std::uint8_t* outside, std::uint8_t* out);

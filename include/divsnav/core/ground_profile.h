@@ -170,11 +170,15 @@ class GroundProfile {
   std::vector<double> edge_v_;
   std::vector<double> edge_keep_;  // 1: the edge is in front of the camera, 0: not
   std::vector<float> reciprocal_;  // 1 / n for the pixel counts of a footprint
+  // Per grid row: the lowest and highest footprint row, first and one-past-last column of its
+  // cells inside the frame (4 values; recomputed every frame with the footprints).
+  std::vector<int> row_extent_;
   // Running sums of image row pairs (footprint sums at the AVX2 levels): one pitch-wide row
-  // per image row below first_row_, a frame stamp each (see FootprintPrefix).
+  // per image row below first_row_, and the span of columns each is summed over this frame
+  // (see FootprintPrefix).
   std::vector<std::uint16_t> pair_prefix_;
-  std::vector<std::uint32_t> prefix_stamps_;
-  std::uint32_t prefix_stamp_ = 0;
+  std::vector<int> prefix_span_begin_;
+  std::vector<int> prefix_span_end_;
   std::size_t prefix_pitch_ = 0;
   std::vector<std::uint8_t> outside_;  // per grid cell: outside the frame since the time zero
   DivsStream stream_;
