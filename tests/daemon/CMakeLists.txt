@@ -65,7 +65,8 @@ target_compile_definitions(test_divsd_sim PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_
                            DIVSNAV_NODE_DIR="${CMAKE_BINARY_DIR}/node"
                            DIVSNAV_FLIGHT_LOG_CHECK="${PROJECT_SOURCE_DIR}/tests/log/check_flight_log.cjs")
 target_link_libraries(test_divsd_sim PRIVATE divsnav_daemon_control divsnav_route_store divsnav_warnings
-                                             nlohmann_json::nlohmann_json GTest::gtest_main)
+                                             nlohmann_json::nlohmann_json divsnav_test_scratch_dir
+                                             GTest::gtest_main)
 add_dependencies(test_divsd_sim divsd divsctl)
 # Alone (RUN_SERIAL): their 100 ms safety deadlines are timed on a loaded machine otherwise.
 gtest_discover_tests(test_divsd_sim PROPERTIES LABELS daemon TIMEOUT 600 RUN_SERIAL TRUE
@@ -79,6 +80,7 @@ target_compile_definitions(test_daemon_allocations PRIVATE DIVSNAV_SOURCE_DIR="$
 target_include_directories(test_daemon_allocations PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon)
 target_link_libraries(test_daemon_allocations PRIVATE divsnav_daemon_sim divsnav_warnings
                                                       divsnav_test_allocation_counter
+                                                      divsnav_test_scratch_dir
                                                       nlohmann_json::nlohmann_json GTest::gtest_main)
 add_dependencies(test_daemon_allocations divsctl)
 gtest_discover_tests(test_daemon_allocations PROPERTIES LABELS daemon TIMEOUT 600 RUN_SERIAL TRUE

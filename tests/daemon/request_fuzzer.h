@@ -20,11 +20,16 @@ namespace divsnav::daemon::testing {
 /// is never "\r" alone. Not thread-safe.
 class RequestFuzzer {
  public:
-  explicit RequestFuzzer(std::uint64_t seed) : rng_(seed) {}
+  /// \brief Fuzzes the requests of seeds(\a dump_path): a daemon's dump-log writes there (and
+  /// to paths mutated from it, so best in a directory of the test's own).
+  explicit RequestFuzzer(std::uint64_t seed,
+                         const std::string& dump_path = "/tmp/divsnav-fuzz.mcap")
+      : rng_(seed), seeds_(seeds(dump_path)) {}
 
-  /// \brief Valid request lines (without '\n'), one or more per command.
-  static const std::vector<std::string>& seeds() {
-    static const std::vector<std::string> kSeeds = {
+  /// \brief Valid request lines (without '\n'), one or more per command; dump-log's output
+  /// goes to \a dump_path.
+  static std::vector<std::string> seeds(const std::string& dump_path) {
+    return {
         R"({"v":1,"id":1,"cmd":"status"})",
         R"({"v":1,"id":2,"cmd":"status","args":{}})",
         R"({"v":1,"id":3,"cmd":"teach.start","args":{"name":"hall"}})",
@@ -39,19 +44,18 @@ class RequestFuzzer {
         R"({"v":1,"id":12,"cmd":"routes.list"})",
         R"({"v":1,"id":13,"cmd":"routes.show","args":{"name":"hall"}})",
         R"({"v":1,"id":14,"cmd":"routes.delete","args":{"name":"fuzz_victim"}})",
-        R"({"v":1,"id":15,"cmd":"dump-log","args":{"out":"/tmp/divsnav-fuzz.mcap","since_s":5}})",
+        R"({"v":1,"id":15,"cmd":"dump-log","args":{"out":")" + dump_path + R"(","since_s":5}})",
         R"({"v":1,"id":16,"cmd":"sim.button","args":{"press":"short"}})",
         R"({"v":1,"id":17,"cmd":"sim.button","args":{"press":"long"}})",
         R"({"v":1,"id":18,"cmd":"sim.fault","args":{"kind":"camera_stale","for_s":0.5}})",
         R"({"v":1,"id":19,"cmd":"sim.fault","args":{"kind":"bus_off","for_s":1}})",
         R"({"v":1,"id":20,"cmd":"sim.place","args":{"heading_deg":5,"lateral_m":-0.2}})",
     };
-    return kSeeds;
   }
 
   /// \brief The next line.
   std::string next() {
-    const auto& corpus = seeds();
+    const auto& corpus = seeds_;
     std::string line;
     const unsigned kind = pick(100);
     if (kind < 2) {
@@ -169,6 +173,7 @@ class RequestFuzzer {
   }
 
   std::mt19937_64 rng_;
+  std::vector<std::string> seeds_;
 };
 
 }  // namespace divsnav::daemon::testing

@@ -11,7 +11,7 @@ if(TARGET divsd)
   target_compile_definitions(test_divsd_systemd PRIVATE DIVSNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              DIVSD_PATH="$<TARGET_FILE:divsd>" DIVSCTL_PATH="$<TARGET_FILE:divsctl>")
   target_link_libraries(test_divsd_systemd PRIVATE divsnav_warnings nlohmann_json::nlohmann_json
-                        GTest::gtest_main)
+                        divsnav_test_scratch_dir GTest::gtest_main)
   add_dependencies(test_divsd_systemd divsd divsctl)
   gtest_discover_tests(test_divsd_systemd PROPERTIES LABELS daemon TIMEOUT 120
                        DISCOVERY_TIMEOUT 60)

@@ -15,6 +15,7 @@
 #include "divsd_process.h"
 #include "divsnav/daemon/daemon.h"
 #include "realtime.h"
+#include "scratch_dir.h"
 #include "sim_robot_devices.h"
 
 namespace divsnav::daemon {
@@ -40,10 +41,7 @@ TEST(DaemonAllocations, TheCounterSeesRealtimeThreadAllocations) {
 }
 
 TEST(DaemonAllocations, AWholeTeachAndReplayAllocateNothingOnTheRealtimeThreads) {
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("divsd-alloc-" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const test::ScratchDir dir("divsd-alloc");
   DaemonSettings settings;
   settings.realtime.enabled = false;  // scheduling does not change what is allocated
   std::string error;

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "control_test_client.h"
@@ -20,6 +21,7 @@
 #include "divsnav/nav/start_view.h"
 #include "flight_log_check.h"
 #include "request_fuzzer.h"
+#include "scratch_dir.h"
 
 namespace divsnav::test {
 namespace {
@@ -27,11 +29,17 @@ namespace {
 using namespace std::chrono_literals;
 using nlohmann::json;
 
-std::filesystem::path scratch(const std::string& name) {
-  const std::filesystem::path p = std::filesystem::temp_directory_path() /
-                                  ("divsd-test-" + name + "-" + std::to_string(getpid()));
-  std::filesystem::remove_all(p);
-  return p;
+// The regular files directly in the temporary directory.
+std::set<std::filesystem::path> temporaryFiles() {
+  std::set<std::filesystem::path> files;
+  std::error_code ec;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::filesystem::temp_directory_path(), ec)) {
+    if (entry.is_regular_file(ec)) {
+      files.insert(entry.path());
+    }
+  }
+  return files;
 }
 
 std::string scenario(const char* name) {
@@ -109,7 +117,8 @@ json replay(DivsdProcess& d, double heading_deg, double lateral_m) {
 }
 
 TEST(DivsdSim, TeachesWithTheButtonAndReplaysAHeadingOffsetToTheEnd) {
-  DivsdProcess d(scratch("heading"));
+  const ScratchDir dir("divsd-test-heading");
+  DivsdProcess d(dir);
   ASSERT_TRUE(
       d.start({"--sim", scenario("config/scenarios/corridor_demo.toml"), "--sim-speed", kSpeed}))
       << d.log();
@@ -135,7 +144,8 @@ TEST(DivsdSim, TeachesWithTheButtonAndReplaysAHeadingOffsetToTheEnd) {
 }
 
 TEST(DivsdSim, ReplaysALateralOffset) {
-  DivsdProcess d(scratch("lateral"));
+  const ScratchDir dir("divsd-test-lateral");
+  DivsdProcess d(dir);
   ASSERT_TRUE(
       d.start({"--sim", scenario("config/scenarios/parking_lateral.toml"), "--sim-speed", kSpeed}))
       << d.log();
@@ -153,7 +163,8 @@ TEST(DivsdSim, ReplaysALateralOffset) {
 /// Each fault injected mid-replay: zero within 100 ms of its onset, `fault` with the kind,
 /// then (auto recovery) `paused` once the device is back, and `resume` finishes the route.
 TEST(DivsdSim, EveryFaultMidReplayStopsWithin100msAndRecovers) {
-  DivsdProcess d(scratch("faults"));
+  const ScratchDir dir("divsd-test-faults");
+  DivsdProcess d(dir);
   ASSERT_TRUE(d.start(
       {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
       << d.log();
@@ -214,7 +225,8 @@ TEST(DivsdSim, EveryFaultMidReplayStopsWithin100msAndRecovers) {
 /// the route's start view. Far off the start it refuses (exit 2, one line, the reason) and the
 /// robot stays where it was put; at the start, and at the paper's grid offsets, it starts.
 TEST(DivsdSim, ReplayStartRefusesARobotThatIsNotAtTheRoutesStart) {
-  DivsdProcess d(scratch("start-check"));
+  const ScratchDir dir("divsd-test-start-check");
+  DivsdProcess d(dir);
   ASSERT_TRUE(d.start(
       {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
       << d.log();
@@ -314,7 +326,7 @@ TEST(DivsdSim, AReplayStartItsClientStoppedWaitingForIsNeverMade) {
   // GIVEN a start check that, when the first view falls short, takes 5 views 0.75 s apart (the
   // longest divsd allows: 3 s of the simulation's time, 0.75 s at --sim-speed 4), and a taught
   // route
-  const std::filesystem::path dir = scratch("start-timeout");
+  const ScratchDir dir("divsd-test-start-timeout");
   DivsdProcess d(dir);
   ASSERT_TRUE(startWithConfig(d, dir, "slow-check.toml", "[start_check]\nview_interval = 0.75\n"))
       << d.log();
@@ -348,7 +360,7 @@ TEST(DivsdSim, AReplayStartItsClientStoppedWaitingForIsNeverMade) {
 }
 
 TEST(DivsdSim, SigkillDuringATeachKeepsEarlierRoutesAndTheInterruptedOneIncomplete) {
-  const std::filesystem::path dir = scratch("sigkill");
+  const ScratchDir dir("divsd-test-sigkill");
   {
     DivsdProcess d(dir);
     ASSERT_TRUE(d.start(
@@ -423,7 +435,8 @@ TEST(DivsdSim, TheWorldAndTheTimeCriticalThreadsShareOneCpu) {
   if (std::thread::hardware_concurrency() < 2) {
     GTEST_SKIP() << "one CPU";
   }
-  DivsdProcess d(scratch("cpus"));
+  const ScratchDir dir("divsd-test-cpus");
+  DivsdProcess d(dir);
   ASSERT_TRUE(d.start(
       {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
       << d.log();
@@ -447,7 +460,8 @@ TEST(DivsdSim, TheWorldAndTheTimeCriticalThreadsShareOneCpu) {
 }
 
 TEST(DivsdSim, RefusalsExitTwoWithOneLine) {
-  DivsdProcess d(scratch("refusals"));
+  const ScratchDir dir("divsd-test-refusals");
+  DivsdProcess d(dir);
   ASSERT_TRUE(d.start(
       {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
       << d.log();
@@ -471,7 +485,7 @@ TEST(DivsdSim, RefusalsExitTwoWithOneLine) {
 }
 
 TEST(DivsdSim, SigkillDuringAReplayLeavesTheRouteIntactAndTheRestartIdle) {
-  const std::filesystem::path dir = scratch("sigkill-replay");
+  const ScratchDir dir("divsd-test-sigkill-replay");
   std::string before;
   {
     DivsdProcess d(dir);
@@ -534,7 +548,7 @@ TEST(DivsdSim, SigkillDuringAReplayLeavesTheRouteIntactAndTheRestartIdle) {
 /// The flight recorder over a teach, a replay and a fault: one channel per message type in the
 /// dump, which the independent reader (@mcap/core) opens; `--since`; SIGUSR1.
 TEST(DivsdSim, TheFlightRecorderLogsATeachAndAReplayAndDumpsThemToOneFile) {
-  const std::filesystem::path dir = scratch("flight-log");
+  const ScratchDir dir("divsd-test-flight-log");
   DivsdProcess d(dir);
   ASSERT_TRUE(d.start(
       {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
@@ -650,7 +664,7 @@ TEST(DivsdSim, AFullLogDiskNeverStopsTheRobotNorTouchesTheRoute) {
   if (geteuid() != 0) {
     GTEST_SKIP() << "mounting the small tmpfs needs root (CI runs as root)";
   }
-  const std::filesystem::path dir = scratch("full-log-disk");
+  const ScratchDir dir("divsd-test-full-log-disk");
   const std::filesystem::path logs = dir / "logs";
   std::filesystem::create_directories(logs);
   ASSERT_EQ(std::system(("mount -t tmpfs -o size=1m divsd-test-logs " + logs.string()).c_str()), 0);
@@ -693,7 +707,7 @@ TEST(DivsdSim, AFullLogDiskNeverStopsTheRobotNorTouchesTheRoute) {
 }
 
 TEST(DivsdSim, AutostartReplaysTheLatestRouteAtBoot) {
-  const std::filesystem::path dir = scratch("autostart");
+  const ScratchDir dir("divsd-test-autostart");
   {
     DivsdProcess d(dir);
     ASSERT_TRUE(d.start(
@@ -717,11 +731,15 @@ TEST(DivsdSim, AutostartReplaysTheLatestRouteAtBoot) {
 }
 
 TEST(DivsdSim, TenThousandFuzzedControlRequestsLeaveItAnswering) {
-  DivsdProcess d(scratch("fuzz"));
+  const ScratchDir dir("divsd-test-fuzz");
+  DivsdProcess d(dir);
   ASSERT_TRUE(d.start(
       {"--sim", scenario("tests/daemon/scenarios/short_corridor.toml"), "--sim-speed", kSpeed}))
       << d.log();
-  daemon::testing::RequestFuzzer fuzzer(20261217);
+  // dump-log requests write into the test's directory; a mutated one may still name a file
+  // beside it, and those are removed at the end (this test runs alone: RUN_SERIAL)
+  daemon::testing::RequestFuzzer fuzzer(20261217, (dir / "fuzz.mcap").string());
+  const std::set<std::filesystem::path> files_before = temporaryFiles();
   daemon::testing::ControlTestClient client;
   ASSERT_TRUE(client.connect(d.socket()));
   int replies = 0;
@@ -746,10 +764,16 @@ TEST(DivsdSim, TenThousandFuzzedControlRequestsLeaveItAnswering) {
   // Whatever the fuzz left it in, it still stops and exits cleanly.
   d.kill(SIGTERM);
   EXPECT_EQ(d.wait(30s), 0) << d.log();
+  for (const std::filesystem::path& file : temporaryFiles()) {
+    if (files_before.count(file) == 0) {
+      std::error_code ec;
+      std::filesystem::remove(file, ec);
+    }
+  }
 }
 
 TEST(Divsd, CheckConfigAcceptsTheShippedFileAndRefusesABadOneWithFileAndLine) {
-  const std::filesystem::path dir = scratch("config");
+  const ScratchDir dir("divsd-test-config");
   std::filesystem::create_directories(dir);
   const CommandResult good =
       runCommand({DivsdProcess::divsd(), "--check-config", scenario("config/divsd.toml")}, dir);
@@ -771,7 +795,7 @@ TEST(Divsd, CheckConfigAcceptsTheShippedFileAndRefusesABadOneWithFileAndLine) {
 }
 
 TEST(Divsctl, NoDaemonAnsweringExitsThree) {
-  const std::filesystem::path dir = scratch("nodaemon");
+  const ScratchDir dir("divsd-test-nodaemon");
   std::filesystem::create_directories(dir);
   const CommandResult r = runCommand(
       {DivsdProcess::divsctl(), "--socket", (dir / "none.sock").string(), "status"}, dir);

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "divsd_process.h"
+#include "scratch_dir.h"
 
 namespace divsnav::test {
 namespace {
@@ -29,14 +30,6 @@ using Clock = std::chrono::steady_clock;
 
 std::string scenario() {
   return std::string(DIVSNAV_SOURCE_DIR) + "/tests/daemon/scenarios/short_corridor.toml";
-}
-
-std::filesystem::path scratch(const char* name) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    (std::string(name) + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
 }
 
 std::string readFile(const std::filesystem::path& path) {
@@ -135,7 +128,7 @@ class SystemdEnvironment {
 };
 
 TEST(DivsdSystemd, ReadyStatusWatchdogPingsAndStopping) {
-  const std::filesystem::path dir = scratch("divsd-notify");
+  const ScratchDir dir("divsd-notify");
   NotifySocket notify(dir / "notify.sock");
   ASSERT_TRUE(notify.ok());
   DivsdProcess d(dir / "d");
@@ -160,7 +153,7 @@ TEST(DivsdSystemd, ReadyStatusWatchdogPingsAndStopping) {
 }
 
 TEST(DivsdSystemd, AFrozenCommandLoopStopsTheWatchdogPings) {
-  const std::filesystem::path dir = scratch("divsd-freeze");
+  const ScratchDir dir("divsd-freeze");
   NotifySocket notify(dir / "notify.sock");
   ASSERT_TRUE(notify.ok());
   DivsdProcess d(dir / "d");
@@ -187,7 +180,7 @@ TEST(DivsdSystemd, AFrozenCommandLoopStopsTheWatchdogPings) {
 }
 
 TEST(DivsdSystemd, TheTestOnlyFreezeIsNotInTheHelp) {
-  const std::filesystem::path dir = scratch("divsd-help");
+  const ScratchDir dir("divsd-help");
   const CommandResult help = runCommand({DivsdProcess::divsd(), "--help"}, dir);
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("--sim"), std::string::npos) << help.out;
@@ -236,7 +229,7 @@ int waitExit(pid_t pid, std::chrono::seconds timeout) {
 }
 
 TEST(DivsdSystemd, ServesOnTheSocketSystemdPasses) {
-  const std::filesystem::path dir = scratch("divsd-activated");
+  const ScratchDir dir("divsd-activated");
   // GIVEN a listening socket made by "systemd" (divsd.socket) at a path of its choosing
   const std::filesystem::path path = dir / "activated.sock";
   const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
@@ -265,7 +258,7 @@ TEST(DivsdSystemd, ServesOnTheSocketSystemdPasses) {
 }
 
 TEST(DivsdSystemd, RefusesAPassedSocketThatIsNotAControlSocket) {
-  const std::filesystem::path dir = scratch("divsd-activated-bad");
+  const ScratchDir dir("divsd-activated-bad");
   // GIVEN socket activation that passes a datagram socket
   const int fd = ::socket(AF_UNIX, SOCK_DGRAM, 0);
   const pid_t pid = startActivated(fd, dir);

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "divsnav/common/sequence_folder.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -84,15 +85,10 @@ std::vector<std::string> leftoverTemporaries(const fs::path& dir) {
 
 class DivsEval : public testing::Test {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() / ("divs_eval_test_" + std::to_string(::getpid()) + "_" +
-                                     testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  // (A parameterised test's name holds a '/': a directory named after it directly would be
+  // a folder inside a folder, and only the inner one removed.)
+  const divsnav::test::ScratchDir scratch_{"divs_eval_test"};
+  const fs::path dir_ = scratch_.path();
 };
 
 TEST_F(DivsEval, ShiftOfASyntheticPairIsTheGeneratedShift) {
