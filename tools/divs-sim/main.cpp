@@ -221,6 +221,9 @@ struct SweepTotals {
   int continuous_met = 0;
   int continuous_cases = 0;
   int continuous_not_worse = 0;
+  // Under a condition: the continuous cases within half its targets on both errors (met with a
+  // margin: how many would still be met were their errors twice as large); -1 without one.
+  int continuous_within_half = -1;
   double continuous_worst_lateral_m = 0.0;    // largest |final lateral error|, continuous
   double continuous_worst_heading_deg = 0.0;  // largest |final heading error|, continuous
 
@@ -230,6 +233,9 @@ struct SweepTotals {
     continuous_met += other.continuous_met;
     continuous_cases += other.continuous_cases;
     continuous_not_worse += other.continuous_not_worse;
+    if (other.continuous_within_half >= 0) {
+      continuous_within_half = std::max(0, continuous_within_half) + other.continuous_within_half;
+    }
     continuous_worst_lateral_m =
         std::max(continuous_worst_lateral_m, other.continuous_worst_lateral_m);
     continuous_worst_heading_deg =
@@ -361,6 +367,13 @@ int sweepOnce(const std::string& out, const Scenario& base, int jobs,
     if (c.mode == ControlMode::kContinuous) {
       ++totals.continuous_cases;
       totals.continuous_met += target ? 1 : 0;
+      if (condition != nullptr) {
+        const bool within_half =
+            m.completed && std::abs(m.final_lateral_error_m) <= 0.5 * condition->target_lateral_m &&
+            std::abs(m.final_heading_error_deg) <= 0.5 * condition->target_heading_deg;
+        totals.continuous_within_half =
+            std::max(0, totals.continuous_within_half) + (within_half ? 1 : 0);
+      }
       totals.continuous_worst_lateral_m = std::max(
           totals.continuous_worst_lateral_m, m.completed ? std::abs(m.final_lateral_error_m)
                                                          : std::numeric_limits<double>::infinity());
@@ -454,14 +467,18 @@ std::string summaryCells(const SweepTotals& totals) {
   }
   return of(totals.paper_met, totals.paper_cases) + " | " +
          of(totals.continuous_met, totals.continuous_cases) + " | " +
+         (totals.continuous_within_half >= 0
+              ? of(totals.continuous_within_half, totals.continuous_cases)
+              : std::string("-")) +
+         " | " +
          (both ? of(totals.continuous_not_worse, totals.continuous_cases) : std::string("-")) +
          " | " + worst;
 }
 
 constexpr const char* kSummaryHeader =
-    "| world seed | paper: targets met | continuous: targets met | continuous at least as "
-    "close as paper | continuous: worst final lateral [m] | continuous: worst final heading "
-    "[deg] |\n|---|---|---|---|---|---|\n";
+    "| world seed | paper: targets met | continuous: targets met | continuous: within half "
+    "the targets | continuous at least as close as paper | continuous: worst final lateral [m] "
+    "| continuous: worst final heading [deg] |\n|---|---|---|---|---|---|---|\n";
 
 // The sweep of \a base (under \a condition, nullptr: the classic targets) on the base
 // scenario's world or once per world seed of \a seeds, each into OUT/seed-K/; \a md gets the
