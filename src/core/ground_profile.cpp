@@ -18,9 +18,6 @@ namespace {
 constexpr double kMinDepression_rad = 1e-3;
 constexpr double kMaxDepression_rad = 0.5 * std::numbers::pi - 1e-3;
 
-// Values of a grid row's extent (Projection::row_extent).
-constexpr int kExtentValues = 4;
-
 // What step 1 of GroundProfile::sampleGrid() reads and writes (locals of plain types, so that
 // the stores cannot alias them and the loops vectorise).
 struct Projection {
@@ -36,10 +33,11 @@ struct Projection {
   int* footprint_row;
   int* footprint_begin;
   int* footprint_end;
-  // Per grid row, over its cells inside the frame: the lowest and the highest footprint row,
-  // the first column and one past the last (kExtentValues values; an empty row: lowest >
-  // highest).
-  int* row_extent;
+  // Per image row pair (slot v − first_row − 1 for the pair whose lower row is v, as in
+  // FootprintPrefix): the span of columns the footprints on it cover, widened here to each
+  // grid row's first and one-past-last column (the caller empties them first).
+  int* span_begin;
+  int* span_end;
 };
 
 // Step 1, compiled once per SIMD level below (IEEE operations, no contraction: the same
@@ -119,25 +117,27 @@ struct Projection {
     }
     // 1c. The row's extent: reductions over its cells, in a loop of their own and without a
     // selection (either keeps a loop scalar). As unsigned numbers the rows outside (−1) are
-    // the largest there are, and outside = −1 (all bits) or 0 masks the columns.
+    // the largest there are, and outside = −1 (all bits) or 0 masks the columns. Then every
+    // pair of image rows the row's footprints lie on spans at least its columns.
     unsigned lowest_row = std::numeric_limits<unsigned>::max();
     int highest_row = -1;
     unsigned first_column = std::numeric_limits<unsigned>::max();
     int end_column = 0;
     for (int c = 0; c < grid_width; ++c) {
       const int row = rows[c];
-      const int outside = row >> 31;  // NOLINT(hicpp-signed-bitwise): arithmetic, −1 or 0
+      const int outside = row >> 31;  // arithmetic shift: −1 or 0
       lowest_row = std::min(lowest_row, static_cast<unsigned>(row));
       highest_row = std::max(highest_row, row);
       first_column = std::min(first_column, static_cast<unsigned>(begins[c] | outside));
       end_column = std::max(end_column, ends[c] & ~outside);
     }
-    int* extent = p.row_extent + static_cast<std::ptrdiff_t>(r) * kExtentValues;
-    // (An empty row: lowest INT_MAX after the conversion, above highest −1.)
-    extent[0] = static_cast<int>(std::min(lowest_row, unsigned{std::numeric_limits<int>::max()}));
-    extent[1] = highest_row;
-    extent[2] = static_cast<int>(std::min(first_column, unsigned{std::numeric_limits<int>::max()}));
-    extent[3] = end_column;
+    if (highest_row >= 0) {  // a cell inside: the minima are its values, within int
+      for (int v = static_cast<int>(lowest_row); v <= highest_row; ++v) {
+        const std::ptrdiff_t slot = v - p.first_row - 1;
+        p.span_begin[slot] = std::min(p.span_begin[slot], static_cast<int>(first_column));
+        p.span_end[slot] = std::max(p.span_end[slot], end_column);
+      }
+    }
   }
 }
 
@@ -275,7 +275,6 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   pair_prefix_.assign(prefix_rows * prefix_pitch_, 0);
   prefix_span_begin_.assign(prefix_rows, 0);
   prefix_span_end_.assign(prefix_rows, 0);
-  row_extent_.assign(static_cast<std::size_t>(grid_height_) * kExtentValues, 0);
   reciprocal_.assign(2 * (static_cast<std::size_t>(source_width_) + 1), 0.0F);
   source_.assign(factor > 1 ? static_cast<std::size_t>(source_width_) *
                                   static_cast<std::size_t>(source_height_)
@@ -299,6 +298,9 @@ void GroundProfile::reset() {
 }
 
 void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
+  // No pair of image rows spans any column until the projection widens it (FootprintPrefix).
+  std::fill(prefix_span_begin_.begin(), prefix_span_begin_.end(), source_width_);
+  std::fill(prefix_span_end_.begin(), prefix_span_end_.end(), 0);
   const double pitch = params_.camera_pitch_deg * kRadPerDeg;
   const Projection projection{row_distance_m_.data(),
                               grid_height_,
@@ -322,7 +324,8 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
                               footprint_row_.data(),
                               footprint_begin_.data(),
                               footprint_end_.data(),
-                              row_extent_.data()};
+                              prefix_span_begin_.data(),
+                              prefix_span_end_.data()};
 #if defined(__x86_64__)
   if (stream_.simdLevel() == SimdLevel::kAvx512) {
     projectFootprintsAvx512(projection);
@@ -335,20 +338,7 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
   projectFootprintsPortable(projection);
 #endif
 
-  // 2. The span of columns each pair of image rows is summed over (FootprintPrefix): the union
-  // of the extents of the grid rows whose footprints lie on it.
-  std::fill(prefix_span_begin_.begin(), prefix_span_begin_.end(), source_width_);
-  std::fill(prefix_span_end_.begin(), prefix_span_end_.end(), 0);
-  for (int r = 0; r < grid_height_; ++r) {
-    const int* extent = row_extent_.data() + static_cast<std::ptrdiff_t>(r) * kExtentValues;
-    for (int v = extent[0]; v <= extent[1]; ++v) {
-      const auto slot = static_cast<std::size_t>(v - first_row_ - 1);
-      prefix_span_begin_[slot] = std::min(prefix_span_begin_[slot], extent[2]);
-      prefix_span_end_[slot] = std::max(prefix_span_end_[slot], extent[3]);
-    }
-  }
-
-  // 3. Each cell is the mean of its footprint. Point samples would alias the floor texture,
+  // 2. Each cell is the mean of its footprint. Point samples would alias the floor texture,
   // whose pixels near the robot are ten times finer than a cell: an offset that is not a whole
   // number of cells would then look like different floor altogether. A cell outside the frame
   // keeps the value it had until the next time zero. Where the CPU has AVX2 (the stream's SIMD

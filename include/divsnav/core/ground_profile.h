@@ -170,9 +170,6 @@ class GroundProfile {
   std::vector<double> edge_v_;
   std::vector<double> edge_keep_;  // 1: the edge is in front of the camera, 0: not
   std::vector<float> reciprocal_;  // 1 / n for the pixel counts of a footprint
-  // Per grid row: the lowest and highest footprint row, first and one-past-last column of its
-  // cells inside the frame (4 values; recomputed every frame with the footprints).
-  std::vector<int> row_extent_;
   // Running sums of image row pairs (footprint sums at the AVX2 levels): one pitch-wide row
   // per image row below first_row_, and the span of columns each is summed over this frame
   // (see FootprintPrefix).
