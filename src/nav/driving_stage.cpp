@@ -51,8 +51,16 @@ std::optional<std::string> DrivingStage::configure(const core::DivsParams& divs,
   }
   core::DriftFilterParams filter;
   filter.shift_lateral_rad_per_m = nav.filter_shift_lateral_rad_per_m;
-  filter.shift_std_rad = nav.filter_shift_std_deg * kRadPerDeg;
-  filter.ground_std_m = nav.filter_ground_std_m;
+  // Successive estimates are not independent readings: each change image averages the last w
+  // differences, so it shares w − 1 of its frames with the one before, and its error (a moving
+  // object, a floor whose tiles repeat every half metre) is nearly the one before it. Taken as
+  // independent, w readings in a row weighed as w, and a stretch of agreeing wrong ones moved
+  // the state by many σ: out of a refill with the floor hidden (moving objects, seed 3, entrance
+  // +0.25 m: 0.78 m off), or onto the floor's alias half a tile away (bright, seed 4). With w
+  // times the variance, w readings in a row weigh as one, which is about what they hold.
+  const double overlap = std::sqrt(static_cast<double>(divs.window_frames));
+  filter.shift_std_rad = nav.filter_shift_std_deg * kRadPerDeg * overlap;
+  filter.ground_std_m = nav.filter_ground_std_m * overlap;
   filter.heading_process_std_rad = nav.filter_heading_process_deg * kRadPerDeg;
   filter.initial_bias_std_rad_per_m = nav.filter_bias_std_deg_per_m * kRadPerDeg;
   filter.bias_process_std_rad_per_m = nav.filter_bias_process_deg_per_m * kRadPerDeg;

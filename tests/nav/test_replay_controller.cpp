@@ -540,11 +540,13 @@ struct FilteredDrive {
   std::int64_t now_ns = 0;
   double heading_offset_rad = 0.0;  // odometry's heading off the taught one
 
-  // Configures continuous mode for a camera of \a hfov_deg, starts, and drives 0.5 m with the
-  // odometry heading \a heading_rad off the taught one.
-  ::testing::AssertionResult drive(const Route& route, double heading_rad, double hfov_deg) {
+  // Configures continuous mode for a camera of \a hfov_deg and change images of
+  // \a window_frames, starts, and drives 0.5 m with the odometry heading \a heading_rad off the
+  // taught one.
+  ::testing::AssertionResult drive(const Route& route, double heading_rad, double hfov_deg,
+                                   int window_frames = 8) {
     core::DivsParams divs;
-    divs.window_frames = 8;
+    divs.window_frames = window_frames;
     NavParams nav;
     nav.mode = ControlMode::kContinuous;
     nav.ground.camera_hfov_deg = hfov_deg;
@@ -660,32 +662,67 @@ msg::DrivingFeedback afterStart(ControlMode mode, double std_deg,
   return driving.feedback();
 }
 
-// The drift filter's heading after one confident reading of \a shift_columns (no floor), the
-// robot on the taught heading, with a camera of \a hfov_deg.
-double headingAfterOneShift(int shift_columns, double hfov_deg) {
+// The drift filter's state after \a readings confident readings of \a shift_columns in a row
+// (no floor, no odometry between them), the robot on the taught heading, with a camera of
+// \a hfov_deg and change images of \a window_frames. \a prior: its state before them.
+msg::DriftFilterState afterShifts(int shift_columns, double hfov_deg, int readings,
+                                  int window_frames = 8, msg::DriftFilterState* prior = nullptr) {
   core::DivsParams divs;
-  divs.window_frames = 8;
+  divs.window_frames = window_frames;
   const Route route = teachStraight(divs, NavParams{}, 300, noTurn);
   FilteredDrive drive;
-  EXPECT_TRUE(drive.drive(route, 0.0, hfov_deg));
+  EXPECT_TRUE(drive.drive(route, 0.0, hfov_deg, window_frames));
+  if (prior != nullptr) {
+    *prior = drive.driving.feedback().filter;
+  }
   msg::DriftEstimate e = drive.estimateHere();
   e.shift_columns = shift_columns;
   e.confidence = 1.0;
-  const msg::DrivingFeedback& feedback = drive.driving.step(e, drive.now_ns);
-  EXPECT_EQ(feedback.filter.shift, msg::FilterVerdict::kAccepted);
-  return feedback.filter.heading_rad;
+  for (int i = 0; i < readings; ++i) {
+    EXPECT_EQ(drive.driving.step(e, drive.now_ns).filter.shift, msg::FilterVerdict::kAccepted);
+  }
+  return drive.driving.feedback().filter;
 }
 
 TEST(DrivingStage, TheDriftFilterReadsAShiftAsTheAngleItsColumnsSpan) {
   // GIVEN the default 50 columns; WHEN the filter, whose prior on the heading is wide, takes
-  // one confident shift of 5 columns
+  // a window's worth (w = 8) of confident shifts of 5 columns
   // THEN it believes the heading the columns span: 5 · 60°/50 = 6° for a 60° camera (not the
   // 5° the law's gain of 1°/column makes of it), 9° for a 90° one
-  const double sixty = headingAfterOneShift(5, 60.0);
+  const double sixty = afterShifts(5, 60.0, 8).heading_rad;
   EXPECT_NEAR(std::abs(sixty), 6.0 * kDeg, 0.1 * kDeg);
-  EXPECT_NEAR(std::abs(headingAfterOneShift(5, 90.0)), 9.0 * kDeg, 0.15 * kDeg);
+  EXPECT_NEAR(std::abs(afterShifts(5, 90.0, 8).heading_rad), 9.0 * kDeg, 0.15 * kDeg);
   // AND the opposite shift reads the opposite heading
-  EXPECT_DOUBLE_EQ(headingAfterOneShift(-5, 60.0), -sixty);
+  EXPECT_DOUBLE_EQ(afterShifts(-5, 60.0, 8).heading_rad, -sixty);
+}
+
+TEST(DrivingStage, TheDriftFilterWeighsAWindowOfSuccessiveReadingsAsOne) {
+  // Successive change images share w − 1 of their w frames, so their readings' errors are
+  // nearly the same: the filter takes each with w times one reading's variance.
+  const double one_reading_var = std::pow(NavParams{}.filter_shift_std_deg * kDeg, 2.0);
+  for (const int w : {8, 25}) {
+    // GIVEN change images of w frames and the filter's wide prior on the heading
+    msg::DriftFilterState prior;
+    // WHEN it takes one confident shift reading
+    const msg::DriftFilterState one = afterShifts(5, 60.0, 1, w, &prior);
+    const double prior_var = prior.heading_std_rad * prior.heading_std_rad;
+    ASSERT_GT(prior.heading_std_rad, 10.0 * kDeg);
+    // THEN its heading variance shrinks as by one reading of w times the variance
+    EXPECT_NEAR(one.heading_std_rad,
+                std::sqrt(1.0 / (1.0 / prior_var + 1.0 / (w * one_reading_var))), 1e-9)
+        << "w = " << w;
+    // AND w such readings in a row shrink it as one reading of one reading's variance would
+    const msg::DriftFilterState window = afterShifts(5, 60.0, w, w);
+    EXPECT_NEAR(window.heading_std_rad, std::sqrt(1.0 / (1.0 / prior_var + 1.0 / one_reading_var)),
+                1e-9)
+        << "w = " << w;
+    // AND the heading they give is the one that reading would give (5 columns, about 6°,
+    // shrunk by the prior)
+    EXPECT_NEAR(std::abs(window.heading_rad),
+                5.0 * core::columnAngle_rad(60.0, 50) * prior_var / (prior_var + one_reading_var),
+                1e-9)
+        << "w = " << w;
+  }
 }
 
 TEST(DrivingStage, TheStartChecksHeadingIsTheDriftFiltersFirstReading) {

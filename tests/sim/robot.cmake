@@ -45,12 +45,13 @@ add_test(NAME divs_sim.sweep_conditions_writes_a_table_per_condition
           ${CMAKE_CURRENT_BINARY_DIR}/sweep_short.toml)
 # Under a condition the summary also counts the continuous cases within half its targets on
 # both errors (noise: 0.05 m and 1 deg), beside those within them: the counts sweep.csv's rows
-# give (read with awk here). On this 3 m route the two differ (20 met, 17 within half).
-file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/sweep_3m.toml "[route]\nlength_m = 3.0\n")
+# give (read with awk here). On this 4 m route the two differ (24 met, 18 within half: the
+# lateral starts are still closing their last few centimetres).
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/sweep_4m.toml "[route]\nlength_m = 4.0\n")
 add_test(NAME divs_sim.sweep_counts_cases_within_half_the_targets
   COMMAND sh -c "rm -rf \"$1\" && \"$0\" sweep --out \"$1\" --base \"$2\" --jobs 2 --seeds 3 --modes continuous --conditions noise 2>/dev/null && cat \"$1/summary.md\" && grep -q 'continuous: within half the targets' \"$1/summary.md\" && csv=\"$1/noise/seed-3/sweep.csv\" && met=$(awk -F, '$2 == \"continuous\" && $13 == 1 { n++ } END { print n + 0 }' \"$csv\") && half=$(awk -F, '$2 == \"continuous\" && $5 == 1 && ($6 < 0 ? -$6 : $6) <= 0.05 && ($7 < 0 ? -$7 : $7) <= 1.0 { n++ } END { print n + 0 }' \"$csv\") && echo \"from sweep.csv: $met met, $half within half\" && test $half -lt $met && grep -q \"^| 3 | - | $met of 24 | $half of 24 |\" \"$1/summary.md\""
           $<TARGET_FILE:divs-sim> ${CMAKE_CURRENT_BINARY_DIR}/sweep_within_half_out
-          ${CMAKE_CURRENT_BINARY_DIR}/sweep_3m.toml)
+          ${CMAKE_CURRENT_BINARY_DIR}/sweep_4m.toml)
 set_tests_properties(divs_sim.bad_conditions_exit_2
                      divs_sim.sweep_conditions_writes_a_table_per_condition
                      divs_sim.sweep_counts_cases_within_half_the_targets PROPERTIES LABELS sim

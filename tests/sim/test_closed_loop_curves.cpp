@@ -89,10 +89,11 @@ void expectFollowedEverywhereWithin(const std::string& name, double max_lateral_
 }
 
 TEST(ClosedLoopCurves, TheCurvedCorridorStaysWithinTenCentimetresEverywhere) {
-  expectFollowedEverywhereWithin("curved_corridor", 0.10);  // seeds 1–8: 0.034 … 0.057
+  expectFollowedEverywhereWithin("curved_corridor", 0.10);  // seeds 1–8: 0.014 … 0.025
 }
 
-// The car-park S: seeds 1–8 give 0.034 … 0.088 m but seed 6, 0.119 (it enters the blind
+// The car-park S: seeds 1–8 give 0.020 … 0.029 m (0.022 … 0.067 before the filter weighed
+// successive readings as what they hold; earlier 0.034 … 0.119, seed 6 entering the blind
 // second bend 2.5° off in heading: the outdoor shift's error). 0.082 … 0.162 before the filter
 // learnt the odometry's heading-drift rate (in the blind second bend the wheel difference
 // turns the robot 0.7°/m unseen); 0.39 m at seed 1 before the replay waited where the teach
@@ -101,7 +102,8 @@ TEST(ClosedLoopCurves, TheParkingSCurveStaysWithinTenCentimetresEverywhere) {
   expectFollowedEverywhereWithin("parking_s_curve", 0.10);
 }
 
-// The self-crossing loop: seeds 1–8 give 0.044 … 0.060 m (0.092 … 0.190 before the drift
+// The self-crossing loop: seeds 1–8 give 0.021 … 0.033 m (0.032 … 0.054 before successive
+// readings were weighed as what they hold, 0.092 … 0.190 before the drift
 // filter carried the heading-drift rate learnt on the first straight through the blind 270°
 // bend).
 TEST(ClosedLoopCurves, TheSelfCrossingParkingLoopStaysWithinTenCentimetresEverywhere) {

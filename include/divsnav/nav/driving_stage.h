@@ -60,7 +60,9 @@ enum class DrivingState : std::uint8_t {
 ///   its columns span, s·hfov/d (core::columnAngle_rad(); at least filter_shift_confidence and
 ///   track_confidence, and within the law's range: |g_θ·s| ≤ heading_limit, beyond which it is
 ///   typically parallax) and the floor's L (at least ground_confidence), each read in its
-///   reference heading and gated by its innovation; the heading loop aims at
+///   reference heading and gated by its innovation, each with √w times the σ of one reading
+///   (filter_shift_std, filter_ground_std; w = DivsParams::window_frames, as successive change
+///   images share w − 1 frames: w readings in a row weigh as one); the heading loop aims at
 ///   −atan(y / lateral_lookahead) − ψ relative to the current heading (bounded like the target
 ///   above), minus the turn b·v that the drift adds unseen, and the heading offset target it
 ///   publishes (the floor grid's reference) is the believed taught heading, θ_odom − ψ.

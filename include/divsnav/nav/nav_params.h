@@ -96,17 +96,23 @@ struct NavParams {
   /// Drift filter: shift readings below this confidence are not offered to it (a weak peak is
   /// as good as a random column), 0 … 1; the lost-lock count still uses track_confidence.
   double filter_shift_confidence = 0.1;
-  /// Drift filter: σ of a shift reading at confidence 1 (σ/confidence below it), degrees.
+  /// Drift filter: σ of one shift reading at confidence 1 (σ/confidence below it), degrees.
+  /// The filter takes each reading with √w times it (w = DivsParams::window_frames): a change
+  /// image shares w − 1 of its w frames with the one before, so w readings in a row carry about
+  /// one reading's evidence, not w (see DrivingStage).
   double filter_shift_std_deg = 1.0;
-  /// Drift filter: σ of a floor reading at confidence 1 (σ/confidence below it), metres.
+  /// Drift filter: σ of one floor reading at confidence 1 (σ/confidence below it), metres;
+  /// taken with √w times it, as the shift's.
   double filter_ground_std_m = 0.04;
   /// Drift filter: heading random walk per √metre driven, degrees (odometry heading error:
   /// 0.5 let a 1 % wheel-radius difference's systematic drift lag into a 0.1–0.3 m offset).
   double filter_heading_process_deg = 2.0;
   /// Drift filter: σ of the odometry's heading-drift rate b at the start, degrees per metre
   /// (a 1 % left/right wheel-radius difference on a 0.4 m track turns the robot ≈ 1.4°/m that
-  /// odometry does not see); 0 together with filter_bias_process: no bias state.
-  double filter_bias_std_deg_per_m = 1.0;
+  /// odometry does not see: 2 holds it within 1σ. With readings weighed as what they hold, 1
+  /// learnt it too slowly: the car park's cases ended 0.05–0.08 m off, one 0.62 m); 0 together
+  /// with filter_bias_process: no bias state.
+  double filter_bias_std_deg_per_m = 2.0;
   /// Drift filter: b's random walk per √metre driven, degrees per metre.
   double filter_bias_process_deg_per_m = 0.01;
   /// Drift filter: b is learnt only while the taught turn rate is at most this, rad/s (in a
@@ -205,10 +211,12 @@ void forEachNavParam(Params& params, Visitor&& visit) {
                               "drift filter: shift readings below this are not used"),
         params.filter_shift_confidence);
   visit(core::ParamInfo::real("filter_shift_std", "deg", 0.01, 30.0,
-                              "drift filter: shift reading's sigma at confidence 1"),
+                              "drift filter: one shift reading's sigma at confidence 1 (w in "
+                              "a row weigh as one)"),
         params.filter_shift_std_deg);
   visit(core::ParamInfo::real("filter_ground_std", "m", 0.001, 1.0,
-                              "drift filter: floor reading's sigma at confidence 1"),
+                              "drift filter: one floor reading's sigma at confidence 1 (w in "
+                              "a row weigh as one)"),
         params.filter_ground_std_m);
   visit(core::ParamInfo::real("filter_heading_process", "deg", 0.0, 10.0,
                               "drift filter: heading random walk per square-root metre"),
