@@ -2,7 +2,8 @@
 # independent check of the files it writes by the npm package @mcap/core (with fzstd for the
 # zstd chunks), installed by tools/setup into BUILD/node from tests/log/node/package-lock.json.
 add_executable(test_log test_mcap.cpp)
-target_link_libraries(test_log PRIVATE divsnav_log divsnav_warnings GTest::gtest_main)
+target_link_libraries(test_log PRIVATE divsnav_log divsnav_warnings divsnav_test_scratch_dir
+                      GTest::gtest_main)
 gtest_discover_tests(test_log PROPERTIES LABELS log DISCOVERY_TIMEOUT 60)
 
 # The flight recorder: its lock-free record queue, the JSON channels, the segment ring.
@@ -11,7 +12,8 @@ pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 find_package(nlohmann_json REQUIRED)
 add_executable(test_flight_log test_flight_log.cpp)
 target_link_libraries(test_flight_log PRIVATE divsnav_flight_log divsnav_warnings
-                      nlohmann_json::nlohmann_json PkgConfig::TURBOJPEG GTest::gtest_main)
+                      divsnav_test_scratch_dir nlohmann_json::nlohmann_json PkgConfig::TURBOJPEG
+                      GTest::gtest_main)
 gtest_discover_tests(test_flight_log PROPERTIES LABELS log DISCOVERY_TIMEOUT 60)
 
 # mcap_fixture_writer DIR: writes the files the independent reader checks, each with a

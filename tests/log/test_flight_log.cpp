@@ -1,6 +1,5 @@
 #include <gtest/gtest.h>
 #include <turbojpeg.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cstring>
@@ -15,28 +14,17 @@
 #include "divsnav/log/flight_log.h"
 #include "divsnav/log/flight_record.h"
 #include "divsnav/log/mcap_reader.h"
+#include "scratch_dir.h"
 
 namespace divsnav::log {
 namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
+/// A fresh directory per test (kept when the test failed).
+class TempDir : public test::ScratchDir {
  public:
-  TempDir() {
-    path_ = fs::temp_directory_path() /
-            ("divsnav-flight-log-" + std::to_string(::getpid()) + "-" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  [[nodiscard]] const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+  TempDir() : ScratchDir("divsnav-flight-log") {}
 };
 
 // Everything a FlightLogFile read back: messages by topic as JSON.

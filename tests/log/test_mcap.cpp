@@ -15,24 +15,17 @@
 
 #include "divsnav/log/mcap_reader.h"
 #include "divsnav/log/mcap_writer.h"
+#include "scratch_dir.h"
 
 namespace divsnav::log {
 namespace {
 namespace fs = std::filesystem;
 
-/// A fresh directory per test, removed afterwards.
+/// A fresh directory per test, removed afterwards (kept when the test failed).
 class McapTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = std::string(info->test_suite_name()) + "." + info->name();
-    std::replace(name.begin(), name.end(), '/', '_');
-    dir_ = fs::temp_directory_path() / ("divsnav-mcap-" + std::to_string(::getpid()) + "-" + name);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  test::ScratchDir scratch_{"divsnav-mcap"};
+  fs::path dir_ = scratch_.path();
 };
 
 /// What a test wrote, to compare with what the reader gives back.

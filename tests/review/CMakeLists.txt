@@ -12,7 +12,8 @@ pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(test_review_report test_report.cpp)
 target_link_libraries(test_review_report PRIVATE divsnav_review divsnav_log divsnav_warnings
-                      nlohmann_json::nlohmann_json PkgConfig::TURBOJPEG GTest::gtest_main)
+                      divsnav_test_scratch_dir nlohmann_json::nlohmann_json PkgConfig::TURBOJPEG
+                      GTest::gtest_main)
 target_compile_definitions(test_review_report PRIVATE
   DIVS_SIM="$<TARGET_FILE:divs-sim>" DIVS_REPORT="$<TARGET_FILE:divs-report>"
   SCENARIO="${PROJECT_SOURCE_DIR}/config/scenarios/corridor_demo.toml")

@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <turbojpeg.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -21,6 +20,7 @@
 #include "divsnav/log/base64.h"
 #include "divsnav/log/mcap_writer.h"
 #include "divsnav/review/flight_log_data.h"
+#include "scratch_dir.h"
 
 namespace fs = std::filesystem;
 
@@ -73,15 +73,6 @@ std::string element(const std::string& html, const std::string& tag, const std::
 
 class ReportTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("divs-report-test-" + std::to_string(getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   /// Runs divs-report with \a args; expects status 2, one stderr line, no index.html in \a out.
   void expectBadInput(const std::string& args, const fs::path& out) {
     const fs::path err = dir_ / "err.txt";
@@ -98,7 +89,8 @@ class ReportTest : public ::testing::Test {
     }
   }
 
-  fs::path dir_;
+  divsnav::test::ScratchDir scratch_{"divs-report-test"};  // kept when the test failed
+  fs::path dir_ = scratch_.path();
 };
 
 TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError) {
