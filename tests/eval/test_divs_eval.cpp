@@ -87,8 +87,7 @@ class DivsEval : public testing::Test {
  protected:
   // (A parameterised test's name holds a '/': a directory named after it directly would be
   // a folder inside a folder, and only the inner one removed.)
-  const divsnav::test::ScratchDir scratch_{"divs_eval_test"};
-  const fs::path dir_ = scratch_.path();
+  const divsnav::test::ScratchDir dir_{"divs_eval_test"};
 };
 
 TEST_F(DivsEval, ShiftOfASyntheticPairIsTheGeneratedShift) {

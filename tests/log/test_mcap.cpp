@@ -24,8 +24,7 @@ namespace fs = std::filesystem;
 /// A fresh directory per test, removed afterwards (kept when the test failed).
 class McapTest : public ::testing::Test {
  protected:
-  test::ScratchDir scratch_{"divsnav-mcap"};
-  fs::path dir_ = scratch_.path();
+  const test::ScratchDir dir_{"divsnav-mcap"};
 };
 
 /// What a test wrote, to compare with what the reader gives back.

@@ -89,8 +89,7 @@ class ReportTest : public ::testing::Test {
     }
   }
 
-  divsnav::test::ScratchDir scratch_{"divs-report-test"};  // kept when the test failed
-  fs::path dir_ = scratch_.path();
+  const divsnav::test::ScratchDir dir_{"divs-report-test"};  // kept when the test failed
 };
 
 TEST_F(ReportTest, OffsetScenarioReportHasEveryFigureAndTheSimulatorsFinalError) {
