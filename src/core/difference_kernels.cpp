@@ -273,20 +273,25 @@ template <bool kMask>
   return low | (static_cast<std::uint64_t>(high) << 32);
 }
 
-// The running sums of every slot with a span (FootprintPrefix), by \a kPairPrefix.
+// The running sums, by \a kPairPrefix, of every slot with a span (FootprintPrefix) whose
+// lower image row is after \a done_row and at most \a last_row; done_row becomes last_row
+// when that is later. Called before each grid row's cells with the row's last footprint row,
+// so that a slot's sums are made just before the cells that read them, while they are in the
+// first-level cache (all slots first, then all cells, read them back from the second).
 using PairPrefix = void (*)(const std::uint8_t* above, const std::uint8_t* below,
                             std::ptrdiff_t stride_bytes, int begin, int end, int width,
                             int rows_after, std::uint16_t* prefix);
 template <PairPrefix kPairPrefix>
-[[gnu::always_inline]] inline void spannedPairPrefixes(const FootprintPrefix& scratch,
+[[gnu::always_inline]] inline void pairPrefixesThrough(int last_row, int& done_row,
+                                                       const FootprintPrefix& scratch,
                                                        const std::uint8_t* frame,
                                                        std::ptrdiff_t stride_bytes, int width) {
-  const int slots = scratch.height - scratch.first_row - 1;
-  for (int s = 0; s < slots; ++s) {
+  for (; done_row < last_row; ++done_row) {
+    const int v = done_row + 1;
+    const int s = v - scratch.first_row - 1;
     const int begin = scratch.span_begin[s];
     const int end = scratch.span_end[s];
     if (begin < end) {
-      const int v = scratch.first_row + 1 + s;
       const std::uint8_t* below = frame + v * stride_bytes;
       kPairPrefix(below - stride_bytes, below, stride_bytes, begin, end, width,
                   scratch.height - 1 - v,
@@ -350,59 +355,64 @@ template <PairPrefix kPairPrefix>
   const F32x8 most = {255.0F, 255.0F, 255.0F, 255.0F, 255.0F, 255.0F, 255.0F, 255.0F};
   // The running sums are read as 32-bit words at 16-bit positions (the pitch leaves room for
   // the upper half of the last).
-  spannedPairPrefixes<pairPrefixAvx2>(scratch, frame, stride_bytes, width);
   const auto* prefix_words = reinterpret_cast<const int*>(scratch.prefix);
-  std::size_t i = 0;
-  for (; i + 8 <= cells; i += 8) {
-    const __m256i row = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(footprints.row + i));
-    const __m256i begin =
-        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(footprints.begin + i));
-    const __m256i end = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(footprints.end + i));
-    std::uint64_t outside_bytes = 0;
-    __builtin_memcpy(&outside_bytes, outside + i, 8);
-    // A cell is outside when its row is −1 now or its flag is set; the rest are summed here
-    // unless too wide.
-    const __m256i was_outside = _mm256_cmpgt_epi32(
-        _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(static_cast<long long>(outside_bytes))),
-        _mm256_setzero_si256());
-    const __m256i is_outside =
-        _mm256_or_si256(was_outside, _mm256_cmpgt_epi32(_mm256_setzero_si256(), row));
-    const __m256i columns = sub32(end, begin);
-    const __m256i wide = _mm256_cmpgt_epi32(columns, widest);
-    const __m256i summed = _mm256_andnot_si256(_mm256_or_si256(is_outside, wide), minus_one);
-    // Lanes not summed read position 0 (a valid address) and are discarded below.
-    const __m256i base =
-        _mm256_and_si256(summed, _mm256_mullo_epi32(sub32(row, first_slot_row), pitch));
-    const __m256i at_end = _mm256_and_si256(summed, add32(base, end));
-    const __m256i at_begin = _mm256_and_si256(summed, add32(base, begin));
-    const __m256i sum_end = _mm256_i32gather_epi32(prefix_words, at_end, 2);
-    const __m256i sum_begin = _mm256_i32gather_epi32(prefix_words, at_begin, 2);
-    const __m256i sum = _mm256_and_si256(sub32(sum_end, sum_begin), low16);
-    const __m256i reciprocal_at = _mm256_and_si256(summed, add32(columns, columns));
-    const __m256 scale = _mm256_i32gather_ps(reciprocal, reciprocal_at, 4);
-    // footprintMean()'s operations: one rounding each, then x < 255 ? x : 255.
-    const F32x8 rounded =
-        __builtin_bit_cast(F32x8, _mm256_cvtepi32_ps(sum)) * __builtin_bit_cast(F32x8, scale) +
-        half;
-    const __m256i value =
-        _mm256_cvttps_epi32(__builtin_bit_cast(__m256, rounded < most ? rounded : most));
-    // The cells summed here take their value, an outside cell is marked (and keeps its
-    // value), 8 bytes at a time; a too-wide footprint is summed on its own below.
-    const std::uint64_t summed_mask = laneBytes<true>(summed);
-    std::uint64_t values = laneBytes<false>(value);
-    std::uint64_t old_values = 0;
-    __builtin_memcpy(&old_values, out + i, 8);
-    values = (values & summed_mask) | (old_values & ~summed_mask);
-    __builtin_memcpy(out + i, &values, 8);
-    const std::uint64_t outside_now = laneBytes<true>(is_outside) & 0x0101010101010101ULL;
-    __builtin_memcpy(outside + i, &outside_now, 8);
-    footprintCellsAvx2(
-        static_cast<unsigned>(
-            _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_andnot_si256(is_outside, wide)))),
-        i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
-  }
-  for (; i < cells; ++i) {
-    footprintCellAvx2(i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
+  int done_row = scratch.first_row;  // the slots of rows up to here have their running sums
+  for (std::size_t grid_row = 0, i = 0; i < cells; ++grid_row) {
+    const std::size_t row_end = std::min(cells, i + footprints.cells_per_row);
+    pairPrefixesThrough<pairPrefixAvx2>(scratch.row_last[grid_row], done_row, scratch, frame,
+                                        stride_bytes, width);
+    for (; i + 8 <= row_end; i += 8) {
+      const __m256i row = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(footprints.row + i));
+      const __m256i begin =
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(footprints.begin + i));
+      const __m256i end = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(footprints.end + i));
+      std::uint64_t outside_bytes = 0;
+      __builtin_memcpy(&outside_bytes, outside + i, 8);
+      // A cell is outside when its row is −1 now or its flag is set; the rest are summed here
+      // unless too wide.
+      const __m256i was_outside = _mm256_cmpgt_epi32(
+          _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(static_cast<long long>(outside_bytes))),
+          _mm256_setzero_si256());
+      const __m256i is_outside =
+          _mm256_or_si256(was_outside, _mm256_cmpgt_epi32(_mm256_setzero_si256(), row));
+      const __m256i columns = sub32(end, begin);
+      const __m256i wide = _mm256_cmpgt_epi32(columns, widest);
+      const __m256i summed = _mm256_andnot_si256(_mm256_or_si256(is_outside, wide), minus_one);
+      // Lanes not summed read position 0 (a valid address) and are discarded below.
+      const __m256i base =
+          _mm256_and_si256(summed, _mm256_mullo_epi32(sub32(row, first_slot_row), pitch));
+      const __m256i at_end = _mm256_and_si256(summed, add32(base, end));
+      const __m256i at_begin = _mm256_and_si256(summed, add32(base, begin));
+      const __m256i sum_end = _mm256_i32gather_epi32(prefix_words, at_end, 2);
+      const __m256i sum_begin = _mm256_i32gather_epi32(prefix_words, at_begin, 2);
+      const __m256i sum = _mm256_and_si256(sub32(sum_end, sum_begin), low16);
+      const __m256i reciprocal_at = _mm256_and_si256(summed, add32(columns, columns));
+      const __m256 scale = _mm256_i32gather_ps(reciprocal, reciprocal_at, 4);
+      // footprintMean()'s operations: one rounding each, then x < 255 ? x : 255.
+      const F32x8 rounded =
+          __builtin_bit_cast(F32x8, _mm256_cvtepi32_ps(sum)) * __builtin_bit_cast(F32x8, scale) +
+          half;
+      const __m256i value =
+          _mm256_cvttps_epi32(__builtin_bit_cast(__m256, rounded < most ? rounded : most));
+      // The cells summed here take their value, an outside cell is marked (and keeps its
+      // value), 8 bytes at a time; a too-wide footprint is summed on its own below.
+      const std::uint64_t summed_mask = laneBytes<true>(summed);
+      std::uint64_t values = laneBytes<false>(value);
+      std::uint64_t old_values = 0;
+      __builtin_memcpy(&old_values, out + i, 8);
+      values = (values & summed_mask) | (old_values & ~summed_mask);
+      __builtin_memcpy(out + i, &values, 8);
+      const std::uint64_t outside_now = laneBytes<true>(is_outside) & 0x0101010101010101ULL;
+      __builtin_memcpy(outside + i, &outside_now, 8);
+      footprintCellsAvx2(
+          static_cast<unsigned>(
+              _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_andnot_si256(is_outside, wide)))),
+          i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
+    }
+    for (; i < row_end; ++i) {
+      footprintCellAvx2(i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside,
+                        out);
+    }
   }
 }
 
@@ -481,44 +491,49 @@ using F32x16 = float __attribute__((vector_size(64)));
   const F32x16 one = F32x16{} + 1.0F;
   const F32x16 half = F32x16{} + 0.5F;
   const F32x16 most = F32x16{} + 255.0F;
-  spannedPairPrefixes<pairPrefixAvx512>(scratch, frame, stride_bytes, width);
   const auto* prefix_words = reinterpret_cast<const int*>(scratch.prefix);
-  std::size_t i = 0;
-  for (; i + 16 <= cells; i += 16) {
-    const __m512i row = _mm512_loadu_si512(footprints.row + i);
-    const __m512i begin = _mm512_loadu_si512(footprints.begin + i);
-    const __m512i end = _mm512_loadu_si512(footprints.end + i);
-    const __m128i outside_bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(outside + i));
-    const __mmask16 is_outside = _mm_test_epi8_mask(outside_bytes, outside_bytes) |
-                                 _mm512_cmplt_epi32_mask(row, _mm512_setzero_si512());
-    const __m512i columns = sub32x16(end, begin);
-    const __mmask16 wide = _mm512_cmpgt_epi32_mask(columns, widest);
-    const auto summed = static_cast<__mmask16>(~(is_outside | wide));
-    const __m512i base =
-        __builtin_bit_cast(__m512i, (__builtin_bit_cast(I32x16, row) - first_slot_row) * pitch);
-    const __m512i sum_end = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), summed,
-                                                        add32x16(base, end), prefix_words, 2);
-    const __m512i sum_begin = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), summed,
-                                                          add32x16(base, begin), prefix_words, 2);
-    const U32x16 sum = __builtin_bit_cast(U32x16, sub32x16(sum_end, sum_begin)) & low16;
-    // footprintMean()'s operations: one rounding each, then x < 255 ? x : 255. Lanes not
-    // summed divide by a count of their own and are not stored.
-    // (Conversions as vector casts: GCC 12's unmasked conversion intrinsics read an undefined
-    // vector, which -Wmaybe-uninitialized reports. The same instructions.)
-    const auto count = __builtin_bit_cast(I32x16, columns);
-    const F32x16 scale = one / __builtin_convertvector(count + count, F32x16);
-    const F32x16 rounded =
-        __builtin_convertvector(__builtin_bit_cast(I32x16, sum), F32x16) * scale + half;
-    const __m512i value = __builtin_bit_cast(
-        __m512i, __builtin_convertvector(rounded < most ? rounded : most, I32x16));
-    _mm512_mask_cvtepi32_storeu_epi8(out + i, summed, value);
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(outside + i),
-                     _mm_maskz_mov_epi8(is_outside, _mm_set1_epi8(1)));
-    footprintCellsAvx2(static_cast<unsigned>(wide) & ~static_cast<unsigned>(is_outside), i,
-                       footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
-  }
-  for (; i < cells; ++i) {
-    footprintCellAvx2(i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
+  int done_row = scratch.first_row;  // the slots of rows up to here have their running sums
+  for (std::size_t grid_row = 0, i = 0; i < cells; ++grid_row) {
+    const std::size_t row_end = std::min(cells, i + footprints.cells_per_row);
+    pairPrefixesThrough<pairPrefixAvx512>(scratch.row_last[grid_row], done_row, scratch, frame,
+                                          stride_bytes, width);
+    for (; i + 16 <= row_end; i += 16) {
+      const __m512i row = _mm512_loadu_si512(footprints.row + i);
+      const __m512i begin = _mm512_loadu_si512(footprints.begin + i);
+      const __m512i end = _mm512_loadu_si512(footprints.end + i);
+      const __m128i outside_bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(outside + i));
+      const __mmask16 is_outside = _mm_test_epi8_mask(outside_bytes, outside_bytes) |
+                                   _mm512_cmplt_epi32_mask(row, _mm512_setzero_si512());
+      const __m512i columns = sub32x16(end, begin);
+      const __mmask16 wide = _mm512_cmpgt_epi32_mask(columns, widest);
+      const auto summed = static_cast<__mmask16>(~(is_outside | wide));
+      const __m512i base =
+          __builtin_bit_cast(__m512i, (__builtin_bit_cast(I32x16, row) - first_slot_row) * pitch);
+      const __m512i sum_end = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), summed,
+                                                          add32x16(base, end), prefix_words, 2);
+      const __m512i sum_begin = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), summed,
+                                                            add32x16(base, begin), prefix_words, 2);
+      const U32x16 sum = __builtin_bit_cast(U32x16, sub32x16(sum_end, sum_begin)) & low16;
+      // footprintMean()'s operations: one rounding each, then x < 255 ? x : 255. Lanes not
+      // summed divide by a count of their own and are not stored.
+      // (Conversions as vector casts: GCC 12's unmasked conversion intrinsics read an undefined
+      // vector, which -Wmaybe-uninitialized reports. The same instructions.)
+      const auto count = __builtin_bit_cast(I32x16, columns);
+      const F32x16 scale = one / __builtin_convertvector(count + count, F32x16);
+      const F32x16 rounded =
+          __builtin_convertvector(__builtin_bit_cast(I32x16, sum), F32x16) * scale + half;
+      const __m512i value = __builtin_bit_cast(
+          __m512i, __builtin_convertvector(rounded < most ? rounded : most, I32x16));
+      _mm512_mask_cvtepi32_storeu_epi8(out + i, summed, value);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(outside + i),
+                       _mm_maskz_mov_epi8(is_outside, _mm_set1_epi8(1)));
+      footprintCellsAvx2(static_cast<unsigned>(wide) & ~static_cast<unsigned>(is_outside), i,
+                         footprints, scratch, frame, stride_bytes, width, reciprocal, outside, out);
+    }
+    for (; i < row_end; ++i) {
+      footprintCellAvx2(i, footprints, scratch, frame, stride_bytes, width, reciprocal, outside,
+                        out);
+    }
   }
 }
 #undef DIVSNAV_AVX512

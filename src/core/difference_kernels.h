@@ -13,6 +13,7 @@ struct FootprintCells {
   const int* begin;  ///< first image column
   const int* end;    ///< one past the last image column
   std::size_t cells;
+  std::size_t cells_per_row;  ///< cells of one grid row (the last row may have fewer), ≥ 1
 };
 
 /// \brief Scratch of the levels that sum footprints by prefix sums (internal). Image row v of
@@ -23,11 +24,14 @@ struct FootprintCells {
 /// prefix[s · pitch + u] = Σ_{span_begin[s] ≤ c < u} (I[v−1][c] + I[v][c]) modulo 2¹⁶ for
 /// span_begin[s] ≤ u ≤ span_end[s] (pitch ≥ width + 2). A footprint's sum is the difference of
 /// two of them: the columns before the span, which the far rows' footprints never reach, are
-/// not summed at all.
+/// not summed at all. row_last[r] is the last (lowest) image row a footprint of grid row r
+/// (cells r · cells_per_row …) lies on, or anything ≤ first_row when none is inside; the
+/// kernel makes a slot's sums once the grid rows before need them.
 struct FootprintPrefix {
   std::uint16_t* prefix;
   const int* span_begin;
   const int* span_end;
+  const int* row_last;
   std::size_t pitch;
   int first_row;
   int height;  ///< the frame's rows

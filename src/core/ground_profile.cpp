@@ -38,6 +38,8 @@ struct Projection {
   // grid row's first and one-past-last column (the caller empties them first).
   int* span_begin;
   int* span_end;
+  // Per grid row: the last image row its footprints lie on (−1: none inside).
+  int* row_last;
 };
 
 // Step 1, compiled once per SIMD level below (IEEE operations, no contraction: the same
@@ -49,24 +51,27 @@ struct Projection {
   const double sin_pitch = p.sin_pitch;
   const double h = p.h;
   const double a = p.a;
+  const double half_width_m = p.half_width_m;
   const double cx = p.cx;
   const double cy = p.cy;
-  const double half_width_m = p.half_width_m;
   const double focal_px = p.focal_px;
   const int grid_width = p.grid_width;
   const double cell_m = 2.0 * half_width_m / grid_width;
   const int edges = grid_width + 1;
-  double* __restrict edge_u = p.edge_u;
-  double* __restrict edge_v = p.edge_v;
-  double* __restrict edge_keep = p.edge_keep;
   // 1. Each cell's footprint: two image rows (its centre's and the one above), across the
   // image columns between its projected edges widened by half the cell on either side. The
   // floor point of an edge is seen by the camera of a robot yawed left by yaw_rad about its
   // turning centre (the camera a ahead of it), then pitched down.
-  for (int r = 0; r < p.grid_height; ++r) {
+  //
+  // 1a. Grid row r's edges, projected into half \a buffer (0, 1) of the edge arrays (no branch and
+  // no dependency between edges, so the compiler vectorises it: a division per edge, 6 000 a
+  // frame). Row r + 1's are projected before row r's cells read row r's, so that the cells'
+  // loads, one edge apart from the vector stores that made them, do not wait for those stores.
+  const auto projectEdges = [&](int r, std::ptrdiff_t buffer) {
+    double* __restrict edge_u = p.edge_u + buffer * edges;
+    double* __restrict edge_v = p.edge_v + buffer * edges;
+    double* __restrict edge_keep = p.edge_keep + buffer * edges;
     const double x = p.row_distance_m[r];
-    // 1a. The row's edges, projected: no branch and no dependency between edges, so the
-    // compiler vectorises it (a division per edge, 12 000 a frame).
     for (int e = 0; e < edges; ++e) {
       const double y = half_width_m - e * cell_m;
       const double forward = x * cos_yaw + y * sin_yaw - a;
@@ -83,6 +88,16 @@ struct Projection {
       edge_v[e] = cy + down * inverse * keep;
       edge_keep[e] = keep;
     }
+  };
+  projectEdges(0, 0);
+  for (int r = 0; r < p.grid_height; ++r) {
+    if (r + 1 < p.grid_height) {
+      projectEdges(r + 1, (r + 1) & 1);
+    }
+    const std::ptrdiff_t buffer = r & 1;
+    const double* __restrict edge_u = p.edge_u + buffer * edges;
+    const double* __restrict edge_v = p.edge_v + buffer * edges;
+    const double* __restrict edge_keep = p.edge_keep + buffer * edges;
     // 1b. The cells between consecutive edges, without a branch (so it vectorises too): every
     // cell computes a footprint, those outside the frame are told by row −1. Coordinates are
     // clamped into the frame before they become integers (an out-of-range conversion is
@@ -106,7 +121,7 @@ struct Projection {
       const bool inside = (edge_keep[e] != 0.0) & (edge_keep[e - 1] != 0.0) & (left_u >= 0.0) &
                           (right_u <= width) & (v_mid >= lowest_v) & (v_mid < height);
       // Truncation is floor here: every coordinate used is ≥ 0 (std::floor is a libm call on
-      // baseline x86-64, and this runs 12 000 times a frame).
+      // baseline x86-64, and this runs 6 000 times a frame).
       const auto u0 = static_cast<int>(inside ? left_u : 0.0);
       const auto u1_raw = static_cast<int>(inside ? right_u : 0.0);
       const int u1 = u1_raw > u0 ? u1_raw : u0 + 1;
@@ -131,6 +146,7 @@ struct Projection {
       first_column = std::min(first_column, static_cast<unsigned>(begins[c] | outside));
       end_column = std::max(end_column, ends[c] & ~outside);
     }
+    p.row_last[r] = highest_row;
     if (highest_row >= 0) {  // a cell inside: the minima are its values, within int
       for (int v = static_cast<int>(lowest_row); v <= highest_row; ++v) {
         const std::ptrdiff_t slot = v - p.first_row - 1;
@@ -264,9 +280,9 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   // The farthest grid row's source row, less a margin for yaw, pitch and the two-row
   // footprint (33 rows of the frame).
   first_row_ = std::max(0, farthest_row - (32 / factor + 1));
-  edge_u_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
-  edge_v_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
-  edge_keep_.assign(static_cast<std::size_t>(grid_width_) + 1, 0.0);
+  edge_u_.assign(2 * (static_cast<std::size_t>(grid_width_) + 1), 0.0);
+  edge_v_.assign(2 * (static_cast<std::size_t>(grid_width_) + 1), 0.0);
+  edge_keep_.assign(2 * (static_cast<std::size_t>(grid_width_) + 1), 0.0);
   // Rows first_row_ + 1 … height − 1 may hold a footprint's lower row; a pitch of whole
   // 32-byte lines keeps each row's sums aligned, and leaves at least one sum unused after the
   // last (the AVX2 level reads them as 32-bit words).
@@ -275,6 +291,7 @@ std::optional<std::string> GroundProfile::configure(const GroundParams& ground,
   pair_prefix_.assign(prefix_rows * prefix_pitch_, 0);
   prefix_span_begin_.assign(prefix_rows, 0);
   prefix_span_end_.assign(prefix_rows, 0);
+  row_last_.assign(row_distance_m_.size(), -1);
   reciprocal_.assign(2 * (static_cast<std::size_t>(source_width_) + 1), 0.0F);
   source_.assign(factor > 1 ? static_cast<std::size_t>(source_width_) *
                                   static_cast<std::size_t>(source_height_)
@@ -325,7 +342,8 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
                               footprint_begin_.data(),
                               footprint_end_.data(),
                               prefix_span_begin_.data(),
-                              prefix_span_end_.data()};
+                              prefix_span_end_.data(),
+                              row_last_.data()};
 #if defined(__x86_64__)
   if (stream_.simdLevel() == SimdLevel::kAvx512) {
     projectFootprintsAvx512(projection);
@@ -346,12 +364,11 @@ void GroundProfile::sampleGrid(const ImageView& frame, double yaw_rad) {
   // computed 16 columns at a time once a frame across each pair's span; the portable level
   // sums each footprint directly. The same integer sums either way.
   const FootprintCells footprints{footprint_row_.data(), footprint_begin_.data(),
-                                  footprint_end_.data(), grid_.size()};
-  const FootprintPrefix scratch{pair_prefix_.data(),
-                                prefix_span_begin_.data(),
-                                prefix_span_end_.data(),
-                                prefix_pitch_,
-                                first_row_,
+                                  footprint_end_.data(), grid_.size(),
+                                  static_cast<std::size_t>(grid_width_)};
+  const FootprintPrefix scratch{pair_prefix_.data(),     prefix_span_begin_.data(),
+                                prefix_span_end_.data(), row_last_.data(),
+                                prefix_pitch_,           first_row_,
                                 source_height_};
   differenceKernels(stream_.simdLevel())
       .footprint_means(footprints, scratch, frame.data, frame.stride_bytes, source_width_,

@@ -166,7 +166,7 @@ class GroundProfile {
   std::vector<int> footprint_begin_;
   std::vector<int> footprint_end_;
   int first_row_ = 0;           // first image row a footprint may cover
-  std::vector<double> edge_u_;  // per cell edge of the grid row being projected
+  std::vector<double> edge_u_;  // per cell edge of two grid rows (the one projected, the next)
   std::vector<double> edge_v_;
   std::vector<double> edge_keep_;  // 1: the edge is in front of the camera, 0: not
   std::vector<float> reciprocal_;  // 1 / n for the pixel counts of a footprint
@@ -176,6 +176,7 @@ class GroundProfile {
   std::vector<std::uint16_t> pair_prefix_;
   std::vector<int> prefix_span_begin_;
   std::vector<int> prefix_span_end_;
+  std::vector<int> row_last_;  // per grid row: the last image row its footprints lie on
   std::size_t prefix_pitch_ = 0;
   std::vector<std::uint8_t> outside_;  // per grid cell: outside the frame since the time zero
   DivsStream stream_;
