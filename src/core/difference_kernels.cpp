@@ -333,9 +333,10 @@ template <PairPrefix kPairPrefix>
   }
 }
 
-// Footprint sums as differences of running sums of their two rows, computed first, once a
-// frame, for each pair of rows a footprint uses (a grid row's cells share one pair, or a few
-// when the robot is yawed) across the columns the footprints on it span, then 8 cells at a time:
+// Footprint sums as differences of running sums of their two rows, made once a frame for each
+// pair of rows a footprint uses (a grid row's cells share one pair, or a few when the robot is
+// yawed) across the columns the footprints on it span, each just before the first grid row
+// whose cells read it (pairPrefixesThrough()); then a grid row's cells 8 at a time:
 // their two running sums and their reciprocal gathered, the mean in the same float operations as
 // footprintMean(). A footprint wider than 16-bit running sums add exactly (rare: few, wide bins) is
 // summed directly. Integer sums and the same float operations either way, so the grid is the

@@ -51,9 +51,9 @@ struct Projection {
   const double sin_pitch = p.sin_pitch;
   const double h = p.h;
   const double a = p.a;
-  const double half_width_m = p.half_width_m;
   const double cx = p.cx;
   const double cy = p.cy;
+  const double half_width_m = p.half_width_m;
   const double focal_px = p.focal_px;
   const int grid_width = p.grid_width;
   const double cell_m = 2.0 * half_width_m / grid_width;
