@@ -13,12 +13,22 @@ void ParallelWorker::runBoth(Task a, void* a_context, Task b, void* b_context) {
     b(b_context);
     return;
   }
+  task_ = b;
   context_ = b_context;
-  task_.store(b, std::memory_order_release);
+  state_.store(kOffered, std::memory_order_release);
   request_bell_.ring();
   a(a_context);
+  // Piece b not taken yet (the second thread is still waking up, or busy elsewhere): take it
+  // back and run it here, now, rather than wait for that thread to get to it.
+  int expected = kOffered;
+  if (state_.compare_exchange_strong(expected, kIdle, std::memory_order_acq_rel)) {
+    b(b_context);
+    pieces_taken_back_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
   for (int i = 0; i < kSpins; ++i) {
-    if (task_.load(std::memory_order_acquire) == nullptr) {
+    if (state_.load(std::memory_order_acquire) == kDone) {
+      state_.store(kIdle, std::memory_order_relaxed);
       return;
     }
 #if defined(__x86_64__) || defined(__i386__)
@@ -27,7 +37,8 @@ void ParallelWorker::runBoth(Task a, void* a_context, Task b, void* b_context) {
   }
   for (;;) {
     const std::uint32_t seen = done_bell_.seen();
-    if (task_.load(std::memory_order_acquire) == nullptr) {
+    if (state_.load(std::memory_order_acquire) == kDone) {
+      state_.store(kIdle, std::memory_order_relaxed);
       return;
     }
     (void)done_bell_.waitFor(seen, kWaitSlice_ns);
@@ -38,11 +49,11 @@ void ParallelWorker::run(const std::atomic<bool>& stop) {
   running_.store(true, std::memory_order_release);
   for (;;) {
     const std::uint32_t seen = request_bell_.seen();
-    const Task task = task_.load(std::memory_order_acquire);
-    if (task != nullptr) {
-      task(context_);
+    int expected = kOffered;
+    if (state_.compare_exchange_strong(expected, kTaken, std::memory_order_acq_rel)) {
+      task_(context_);
       pieces_run_.fetch_add(1, std::memory_order_relaxed);
-      task_.store(nullptr, std::memory_order_release);
+      state_.store(kDone, std::memory_order_release);
       done_bell_.ring();
       continue;
     }

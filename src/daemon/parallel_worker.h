@@ -11,10 +11,13 @@ namespace divsnav::daemon {
 /// \brief The estimation stage's second thread: runBoth() (on the estimation thread) hands
 /// piece b to the thread in run() and does piece a itself, then waits for b.
 ///
-/// The handoff is one atomic slot and two futex doorbells: no allocation, lock or log (real-time
-/// safe on both threads). The wait for b spins briefly (b usually ends first: the floor's piece
-/// is the smaller), then sleeps on the doorbell. When run() is not running (not started, or
-/// stopped), runBoth() runs both pieces itself.
+/// The handoff is one atomic state and two futex doorbells: no allocation, lock or log
+/// (real-time safe on both threads). When a is done and the second thread has not taken b yet
+/// (it is still waking up, or its core is busy), runBoth() takes b back and runs it itself: a
+/// frame never waits for that thread to be scheduled, so the step takes at most about the time
+/// of both pieces on one thread. Once b is taken, the wait for it spins briefly (b usually ends
+/// first: the floor's piece is the smaller), then sleeps on the doorbell. When run() is not
+/// running (not started, or stopped), runBoth() runs both pieces itself.
 ///
 /// One caller of runBoth() at a time; run() on one other thread; stop it (its stop flag, then
 /// wake()) only once no runBoth() is under way (after the estimation thread has ended).
@@ -31,14 +34,29 @@ class ParallelWorker final : public nav::ParallelRunner {
   [[nodiscard]] std::uint64_t piecesRun() const {
     return pieces_run_.load(std::memory_order_relaxed);
   }
+  /// \brief Pieces b that runBoth() took back and ran itself, the second thread not having
+  /// taken them by the time piece a was done (for tests).
+  [[nodiscard]] std::uint64_t piecesTakenBack() const {
+    return pieces_taken_back_.load(std::memory_order_relaxed);
+  }
 
  private:
+  // The handoff of piece b: kIdle → kOffered (runBoth()) → kTaken (run()) → kDone (run())
+  // → kIdle (runBoth()); or kOffered → kIdle when runBoth() takes it back.
+  static constexpr int kIdle = 0;
+  static constexpr int kOffered = 1;
+  static constexpr int kTaken = 2;
+  static constexpr int kDone = 3;
   std::atomic<bool> running_{false};
-  std::atomic<Task> task_{nullptr};  // the piece handed over; nullptr once done
-  void* context_ = nullptr;          // written before task_ (release), read after it (acquire)
+  std::atomic<int> state_{kIdle};
+  // Piece b: written before state_ becomes kOffered (release), read after run() took it
+  // (acquire).
+  Task task_ = nullptr;
+  void* context_ = nullptr;
   Doorbell request_bell_;
   Doorbell done_bell_;
   std::atomic<std::uint64_t> pieces_run_{0};
+  std::atomic<std::uint64_t> pieces_taken_back_{0};
 };
 
 }  // namespace divsnav::daemon

@@ -1,9 +1,12 @@
 // The estimation stage's second thread (ParallelWorker): both pieces done when runBoth()
-// returns, piece b on the other thread while it runs, both on the caller's when it does not.
+// returns, piece b on the other thread while piece a runs, on the caller's when that thread
+// has not taken it by the time a ends, and both on the caller's when the thread is not running.
 
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <cstdint>
 #include <thread>
 
 #include "parallel_worker.h"
@@ -12,12 +15,12 @@ namespace divsnav::daemon {
 namespace {
 
 struct Piece {
-  std::thread::id ran_on;
-  int runs = 0;
+  std::thread::id ran_on;    // written before runs
+  std::atomic<int> runs{0};  // another thread's piece a may wait for it
   static void run(void* context) {
     auto& p = *static_cast<Piece*>(context);
     p.ran_on = std::this_thread::get_id();
-    ++p.runs;
+    p.runs.fetch_add(1);
   }
 };
 
@@ -26,15 +29,29 @@ TEST(ParallelWorker, WithoutItsThreadBothPiecesRunOnTheCaller) {
   Piece a;
   Piece b;
   worker.runBoth(&Piece::run, &a, &Piece::run, &b);
-  EXPECT_EQ(a.runs, 1);
-  EXPECT_EQ(b.runs, 1);
+  EXPECT_EQ(a.runs.load(), 1);
+  EXPECT_EQ(b.runs.load(), 1);
   EXPECT_EQ(a.ran_on, std::this_thread::get_id());
   EXPECT_EQ(b.ran_on, std::this_thread::get_id());
   EXPECT_EQ(worker.piecesRun(), 0U);
 }
 
-/// The worker with its second thread running: until run() has started, runBoth() may still run
-/// b itself, so start() waits for a first piece handed over. stop() ends the thread.
+/// Piece a that waits (up to a deadline) for piece b to have run: while it waits, only the
+/// second thread can run b.
+struct WaitForB {
+  const Piece* b = nullptr;
+  std::chrono::steady_clock::duration patience{};
+  static void run(void* context) {
+    const auto& w = *static_cast<WaitForB*>(context);
+    const auto deadline = std::chrono::steady_clock::now() + w.patience;
+    while (w.b->runs.load() == 0 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::yield();
+    }
+  }
+};
+
+/// The worker with its second thread running: until run() has started, runBoth() runs b
+/// itself, so start() hands pieces over until the second thread has run one. stop() ends it.
 struct RunningWorker {
   ParallelWorker worker;
   std::atomic<bool> stop_flag{false};
@@ -42,10 +59,10 @@ struct RunningWorker {
   void start() {
     second = std::thread([this] { worker.run(stop_flag); });
     while (worker.piecesRun() == 0) {
-      Piece a;
       Piece b;
-      worker.runBoth(&Piece::run, &a, &Piece::run, &b);
-      ASSERT_EQ(b.runs, 1);
+      WaitForB a{&b, std::chrono::milliseconds(1)};
+      worker.runBoth(&WaitForB::run, &a, &Piece::run, &b);
+      ASSERT_EQ(b.runs.load(), 1);
     }
   }
   void stop() {
@@ -58,29 +75,48 @@ struct RunningWorker {
   ~RunningWorker() { stop(); }
 };
 
-TEST(ParallelWorker, PieceBRunsOnItsThreadAndIsDoneWhenRunBothReturns) {
+TEST(ParallelWorker, PieceBRunsOnItsThreadWhilePieceARuns) {
   RunningWorker running;
   ASSERT_NO_FATAL_FAILURE(running.start());
   ParallelWorker& worker = running.worker;
   const std::thread::id second = running.second.get_id();
-  constexpr int kCalls = 20'000;
-  int elsewhere = 0;
+  constexpr int kCalls = 2'000;
   for (int i = 0; i < kCalls; ++i) {
-    Piece a;
     Piece b;
-    worker.runBoth(&Piece::run, &a, &Piece::run, &b);
-    ASSERT_EQ(a.runs, 1);
-    ASSERT_EQ(b.runs, 1) << "runBoth() returned before piece b was done (call " << i << ")";
-    EXPECT_EQ(a.ran_on, std::this_thread::get_id());
-    elsewhere += b.ran_on == second ? 1 : 0;
+    WaitForB a{&b, std::chrono::seconds(10)};
+    worker.runBoth(&WaitForB::run, &a, &Piece::run, &b);
+    ASSERT_EQ(b.runs.load(), 1) << "runBoth() returned before piece b was done (call " << i << ")";
+    ASSERT_EQ(b.ran_on, second) << "call " << i;
   }
-  EXPECT_EQ(elsewhere, kCalls);
+  EXPECT_EQ(worker.piecesTakenBack(), 0U);
   running.stop();
   // Stopped: the caller runs both again.
   Piece a;
   Piece b;
   worker.runBoth(&Piece::run, &a, &Piece::run, &b);
   EXPECT_EQ(b.ran_on, std::this_thread::get_id());
+}
+
+TEST(ParallelWorker, PieceBNotTakenWhenPieceAEndsRunsOnTheCaller) {
+  // A piece a that ends at once: the second thread, asleep on its doorbell, has (almost) never
+  // taken b by then, and the caller runs b itself instead of waiting for it to wake. Either
+  // way every b runs once, and is done when runBoth() returns.
+  RunningWorker running;
+  ASSERT_NO_FATAL_FAILURE(running.start());
+  ParallelWorker& worker = running.worker;
+  const std::uint64_t run_before = worker.piecesRun();
+  constexpr int kCalls = 2'000;
+  int on_caller = 0;
+  for (int i = 0; i < kCalls; ++i) {
+    Piece a;
+    Piece b;
+    worker.runBoth(&Piece::run, &a, &Piece::run, &b);
+    ASSERT_EQ(b.runs.load(), 1) << "runBoth() returned before piece b was done (call " << i << ")";
+    on_caller += b.ran_on == std::this_thread::get_id() ? 1 : 0;
+  }
+  EXPECT_GT(on_caller, 0);
+  EXPECT_EQ(worker.piecesTakenBack(), static_cast<std::uint64_t>(on_caller));
+  EXPECT_EQ(worker.piecesRun() - run_before, static_cast<std::uint64_t>(kCalls - on_caller));
 }
 
 TEST(ParallelWorker, TheTwoPiecesOverlapInTime) {

@@ -417,6 +417,13 @@ void replayMode(benchmark::State& state, int width, int height, ReplayMode mode,
       benchmark::Counter(static_cast<double>(estimates), benchmark::Counter::kAvgIterations);
   state.counters["floor"] = benchmark::Counter(static_cast<double>(floor_comparisons),
                                                benchmark::Counter::kAvgIterations);
+  if (two_threads) {
+    // The share of floor pieces the second thread had not taken by the time the DiVS piece was
+    // done, which the calling thread then ran itself.
+    const auto handed = static_cast<double>(worker.piecesRun() + worker.piecesTakenBack());
+    state.counters["floor_taken_back"] =
+        handed > 0.0 ? static_cast<double>(worker.piecesTakenBack()) / handed : 0.0;
+  }
 }
 
 // ReplayCommand: one command() of a continuous-mode replay (the motor loop's call, 10 ms of
