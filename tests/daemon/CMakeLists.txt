@@ -22,7 +22,7 @@ gtest_discover_tests(test_daemon_config PROPERTIES LABELS daemon DISCOVERY_TIMEO
 # The route store: route files and the routes directory (real files in a temporary directory).
 add_executable(test_route_store test_route_file.cpp test_route_store.cpp)
 target_link_libraries(test_route_store PRIVATE divsnav_route_store divsnav_warnings
-                      GTest::gtest_main)
+                      divsnav_test_scratch_dir GTest::gtest_main)
 gtest_discover_tests(test_route_store PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
 target_compile_definitions(test_route_store PRIVATE
   DIVSNAV_ROUTE_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/route_file"
@@ -37,12 +37,12 @@ gtest_discover_tests(test_control_protocol PROPERTIES LABELS daemon DISCOVERY_TI
 find_package(Threads REQUIRED)
 add_executable(test_control_server test_control_server.cpp)
 target_link_libraries(test_control_server PRIVATE divsnav_daemon_control divsnav_warnings
-                      GTest::gtest_main Threads::Threads)
+                      divsnav_test_scratch_dir GTest::gtest_main Threads::Threads)
 gtest_discover_tests(test_control_server PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
 
 add_executable(test_divsctl test_divsctl.cpp)
 target_link_libraries(test_divsctl PRIVATE divsnav_daemon_control divsnav_warnings
-                      GTest::gtest_main Threads::Threads)
+                      divsnav_test_scratch_dir GTest::gtest_main Threads::Threads)
 target_compile_definitions(test_divsctl PRIVATE DIVSCTL="$<TARGET_FILE:divsctl>")
 add_dependencies(test_divsctl divsctl)
 gtest_discover_tests(test_divsctl PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)

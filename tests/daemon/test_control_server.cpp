@@ -17,6 +17,7 @@
 #include "control_test_client.h"
 #include "divsnav/daemon/control_server.h"
 #include "request_fuzzer.h"
+#include "scratch_dir.h"
 
 namespace divsnav::daemon {
 namespace {
@@ -56,26 +57,6 @@ class ScriptedHandler : public ControlHandler {
   std::vector<std::string> seen_;
 };
 
-class TempDir {
- public:
-  TempDir() {
-    char pattern[] = "/tmp/divsnav-ctl-XXXXXX";
-    const char* made = ::mkdtemp(pattern);
-    if (made == nullptr) {
-      throw std::runtime_error("mkdtemp failed");
-    }
-    path_ = made;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
-
 // A server on a temp socket, served by a thread until the fixture ends.
 class ControlServerTest : public ::testing::Test {
  protected:
@@ -107,7 +88,7 @@ class ControlServerTest : public ::testing::Test {
     return json::parse(*reply, nullptr, false);
   }
 
-  TempDir dir_;
+  divsnav::test::ScratchDir dir_{"divsnav-ctl"};
   ScriptedHandler handler_;
   std::unique_ptr<ControlServer> server_;
   std::thread thread_;

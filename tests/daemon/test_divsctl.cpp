@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "divsnav/daemon/control_server.h"
+#include "scratch_dir.h"
 
 extern char** environ;
 
@@ -97,19 +98,12 @@ std::string slurp(const std::filesystem::path& path) {
 
 class DivsctlTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char pattern[] = "/tmp/divsctl-test-XXXXXX";
-    ASSERT_NE(::mkdtemp(pattern), nullptr);
-    dir_ = pattern;
-  }
   void TearDown() override {
     if (thread_.joinable()) {
       server_->requestStop();
       thread_.join();
     }
     server_.reset();
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
   }
 
   std::filesystem::path socket() const { return dir_ / "divsd.sock"; }
@@ -171,7 +165,7 @@ class DivsctlTest : public ::testing::Test {
     return divsctl(full);
   }
 
-  std::filesystem::path dir_;
+  divsnav::test::ScratchDir dir_{"divsctl-test"};
   ScriptedHandler handler_;
   std::unique_ptr<ControlServer> server_;
   std::thread thread_;

@@ -16,6 +16,7 @@
 
 #include "divsnav/daemon/route_store.h"
 #include "route_test_util.h"
+#include "scratch_dir.h"
 
 namespace divsnav::daemon {
 namespace {
@@ -30,20 +31,10 @@ using test::writeBytes;
 constexpr std::int64_t kSecondNs = 1'000'000'000;
 constexpr std::int64_t kCreated = 1'797'544'200 * kSecondNs;  // 2026-12-17T21:50:00Z
 
-/// A fresh directory under the system's temporary directory, removed afterwards.
+/// A fresh directory under the system's temporary directory (a ScratchDir), the routes
+/// directory inside it.
 class RouteStoreTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    std::string pattern = (fs::temp_directory_path() / "divsnav-routes-XXXXXX").string();
-    ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
-    base_ = pattern;
-    dir_ = base_ / "state" / "routes";
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(base_, ec);
-  }
-
   /// Every file in the routes directory with its bytes.
   std::map<std::string, std::vector<std::uint8_t>> snapshot() const {
     std::map<std::string, std::vector<std::uint8_t>> files;
@@ -54,8 +45,8 @@ class RouteStoreTest : public ::testing::Test {
     return files;
   }
 
-  fs::path base_;
-  fs::path dir_;
+  divsnav::test::ScratchDir base_{"divsnav-routes"};
+  fs::path dir_ = base_ / "state" / "routes";
 };
 
 TEST_F(RouteStoreTest, OpenCreatesTheDirectoryWithMode0750) {
