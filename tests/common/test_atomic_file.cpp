@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "divsnav/common/atomic_file.h"
+#include "scratch_dir.h"
 
 namespace divsnav::common {
 namespace {
@@ -39,19 +40,9 @@ std::vector<std::string> listing(const fs::path& dir) {
 
 class AtomicFile : public testing::Test {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() / ("divsnav_atomic_file_" + std::to_string(::getpid()) + "_" +
-                                     testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add, ec);
-    fs::remove_all(dir_, ec);
-  }
-  fs::path dir_;
+  // A test that takes the directory's write permission away gives it back before it ends (a
+  // failed one keeps the directory, as it is, for a look).
+  divsnav::test::ScratchDir dir_{"divsnav-atomic-file"};
 };
 
 TEST_F(AtomicFile, WritesTheWholeContent) {

@@ -2,7 +2,6 @@
 // frame names, odometry and pixels — and bad folders get one clear line.
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -12,6 +11,7 @@
 #include <vector>
 
 #include "divsnav/common/sequence_folder.h"
+#include "scratch_dir.h"
 
 namespace divsnav::common {
 namespace {
@@ -20,14 +20,8 @@ namespace fs = std::filesystem;
 
 class SequenceFolder : public testing::Test {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() / ("divsnav_sequence_" + std::to_string(::getpid()) + "_" +
-                                     testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  divsnav::test::ScratchDir scratch_{"divsnav-sequence"};
+  fs::path dir_ = scratch_ / "sequence";  // not there until a test makes it
 };
 
 cv::Mat frameOf(int k) {
