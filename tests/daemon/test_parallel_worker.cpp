@@ -80,7 +80,9 @@ TEST(ParallelWorker, PieceBRunsOnItsThreadWhilePieceARuns) {
   ASSERT_NO_FATAL_FAILURE(running.start());
   ParallelWorker& worker = running.worker;
   const std::thread::id second = running.second.get_id();
-  constexpr int kCalls = 2'000;
+  // (start() may have taken pieces back while the second thread was starting.)
+  const std::uint64_t taken_back_before = worker.piecesTakenBack();
+  constexpr int kCalls = 20'000;
   for (int i = 0; i < kCalls; ++i) {
     Piece b;
     WaitForB a{&b, std::chrono::seconds(10)};
@@ -88,7 +90,7 @@ TEST(ParallelWorker, PieceBRunsOnItsThreadWhilePieceARuns) {
     ASSERT_EQ(b.runs.load(), 1) << "runBoth() returned before piece b was done (call " << i << ")";
     ASSERT_EQ(b.ran_on, second) << "call " << i;
   }
-  EXPECT_EQ(worker.piecesTakenBack(), 0U);
+  EXPECT_EQ(worker.piecesTakenBack(), taken_back_before);
   running.stop();
   // Stopped: the caller runs both again.
   Piece a;
@@ -104,18 +106,22 @@ TEST(ParallelWorker, PieceBNotTakenWhenPieceAEndsRunsOnTheCaller) {
   RunningWorker running;
   ASSERT_NO_FATAL_FAILURE(running.start());
   ParallelWorker& worker = running.worker;
+  // Counted from here: start() may have taken pieces back while the second thread was starting.
   const std::uint64_t run_before = worker.piecesRun();
+  const std::uint64_t taken_back_before = worker.piecesTakenBack();
   constexpr int kCalls = 2'000;
   int on_caller = 0;
   for (int i = 0; i < kCalls; ++i) {
     Piece a;
     Piece b;
     worker.runBoth(&Piece::run, &a, &Piece::run, &b);
+    ASSERT_EQ(a.runs.load(), 1);
     ASSERT_EQ(b.runs.load(), 1) << "runBoth() returned before piece b was done (call " << i << ")";
+    EXPECT_EQ(a.ran_on, std::this_thread::get_id());
     on_caller += b.ran_on == std::this_thread::get_id() ? 1 : 0;
   }
   EXPECT_GT(on_caller, 0);
-  EXPECT_EQ(worker.piecesTakenBack(), static_cast<std::uint64_t>(on_caller));
+  EXPECT_EQ(worker.piecesTakenBack() - taken_back_before, static_cast<std::uint64_t>(on_caller));
   EXPECT_EQ(worker.piecesRun() - run_before, static_cast<std::uint64_t>(kCalls - on_caller));
 }
 
