@@ -1,6 +1,7 @@
 #include "divsnav/core/drift_estimator.h"
 
 #include <algorithm>
+#include <limits>
 
 #include "divsnav/core/change_vector_codec.h"
 
@@ -100,14 +101,27 @@ DriftResult DriftEstimator::step(const ImageView& frame, const ColumnRemap* rema
     // peak, which is at least the screened best's exact peak, itself at most one bound below
     // the screened best): those alone get the exact shift vector, in the route's order, and
     // the choice is the one the exact search of every candidate makes, bit for bit.
-    double best_screened = 0.0;
-    for (std::size_t i = first; i <= last; ++i) {
+    //
+    // The expected candidate is screened first, in full; each one after it with the cutoff of
+    // the best screened so far, below which a candidate cannot contend (the final cutoff is
+    // only higher): its lags too few pairs to reach that are skipped, and a screen that comes
+    // back below the cutoff still tells the truth that it does not contend.
+    const std::size_t pivot = std::clamp(expected, first, last);
+    double best_screened = -std::numeric_limits<double>::infinity();
+    const auto screen = [&](std::size_t i) {
       if (!estimator_.teachCached(i)) {
         estimator_.cacheTeach(i, route.vector(i, teach_scratch_));
       }
-      const double screened = estimator_.screenAgainstCachedTeach(i);
+      const double screened = estimator_.screenAgainstCachedTeach(
+          i, best_screened - 2.0 * estimator_.screenErrorBound());
       screened_peaks_[i - first] = screened;
-      best_screened = i == first ? screened : std::max(best_screened, screened);
+      best_screened = std::max(best_screened, screened);
+    };
+    screen(pivot);
+    for (std::size_t i = first; i <= last; ++i) {
+      if (i != pivot) {
+        screen(i);
+      }
     }
     const double contender = best_screened - 2.0 * estimator_.screenErrorBound();
     bool chosen = false;

@@ -220,7 +220,8 @@ void correlatePortable(const double* teach_windows, int teach_count, const doubl
 template <typename Vector, int kWindow>
 [[gnu::always_inline]] inline float screenWindows(const float* teach_windows, int teach_count,
                                                   const float* __restrict copies, int copy_size,
-                                                  int row_stride, int replay_count, int e_run) {
+                                                  int row_stride, int replay_count, int e_run,
+                                                  int skip_iterations) {
   const int e = kWindow > 0 ? kWindow : e_run;
   constexpr int kLanes = sizeof(Vector) / sizeof(float);
   constexpr int kCopies = ShiftEstimator::kCorrelationBlock;
@@ -229,6 +230,11 @@ template <typename Vector, int kWindow>
   for (int s0 = 1 - teach_count; s0 < replay_count; s0 += kLanes) {
     const int k_first = std::max(0, 1 - kLanes - s0);
     const int k_last = std::min(teach_count - 1, replay_count - 1 - s0);
+    // Every lane sums at most k_last − k_first + 1 window pairs, each at most 1 (norms of 1):
+    // a block of so few pairs that it cannot reach the caller's cutoff is not needed.
+    if (k_last - k_first + 1 <= skip_iterations) {
+      continue;
+    }
     Vector sum = {};
     for (int k = k_first; k <= k_last; ++k) {
       const float* u = teach_windows + static_cast<std::ptrdiff_t>(k) * e;
@@ -262,6 +268,7 @@ struct ScreenArgs {
   int row_stride;
   int replay_count;
   int e;
+  int skip_iterations;  // lag blocks of at most this many window pairs are skipped
 };
 
 // screenWindows() with the loop over i unrolled for e = kWindow … 8, and not past that.
@@ -270,12 +277,12 @@ template <typename Vector, int kWindow = 3>
   if constexpr (kWindow <= 8) {
     if (a.e == kWindow) {
       return screenWindows<Vector, kWindow>(a.teach_windows, a.teach_count, a.copies, a.copy_size,
-                                            a.row_stride, a.replay_count, a.e);
+                                            a.row_stride, a.replay_count, a.e, a.skip_iterations);
     }
     return screenAnyWindow<Vector, kWindow + 1>(a);
   } else {
     return screenWindows<Vector, 0>(a.teach_windows, a.teach_count, a.copies, a.copy_size,
-                                    a.row_stride, a.replay_count, a.e);
+                                    a.row_stride, a.replay_count, a.e, a.skip_iterations);
   }
 }
 
@@ -382,13 +389,22 @@ void ShiftEstimator::cacheTeach(std::size_t key, std::span<const ChangeValue> te
   cached_keys_[slot] = key;
 }
 
-double ShiftEstimator::screenAgainstCachedTeach(std::size_t key) {
+double ShiftEstimator::screenAgainstCachedTeach(std::size_t key, double cutoff) {
   const std::size_t slot = key % cached_keys_.size();
   const float* windows = cached_screen_windows_.data() + slot * teach_windows_.size();
   const int d = bins_;
   const int e = window_;
+  // A block of lags whose every lane sums at most n window pairs screens at most
+  // n · (1 + 1e-6) + screenErrorBound(): the exact entries are sums of n products of windows
+  // whose norms are 1 within a few double roundings, and the screen is within the bound of
+  // them. The blocks with every n so small that this stays below the cutoff are skipped.
+  int skip_iterations = -1;
+  if (cutoff > screen_error_bound_) {  // also false for a NaN or −∞ cutoff: nothing skipped
+    const double pairs = (cutoff - screen_error_bound_) / (1.0 + 1e-6);
+    skip_iterations = static_cast<int>(std::min(std::ceil(pairs) - 1.0, static_cast<double>(d)));
+  }
   const ScreenArgs args{windows,   d - e, alignedScreenCopies(), screen_copy_size_, screen_stride_,
-                        d - e + 1, e};
+                        d - e + 1, e,     skip_iterations};
   float peak = 0.0F;
 #if defined(__x86_64__)
   if (simd_level_ == SimdLevel::kAvx512) {

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -250,6 +251,68 @@ TEST(ShiftEstimator, TheScreenIsWithinItsBoundOfTheExactPeakAtEveryLevel) {
   ASSERT_FALSE(estimator.configure(50, 5).has_value());
   EXPECT_LT(estimator.screenErrorBound(), 2e-4);
   EXPECT_GT(estimator.screenErrorBound(), 0.0);
+}
+
+TEST(ShiftEstimator, AScreenWithACutoffIsTheFullScreenAtOrAboveItAndBelowItOtherwise) {
+  // GIVEN teach vectors against replays that are one of them shifted by 2 (high peaks near lag
+  // 0, which most lags cannot reach) or unrelated (low peaks), of several sizes
+  std::uint32_t state = 11;
+  const auto next = [&state] {
+    state = state * 1664525U + 1013904223U;
+    return static_cast<ChangeValue>((state >> 16) % 200) * 0.25F;
+  };
+  int kept = 0;
+  int cut = 0;
+  int cut_short = 0;
+  for (const auto& [d, e] :
+       {std::pair{50, 5}, std::pair{64, 5}, std::pair{37, 9}, std::pair{36, 3}}) {
+    for (int trial = 0; trial < 12; ++trial) {
+      std::vector<ChangeValue> teach(static_cast<std::size_t>(d));
+      std::vector<ChangeValue> replay(static_cast<std::size_t>(d));
+      for (int k = 0; k < d; ++k) {
+        teach[static_cast<std::size_t>(k)] = next();
+      }
+      for (int k = 0; k < d; ++k) {
+        replay[static_cast<std::size_t>(k)] =
+            trial % 3 != 2 ? teach[static_cast<std::size_t>((k + 2) % d)] : next();
+      }
+      for (const SimdLevel simd : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+        ShiftEstimator estimator;
+        ASSERT_FALSE(estimator.configure(d, e).has_value());
+        if (!estimator.setSimdLevel(simd)) {
+          continue;  // this CPU has no such level
+        }
+        estimator.configureTeachCache(2);
+        estimator.cacheTeach(1, teach);
+        estimator.setReplay(replay);
+        const double full = estimator.screenAgainstCachedTeach(1);
+        const double bound = estimator.screenErrorBound();
+        // WHEN screened again with cutoffs below, at and above the full screen
+        for (const double cutoff :
+             {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN(),
+              0.0, 0.5 * full, full - 1.0, full - bound, full, std::nextafter(full, 1e9),
+              full + bound, full + 0.5, full + 3.0, 2.0 * full + 10.0}) {
+          const double screened = estimator.screenAgainstCachedTeach(1, cutoff);
+          // THEN a full screen at or above the cutoff comes back bit for bit, and any other
+          // below the cutoff
+          if (!(full < cutoff)) {
+            ASSERT_EQ(screened, full)
+                << toString(simd) << " d=" << d << " trial " << trial << " cutoff " << cutoff;
+            ++kept;
+          } else {
+            ASSERT_LT(screened, cutoff)
+                << toString(simd) << " d=" << d << " trial " << trial << " cutoff " << cutoff;
+            ++cut;
+            cut_short += screened < full ? 1 : 0;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(kept, 100);
+  EXPECT_GT(cut, 100);
+  // AND the cutoff did skip work: many screens below it stopped short of the full value
+  EXPECT_GT(cut_short, cut / 4);
 }
 
 TEST(ShiftEstimator, RejectsImpossibleWindows) {

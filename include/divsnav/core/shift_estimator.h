@@ -1,5 +1,6 @@
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -55,7 +56,12 @@ class ShiftEstimator {
   /// \brief The visual search's screen: the largest entry of the shift vector
   /// estimateAgainstCachedTeach(\a key) would give, computed in float, within
   /// screenErrorBound() of it. Needs setReplay() after configureTeachCache(). Real-time safe.
-  [[nodiscard]] double screenAgainstCachedTeach(std::size_t key);
+  ///
+  /// With a \a cutoff, lags whose few window pairs cannot screen as high as it are not
+  /// computed: a screen ≥ \a cutoff is returned as without one, bit for bit; a lower one may
+  /// come back lower still, but always below \a cutoff. (−∞, the default: every lag.)
+  [[nodiscard]] double screenAgainstCachedTeach(
+      std::size_t key, double cutoff = -std::numeric_limits<double>::infinity());
   /// \brief A rigorous bound on |screenAgainstCachedTeach(k) − max of the exact shift vector|
   /// (from the float rounding of every product and sum; ~1.4e-4 at d = 50, e = 5).
   [[nodiscard]] double screenErrorBound() const { return screen_error_bound_; }
