@@ -560,7 +560,10 @@ CpuLevels probe() {
 #if defined(__x86_64__)
   __builtin_cpu_init();
   levels.avx2 = __builtin_cpu_supports("avx2");
-  levels.avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
+  // The AVX-512 kernels are compiled for F, BW, DQ and VL (every AVX-512 CPU since Skylake-SP
+  // has all four; the Xeon Phi has F without the others).
+  levels.avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                  __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
 #endif
   return levels;
 }

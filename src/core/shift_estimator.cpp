@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace divsnav::core {
 namespace {
@@ -59,11 +62,13 @@ std::optional<std::string> ShiftEstimator::configure(int bins, int window) {
   return std::nullopt;
 }
 
-void ShiftEstimator::normalizeWindows(std::span<const ChangeValue> vector, int count,
-                                      double* out) const {
-  const int e = window_;
-  for (int k = 0; k < count; ++k) {
-    const ChangeValue* x = vector.data() + k;
+namespace {
+
+// Windows first … count − 1 of normalizeWindows(), one at a time: the operations every level
+// does, in this order, for each window.
+void normalizeWindowsFrom(int first, const ChangeValue* vector, int count, int e, double* out) {
+  for (int k = first; k < count; ++k) {
+    const ChangeValue* x = vector + k;
     double* y = out + static_cast<std::ptrdiff_t>(k) * e;
     double mean = 0.0;
     double energy = 0.0;
@@ -89,6 +94,74 @@ void ShiftEstimator::normalizeWindows(std::span<const ChangeValue> vector, int c
       y[i] *= inverse_norm;
     }
   }
+}
+
+#if defined(__x86_64__)
+// Intrinsics for what GCC's vector extensions lack or compile lane by lane here (the square
+// root, the conversion, the comparisons into a mask); the arithmetic on the vectors as such.
+// NOLINTBEGIN(portability-simd-intrinsics)
+// normalizeWindowsFrom()'s operations for 8 windows at a time, window k + l in lane l: the
+// same IEEE operations in the same order in every lane (no contraction: -ffp-contract=off;
+// the square root and divisions correctly rounded), so the same doubles to the bit. Lane l of
+// the load at k + i is element k + l + i, within the vector while k + 8 ≤ count (it holds
+// count + e − 1 values). Windows longer than kLongestWindow, and the last count mod 8, are
+// normalised one at a time. (The zero-masked forms of the conversion and the square root:
+// GCC 12's unmasked ones read an undefined vector, which -Wmaybe-uninitialized reports.)
+[[gnu::target("avx512f,avx512dq,avx512vl,avx512bw")]] void normalizeWindowsAvx512(
+    const ChangeValue* vector, int count, int e, double* out) {
+  constexpr int kLanes = 8;
+  constexpr int kLongestWindow = 16;
+  const __m512d zero = _mm512_setzero_pd();
+  const __m512d length = _mm512_set1_pd(static_cast<double>(e));
+  const __m512d relative = _mm512_set1_pd(1e-12);
+  const __m512d one = _mm512_set1_pd(1.0);
+  alignas(64) double lanes[kLongestWindow * kLanes];
+  int k = 0;
+  for (; e <= kLongestWindow && k + kLanes <= count; k += kLanes) {
+    __m512d mean = zero;
+    __m512d energy = zero;
+    for (int i = 0; i < e; ++i) {
+      const __m512d x = _mm512_maskz_cvtps_pd(0xFF, _mm256_loadu_ps(vector + k + i));
+      mean += x;
+      energy += x * x;
+    }
+    mean /= length;
+    __m512d variance = zero;
+    for (int i = 0; i < e; ++i) {
+      const __m512d y = _mm512_maskz_cvtps_pd(0xFF, _mm256_loadu_ps(vector + k + i)) - mean;
+      variance += y * y;
+    }
+    const auto constant =
+        static_cast<__mmask8>(_mm512_cmp_pd_mask(variance, relative * energy, _CMP_LE_OQ) |
+                              _mm512_cmp_pd_mask(variance, zero, _CMP_EQ_OQ));
+    const __m512d inverse_norm = one / _mm512_maskz_sqrt_pd(0xFF, variance);
+    for (int i = 0; i < e; ++i) {
+      const __m512d y = _mm512_maskz_cvtps_pd(0xFF, _mm256_loadu_ps(vector + k + i)) - mean;
+      _mm512_store_pd(lanes + static_cast<std::ptrdiff_t>(i) * kLanes,
+                      _mm512_maskz_mov_pd(static_cast<__mmask8>(~constant), y * inverse_norm));
+    }
+    for (int l = 0; l < kLanes; ++l) {
+      for (int i = 0; i < e; ++i) {
+        out[static_cast<std::ptrdiff_t>(k + l) * e + i] = lanes[i * kLanes + l];
+      }
+    }
+  }
+  normalizeWindowsFrom(k, vector, count, e, out);
+}
+// NOLINTEND(portability-simd-intrinsics)
+#endif
+
+}  // namespace
+
+void ShiftEstimator::normalizeWindows(std::span<const ChangeValue> vector, int count,
+                                      double* out) const {
+#if defined(__x86_64__)
+  if (simd_level_ == SimdLevel::kAvx512) {
+    normalizeWindowsAvx512(vector.data(), count, window_, out);
+    return;
+  }
+#endif
+  normalizeWindowsFrom(0, vector.data(), count, window_, out);
 }
 
 void ShiftEstimator::estimate(std::span<const ChangeValue> teach,

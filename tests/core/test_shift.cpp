@@ -115,7 +115,8 @@ std::vector<double> scalarShiftVector(const std::vector<ChangeValue>& teach,
 }
 
 TEST(ShiftEstimator, EverySimdLevelGivesTheScalarDotProductsBitForBit) {
-  // GIVEN random change vectors (with flat stretches) of several sizes
+  // GIVEN random change vectors (with flat stretches in both, and at d = 36 a large common
+  // level under small changes, whose windows' means do not subtract exactly) of several sizes
   std::uint32_t state = 99;
   const auto next = [&state] {
     state = state * 1664525U + 1013904223U;
@@ -127,9 +128,10 @@ TEST(ShiftEstimator, EverySimdLevelGivesTheScalarDotProductsBitForBit) {
        {std::pair{64, 5}, std::pair{50, 2}, std::pair{37, 9}, std::pair{36, 5}, std::pair{3, 2}}) {
     std::vector<ChangeValue> teach(static_cast<std::size_t>(d));
     std::vector<ChangeValue> replay(static_cast<std::size_t>(d));
+    const float common = d == 36 ? 4000.0F : 0.0F;
     for (int k = 0; k < d; ++k) {
-      teach[static_cast<std::size_t>(k)] = k % 13 < 3 ? 1.0F : next();
-      replay[static_cast<std::size_t>(k)] = next();
+      teach[static_cast<std::size_t>(k)] = common + (k % 13 < 3 ? 1.0F : next());
+      replay[static_cast<std::size_t>(k)] = common + (k % 17 < 6 ? 2.0F : next());
     }
     const std::vector<double> expected = scalarShiftVector(teach, replay, d, e);
     for (const SimdLevel level : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {

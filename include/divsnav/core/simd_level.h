@@ -10,7 +10,7 @@ namespace divsnav::core {
 enum class SimdLevel {
   kPortable,  ///< plain loops the compiler vectorises for the build's baseline (SSE2, NEON)
   kAvx2,      ///< x86-64 AVX2
-  kAvx512,    ///< x86-64 AVX-512F + AVX-512BW
+  kAvx512,    ///< x86-64 AVX-512F, BW, DQ and VL
 };
 
 /// \brief Lower-case name: "portable", "avx2", "avx512".
@@ -27,7 +27,7 @@ bool simdLevelSupported(SimdLevel level);
 /// faster than AVX2 (divs-bench's UpdateAvx512), the scatter into histograms being scalar.
 SimdLevel defaultSimdLevel();
 
-/// \brief The widest level this CPU runs: kAvx512 where it has AVX-512F and BW, else
+/// \brief The widest level this CPU runs: kAvx512 where it has AVX-512F, BW, DQ and VL, else
 /// defaultSimdLevel(). GroundProfile and ShiftEstimator start with it: the floor grid's running
 /// sums, gathers and projection and WINC's dot products are vector work that 512-bit registers
 /// halve (divs-bench's GroundGrid, ReplayStepVisual), where the stream's update is a byte
