@@ -34,7 +34,11 @@ std::uint32_t* word(std::atomic<std::uint32_t>& a) {
 }  // namespace
 
 void Doorbell::ring() {
-  count_.fetch_add(1, std::memory_order_acq_rel);
+  count_.fetch_add(1, std::memory_order_seq_cst);
+  if (waiters_.load(std::memory_order_seq_cst) == 0) {
+    return;  // nobody inside a wait: the next wait sees the new count and does not sleep
+  }
+  wake_calls_.fetch_add(1, std::memory_order_relaxed);
   // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): syscall(2); glibc has no futex().
   (void)syscall(SYS_futex, word(count_), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
 }
@@ -47,9 +51,20 @@ bool Doorbell::waitFor(std::uint32_t seen, std::int64_t timeout_ns) {
 }
 
 bool Doorbell::waitUntil(std::uint32_t seen, std::int64_t deadline_ns) {
+  if (count_.load(std::memory_order_acquire) != seen) {
+    return true;
+  }
+  // Counted in before the kernel compares the count (see the class).
+  waiters_.fetch_add(1, std::memory_order_seq_cst);
+  const bool rung = sleepUntil(seen, deadline_ns);
+  waiters_.fetch_sub(1, std::memory_order_release);
+  return rung;
+}
+
+bool Doorbell::sleepUntil(std::uint32_t seen, std::int64_t deadline_ns) {
   const timespec deadline = toTimespec(deadline_ns);
   for (;;) {
-    if (count_.load(std::memory_order_acquire) != seen) {
+    if (count_.load(std::memory_order_seq_cst) != seen) {
       return true;
     }
     // FUTEX_WAIT_BITSET takes an absolute CLOCK_MONOTONIC deadline (no FUTEX_CLOCK_REALTIME).

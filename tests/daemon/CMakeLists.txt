@@ -4,7 +4,7 @@ target_link_libraries(test_daemon PRIVATE divsnav_daemon_paths divsnav_warnings 
 gtest_discover_tests(test_daemon PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
 
 add_executable(test_daemon_core test_fault_monitor.cpp test_command_loop.cpp
-                                test_capture_thread.cpp test_parallel_worker.cpp)
+                                test_capture_thread.cpp test_parallel_worker.cpp test_doorbell.cpp)
 target_include_directories(test_daemon_core PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon)
 target_link_libraries(test_daemon_core PRIVATE divsnav_daemon_core divsnav_can_protocol
                                                divsnav_warnings GTest::gtest_main)
