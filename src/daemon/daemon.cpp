@@ -234,7 +234,7 @@ std::optional<std::string> DaemonImpl::start() {
     const std::int64_t stall_reopen_ns =
         std::max<std::int64_t>(2 * settings_.limits.camera_stale_ns, 1'000'000'000);
     runCapture(channels_, *devices_.camera, *devices_.clock, pool_, health_.camera, 100,
-               stall_reopen_ns);
+               stall_reopen_ns, &parallel_);
   });
   if (devices_.button != nullptr) {
     spawn("divsd-button", rt.button, true,

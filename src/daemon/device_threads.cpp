@@ -66,7 +66,8 @@ void markDown(Device& device, DeviceHealth& health) {
 }  // namespace
 
 void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FramePool& pool,
-                DeviceHealth& health, int timeout_ms, std::int64_t stall_reopen_ns) {
+                DeviceHealth& health, int timeout_ms, std::int64_t stall_reopen_ns,
+                ParallelWorker* second_estimation) {
   std::int64_t next_try_ns = 0;
   std::int64_t last_good_ns = 0;  // the last frame of the pool's size, or the open
   int held_slot = -1;             // a pool slot taken from the free list, not yet filled
@@ -127,6 +128,9 @@ void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FrameP
     (void)channels.frames.tryPush(
         PooledFrame{slot, frame.timestamp_ns, received_ns, received_wall_ns, frame.sequence});
     channels.estimation_bell.ring();
+    if (second_estimation != nullptr) {
+      second_estimation->anticipate();
+    }
   }
   if (health.up.load()) {
     close(camera);

@@ -19,6 +19,7 @@
 #include "divsnav/msg/geometry.h"
 #include "divsnav/nav/wheel_odometry.h"
 #include "estimation_worker.h"
+#include "parallel_worker.h"
 
 namespace divsnav::daemon {
 
@@ -37,8 +38,12 @@ struct DeviceHealth {
 /// camera that is open but delivers nothing for \a stall_reopen_ns (a stalled driver) is
 /// closed and opened again the same way. Reopens are tried once a second, forever.
 /// Real-time safe after the device is up (the copy into the pool is the one copy per frame).
+/// With \a second_estimation, each frame handed over is anticipated there
+/// (ParallelWorker::anticipate()), after the estimation thread is rung: the frame's floor piece
+/// then finds that thread awake, and the futex wake is this thread's, not the frame's.
 void runCapture(Channels& channels, hw::Camera& camera, hw::Clock& clock, FramePool& pool,
-                DeviceHealth& health, int timeout_ms, std::int64_t stall_reopen_ns);
+                DeviceHealth& health, int timeout_ms, std::int64_t stall_reopen_ns,
+                ParallelWorker* second_estimation = nullptr);
 
 /// \brief CAN receive: encoder samples → odometry (estimation ring, link slot); heartbeats and
 /// bus-off → link slot; another commander's set-points → the operator command (teach). With

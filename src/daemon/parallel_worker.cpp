@@ -1,11 +1,34 @@
 #include "parallel_worker.h"
 
+#include <sched.h>
+
+#include "divsnav/common/clock.h"
+
 namespace divsnav::daemon {
 
 namespace {
 constexpr int kSpins = 2'000;  // about 20–50 µs of polling before the futex
 constexpr std::int64_t kWaitSlice_ns = 10'000'000;
+constexpr int kSpinsPerClockRead = 64;
+
+void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
 }  // namespace
+
+void ParallelWorker::anticipate() {
+  const std::uint64_t offers = offers_.load(std::memory_order_relaxed);
+  const bool handing_over = offers != offers_two_calls_ago_;
+  offers_two_calls_ago_ = offers_one_call_ago_;
+  offers_one_call_ago_ = offers;
+  if (handing_over && running_.load(std::memory_order_acquire)) {
+    anticipating_.store(true, std::memory_order_release);
+    anticipations_.fetch_add(1, std::memory_order_relaxed);
+    request_bell_.ring();
+  }
+}
 
 void ParallelWorker::runBoth(Task a, void* a_context, Task b, void* b_context) {
   if (!running_.load(std::memory_order_acquire)) {
@@ -15,8 +38,9 @@ void ParallelWorker::runBoth(Task a, void* a_context, Task b, void* b_context) {
   }
   task_ = b;
   context_ = b_context;
+  offers_.fetch_add(1, std::memory_order_relaxed);
   state_.store(kOffered, std::memory_order_release);
-  request_bell_.ring();
+  request_bell_.ring();  // no futex call when the thread is polling (anticipate())
   a(a_context);
   // Piece b not taken yet (the second thread is still waking up, or busy elsewhere): take it
   // back and run it here, now, rather than wait for that thread to get to it.
@@ -31,9 +55,7 @@ void ParallelWorker::runBoth(Task a, void* a_context, Task b, void* b_context) {
       state_.store(kIdle, std::memory_order_relaxed);
       return;
     }
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
+    pause();
   }
   for (;;) {
     const std::uint32_t seen = done_bell_.seen();
@@ -59,6 +81,27 @@ void ParallelWorker::run(const std::atomic<bool>& stop) {
     }
     if (stop.load(std::memory_order_acquire)) {
       break;
+    }
+    if (anticipating_.exchange(false, std::memory_order_acq_rel)) {
+      // A piece is likely soon: poll for it (or for the stop) rather than sleep.
+      const std::int64_t deadline_ns = common::monotonicNowNs() + kAnticipation_ns;
+      polling_.store(true, std::memory_order_release);
+      for (int i = 1; state_.load(std::memory_order_acquire) != kOffered &&
+                      !stop.load(std::memory_order_acquire);
+           ++i) {
+        if (i % kSpinsPerClockRead == 0) {
+          if (common::monotonicNowNs() >= deadline_ns) {
+            break;
+          }
+          // Not a core's hog: another thread that this one's CPU may run gets it now (under
+          // SCHED_FIFO, one of the same priority: the estimation thread, if the scheduler put
+          // both here).
+          (void)sched_yield();
+        }
+        pause();
+      }
+      polling_.store(false, std::memory_order_release);
+      continue;
     }
     (void)request_bell_.waitFor(seen, 100'000'000);
   }

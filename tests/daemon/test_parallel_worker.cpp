@@ -1,6 +1,8 @@
 // The estimation stage's second thread (ParallelWorker): both pieces done when runBoth()
 // returns, piece b on the other thread while piece a runs, on the caller's when that thread
-// has not taken it by the time a ends, and both on the caller's when the thread is not running.
+// has not taken it by the time a ends, and both on the caller's when the thread is not running;
+// an anticipated piece is handed over without a futex wake, and anticipation stops with the
+// pieces.
 
 #include <gtest/gtest.h>
 
@@ -141,6 +143,81 @@ TEST(ParallelWorker, TheTwoPiecesOverlapInTime) {
   } meeting;
   running.worker.runBoth(&Meeting::run, &meeting, &Meeting::run, &meeting);
   EXPECT_EQ(meeting.arrived.load(), 2);
+}
+
+// runBoth() with a piece a that waits for b: b always runs on the second thread. \return the
+// futex wakes runBoth() made to hand b over.
+std::uint64_t handOverWaking(ParallelWorker& worker) {
+  const std::uint64_t before = worker.requestWakeCalls();
+  Piece b;
+  WaitForB a{&b, std::chrono::seconds(10)};
+  worker.runBoth(&WaitForB::run, &a, &Piece::run, &b);
+  EXPECT_EQ(b.runs.load(), 1);
+  return worker.requestWakeCalls() - before;
+}
+
+TEST(ParallelWorker, AnAnticipatedPieceIsHandedOverWithoutAFutexWake) {
+  RunningWorker running;
+  ASSERT_NO_FATAL_FAILURE(running.start());
+  ParallelWorker& worker = running.worker;
+  constexpr int kCalls = 100;
+  // GIVEN a second thread asleep (each piece handed over well after its poll has ended)
+  int woken_asleep = 0;
+  for (int i = 0; i < kCalls; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    woken_asleep += handOverWaking(worker) > 0 ? 1 : 0;
+  }
+  // WHEN each piece is anticipated, and handed over once the thread polls for it
+  int woken_anticipated = 0;
+  int polled = 0;
+  for (int i = 0; i < kCalls; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    worker.anticipate();
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    while (!worker.polling() && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::yield();
+    }
+    polled += worker.polling() ? 1 : 0;
+    woken_anticipated += handOverWaking(worker) > 0 ? 1 : 0;
+  }
+  // THEN asleep, (nearly) every hand-over wakes it with the futex (a loaded machine may have
+  // left it unscheduled); polling, (nearly) none does (it may have stopped polling just then)
+  EXPECT_GE(woken_asleep, kCalls * 9 / 10);
+  EXPECT_GE(polled, kCalls * 9 / 10);
+  EXPECT_LE(woken_anticipated, kCalls / 10);
+  EXPECT_EQ(worker.anticipations(), static_cast<std::uint64_t>(kCalls));
+}
+
+TEST(ParallelWorker, AnticipationStopsTwoCallsAfterTheLastPiece) {
+  RunningWorker running;
+  ASSERT_NO_FATAL_FAILURE(running.start());
+  ParallelWorker& worker = running.worker;
+  // GIVEN pieces handed over, each anticipated
+  for (int i = 0; i < 10; ++i) {
+    worker.anticipate();
+    (void)handOverWaking(worker);
+  }
+  const std::uint64_t before = worker.anticipations();
+  EXPECT_GE(before, 9U);
+  // WHEN frames keep coming but no piece is handed over (not replaying, or no frame selected)
+  for (int i = 0; i < 6; ++i) {
+    worker.anticipate();
+  }
+  // THEN the thread is woken for the next two frames only, then left asleep
+  EXPECT_EQ(worker.anticipations() - before, 2U);
+  // AND a piece handed over again brings anticipation back
+  (void)handOverWaking(worker);
+  worker.anticipate();
+  EXPECT_EQ(worker.anticipations() - before, 3U);
+}
+
+TEST(ParallelWorker, WithoutItsThreadNothingIsAnticipated) {
+  ParallelWorker worker;
+  Piece a;
+  Piece b;
+  worker.runBoth(&Piece::run, &a, &Piece::run, &b);
+  worker.anticipate();
+  EXPECT_EQ(worker.anticipations(), 0U);
 }
 
 }  // namespace

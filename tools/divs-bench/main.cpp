@@ -28,6 +28,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -396,8 +397,20 @@ void replayMode(benchmark::State& state, int width, int height, ReplayMode mode,
   std::int64_t floor_comparisons = 0;
   for (auto _ : state) {
     const divsnav::msg::Odometry odometry = driveOdometry(k, 0.001 * static_cast<double>(k % 7));
+    // Two threads: divsd's capture thread anticipates each frame it hands over on the second
+    // estimation thread (its futex wake is the capture thread's, not the frame's); here that
+    // call is made before the frame's clock starts, and the frame is timed on its own.
+    std::chrono::steady_clock::time_point start;
+    if (two_threads) {
+      worker.anticipate();
+      start = std::chrono::steady_clock::now();
+    }
     const auto info = controller.onFrame(frames.view(k), odometry);
     const divsnav::msg::Twist command = controller.command(odometry);
+    if (two_threads) {
+      state.SetIterationTime(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
     estimates += info.estimate ? 1 : 0;
     floor_comparisons += info.ground_valid ? 1 : 0;
     benchmark::DoNotOptimize(info);
@@ -625,8 +638,11 @@ class RatioReporter : public benchmark::BenchmarkReporter {
     }
     // The daemon's latency per frame on two cores (wall clock, the floor's piece beside the
     // image's): informative, not a target (the floor is one thread's work).
-    ratio("ReplayStepContinuousTwoThreads/640x480", "Floor/640x480", 0.0);
-    ratio("ReplayStepVisualTwoThreads/640x480", "Floor/640x480", 0.0);
+    for (const char* step :
+         {"ReplayStepContinuousTwoThreads/640x480", "ReplayStepVisualTwoThreads/640x480"}) {
+      ratio(step, "Floor/640x480", 0.0);
+      ratio(step, "Update/640x480", 0.0);
+    }
     ratio("GroundGrid/640x480", "Update/640x480", 0.0);
     // The floor on the frame downscaled by 2 (ground_downscale = 2): informative, the option
     // costs accuracy (README).
@@ -734,9 +750,10 @@ int main(int argc, char** argv) {
     add("ReplayStepPaper", replayMode, ReplayMode::kPaper, false);
     add("ReplayStepContinuous", replayMode, ReplayMode::kContinuous, false);
     add("ReplayStepVisual", replayMode, ReplayMode::kVisual, false);
-    // Wall-clock time (its CPU time would count one thread of two).
-    add("ReplayStepContinuousTwoThreads", replayMode, ReplayMode::kContinuous, true)->UseRealTime();
-    add("ReplayStepVisualTwoThreads", replayMode, ReplayMode::kVisual, true)->UseRealTime();
+    // Wall-clock time of each frame (its CPU time would count one thread of two).
+    add("ReplayStepContinuousTwoThreads", replayMode, ReplayMode::kContinuous, true)
+        ->UseManualTime();
+    add("ReplayStepVisualTwoThreads", replayMode, ReplayMode::kVisual, true)->UseManualTime();
     add("ReplayCommand", replayCommand);
     add("OpenCvRunningSum", openCvRunningSum);
     add("FromScratch", fromScratch);
