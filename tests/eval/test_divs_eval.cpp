@@ -3,7 +3,6 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -27,12 +26,9 @@ struct Run {
 };
 
 Run run(const std::string& args) {
-  static int counter = 0;
-  const fs::path dir = fs::temp_directory_path();
-  const fs::path out =
-      dir / ("divs_eval_out_" + std::to_string(::getpid()) + "_" + std::to_string(counter));
-  const fs::path err =
-      dir / ("divs_eval_err_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  const divsnav::test::ScratchDir scratch("divs-eval-run");
+  const fs::path out = scratch / "out.txt";
+  const fs::path err = scratch / "err.txt";
   const std::string command =
       std::string(DIVS_EVAL) + " " + args + " >" + out.string() + " 2>" + err.string();
   const int raw = std::system(command.c_str());
@@ -42,10 +38,7 @@ Run run(const std::string& args) {
     s << in.rdbuf();
     return s.str();
   };
-  Run r{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
-  fs::remove(out);
-  fs::remove(err);
-  return r;
+  return Run{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
 }
 
 std::vector<std::vector<std::string>> readCsv(const fs::path& path) {

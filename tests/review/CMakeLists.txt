@@ -24,7 +24,8 @@ gtest_discover_tests(test_review_report PROPERTIES LABELS review TIMEOUT 180
 # FlightLogData on logs written message by message (segments, modes, faults, loop timing).
 add_executable(test_review_flight_log_data test_flight_log_data.cpp)
 target_link_libraries(test_review_flight_log_data PRIVATE divsnav_review divsnav_log
-                      divsnav_warnings nlohmann_json::nlohmann_json GTest::gtest_main)
+                      divsnav_warnings divsnav_test_scratch_dir nlohmann_json::nlohmann_json
+                      GTest::gtest_main)
 gtest_discover_tests(test_review_flight_log_data PROPERTIES LABELS review DISCOVERY_TIMEOUT 60)
 
 # Headless Chromium (Debian's chromium, driven by puppeteer-core from BUILD/node: tools/setup)
@@ -53,7 +54,7 @@ set_tests_properties(review.report_opens_in_headless_chromium PROPERTIES LABELS 
 # (tools/divs-bench/synthetic_flight_log.h): counts, distances, route pairing and the strip.
 add_executable(test_review_synthetic_report test_synthetic_report.cpp)
 target_link_libraries(test_review_synthetic_report PRIVATE divsnav_synthetic_flight_log
-                      divsnav_warnings GTest::gtest_main)
+                      divsnav_warnings divsnav_test_scratch_dir GTest::gtest_main)
 target_compile_definitions(test_review_synthetic_report PRIVATE
   DIVS_REPORT="$<TARGET_FILE:divs-report>")
 add_dependencies(test_review_synthetic_report divs-report)

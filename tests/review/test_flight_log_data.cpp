@@ -5,7 +5,6 @@
 // replay (a dump with --since) still gets its replay.
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -19,6 +18,7 @@
 #include "divsnav/log/mcap_writer.h"
 #include "divsnav/review/flight_log_data.h"
 #include "divsnav/review/report_html.h"
+#include "scratch_dir.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -122,13 +122,8 @@ std::vector<std::string> valuesAfter(const std::string& text, const std::string&
 
 class FlightLogDataTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    path_ = fs::temp_directory_path() /
-            ("divs-review-data-" + std::to_string(getpid()) + "-" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".mcap");
-  }
-  void TearDown() override { fs::remove(path_); }
-  fs::path path_;
+  const divsnav::test::ScratchDir scratch_{"divs-review-data"};
+  const fs::path path_ = scratch_ / "log.mcap";
 };
 
 TEST_F(FlightLogDataTest, SegmentsModesFaultsAndTiming) {

@@ -6,7 +6,6 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -15,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "scratch_dir.h"
 #include "synthetic_flight_log.h"
 
 namespace fs = std::filesystem;
@@ -51,10 +51,8 @@ std::string cell(const std::string& html, const std::string& key) {
 }
 
 TEST(SyntheticReport, CountsDistancesRouteAndStripMatchWhatWasWritten) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("divs-report-synthetic-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const divsnav::test::ScratchDir scratch("divs-report-synthetic");
+  const fs::path& dir = scratch.path();
   const fs::path log = dir / "log.mcap";
   divsnav::bench::SyntheticFlightLog written;
   ASSERT_FALSE(divsnav::bench::writeSyntheticFlightLog(log, 60.0, 240.0, written));
@@ -104,7 +102,6 @@ TEST(SyntheticReport, CountsDistancesRouteAndStripMatchWhatWasWritten) {
     EXPECT_NE(html.find(attribute), std::string::npos) << id;
   }
   EXPECT_LT(html.size(), 4U << 20) << "decimated figures: a few MB at most";
-  fs::remove_all(dir);
 }
 
 }  // namespace

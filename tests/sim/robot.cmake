@@ -10,7 +10,7 @@ gtest_discover_tests(test_sim_robot PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 # Each closed-loop case renders a few thousand frames: seconds each, 30 s budget each.
 add_executable(test_sim_closed_loop ${CMAKE_CURRENT_LIST_DIR}/test_closed_loop.cpp)
 target_link_libraries(test_sim_closed_loop PRIVATE divsnav_sim_robot divsnav_warnings
-                      GTest::gtest_main)
+                      divsnav_test_scratch_dir GTest::gtest_main)
 gtest_discover_tests(test_sim_closed_loop PROPERTIES LABELS sim TIMEOUT 60
                      DISCOVERY_TIMEOUT 60)
 

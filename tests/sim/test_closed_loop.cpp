@@ -1,7 +1,6 @@
 // Closed-loop teach and replay in the simulated world: the robot must converge onto the taught
 // path, and the same scenario must give the same numbers.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -13,6 +12,7 @@
 #include "divsnav/core/units.h"
 #include "divsnav/sim/closed_loop.h"
 #include "divsnav/sim/scenario.h"
+#include "scratch_dir.h"
 
 namespace divsnav::sim {
 namespace {
@@ -316,9 +316,9 @@ TEST(ClosedLoop, SavedFramesAreASequenceFolder) {
   ASSERT_TRUE(scenario.has_value()) << error;
   const auto world = ClosedLoop::makeWorld(*scenario, &error);
   ASSERT_TRUE(world.has_value()) << error;
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("divsnav_frames_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
+  // (A folder that does not exist yet: saving makes it.)
+  const divsnav::test::ScratchDir scratch("divsnav-frames");
+  const std::filesystem::path dir = scratch / "frames";
   TraversalOptions options;
   options.save_frames_dir = dir.string();
   const auto teach = ClosedLoop::teach(*scenario, *world, options, &error);
@@ -341,7 +341,6 @@ TEST(ClosedLoop, SavedFramesAreASequenceFolder) {
   EXPECT_EQ(rows, teach->selected_frames);
   EXPECT_EQ(rows, teach->route.profileSize());
   EXPECT_NEAR(last_distance, 1.0, 0.05);
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
