@@ -71,6 +71,18 @@ TEST(ShiftEstimator, FlatWindowsCorrelateWithNothing) {
   }
 }
 
+/// Change-vector levels from a seeded linear congruential generator: one of \a steps levels
+/// \a step apart, the same sequence on every machine.
+struct RandomLevels {
+  std::uint32_t state;
+  std::uint32_t steps = 200;
+  float step = 0.25F;
+  ChangeValue operator()() {
+    state = state * 1664525U + 1013904223U;
+    return static_cast<ChangeValue>((state >> 16) % steps) * step;
+  }
+};
+
 // The original form of eq. 9: a Pearson dot product per window pair, in the order i = 0 … e−1.
 std::vector<double> scalarShiftVector(const std::vector<ChangeValue>& teach,
                                       const std::vector<ChangeValue>& replay, int d, int e) {
@@ -117,11 +129,7 @@ std::vector<double> scalarShiftVector(const std::vector<ChangeValue>& teach,
 TEST(ShiftEstimator, EverySimdLevelGivesTheScalarDotProductsBitForBit) {
   // GIVEN random change vectors (with flat stretches in both, and at d = 36 a large common
   // level under small changes, whose windows' means do not subtract exactly) of several sizes
-  std::uint32_t state = 99;
-  const auto next = [&state] {
-    state = state * 1664525U + 1013904223U;
-    return static_cast<ChangeValue>((state >> 16) % 200) * 0.25F;
-  };
+  RandomLevels next{99};
   // (d − e + 1 replay windows: 60, 49, 29 with padding to the next 16; 32 and 2 with none and
   // almost all)
   for (const auto& [d, e] :
@@ -159,11 +167,7 @@ TEST(ShiftEstimator, CachedTeachWindowsGiveTheSameShiftVectorsAndAreEvictedByKey
   // GIVEN six random teach vectors, one replay vector and a cache of three slots
   constexpr int kBins = 50;
   constexpr int kWindow = 5;
-  std::uint32_t state = 7;
-  const auto next = [&state] {
-    state = state * 1664525U + 1013904223U;
-    return static_cast<ChangeValue>((state >> 16) % 300) * 0.1F;
-  };
+  RandomLevels next{7, 300, 0.1F};
   std::vector<std::vector<ChangeValue>> teach(6, std::vector<ChangeValue>(kBins));
   std::vector<ChangeValue> replay(kBins);
   for (auto& vector : teach) {
@@ -203,15 +207,26 @@ TEST(ShiftEstimator, CachedTeachWindowsGiveTheSameShiftVectorsAndAreEvictedByKey
   }
 }
 
+// \a estimator configured for d-bin vectors and e-bin windows at \a simd, with \a teach
+// cached under key 1 and \a replay set, as the visual search prepares a screen. \return false
+// when this CPU has no such level.
+bool prepareScreen(ShiftEstimator& estimator, SimdLevel simd, int d, int e,
+                   const std::vector<ChangeValue>& teach, const std::vector<ChangeValue>& replay) {
+  EXPECT_FALSE(estimator.configure(d, e).has_value());
+  if (!estimator.setSimdLevel(simd)) {
+    return false;
+  }
+  estimator.configureTeachCache(2);
+  estimator.cacheTeach(1, teach);
+  estimator.setReplay(replay);
+  return true;
+}
+
 TEST(ShiftEstimator, TheScreenIsWithinItsBoundOfTheExactPeakAtEveryLevel) {
   // GIVEN random change vectors (with flat stretches, and with a large common level under
   // small changes, whose normalised windows carry the rounding of the mean) of several sizes,
   // window lengths unrolled (3 … 8) and not (2, 9)
-  std::uint32_t state = 5;
-  const auto next = [&state] {
-    state = state * 1664525U + 1013904223U;
-    return static_cast<ChangeValue>((state >> 16) % 200) * 0.25F;
-  };
+  RandomLevels next{5};
   int cases = 0;
   for (const auto& [d, e] : {std::pair{50, 5}, std::pair{64, 5}, std::pair{37, 9}, std::pair{36, 3},
                              std::pair{50, 8}, std::pair{3, 2}}) {
@@ -227,13 +242,9 @@ TEST(ShiftEstimator, TheScreenIsWithinItsBoundOfTheExactPeakAtEveryLevel) {
       }
       for (const SimdLevel simd : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
         ShiftEstimator estimator;
-        ASSERT_FALSE(estimator.configure(d, e).has_value());
-        if (!estimator.setSimdLevel(simd)) {
+        if (!prepareScreen(estimator, simd, d, e, teach, replay)) {
           continue;  // this CPU has no such level
         }
-        estimator.configureTeachCache(2);
-        estimator.cacheTeach(1, teach);
-        estimator.setReplay(replay);
         // WHEN screened, and computed exactly
         const double screened = estimator.screenAgainstCachedTeach(1);
         std::vector<double> exact(static_cast<std::size_t>(estimator.shiftVectorSize()));
@@ -258,11 +269,7 @@ TEST(ShiftEstimator, TheScreenIsWithinItsBoundOfTheExactPeakAtEveryLevel) {
 TEST(ShiftEstimator, AScreenWithACutoffIsTheFullScreenAtOrAboveItAndBelowItOtherwise) {
   // GIVEN teach vectors against replays that are one of them shifted by 2 (high peaks near lag
   // 0, which most lags cannot reach) or unrelated (low peaks), of several sizes
-  std::uint32_t state = 11;
-  const auto next = [&state] {
-    state = state * 1664525U + 1013904223U;
-    return static_cast<ChangeValue>((state >> 16) % 200) * 0.25F;
-  };
+  RandomLevels next{11};
   int kept = 0;
   int cut = 0;
   int cut_short = 0;
@@ -280,13 +287,9 @@ TEST(ShiftEstimator, AScreenWithACutoffIsTheFullScreenAtOrAboveItAndBelowItOther
       }
       for (const SimdLevel simd : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
         ShiftEstimator estimator;
-        ASSERT_FALSE(estimator.configure(d, e).has_value());
-        if (!estimator.setSimdLevel(simd)) {
+        if (!prepareScreen(estimator, simd, d, e, teach, replay)) {
           continue;  // this CPU has no such level
         }
-        estimator.configureTeachCache(2);
-        estimator.cacheTeach(1, teach);
-        estimator.setReplay(replay);
         const double full = estimator.screenAgainstCachedTeach(1);
         const double bound = estimator.screenErrorBound();
         // WHEN screened again with cutoffs below, at and above the full screen
