@@ -104,8 +104,8 @@ DriftResult DriftEstimator::step(const ImageView& frame, const ColumnRemap* rema
     //
     // The expected candidate is screened first, in full; each one after it with the cutoff of
     // the best screened so far, below which a candidate cannot contend (the final cutoff is
-    // only higher): its lags too few pairs to reach that are skipped, and a screen that comes
-    // back below the cutoff still tells the truth that it does not contend.
+    // only higher): its lags with too few window pairs to reach the cutoff are skipped, and a
+    // screen that comes back below the cutoff still tells the truth: it does not contend.
     const std::size_t pivot = std::clamp(expected, first, last);
     double best_screened = -std::numeric_limits<double>::infinity();
     const auto screen = [&](std::size_t i) {
