@@ -19,10 +19,12 @@ void pause() {
 }  // namespace
 
 void ParallelWorker::anticipate() {
-  const std::uint64_t offers = offers_.load(std::memory_order_relaxed);
-  const bool handing_over = offers != offers_two_calls_ago_;
-  offers_two_calls_ago_ = offers_one_call_ago_;
-  offers_one_call_ago_ = offers;
+  // Every piece handed over ends either run by the second thread or taken back.
+  const std::uint64_t handed = pieces_run_.load(std::memory_order_relaxed) +
+                               pieces_taken_back_.load(std::memory_order_relaxed);
+  const bool handing_over = handed != handed_two_calls_ago_;
+  handed_two_calls_ago_ = handed_one_call_ago_;
+  handed_one_call_ago_ = handed;
   if (handing_over && running_.load(std::memory_order_acquire)) {
     anticipating_.store(true, std::memory_order_release);
     anticipations_.fetch_add(1, std::memory_order_relaxed);
@@ -38,7 +40,6 @@ void ParallelWorker::runBoth(Task a, void* a_context, Task b, void* b_context) {
   }
   task_ = b;
   context_ = b_context;
-  offers_.fetch_add(1, std::memory_order_relaxed);
   state_.store(kOffered, std::memory_order_release);
   request_bell_.ring();  // no futex call when the thread is polling (anticipate())
   a(a_context);

@@ -82,11 +82,10 @@ class ParallelWorker final : public nav::ParallelRunner {
   Doorbell done_bell_;
   std::atomic<std::uint64_t> pieces_run_{0};
   std::atomic<std::uint64_t> pieces_taken_back_{0};
-  // Anticipation: pieces offered so far (runBoth()), the count at the last two anticipate()
+  // Anticipation: the pieces handed over (run or taken back) at the last two anticipate()
   // calls (anticipate()'s thread only), and the request to poll (anticipate() → run()).
-  std::atomic<std::uint64_t> offers_{0};
-  std::uint64_t offers_one_call_ago_ = 0;
-  std::uint64_t offers_two_calls_ago_ = 0;
+  std::uint64_t handed_one_call_ago_ = 0;
+  std::uint64_t handed_two_calls_ago_ = 0;
   std::atomic<bool> anticipating_{false};
   std::atomic<std::uint64_t> anticipations_{0};
   std::atomic<bool> polling_{false};
