@@ -4,7 +4,8 @@
 # Disconnect, then rmmod vivid and modprobe it again: the job runs as root in the guest), CAN
 # silence.
 add_executable(test_divsd_guest ${CMAKE_CURRENT_LIST_DIR}/test_divsd_guest.cpp
-                                ${PROJECT_SOURCE_DIR}/tests/hardware/vivid_loopback.cpp)
+                                ${PROJECT_SOURCE_DIR}/tests/hardware/vivid_loopback.cpp
+                                ${PROJECT_SOURCE_DIR}/tests/hardware/vivid_output.cpp)
 target_include_directories(test_divsd_guest PRIVATE ${PROJECT_SOURCE_DIR}/tests/hardware)
 target_compile_definitions(test_divsd_guest PRIVATE
   DIVSD_PATH="$<TARGET_FILE:divsd>" DIVSCTL_PATH="$<TARGET_FILE:divsctl>"

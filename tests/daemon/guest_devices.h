@@ -8,12 +8,9 @@
 #include <fcntl.h>
 #include <linux/can.h>
 #include <linux/can/raw.h>
-#include <linux/v4l2-dv-timings.h>
-#include <linux/videodev2.h>
 #include <net/if.h>
 #include <poll.h>
 #include <sys/ioctl.h>
-#include <sys/mman.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -33,6 +30,7 @@
 #include "divsnav_can.h"
 #include "synthetic_corridor.h"
 #include "vivid_loopback.h"
+#include "vivid_output.h"
 
 namespace divsnav::test {
 
@@ -221,169 +219,6 @@ class CanSide {
   bool operator_on_ = false;
   double op_left_ = 0, op_right_ = 0;
   std::vector<ObservedSetpoint> setpoints_;
-};
-
-/// vivid's output node alone (the capture node is divsd's): the timings, format and buffers
-/// VividLoopback::open() sets on it, show() as there; setControl() through it. Only the output
-/// side's own settings: it may be opened while divsd streams from the capture node.
-class VividOutput {
- public:
-  ~VividOutput() { close(); }
-  bool open() {
-    close();
-    for (int i = 0; i < 16 && fd_ < 0; ++i) {
-      const std::string path = "/dev/video" + std::to_string(i);
-      const int fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
-      if (fd < 0)
-        continue;
-      v4l2_capability cap{};
-      if (xioctl(fd, VIDIOC_QUERYCAP, &cap) == 0 &&
-          std::strcmp(reinterpret_cast<const char*>(cap.driver), "vivid") == 0 &&
-          (cap.device_caps & V4L2_CAP_VIDEO_OUTPUT) != 0) {
-        fd_ = fd;
-        break;
-      }
-      ::close(fd);
-    }
-    if (fd_ < 0)
-      return fail("no vivid output node");
-    int output = 0;
-    if (xioctl(fd_, VIDIOC_S_OUTPUT, &output) < 0)
-      return fail("S_OUTPUT");
-    v4l2_dv_timings timings = V4L2_DV_BT_DMT_640X480P60;
-    if (xioctl(fd_, VIDIOC_S_DV_TIMINGS, &timings) < 0)
-      return fail("S_DV_TIMINGS");
-    v4l2_format f{};
-    f.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
-    f.fmt.pix.width = VividLoopback::kWidth;
-    f.fmt.pix.height = VividLoopback::kHeight;
-    f.fmt.pix.pixelformat = V4L2_PIX_FMT_GREY;
-    f.fmt.pix.field = V4L2_FIELD_NONE;
-    if (xioctl(fd_, VIDIOC_S_FMT, &f) < 0)
-      return fail("S_FMT");
-    bytes_per_line_ = f.fmt.pix.bytesperline;
-    size_image_ = f.fmt.pix.sizeimage;
-    v4l2_requestbuffers request{};
-    request.count = 3;
-    request.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
-    request.memory = V4L2_MEMORY_MMAP;
-    if (xioctl(fd_, VIDIOC_REQBUFS, &request) < 0)
-      return fail("REQBUFS");
-    for (std::uint32_t i = 0; i < request.count; ++i) {
-      v4l2_buffer vb{};
-      vb.index = i;
-      vb.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
-      vb.memory = V4L2_MEMORY_MMAP;
-      if (xioctl(fd_, VIDIOC_QUERYBUF, &vb) < 0)
-        return fail("QUERYBUF");
-      void* p = ::mmap(nullptr, vb.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_, vb.m.offset);
-      if (p == MAP_FAILED)
-        return fail("mmap");
-      maps_.push_back(static_cast<std::uint8_t*>(p));
-      lengths_.push_back(vb.length);
-      free_.push_back(true);
-    }
-    return true;
-  }
-  /// \brief One 640×480 GREY image on the "cable".
-  bool show(const std::vector<std::uint8_t>& image) {
-    if (fd_ < 0) {
-      errno = EBADF;
-      return fail("show() before open()");
-    }
-    for (int attempt = 0; attempt < 100; ++attempt) {
-      v4l2_buffer vb{};
-      vb.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
-      vb.memory = V4L2_MEMORY_MMAP;
-      while (xioctl(fd_, VIDIOC_DQBUF, &vb) == 0)
-        free_[vb.index] = true;
-      bool any = false;
-      for (bool f : free_)
-        any = any || f;
-      if (any)
-        break;
-      pollfd p{fd_, POLLOUT, 0};
-      ::poll(&p, 1, 20);
-    }
-    for (std::size_t i = 0; i < maps_.size(); ++i) {
-      if (!free_[i])
-        continue;
-      for (int y = 0; y < VividLoopback::kHeight; ++y)
-        std::memcpy(maps_[i] + static_cast<std::size_t>(y) * bytes_per_line_,
-                    image.data() + static_cast<std::size_t>(y * VividLoopback::kWidth),
-                    VividLoopback::kWidth);
-      v4l2_buffer vb{};
-      vb.index = static_cast<std::uint32_t>(i);
-      vb.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
-      vb.memory = V4L2_MEMORY_MMAP;
-      vb.bytesused = size_image_;
-      vb.field = V4L2_FIELD_NONE;
-      if (xioctl(fd_, VIDIOC_QBUF, &vb) < 0)
-        return fail("QBUF");
-      free_[i] = false;
-      if (!streaming_) {
-        int type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
-        if (xioctl(fd_, VIDIOC_STREAMON, &type) < 0)
-          return fail("STREAMON");
-        streaming_ = true;
-      }
-      return true;
-    }
-    errno = EBUSY;
-    return fail("no free output buffer");
-  }
-  /// \brief Sets vivid's control named \a name through the output node (e.g. "Disconnect":
-  /// every vivid node then answers ENODEV until its last user has closed it).
-  bool setControl(const char* name, int value) {
-    v4l2_query_ext_ctrl q{};
-    q.id = V4L2_CTRL_FLAG_NEXT_CTRL | V4L2_CTRL_FLAG_NEXT_COMPOUND;
-    while (xioctl(fd_, VIDIOC_QUERY_EXT_CTRL, &q) == 0) {
-      if (std::strcmp(q.name, name) == 0) {
-        v4l2_control c{};
-        c.id = q.id;
-        c.value = value;
-        if (xioctl(fd_, VIDIOC_S_CTRL, &c) < 0)
-          return fail(std::string("S_CTRL ") + name);
-        return true;
-      }
-      q.id |= V4L2_CTRL_FLAG_NEXT_CTRL | V4L2_CTRL_FLAG_NEXT_COMPOUND;
-    }
-    errno = ENOENT;
-    return fail(std::string("no control named ") + name);
-  }
-  void close() {
-    for (std::size_t i = 0; i < maps_.size(); ++i)
-      ::munmap(maps_[i], lengths_[i]);
-    maps_.clear();
-    lengths_.clear();
-    free_.clear();
-    streaming_ = false;
-    if (fd_ >= 0)
-      ::close(fd_);
-    fd_ = -1;
-  }
-  [[nodiscard]] const std::string& error() const { return error_; }
-
- private:
-  static int xioctl(int fd, unsigned long request, void* arg) {
-    int r;
-    do {
-      r = ::ioctl(fd, request, arg);
-    } while (r < 0 && errno == EINTR);
-    return r;
-  }
-  bool fail(const std::string& what) {
-    error_ = what + ": " + std::strerror(errno);
-    return false;
-  }
-  int fd_ = -1;
-  std::string error_;
-  std::uint32_t bytes_per_line_ = 0;
-  std::uint32_t size_image_ = 0;
-  std::vector<std::uint8_t*> maps_;
-  std::vector<std::size_t> lengths_;
-  std::vector<bool> free_;
-  bool streaming_ = false;
 };
 
 /// Renders the corridor at the robot's pose into vivid's output, ~25 frames/s, while enabled.

@@ -317,7 +317,7 @@ class DivsdGuest : public ::testing::Test {
       return ::testing::AssertionFailure() << "vivid loopback: " << loop_.error();
     camera_path_ = loop_.capturePath();
     loop_.close();
-    if (!out_.open())
+    if (!out_.open(V4L2_PIX_FMT_GREY))
       return ::testing::AssertionFailure() << "vivid output: " << out_.error();
     std::error_code ec;
     std::filesystem::remove(camera_link_, ec);

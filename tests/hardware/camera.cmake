@@ -12,7 +12,8 @@ gtest_discover_tests(test_camera_formats PROPERTIES LABELS hardware DISCOVERY_TI
 add_executable(test_v4l2_camera_vivid
   ${CMAKE_CURRENT_LIST_DIR}/test_v4l2_camera_vivid.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_v4l2_camera_loopback.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/vivid_loopback.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/vivid_loopback.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/vivid_output.cpp)
 target_link_libraries(test_v4l2_camera_vivid PRIVATE divsnav_hw_camera divsnav_common divsnav_warnings
                       divsnav_test_allocation_counter
                       PkgConfig::TURBOJPEG GTest::gtest_main)

@@ -4,12 +4,15 @@
 #include <string>
 #include <vector>
 
+#include "vivid_output.h"
+
 namespace divsnav::test {
 
 /// \brief Test helper (guest only): drives vivid's HDMI output → HDMI input loopback, so frames a
-/// test writes into the output node arrive on the capture node. open() finds vivid's nodes,
-/// sets the same DV timings (640x480p60) and format on both, turns on loop_video and turns
-/// off the OSD text, and maps the output buffers; show() puts one image on the "cable".
+/// test writes into the output node arrive on the capture node. open() finds vivid's capture
+/// node, sets its input, DV timings (640x480p60) and format, opens the output node with the same
+/// (VividOutput), turns on loop_video and turns off the OSD text; show() puts one image on the
+/// "cable".
 /// Uses exceptions-free bool returns with error(); not real-time code.
 class VividLoopback {
  public:
@@ -30,22 +33,14 @@ class VividLoopback {
   [[nodiscard]] const std::string& capturePath() const { return capture_path_; }
   [[nodiscard]] const std::string& error() const { return error_; }
 
-  static constexpr int kWidth = 640;
-  static constexpr int kHeight = 480;
+  static constexpr int kWidth = VividOutput::kWidth;
+  static constexpr int kHeight = VividOutput::kHeight;
 
  private:
-  bool fail(const std::string& what);
-
   int capture_fd_ = -1;
-  int output_fd_ = -1;
   std::string capture_path_;
   std::string error_;
-  std::uint32_t bytes_per_line_ = 0;
-  std::uint32_t size_image_ = 0;
-  std::vector<std::uint8_t*> maps_;
-  std::vector<std::size_t> lengths_;
-  std::vector<bool> free_;
-  bool streaming_ = false;
+  VividOutput output_;
 };
 
 /// \brief Reloads the vivid module with the harness's options ($DIVSNAV_VIVID_OPTS): the way a

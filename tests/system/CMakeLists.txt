@@ -15,7 +15,8 @@ set_tests_properties(systemd_units PROPERTIES LABELS systemd TIMEOUT 120)
 # Restart=on-failure after SIGKILL, the watchdog, the socket's group, the stop.
 find_package(nlohmann_json 3 REQUIRED)
 if(TARGET divsd AND DEFINED DIVSNAV_VMRUN)
-  add_executable(boot_check boot_check.cpp ${PROJECT_SOURCE_DIR}/tests/hardware/vivid_loopback.cpp)
+  add_executable(boot_check boot_check.cpp ${PROJECT_SOURCE_DIR}/tests/hardware/vivid_loopback.cpp
+                            ${PROJECT_SOURCE_DIR}/tests/hardware/vivid_output.cpp)
   target_include_directories(boot_check PRIVATE ${PROJECT_SOURCE_DIR}/tests/daemon
                                                 ${PROJECT_SOURCE_DIR}/tests/hardware)
   target_link_libraries(boot_check PRIVATE divsnav_eval divsnav_can_protocol divsnav_daemon_config

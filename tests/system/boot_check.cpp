@@ -24,6 +24,7 @@
 //  8. a divsctl connection of a group member starts the stopped divsd (socket activation).
 
 #include <grp.h>
+#include <linux/videodev2.h>
 #include <pwd.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -350,7 +351,7 @@ int cmdRun() {
   VividOutput out;
   CanSide can;
   if (!check(button.open(error), "gpio-sim teach button", error) ||
-      !check(out.open(), "vivid output node", out.error()) ||
+      !check(out.open(V4L2_PIX_FMT_GREY), "vivid output node", out.error()) ||
       !check(can.start("vcan0", error), "vcan0", error)) {
     return g_failures;
   }
