@@ -3,7 +3,6 @@
 #include <linux/videodev2.h>
 #include <unistd.h>
 
-#include <cerrno>
 #include <cstdlib>
 
 namespace divsnav::test {
